@@ -1,0 +1,716 @@
+//! Interval arithmetic: a guaranteed range of `f` over an axis-aligned box
+//! ([`Interval`]), and forward-mode intervals that also bound the directional
+//! derivative `∇f·u` over a segment ([`DirInterval`]), which is what segment
+//! tracing needs (Galin et al. 2020). Bounds are rounded outward.
+//!
+//! NaN: an interval with `nan = true` may also take NaN values (and then, via
+//! `min`, `max` or comparisons, values derived from them); its `[lo, hi]` covers
+//! every non-NaN value. Soft objects use the closed forms of the fall-offs over
+//! the distance range of each nearby skeleton, found through the set's hierarchy.
+
+use crate::run;
+use glam::Vec3;
+use sdfray_shape::{Aabb, BlobSet};
+use sdfray_tape::{Op, Real, Tape};
+use std::f32::consts::{FRAC_PI_2, PI, TAU};
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// A closed range `[lo, hi]`, possibly also NaN.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    pub lo: f32,
+    pub hi: f32,
+    pub nan: bool,
+}
+
+#[inline]
+fn down(x: f32) -> f32 {
+    if x.is_finite() { x.next_down() } else { x }
+}
+#[inline]
+fn up(x: f32) -> f32 {
+    if x.is_finite() { x.next_up() } else { x }
+}
+/// Widens by a few ulps for library functions that are not correctly rounded.
+#[inline]
+fn down_n(x: f32) -> f32 {
+    down(down(down(down(x))))
+}
+#[inline]
+fn up_n(x: f32) -> f32 {
+    up(up(up(up(x))))
+}
+
+impl Interval {
+    pub const EVERYTHING: Interval = Interval {
+        lo: f32::NEG_INFINITY,
+        hi: f32::INFINITY,
+        nan: true,
+    };
+
+    /// `[lo, hi]`; NaN bounds make the interval unbounded and NaN-possible.
+    #[inline]
+    #[must_use]
+    pub fn new(lo: f32, hi: f32) -> Self {
+        Self::with_nan(lo, hi, false)
+    }
+
+    #[inline]
+    fn with_nan(lo: f32, hi: f32, nan: bool) -> Self {
+        let mut r = Interval { lo, hi, nan };
+        if lo.is_nan() {
+            r.lo = f32::NEG_INFINITY;
+            r.nan = true;
+        }
+        if hi.is_nan() {
+            r.hi = f32::INFINITY;
+            r.nan = true;
+        }
+        r
+    }
+
+    #[inline]
+    #[must_use]
+    pub fn point(v: f32) -> Self {
+        Self::new(v, v)
+    }
+
+    /// Whether the value `v` (as a point evaluation would produce it) lies in the interval.
+    #[must_use]
+    pub fn contains(&self, v: f32) -> bool {
+        if v.is_nan() {
+            self.nan
+        } else {
+            self.lo <= v && v <= self.hi
+        }
+    }
+
+    #[inline]
+    #[must_use]
+    pub fn hull(self, o: Self) -> Self {
+        Interval {
+            lo: self.lo.min(o.lo),
+            hi: self.hi.max(o.hi),
+            nan: self.nan || o.nan,
+        }
+    }
+
+    #[must_use]
+    pub fn width(&self) -> f32 {
+        self.hi - self.lo
+    }
+
+    #[must_use]
+    pub fn magnitude(&self) -> f32 {
+        self.lo.abs().max(self.hi.abs())
+    }
+
+    fn is_point(&self) -> bool {
+        self.lo == self.hi && !self.nan
+    }
+
+    /// Range of a monotone increasing function, widened by a few ulps.
+    fn increasing(self, f: impl Fn(f32) -> f32) -> Self {
+        Self::with_nan(down_n(f(self.lo)), up_n(f(self.hi)), self.nan)
+    }
+
+    fn bool_result(definitely_true: bool, definitely_false: bool, nan: bool) -> Self {
+        if nan {
+            Interval::new(0.0, 1.0)
+        } else if definitely_true {
+            Interval::point(1.0)
+        } else if definitely_false {
+            Interval::point(0.0)
+        } else {
+            Interval::new(0.0, 1.0)
+        }
+    }
+
+    /// Whether the interval contains `c + k·period` for some integer k.
+    fn contains_periodic(&self, c: f32, period: f32) -> bool {
+        let k = ((self.lo - c) / period).ceil();
+        let x = c + k * period;
+        // Slack for rounding in `x`: count near misses as hits (safe: it widens).
+        x <= self.hi + 1e-5 * (1.0 + self.hi.abs())
+            || (x - period) >= self.lo - 1e-5 * (1.0 + self.lo.abs())
+    }
+}
+
+impl Add for Interval {
+    type Output = Interval;
+    #[inline]
+    fn add(self, o: Self) -> Self {
+        Self::with_nan(down(self.lo + o.lo), up(self.hi + o.hi), self.nan || o.nan)
+    }
+}
+impl Sub for Interval {
+    type Output = Interval;
+    #[inline]
+    fn sub(self, o: Self) -> Self {
+        Self::with_nan(down(self.lo - o.hi), up(self.hi - o.lo), self.nan || o.nan)
+    }
+}
+impl Mul for Interval {
+    type Output = Interval;
+    #[inline]
+    fn mul(self, o: Self) -> Self {
+        let p = [
+            self.lo * o.lo,
+            self.lo * o.hi,
+            self.hi * o.lo,
+            self.hi * o.hi,
+        ];
+        let mut nan = self.nan || o.nan;
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for v in p {
+            if v.is_nan() {
+                // 0 · ∞ at a bound: the product of values near there is near 0.
+                nan = true;
+                lo = lo.min(0.0);
+                hi = hi.max(0.0);
+            } else {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        if (self.lo.is_infinite() || self.hi.is_infinite()) && o.lo <= 0.0 && o.hi >= 0.0
+            || (o.lo.is_infinite() || o.hi.is_infinite()) && self.lo <= 0.0 && self.hi >= 0.0
+        {
+            nan = true;
+        }
+        Self::with_nan(down(lo), up(hi), nan)
+    }
+}
+impl Div for Interval {
+    type Output = Interval;
+    #[inline]
+    fn div(self, o: Self) -> Self {
+        if o.lo <= 0.0 && o.hi >= 0.0 {
+            let nan = self.nan || o.nan || (self.lo <= 0.0 && self.hi >= 0.0);
+            return Interval::with_nan(f32::NEG_INFINITY, f32::INFINITY, nan);
+        }
+        let p = [
+            self.lo / o.lo,
+            self.lo / o.hi,
+            self.hi / o.lo,
+            self.hi / o.hi,
+        ];
+        let mut nan = self.nan || o.nan;
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for v in p {
+            if v.is_nan() {
+                nan = true;
+                lo = lo.min(0.0);
+                hi = hi.max(0.0);
+            } else {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+        Self::with_nan(down(lo), up(hi), nan)
+    }
+}
+impl Neg for Interval {
+    type Output = Interval;
+    #[inline]
+    fn neg(self) -> Self {
+        Interval {
+            lo: -self.hi,
+            hi: -self.lo,
+            nan: self.nan,
+        }
+    }
+}
+
+impl Real for Interval {
+    #[inline]
+    fn konst(v: f32) -> Self {
+        Interval::with_nan(v, v, v.is_nan())
+    }
+    fn abs(self) -> Self {
+        if self.lo >= 0.0 {
+            self
+        } else if self.hi <= 0.0 {
+            -self
+        } else {
+            Interval {
+                lo: 0.0,
+                hi: self.magnitude(),
+                nan: self.nan,
+            }
+        }
+    }
+    fn sqrt(self) -> Self {
+        if self.hi < 0.0 {
+            return Interval::EVERYTHING;
+        }
+        Self::with_nan(
+            down(self.lo.max(0.0).sqrt()),
+            up(self.hi.sqrt()),
+            self.nan || self.lo < 0.0,
+        )
+    }
+    fn square(self) -> Self {
+        let a = self.abs();
+        Self::with_nan(down(a.lo * a.lo), up(a.hi * a.hi), self.nan)
+    }
+    fn min(self, o: Self) -> Self {
+        let r = Interval {
+            lo: self.lo.min(o.lo),
+            hi: self.hi.min(o.hi),
+            nan: self.nan || o.nan,
+        };
+        // A NaN operand lets the point evaluation return the other operand.
+        if r.nan { r.hull(self).hull(o) } else { r }
+    }
+    fn max(self, o: Self) -> Self {
+        let r = Interval {
+            lo: self.lo.max(o.lo),
+            hi: self.hi.max(o.hi),
+            nan: self.nan || o.nan,
+        };
+        if r.nan { r.hull(self).hull(o) } else { r }
+    }
+    fn exp(self) -> Self {
+        let r = self.increasing(f32::exp);
+        Interval {
+            lo: r.lo.max(0.0),
+            ..r
+        }
+    }
+    fn ln(self) -> Self {
+        if self.hi < 0.0 {
+            return Interval::EVERYTHING;
+        }
+        let lo = if self.lo <= 0.0 {
+            f32::NEG_INFINITY
+        } else {
+            down_n(self.lo.ln())
+        };
+        Self::with_nan(lo, up_n(self.hi.ln()), self.nan || self.lo < 0.0)
+    }
+    fn sin(self) -> Self {
+        if !(self.width() < TAU) {
+            return Interval::with_nan(
+                -1.0,
+                1.0,
+                self.nan || !self.lo.is_finite() || !self.hi.is_finite(),
+            );
+        }
+        let (a, b) = (self.lo.sin(), self.hi.sin());
+        let mut lo = a.min(b);
+        let mut hi = a.max(b);
+        if self.contains_periodic(FRAC_PI_2, TAU) {
+            hi = 1.0;
+        }
+        if self.contains_periodic(-FRAC_PI_2, TAU) {
+            lo = -1.0;
+        }
+        Self::with_nan(down_n(lo).max(-1.0), up_n(hi).min(1.0), self.nan)
+    }
+    fn cos(self) -> Self {
+        if !(self.width() < TAU) {
+            return Interval::with_nan(
+                -1.0,
+                1.0,
+                self.nan || !self.lo.is_finite() || !self.hi.is_finite(),
+            );
+        }
+        let (a, b) = (self.lo.cos(), self.hi.cos());
+        let mut lo = a.min(b);
+        let mut hi = a.max(b);
+        if self.contains_periodic(0.0, TAU) {
+            hi = 1.0;
+        }
+        if self.contains_periodic(PI, TAU) {
+            lo = -1.0;
+        }
+        Self::with_nan(down_n(lo).max(-1.0), up_n(hi).min(1.0), self.nan)
+    }
+    fn tan(self) -> Self {
+        if !(self.width() < PI) || self.contains_periodic(FRAC_PI_2, PI) {
+            return Interval::with_nan(f32::NEG_INFINITY, f32::INFINITY, true);
+        }
+        self.increasing(f32::tan)
+    }
+    fn asin(self) -> Self {
+        let nan = self.nan || self.lo < -1.0 || self.hi > 1.0;
+        if self.hi < -1.0 || self.lo > 1.0 {
+            return Interval::EVERYTHING;
+        }
+        let c = Interval::new(self.lo.max(-1.0), self.hi.min(1.0)).increasing(f32::asin);
+        Interval { nan, ..c }
+    }
+    fn acos(self) -> Self {
+        let nan = self.nan || self.lo < -1.0 || self.hi > 1.0;
+        if self.hi < -1.0 || self.lo > 1.0 {
+            return Interval::EVERYTHING;
+        }
+        let (lo, hi) = (self.lo.max(-1.0), self.hi.min(1.0));
+        Interval::with_nan(down_n(hi.acos()).max(0.0), up_n(lo.acos()), nan)
+    }
+    fn atan(self) -> Self {
+        self.increasing(f32::atan)
+    }
+    fn floor(self) -> Self {
+        Interval::with_nan(self.lo.floor(), self.hi.floor(), self.nan)
+    }
+    fn atan2(self, x: Self) -> Self {
+        if x.lo > 0.0 {
+            let r = (self / x).atan();
+            return Interval::with_nan(r.lo.max(-FRAC_PI_2), r.hi.min(FRAC_PI_2), r.nan || x.nan);
+        }
+        Interval::with_nan(-up(PI), up(PI), self.nan || x.nan)
+    }
+    fn pow(self, e: Self) -> Self {
+        if e.is_point() && e.lo.fract() == 0.0 && e.lo.abs() <= 64.0 {
+            let n = e.lo as i32;
+            let base = if n % 2 == 0 { self.abs() } else { self };
+            let m = n.unsigned_abs() as i32;
+            let (a, b) = (base.lo.powi(m), base.hi.powi(m));
+            let mut r = Interval::with_nan(down_n(a.min(b)), up_n(a.max(b)), self.nan);
+            if n % 2 == 0 && base.lo == 0.0 {
+                r.lo = 0.0;
+            }
+            if n < 0 {
+                r = Interval::point(1.0) / r;
+            }
+            return r;
+        }
+        if self.lo > 0.0 {
+            return (e * self.ln()).exp();
+        }
+        Interval::EVERYTHING
+    }
+    fn lt(self, o: Self) -> Self {
+        Interval::bool_result(self.hi < o.lo, self.lo >= o.hi, self.nan || o.nan)
+    }
+    fn le(self, o: Self) -> Self {
+        Interval::bool_result(self.hi <= o.lo, self.lo > o.hi, self.nan || o.nan)
+    }
+    fn eq_(self, o: Self) -> Self {
+        Interval::bool_result(
+            self.is_point() && o.is_point() && self.lo == o.lo,
+            self.hi < o.lo || o.hi < self.lo,
+            self.nan || o.nan,
+        )
+    }
+    fn not(self) -> Self {
+        Interval::bool_result(
+            self.is_point() && self.lo == 0.0,
+            self.lo > 0.0 || self.hi < 0.0,
+            self.nan,
+        )
+    }
+    fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
+        if a.nan || b.nan {
+            then.hull(otherwise)
+        } else if a.hi < b.lo {
+            then
+        } else if a.lo >= b.hi {
+            otherwise
+        } else {
+            then.hull(otherwise)
+        }
+    }
+    fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
+        let (value, _) = blob_ranges(set, x, y, z, None);
+        value
+    }
+}
+
+/// Value range of the blob sum over the box of `(x, y, z)`, and (when the
+/// point's derivative magnitude `speed` is given) a bound of `|d f / d t|`.
+fn blob_ranges(
+    set: &BlobSet,
+    x: Interval,
+    y: Interval,
+    z: Interval,
+    speed: Option<f32>,
+) -> (Interval, f32) {
+    if x.nan || y.nan || z.nan {
+        return (Interval::EVERYTHING, f32::INFINITY);
+    }
+    let region = Aabb::new(Vec3::new(x.lo, y.lo, z.lo), Vec3::new(x.hi, y.hi, z.hi));
+    let f = set.falloff;
+    let (mut sum_lo, mut sum_hi, mut slope) = (0.0f32, 0.0f32, 0.0f32);
+    let mut count = 0u32;
+    set.for_each_near(&region, |s| {
+        let (dmin, dmax) = s.distance_range(&region);
+        let (g_at_far, g_at_near) = (
+            f.value(dmax, s.energy, s.radius),
+            f.value(dmin, s.energy, s.radius),
+        );
+        sum_lo += g_at_far.min(g_at_near);
+        sum_hi += g_at_far.max(g_at_near);
+        if speed.is_some() {
+            slope += f.max_slope_on(dmin, dmax, s.energy, s.radius);
+        }
+        count += 1;
+    });
+    // Rounding of the sums and of each kernel: a relative margin per term.
+    let margin =
+        (sum_hi.abs() + set.threshold.abs()) * 4e-7 * (count as f32 + 2.0) + f32::MIN_POSITIVE;
+    let value = Interval::new(
+        down(set.threshold - sum_hi - margin),
+        up(set.threshold - sum_lo + margin),
+    );
+    let slope = up(slope * (1.0 + 4e-7 * (count as f32 + 2.0)) * speed.unwrap_or(0.0));
+    (value, slope)
+}
+
+/// An interval of values with an interval of derivatives along one direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DirInterval {
+    pub v: Interval,
+    pub d: Interval,
+}
+
+impl DirInterval {
+    #[must_use]
+    pub fn new(v: Interval, d: Interval) -> Self {
+        Self { v, d }
+    }
+    fn chain(self, v: Interval, dv: Interval) -> Self {
+        DirInterval { v, d: self.d * dv }
+    }
+    /// A step function: derivative 0 where it is constant, unbounded where it may jump.
+    fn step(self, v: Interval) -> Self {
+        let d = if v.is_point() {
+            Interval::point(0.0)
+        } else {
+            Interval::EVERYTHING
+        };
+        DirInterval { v, d }
+    }
+}
+
+impl Add for DirInterval {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        DirInterval::new(self.v + o.v, self.d + o.d)
+    }
+}
+impl Sub for DirInterval {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        DirInterval::new(self.v - o.v, self.d - o.d)
+    }
+}
+impl Mul for DirInterval {
+    type Output = Self;
+    fn mul(self, o: Self) -> Self {
+        DirInterval::new(self.v * o.v, self.d * o.v + self.v * o.d)
+    }
+}
+impl Div for DirInterval {
+    type Output = Self;
+    fn div(self, o: Self) -> Self {
+        DirInterval::new(self.v / o.v, (self.d * o.v - self.v * o.d) / o.v.square())
+    }
+}
+impl Neg for DirInterval {
+    type Output = Self;
+    fn neg(self) -> Self {
+        DirInterval::new(-self.v, -self.d)
+    }
+}
+
+fn one() -> Interval {
+    Interval::point(1.0)
+}
+
+impl Real for DirInterval {
+    fn konst(v: f32) -> Self {
+        DirInterval::new(Interval::konst(v), Interval::point(0.0))
+    }
+    fn abs(self) -> Self {
+        if self.v.lo >= 0.0 {
+            self
+        } else if self.v.hi <= 0.0 {
+            -self
+        } else {
+            DirInterval::new(self.v.abs(), self.d.hull(-self.d))
+        }
+    }
+    fn sqrt(self) -> Self {
+        let r = self.v.sqrt();
+        if self.d.is_point() && self.d.lo == 0.0 {
+            return DirInterval::new(r, self.d);
+        }
+        self.chain(r, one() / (Interval::point(2.0) * r))
+    }
+    fn square(self) -> Self {
+        DirInterval::new(self.v.square(), Interval::point(2.0) * self.v * self.d)
+    }
+    fn min(self, o: Self) -> Self {
+        if self.v.hi < o.v.lo && !self.v.nan && !o.v.nan {
+            self
+        } else if o.v.hi < self.v.lo && !self.v.nan && !o.v.nan {
+            o
+        } else {
+            DirInterval::new(self.v.min(o.v), self.d.hull(o.d))
+        }
+    }
+    fn max(self, o: Self) -> Self {
+        if self.v.lo > o.v.hi && !self.v.nan && !o.v.nan {
+            self
+        } else if o.v.lo > self.v.hi && !self.v.nan && !o.v.nan {
+            o
+        } else {
+            DirInterval::new(self.v.max(o.v), self.d.hull(o.d))
+        }
+    }
+    fn exp(self) -> Self {
+        let e = self.v.exp();
+        self.chain(e, e)
+    }
+    fn ln(self) -> Self {
+        self.chain(self.v.ln(), one() / self.v)
+    }
+    fn sin(self) -> Self {
+        self.chain(self.v.sin(), self.v.cos())
+    }
+    fn cos(self) -> Self {
+        self.chain(self.v.cos(), -self.v.sin())
+    }
+    fn tan(self) -> Self {
+        let t = self.v.tan();
+        self.chain(t, one() + t.square())
+    }
+    fn asin(self) -> Self {
+        self.chain(self.v.asin(), one() / (one() - self.v.square()).sqrt())
+    }
+    fn acos(self) -> Self {
+        self.chain(self.v.acos(), -(one() / (one() - self.v.square()).sqrt()))
+    }
+    fn atan(self) -> Self {
+        self.chain(self.v.atan(), one() / (one() + self.v.square()))
+    }
+    fn floor(self) -> Self {
+        self.step(self.v.floor())
+    }
+    fn atan2(self, x: Self) -> Self {
+        let y = self;
+        let r2 = x.v.square() + y.v.square();
+        DirInterval::new(y.v.atan2(x.v), (y.d * x.v - x.d * y.v) / r2)
+    }
+    fn pow(self, e: Self) -> Self {
+        if e.v.is_point() && e.d.is_point() && e.d.lo == 0.0 {
+            let n = e.v.lo;
+            let v = self.v.pow(e.v);
+            let dv = Interval::point(n) * self.v.pow(Interval::point(n - 1.0));
+            return DirInterval::new(v, self.d * dv);
+        }
+        (e * self.ln()).exp()
+    }
+    fn lt(self, o: Self) -> Self {
+        self.step(self.v.lt(o.v))
+    }
+    fn le(self, o: Self) -> Self {
+        self.step(self.v.le(o.v))
+    }
+    fn eq_(self, o: Self) -> Self {
+        self.step(self.v.eq_(o.v))
+    }
+    fn not(self) -> Self {
+        self.step(Real::not(self.v))
+    }
+    fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
+        let c = Interval::select_lt(a.v, b.v, Interval::point(1.0), Interval::point(0.0));
+        if c.is_point() {
+            if c.lo == 1.0 { then } else { otherwise }
+        } else {
+            DirInterval::new(then.v.hull(otherwise.v), then.d.hull(otherwise.d))
+        }
+    }
+    fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
+        let speed =
+            (x.d.magnitude().powi(2) + y.d.magnitude().powi(2) + z.d.magnitude().powi(2)).sqrt();
+        let (value, slope) = blob_ranges(set, x.v, y.v, z.v, Some(up(speed)));
+        DirInterval::new(value, Interval::new(-slope, slope))
+    }
+}
+
+/// Interval and segment-bound evaluation.
+#[derive(Debug, Clone)]
+pub struct IntervalEvaluator {
+    tape: Tape,
+    regs: Vec<Interval>,
+    dregs: Vec<DirInterval>,
+}
+
+impl IntervalEvaluator {
+    #[must_use]
+    pub fn new(tape: &Tape) -> Self {
+        Self {
+            tape: tape.clone(),
+            regs: vec![Interval::point(0.0); tape.reg_count()],
+            dregs: vec![DirInterval::konst(0.0); tape.reg_count()],
+        }
+    }
+
+    /// A range holding `f(p)` for every `p` in the box.
+    pub fn eval_box(&mut self, b: &Aabb) -> Interval {
+        let iv = |lo: f32, hi: f32| Interval::new(lo, hi);
+        run(
+            &self.tape,
+            &mut self.regs,
+            iv(b.min.x, b.max.x),
+            iv(b.min.y, b.max.y),
+            iv(b.min.z, b.max.z),
+        )
+    }
+
+    /// For the segment from `a` to `b`: a range of `f` on it, and an interval
+    /// holding `∇f·u` at every point of it, `u` the unit direction from a to b.
+    pub fn eval_segment(&mut self, a: Vec3, b: Vec3) -> DirInterval {
+        let u = (b - a).normalize_or_zero();
+        let lo = a.min(b);
+        let hi = a.max(b);
+        let axis = |i: usize| DirInterval::new(Interval::new(lo[i], hi[i]), Interval::point(u[i]));
+        let (x, y, z) = (axis(0), axis(1), axis(2));
+        let tape = &self.tape;
+        let params = tape.params();
+        let blobs = tape.blobs();
+        let speed = 1.0f32;
+        for ins in tape.instrs() {
+            let [ra, rb, rc] = ins.args.map(|r| r as usize);
+            let v = match ins.op {
+                Op::VarX => x,
+                Op::VarY => y,
+                Op::VarZ => z,
+                op => {
+                    let (pa, pb, pc) = (self.dregs[ra], self.dregs[rb], self.dregs[rc]);
+                    let mut r = sdfray_tape::kernels::apply(op, pa, pb, pc, params, blobs, ins.imm);
+                    if op.is_exact_primitive() {
+                        // 1-Lipschitz in its point: |d f/d t| ≤ |d p/d t|.
+                        let s = (pa.d.magnitude().powi(2)
+                            + pb.d.magnitude().powi(2)
+                            + pc.d.magnitude().powi(2))
+                        .sqrt()
+                            * speed;
+                        let s = up(up(s));
+                        r.d = Interval {
+                            lo: r.d.lo.max(-s),
+                            hi: r.d.hi.min(s),
+                            nan: r.d.nan,
+                        };
+                        if r.d.lo > r.d.hi {
+                            r.d = Interval::new(-s, s);
+                        }
+                    }
+                    r
+                }
+            };
+            self.dregs[ins.out as usize] = v;
+        }
+        self.dregs[tape.output() as usize]
+    }
+
+    /// `λ_seg ≥ max |∇f·u|` on the segment from `a` to `b` (segment tracing's local bound).
+    pub fn segment_bound(&mut self, a: Vec3, b: Vec3) -> f32 {
+        let d = self.eval_segment(a, b).d;
+        if d.nan { f32::INFINITY } else { d.magnitude() }
+    }
+}

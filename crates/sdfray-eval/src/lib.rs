@@ -1,0 +1,76 @@
+//! Evaluators over a [`Tape`]: the pipeline's "shape → tape → evaluator" step.
+//!
+//! | evaluator | number type | what for |
+//! |---|---|---|
+//! | [`ScalarEvaluator`] | `f32` | one point; the oracle every other evaluator is tested against |
+//! | [`BatchEvaluator`] | `f32` × 8 lanes, SoA | many points; AVX2+FMA at run time, portable fallback |
+//! | [`GradientEvaluator`] | [`Dual`] | value and exact gradient (forward-mode AD) |
+//! | [`IntervalEvaluator`] | [`Interval`] | a guaranteed range of `f` over a box, and a guaranteed bound of `|∇f·u|` over a segment ([`DirInterval`]) |
+//!
+//! Each evaluator owns its registers and allocates nothing per call. All of
+//! them run the same [`sdfray_tape::kernels::apply`], instantiated for their
+//! number type, so an opcode has one definition.
+
+mod batch;
+mod dual;
+mod interval;
+
+pub use batch::{Backend, BatchEvaluator, CHUNK};
+pub use dual::{Dual, GradientEvaluator};
+pub use interval::{DirInterval, Interval, IntervalEvaluator};
+
+use sdfray_tape::{Op, Real, Tape, kernels::apply};
+
+/// Runs the tape over any number type: the interpreter every per-point
+/// evaluator shares. `regs` must hold `tape.reg_count()` values.
+#[inline]
+pub fn run<T: Real>(tape: &Tape, regs: &mut [T], x: T, y: T, z: T) -> T {
+    let params = tape.params();
+    let blobs = tape.blobs();
+    for ins in tape.instrs() {
+        let [ra, rb, rc] = ins.args;
+        let v = match ins.op {
+            Op::VarX => x,
+            Op::VarY => y,
+            Op::VarZ => z,
+            op => apply(
+                op,
+                regs[ra as usize],
+                regs[rb as usize],
+                regs[rc as usize],
+                params,
+                blobs,
+                ins.imm,
+            ),
+        };
+        regs[ins.out as usize] = v;
+    }
+    regs[tape.output() as usize]
+}
+
+/// Evaluates `f` at single points.
+#[derive(Debug, Clone)]
+pub struct ScalarEvaluator {
+    tape: Tape,
+    regs: Vec<f32>,
+}
+
+impl ScalarEvaluator {
+    #[must_use]
+    pub fn new(tape: &Tape) -> Self {
+        Self {
+            tape: tape.clone(),
+            regs: vec![0.0; tape.reg_count()],
+        }
+    }
+
+    #[inline]
+    pub fn eval(&mut self, x: f32, y: f32, z: f32) -> f32 {
+        run(&self.tape, &mut self.regs, x, y, z)
+    }
+
+    #[must_use]
+    pub fn tape(&self) -> &Tape {
+        &self.tape
+    }
+}

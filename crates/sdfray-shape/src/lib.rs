@@ -1,0 +1,734 @@
+//! The shape graph of sdfray: primitives, operators, transforms, deformations,
+//! soft objects and general expressions, as an immutable DAG of [`Node`]s behind
+//! cheap-to-clone [`Shape`] handles.
+//!
+//! Every node reports its [`Exactness`] (exact SDF, distance bound, or general
+//! field), a global Lipschitz bound and a bounding box. Conventions (see the
+//! README): `f < 0` inside; sizes are full extents; angles are degrees; primitives
+//! are centred on the origin; cylinders, cones and prisms stand along y.
+//!
+//! This crate builds and describes shapes; it does not evaluate them. The
+//! `sdfray-tape` crate compiles a shape to a flat program and `sdfray-eval` runs it.
+//! Shapes are acyclic by construction (a node can only refer to nodes that exist
+//! when it is made); text loaders reject forward references.
+
+mod aabb;
+mod blobs;
+mod error;
+pub mod expr;
+mod ops;
+pub mod vm;
+
+pub use aabb::Aabb;
+pub use blobs::{BlobSet, BvhNode, Falloff, Skeleton};
+pub use error::{Location, Result, ShapeError};
+pub use ops::{BinaryOp, UnaryOp};
+
+use error::{check_finite, check_non_negative, check_positive};
+use glam::{Quat, Vec3};
+use std::sync::Arc;
+
+/// Largest number of distinct nodes a graph may have.
+pub const MAX_NODES: usize = 4_000_000;
+
+/// How faithfully a node's value measures distance to its surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Exactness {
+    /// The Euclidean signed distance.
+    Exact,
+    /// A lower bound of the distance, `|f| ≤ distance`, with the right sign.
+    Bound,
+    /// A field with the right sign and zero set; its value is no distance bound
+    /// (divide by the Lipschitz bound to get one).
+    Field,
+}
+
+impl Exactness {
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Exactness::Exact => "exact",
+            Exactness::Bound => "bound",
+            Exactness::Field => "field",
+        }
+    }
+    /// The weaker of two.
+    #[must_use]
+    pub fn weaker(self, other: Exactness) -> Exactness {
+        self.max(other)
+    }
+}
+
+/// Coordinate axes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+/// A node of the shape graph. Construct through [`Shape`]'s functions, which
+/// validate parameters; the fields are public for compilers and serializers.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Node {
+    // ---- primitives (exact unless noted) ----
+    Sphere {
+        radius: f32,
+    },
+    /// `size` is the full extent.
+    Box {
+        size: Vec3,
+    },
+    RoundBox {
+        size: Vec3,
+        radius: f32,
+    },
+    /// Ring in the xz plane around the y axis.
+    Torus {
+        major: f32,
+        minor: f32,
+    },
+    /// Torus arc of `angle` degrees (full opening), centred on +z, in the xz plane.
+    CappedTorus {
+        major: f32,
+        minor: f32,
+        angle: f32,
+    },
+    Capsule {
+        a: Vec3,
+        b: Vec3,
+        radius: f32,
+    },
+    /// Along y, `height` full.
+    Cylinder {
+        radius: f32,
+        height: f32,
+    },
+    /// Along y: radius `bottom` at y = −height/2, `top` at +height/2.
+    Cone {
+        height: f32,
+        bottom: f32,
+        top: f32,
+    },
+    /// `n·p − offset`, `n` unit.
+    Plane {
+        normal: Vec3,
+        offset: f32,
+    },
+    /// A bound, not exact.
+    Ellipsoid {
+        radii: Vec3,
+    },
+    /// `size`: distance from the centre to a vertex.
+    Octahedron {
+        size: f32,
+    },
+    /// Hexagon in xz of inradius `radius`, along y with full `height`.
+    HexPrism {
+        radius: f32,
+        height: f32,
+    },
+    /// Equilateral triangle in xz (inradius `radius`), along y with full `height`.
+    TriPrism {
+        radius: f32,
+        height: f32,
+    },
+
+    // ---- operators ----
+    /// n-ary union; `k > 0` is a smooth (polynomial) union of radius k.
+    Union {
+        children: Vec<Shape>,
+        k: f32,
+    },
+    Intersection {
+        a: Shape,
+        b: Shape,
+        k: f32,
+    },
+    Difference {
+        a: Shape,
+        b: Shape,
+        k: f32,
+    },
+    Round {
+        shape: Shape,
+        radius: f32,
+    },
+    Onion {
+        shape: Shape,
+        thickness: f32,
+    },
+    Elongate {
+        shape: Shape,
+        half: Vec3,
+    },
+
+    // ---- transforms ----
+    Translate {
+        shape: Shape,
+        offset: Vec3,
+    },
+    Rotate {
+        shape: Shape,
+        rotation: Quat,
+    },
+    Scale {
+        shape: Shape,
+        factor: f32,
+    },
+    /// Non-uniform scale (a bound).
+    ScaleXyz {
+        shape: Shape,
+        factor: Vec3,
+    },
+    /// Mirror across the planes of the selected axes (`f(|x|, y, z)` for x).
+    Mirror {
+        shape: Shape,
+        x: bool,
+        y: bool,
+        z: bool,
+    },
+    /// Repetition with `period` on each axis (0 = not repeated); `count` limits the
+    /// copies to `−count..=count` on each repeated axis when set.
+    Repeat {
+        shape: Shape,
+        period: Vec3,
+        count: Option<[u32; 3]>,
+    },
+
+    // ---- deformations (fields with a global bound) ----
+    /// Rotation about y by `rate` degrees per unit of y.
+    Twist {
+        shape: Shape,
+        rate: f32,
+    },
+    /// Bend of the xy plane: rotation about z by `rate` degrees per unit of x.
+    Bend {
+        shape: Shape,
+        rate: f32,
+    },
+    /// Cross-section in xz scaled by `1 + rate·y`.
+    Taper {
+        shape: Shape,
+        rate: f32,
+    },
+    /// `f + clamp(g, −amplitude, amplitude)` with `g` any shape/expression whose
+    /// Lipschitz bound is `lipschitz` (declared by the caller, or `g`'s own).
+    Displace {
+        shape: Shape,
+        by: Shape,
+        amplitude: f32,
+        lipschitz: f32,
+    },
+
+    // ---- soft objects ----
+    Blobs(Arc<BlobSet>),
+
+    // ---- general expressions ----
+    Var(Axis),
+    Const(f32),
+    Unary(UnaryOp, Shape),
+    Binary(BinaryOp, Shape, Shape),
+
+    // ---- material ----
+    /// A diffuse colour (linear RGB in [0, 1]) for everything under it.
+    Color {
+        shape: Shape,
+        rgb: Vec3,
+    },
+}
+
+/// A handle to an immutable node; clones share the node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shape(Arc<Node>);
+
+fn v3(node: &'static str, param: &'static str, v: Vec3) -> Result<()> {
+    check_finite(node, param, v.x)?;
+    check_finite(node, param, v.y)?;
+    check_finite(node, param, v.z)
+}
+
+fn v3_positive(node: &'static str, param: &'static str, v: Vec3) -> Result<()> {
+    check_positive(node, param, v.x)?;
+    check_positive(node, param, v.y)?;
+    check_positive(node, param, v.z)
+}
+
+impl Shape {
+    /// Wraps a node without validation (for compilers and tests; prefer the constructors).
+    #[must_use]
+    pub fn from_node(node: Node) -> Shape {
+        Shape(Arc::new(node))
+    }
+
+    #[must_use]
+    pub fn node(&self) -> &Node {
+        &self.0
+    }
+
+    /// Identity of the shared node (for deduplication).
+    #[must_use]
+    pub fn id(&self) -> usize {
+        Arc::as_ptr(&self.0) as usize
+    }
+
+    // ---- primitives ----
+    pub fn sphere(radius: f32) -> Result<Shape> {
+        check_positive("sphere", "radius", radius)?;
+        Ok(Self::from_node(Node::Sphere { radius }))
+    }
+    pub fn cube(size: Vec3) -> Result<Shape> {
+        v3_positive("box", "size", size)?;
+        Ok(Self::from_node(Node::Box { size }))
+    }
+    pub fn round_box(size: Vec3, radius: f32) -> Result<Shape> {
+        v3_positive("round_box", "size", size)?;
+        check_non_negative("round_box", "radius", radius)?;
+        if 2.0 * radius > size.min_element() {
+            return Err(ShapeError::InvalidParameter {
+                node: "round_box",
+                param: "radius",
+                value: radius as f64,
+                reason: "must be at most half the smallest size",
+            });
+        }
+        Ok(Self::from_node(Node::RoundBox { size, radius }))
+    }
+    pub fn torus(major: f32, minor: f32) -> Result<Shape> {
+        check_positive("torus", "major", major)?;
+        check_positive("torus", "minor", minor)?;
+        Ok(Self::from_node(Node::Torus { major, minor }))
+    }
+    pub fn capped_torus(major: f32, minor: f32, angle: f32) -> Result<Shape> {
+        check_positive("capped_torus", "major", major)?;
+        check_positive("capped_torus", "minor", minor)?;
+        if !(angle > 0.0 && angle <= 360.0) {
+            return Err(ShapeError::InvalidParameter {
+                node: "capped_torus",
+                param: "angle",
+                value: angle as f64,
+                reason: "must be in (0, 360] degrees",
+            });
+        }
+        Ok(Self::from_node(Node::CappedTorus {
+            major,
+            minor,
+            angle,
+        }))
+    }
+    pub fn capsule(a: Vec3, b: Vec3, radius: f32) -> Result<Shape> {
+        v3("capsule", "a", a)?;
+        v3("capsule", "b", b)?;
+        check_positive("capsule", "radius", radius)?;
+        Ok(Self::from_node(Node::Capsule { a, b, radius }))
+    }
+    pub fn cylinder(radius: f32, height: f32) -> Result<Shape> {
+        check_positive("cylinder", "radius", radius)?;
+        check_positive("cylinder", "height", height)?;
+        Ok(Self::from_node(Node::Cylinder { radius, height }))
+    }
+    pub fn cone(height: f32, bottom: f32, top: f32) -> Result<Shape> {
+        check_positive("cone", "height", height)?;
+        check_non_negative("cone", "bottom", bottom)?;
+        check_non_negative("cone", "top", top)?;
+        if bottom == 0.0 && top == 0.0 {
+            return Err(ShapeError::InvalidStructure {
+                node: "cone",
+                reason: "bottom and top radius cannot both be zero".into(),
+            });
+        }
+        Ok(Self::from_node(Node::Cone {
+            height,
+            bottom,
+            top,
+        }))
+    }
+    pub fn plane(normal: Vec3, offset: f32) -> Result<Shape> {
+        v3("plane", "normal", normal)?;
+        check_finite("plane", "offset", offset)?;
+        let normal = normal.try_normalize().ok_or(ShapeError::InvalidParameter {
+            node: "plane",
+            param: "normal",
+            value: 0.0,
+            reason: "must not be the zero vector",
+        })?;
+        Ok(Self::from_node(Node::Plane { normal, offset }))
+    }
+    pub fn ellipsoid(radii: Vec3) -> Result<Shape> {
+        v3_positive("ellipsoid", "radii", radii)?;
+        Ok(Self::from_node(Node::Ellipsoid { radii }))
+    }
+    pub fn octahedron(size: f32) -> Result<Shape> {
+        check_positive("octahedron", "size", size)?;
+        Ok(Self::from_node(Node::Octahedron { size }))
+    }
+    pub fn hex_prism(radius: f32, height: f32) -> Result<Shape> {
+        check_positive("hex_prism", "radius", radius)?;
+        check_positive("hex_prism", "height", height)?;
+        Ok(Self::from_node(Node::HexPrism { radius, height }))
+    }
+    pub fn tri_prism(radius: f32, height: f32) -> Result<Shape> {
+        check_positive("tri_prism", "radius", radius)?;
+        check_positive("tri_prism", "height", height)?;
+        Ok(Self::from_node(Node::TriPrism { radius, height }))
+    }
+
+    // ---- operators ----
+    /// n-ary union, smooth when `k > 0`.
+    pub fn union_all(children: Vec<Shape>, k: f32) -> Result<Shape> {
+        check_non_negative("union", "k", k)?;
+        if children.is_empty() {
+            return Err(ShapeError::InvalidStructure {
+                node: "union",
+                reason: "needs at least one child".into(),
+            });
+        }
+        if children.len() == 1 {
+            return Ok(children.into_iter().next().expect("one child"));
+        }
+        Ok(Self::from_node(Node::Union { children, k }))
+    }
+    pub fn union(&self, other: &Shape) -> Shape {
+        Self::from_node(Node::Union {
+            children: vec![self.clone(), other.clone()],
+            k: 0.0,
+        })
+    }
+    pub fn smooth_union(&self, other: &Shape, k: f32) -> Result<Shape> {
+        Self::union_all(vec![self.clone(), other.clone()], k)
+    }
+    pub fn intersection(&self, other: &Shape, k: f32) -> Result<Shape> {
+        check_non_negative("intersection", "k", k)?;
+        Ok(Self::from_node(Node::Intersection {
+            a: self.clone(),
+            b: other.clone(),
+            k,
+        }))
+    }
+    pub fn difference(&self, other: &Shape, k: f32) -> Result<Shape> {
+        check_non_negative("difference", "k", k)?;
+        Ok(Self::from_node(Node::Difference {
+            a: self.clone(),
+            b: other.clone(),
+            k,
+        }))
+    }
+    pub fn round(&self, radius: f32) -> Result<Shape> {
+        check_non_negative("round", "radius", radius)?;
+        Ok(Self::from_node(Node::Round {
+            shape: self.clone(),
+            radius,
+        }))
+    }
+    pub fn onion(&self, thickness: f32) -> Result<Shape> {
+        check_positive("onion", "thickness", thickness)?;
+        Ok(Self::from_node(Node::Onion {
+            shape: self.clone(),
+            thickness,
+        }))
+    }
+    /// Stretches the shape by `amount` (full extents added on each axis).
+    pub fn elongate(&self, amount: Vec3) -> Result<Shape> {
+        v3("elongate", "amount", amount)?;
+        if amount.min_element() < 0.0 {
+            return Err(ShapeError::InvalidParameter {
+                node: "elongate",
+                param: "amount",
+                value: amount.min_element() as f64,
+                reason: "must be zero or greater",
+            });
+        }
+        Ok(Self::from_node(Node::Elongate {
+            shape: self.clone(),
+            half: amount * 0.5,
+        }))
+    }
+
+    // ---- transforms ----
+    pub fn translate(&self, offset: Vec3) -> Result<Shape> {
+        v3("translate", "offset", offset)?;
+        Ok(Self::from_node(Node::Translate {
+            shape: self.clone(),
+            offset,
+        }))
+    }
+    /// Rotation by `degrees` about `axis`.
+    pub fn rotate(&self, axis: Vec3, degrees: f32) -> Result<Shape> {
+        v3("rotate", "axis", axis)?;
+        check_finite("rotate", "degrees", degrees)?;
+        let axis = axis.try_normalize().ok_or(ShapeError::InvalidParameter {
+            node: "rotate",
+            param: "axis",
+            value: 0.0,
+            reason: "must not be the zero vector",
+        })?;
+        Ok(Self::from_node(Node::Rotate {
+            shape: self.clone(),
+            rotation: Quat::from_axis_angle(axis, degrees.to_radians()),
+        }))
+    }
+    /// Rotation by Euler angles in degrees, applied x, then y, then z.
+    pub fn rotate_euler(&self, degrees: Vec3) -> Result<Shape> {
+        v3("rotate", "degrees", degrees)?;
+        let r = glam::Quat::from_euler(
+            glam::EulerRot::ZYX,
+            degrees.z.to_radians(),
+            degrees.y.to_radians(),
+            degrees.x.to_radians(),
+        );
+        Ok(Self::from_node(Node::Rotate {
+            shape: self.clone(),
+            rotation: r,
+        }))
+    }
+    pub fn scale(&self, factor: f32) -> Result<Shape> {
+        check_positive("scale", "factor", factor)?;
+        Ok(Self::from_node(Node::Scale {
+            shape: self.clone(),
+            factor,
+        }))
+    }
+    pub fn scale_xyz(&self, factor: Vec3) -> Result<Shape> {
+        v3_positive("scale", "factor", factor)?;
+        if factor.x == factor.y && factor.y == factor.z {
+            return self.scale(factor.x);
+        }
+        Ok(Self::from_node(Node::ScaleXyz {
+            shape: self.clone(),
+            factor,
+        }))
+    }
+    pub fn mirror(&self, x: bool, y: bool, z: bool) -> Shape {
+        Self::from_node(Node::Mirror {
+            shape: self.clone(),
+            x,
+            y,
+            z,
+        })
+    }
+    /// Repetition with `period` per axis (0 leaves an axis alone), infinite or
+    /// limited to `−count..=count` copies.
+    pub fn repeat(&self, period: Vec3, count: Option<[u32; 3]>) -> Result<Shape> {
+        v3("repeat", "period", period)?;
+        if period.min_element() < 0.0 || period.max_element() <= 0.0 {
+            return Err(ShapeError::InvalidParameter {
+                node: "repeat",
+                param: "period",
+                value: period.min_element() as f64,
+                reason: "must be zero or positive on each axis and positive on one",
+            });
+        }
+        Ok(Self::from_node(Node::Repeat {
+            shape: self.clone(),
+            period,
+            count,
+        }))
+    }
+    pub fn twist(&self, rate: f32) -> Result<Shape> {
+        check_finite("twist", "rate", rate)?;
+        self.require_finite_bounds("twist")?;
+        Ok(Self::from_node(Node::Twist {
+            shape: self.clone(),
+            rate,
+        }))
+    }
+    pub fn bend(&self, rate: f32) -> Result<Shape> {
+        check_finite("bend", "rate", rate)?;
+        self.require_finite_bounds("bend")?;
+        Ok(Self::from_node(Node::Bend {
+            shape: self.clone(),
+            rate,
+        }))
+    }
+    pub fn taper(&self, rate: f32) -> Result<Shape> {
+        check_finite("taper", "rate", rate)?;
+        let b = self.require_finite_bounds("taper")?;
+        let s_min = (1.0 + rate * b.min.y).min(1.0 + rate * b.max.y);
+        if s_min <= 0.05 {
+            return Err(ShapeError::InvalidParameter {
+                node: "taper",
+                param: "rate",
+                value: rate as f64,
+                reason: "shrinks the cross-section to nothing within the shape's height",
+            });
+        }
+        Ok(Self::from_node(Node::Taper {
+            shape: self.clone(),
+            rate,
+        }))
+    }
+    /// Adds `clamp(by, −amplitude, amplitude)`; `lipschitz` overrides `by`'s own bound.
+    pub fn displace(&self, by: &Shape, amplitude: f32, lipschitz: Option<f32>) -> Result<Shape> {
+        check_non_negative("displace", "amplitude", amplitude)?;
+        let lipschitz = match lipschitz {
+            Some(l) => {
+                check_non_negative("displace", "lipschitz", l)?;
+                l
+            }
+            None => by.lipschitz(),
+        };
+        Ok(Self::from_node(Node::Displace {
+            shape: self.clone(),
+            by: by.clone(),
+            amplitude,
+            lipschitz,
+        }))
+    }
+    pub fn color(&self, rgb: Vec3) -> Result<Shape> {
+        v3("color", "rgb", rgb)?;
+        Ok(Self::from_node(Node::Color {
+            shape: self.clone(),
+            rgb: rgb.clamp(Vec3::ZERO, Vec3::ONE),
+        }))
+    }
+
+    /// Soft objects over point or segment skeletons.
+    pub fn blobs(skeletons: Vec<Skeleton>, falloff: Falloff, threshold: f32) -> Result<Shape> {
+        check_finite("blobs", "threshold", threshold)?;
+        if skeletons.is_empty() {
+            return Err(ShapeError::InvalidStructure {
+                node: "blobs",
+                reason: "needs at least one skeleton".into(),
+            });
+        }
+        for s in &skeletons {
+            v3("blobs", "point", s.a)?;
+            v3("blobs", "point", s.b)?;
+            check_positive("blobs", "radius", s.radius)?;
+            check_finite("blobs", "energy", s.energy)?;
+        }
+        if skeletons.len() > MAX_NODES {
+            return Err(ShapeError::TooLarge {
+                what: "blobs",
+                count: skeletons.len(),
+                limit: MAX_NODES,
+            });
+        }
+        Ok(Self::from_node(Node::Blobs(Arc::new(BlobSet::new(
+            skeletons, falloff, threshold,
+        )))))
+    }
+
+    // ---- expressions ----
+    #[must_use]
+    pub fn x() -> Shape {
+        Self::from_node(Node::Var(Axis::X))
+    }
+    #[must_use]
+    pub fn y() -> Shape {
+        Self::from_node(Node::Var(Axis::Y))
+    }
+    #[must_use]
+    pub fn z() -> Shape {
+        Self::from_node(Node::Var(Axis::Z))
+    }
+    pub fn constant(value: f32) -> Result<Shape> {
+        check_finite("const", "value", value)?;
+        Ok(Self::from_node(Node::Const(value)))
+    }
+    #[must_use]
+    pub fn unary(op: UnaryOp, a: &Shape) -> Shape {
+        Self::from_node(Node::Unary(op, a.clone()))
+    }
+    #[must_use]
+    pub fn binary(op: BinaryOp, a: &Shape, b: &Shape) -> Shape {
+        Self::from_node(Node::Binary(op, a.clone(), b.clone()))
+    }
+
+    fn require_finite_bounds(&self, node: &'static str) -> Result<Aabb> {
+        let b = self.bounds();
+        if b.is_finite() && !b.is_empty() {
+            Ok(b)
+        } else {
+            Err(ShapeError::InvalidStructure {
+                node,
+                reason: "the deformed shape must have finite bounds".into(),
+            })
+        }
+    }
+
+    /// Children of this node, in order.
+    #[must_use]
+    pub fn children(&self) -> Vec<&Shape> {
+        match self.node() {
+            Node::Union { children, .. } => children.iter().collect(),
+            Node::Intersection { a, b, .. } | Node::Difference { a, b, .. } => vec![a, b],
+            Node::Binary(_, a, b) => vec![a, b],
+            Node::Displace { shape, by, .. } => vec![shape, by],
+            Node::Round { shape, .. }
+            | Node::Onion { shape, .. }
+            | Node::Elongate { shape, .. }
+            | Node::Translate { shape, .. }
+            | Node::Rotate { shape, .. }
+            | Node::Scale { shape, .. }
+            | Node::ScaleXyz { shape, .. }
+            | Node::Mirror { shape, .. }
+            | Node::Repeat { shape, .. }
+            | Node::Twist { shape, .. }
+            | Node::Bend { shape, .. }
+            | Node::Taper { shape, .. }
+            | Node::Color { shape, .. } => vec![shape],
+            Node::Unary(_, a) => vec![a],
+            _ => vec![],
+        }
+    }
+
+    /// The node's kind as a short name (`"sphere"`, `"union"`, ...).
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self.node() {
+            Node::Sphere { .. } => "sphere",
+            Node::Box { .. } => "box",
+            Node::RoundBox { .. } => "round_box",
+            Node::Torus { .. } => "torus",
+            Node::CappedTorus { .. } => "capped_torus",
+            Node::Capsule { .. } => "capsule",
+            Node::Cylinder { .. } => "cylinder",
+            Node::Cone { .. } => "cone",
+            Node::Plane { .. } => "plane",
+            Node::Ellipsoid { .. } => "ellipsoid",
+            Node::Octahedron { .. } => "octahedron",
+            Node::HexPrism { .. } => "hex_prism",
+            Node::TriPrism { .. } => "tri_prism",
+            Node::Union { .. } => "union",
+            Node::Intersection { .. } => "intersection",
+            Node::Difference { .. } => "difference",
+            Node::Round { .. } => "round",
+            Node::Onion { .. } => "onion",
+            Node::Elongate { .. } => "elongate",
+            Node::Translate { .. } => "translate",
+            Node::Rotate { .. } => "rotate",
+            Node::Scale { .. } => "scale",
+            Node::ScaleXyz { .. } => "scale_xyz",
+            Node::Mirror { .. } => "mirror",
+            Node::Repeat { .. } => "repeat",
+            Node::Twist { .. } => "twist",
+            Node::Bend { .. } => "bend",
+            Node::Taper { .. } => "taper",
+            Node::Displace { .. } => "displace",
+            Node::Blobs(_) => "blobs",
+            Node::Var(_) => "var",
+            Node::Const(_) => "const",
+            Node::Unary(..) => "unary",
+            Node::Binary(..) => "binary",
+            Node::Color { .. } => "color",
+        }
+    }
+
+    /// Number of distinct nodes (shared subtrees counted once).
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![self];
+        while let Some(s) = stack.pop() {
+            if seen.insert(s.id()) {
+                stack.extend(s.children());
+            }
+        }
+        seen.len()
+    }
+}
+
+mod props;
+pub use props::deform as props_deform;
+pub use props::{bend_jacobian_bound, taper_jacobian_bound, twist_jacobian_bound};

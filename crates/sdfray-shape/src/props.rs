@@ -1,0 +1,460 @@
+//! What every node reports about itself: exactness, a global Lipschitz bound and
+//! a bounding box, computed once per distinct node (shared subtrees are visited
+//! once, so graphs with heavy sharing stay linear).
+
+use crate::{Aabb, BinaryOp, Exactness, Node, Shape, UnaryOp};
+use glam::Vec3;
+use std::collections::HashMap;
+
+/// Summary of a node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Props {
+    pub exactness: Exactness,
+    pub lipschitz: f32,
+    pub bounds: Aabb,
+}
+
+/// `‖J‖` of the twist map at radius `rho` for a rate of `k` radians per unit
+/// (Galin et al. 2020: `(kρ + √(k²ρ² + 4)) / 2`).
+#[must_use]
+pub fn twist_jacobian_bound(k: f32, rho: f32) -> f32 {
+    let kr = (k * rho).abs();
+    (kr + (kr * kr + 4.0).sqrt()) * 0.5
+}
+
+/// A bound of `‖J‖` of the bend map (rotation about z by `k·x`) over `|x|, |y| ≤ rho`:
+/// the Frobenius norm of `[[1 − k y, 0], [k x, 1]]`.
+#[must_use]
+pub fn bend_jacobian_bound(k: f32, rho: f32) -> f32 {
+    let kr = (k * rho).abs();
+    ((1.0 + kr) * (1.0 + kr) + kr * kr + 1.0).sqrt()
+}
+
+/// A bound of `‖J‖` of the taper map `(x/s, y, z/s)`, `s = 1 + k y`, over the box
+/// `bounds` of the tapered shape; `s_min`, `s_max` are the extremes of `s` there.
+#[must_use]
+pub fn taper_jacobian_bound(k: f32, radius_xz: f32, s_min: f32) -> f32 {
+    let slope = radius_xz * k.abs() / (s_min * s_min);
+    (2.0 / (s_min * s_min) + 1.0 + slope * slope).sqrt()
+}
+
+/// Derived quantities of deformations that both this crate and the compiler need.
+pub mod deform {
+    use crate::Aabb;
+    use glam::Vec3;
+
+    /// Twist: the radius of the cylinder (about y) that holds the shape.
+    #[must_use]
+    pub fn twist_radius(child: &Aabb) -> f32 {
+        child.max_radius_xz()
+    }
+
+    /// Bend: the clamp box `[-ρ, ρ]² × [z range]` holding the bent shape.
+    #[must_use]
+    pub fn bend_box(child: &Aabb) -> Aabb {
+        let x = child.min.x.abs().max(child.max.x.abs());
+        let y = child.min.y.abs().max(child.max.y.abs());
+        let rho = (x * x + y * y).sqrt();
+        Aabb::new(
+            Vec3::new(-rho, -rho, child.min.z),
+            Vec3::new(rho, rho, child.max.z),
+        )
+    }
+
+    /// Taper: the clamp box holding the tapered shape, and `(s_min, s_max)`.
+    #[must_use]
+    pub fn taper_box(child: &Aabb, rate: f32) -> (Aabb, f32, f32) {
+        let s0 = 1.0 + rate * child.min.y;
+        let s1 = 1.0 + rate * child.max.y;
+        let (s_min, s_max) = (s0.min(s1), s0.max(s1));
+        let x = child.min.x.abs().max(child.max.x.abs()) * s_max;
+        let z = child.min.z.abs().max(child.max.z.abs()) * s_max;
+        (
+            Aabb::new(Vec3::new(-x, child.min.y, -z), Vec3::new(x, child.max.y, z)),
+            s_min,
+            s_max,
+        )
+    }
+}
+
+fn primitive_bounds(node: &Node) -> Option<Aabb> {
+    Some(match node {
+        Node::Sphere { radius } => Aabb::centered(Vec3::splat(*radius)),
+        Node::Box { size } | Node::RoundBox { size, .. } => Aabb::centered(*size * 0.5),
+        Node::Torus { major, minor } | Node::CappedTorus { major, minor, .. } => {
+            Aabb::centered(Vec3::new(major + minor, *minor, major + minor))
+        }
+        Node::Capsule { a, b, radius } => Aabb::new(a.min(*b), a.max(*b)).grown(*radius),
+        Node::Cylinder { radius, height } => {
+            Aabb::centered(Vec3::new(*radius, height * 0.5, *radius))
+        }
+        Node::Cone {
+            height,
+            bottom,
+            top,
+        } => {
+            let r = bottom.max(*top);
+            Aabb::centered(Vec3::new(r, height * 0.5, r))
+        }
+        Node::Plane { normal, offset } => {
+            // Axis-aligned half-spaces have a finite side.
+            let mut b = Aabb::INFINITE;
+            for axis in 0..3 {
+                let n = normal[axis];
+                if n.abs() == 1.0 {
+                    if n > 0.0 {
+                        b.max[axis] = *offset;
+                    } else {
+                        b.min[axis] = -*offset;
+                    }
+                }
+            }
+            b
+        }
+        Node::Ellipsoid { radii } => Aabb::centered(*radii),
+        Node::Octahedron { size } => Aabb::centered(Vec3::splat(*size)),
+        Node::HexPrism { radius, height } => {
+            let c = radius * 2.0 / 3f32.sqrt();
+            Aabb::centered(Vec3::new(c, height * 0.5, c))
+        }
+        Node::TriPrism { radius, height } => {
+            Aabb::centered(Vec3::new(radius * 2.0, height * 0.5, radius * 2.0))
+        }
+        _ => return None,
+    })
+}
+
+fn compute(shape: &Shape, child: &[Props]) -> Props {
+    use Exactness::*;
+    let c0 = child.first().copied();
+    let node = shape.node();
+    if let Some(bounds) = primitive_bounds(node) {
+        let (exactness, lipschitz) = match node {
+            Node::Ellipsoid { radii } => (Bound, radii.max_element() / radii.min_element()),
+            _ => (Exact, 1.0),
+        };
+        return Props {
+            exactness,
+            lipschitz,
+            bounds,
+        };
+    }
+    let at_most_bound = |e: Exactness| e.weaker(Bound);
+    let p = match node {
+        Node::Union { k, .. } => {
+            let exactness = child.iter().fold(Bound, |e, c| e.weaker(c.exactness));
+            let lipschitz = child.iter().fold(0.0f32, |l, c| l.max(c.lipschitz));
+            let bounds = child.iter().fold(Aabb::EMPTY, |b, c| b.union(&c.bounds));
+            Props {
+                exactness,
+                lipschitz,
+                bounds: bounds.grown(k * 0.25),
+            }
+        }
+        Node::Intersection { .. } | Node::Difference { .. } => {
+            let (a, b) = (child[0], child[1]);
+            let bounds = if matches!(node, Node::Intersection { .. }) {
+                a.bounds.intersection(&b.bounds)
+            } else {
+                a.bounds
+            };
+            Props {
+                exactness: at_most_bound(a.exactness.weaker(b.exactness)),
+                lipschitz: a.lipschitz.max(b.lipschitz),
+                bounds,
+            }
+        }
+        Node::Round { radius, .. } => {
+            let c = c0.expect("child");
+            Props {
+                exactness: at_most_bound(c.exactness),
+                lipschitz: c.lipschitz,
+                bounds: c.bounds.grown(*radius / c.lipschitz.max(1e-6)),
+            }
+        }
+        Node::Onion { thickness, .. } => {
+            let c = c0.expect("child");
+            Props {
+                exactness: at_most_bound(c.exactness),
+                lipschitz: c.lipschitz,
+                bounds: c.bounds.grown(*thickness / c.lipschitz.max(1e-6)),
+            }
+        }
+        Node::Elongate { half, .. } => {
+            let c = c0.expect("child");
+            Props {
+                exactness: at_most_bound(c.exactness),
+                lipschitz: c.lipschitz,
+                bounds: c.bounds.grown_by(*half),
+            }
+        }
+        Node::Translate { offset, .. } => {
+            let c = c0.expect("child");
+            Props {
+                bounds: c.bounds.translated(*offset),
+                ..c
+            }
+        }
+        Node::Rotate { rotation, .. } => {
+            let c = c0.expect("child");
+            Props {
+                bounds: c.bounds.rotated(*rotation),
+                ..c
+            }
+        }
+        Node::Scale { factor, .. } => {
+            let c = c0.expect("child");
+            Props {
+                bounds: c.bounds.scaled(Vec3::splat(*factor)),
+                ..c
+            }
+        }
+        Node::ScaleXyz { factor, .. } => {
+            // f(p / s) · min(s): the map p/s stretches by at most 1/min(s).
+            let c = c0.expect("child");
+            Props {
+                exactness: at_most_bound(c.exactness),
+                lipschitz: c.lipschitz,
+                bounds: c.bounds.scaled(*factor),
+            }
+        }
+        Node::Mirror { x, y, z, .. } => {
+            let c = c0.expect("child");
+            let mut b = c.bounds;
+            for (axis, on) in [*x, *y, *z].into_iter().enumerate() {
+                if on {
+                    let m = b.min[axis].abs().max(b.max[axis].abs());
+                    b.min[axis] = -m;
+                    b.max[axis] = m;
+                }
+            }
+            Props {
+                exactness: at_most_bound(c.exactness),
+                lipschitz: c.lipschitz,
+                bounds: b,
+            }
+        }
+        Node::Repeat { period, count, .. } => {
+            let c = c0.expect("child");
+            let mut b = c.bounds;
+            let mut contained = true;
+            for axis in 0..3 {
+                let p = period[axis];
+                if p > 0.0 {
+                    contained &= c.bounds.min[axis] >= -p * 0.5 && c.bounds.max[axis] <= p * 0.5;
+                    match count {
+                        Some(n) => {
+                            let ext = p * n[axis] as f32;
+                            b.min[axis] -= ext;
+                            b.max[axis] += ext;
+                        }
+                        None => {
+                            b.min[axis] = f32::NEG_INFINITY;
+                            b.max[axis] = f32::INFINITY;
+                        }
+                    }
+                }
+            }
+            Props {
+                exactness: if contained {
+                    at_most_bound(c.exactness)
+                } else {
+                    Field
+                },
+                lipschitz: c.lipschitz,
+                bounds: b,
+            }
+        }
+        Node::Twist { rate, .. } => {
+            let c = c0.expect("child");
+            let rho = deform::twist_radius(&c.bounds);
+            let j = twist_jacobian_bound(rate.to_radians(), rho);
+            let l = c.lipschitz * j;
+            Props {
+                exactness: Field,
+                lipschitz: (l * l + 1.0).sqrt(),
+                bounds: Aabb::new(
+                    Vec3::new(-rho, c.bounds.min.y, -rho),
+                    Vec3::new(rho, c.bounds.max.y, rho),
+                ),
+            }
+        }
+        Node::Bend { rate, .. } => {
+            let c = c0.expect("child");
+            let b = deform::bend_box(&c.bounds);
+            let j = bend_jacobian_bound(rate.to_radians(), b.max.x);
+            let l = c.lipschitz * j;
+            Props {
+                exactness: Field,
+                lipschitz: (l * l + 1.0).sqrt(),
+                bounds: b,
+            }
+        }
+        Node::Taper { rate, .. } => {
+            let c = c0.expect("child");
+            let (b, s_min, _) = deform::taper_box(&c.bounds, *rate);
+            let radius = c.bounds.max_radius_xz();
+            let s_max = (1.0 + rate * c.bounds.min.y).max(1.0 + rate * c.bounds.max.y);
+            let j = taper_jacobian_bound(*rate, radius * s_max, s_min);
+            let l = c.lipschitz * j;
+            Props {
+                exactness: Field,
+                lipschitz: (l * l + 1.0).sqrt(),
+                bounds: b,
+            }
+        }
+        Node::Displace {
+            amplitude,
+            lipschitz,
+            ..
+        } => {
+            let c = child[0];
+            Props {
+                exactness: Field,
+                lipschitz: c.lipschitz + lipschitz,
+                bounds: if c.exactness <= Bound && c.exactness == Exact {
+                    c.bounds.grown(*amplitude)
+                } else {
+                    Aabb::INFINITE
+                },
+            }
+        }
+        Node::Blobs(set) => Props {
+            exactness: Field,
+            lipschitz: set.lipschitz(),
+            bounds: set.bounds(),
+        },
+        Node::Var(_) => Props {
+            exactness: Field,
+            lipschitz: 1.0,
+            bounds: Aabb::INFINITE,
+        },
+        Node::Const(_) => Props {
+            exactness: Field,
+            lipschitz: 0.0,
+            bounds: Aabb::INFINITE,
+        },
+        Node::Unary(op, a) => {
+            let c = child[0];
+            let l = match op {
+                UnaryOp::Neg | UnaryOp::Abs => c.lipschitz,
+                UnaryOp::Sin | UnaryOp::Cos | UnaryOp::Atan => c.lipschitz,
+                UnaryOp::Floor | UnaryOp::Not => {
+                    if c.lipschitz == 0.0 {
+                        0.0
+                    } else {
+                        f32::INFINITY
+                    }
+                }
+                _ => {
+                    if c.lipschitz == 0.0 {
+                        0.0
+                    } else {
+                        f32::INFINITY
+                    }
+                }
+            };
+            let _ = a;
+            field(l)
+        }
+        Node::Binary(op, a, b) => {
+            let (ca, cb) = (child[0], child[1]);
+            let const_of = |s: &Shape| match s.node() {
+                Node::Const(v) => Some(*v),
+                _ => None,
+            };
+            let l = match op {
+                BinaryOp::Add | BinaryOp::Sub => ca.lipschitz + cb.lipschitz,
+                BinaryOp::Min | BinaryOp::Max => ca.lipschitz.max(cb.lipschitz),
+                BinaryOp::Mul => match (const_of(a), const_of(b)) {
+                    (Some(k), _) => k.abs() * cb.lipschitz,
+                    (_, Some(k)) => k.abs() * ca.lipschitz,
+                    _ => f32::INFINITY,
+                },
+                BinaryOp::Div => match const_of(b) {
+                    Some(k) if k != 0.0 => ca.lipschitz / k.abs(),
+                    _ => f32::INFINITY,
+                },
+                _ => {
+                    if ca.lipschitz == 0.0 && cb.lipschitz == 0.0 {
+                        0.0
+                    } else {
+                        f32::INFINITY
+                    }
+                }
+            };
+            field(l)
+        }
+        Node::Color { .. } => c0.expect("child"),
+        _ => unreachable!("primitives handled above"),
+    };
+    // Any field with the right sign whose Lipschitz bound is at most 1 is a distance bound.
+    if p.exactness == Field && p.lipschitz <= 1.0 && !matches!(node, Node::Repeat { .. }) {
+        Props {
+            exactness: Bound,
+            ..p
+        }
+    } else {
+        p
+    }
+}
+
+fn field(lipschitz: f32) -> Props {
+    Props {
+        exactness: Exactness::Field,
+        lipschitz,
+        bounds: Aabb::INFINITE,
+    }
+}
+
+impl Shape {
+    /// Folds the graph bottom-up, visiting each distinct node once, iteratively
+    /// (no recursion, so very deep expression chains are fine).
+    pub fn fold<T: Clone>(&self, mut visit: impl FnMut(&Shape, &[T]) -> T) -> T {
+        let mut done: HashMap<usize, T> = HashMap::new();
+        let mut stack: Vec<(&Shape, bool)> = vec![(self, false)];
+        let mut args: Vec<T> = Vec::new();
+        while let Some((s, expanded)) = stack.pop() {
+            if done.contains_key(&s.id()) {
+                continue;
+            }
+            let children = s.children();
+            if expanded {
+                args.clear();
+                args.extend(children.iter().map(|c| done[&c.id()].clone()));
+                let v = visit(s, &args);
+                done.insert(s.id(), v);
+            } else {
+                stack.push((s, true));
+                for c in children.into_iter().rev() {
+                    if !done.contains_key(&c.id()) {
+                        stack.push((c, false));
+                    }
+                }
+            }
+        }
+        done.remove(&self.id()).expect("root visited")
+    }
+
+    pub(crate) fn props(&self) -> Props {
+        self.fold(compute)
+    }
+
+    /// Whether the field is an exact SDF, a distance bound or a general field.
+    #[must_use]
+    pub fn exactness(&self) -> Exactness {
+        self.props().exactness
+    }
+
+    /// A global Lipschitz bound `λ` (`|f(a) − f(b)| ≤ λ|a − b|`); infinite when unknown.
+    #[must_use]
+    pub fn lipschitz(&self) -> f32 {
+        self.props().lipschitz
+    }
+
+    /// A box that holds the surface and the inside (possibly infinite).
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        self.props().bounds
+    }
+}

@@ -1,0 +1,589 @@
+//! Shape graph → tape: common subexpressions shared, constants folded, dead
+//! instructions dropped, registers reused (linear scan over last uses).
+
+use crate::kernels::apply;
+use crate::{Instr, Op, Tape};
+use glam::{Mat3, Vec3};
+use sdfray_shape::props_deform as deform;
+use sdfray_shape::{Aabb, Axis, BinaryOp, BlobSet, Node, Shape, ShapeError, UnaryOp};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Most instructions a tape may have.
+pub const MAX_INSTRUCTIONS: usize = 1 << 22;
+/// Deepest graph accepted (nodes on one root-to-leaf path).
+pub const MAX_DEPTH: usize = 100_000;
+
+type Id = u32;
+
+#[derive(Hash, PartialEq, Eq)]
+struct Key {
+    op: Op,
+    args: [Id; 3],
+    params: Vec<u32>,
+    imm: u32,
+}
+
+struct Builder {
+    instrs: Vec<Instr>,
+    params: Vec<f32>,
+    blobs: Vec<Arc<BlobSet>>,
+    cse: HashMap<Key, Id>,
+    memo: HashMap<(usize, [Id; 3]), Id>,
+    depth: usize,
+}
+
+const NONE: Id = u32::MAX;
+
+impl Builder {
+    fn const_value(&self, id: Id) -> Option<f32> {
+        let i = &self.instrs[id as usize];
+        (i.op == Op::Const).then(|| self.params[i.imm as usize])
+    }
+
+    fn konst(&mut self, v: f32) -> Result<Id, ShapeError> {
+        self.raw(Op::Const, [NONE; 3], &[v], None)
+    }
+
+    fn raw(
+        &mut self,
+        op: Op,
+        args: [Id; 3],
+        params: &[f32],
+        blob: Option<u32>,
+    ) -> Result<Id, ShapeError> {
+        let key = Key {
+            op,
+            args,
+            params: params.iter().map(|p| p.to_bits()).collect(),
+            imm: blob.unwrap_or(0),
+        };
+        if let Some(&id) = self.cse.get(&key) {
+            return Ok(id);
+        }
+        if self.instrs.len() >= MAX_INSTRUCTIONS {
+            return Err(ShapeError::TooLarge {
+                what: "tape",
+                count: self.instrs.len() + 1,
+                limit: MAX_INSTRUCTIONS,
+            });
+        }
+        let imm = match blob {
+            Some(b) => b,
+            None => {
+                let at = self.params.len() as u32;
+                self.params.extend_from_slice(params);
+                at
+            }
+        };
+        let id = self.instrs.len() as Id;
+        self.instrs.push(Instr {
+            op,
+            out: id,
+            args,
+            imm,
+        });
+        self.cse.insert(key, id);
+        Ok(id)
+    }
+
+    /// Emits `op`, folding constants and fusing constant operands.
+    fn emit(&mut self, op: Op, args: &[Id], params: &[f32]) -> Result<Id, ShapeError> {
+        let mut a = [NONE; 3];
+        a[..args.len()].copy_from_slice(args);
+        let consts: Vec<Option<f32>> = args.iter().map(|&x| self.const_value(x)).collect();
+        if op != Op::Blobs && !args.is_empty() && consts.iter().all(Option::is_some) {
+            let v: Vec<f32> = consts.iter().map(|c| c.expect("const")).collect();
+            let get = |i: usize| v.get(i).copied().unwrap_or(0.0);
+            let value = apply::<f32>(op, get(0), get(1), get(2), params, &[], 0);
+            return self.konst(value);
+        }
+        // Fuse a constant operand.
+        match (
+            op,
+            consts.first().copied().flatten(),
+            consts.get(1).copied().flatten(),
+        ) {
+            (Op::Add, Some(c), None) => return self.add_c(args[1], c),
+            (Op::Add, None, Some(c)) => return self.add_c(args[0], c),
+            (Op::Sub, None, Some(c)) => return self.add_c(args[0], -c),
+            (Op::Mul, Some(c), None) => return self.mul_c(args[1], c),
+            (Op::Mul, None, Some(c)) => return self.mul_c(args[0], c),
+            _ => {}
+        }
+        self.raw(op, a, params, None)
+    }
+
+    fn add_c(&mut self, a: Id, c: f32) -> Result<Id, ShapeError> {
+        if c == 0.0 {
+            return Ok(a);
+        }
+        if let Some(v) = self.const_value(a) {
+            return self.konst(v + c);
+        }
+        self.raw(Op::AddC, [a, NONE, NONE], &[c], None)
+    }
+
+    fn mul_c(&mut self, a: Id, c: f32) -> Result<Id, ShapeError> {
+        if c == 1.0 {
+            return Ok(a);
+        }
+        if let Some(v) = self.const_value(a) {
+            return self.konst(v * c);
+        }
+        self.raw(Op::MulC, [a, NONE, NONE], &[c], None)
+    }
+
+    fn un(&mut self, op: Op, a: Id) -> Result<Id, ShapeError> {
+        self.emit(op, &[a], &[])
+    }
+
+    fn bin(&mut self, op: Op, a: Id, b: Id) -> Result<Id, ShapeError> {
+        self.emit(op, &[a, b], &[])
+    }
+
+    fn clamp(&mut self, a: Id, lo: f32, hi: f32) -> Result<Id, ShapeError> {
+        let lo = self.konst(lo)?;
+        let hi = self.konst(hi)?;
+        let m = self.bin(Op::Max, a, lo)?;
+        self.bin(Op::Min, m, hi)
+    }
+
+    fn affine(&mut self, p: [Id; 3], row: Vec3, d: f32) -> Result<Id, ShapeError> {
+        // Pure axis rows become cheaper fused forms.
+        for axis in 0..3 {
+            let mut unit = Vec3::ZERO;
+            unit[axis] = row[axis];
+            if row == unit {
+                let scaled = self.mul_c(p[axis], row[axis])?;
+                return self.add_c(scaled, d);
+            }
+        }
+        self.emit(Op::Affine, &p, &[row.x, row.y, row.z, d])
+    }
+
+    /// Projects `p` onto the box `b` and returns the projected point with the
+    /// distance from `p` to it (see the deformations in `sdfray-shape`).
+    fn clamp_to_box(&mut self, p: [Id; 3], b: &Aabb) -> Result<([Id; 3], Id), ShapeError> {
+        let mut q = p;
+        let mut sq = Vec::new();
+        for axis in 0..3 {
+            q[axis] = self.clamp(p[axis], b.min[axis], b.max[axis])?;
+            let d = self.bin(Op::Sub, p[axis], q[axis])?;
+            sq.push(self.un(Op::Square, d)?);
+        }
+        let s = self.bin(Op::Add, sq[0], sq[1])?;
+        let s = self.bin(Op::Add, s, sq[2])?;
+        let dist = self.un(Op::Sqrt, s)?;
+        Ok((q, dist))
+    }
+
+    fn compile(&mut self, shape: &Shape, p: [Id; 3]) -> Result<Id, ShapeError> {
+        if let Some(&id) = self.memo.get(&(shape.id(), p)) {
+            return Ok(id);
+        }
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(ShapeError::TooLarge {
+                what: "graph depth",
+                count: self.depth,
+                limit: MAX_DEPTH,
+            });
+        }
+        let id = self.compile_node(shape, p)?;
+        self.depth -= 1;
+        self.memo.insert((shape.id(), p), id);
+        Ok(id)
+    }
+
+    fn compile_node(&mut self, shape: &Shape, p: [Id; 3]) -> Result<Id, ShapeError> {
+        let prim = |b: &mut Self, op: Op, params: &[f32]| b.emit(op, &p, params);
+        Ok(match shape.node() {
+            Node::Sphere { radius } => prim(self, Op::Sphere, &[*radius])?,
+            Node::Box { size } => {
+                let h = *size * 0.5;
+                prim(self, Op::Box, &[h.x, h.y, h.z])?
+            }
+            Node::RoundBox { size, radius } => {
+                let h = *size * 0.5;
+                prim(self, Op::RoundBox, &[h.x, h.y, h.z, *radius])?
+            }
+            Node::Torus { major, minor } => prim(self, Op::Torus, &[*major, *minor])?,
+            Node::CappedTorus {
+                major,
+                minor,
+                angle,
+            } => {
+                let half = (angle * 0.5).to_radians();
+                prim(
+                    self,
+                    Op::CappedTorus,
+                    &[half.sin(), half.cos(), *major, *minor],
+                )?
+            }
+            Node::Capsule { a, b, radius } => {
+                let ba = *b - *a;
+                let l2 = ba.length_squared();
+                let inv = if l2 > 0.0 { 1.0 / l2 } else { 0.0 };
+                prim(
+                    self,
+                    Op::Capsule,
+                    &[a.x, a.y, a.z, ba.x, ba.y, ba.z, inv, *radius],
+                )?
+            }
+            Node::Cylinder { radius, height } => {
+                prim(self, Op::Cylinder, &[*radius, height * 0.5])?
+            }
+            Node::Cone {
+                height,
+                bottom,
+                top,
+            } => prim(self, Op::Cone, &[height * 0.5, *bottom, *top])?,
+            Node::Plane { normal, offset } => self.affine(p, *normal, -offset)?,
+            Node::Ellipsoid { radii } => prim(self, Op::Ellipsoid, &[radii.x, radii.y, radii.z])?,
+            Node::Octahedron { size } => prim(self, Op::Octahedron, &[*size])?,
+            Node::HexPrism { radius, height } => {
+                prim(self, Op::HexPrism, &[*radius, height * 0.5])?
+            }
+            Node::TriPrism { radius, height } => {
+                prim(self, Op::TriPrism, &[*radius, height * 0.5])?
+            }
+            Node::Union { children, k } => {
+                let mut acc = self.compile(&children[0], p)?;
+                for c in &children[1..] {
+                    let v = self.compile(c, p)?;
+                    acc = if *k > 0.0 {
+                        self.emit(Op::SmoothMin, &[acc, v], &[*k])?
+                    } else {
+                        self.bin(Op::Min, acc, v)?
+                    };
+                }
+                acc
+            }
+            Node::Intersection { a, b, k } | Node::Difference { a, b, k } => {
+                let va = self.compile(a, p)?;
+                let mut vb = self.compile(b, p)?;
+                if matches!(shape.node(), Node::Difference { .. }) {
+                    vb = self.un(Op::Neg, vb)?;
+                }
+                if *k > 0.0 {
+                    self.emit(Op::SmoothMax, &[va, vb], &[*k])?
+                } else {
+                    self.bin(Op::Max, va, vb)?
+                }
+            }
+            Node::Round { shape, radius } => {
+                let v = self.compile(shape, p)?;
+                self.add_c(v, -radius)?
+            }
+            Node::Onion { shape, thickness } => {
+                let v = self.compile(shape, p)?;
+                let a = self.un(Op::Abs, v)?;
+                self.add_c(a, -thickness)?
+            }
+            Node::Elongate { shape, half } => {
+                let mut q = p;
+                for axis in 0..3 {
+                    if half[axis] > 0.0 {
+                        let c = self.clamp(p[axis], -half[axis], half[axis])?;
+                        q[axis] = self.bin(Op::Sub, p[axis], c)?;
+                    }
+                }
+                self.compile(shape, q)?
+            }
+            Node::Translate { shape, offset } => {
+                let mut q = p;
+                for axis in 0..3 {
+                    q[axis] = self.add_c(p[axis], -offset[axis])?;
+                }
+                self.compile(shape, q)?
+            }
+            Node::Rotate { shape, rotation } => {
+                let m = Mat3::from_quat(rotation.inverse());
+                let q = [
+                    self.affine(p, m.row(0), 0.0)?,
+                    self.affine(p, m.row(1), 0.0)?,
+                    self.affine(p, m.row(2), 0.0)?,
+                ];
+                self.compile(shape, q)?
+            }
+            Node::Scale { shape, factor } => {
+                let q = [
+                    self.mul_c(p[0], 1.0 / factor)?,
+                    self.mul_c(p[1], 1.0 / factor)?,
+                    self.mul_c(p[2], 1.0 / factor)?,
+                ];
+                let v = self.compile(shape, q)?;
+                self.mul_c(v, *factor)?
+            }
+            Node::ScaleXyz { shape, factor } => {
+                let q = [
+                    self.mul_c(p[0], 1.0 / factor.x)?,
+                    self.mul_c(p[1], 1.0 / factor.y)?,
+                    self.mul_c(p[2], 1.0 / factor.z)?,
+                ];
+                let v = self.compile(shape, q)?;
+                self.mul_c(v, factor.min_element())?
+            }
+            Node::Mirror { shape, x, y, z } => {
+                let mut q = p;
+                for (axis, on) in [*x, *y, *z].into_iter().enumerate() {
+                    if on {
+                        q[axis] = self.un(Op::Abs, p[axis])?;
+                    }
+                }
+                self.compile(shape, q)?
+            }
+            Node::Repeat {
+                shape,
+                period,
+                count,
+            } => {
+                let mut q = p;
+                for axis in 0..3 {
+                    let period = period[axis];
+                    if period > 0.0 {
+                        let s = self.mul_c(p[axis], 1.0 / period)?;
+                        let s = self.add_c(s, 0.5)?;
+                        let mut cell = self.un(Op::Floor, s)?;
+                        if let Some(n) = count {
+                            let n = n[axis] as f32;
+                            cell = self.clamp(cell, -n, n)?;
+                        }
+                        let back = self.mul_c(cell, period)?;
+                        q[axis] = self.bin(Op::Sub, p[axis], back)?;
+                    }
+                }
+                self.compile(shape, q)?
+            }
+            Node::Twist { shape, rate } => {
+                let rho = deform::twist_radius(&shape.bounds()).max(1e-6);
+                // Project onto the cylinder of radius ρ, twist, add the radial excess.
+                let xx = self.un(Op::Square, p[0])?;
+                let zz = self.un(Op::Square, p[2])?;
+                let r2 = self.bin(Op::Add, xx, zz)?;
+                let r = self.un(Op::Sqrt, r2)?;
+                let rho_c = self.konst(rho)?;
+                let rm = self.bin(Op::Max, r, rho_c)?;
+                let s = self.bin(Op::Div, rho_c, rm)?;
+                let xp = self.bin(Op::Mul, p[0], s)?;
+                let zp = self.bin(Op::Mul, p[2], s)?;
+                let angle = self.mul_c(p[1], rate.to_radians())?;
+                let c = self.un(Op::Cos, angle)?;
+                let sn = self.un(Op::Sin, angle)?;
+                let (t0, t1) = (self.bin(Op::Mul, c, xp)?, self.bin(Op::Mul, sn, zp)?);
+                let x2 = self.bin(Op::Sub, t0, t1)?;
+                let (t2, t3) = (self.bin(Op::Mul, sn, xp)?, self.bin(Op::Mul, c, zp)?);
+                let z2 = self.bin(Op::Add, t2, t3)?;
+                let v = self.compile(shape, [x2, p[1], z2])?;
+                let excess = self.add_c(r, -rho)?;
+                let zero = self.konst(0.0)?;
+                let excess = self.bin(Op::Max, excess, zero)?;
+                self.bin(Op::Add, v, excess)?
+            }
+            Node::Bend { shape, rate } => {
+                let b = deform::bend_box(&shape.bounds());
+                let (q, dist) = self.clamp_to_box(p, &b)?;
+                let angle = self.mul_c(q[0], rate.to_radians())?;
+                let c = self.un(Op::Cos, angle)?;
+                let sn = self.un(Op::Sin, angle)?;
+                let (t0, t1) = (self.bin(Op::Mul, c, q[0])?, self.bin(Op::Mul, sn, q[1])?);
+                let x2 = self.bin(Op::Sub, t0, t1)?;
+                let (t2, t3) = (self.bin(Op::Mul, sn, q[0])?, self.bin(Op::Mul, c, q[1])?);
+                let y2 = self.bin(Op::Add, t2, t3)?;
+                let v = self.compile(shape, [x2, y2, q[2]])?;
+                self.bin(Op::Add, v, dist)?
+            }
+            Node::Taper { shape, rate } => {
+                let (b, _, _) = deform::taper_box(&shape.bounds(), *rate);
+                let (q, dist) = self.clamp_to_box(p, &b)?;
+                let s = self.mul_c(q[1], *rate)?;
+                let s = self.add_c(s, 1.0)?;
+                let x2 = self.bin(Op::Div, q[0], s)?;
+                let z2 = self.bin(Op::Div, q[2], s)?;
+                let v = self.compile(shape, [x2, q[1], z2])?;
+                self.bin(Op::Add, v, dist)?
+            }
+            Node::Displace {
+                shape,
+                by,
+                amplitude,
+                ..
+            } => {
+                let v = self.compile(shape, p)?;
+                let g = self.compile(by, p)?;
+                let g = self.clamp(g, -amplitude, *amplitude)?;
+                self.bin(Op::Add, v, g)?
+            }
+            Node::Blobs(set) => {
+                let index = match self.blobs.iter().position(|b| Arc::ptr_eq(b, set)) {
+                    Some(i) => i,
+                    None => {
+                        self.blobs.push(set.clone());
+                        self.blobs.len() - 1
+                    }
+                };
+                self.raw(Op::Blobs, p, &[], Some(index as u32))?
+            }
+            Node::Var(axis) => match axis {
+                Axis::X => p[0],
+                Axis::Y => p[1],
+                Axis::Z => p[2],
+            },
+            Node::Const(v) => self.konst(*v)?,
+            Node::Unary(op, a) => {
+                let a = self.compile(a, p)?;
+                let op = match op {
+                    UnaryOp::Neg => Op::Neg,
+                    UnaryOp::Abs => Op::Abs,
+                    UnaryOp::Sqrt => Op::Sqrt,
+                    UnaryOp::Square => Op::Square,
+                    UnaryOp::Exp => Op::Exp,
+                    UnaryOp::Ln => Op::Ln,
+                    UnaryOp::Sin => Op::Sin,
+                    UnaryOp::Cos => Op::Cos,
+                    UnaryOp::Tan => Op::Tan,
+                    UnaryOp::Asin => Op::Asin,
+                    UnaryOp::Acos => Op::Acos,
+                    UnaryOp::Atan => Op::Atan,
+                    UnaryOp::Floor => Op::Floor,
+                    UnaryOp::Not => Op::Not,
+                };
+                self.un(op, a)?
+            }
+            Node::Binary(op, a, b) => {
+                let a = self.compile(a, p)?;
+                let b = self.compile(b, p)?;
+                let op = match op {
+                    BinaryOp::Add => Op::Add,
+                    BinaryOp::Sub => Op::Sub,
+                    BinaryOp::Mul => Op::Mul,
+                    BinaryOp::Div => Op::Div,
+                    BinaryOp::Min => Op::Min,
+                    BinaryOp::Max => Op::Max,
+                    BinaryOp::Pow => Op::Pow,
+                    BinaryOp::Atan2 => Op::Atan2,
+                    BinaryOp::Mod => Op::Mod,
+                    BinaryOp::Lt => Op::Lt,
+                    BinaryOp::Gt => Op::Gt,
+                    BinaryOp::Le => Op::Le,
+                    BinaryOp::Ge => Op::Ge,
+                    BinaryOp::Eq => Op::Eq,
+                };
+                self.bin(op, a, b)?
+            }
+            Node::Color { shape, .. } => self.compile(shape, p)?,
+        })
+    }
+}
+
+/// Compiles `shape` to a tape.
+pub fn compile(shape: &Shape) -> Result<Tape, ShapeError> {
+    if shape.node_count() > sdfray_shape::MAX_NODES {
+        return Err(ShapeError::TooLarge {
+            what: "shape graph",
+            count: shape.node_count(),
+            limit: sdfray_shape::MAX_NODES,
+        });
+    }
+    // Deep graphs recurse deeply: compile on a thread with a generous stack.
+    std::thread::scope(|scope| {
+        std::thread::Builder::new()
+            .stack_size(512 << 20)
+            .spawn_scoped(scope, || compile_on_this_thread(shape))
+            .map_err(|e| ShapeError::InvalidStructure {
+                node: "compile",
+                reason: format!("could not start the compiler thread: {e}"),
+            })?
+            .join()
+            .unwrap_or_else(|_| {
+                Err(ShapeError::InvalidStructure {
+                    node: "compile",
+                    reason: "the compiler failed unexpectedly".into(),
+                })
+            })
+    })
+}
+
+fn compile_on_this_thread(shape: &Shape) -> Result<Tape, ShapeError> {
+    let mut b = Builder {
+        instrs: Vec::new(),
+        params: Vec::new(),
+        blobs: Vec::new(),
+        cse: HashMap::new(),
+        memo: HashMap::new(),
+        depth: 0,
+    };
+    let x = b.raw(Op::VarX, [NONE; 3], &[], None)?;
+    let y = b.raw(Op::VarY, [NONE; 3], &[], None)?;
+    let z = b.raw(Op::VarZ, [NONE; 3], &[], None)?;
+    let out = b.compile(shape, [x, y, z])?;
+    Ok(finish(b, out, shape))
+}
+
+/// Drops dead instructions and assigns registers.
+fn finish(b: Builder, out: Id, shape: &Shape) -> Tape {
+    let n = b.instrs.len();
+    let mut live = vec![false; n];
+    live[out as usize] = true;
+    for i in (0..n).rev() {
+        if live[i] {
+            let ins = &b.instrs[i];
+            for &a in &ins.args[..ins.op.arity()] {
+                live[a as usize] = true;
+            }
+        }
+    }
+    let mut last_use = vec![0usize; n];
+    for i in 0..n {
+        if live[i] {
+            let ins = &b.instrs[i];
+            for &a in &ins.args[..ins.op.arity()] {
+                last_use[a as usize] = i;
+            }
+        }
+    }
+    last_use[out as usize] = usize::MAX;
+    let mut reg_of = vec![u32::MAX; n];
+    let mut free: Vec<u32> = Vec::new();
+    let mut reg_count = 0u32;
+    let mut instrs = Vec::new();
+    for i in 0..n {
+        if !live[i] {
+            continue;
+        }
+        let ins = b.instrs[i];
+        let mut args = [0u32; 3];
+        for (k, &a) in ins.args[..ins.op.arity()].iter().enumerate() {
+            args[k] = reg_of[a as usize];
+        }
+        for &a in &ins.args[..ins.op.arity()] {
+            if last_use[a as usize] == i {
+                let r = reg_of[a as usize];
+                if !free.contains(&r) {
+                    free.push(r);
+                }
+            }
+        }
+        let r = free.pop().unwrap_or_else(|| {
+            reg_count += 1;
+            reg_count - 1
+        });
+        reg_of[i] = r;
+        instrs.push(Instr {
+            op: ins.op,
+            out: r,
+            args,
+            imm: ins.imm,
+        });
+        // An instruction nobody reads (only possible for the output) keeps its register.
+    }
+    Tape::from_parts(
+        instrs,
+        b.params,
+        b.blobs,
+        reg_count.max(1) as usize,
+        reg_of[out as usize],
+        shape,
+    )
+}

@@ -1,0 +1,150 @@
+//! The tape: a shape graph compiled to one flat, immutable program of
+//! register instructions that every evaluator runs.
+//!
+//! The graph is walked once; identical subexpressions (shared subtrees, or
+//! repeated structure) become one instruction, constant operands are folded or
+//! fused (`add-c`, `mul-c`, `affine`), primitives are single fused
+//! instructions, and registers are reused as soon as a value is dead, so the
+//! working set of a batch evaluator stays in cache. [`Op`] is the one list of
+//! opcodes; [`kernels::apply`] gives each its meaning over any [`Real`].
+//!
+//! A [`Tape`] is cheap to share between threads (`Arc` inside); evaluators keep
+//! their own scratch registers.
+
+mod compile;
+pub mod kernels;
+mod op;
+mod real;
+
+pub use compile::{MAX_DEPTH, MAX_INSTRUCTIONS, compile};
+pub use op::Op;
+pub use real::Real;
+
+use sdfray_shape::{Aabb, BlobSet, Exactness, Shape};
+use std::sync::Arc;
+
+/// One instruction: `regs[out] = op(regs[args[0]], regs[args[1]], regs[args[2]])`,
+/// reading `op.param_count()` parameters from `params[imm..]` (or, for
+/// [`Op::Blobs`], the blob set `blobs[imm]`). Unused argument slots are 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Instr {
+    pub op: Op,
+    pub out: u32,
+    pub args: [u32; 3],
+    pub imm: u32,
+}
+
+#[derive(Debug)]
+struct TapeData {
+    instrs: Vec<Instr>,
+    params: Vec<f32>,
+    blobs: Vec<Arc<BlobSet>>,
+    reg_count: usize,
+    output: u32,
+    exactness: Exactness,
+    lipschitz: f32,
+    bounds: Aabb,
+}
+
+/// A compiled shape. Clones share the program.
+#[derive(Debug, Clone)]
+pub struct Tape(Arc<TapeData>);
+
+impl Tape {
+    fn from_parts(
+        instrs: Vec<Instr>,
+        params: Vec<f32>,
+        blobs: Vec<Arc<BlobSet>>,
+        reg_count: usize,
+        output: u32,
+        shape: &Shape,
+    ) -> Tape {
+        Tape(Arc::new(TapeData {
+            instrs,
+            params,
+            blobs,
+            reg_count,
+            output,
+            exactness: shape.exactness(),
+            lipschitz: shape.lipschitz(),
+            bounds: shape.bounds(),
+        }))
+    }
+
+    /// Compiles a shape (same as [`compile`]).
+    pub fn new(shape: &Shape) -> Result<Tape, sdfray_shape::ShapeError> {
+        compile(shape)
+    }
+
+    #[must_use]
+    pub fn instrs(&self) -> &[Instr] {
+        &self.0.instrs
+    }
+    #[must_use]
+    pub fn params(&self) -> &[f32] {
+        &self.0.params
+    }
+    #[must_use]
+    pub fn blobs(&self) -> &[Arc<BlobSet>] {
+        &self.0.blobs
+    }
+    /// Registers an evaluator must provide.
+    #[must_use]
+    pub fn reg_count(&self) -> usize {
+        self.0.reg_count
+    }
+    /// Register holding the result after the last instruction.
+    #[must_use]
+    pub fn output(&self) -> u32 {
+        self.0.output
+    }
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.0.instrs.len()
+    }
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.0.instrs.is_empty()
+    }
+    #[must_use]
+    pub fn exactness(&self) -> Exactness {
+        self.0.exactness
+    }
+    #[must_use]
+    pub fn lipschitz(&self) -> f32 {
+        self.0.lipschitz
+    }
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        self.0.bounds
+    }
+
+    /// A readable listing, one instruction a line.
+    #[must_use]
+    pub fn listing(&self) -> String {
+        let mut s = String::new();
+        for ins in self.instrs() {
+            let args: Vec<String> = ins.args[..ins.op.arity()]
+                .iter()
+                .map(|a| format!("r{a}"))
+                .collect();
+            let params = if ins.op == Op::Blobs {
+                format!("blobs#{}", ins.imm)
+            } else {
+                let p = &self.params()[ins.imm as usize..ins.imm as usize + ins.op.param_count()];
+                p.iter()
+                    .map(|v| format!("{v}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            s.push_str(&format!(
+                "r{} = {} {} {}\n",
+                ins.out,
+                ins.op.name(),
+                args.join(" "),
+                params
+            ));
+        }
+        s
+    }
+}
