@@ -23,13 +23,23 @@ pub struct Interval {
     pub nan: bool,
 }
 
+// A result that rounded to a signed zero keeps the sign of its exact value, so
+// `+0` needs no widening downward and `−0` none upward (this keeps `x·x ≥ 0`).
 #[inline]
 fn down(x: f32) -> f32 {
-    if x.is_finite() { x.next_down() } else { x }
+    if x == 0.0 && x.is_sign_positive() || !x.is_finite() {
+        x
+    } else {
+        x.next_down()
+    }
 }
 #[inline]
 fn up(x: f32) -> f32 {
-    if x.is_finite() { x.next_up() } else { x }
+    if x == 0.0 && x.is_sign_negative() || !x.is_finite() {
+        x
+    } else {
+        x.next_up()
+    }
 }
 /// Widens by a few ulps for library functions that are not correctly rounded.
 #[inline]
@@ -592,8 +602,13 @@ impl Real for DirInterval {
     }
     fn atan2(self, x: Self) -> Self {
         let y = self;
+        let v = y.v.atan2(x.v);
+        // atan2 jumps by 2π across the negative x axis.
+        if y.v.lo <= 0.0 && y.v.hi >= 0.0 && x.v.lo <= 0.0 {
+            return DirInterval::new(v, Interval::EVERYTHING);
+        }
         let r2 = x.v.square() + y.v.square();
-        DirInterval::new(y.v.atan2(x.v), (y.d * x.v - x.d * y.v) / r2)
+        DirInterval::new(v, (y.d * x.v - x.d * y.v) / r2)
     }
     fn pow(self, e: Self) -> Self {
         if e.v.is_point() && e.d.is_point() && e.d.lo == 0.0 {

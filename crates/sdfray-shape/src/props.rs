@@ -130,7 +130,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
     let node = shape.node();
     if let Some(bounds) = primitive_bounds(node) {
         let (exactness, lipschitz) = match node {
-            Node::Ellipsoid { radii } => (Bound, radii.max_element() / radii.min_element()),
+            Node::Ellipsoid { .. } => (Bound, 1.0),
             _ => (Exact, 1.0),
         };
         return Props {

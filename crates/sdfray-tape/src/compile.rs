@@ -240,7 +240,11 @@ impl Builder {
                 top,
             } => prim(self, Op::Cone, &[height * 0.5, *bottom, *top])?,
             Node::Plane { normal, offset } => self.affine(p, *normal, -offset)?,
-            Node::Ellipsoid { radii } => prim(self, Op::Ellipsoid, &[radii.x, radii.y, radii.z])?,
+            Node::Ellipsoid { radii } => prim(
+                self,
+                Op::Ellipsoid,
+                &[radii.x, radii.y, radii.z, radii.min_element()],
+            )?,
             Node::Octahedron { size } => prim(self, Op::Octahedron, &[*size])?,
             Node::HexPrism { radius, height } => {
                 prim(self, Op::HexPrism, &[*radius, height * 0.5])?

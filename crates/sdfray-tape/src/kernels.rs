@@ -113,16 +113,13 @@ pub fn cone<T: Real>(x: T, y: T, z: T, p: &[f32]) -> T {
     inside * (cax * cax + cay * cay).min(cbx * cbx + cby * cby).sqrt()
 }
 
-/// Quilez's ellipsoid bound `k0 (k0 − 1) / k1`.
+/// Ellipsoid bound `(|p / r| − 1) · min(r)`: 1-Lipschitz, so a true distance
+/// lower bound everywhere (Quilez's sharper `k0 (k0 − 1) / k1` is not Lipschitz
+/// near the centre). `p3` holds `min(r)`.
 #[inline(always)]
 pub fn ellipsoid<T: Real>(x: T, y: T, z: T, p: &[f32]) -> T {
     let k0 = length3(x * k(1.0 / p[0]), y * k(1.0 / p[1]), z * k(1.0 / p[2]));
-    let k1 = length3(
-        x * k(1.0 / (p[0] * p[0])),
-        y * k(1.0 / (p[1] * p[1])),
-        z * k(1.0 / (p[2] * p[2])),
-    );
-    k0 * (k0 - k(1.0)) / k1.max(k(1e-20))
+    (k0 - k(1.0)) * k(p[3])
 }
 
 /// Quilez's exact octahedron.

@@ -144,8 +144,8 @@ impl Op {
         match self {
             Const | AddC | MulC | SmoothMin | SmoothMax | Sphere | Octahedron => 1,
             Torus | Cylinder | HexPrism | TriPrism => 2,
-            Box | Ellipsoid | Cone => 3,
-            Affine | RoundBox | CappedTorus => 4,
+            Box | Cone => 3,
+            Affine | RoundBox | CappedTorus | Ellipsoid => 4,
             Capsule => 8,
             _ => 0,
         }
