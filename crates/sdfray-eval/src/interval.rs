@@ -469,6 +469,55 @@ fn blob_ranges(
     (value, slope)
 }
 
+/// A bound of `|d/dt Σ g_i|` along the segment `a → b`: per skeleton, the largest
+/// fall-off slope over the segment's exact distance range, times the largest
+/// `|cos|` between the segment and the radial direction (monotone along a line
+/// for point skeletons, so taken at the ends; 1 for segment skeletons).
+fn blob_segment_slope(set: &BlobSet, a: Vec3, b: Vec3) -> f32 {
+    let region = Aabb::new(a.min(b), a.max(b));
+    let ab = b - a;
+    let len = ab.length();
+    let u = if len > 0.0 { ab / len } else { Vec3::X };
+    let f = set.falloff;
+    let mut slope = 0.0f32;
+    let mut count = 0u32;
+    set.for_each_near(&region, |s| {
+        count += 1;
+        let (dmin, dmax, cos) = if s.a == s.b {
+            let (ca, cb) = (s.a - a, s.a - b);
+            let (la, lb) = (ca.length(), cb.length());
+            let l = ca.dot(u);
+            let dmin = if l <= 0.0 {
+                la
+            } else if l >= len {
+                lb
+            } else {
+                (la * la - l * l).max(0.0).sqrt()
+            };
+            let cos_a = if la > 0.0 {
+                (u.dot(ca) / la).abs()
+            } else {
+                1.0
+            };
+            let cos_b = if lb > 0.0 {
+                (u.dot(cb) / lb).abs()
+            } else {
+                1.0
+            };
+            (
+                down(dmin * (1.0 - 1e-6)),
+                up(la.max(lb)),
+                cos_a.max(cos_b).min(1.0),
+            )
+        } else {
+            let (lo, hi) = s.distance_range(&region);
+            (lo, hi, 1.0)
+        };
+        slope += f.max_slope_on(dmin, dmax, s.energy, s.radius) * up(cos * (1.0 + 1e-6));
+    });
+    up(slope * (1.0 + 4e-7 * (count as f32 + 2.0)))
+}
+
 /// An interval of values with an interval of derivatives along one direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DirInterval {
@@ -653,6 +702,7 @@ pub struct IntervalEvaluator {
     tape: Tape,
     regs: Vec<Interval>,
     dregs: Vec<DirInterval>,
+    var_of: Vec<u8>,
 }
 
 impl IntervalEvaluator {
@@ -662,6 +712,7 @@ impl IntervalEvaluator {
             tape: tape.clone(),
             regs: vec![Interval::point(0.0); tape.reg_count()],
             dregs: vec![DirInterval::konst(0.0); tape.reg_count()],
+            var_of: vec![0; tape.reg_count()],
         }
     }
 
@@ -689,12 +740,29 @@ impl IntervalEvaluator {
         let params = tape.params();
         let blobs = tape.blobs();
         let speed = 1.0f32;
+        // Which registers hold the untransformed coordinates (1, 2, 3 = x, y, z).
+        let var_of = &mut self.var_of;
         for ins in tape.instrs() {
             let [ra, rb, rc] = ins.args.map(|r| r as usize);
+            let out_var = match ins.op {
+                Op::VarX => 1,
+                Op::VarY => 2,
+                Op::VarZ => 3,
+                _ => 0,
+            };
             let v = match ins.op {
                 Op::VarX => x,
                 Op::VarY => y,
                 Op::VarZ => z,
+                Op::Blobs if (var_of[ra], var_of[rb], var_of[rc]) == (1, 2, 3) => {
+                    // Blobs of the world point: the exact distance range of the
+                    // segment itself and the direction cosines (Galin et al. 2020).
+                    let (pa, pb, pc) = (self.dregs[ra], self.dregs[rb], self.dregs[rc]);
+                    let set = &blobs[ins.imm as usize];
+                    let value = Interval::blobs(set, pa.v, pb.v, pc.v);
+                    let slope = blob_segment_slope(set, a, b);
+                    DirInterval::new(value, Interval::new(-slope, slope))
+                }
                 op => {
                     let (pa, pb, pc) = (self.dregs[ra], self.dregs[rb], self.dregs[rc]);
                     let mut r = sdfray_tape::kernels::apply(op, pa, pb, pc, params, blobs, ins.imm);
@@ -719,6 +787,7 @@ impl IntervalEvaluator {
                 }
             };
             self.dregs[ins.out as usize] = v;
+            var_of[ins.out as usize] = out_var;
         }
         self.dregs[tape.output() as usize]
     }

@@ -1,14 +1,348 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
+//! Tracers: where a ray first meets the surface `f = 0`, by every sampling
+//! technique of the literature (see `docs/techniques.md` of the project and the
+//! papers cited on each method).
+//!
+//! Rays travel in packets: every step gathers the sample points of the rays
+//! still active, evaluates them in one batch call, updates each ray's state
+//! machine and compacts the active list. Each ray reports iterations, field
+//! evaluations (wasted ones included), bound evaluations and an [`Outcome`].
+//!
+//! | method | conservative | reference |
+//! |---|---|---|
+//! | `sphere` | yes (with a true Lipschitz bound) | Hart 1996 |
+//! | `sphere-planar` | **no** (heuristic) | last-two-steps secant correction, erratum E1 |
+//! | `relaxed` | yes (overlap test) | Keinert et al. 2014 |
+//! | `accelerated` | yes (overlap test) | Bálint & Valasek 2018 |
+//! | `auto-relaxed` | yes (overlap test) | Bán & Valasek 2023 |
+//! | `segment` | yes (local interval bounds) | Galin et al. 2020 |
+//! | `march-bisect` | **no** (heuristic) | fixed-step march + bracket refiner |
+//!
+//! The per-tile cone pre-pass (Aaltonen 2018) sits in front of any of them for
+//! camera images ([`trace_image`]); refiners ([`Refiner`]) run after any tracer.
+//! This crate does not shade or write images; `sdfray-render` does.
+
+mod camera;
+mod cone;
+mod march;
+mod normals;
+mod refine;
+
+pub use camera::{Camera, CameraError, CameraFrame};
+pub use cone::{ConeTile, cone_pass};
+pub use march::{trace_rays, trace_rays_with_starts};
+pub use normals::{NormalMethod, normals};
+pub use refine::Refiner;
+
+use sdfray_tape::Tape;
+
+/// How a ray ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Outcome {
+    Hit = 0,
+    /// Left `[t_min, t_max]` or the scene's bounds.
+    Miss = 1,
+    /// Reached the step cap.
+    Exhausted = 2,
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+impl Outcome {
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Hit => "hit",
+            Outcome::Miss => "miss",
+            Outcome::Exhausted => "exhausted",
+        }
+    }
+}
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
+/// What one ray reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RayResult {
+    /// Ray parameter of the hit; `+inf` unless the outcome is a hit.
+    pub t: f32,
+    pub iterations: u32,
+    /// Field evaluations, wasted ones (failed relaxed steps, refiner probes) included.
+    pub evals: u32,
+    /// Interval / local-bound evaluations (segment tracing).
+    pub bound_evals: u32,
+    pub outcome: Outcome,
+}
+
+/// The tracers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    Sphere,
+    SpherePlanar,
+    Relaxed,
+    Accelerated,
+    AutoRelaxed,
+    Segment,
+    MarchBisect,
+}
+
+impl Method {
+    pub const ALL: [Method; 7] = [
+        Method::Sphere,
+        Method::SpherePlanar,
+        Method::Relaxed,
+        Method::Accelerated,
+        Method::AutoRelaxed,
+        Method::Segment,
+        Method::MarchBisect,
+    ];
+
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Sphere => "sphere",
+            Method::SpherePlanar => "sphere-planar",
+            Method::Relaxed => "relaxed",
+            Method::Accelerated => "accelerated",
+            Method::AutoRelaxed => "auto-relaxed",
+            Method::Segment => "segment",
+            Method::MarchBisect => "march-bisect",
+        }
+    }
+
+    /// Parses a name; the error lists the valid ones.
+    pub fn from_name(name: &str) -> Result<Method, TraceError> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == name)
+            .ok_or_else(|| {
+                TraceError::InvalidParameter(format!(
+                    "unknown method `{name}`: expected one of {}",
+                    Method::ALL.map(Method::name).join(", ")
+                ))
+            })
+    }
+
+    /// Whether the method never skips the first surface when the field's bounds are true.
+    #[must_use]
+    pub fn is_conservative(self) -> bool {
+        !matches!(self, Method::SpherePlanar | Method::MarchBisect)
+    }
+}
+
+/// Errors of tracing.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TraceError {
+    #[error("invalid parameter: {0}")]
+    InvalidParameter(String),
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+}
+
+/// Every knob of every tracer; [`Settings::default`] gives the documented defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    pub method: Method,
+    /// Absolute hit tolerance ε (distance units).
+    pub eps: f32,
+    /// Relative tolerance: stop when `r < eps + eps_rel·t` (the pixel cone,
+    /// `eps_rel = tan(fov/2)/H`; set by the image tracer when `pixel_eps` is on).
+    pub eps_rel: f32,
+    pub pixel_eps: bool,
+    pub max_steps: u32,
+    pub t_min: f32,
+    /// Far limit; rays are also clipped to the shape's bounding box when finite.
+    pub t_max: f32,
+    /// Over-relaxation ω of `relaxed`, in [1, 2).
+    pub omega: f32,
+    /// `relaxed`: keep ω after a failed overlap test (Galin's variant) instead of
+    /// setting ω = 1 for the rest of the ray (Keinert et al.'s listing).
+    pub keep_omega: bool,
+    /// `relaxed`: return the minimum-error candidate for rays that exhaust their steps.
+    pub force_hit: bool,
+    /// β of `accelerated` (Bálint & Valasek use 0.88).
+    pub beta_accelerated: f32,
+    /// β of `auto-relaxed` (Bán & Valasek use 0.3).
+    pub beta_auto: f32,
+    /// Segment growth factor κ of `segment`.
+    pub kappa: f32,
+    /// Minimum step of `segment` (Galin et al. use 1e-3).
+    pub min_step: f32,
+    /// Step of `march-bisect`; 0 picks `(t_max − t_min) / max_steps`.
+    pub march_step: f32,
+    /// Refiner run after the tracer (`march-bisect` always brackets; default bisection).
+    pub refine: Option<Refiner>,
+    /// Overrides the shape's global Lipschitz bound (needed for fields whose
+    /// bound is unknown; the result is then only as safe as the value given).
+    pub lipschitz: Option<f32>,
+    /// Rays per packet.
+    pub packet: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            method: Method::AutoRelaxed,
+            eps: 1e-4,
+            eps_rel: 0.0,
+            pixel_eps: false,
+            max_steps: 256,
+            t_min: 0.0,
+            t_max: 100.0,
+            omega: 1.6,
+            keep_omega: false,
+            force_hit: false,
+            beta_accelerated: 0.88,
+            beta_auto: 0.3,
+            kappa: 1.5,
+            min_step: 1e-3,
+            march_step: 0.0,
+            refine: None,
+            lipschitz: None,
+            packet: 256,
+        }
+    }
+}
+
+/// Largest step cap accepted.
+pub const MAX_STEPS_LIMIT: u32 = 1 << 24;
+
+impl Settings {
+    /// Checks every parameter, naming the first bad one.
+    pub fn validate(&self) -> Result<(), TraceError> {
+        let bad = |what: &str| Err(TraceError::InvalidParameter(what.to_string()));
+        if !(self.eps.is_finite() && self.eps >= 0.0) {
+            return bad("eps must be a finite number ≥ 0");
+        }
+        if !(self.eps_rel.is_finite() && self.eps_rel >= 0.0) {
+            return bad("eps_rel must be a finite number ≥ 0");
+        }
+        if self.eps == 0.0 && self.eps_rel == 0.0 && !self.pixel_eps {
+            return bad("eps must be > 0 (or use the pixel-cone ε)");
+        }
+        if self.max_steps == 0 || self.max_steps > MAX_STEPS_LIMIT {
+            return bad("max_steps must be in 1..=16777216");
+        }
+        if !(self.t_min.is_finite() && self.t_min >= 0.0) {
+            return bad("t_min must be a finite number ≥ 0");
+        }
+        if !(self.t_max > self.t_min) || self.t_max.is_nan() {
+            return bad("t_max must be greater than t_min");
+        }
+        if !(self.omega >= 1.0 && self.omega < 2.0) {
+            return bad("omega must be in [1, 2)");
+        }
+        if !(self.beta_accelerated > 0.0 && self.beta_accelerated <= 1.0) {
+            return bad("beta (accelerated) must be in (0, 1]");
+        }
+        if !(self.beta_auto > 0.0 && self.beta_auto <= 1.0) {
+            return bad("beta (auto-relaxed) must be in (0, 1]");
+        }
+        if !(self.kappa >= 1.0 && self.kappa.is_finite()) {
+            return bad("kappa must be a finite number ≥ 1");
+        }
+        if !(self.min_step.is_finite() && self.min_step > 0.0) {
+            return bad("min_step must be a finite number > 0");
+        }
+        if !(self.march_step.is_finite() && self.march_step >= 0.0) {
+            return bad("march_step must be a finite number ≥ 0");
+        }
+        if let Some(l) = self.lipschitz {
+            if !(l.is_finite() && l > 0.0) {
+                return bad("lipschitz must be a finite number > 0");
+            }
+        }
+        if self.packet == 0 || self.packet > 1 << 20 {
+            return bad("packet must be in 1..=1048576");
+        }
+        Ok(())
+    }
+
+    /// The Lipschitz bound the tracers divide by, and whether it is the shape's
+    /// own (true) or assumed (1 for fields whose bound is unknown).
+    #[must_use]
+    pub fn effective_lipschitz(&self, tape: &Tape) -> (f32, bool) {
+        match self.lipschitz {
+            Some(l) => (l, false),
+            None => {
+                let l = tape.lipschitz();
+                if l.is_finite() && l > 0.0 {
+                    (l, true)
+                } else {
+                    (1.0, false)
+                }
+            }
+        }
+    }
+}
+
+/// Sums, means and maxima over rays.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Summary {
+    pub rays: u64,
+    pub hits: u64,
+    pub misses: u64,
+    pub exhausted: u64,
+    pub iterations: u64,
+    pub evals: u64,
+    pub bound_evals: u64,
+    pub max_iterations: u32,
+    pub max_evals: u32,
+    pub max_bound_evals: u32,
+}
+
+impl Summary {
+    #[must_use]
+    pub fn of(results: &[RayResult]) -> Summary {
+        let mut s = Summary::default();
+        for r in results {
+            s.rays += 1;
+            match r.outcome {
+                Outcome::Hit => s.hits += 1,
+                Outcome::Miss => s.misses += 1,
+                Outcome::Exhausted => s.exhausted += 1,
+            }
+            s.iterations += r.iterations as u64;
+            s.evals += r.evals as u64;
+            s.bound_evals += r.bound_evals as u64;
+            s.max_iterations = s.max_iterations.max(r.iterations);
+            s.max_evals = s.max_evals.max(r.evals);
+            s.max_bound_evals = s.max_bound_evals.max(r.bound_evals);
+        }
+        s
+    }
+    #[must_use]
+    pub fn mean_evals(&self) -> f64 {
+        self.evals as f64 / self.rays.max(1) as f64
+    }
+    #[must_use]
+    pub fn mean_iterations(&self) -> f64 {
+        self.iterations as f64 / self.rays.max(1) as f64
+    }
+    #[must_use]
+    pub fn mean_bound_evals(&self) -> f64 {
+        self.bound_evals as f64 / self.rays.max(1) as f64
+    }
+}
+
+/// Traces a camera image (row-major results), with the optional per-tile cone pre-pass.
+pub fn trace_image(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    cone_tile: Option<u32>,
+) -> Result<Vec<RayResult>, TraceError> {
+    let mut s = settings.clone();
+    if s.pixel_eps {
+        s.eps_rel = frame.pixel_radius();
+    }
+    let (origins, dirs) = frame.rays();
+    match cone_tile {
+        None => trace_rays(tape, &origins, &dirs, &s),
+        Some(tile) => {
+            let tiles = cone_pass(tape, frame, &s, tile)?;
+            let (starts, extra) = cone::pixel_starts(frame, &tiles, tile);
+            let mut out = trace_rays_with_starts(tape, &origins, &dirs, &starts, &s)?;
+            for (r, e) in out.iter_mut().zip(extra) {
+                r.evals += e;
+            }
+            Ok(out)
+        }
     }
 }

@@ -1,0 +1,112 @@
+//! Pinhole cameras: primary rays through pixel centres, pixel (0, 0) top-left,
+//! vertical field of view in degrees, right-handed with y up by default.
+
+use glam::Vec3;
+
+/// A pinhole camera.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub position: Vec3,
+    pub look_at: Vec3,
+    pub up: Vec3,
+    /// Vertical field of view, degrees.
+    pub fov: f32,
+}
+
+/// Why a camera is unusable.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("camera: {0}")]
+pub struct CameraError(pub &'static str);
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            position: Vec3::new(0.0, 0.0, 4.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+            fov: 45.0,
+        }
+    }
+}
+
+/// The camera's orthonormal frame, ready to make rays.
+#[derive(Debug, Clone, Copy)]
+pub struct CameraFrame {
+    pub position: Vec3,
+    pub forward: Vec3,
+    pub right: Vec3,
+    pub up: Vec3,
+    /// `tan(fov / 2)`.
+    pub tan_half: f32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Camera {
+    /// Checks the camera and builds its frame for an image of `width × height`.
+    pub fn frame(&self, width: u32, height: u32) -> Result<CameraFrame, CameraError> {
+        if !(self.position.is_finite() && self.look_at.is_finite() && self.up.is_finite()) {
+            return Err(CameraError("position, look_at and up must be finite"));
+        }
+        if !(self.fov > 0.0 && self.fov < 179.0) {
+            return Err(CameraError("fov must be in (0, 179) degrees"));
+        }
+        if width == 0 || height == 0 {
+            return Err(CameraError("image size must be at least 1x1"));
+        }
+        let forward = (self.look_at - self.position)
+            .try_normalize()
+            .ok_or(CameraError("look_at must differ from position"))?;
+        let right = forward
+            .cross(self.up)
+            .try_normalize()
+            .ok_or(CameraError("up must not be parallel to the view direction"))?;
+        Ok(CameraFrame {
+            position: self.position,
+            forward,
+            right,
+            up: right.cross(forward),
+            tan_half: (self.fov.to_radians() * 0.5).tan(),
+            width,
+            height,
+        })
+    }
+}
+
+impl CameraFrame {
+    /// The half-pixel cone slope `tan(fov/2) / H` (techniques.md erratum E3).
+    #[must_use]
+    pub fn pixel_radius(&self) -> f32 {
+        self.tan_half / self.height as f32
+    }
+
+    /// Unit direction through the point `(px, py)` of the image plane, in pixels
+    /// (pixel centres are at `+0.5`).
+    #[must_use]
+    pub fn direction_at(&self, px: f32, py: f32) -> Vec3 {
+        let aspect = self.width as f32 / self.height as f32;
+        let sx = (px / self.width as f32 * 2.0 - 1.0) * aspect * self.tan_half;
+        let sy = (1.0 - py / self.height as f32 * 2.0) * self.tan_half;
+        (self.forward + self.right * sx + self.up * sy).normalize()
+    }
+
+    /// Unit direction of the primary ray of pixel `(x, y)`.
+    #[must_use]
+    pub fn pixel_direction(&self, x: u32, y: u32) -> Vec3 {
+        self.direction_at(x as f32 + 0.5, y as f32 + 0.5)
+    }
+
+    /// All primary rays, row by row: `(origins, directions)`.
+    #[must_use]
+    pub fn rays(&self) -> (Vec<Vec3>, Vec<Vec3>) {
+        let n = self.width as usize * self.height as usize;
+        let origins = vec![self.position; n];
+        let mut dirs = Vec::with_capacity(n);
+        for y in 0..self.height {
+            for x in 0..self.width {
+                dirs.push(self.pixel_direction(x, y));
+            }
+        }
+        (origins, dirs)
+    }
+}

@@ -1,0 +1,542 @@
+//! The packet engine and the per-ray state machines of every tracer.
+//!
+//! One loop drives all methods: gather the sample point of each active ray,
+//! evaluate the packet in one batch call, let each ray's state machine consume
+//! its value and say where to sample next or that it is done, then compact.
+//! The first sample fixes the ray's sign (rays that start inside trace `−f`).
+
+use crate::refine::{self, Refiner};
+use crate::{Method, Outcome, RayResult, Settings, TraceError};
+use glam::Vec3;
+use rayon::prelude::*;
+use sdfray_eval::{BatchEvaluator, GradientEvaluator, IntervalEvaluator, ScalarEvaluator};
+use sdfray_shape::Aabb;
+use sdfray_tape::Tape;
+
+/// Per-thread evaluators.
+pub(crate) struct Ctx {
+    pub batch: BatchEvaluator,
+    pub scalar: ScalarEvaluator,
+    pub interval: IntervalEvaluator,
+    pub gradient: GradientEvaluator,
+}
+
+impl Ctx {
+    pub fn new(tape: &Tape) -> Self {
+        Ctx {
+            batch: BatchEvaluator::new(tape),
+            scalar: ScalarEvaluator::new(tape),
+            interval: IntervalEvaluator::new(tape),
+            gradient: GradientEvaluator::new(tape),
+        }
+    }
+}
+
+/// The parts of the settings every step needs, resolved once.
+#[derive(Clone, Copy)]
+pub(crate) struct Params {
+    pub method: Method,
+    pub eps: f32,
+    pub eps_rel: f32,
+    pub max_steps: u32,
+    pub inv_lipschitz: f32,
+    pub omega: f32,
+    pub keep_omega: bool,
+    pub force_hit: bool,
+    pub beta_accelerated: f32,
+    pub beta_auto: f32,
+    pub kappa: f32,
+    pub min_step: f32,
+    pub march_step: f32,
+    pub refine: Option<Refiner>,
+}
+
+impl Params {
+    #[inline]
+    pub fn eps_at(&self, t: f32) -> f32 {
+        self.eps + self.eps_rel * t
+    }
+}
+
+/// State of one ray. Fields are shared by the methods; each uses its own subset.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Ray {
+    pub origin: Vec3,
+    pub dir: Vec3,
+    pub t_min: f32,
+    pub t_max: f32,
+    /// Where the next sample is taken.
+    pub t: f32,
+    /// +1 or −1 once the first sample is known; 0 before.
+    pub sign: f32,
+    /// Last accepted sample and its distance bound `r = sign·f/λ`.
+    pub t_acc: f32,
+    pub r_acc: f32,
+    /// The accepted sample before it, and the step between the two.
+    pub r_prev: f32,
+    pub d_prev: f32,
+    /// Step proposed from `t_acc` to `t`.
+    pub step: f32,
+    /// The pending sample is a plain (always safe) step: no overlap test.
+    pub plain: bool,
+    pub first: bool,
+    pub omega: f32,
+    pub slope: f32,
+    /// Segment length (segment tracing).
+    pub segment: f32,
+    /// Minimum-error candidate (relaxed, force_hit).
+    pub best_t: f32,
+    pub best_err: f32,
+    pub result: RayResult,
+}
+
+impl Ray {
+    fn new(origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Ray {
+        Ray {
+            origin,
+            dir,
+            t_min,
+            t_max,
+            t: t_min,
+            sign: 0.0,
+            t_acc: t_min,
+            r_acc: 0.0,
+            r_prev: 0.0,
+            d_prev: 0.0,
+            step: 0.0,
+            plain: true,
+            first: true,
+            omega: 1.0,
+            slope: -1.0,
+            segment: t_max - t_min,
+            best_t: t_min,
+            best_err: f32::INFINITY,
+            result: RayResult {
+                t: f32::INFINITY,
+                iterations: 0,
+                evals: 0,
+                bound_evals: 0,
+                outcome: Outcome::Miss,
+            },
+        }
+    }
+
+    #[inline]
+    pub fn at(&self, t: f32) -> Vec3 {
+        self.origin + self.dir * t
+    }
+}
+
+/// `[t0, t1]` of the ray inside the box (slab test), or `None`.
+pub(crate) fn clip(b: &Aabb, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option<(f32, f32)> {
+    if b.is_empty() {
+        return None;
+    }
+    let (mut t0, mut t1) = (t_min, t_max);
+    for axis in 0..3 {
+        let (lo, hi) = (b.min[axis], b.max[axis]);
+        if lo == f32::NEG_INFINITY && hi == f32::INFINITY {
+            continue;
+        }
+        let inv = 1.0 / d[axis];
+        let (mut a, mut c) = ((lo - o[axis]) * inv, (hi - o[axis]) * inv);
+        if a > c {
+            std::mem::swap(&mut a, &mut c);
+        }
+        if a.is_nan() || c.is_nan() {
+            // Parallel to the slab: inside it or not at all.
+            if o[axis] < lo || o[axis] > hi {
+                return None;
+            }
+            continue;
+        }
+        t0 = t0.max(a);
+        t1 = t1.min(c);
+    }
+    (t0 <= t1).then_some((t0, t1))
+}
+
+fn validate_rays(origins: &[Vec3], dirs: &[Vec3]) -> Result<(), TraceError> {
+    if origins.len() != dirs.len() {
+        return Err(TraceError::InvalidParameter(format!(
+            "{} origins but {} directions",
+            origins.len(),
+            dirs.len()
+        )));
+    }
+    for (i, (o, d)) in origins.iter().zip(dirs).enumerate() {
+        if !o.is_finite() || !d.is_finite() {
+            return Err(TraceError::InvalidParameter(format!(
+                "ray {i}: origin and direction must be finite"
+            )));
+        }
+        if (d.length() - 1.0).abs() > 1e-3 {
+            return Err(TraceError::InvalidParameter(format!(
+                "ray {i}: direction must have unit length (has {})",
+                d.length()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Traces arbitrary rays (unit directions), in parallel; results in ray order.
+pub fn trace_rays(
+    tape: &Tape,
+    origins: &[Vec3],
+    dirs: &[Vec3],
+    settings: &Settings,
+) -> Result<Vec<RayResult>, TraceError> {
+    trace_rays_with_starts(tape, origins, dirs, &[], settings)
+}
+
+/// Like [`trace_rays`], each ray starting at `starts[i]` (a conservative start
+/// such as the cone pass gives; `+inf` = proven empty) when `starts` is not empty.
+pub fn trace_rays_with_starts(
+    tape: &Tape,
+    origins: &[Vec3],
+    dirs: &[Vec3],
+    starts: &[f32],
+    settings: &Settings,
+) -> Result<Vec<RayResult>, TraceError> {
+    settings.validate()?;
+    validate_rays(origins, dirs)?;
+    if !starts.is_empty() && starts.len() != origins.len() {
+        return Err(TraceError::InvalidParameter(
+            "one start per ray is needed".into(),
+        ));
+    }
+    let (lipschitz, _) = settings.effective_lipschitz(tape);
+    let params = Params {
+        method: settings.method,
+        eps: settings.eps,
+        eps_rel: settings.eps_rel,
+        max_steps: settings.max_steps,
+        inv_lipschitz: 1.0 / lipschitz,
+        omega: settings.omega,
+        keep_omega: settings.keep_omega,
+        force_hit: settings.force_hit,
+        beta_accelerated: settings.beta_accelerated,
+        beta_auto: settings.beta_auto,
+        kappa: settings.kappa,
+        min_step: settings.min_step,
+        march_step: settings.march_step,
+        refine: settings.refine,
+    };
+    let bounds = tape.bounds();
+    let mut out = vec![
+        RayResult {
+            t: f32::INFINITY,
+            iterations: 0,
+            evals: 0,
+            bound_evals: 0,
+            outcome: Outcome::Miss,
+        };
+        origins.len()
+    ];
+    let packet = settings.packet;
+    out.par_chunks_mut(packet).enumerate().for_each_init(
+        || Ctx::new(tape),
+        |ctx, (chunk, results)| {
+            let base = chunk * packet;
+            let mut rays = Vec::with_capacity(results.len());
+            let mut slots = Vec::with_capacity(results.len());
+            for (k, _) in results.iter().enumerate() {
+                let i = base + k;
+                let start = starts
+                    .get(i)
+                    .copied()
+                    .unwrap_or(settings.t_min)
+                    .max(settings.t_min);
+                if let Some((t0, t1)) = clip(&bounds, origins[i], dirs[i], start, settings.t_max) {
+                    rays.push(Ray::new(origins[i], dirs[i], t0, t1));
+                    slots.push(k);
+                }
+            }
+            run_packet(&params, ctx, &mut rays);
+            for (ray, k) in rays.iter().zip(slots) {
+                results[k] = ray.result;
+            }
+        },
+    );
+    Ok(out)
+}
+
+/// Advances every ray of the packet to its end.
+pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray]) {
+    let mut active: Vec<u32> = (0..rays.len() as u32).collect();
+    let (mut xs, mut ys, mut zs, mut values) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    while !active.is_empty() {
+        xs.clear();
+        ys.clear();
+        zs.clear();
+        for &i in &active {
+            let r = &rays[i as usize];
+            let q = r.at(r.t);
+            xs.push(q.x);
+            ys.push(q.y);
+            zs.push(q.z);
+        }
+        values.resize(active.len(), 0.0);
+        ctx.batch.eval(&xs, &ys, &zs, &mut values);
+        let mut keep = 0;
+        for k in 0..active.len() {
+            let i = active[k] as usize;
+            let ray = &mut rays[i];
+            ray.result.evals += 1;
+            let mut f = values[k];
+            if ray.sign == 0.0 {
+                ray.sign = if f < 0.0 { -1.0 } else { 1.0 };
+            }
+            f *= ray.sign;
+            let done = if f.is_nan() {
+                // A NaN field gives no information to step on: stop honestly.
+                finish(ray, Outcome::Exhausted, f32::INFINITY);
+                true
+            } else {
+                step(p, ctx, ray, f)
+            };
+            if !done {
+                active[keep] = active[k];
+                keep += 1;
+            }
+        }
+        active.truncate(keep);
+    }
+}
+
+#[inline]
+fn finish(ray: &mut Ray, outcome: Outcome, t: f32) {
+    ray.result.outcome = outcome;
+    ray.result.t = if outcome == Outcome::Hit {
+        t
+    } else {
+        f32::INFINITY
+    };
+}
+
+/// A hit at `t`: run the refiner, then record.
+fn hit(p: &Params, ctx: &mut Ctx, ray: &mut Ray, t: f32) {
+    let t = match p.refine {
+        Some(refiner) => refine::after_hit(refiner, p, ctx, ray, t),
+        None => t,
+    };
+    finish(ray, Outcome::Hit, t);
+}
+
+/// Ends a ray that ran out of steps (or returns its best candidate with `force_hit`).
+fn exhausted(p: &Params, ctx: &mut Ctx, ray: &mut Ray) {
+    if p.force_hit && ray.best_err.is_finite() {
+        let t = ray.best_t;
+        hit(p, ctx, ray, t);
+    } else {
+        finish(ray, Outcome::Exhausted, f32::INFINITY);
+    }
+}
+
+/// Consumes the sample `f = sign·f(r(t))`; returns whether the ray is done.
+fn step(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    ray.result.iterations += 1;
+    match p.method {
+        Method::Sphere | Method::SpherePlanar => sphere(p, ctx, ray, f),
+        Method::Relaxed => relaxed(p, ctx, ray, f),
+        Method::Accelerated => accelerated(p, ctx, ray, f),
+        Method::AutoRelaxed => auto_relaxed(p, ctx, ray, f),
+        Method::Segment => segment(p, ctx, ray, f),
+        Method::MarchBisect => march_bisect(p, ctx, ray, f),
+    }
+}
+
+/// Ends the ray if it has left its range or used its steps; else moves to `t`.
+#[inline]
+fn go(p: &Params, ctx: &mut Ctx, ray: &mut Ray, t: f32) -> bool {
+    // Reaching the far end is leaving the range: the bounds' exit is outside.
+    if t >= ray.t_max {
+        finish(ray, Outcome::Miss, f32::INFINITY);
+        return true;
+    }
+    if ray.result.iterations >= p.max_steps {
+        exhausted(p, ctx, ray);
+        return true;
+    }
+    ray.t = t;
+    false
+}
+
+/// Hart 1996: `t += r`. `SpherePlanar` adds the secant extrapolation of erratum E1
+/// after the last step (heuristic).
+fn sphere(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    let r = f * p.inv_lipschitz;
+    let t = ray.t;
+    if r < p.eps_at(t) {
+        let mut t_hit = t;
+        if p.method == Method::SpherePlanar && !ray.first && ray.r_acc > r {
+            // s = f_n · d / (f_{n−1} − f_n), clamped to a few last steps.
+            let s = (r * ray.d_prev / (ray.r_acc - r)).clamp(0.0, 4.0 * ray.d_prev);
+            t_hit += s;
+        }
+        hit(p, ctx, ray, t_hit);
+        return true;
+    }
+    ray.first = false;
+    ray.d_prev = r;
+    ray.r_acc = r;
+    go(p, ctx, ray, t + r)
+}
+
+/// Records an accepted sample; returns true when it ends the ray as a hit.
+#[inline]
+fn accept(p: &Params, ctx: &mut Ctx, ray: &mut Ray, r: f32) -> bool {
+    let t = ray.t;
+    if !ray.first {
+        ray.d_prev = t - ray.t_acc;
+        ray.r_prev = ray.r_acc;
+    }
+    ray.t_acc = t;
+    ray.r_acc = r;
+    let err = r.abs() / p.eps_at(t).max(f32::MIN_POSITIVE);
+    if err < ray.best_err {
+        ray.best_err = err;
+        ray.best_t = t;
+    }
+    if r < p.eps_at(t) {
+        hit(p, ctx, ray, t);
+        return true;
+    }
+    false
+}
+
+/// Keinert et al. 2014: steps of `ω·r`, accepted when the unbounding spheres overlap.
+fn relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    let r = f * p.inv_lipschitz;
+    if ray.first {
+        ray.omega = p.omega;
+    }
+    if !ray.plain && ray.omega > 1.0 && ray.r_acc + r.abs() < ray.step {
+        // Overlap test failed: this sample was wasted. Fall back.
+        let t = if p.keep_omega {
+            ray.t_acc + ray.r_acc
+        } else {
+            let t = ray.t_acc + ray.step * (2.0 - ray.omega);
+            ray.omega = 1.0;
+            t
+        };
+        ray.plain = true;
+        return go(p, ctx, ray, t);
+    }
+    if accept(p, ctx, ray, r) {
+        return true;
+    }
+    ray.first = false;
+    ray.step = ray.omega * r;
+    ray.plain = false;
+    go(p, ctx, ray, ray.t_acc + ray.step)
+}
+
+/// Bálint & Valasek 2018: the step whose next sphere just touches the current one,
+/// relaxed by β; first step and the step after a failure are plain.
+fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    let r = f * p.inv_lipschitz;
+    if !ray.plain && ray.step > ray.r_acc + r.abs() {
+        ray.plain = true;
+        ray.step = ray.r_acc;
+        return go(p, ctx, ray, ray.t_acc + ray.r_acc);
+    }
+    let was_plain = ray.plain || ray.first;
+    if accept(p, ctx, ray, r) {
+        return true;
+    }
+    let first = ray.first;
+    ray.first = false;
+    let (ri, rp, d) = (ray.r_acc, ray.r_prev, ray.d_prev);
+    let step = if first || (was_plain && d == 0.0) {
+        ri
+    } else {
+        let denom = (d + rp - ri).max(1e-12);
+        ri + p.beta_accelerated * ri * (d - rp + ri) / denom
+    };
+    ray.plain = step <= ri;
+    ray.step = step;
+    go(p, ctx, ray, ray.t_acc + step)
+}
+
+/// Bán & Valasek 2023: steps `r·max(1, 2/(1 − m))` with the smoothed secant slope m.
+fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    let r = f * p.inv_lipschitz;
+    if !ray.plain && ray.step > ray.r_acc + r.abs() {
+        ray.slope = -1.0;
+        ray.plain = true;
+        ray.step = ray.r_acc;
+        return go(p, ctx, ray, ray.t_acc + ray.r_acc);
+    }
+    if !ray.first {
+        let dt = ray.t - ray.t_acc;
+        if dt > 0.0 {
+            let secant = (r - ray.r_acc) / dt;
+            ray.slope += (secant - ray.slope) * p.beta_auto;
+        }
+    }
+    if accept(p, ctx, ray, r) {
+        return true;
+    }
+    ray.first = false;
+    let m = ray.slope.min(1.0 - 1e-4);
+    let factor = (2.0 / (1.0 - m)).clamp(1.0, 1e4);
+    let step = (r * factor).max(p.eps_at(ray.t_acc));
+    ray.plain = factor == 1.0 && step == r;
+    ray.step = step;
+    go(p, ctx, ray, ray.t_acc + step)
+}
+
+/// Galin et al. 2020: local Lipschitz bounds over a segment that grows by κ.
+fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    let t = ray.t;
+    if f <= 0.0 {
+        hit(p, ctx, ray, t);
+        return true;
+    }
+    let (a, b) = (ray.at(t), ray.at((t + ray.segment).min(ray.t_max)));
+    let lambda = ctx.interval.segment_bound(a, b);
+    ray.result.bound_evals += 1;
+    let safe = if lambda > 0.0 {
+        f / lambda
+    } else {
+        f32::INFINITY
+    };
+    if safe < p.eps_at(t) {
+        hit(p, ctx, ray, t);
+        return true;
+    }
+    let delta = safe.min(ray.segment);
+    ray.segment = p.kappa * delta;
+    go(p, ctx, ray, t + delta.max(p.min_step))
+}
+
+/// Fixed steps until the sign changes, then a bracket refiner (heuristic:
+/// features thinner than the step can be jumped).
+fn march_bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    let t = ray.t;
+    if f <= 0.0 {
+        if ray.first {
+            finish(ray, Outcome::Hit, t);
+            return true;
+        }
+        let refiner = p.refine.unwrap_or(Refiner::Bisection);
+        let t_hit = refine::bracket(refiner, p, ctx, ray, ray.t_acc, t, ray.r_acc, f);
+        finish(ray, Outcome::Hit, t_hit);
+        return true;
+    }
+    ray.first = false;
+    ray.t_acc = t;
+    ray.r_acc = f;
+    if t >= ray.t_max {
+        finish(ray, Outcome::Miss, f32::INFINITY);
+        return true;
+    }
+    let h = if p.march_step > 0.0 {
+        p.march_step
+    } else {
+        ((ray.t_max - ray.t_min) / p.max_steps.saturating_sub(2).max(1) as f32).max(1e-6)
+    };
+    go(p, ctx, ray, (t + h).min(ray.t_max))
+}
