@@ -774,14 +774,10 @@ impl IntervalEvaluator {
                         .sqrt()
                             * speed;
                         let s = up(up(s));
-                        r.d = Interval {
-                            lo: r.d.lo.max(-s),
-                            hi: r.d.hi.min(s),
-                            nan: r.d.nan,
-                        };
-                        if r.d.lo > r.d.hi {
-                            r.d = Interval::new(-s, s);
-                        }
+                        // Valid whatever the formula's own derivative did (even NaN
+                        // from sqrt at 0): the primitive's gradient has norm ≤ 1.
+                        let (lo, hi) = if r.d.nan { (-s, s) } else { (r.d.lo.max(-s), r.d.hi.min(s)) };
+                        r.d = if lo <= hi { Interval::new(lo, hi) } else { Interval::new(-s, s) };
                     }
                     r
                 }

@@ -28,7 +28,7 @@ mod normals;
 mod refine;
 
 pub use camera::{Camera, CameraError, CameraFrame};
-pub use cone::{ConeTile, cone_pass};
+pub use cone::{ConeTile, cone_pass, pixel_starts as cone_pixel_starts};
 pub use march::{trace_rays, trace_rays_with_starts};
 pub use normals::{NormalMethod, normals};
 pub use refine::Refiner;

@@ -223,7 +223,15 @@ pub fn trace_rays_with_starts(
         march_step: settings.march_step,
         refine: settings.refine,
     };
+    // Bounds of primitives touch their surfaces; start a little outside so the
+    // first sample's sign (inside or outside) is not decided by rounding.
     let bounds = tape.bounds();
+    let margin = if bounds.is_finite() {
+        1e-4 * (bounds.max - bounds.min).length() + 10.0 * settings.eps
+    } else {
+        0.0
+    };
+    let bounds = bounds.grown(margin);
     let mut out = vec![
         RayResult {
             t: f32::INFINITY,
@@ -363,6 +371,24 @@ fn go(p: &Params, ctx: &mut Ctx, ray: &mut Ray, t: f32) -> bool {
     false
 }
 
+/// Proposes the next sample of an over-relaxed method: the accepted empty ball
+/// reaching the far end proves a miss; otherwise sample at most at the far end
+/// (the overlap test then decides).
+#[inline]
+fn propose(p: &Params, ctx: &mut Ctx, ray: &mut Ray, step: f32) -> bool {
+    if ray.t_acc >= ray.t_max || ray.t_acc + ray.r_acc >= ray.t_max {
+        finish(ray, Outcome::Miss, f32::INFINITY);
+        return true;
+    }
+    if ray.result.iterations >= p.max_steps {
+        exhausted(p, ctx, ray);
+        return true;
+    }
+    ray.step = step.min(ray.t_max - ray.t_acc);
+    ray.t = ray.t_acc + ray.step;
+    false
+}
+
 /// Hart 1996: `t += r`. `SpherePlanar` adds the secant extrapolation of erratum E1
 /// after the last step (heuristic).
 fn sphere(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
@@ -371,8 +397,8 @@ fn sphere(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     if r < p.eps_at(t) {
         let mut t_hit = t;
         if p.method == Method::SpherePlanar && !ray.first && ray.r_acc > r {
-            // s = f_n · d / (f_{n−1} − f_n), clamped to a few last steps.
-            let s = (r * ray.d_prev / (ray.r_acc - r)).clamp(0.0, 4.0 * ray.d_prev);
+            // s = f_n · d / (f_{n−1} − f_n), clamped to 100 last steps (grazing planes need ~1/|m|).
+            let s = (r * ray.d_prev / (ray.r_acc - r)).clamp(0.0, 100.0 * ray.d_prev);
             t_hit += s;
         }
         hit(p, ctx, ray, t_hit);
@@ -412,7 +438,8 @@ fn relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     if ray.first {
         ray.omega = p.omega;
     }
-    if !ray.plain && ray.omega > 1.0 && ray.r_acc + r.abs() < ray.step {
+    // A sample inside (r < 0) means the spheres cannot certify the gap: fail too.
+    if !ray.plain && ray.omega > 1.0 && (r < 0.0 || ray.r_acc + r < ray.step) {
         // Overlap test failed: this sample was wasted. Fall back.
         let t = if p.keep_omega {
             ray.t_acc + ray.r_acc
@@ -428,16 +455,15 @@ fn relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         return true;
     }
     ray.first = false;
-    ray.step = ray.omega * r;
     ray.plain = false;
-    go(p, ctx, ray, ray.t_acc + ray.step)
+    propose(p, ctx, ray, ray.omega * r)
 }
 
 /// Bálint & Valasek 2018: the step whose next sphere just touches the current one,
 /// relaxed by β; first step and the step after a failure are plain.
 fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let r = f * p.inv_lipschitz;
-    if !ray.plain && ray.step > ray.r_acc + r.abs() {
+    if !ray.plain && (r < 0.0 || ray.step > ray.r_acc + r) {
         ray.plain = true;
         ray.step = ray.r_acc;
         return go(p, ctx, ray, ray.t_acc + ray.r_acc);
@@ -456,14 +482,13 @@ fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         ri + p.beta_accelerated * ri * (d - rp + ri) / denom
     };
     ray.plain = step <= ri;
-    ray.step = step;
-    go(p, ctx, ray, ray.t_acc + step)
+    propose(p, ctx, ray, step)
 }
 
 /// Bán & Valasek 2023: steps `r·max(1, 2/(1 − m))` with the smoothed secant slope m.
 fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let r = f * p.inv_lipschitz;
-    if !ray.plain && ray.step > ray.r_acc + r.abs() {
+    if !ray.plain && (r < 0.0 || ray.step > ray.r_acc + r) {
         ray.slope = -1.0;
         ray.plain = true;
         ray.step = ray.r_acc;
@@ -484,8 +509,7 @@ fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let factor = (2.0 / (1.0 - m)).clamp(1.0, 1e4);
     let step = (r * factor).max(p.eps_at(ray.t_acc));
     ray.plain = factor == 1.0 && step == r;
-    ray.step = step;
-    go(p, ctx, ray, ray.t_acc + step)
+    propose(p, ctx, ray, step)
 }
 
 /// Galin et al. 2020: local Lipschitz bounds over a segment that grows by κ.
@@ -538,5 +562,11 @@ fn march_bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     } else {
         ((ray.t_max - ray.t_min) / p.max_steps.saturating_sub(2).max(1) as f32).max(1e-6)
     };
-    go(p, ctx, ray, (t + h).min(ray.t_max))
+    // The far end itself is sampled: a crossing just before it must be seen.
+    if ray.result.iterations >= p.max_steps {
+        exhausted(p, ctx, ray);
+        return true;
+    }
+    ray.t = (t + h).min(ray.t_max);
+    false
 }

@@ -205,32 +205,35 @@ pub(crate) fn bracket(
         }
         Refiner::Newton => {
             // Newton from the outside end with F' = sign·∇f·u; bisection when a
-            // step leaves the bracket or does not shrink it by half.
+            // step leaves the bracket or does not shrink it by half. Stops when
+            // the bracket or the Newton step is below tolerance.
             let mut x = a;
             while b - a > tol && guard < 64 {
                 guard += 1;
                 ray.result.evals += 1;
                 let (f, g) = ctx.gradient.eval(ray.at(x));
                 let (f, df) = (ray.sign * f, ray.sign * g.dot(ray.dir));
+                if f == 0.0 {
+                    return x;
+                }
                 if f > 0.0 {
                     a = x;
                 } else {
                     b = x;
                 }
                 let newton = x - f / df;
-                let width = b - a;
-                x = if df.is_finite()
+                if df.is_finite()
                     && df != 0.0
                     && newton > a
                     && newton < b
-                    && (newton - x).abs() < 0.5 * width
+                    && (newton - x).abs() < 0.5 * (b - a)
                 {
-                    newton
+                    if (newton - x).abs() <= tol * 0.5 {
+                        return newton;
+                    }
+                    x = newton;
                 } else {
-                    0.5 * (a + b)
-                };
-                if f == 0.0 {
-                    return x;
+                    x = 0.5 * (a + b);
                 }
             }
             let _ = (fa, fb);
