@@ -732,3 +732,57 @@ impl Shape {
 mod props;
 pub use props::deform as props_deform;
 pub use props::{bend_jacobian_bound, taper_jacobian_bound, twist_jacobian_bound};
+
+/// A shared leaf that stands in for children while a graph is taken apart.
+fn placeholder() -> Arc<Node> {
+    static LEAF: std::sync::OnceLock<Arc<Node>> = std::sync::OnceLock::new();
+    LEAF.get_or_init(|| Arc::new(Node::Const(0.0))).clone()
+}
+
+impl Node {
+    fn children_mut(&mut self) -> Vec<&mut Shape> {
+        match self {
+            Node::Union { children, .. } => children.iter_mut().collect(),
+            Node::Intersection { a, b, .. }
+            | Node::Difference { a, b, .. }
+            | Node::Binary(_, a, b) => vec![a, b],
+            Node::Displace { shape, by, .. } => vec![shape, by],
+            Node::Round { shape, .. }
+            | Node::Onion { shape, .. }
+            | Node::Elongate { shape, .. }
+            | Node::Translate { shape, .. }
+            | Node::Rotate { shape, .. }
+            | Node::Scale { shape, .. }
+            | Node::ScaleXyz { shape, .. }
+            | Node::Mirror { shape, .. }
+            | Node::Repeat { shape, .. }
+            | Node::Twist { shape, .. }
+            | Node::Bend { shape, .. }
+            | Node::Taper { shape, .. }
+            | Node::Color { shape, .. }
+            | Node::Unary(_, shape) => vec![shape],
+            _ => vec![],
+        }
+    }
+}
+
+/// Dropping a deep graph node by node would recurse once per level and can
+/// overflow the stack; the last owner of a node takes its children apart here
+/// with an explicit stack instead.
+impl Drop for Shape {
+    fn drop(&mut self) {
+        let mut stack: Vec<Arc<Node>> = Vec::new();
+        if let Some(node) = Arc::get_mut(&mut self.0) {
+            for child in node.children_mut() {
+                stack.push(std::mem::replace(&mut child.0, placeholder()));
+            }
+        }
+        while let Some(mut arc) = stack.pop() {
+            if let Some(node) = Arc::get_mut(&mut arc) {
+                for child in node.children_mut() {
+                    stack.push(std::mem::replace(&mut child.0, placeholder()));
+                }
+            }
+        }
+    }
+}

@@ -98,6 +98,9 @@ impl Builder {
             let value = apply::<f32>(op, get(0), get(1), get(2), params, &[], 0);
             return self.konst(value);
         }
+        if matches!(op, Op::Min | Op::Max) && args[0] == args[1] {
+            return Ok(args[0]);
+        }
         // Fuse a constant operand.
         match (
             op,

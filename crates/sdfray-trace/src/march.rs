@@ -242,11 +242,13 @@ pub fn trace_rays_with_starts(
         };
         origins.len()
     ];
-    let packet = settings.packet;
-    out.par_chunks_mut(packet).enumerate().for_each_init(
+    // Each job streams its rays through a packet of `settings.packet` active
+    // rays, refilling as rays finish so that batches stay full.
+    let job = settings.packet * 16;
+    out.par_chunks_mut(job).enumerate().for_each_init(
         || Ctx::new(tape),
         |ctx, (chunk, results)| {
-            let base = chunk * packet;
+            let base = chunk * job;
             let mut rays = Vec::with_capacity(results.len());
             let mut slots = Vec::with_capacity(results.len());
             for (k, _) in results.iter().enumerate() {
@@ -261,7 +263,7 @@ pub fn trace_rays_with_starts(
                     slots.push(k);
                 }
             }
-            run_packet(&params, ctx, &mut rays);
+            run_packet(&params, ctx, &mut rays, settings.packet);
             for (ray, k) in rays.iter().zip(slots) {
                 results[k] = ray.result;
             }
@@ -270,11 +272,22 @@ pub fn trace_rays_with_starts(
     Ok(out)
 }
 
-/// Advances every ray of the packet to its end.
-pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray]) {
-    let mut active: Vec<u32> = (0..rays.len() as u32).collect();
+/// Advances every ray to its end, `width` rays at a time.
+pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
+    let mut active: Vec<u32> = Vec::with_capacity(width);
+    let mut next = 0usize;
     let (mut xs, mut ys, mut zs, mut values) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    while !active.is_empty() {
+    loop {
+        // Refill once half the packet has finished.
+        if active.len() <= width / 2 {
+            while active.len() < width && next < rays.len() {
+                active.push(next as u32);
+                next += 1;
+            }
+        }
+        if active.is_empty() {
+            break;
+        }
         xs.clear();
         ys.clear();
         zs.clear();
