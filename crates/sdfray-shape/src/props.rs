@@ -12,6 +12,31 @@ pub(crate) struct Props {
     pub exactness: Exactness,
     pub lipschitz: f32,
     pub bounds: Aabb,
+    /// A range holding every value of the node (infinite when unknown); lets
+    /// products of bounded terms (`sin x · cos y`) get finite Lipschitz bounds.
+    pub range: (f32, f32),
+}
+
+const FULL: (f32, f32) = (f32::NEG_INFINITY, f32::INFINITY);
+
+fn magnitude(r: (f32, f32)) -> f32 {
+    r.0.abs().max(r.1.abs())
+}
+
+/// Range of a product (infinite where unknown), with a little slack for rounding.
+fn range_mul(a: (f32, f32), b: (f32, f32)) -> (f32, f32) {
+    let p = [a.0 * b.0, a.0 * b.1, a.1 * b.0, a.1 * b.1];
+    if p.iter().any(|v| v.is_nan()) {
+        return FULL;
+    }
+    let lo = p.iter().copied().fold(f32::INFINITY, f32::min);
+    let hi = p.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    widen((lo, hi))
+}
+
+fn widen(r: (f32, f32)) -> (f32, f32) {
+    let m = 1e-6 * (r.0.abs().max(r.1.abs())) + 1e-30;
+    (r.0 - m, r.1 + m)
 }
 
 /// `‖J‖` of the twist map at radius `rho` for a rate of `k` radians per unit
@@ -137,6 +162,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             exactness,
             lipschitz,
             bounds,
+            range: FULL,
         };
     }
     let at_most_bound = |e: Exactness| e.weaker(Bound);
@@ -146,6 +172,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             let lipschitz = child.iter().fold(0.0f32, |l, c| l.max(c.lipschitz));
             let bounds = child.iter().fold(Aabb::EMPTY, |b, c| b.union(&c.bounds));
             Props {
+                range: FULL,
                 exactness,
                 lipschitz,
                 bounds: bounds.grown(k * 0.25),
@@ -159,6 +186,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 a.bounds
             };
             Props {
+                range: FULL,
                 exactness: at_most_bound(a.exactness.weaker(b.exactness)),
                 lipschitz: a.lipschitz.max(b.lipschitz),
                 bounds,
@@ -167,6 +195,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
         Node::Round { radius, .. } => {
             let c = c0.expect("child");
             Props {
+                range: FULL,
                 exactness: at_most_bound(c.exactness),
                 lipschitz: c.lipschitz,
                 bounds: c.bounds.grown(*radius / c.lipschitz.max(1e-6)),
@@ -175,6 +204,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
         Node::Onion { thickness, .. } => {
             let c = c0.expect("child");
             Props {
+                range: FULL,
                 exactness: at_most_bound(c.exactness),
                 lipschitz: c.lipschitz,
                 bounds: c.bounds.grown(*thickness / c.lipschitz.max(1e-6)),
@@ -183,6 +213,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
         Node::Elongate { half, .. } => {
             let c = c0.expect("child");
             Props {
+                range: FULL,
                 exactness: at_most_bound(c.exactness),
                 lipschitz: c.lipschitz,
                 bounds: c.bounds.grown_by(*half),
@@ -213,6 +244,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             // f(p / s) · min(s): the map p/s stretches by at most 1/min(s).
             let c = c0.expect("child");
             Props {
+                range: FULL,
                 exactness: at_most_bound(c.exactness),
                 lipschitz: c.lipschitz,
                 bounds: c.bounds.scaled(*factor),
@@ -229,6 +261,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 }
             }
             Props {
+                range: FULL,
                 exactness: at_most_bound(c.exactness),
                 lipschitz: c.lipschitz,
                 bounds: b,
@@ -256,6 +289,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 }
             }
             Props {
+                range: FULL,
                 exactness: if contained {
                     at_most_bound(c.exactness)
                 } else {
@@ -271,6 +305,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             let j = twist_jacobian_bound(rate.to_radians(), rho);
             let l = c.lipschitz * j;
             Props {
+                range: FULL,
                 exactness: Field,
                 lipschitz: (l * l + 1.0).sqrt(),
                 bounds: Aabb::new(
@@ -285,6 +320,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             let j = bend_jacobian_bound(rate.to_radians(), b.max.x);
             let l = c.lipschitz * j;
             Props {
+                range: FULL,
                 exactness: Field,
                 lipschitz: (l * l + 1.0).sqrt(),
                 bounds: b,
@@ -298,6 +334,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             let j = taper_jacobian_bound(*rate, radius * s_max, s_min);
             let l = c.lipschitz * j;
             Props {
+                range: FULL,
                 exactness: Field,
                 lipschitz: (l * l + 1.0).sqrt(),
                 bounds: b,
@@ -310,6 +347,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
         } => {
             let c = child[0];
             Props {
+                range: FULL,
                 exactness: Field,
                 lipschitz: c.lipschitz + lipschitz,
                 bounds: if c.exactness <= Bound && c.exactness == Exact {
@@ -320,70 +358,99 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             }
         }
         Node::Blobs(set) => Props {
+            range: FULL,
             exactness: Field,
             lipschitz: set.lipschitz(),
             bounds: set.bounds(),
         },
-        Node::Var(_) => Props {
-            exactness: Field,
-            lipschitz: 1.0,
-            bounds: Aabb::INFINITE,
-        },
-        Node::Const(_) => Props {
-            exactness: Field,
-            lipschitz: 0.0,
-            bounds: Aabb::INFINITE,
-        },
-        Node::Unary(op, a) => {
+        Node::Var(_) => field(1.0, FULL),
+        Node::Const(v) => field(0.0, (*v, *v)),
+        Node::Unary(op, _) => {
             let c = child[0];
-            let l = match op {
-                UnaryOp::Neg | UnaryOp::Abs => c.lipschitz,
-                UnaryOp::Sin | UnaryOp::Cos | UnaryOp::Atan => c.lipschitz,
-                UnaryOp::Floor | UnaryOp::Not => {
-                    if c.lipschitz == 0.0 {
+            let (l, r) = (c.lipschitz, c.range);
+            let constant = l == 0.0;
+            let (lipschitz, range) = match op {
+                UnaryOp::Neg => (l, (-r.1, -r.0)),
+                UnaryOp::Abs => {
+                    let lo = if r.0 <= 0.0 && r.1 >= 0.0 {
                         0.0
                     } else {
-                        f32::INFINITY
-                    }
+                        r.0.abs().min(r.1.abs())
+                    };
+                    (l, (lo, magnitude(r)))
                 }
-                _ => {
-                    if c.lipschitz == 0.0 {
-                        0.0
+                UnaryOp::Sin | UnaryOp::Cos => (l, (-1.0, 1.0)),
+                UnaryOp::Atan => (
+                    l,
+                    (-std::f32::consts::FRAC_PI_2, std::f32::consts::FRAC_PI_2),
+                ),
+                UnaryOp::Square => {
+                    let m = magnitude(r);
+                    (2.0 * m * l, widen((0.0, m * m)))
+                }
+                UnaryOp::Sqrt => {
+                    let lo = r.0.max(0.0);
+                    let lip = if r.0 > 0.0 {
+                        l / (2.0 * r.0.sqrt())
                     } else {
                         f32::INFINITY
-                    }
+                    };
+                    (lip, widen((lo.sqrt(), r.1.max(0.0).sqrt())))
                 }
+                UnaryOp::Exp => (r.1.exp() * l, widen((r.0.exp(), r.1.exp()))),
+                _ => (f32::INFINITY, FULL),
             };
-            let _ = a;
-            field(l)
+            // A function of a constant is a constant.
+            let lipschitz = if constant {
+                0.0
+            } else if lipschitz.is_nan() {
+                f32::INFINITY
+            } else {
+                lipschitz
+            };
+            field(lipschitz, range)
         }
-        Node::Binary(op, a, b) => {
+        Node::Binary(op, _, _) => {
             let (ca, cb) = (child[0], child[1]);
-            let const_of = |s: &Shape| match s.node() {
-                Node::Const(v) => Some(*v),
-                _ => None,
-            };
-            let l = match op {
-                BinaryOp::Add | BinaryOp::Sub => ca.lipschitz + cb.lipschitz,
-                BinaryOp::Min | BinaryOp::Max => ca.lipschitz.max(cb.lipschitz),
-                BinaryOp::Mul => match (const_of(a), const_of(b)) {
-                    (Some(k), _) => k.abs() * cb.lipschitz,
-                    (_, Some(k)) => k.abs() * ca.lipschitz,
-                    _ => f32::INFINITY,
-                },
-                BinaryOp::Div => match const_of(b) {
-                    Some(k) if k != 0.0 => ca.lipschitz / k.abs(),
-                    _ => f32::INFINITY,
-                },
-                _ => {
-                    if ca.lipschitz == 0.0 && cb.lipschitz == 0.0 {
+            let (la, lb, ra, rb) = (ca.lipschitz, cb.lipschitz, ca.range, cb.range);
+            let (lipschitz, range) = match op {
+                BinaryOp::Add => (la + lb, widen((ra.0 + rb.0, ra.1 + rb.1))),
+                BinaryOp::Sub => (la + lb, widen((ra.0 - rb.1, ra.1 - rb.0))),
+                BinaryOp::Min => (la.max(lb), (ra.0.min(rb.0), ra.1.min(rb.1))),
+                BinaryOp::Max => (la.max(lb), (ra.0.max(rb.0), ra.1.max(rb.1))),
+                // |∇(ab)| ≤ |a|·|∇b| + |b|·|∇a| (0 · ∞ counts as 0: a constant factor).
+                BinaryOp::Mul => {
+                    let term = |m: f32, l: f32| if l == 0.0 { 0.0 } else { m * l };
+                    (
+                        term(magnitude(ra), lb) + term(magnitude(rb), la),
+                        range_mul(ra, rb),
+                    )
+                }
+                BinaryOp::Div if lb == 0.0 && rb.0 == rb.1 && rb.0 != 0.0 => {
+                    let k = rb.0;
+                    let q = (ra.0 / k, ra.1 / k);
+                    (la / k.abs(), widen((q.0.min(q.1), q.0.max(q.1))))
+                }
+                _ => (
+                    if la == 0.0 && lb == 0.0 {
                         0.0
                     } else {
                         f32::INFINITY
-                    }
-                }
+                    },
+                    FULL,
+                ),
             };
-            field(l)
+            let lipschitz = if lipschitz.is_nan() {
+                f32::INFINITY
+            } else {
+                lipschitz
+            };
+            let range = if range.0.is_nan() || range.1.is_nan() {
+                FULL
+            } else {
+                range
+            };
+            field(lipschitz, range)
         }
         Node::Color { .. } => c0.expect("child"),
         _ => unreachable!("primitives handled above"),
@@ -399,11 +466,12 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
     }
 }
 
-fn field(lipschitz: f32) -> Props {
+fn field(lipschitz: f32, range: (f32, f32)) -> Props {
     Props {
         exactness: Exactness::Field,
         lipschitz,
         bounds: Aabb::INFINITE,
+        range,
     }
 }
 

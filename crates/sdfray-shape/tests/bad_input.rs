@@ -1,7 +1,7 @@
 //! Bad input gets a clear error naming the place, never a panic.
 
 use glam::Vec3;
-use sdfray_shape::{Exactness, Falloff, Shape, ShapeError, Skeleton, expr, vm};
+use sdfray_shape::{expr, vm, Exactness, Falloff, Shape, ShapeError, Skeleton};
 
 fn message<T: std::fmt::Debug>(r: Result<T, ShapeError>) -> String {
     r.unwrap_err().to_string()
@@ -83,4 +83,13 @@ fn reports_are_consistent() {
     let e = expr::parse("x*y").unwrap();
     assert!(e.lipschitz().is_infinite());
     assert!(!e.bounds().is_finite());
+}
+
+#[test]
+fn products_of_bounded_terms_have_finite_lipschitz_bounds() {
+    let g = expr::parse("sin(x)*cos(y) + sin(y)*cos(z) + sin(z)*cos(x)").unwrap();
+    assert_eq!(g.lipschitz(), 6.0, "each product is bounded by 1·1 + 1·1");
+    let shell = expr::parse("abs(sin(x)*cos(y) + sin(y)*cos(z) + sin(z)*cos(x)) - 0.2").unwrap();
+    assert!(shell.lipschitz().is_finite());
+    assert!(expr::parse("x*y").unwrap().lipschitz().is_infinite());
 }
