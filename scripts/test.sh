@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Runs every check of the project: formatting, lints, Rust tests, Python tests.
+# The same script runs in CI (.ci/run) and on a developer machine.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+echo "== cargo fmt"
+cargo fmt --all -- --check
+echo "== cargo clippy"
+cargo clippy --workspace --all-targets --locked -- -D warnings
+echo "== cargo test"
+cargo test --workspace --locked
+
+if [ -f pyproject.toml ]; then
+  echo "== python package"
+  python3 -m venv .venv
+  # shellcheck disable=SC1091
+  . .venv/bin/activate
+  python -m pip install --quiet --upgrade pip
+  python -m pip install --quiet -r python/requirements-test.txt
+  python -m pip install --quiet .
+  python -m pytest -q python/tests
+  python -m mypy.stubtest sdfray --allowlist python/stubtest-allowlist.txt
+fi
+echo "== all checks passed"
