@@ -5,7 +5,7 @@
 
 use crate::run;
 use glam::Vec3;
-use sdfray_shape::BlobSet;
+use sdfray_shape::{BlobSet, GridField};
 use sdfray_tape::{Real, Tape};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -71,7 +71,11 @@ impl Real for Dual {
     }
     #[inline]
     fn abs(self) -> Self {
-        if self.v < 0.0 { -self } else { self }
+        if self.v < 0.0 {
+            -self
+        } else {
+            self
+        }
     }
     #[inline]
     fn sqrt(self) -> Self {
@@ -80,11 +84,19 @@ impl Real for Dual {
     }
     #[inline]
     fn min(self, o: Self) -> Self {
-        if self.v < o.v { self } else { o }
+        if self.v < o.v {
+            self
+        } else {
+            o
+        }
     }
     #[inline]
     fn max(self, o: Self) -> Self {
-        if self.v > o.v { self } else { o }
+        if self.v > o.v {
+            self
+        } else {
+            o
+        }
     }
     fn exp(self) -> Self {
         let e = self.v.exp();
@@ -153,10 +165,18 @@ impl Real for Dual {
     }
     #[inline]
     fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
-        if a.v < b.v { then } else { otherwise }
+        if a.v < b.v {
+            then
+        } else {
+            otherwise
+        }
     }
     fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
         let (v, g) = set.value_gradient(Vec3::new(x.v, y.v, z.v));
+        Dual::new(v, x.g * g.x + y.g * g.y + z.g * g.z)
+    }
+    fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self {
+        let (v, g) = grid.value_gradient(Vec3::new(x.v, y.v, z.v));
         Dual::new(v, x.g * g.x + y.g * g.y + z.g * g.z)
     }
 }

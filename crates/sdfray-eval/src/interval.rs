@@ -10,7 +10,7 @@
 
 use crate::run;
 use glam::Vec3;
-use sdfray_shape::{Aabb, BlobSet};
+use sdfray_shape::{Aabb, BlobSet, GridField};
 use sdfray_tape::{Op, Real, Tape};
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -271,7 +271,11 @@ impl Real for Interval {
             nan: self.nan || o.nan,
         };
         // A NaN operand lets the point evaluation return the other operand.
-        if r.nan { r.hull(self).hull(o) } else { r }
+        if r.nan {
+            r.hull(self).hull(o)
+        } else {
+            r
+        }
     }
     fn max(self, o: Self) -> Self {
         let r = Interval {
@@ -279,7 +283,11 @@ impl Real for Interval {
             hi: self.hi.max(o.hi),
             nan: self.nan || o.nan,
         };
-        if r.nan { r.hull(self).hull(o) } else { r }
+        if r.nan {
+            r.hull(self).hull(o)
+        } else {
+            r
+        }
     }
     fn exp(self) -> Self {
         let r = self.increasing(f32::exp);
@@ -426,6 +434,14 @@ impl Real for Interval {
     fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
         let (value, _) = blob_ranges(set, x, y, z, None);
         value
+    }
+    fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self {
+        if x.nan || y.nan || z.nan {
+            return Interval::EVERYTHING;
+        }
+        let region = Aabb::new(Vec3::new(x.lo, y.lo, z.lo), Vec3::new(x.hi, y.hi, z.hi));
+        let (lo, hi) = grid.range(&region);
+        Interval::new(down(lo), up(hi))
     }
 }
 
@@ -683,10 +699,28 @@ impl Real for DirInterval {
     fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
         let c = Interval::select_lt(a.v, b.v, Interval::point(1.0), Interval::point(0.0));
         if c.is_point() {
-            if c.lo == 1.0 { then } else { otherwise }
+            if c.lo == 1.0 {
+                then
+            } else {
+                otherwise
+            }
         } else {
             DirInterval::new(then.v.hull(otherwise.v), then.d.hull(otherwise.d))
         }
+    }
+    fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self {
+        let value = Interval::grid(grid, x.v, y.v, z.v);
+        if value.nan {
+            return DirInterval::new(value, Interval::EVERYTHING);
+        }
+        let region = Aabb::new(
+            Vec3::new(x.v.lo, y.v.lo, z.v.lo),
+            Vec3::new(x.v.hi, y.v.hi, z.v.hi),
+        );
+        let speed =
+            (x.d.magnitude().powi(2) + y.d.magnitude().powi(2) + z.d.magnitude().powi(2)).sqrt();
+        let slope = up(grid.slope(&region) * up(speed));
+        DirInterval::new(value, Interval::new(-slope, slope))
     }
     fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
         let speed =
@@ -765,7 +799,8 @@ impl IntervalEvaluator {
                 }
                 op => {
                     let (pa, pb, pc) = (self.dregs[ra], self.dregs[rb], self.dregs[rc]);
-                    let mut r = sdfray_tape::kernels::apply(op, pa, pb, pc, params, blobs, ins.imm);
+                    let mut r =
+                        sdfray_tape::kernels::apply(op, pa, pb, pc, params, tape.tables(), ins.imm);
                     if op.is_exact_primitive() {
                         // 1-Lipschitz in its point: |d f/d t| ≤ |d p/d t|.
                         let s = (pa.d.magnitude().powi(2)
@@ -776,8 +811,16 @@ impl IntervalEvaluator {
                         let s = up(up(s));
                         // Valid whatever the formula's own derivative did (even NaN
                         // from sqrt at 0): the primitive's gradient has norm ≤ 1.
-                        let (lo, hi) = if r.d.nan { (-s, s) } else { (r.d.lo.max(-s), r.d.hi.min(s)) };
-                        r.d = if lo <= hi { Interval::new(lo, hi) } else { Interval::new(-s, s) };
+                        let (lo, hi) = if r.d.nan {
+                            (-s, s)
+                        } else {
+                            (r.d.lo.max(-s), r.d.hi.min(s))
+                        };
+                        r.d = if lo <= hi {
+                            Interval::new(lo, hi)
+                        } else {
+                            Interval::new(-s, s)
+                        };
                     }
                     r
                 }
@@ -791,6 +834,10 @@ impl IntervalEvaluator {
     /// `λ_seg ≥ max |∇f·u|` on the segment from `a` to `b` (segment tracing's local bound).
     pub fn segment_bound(&mut self, a: Vec3, b: Vec3) -> f32 {
         let d = self.eval_segment(a, b).d;
-        if d.nan { f32::INFINITY } else { d.magnitude() }
+        if d.nan {
+            f32::INFINITY
+        } else {
+            d.magnitude()
+        }
     }
 }

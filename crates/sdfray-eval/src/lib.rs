@@ -19,14 +19,14 @@ pub use batch::{Backend, BatchEvaluator, CHUNK};
 pub use dual::{Dual, GradientEvaluator};
 pub use interval::{DirInterval, Interval, IntervalEvaluator};
 
-use sdfray_tape::{Op, Real, Tape, kernels::apply};
+use sdfray_tape::{kernels::apply, Op, Real, Tape};
 
 /// Runs the tape over any number type: the interpreter every per-point
 /// evaluator shares. `regs` must hold `tape.reg_count()` values.
 #[inline]
 pub fn run<T: Real>(tape: &Tape, regs: &mut [T], x: T, y: T, z: T) -> T {
     let params = tape.params();
-    let blobs = tape.blobs();
+    let tables = tape.tables();
     for ins in tape.instrs() {
         let [ra, rb, rc] = ins.args;
         let v = match ins.op {
@@ -39,7 +39,7 @@ pub fn run<T: Real>(tape: &Tape, regs: &mut [T], x: T, y: T, z: T) -> T {
                 regs[rb as usize],
                 regs[rc as usize],
                 params,
-                blobs,
+                tables,
                 ins.imm,
             ),
         };

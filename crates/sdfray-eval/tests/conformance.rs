@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Rng, all_shapes, primitives, vm_models};
+use common::{all_shapes, primitives, vm_models, Rng};
 use glam::Vec3;
 use sdfray_eval::{
     Backend, BatchEvaluator, GradientEvaluator, Interval, IntervalEvaluator, ScalarEvaluator,

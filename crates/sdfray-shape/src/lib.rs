@@ -16,12 +16,14 @@ mod aabb;
 mod blobs;
 mod error;
 pub mod expr;
+mod grid;
 mod ops;
 pub mod vm;
 
 pub use aabb::Aabb;
 pub use blobs::{BlobSet, BvhNode, Falloff, Skeleton};
 pub use error::{Location, Result, ShapeError};
+pub use grid::GridField;
 pub use ops::{BinaryOp, UnaryOp};
 
 use error::{check_finite, check_non_negative, check_positive};
@@ -69,7 +71,7 @@ pub enum Axis {
 
 /// A node of the shape graph. Construct through [`Shape`]'s functions, which
 /// validate parameters; the fields are public for compilers and serializers.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub enum Node {
     // ---- primitives (exact unless noted) ----
     Sphere {
@@ -224,6 +226,10 @@ pub enum Node {
     // ---- soft objects ----
     Blobs(Arc<BlobSet>),
 
+    // ---- sampled fields ----
+    /// A distance grid (see [`GridField`]).
+    Grid(Arc<dyn GridField>),
+
     // ---- general expressions ----
     Var(Axis),
     Const(f32),
@@ -239,8 +245,15 @@ pub enum Node {
 }
 
 /// A handle to an immutable node; clones share the node.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Shape(Arc<Node>);
+
+/// Shapes are equal when they are the same node (identity, not structure).
+impl PartialEq for Shape {
+    fn eq(&self, other: &Shape) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+}
 
 fn v3(node: &'static str, param: &'static str, v: Vec3) -> Result<()> {
     check_finite(node, param, v.x)?;
@@ -609,6 +622,12 @@ impl Shape {
         )))))
     }
 
+    /// A sampled grid as a shape.
+    #[must_use]
+    pub fn grid(field: Arc<dyn GridField>) -> Shape {
+        Self::from_node(Node::Grid(field))
+    }
+
     // ---- expressions ----
     #[must_use]
     pub fn x() -> Shape {
@@ -707,6 +726,7 @@ impl Shape {
             Node::Taper { .. } => "taper",
             Node::Displace { .. } => "displace",
             Node::Blobs(_) => "blobs",
+            Node::Grid(_) => "grid",
             Node::Var(_) => "var",
             Node::Const(_) => "const",
             Node::Unary(..) => "unary",

@@ -357,6 +357,12 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 },
             }
         }
+        Node::Grid(g) => Props {
+            exactness: g.exactness(),
+            lipschitz: g.lipschitz(),
+            bounds: g.bounds(),
+            range: FULL,
+        },
         Node::Blobs(set) => Props {
             range: FULL,
             exactness: Field,

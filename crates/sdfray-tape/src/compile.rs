@@ -2,10 +2,10 @@
 //! instructions dropped, registers reused (linear scan over last uses).
 
 use crate::kernels::apply;
-use crate::{Instr, Op, Tape};
+use crate::{Instr, Op, Tables, Tape};
 use glam::{Mat3, Vec3};
 use sdfray_shape::props_deform as deform;
-use sdfray_shape::{Aabb, Axis, BinaryOp, BlobSet, Node, Shape, ShapeError, UnaryOp};
+use sdfray_shape::{Aabb, Axis, BinaryOp, Node, Shape, ShapeError, UnaryOp};
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -27,7 +27,7 @@ struct Key {
 struct Builder {
     instrs: Vec<Instr>,
     params: Vec<f32>,
-    blobs: Vec<Arc<BlobSet>>,
+    tables: Tables,
     cse: HashMap<Key, Id>,
     memo: HashMap<(usize, [Id; 3]), Id>,
     depth: usize,
@@ -92,10 +92,10 @@ impl Builder {
         let mut a = [NONE; 3];
         a[..args.len()].copy_from_slice(args);
         let consts: Vec<Option<f32>> = args.iter().map(|&x| self.const_value(x)).collect();
-        if op != Op::Blobs && !args.is_empty() && consts.iter().all(Option::is_some) {
+        if !op.uses_table() && !args.is_empty() && consts.iter().all(Option::is_some) {
             let v: Vec<f32> = consts.iter().map(|c| c.expect("const")).collect();
             let get = |i: usize| v.get(i).copied().unwrap_or(0.0);
-            let value = apply::<f32>(op, get(0), get(1), get(2), params, &[], 0);
+            let value = apply::<f32>(op, get(0), get(1), get(2), params, &Tables::default(), 0);
             return self.konst(value);
         }
         if matches!(op, Op::Min | Op::Max) && args[0] == args[1] {
@@ -423,14 +423,26 @@ impl Builder {
                 self.bin(Op::Add, v, g)?
             }
             Node::Blobs(set) => {
-                let index = match self.blobs.iter().position(|b| Arc::ptr_eq(b, set)) {
-                    Some(i) => i,
-                    None => {
-                        self.blobs.push(set.clone());
-                        self.blobs.len() - 1
-                    }
-                };
+                let blobs = &mut self.tables.blobs;
+                let index = blobs
+                    .iter()
+                    .position(|b| Arc::ptr_eq(b, set))
+                    .unwrap_or_else(|| {
+                        blobs.push(set.clone());
+                        blobs.len() - 1
+                    });
                 self.raw(Op::Blobs, p, &[], Some(index as u32))?
+            }
+            Node::Grid(grid) => {
+                let grids = &mut self.tables.grids;
+                let index = grids
+                    .iter()
+                    .position(|g| Arc::ptr_eq(g, grid))
+                    .unwrap_or_else(|| {
+                        grids.push(grid.clone());
+                        grids.len() - 1
+                    });
+                self.raw(Op::Grid, p, &[], Some(index as u32))?
             }
             Node::Var(axis) => match axis {
                 Axis::X => p[0],
@@ -516,7 +528,7 @@ fn compile_on_this_thread(shape: &Shape) -> Result<Tape, ShapeError> {
     let mut b = Builder {
         instrs: Vec::new(),
         params: Vec::new(),
-        blobs: Vec::new(),
+        tables: Tables::default(),
         cse: HashMap::new(),
         memo: HashMap::new(),
         depth: 0,
@@ -588,7 +600,7 @@ fn finish(b: Builder, out: Id, shape: &Shape) -> Tape {
     Tape::from_parts(
         instrs,
         b.params,
-        b.blobs,
+        b.tables,
         reg_count.max(1) as usize,
         reg_of[out as usize],
         shape,

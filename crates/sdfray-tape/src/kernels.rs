@@ -2,8 +2,7 @@
 //! catalogue of distance functions (iquilezles.org, "distance functions").
 //! Parameter layouts are those written by the compiler (`compile.rs`).
 
-use crate::{Op, Real};
-use sdfray_shape::BlobSet;
+use crate::{Op, Real, Tables};
 
 #[inline(always)]
 fn k<T: Real>(v: f32) -> T {
@@ -214,16 +213,8 @@ pub fn smooth_min<T: Real>(a: T, b: T, kk: f32) -> T {
 
 /// Evaluates one instruction over any [`Real`]; `args` are the argument values.
 #[inline(always)]
-pub fn apply<T: Real>(
-    op: Op,
-    a: T,
-    b: T,
-    c: T,
-    params: &[f32],
-    blobs: &[std::sync::Arc<BlobSet>],
-    imm: u32,
-) -> T {
-    let p: &[f32] = if op == Op::Blobs {
+pub fn apply<T: Real>(op: Op, a: T, b: T, c: T, params: &[f32], tables: &Tables, imm: u32) -> T {
+    let p: &[f32] = if op.uses_table() {
         &[]
     } else {
         &params[imm as usize..]
@@ -277,6 +268,7 @@ pub fn apply<T: Real>(
         Op::Octahedron => octahedron(a, b, c, p),
         Op::HexPrism => hex_prism(a, b, c, p),
         Op::TriPrism => tri_prism(a, b, c, p),
-        Op::Blobs => T::blobs(&blobs[imm as usize], a, b, c),
+        Op::Blobs => T::blobs(&tables.blobs[imm as usize], a, b, c),
+        Op::Grid => T::grid(&*tables.grids[imm as usize], a, b, c),
     }
 }

@@ -16,11 +16,11 @@ pub mod kernels;
 mod op;
 mod real;
 
-pub use compile::{MAX_DEPTH, MAX_INSTRUCTIONS, compile};
+pub use compile::{compile, MAX_DEPTH, MAX_INSTRUCTIONS};
 pub use op::Op;
 pub use real::Real;
 
-use sdfray_shape::{Aabb, BlobSet, Exactness, Shape};
+use sdfray_shape::{Aabb, BlobSet, Exactness, GridField, Shape};
 use std::sync::Arc;
 
 /// One instruction: `regs[out] = op(regs[args[0]], regs[args[1]], regs[args[2]])`,
@@ -34,11 +34,18 @@ pub struct Instr {
     pub imm: u32,
 }
 
+/// Side tables that instructions index by their immediate.
+#[derive(Debug, Default, Clone)]
+pub struct Tables {
+    pub blobs: Vec<Arc<BlobSet>>,
+    pub grids: Vec<Arc<dyn GridField>>,
+}
+
 #[derive(Debug)]
 struct TapeData {
     instrs: Vec<Instr>,
     params: Vec<f32>,
-    blobs: Vec<Arc<BlobSet>>,
+    tables: Tables,
     reg_count: usize,
     output: u32,
     exactness: Exactness,
@@ -54,7 +61,7 @@ impl Tape {
     fn from_parts(
         instrs: Vec<Instr>,
         params: Vec<f32>,
-        blobs: Vec<Arc<BlobSet>>,
+        tables: Tables,
         reg_count: usize,
         output: u32,
         shape: &Shape,
@@ -62,7 +69,7 @@ impl Tape {
         Tape(Arc::new(TapeData {
             instrs,
             params,
-            blobs,
+            tables,
             reg_count,
             output,
             exactness: shape.exactness(),
@@ -86,7 +93,16 @@ impl Tape {
     }
     #[must_use]
     pub fn blobs(&self) -> &[Arc<BlobSet>] {
-        &self.0.blobs
+        &self.0.tables.blobs
+    }
+    #[must_use]
+    pub fn grids(&self) -> &[Arc<dyn GridField>] {
+        &self.0.tables.grids
+    }
+    /// The side tables (blob sets, grids) for [`kernels::apply`].
+    #[must_use]
+    pub fn tables(&self) -> &Tables {
+        &self.0.tables
     }
     /// Registers an evaluator must provide.
     #[must_use]
@@ -128,8 +144,8 @@ impl Tape {
                 .iter()
                 .map(|a| format!("r{a}"))
                 .collect();
-            let params = if ins.op == Op::Blobs {
-                format!("blobs#{}", ins.imm)
+            let params = if ins.op.uses_table() {
+                format!("{}#{}", ins.op.name(), ins.imm)
             } else {
                 let p = &self.params()[ins.imm as usize..ins.imm as usize + ins.op.param_count()];
                 p.iter()

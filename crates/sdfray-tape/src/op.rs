@@ -65,11 +65,13 @@ pub enum Op {
     TriPrism,
     /// Soft objects `T − Σ g_i`; the immediate indexes the tape's blob sets.
     Blobs,
+    /// A sampled grid; the immediate indexes the tape's grids.
+    Grid,
 }
 
 impl Op {
     /// Every opcode, in declaration order.
-    pub const ALL: [Op; 50] = [
+    pub const ALL: [Op; 51] = [
         Op::VarX,
         Op::VarY,
         Op::VarZ,
@@ -120,6 +122,7 @@ impl Op {
         Op::HexPrism,
         Op::TriPrism,
         Op::Blobs,
+        Op::Grid,
     ];
 
     /// Number of register arguments.
@@ -133,7 +136,7 @@ impl Op {
             Add | Sub | Mul | Div | Min | Max | Pow | Atan2 | Mod | Lt | Gt | Le | Ge | Eq
             | SmoothMin | SmoothMax => 2,
             Affine | Sphere | Box | RoundBox | Torus | CappedTorus | Capsule | Cylinder | Cone
-            | Ellipsoid | Octahedron | HexPrism | TriPrism | Blobs => 3,
+            | Ellipsoid | Octahedron | HexPrism | TriPrism | Blobs | Grid => 3,
         }
     }
 
@@ -206,7 +209,14 @@ impl Op {
             HexPrism => "hex-prism",
             TriPrism => "tri-prism",
             Blobs => "blobs",
+            Grid => "grid",
         }
+    }
+
+    /// Whether the immediate indexes a side table (blob sets, grids) rather than parameters.
+    #[must_use]
+    pub fn uses_table(self) -> bool {
+        matches!(self, Op::Blobs | Op::Grid)
     }
 
     /// Whether the op is one of the fused exact primitives (1-Lipschitz in x, y, z).

@@ -1,7 +1,7 @@
 //! The number types evaluators run the tape over, and the meaning of each
 //! operation on plain `f32` (the reference that every other type must agree with).
 
-use sdfray_shape::BlobSet;
+use sdfray_shape::{BlobSet, GridField};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A number type the tape can be evaluated over: `f32` (values), dual numbers
@@ -47,6 +47,8 @@ pub trait Real:
     fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self;
     /// Soft objects at the point `(x, y, z)`.
     fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self;
+    /// A sampled grid at the point `(x, y, z)`.
+    fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self;
 
     fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
@@ -72,11 +74,19 @@ impl Real for f32 {
     // `a < b ? a : b` compiles to one minps/maxps; NaN handling matches in every lane.
     #[inline(always)]
     fn min(self, other: Self) -> Self {
-        if self < other { self } else { other }
+        if self < other {
+            self
+        } else {
+            other
+        }
     }
     #[inline(always)]
     fn max(self, other: Self) -> Self {
-        if self > other { self } else { other }
+        if self > other {
+            self
+        } else {
+            other
+        }
     }
     #[inline(always)]
     fn exp(self) -> Self {
@@ -124,26 +134,50 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn lt(self, other: Self) -> Self {
-        if self < other { 1.0 } else { 0.0 }
+        if self < other {
+            1.0
+        } else {
+            0.0
+        }
     }
     #[inline(always)]
     fn le(self, other: Self) -> Self {
-        if self <= other { 1.0 } else { 0.0 }
+        if self <= other {
+            1.0
+        } else {
+            0.0
+        }
     }
     #[inline(always)]
     fn eq_(self, other: Self) -> Self {
-        if self == other { 1.0 } else { 0.0 }
+        if self == other {
+            1.0
+        } else {
+            0.0
+        }
     }
     #[inline(always)]
     fn not(self) -> Self {
-        if self == 0.0 { 1.0 } else { 0.0 }
+        if self == 0.0 {
+            1.0
+        } else {
+            0.0
+        }
     }
     #[inline(always)]
     fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
-        if a < b { then } else { otherwise }
+        if a < b {
+            then
+        } else {
+            otherwise
+        }
     }
     #[inline]
     fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
         set.value(glam::Vec3::new(x, y, z))
+    }
+    #[inline]
+    fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self {
+        grid.value(glam::Vec3::new(x, y, z))
     }
 }

@@ -2,8 +2,8 @@
 //! refuses graphs beyond its stated limits.
 
 use glam::Vec3;
-use sdfray_shape::{Shape, ShapeError, expr, vm};
-use sdfray_tape::{MAX_DEPTH, Op, Tape};
+use sdfray_shape::{expr, vm, Shape, ShapeError};
+use sdfray_tape::{Op, Tape, MAX_DEPTH};
 
 #[test]
 fn shared_and_repeated_subtrees_compile_once() {

@@ -183,6 +183,9 @@ pub fn all_shapes() -> Vec<(&'static str, Shape)> {
         "expr_sphere",
         sdfray_shape::expr::parse("sqrt(x*x + y*y + z*z) - 1").unwrap(),
     ));
+    let grid = Shape::grid(std::sync::Arc::new(TinyGrid::sphere(9, 0.9)));
+    out.push(("grid", grid.clone()));
+    out.push(("grid_rotated", grid.rotate(v(0.0, 1.0, 1.0), 25.0).unwrap()));
     out
 }
 
@@ -202,4 +205,153 @@ pub fn vm_models() -> Vec<(&'static str, Shape)> {
     .into_iter()
     .map(|n| (n, sdfray_shape::vm::parse(&data(n), n).unwrap()))
     .collect()
+}
+
+/// A small trilinear grid of sphere distances: a test double for the
+/// `GridField` interface (the real grids live in their own crate).
+#[derive(Debug)]
+pub struct TinyGrid {
+    pub n: usize,
+    pub lo: Vec3,
+    pub h: f32,
+    pub values: Vec<f32>,
+}
+
+impl TinyGrid {
+    pub fn sphere(n: usize, radius: f32) -> TinyGrid {
+        let lo = Vec3::splat(-1.5);
+        let h = 3.0 / (n - 1) as f32;
+        let mut values = Vec::with_capacity(n * n * n);
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let p = lo + Vec3::new(i as f32, j as f32, k as f32) * h;
+                    values.push(p.length() - radius);
+                }
+            }
+        }
+        TinyGrid { n, lo, h, values }
+    }
+    fn at(&self, i: usize, j: usize, k: usize) -> f32 {
+        self.values[(k * self.n + j) * self.n + i]
+    }
+    fn hi(&self) -> Vec3 {
+        self.lo + Vec3::splat(self.h * (self.n - 1) as f32)
+    }
+    /// Cell index and local coordinates of a point inside the box.
+    fn cell(&self, p: Vec3) -> ([usize; 3], Vec3) {
+        let u = (p - self.lo) / self.h;
+        let mut c = [0usize; 3];
+        let mut f = Vec3::ZERO;
+        for a in 0..3 {
+            let i = (u[a].floor().max(0.0) as usize).min(self.n - 2);
+            c[a] = i;
+            f[a] = (u[a] - i as f32).clamp(0.0, 1.0);
+        }
+        (c, f)
+    }
+    fn trilinear(&self, p: Vec3) -> (f32, Vec3) {
+        let ([i, j, k], f) = self.cell(p);
+        let v = |di: usize, dj: usize, dk: usize| self.at(i + di, j + dj, k + dk);
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        let c00 = lerp(v(0, 0, 0), v(1, 0, 0), f.x);
+        let c10 = lerp(v(0, 1, 0), v(1, 1, 0), f.x);
+        let c01 = lerp(v(0, 0, 1), v(1, 0, 1), f.x);
+        let c11 = lerp(v(0, 1, 1), v(1, 1, 1), f.x);
+        let c0 = lerp(c00, c10, f.y);
+        let c1 = lerp(c01, c11, f.y);
+        let value = lerp(c0, c1, f.z);
+        let dx = {
+            let d0 = lerp(v(1, 0, 0) - v(0, 0, 0), v(1, 1, 0) - v(0, 1, 0), f.y);
+            let d1 = lerp(v(1, 0, 1) - v(0, 0, 1), v(1, 1, 1) - v(0, 1, 1), f.y);
+            lerp(d0, d1, f.z)
+        };
+        let dy = lerp(c10 - c00, c11 - c01, f.z);
+        let dz = c1 - c0;
+        (value, Vec3::new(dx, dy, dz) / self.h)
+    }
+    /// Cells overlapped by a region (clamped to the grid).
+    fn cells(&self, region: &Aabb) -> ([usize; 3], [usize; 3]) {
+        let (a, _) = self.cell(region.min.clamp(self.lo, self.hi()));
+        let (b, _) = self.cell(region.max.clamp(self.lo, self.hi()));
+        (a, b)
+    }
+}
+
+use sdfray_shape::{Aabb, Exactness, GridField};
+
+impl GridField for TinyGrid {
+    fn value(&self, p: Vec3) -> f32 {
+        let q = p.clamp(self.lo, self.hi());
+        self.trilinear(q).0 + (p - q).length()
+    }
+    fn value_gradient(&self, p: Vec3) -> (f32, Vec3) {
+        let q = p.clamp(self.lo, self.hi());
+        let (v, mut g) = self.trilinear(q);
+        for a in 0..3 {
+            if p[a] != q[a] {
+                g[a] = 0.0;
+            }
+        }
+        let d = p - q;
+        let len = d.length();
+        if len > 0.0 {
+            g += d / len;
+        }
+        (v + len, g)
+    }
+    fn range(&self, region: &Aabb) -> (f32, f32) {
+        let (a, b) = self.cells(region);
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for k in a[2]..=b[2] + 1 {
+            for j in a[1]..=b[1] + 1 {
+                for i in a[0]..=b[0] + 1 {
+                    lo = lo.min(self.at(i, j, k));
+                    hi = hi.max(self.at(i, j, k));
+                }
+            }
+        }
+        let inner = Aabb::new(self.lo, self.hi());
+        let far = region.max_distance(inner.center()).max(0.0);
+        let out = (region.min.cmplt(self.lo) | region.max.cmpgt(self.hi())).any();
+        (lo, if out { hi + far } else { hi })
+    }
+    fn slope(&self, region: &Aabb) -> f32 {
+        let (a, b) = self.cells(region);
+        let mut m = Vec3::ZERO;
+        for k in a[2]..=b[2] {
+            for j in a[1]..=b[1] {
+                for i in a[0]..=b[0] {
+                    for (dj, dk) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        m.x = m.x.max(
+                            (self.at(i + 1, j + dj, k + dk) - self.at(i, j + dj, k + dk)).abs(),
+                        );
+                    }
+                    for (di, dk) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        m.y = m.y.max(
+                            (self.at(i + di, j + 1, k + dk) - self.at(i + di, j, k + dk)).abs(),
+                        );
+                    }
+                    for (di, dj) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                        m.z = m.z.max(
+                            (self.at(i + di, j + dj, k + 1) - self.at(i + di, j + dj, k)).abs(),
+                        );
+                    }
+                }
+            }
+        }
+        (m / self.h).length() * (1.0 + 1e-5) + 1.0
+    }
+    fn bounds(&self) -> Aabb {
+        Aabb::new(self.lo, self.hi())
+    }
+    fn lipschitz(&self) -> f32 {
+        self.slope(&Aabb::new(self.lo, self.hi()))
+    }
+    fn exactness(&self) -> Exactness {
+        Exactness::Field
+    }
+    fn describe(&self) -> String {
+        format!("test grid {}³", self.n)
+    }
 }

@@ -1,0 +1,233 @@
+//! From descriptions to shapes: every node calls its `sdfray-shape` constructor,
+//! and every error names the file and the node's path in the tree.
+
+use crate::desc::ShapeDesc;
+use crate::error::SceneError;
+use crate::read::read_text;
+use crate::stack::with_stack_for;
+use glam::Vec3;
+use sdfray_shape::{Shape, ShapeError, Skeleton};
+use std::path::Path;
+
+/// Deepest nesting of a scene file accepted (the top level is level 1; each
+/// table, object or list inside adds one), and deepest shape tree built.
+///
+/// Well within the limits of the JSON and TOML parsers, so both formats can
+/// hold every accepted scene.
+pub const MAX_DEPTH: usize = 64;
+
+/// The name used for the scene file in errors when none is given.
+pub(crate) const UNNAMED: &str = "<scene>";
+
+struct Ctx<'a> {
+    base_dir: &'a Path,
+    file: &'a str,
+}
+
+impl ShapeDesc {
+    /// Builds the shape; `.vm` paths are relative to `base_dir`. Errors name the
+    /// node's path from `shape` (e.g. `shape.children[1].shape`) and the file as
+    /// `<scene>`; use [`ShapeDesc::build_named`] to give the file's name.
+    pub fn build(&self, base_dir: &Path) -> Result<Shape, SceneError> {
+        self.build_named(base_dir, UNNAMED)
+    }
+
+    /// Like [`ShapeDesc::build`], naming the scene file `file` in errors.
+    pub fn build_named(&self, base_dir: &Path, file: &str) -> Result<Shape, SceneError> {
+        let depth = self.depth();
+        if depth > MAX_DEPTH {
+            return Err(SceneError::Invalid {
+                file: file.to_string(),
+                path: "shape".into(),
+                message: format!(
+                    "the shape tree is {depth} levels deep, above the limit of {MAX_DEPTH}"
+                ),
+            });
+        }
+        with_stack_for(depth, || build_node(self, &Ctx { base_dir, file }, "shape")).map_err(
+            |message| SceneError::Invalid {
+                file: file.to_string(),
+                path: "shape".into(),
+                message,
+            },
+        )?
+    }
+}
+
+fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneError> {
+    let err = |source: ShapeError| SceneError::Shape {
+        file: ctx.file.to_string(),
+        node_path: path.to_string(),
+        source,
+    };
+    let sub = |child: &ShapeDesc, field: &str| build_node(child, ctx, &format!("{path}.{field}"));
+    let list = |children: &[ShapeDesc]| -> Result<Vec<Shape>, SceneError> {
+        children
+            .iter()
+            .enumerate()
+            .map(|(i, c)| build_node(c, ctx, &format!("{path}.children[{i}]")))
+            .collect()
+    };
+    let at_least_two = |node: &'static str, n: usize| -> Result<(), SceneError> {
+        if n < 2 {
+            Err(err(ShapeError::InvalidStructure {
+                node,
+                reason: format!("needs at least two children, got {n}"),
+            }))
+        } else {
+            Ok(())
+        }
+    };
+    let v = Vec3::from;
+    let shape = match desc {
+        ShapeDesc::Sphere { radius, .. } => Shape::sphere(*radius),
+        ShapeDesc::Box { size, .. } => Shape::cube(size.to_vec3()),
+        ShapeDesc::RoundBox { size, radius, .. } => Shape::round_box(size.to_vec3(), *radius),
+        ShapeDesc::Torus { major, minor, .. } => Shape::torus(*major, *minor),
+        ShapeDesc::CappedTorus {
+            major,
+            minor,
+            angle,
+            ..
+        } => Shape::capped_torus(*major, *minor, *angle),
+        ShapeDesc::Capsule { a, b, radius, .. } => Shape::capsule(v(*a), v(*b), *radius),
+        ShapeDesc::Cylinder { radius, height, .. } => Shape::cylinder(*radius, *height),
+        ShapeDesc::Cone {
+            height,
+            bottom,
+            top,
+            ..
+        } => Shape::cone(*height, *bottom, *top),
+        ShapeDesc::Plane { normal, offset, .. } => Shape::plane(v(*normal), *offset),
+        ShapeDesc::Ellipsoid { radii, .. } => Shape::ellipsoid(radii.to_vec3()),
+        ShapeDesc::Octahedron { size, .. } => Shape::octahedron(*size),
+        ShapeDesc::HexPrism { radius, height, .. } => Shape::hex_prism(*radius, *height),
+        ShapeDesc::TriPrism { radius, height, .. } => Shape::tri_prism(*radius, *height),
+        ShapeDesc::Union { k, children, .. } => Shape::union_all(list(children)?, *k),
+        ShapeDesc::Intersection { k, children, .. } => {
+            at_least_two("intersection", children.len())?;
+            let shapes = list(children)?;
+            fold(&shapes, |a, b| a.intersection(b, *k))
+        }
+        ShapeDesc::Difference { k, children, .. } => {
+            at_least_two("difference", children.len())?;
+            let shapes = list(children)?;
+            fold(&shapes, |a, b| a.difference(b, *k))
+        }
+        ShapeDesc::Round { radius, shape, .. } => sub(shape, "shape")?.round(*radius),
+        ShapeDesc::Onion {
+            thickness, shape, ..
+        } => sub(shape, "shape")?.onion(*thickness),
+        ShapeDesc::Elongate { amount, shape, .. } => {
+            sub(shape, "shape")?.elongate(amount.to_vec3())
+        }
+        ShapeDesc::Translate { offset, shape, .. } => sub(shape, "shape")?.translate(v(*offset)),
+        ShapeDesc::Rotate {
+            axis,
+            degrees,
+            euler,
+            shape,
+            ..
+        } => {
+            let inner = sub(shape, "shape")?;
+            match (axis, degrees, euler) {
+                (Some(axis), Some(degrees), None) => inner.rotate(v(*axis), *degrees),
+                (None, None, Some(euler)) => inner.rotate_euler(v(*euler)),
+                _ => Err(ShapeError::InvalidStructure {
+                    node: "rotate",
+                    reason: "give either `axis` and `degrees`, or `euler` = [x, y, z] degrees"
+                        .into(),
+                }),
+            }
+        }
+        ShapeDesc::Scale { factor, shape, .. } => {
+            let inner = sub(shape, "shape")?;
+            match factor {
+                crate::ScalarOrVec3::Scalar(s) => inner.scale(*s),
+                crate::ScalarOrVec3::Vector(f) => inner.scale_xyz(v(*f)),
+            }
+        }
+        ShapeDesc::Mirror { axes, shape, .. } => {
+            Ok(sub(shape, "shape")?.mirror(axes.x, axes.y, axes.z))
+        }
+        ShapeDesc::Repeat {
+            period,
+            count,
+            shape,
+            ..
+        } => sub(shape, "shape")?.repeat(period.to_vec3(), *count),
+        ShapeDesc::Twist { rate, shape, .. } => sub(shape, "shape")?.twist(*rate),
+        ShapeDesc::Bend { rate, shape, .. } => sub(shape, "shape")?.bend(*rate),
+        ShapeDesc::Taper { rate, shape, .. } => sub(shape, "shape")?.taper(*rate),
+        ShapeDesc::Displace {
+            amplitude,
+            lipschitz,
+            shape,
+            by,
+            ..
+        } => {
+            let inner = sub(shape, "shape")?;
+            let by = sub(by, "by")?;
+            inner.displace(&by, *amplitude, *lipschitz)
+        }
+        ShapeDesc::Blobs {
+            points,
+            segments,
+            radius,
+            energy,
+            threshold,
+            falloff,
+            ..
+        } => {
+            let skeleton = |a: [f32; 3], b: [f32; 3]| Skeleton {
+                a: v(a),
+                b: v(b),
+                radius: *radius,
+                energy: *energy,
+            };
+            let skeletons = points
+                .iter()
+                .map(|p| skeleton(*p, *p))
+                .chain(segments.iter().map(|[a, b]| skeleton(*a, *b)))
+                .collect();
+            Shape::blobs(skeletons, (*falloff).into(), *threshold)
+        }
+        ShapeDesc::Expr { expr, .. } => sdfray_shape::expr::parse_named(expr, "expr"),
+        ShapeDesc::Vm { path: file, .. } => {
+            let full = ctx.base_dir.join(file);
+            let text = read_text(&full).map_err(|e| match e {
+                SceneError::Io {
+                    path: vm_path,
+                    message,
+                } => SceneError::Io {
+                    path: vm_path,
+                    message: format!(
+                        "{message} (the `vm` file of {path} in {scene})",
+                        scene = ctx.file
+                    ),
+                },
+                other => other,
+            })?;
+            sdfray_shape::vm::parse(&text, &full.display().to_string())
+        }
+    }
+    .map_err(err)?;
+    match desc.color() {
+        Some(rgb) => shape.color(v(rgb)).map_err(err),
+        None => Ok(shape),
+    }
+}
+
+/// `op(op(op(s0, s1), s2), ...)`; `None` for no shapes.
+fn fold(
+    shapes: &[Shape],
+    op: impl Fn(&Shape, &Shape) -> Result<Shape, ShapeError>,
+) -> Result<Shape, ShapeError> {
+    let Some((first, rest)) = shapes.split_first() else {
+        return Err(ShapeError::InvalidStructure {
+            node: "fold",
+            reason: "needs at least one child".into(),
+        });
+    };
+    rest.iter().try_fold(first.clone(), |acc, s| op(&acc, s))
+}

@@ -1,0 +1,973 @@
+//! The parsed form of a scene file: plain serde data that mirrors the text.
+//!
+//! Everything here derives `Serialize`, `Deserialize` and `PartialEq`, rejects
+//! unknown fields, and keeps optional values as `Option` so that a description
+//! written back out says what the original said (parse → serialize → parse
+//! gives an equal value).
+
+use serde::de::{
+    self, DeserializeSeed, EnumAccess, IgnoredAny, IntoDeserializer, MapAccess, SeqAccess,
+    Unexpected, VariantAccess, Visitor,
+};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
+
+/// A whole scene file: the shape tree plus optional camera, lights and render settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// The camera; [`Camera::default`] when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<Camera>,
+    /// The lights; one key light ([`Light::default_key`](crate::Light::default_key))
+    /// when absent, none when given as an empty list.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lights: Option<Vec<LightDesc>>,
+    /// Render settings as written (each one optional).
+    #[serde(default, skip_serializing_if = "RenderDesc::is_default")]
+    pub render: RenderDesc,
+    /// The root of the shape tree.
+    pub shape: ShapeDesc,
+}
+
+impl SceneFile {
+    /// A scene with only a shape: default camera, lights and settings.
+    #[must_use]
+    pub fn new(shape: ShapeDesc) -> SceneFile {
+        SceneFile {
+            camera: None,
+            lights: None,
+            render: RenderDesc::default(),
+            shape,
+        }
+    }
+}
+
+/// A pinhole camera. Every field has a default, so `[camera]` with only
+/// `fov = 30` is fine.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Camera {
+    /// Eye position; default `[0, 0, 5]`.
+    pub position: [f32; 3],
+    /// The point the camera looks at; default the origin.
+    pub look_at: [f32; 3],
+    /// The up direction; default `[0, 1, 0]`.
+    pub up: [f32; 3],
+    /// Vertical field of view in degrees; default 45.
+    pub fov: f32,
+}
+
+impl Default for Camera {
+    fn default() -> Camera {
+        Camera {
+            position: [0.0, 0.0, 5.0],
+            look_at: [0.0, 0.0, 0.0],
+            up: [0.0, 1.0, 0.0],
+            fov: 45.0,
+        }
+    }
+}
+
+fn white() -> [f32; 3] {
+    [1.0, 1.0, 1.0]
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// A light as written: give exactly one of `direction` (a directional light)
+/// or `position` (a point light).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDesc {
+    /// The direction the light travels (from the light into the scene):
+    /// `[0, -1, 0]` shines straight down. Need not be unit length.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<[f32; 3]>,
+    /// The position of a point light.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f32; 3]>,
+    /// Linear RGB colour; default white `[1, 1, 1]`.
+    #[serde(default = "white")]
+    pub color: [f32; 3],
+    /// Intensity multiplier; default 1.
+    #[serde(default = "one")]
+    pub intensity: f32,
+}
+
+/// Render settings as written; every field is optional and `None` means "the
+/// default" ([`RenderSettings::default`](crate::RenderSettings::default)).
+/// Values are not checked here: the renderer validates method and normal names.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    /// Image width in pixels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<u32>,
+    /// Image height in pixels.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<u32>,
+    /// Tracer name (`"sphere"`, `"relaxed"`, `"segment"`, `"auto-relaxed"`, ...).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
+    /// Absolute hit tolerance ε.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eps: Option<f32>,
+    /// Use the pixel-cone ε (grows with distance) instead of `eps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pixel_eps: Option<bool>,
+    /// Most tracer iterations per ray.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<u32>,
+    /// Normal estimator (`"dual"`, `"central"`, `"forward"`, `"tetra"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normals: Option<String>,
+    /// Tile size of the cone pre-pass; no pre-pass when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cone_tile: Option<u32>,
+    /// Bracket refiner (`"bisection"`, `"illinois"`, `"itp"`, `"newton"`, `"fixed-point"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine: Option<String>,
+    /// Smallest ray parameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_min: Option<f32>,
+    /// Largest ray parameter.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t_max: Option<f32>,
+    /// Over-relaxation factor ω of `relaxed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub omega: Option<f32>,
+    /// β of `accelerated` and `auto-relaxed`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f32>,
+    /// κ of `segment`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kappa: Option<f32>,
+    /// Linear RGB colour of rays that miss.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub background: Option<[f32; 3]>,
+    /// Cast shadow rays.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<bool>,
+    /// Ambient occlusion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ao: Option<bool>,
+}
+
+impl RenderDesc {
+    /// Whether nothing is set (so the `render` section can be left out).
+    #[must_use]
+    pub fn is_default(&self) -> bool {
+        *self == RenderDesc::default()
+    }
+}
+
+/// A number (the same on all three axes) or an `[x, y, z]` list.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScalarOrVec3 {
+    /// One number for all three axes.
+    Scalar(f32),
+    /// One number per axis.
+    Vector([f32; 3]),
+}
+
+impl ScalarOrVec3 {
+    /// The three components.
+    #[must_use]
+    pub fn to_array(self) -> [f32; 3] {
+        match self {
+            ScalarOrVec3::Scalar(s) => [s; 3],
+            ScalarOrVec3::Vector(v) => v,
+        }
+    }
+
+    /// The three components as a vector.
+    #[must_use]
+    pub fn to_vec3(self) -> glam::Vec3 {
+        glam::Vec3::from(self.to_array())
+    }
+}
+
+impl From<f32> for ScalarOrVec3 {
+    fn from(s: f32) -> ScalarOrVec3 {
+        ScalarOrVec3::Scalar(s)
+    }
+}
+
+impl From<[f32; 3]> for ScalarOrVec3 {
+    fn from(v: [f32; 3]) -> ScalarOrVec3 {
+        ScalarOrVec3::Vector(v)
+    }
+}
+
+impl Serialize for ScalarOrVec3 {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            ScalarOrVec3::Scalar(s) => serializer.serialize_f32(*s),
+            ScalarOrVec3::Vector(v) => v.serialize(serializer),
+        }
+    }
+}
+
+struct ScalarOrVec3Visitor;
+
+impl<'de> Visitor<'de> for ScalarOrVec3Visitor {
+    type Value = ScalarOrVec3;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number or a list of three numbers [x, y, z]")
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<ScalarOrVec3, E> {
+        Ok(ScalarOrVec3::Scalar(v as f32))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<ScalarOrVec3, E> {
+        Ok(ScalarOrVec3::Scalar(v as f32))
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<ScalarOrVec3, E> {
+        Ok(ScalarOrVec3::Scalar(v as f32))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<ScalarOrVec3, A::Error> {
+        let mut v = [0.0f32; 3];
+        for (i, slot) in v.iter_mut().enumerate() {
+            *slot = seq
+                .next_element()?
+                .ok_or_else(|| de::Error::invalid_length(i, &self))?;
+        }
+        let mut extra = 0usize;
+        while seq.next_element::<IgnoredAny>()?.is_some() {
+            extra += 1;
+        }
+        if extra > 0 {
+            return Err(de::Error::invalid_length(3 + extra, &self));
+        }
+        Ok(ScalarOrVec3::Vector(v))
+    }
+}
+
+impl<'de> Deserialize<'de> for ScalarOrVec3 {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<ScalarOrVec3, D::Error> {
+        deserializer.deserialize_any(ScalarOrVec3Visitor)
+    }
+}
+
+/// Which coordinate planes a `mirror` node reflects across. Written as a string
+/// of axis letters (`"xz"`) or a list (`["x", "z"]`); written back as a string.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MirrorAxes {
+    /// Mirror across the yz plane (`f(|x|, y, z)`).
+    pub x: bool,
+    /// Mirror across the xz plane.
+    pub y: bool,
+    /// Mirror across the xy plane.
+    pub z: bool,
+}
+
+impl MirrorAxes {
+    /// The axes as a string such as `"xz"`.
+    #[must_use]
+    pub fn letters(self) -> String {
+        [(self.x, 'x'), (self.y, 'y'), (self.z, 'z')]
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|(_, c)| *c)
+            .collect()
+    }
+
+    /// Adds the axes named by `letters`; `None` for an unknown letter, a repeated
+    /// axis or an empty string.
+    fn add_letters(&mut self, letters: &str) -> Option<()> {
+        if letters.is_empty() {
+            return None;
+        }
+        for c in letters.chars() {
+            let flag = match c.to_ascii_lowercase() {
+                'x' => &mut self.x,
+                'y' => &mut self.y,
+                'z' => &mut self.z,
+                _ => return None,
+            };
+            if *flag {
+                return None;
+            }
+            *flag = true;
+        }
+        Some(())
+    }
+}
+
+impl Serialize for MirrorAxes {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.letters())
+    }
+}
+
+struct MirrorAxesVisitor;
+
+impl<'de> Visitor<'de> for MirrorAxesVisitor {
+    type Value = MirrorAxes;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(
+            "the axes to mirror, each at most once: a string such as \"xz\" or a list such as [\"x\", \"z\"]",
+        )
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<MirrorAxes, E> {
+        let mut axes = MirrorAxes::default();
+        axes.add_letters(v)
+            .ok_or_else(|| E::invalid_value(Unexpected::Str(v), &self))?;
+        Ok(axes)
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<MirrorAxes, A::Error> {
+        let mut axes = MirrorAxes::default();
+        let mut any = false;
+        while let Some(item) = seq.next_element::<String>()? {
+            axes.add_letters(&item)
+                .ok_or_else(|| de::Error::invalid_value(Unexpected::Str(&item), &self))?;
+            any = true;
+        }
+        if !any {
+            return Err(de::Error::invalid_length(0, &self));
+        }
+        Ok(axes)
+    }
+}
+
+impl<'de> Deserialize<'de> for MirrorAxes {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<MirrorAxes, D::Error> {
+        deserializer.deserialize_any(MirrorAxesVisitor)
+    }
+}
+
+/// The fall-off of a `blobs` node's skeletons.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BlobFalloff {
+    /// `e (1 − d²/R²)³` inside the radius (compact support).
+    #[default]
+    Cubic,
+    /// `e (1 − d²/R²)²` inside the radius (compact support, Wyvill).
+    Quartic,
+    /// `e / (1 + d²/R²)²` (infinite support).
+    Cauchy,
+}
+
+impl From<BlobFalloff> for sdfray_shape::Falloff {
+    fn from(f: BlobFalloff) -> sdfray_shape::Falloff {
+        match f {
+            BlobFalloff::Cubic => sdfray_shape::Falloff::Cubic,
+            BlobFalloff::Quartic => sdfray_shape::Falloff::Quartic,
+            BlobFalloff::Cauchy => sdfray_shape::Falloff::Cauchy,
+        }
+    }
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
+}
+
+fn is_one(v: &f32) -> bool {
+    *v == 1.0
+}
+
+fn is_cubic(f: &BlobFalloff) -> bool {
+    *f == BlobFalloff::Cubic
+}
+
+/// Declares [`ShapeDesc`] with an optional `color` field added to every variant,
+/// the per-variant helpers that must list every variant, and the private
+/// [`Tag`] and [`Fields`] enums that reading a node goes through.
+macro_rules! shape_desc {
+    (
+        $(
+            $(#[$vmeta:meta])*
+            $variant:ident = $tag:literal {
+                $( $(#[$fmeta:meta])* $field:ident : $ty:ty ),* $(,)?
+            }
+        )*
+    ) => {
+        /// One node of the shape tree, tagged by its `type` field
+        /// (`{"type": "sphere", "radius": 1}`).
+        ///
+        /// Every node also takes an optional `color: [r, g, b]` (linear RGB in
+        /// [0, 1]) that paints everything under it. Sizes are full extents,
+        /// angles are degrees; see the crate documentation for each type.
+        /// Unknown fields and types are errors.
+        #[derive(Debug, Clone, PartialEq, Serialize)]
+        #[serde(tag = "type")]
+        pub enum ShapeDesc {
+            $(
+                $(#[$vmeta])*
+                #[serde(rename = $tag)]
+                $variant {
+                    $( $(#[$fmeta])* $field: $ty, )*
+                    /// Optional diffuse colour (linear RGB in [0, 1]) of this subtree.
+                    #[serde(default, skip_serializing_if = "Option::is_none")]
+                    color: Option<[f32; 3]>,
+                },
+            )*
+        }
+
+        impl ShapeDesc {
+            /// Every value of the `type` tag, in declaration order.
+            pub const TYPE_NAMES: &'static [&'static str] = &[$($tag),*];
+
+            /// The node's `type` tag (`"sphere"`, `"union"`, ...).
+            #[must_use]
+            pub fn type_name(&self) -> &'static str {
+                match self {
+                    $( ShapeDesc::$variant { .. } => $tag, )*
+                }
+            }
+
+            /// The node's `color`, if it has one.
+            #[must_use]
+            pub fn color(&self) -> Option<[f32; 3]> {
+                match self {
+                    $( ShapeDesc::$variant { color, .. } => *color, )*
+                }
+            }
+
+            /// Sets or clears the node's `color`.
+            pub fn set_color(&mut self, rgb: Option<[f32; 3]>) {
+                match self {
+                    $( ShapeDesc::$variant { color, .. } => *color = rgb, )*
+                }
+            }
+        }
+
+        /// The value of a node's `type` field.
+        #[derive(Clone, Copy)]
+        enum Tag {
+            $( $variant, )*
+        }
+
+        impl Tag {
+            fn name(self) -> &'static str {
+                match self {
+                    $( Tag::$variant => $tag, )*
+                }
+            }
+
+            fn from_name(name: &str) -> Option<Tag> {
+                match name {
+                    $( $tag => Some(Tag::$variant), )*
+                    _ => None,
+                }
+            }
+        }
+
+        /// A node's fields other than `type`, read as the variant named by the tag.
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        enum Fields {
+            $(
+                #[serde(rename = $tag)]
+                $variant {
+                    $( $(#[$fmeta])* $field: $ty, )*
+                    #[serde(default)]
+                    color: Option<[f32; 3]>,
+                },
+            )*
+        }
+
+        impl From<Fields> for ShapeDesc {
+            fn from(f: Fields) -> ShapeDesc {
+                match f {
+                    $( Fields::$variant { $($field,)* color } => ShapeDesc::$variant { $($field,)* color }, )*
+                }
+            }
+        }
+    };
+}
+
+shape_desc! {
+    /// A sphere of `radius` around the origin.
+    Sphere = "sphere" {
+        /// Radius (> 0).
+        radius: f32,
+    }
+    /// An axis-aligned box; `size` is the full extent (a number for a cube).
+    Box = "box" {
+        /// Full extents (> 0): a number or `[x, y, z]`.
+        size: ScalarOrVec3,
+    }
+    /// A box with edges rounded by `radius` (within the same full extent).
+    RoundBox = "round_box" {
+        /// Full extents (> 0): a number or `[x, y, z]`.
+        size: ScalarOrVec3,
+        /// Edge radius, at most half the smallest size.
+        radius: f32,
+    }
+    /// A ring in the xz plane around the y axis.
+    Torus = "torus" {
+        /// Radius of the ring's centre line.
+        major: f32,
+        /// Radius of the tube.
+        minor: f32,
+    }
+    /// An arc of a torus opening `angle` degrees, centred on +z.
+    CappedTorus = "capped_torus" {
+        /// Radius of the ring's centre line.
+        major: f32,
+        /// Radius of the tube.
+        minor: f32,
+        /// Full opening in degrees, in (0, 360].
+        angle: f32,
+    }
+    /// A segment from `a` to `b` thickened by `radius`.
+    Capsule = "capsule" {
+        /// One end.
+        a: [f32; 3],
+        /// The other end.
+        b: [f32; 3],
+        /// Radius (> 0).
+        radius: f32,
+    }
+    /// A capped cylinder standing along y.
+    Cylinder = "cylinder" {
+        /// Radius (> 0).
+        radius: f32,
+        /// Full height (> 0).
+        height: f32,
+    }
+    /// A capped cone along y: radius `bottom` at y = −height/2, `top` at +height/2.
+    Cone = "cone" {
+        /// Full height (> 0).
+        height: f32,
+        /// Radius at the bottom (≥ 0).
+        bottom: f32,
+        /// Radius at the top (≥ 0).
+        top: f32,
+    }
+    /// The half-space `normal·p − offset < 0`.
+    Plane = "plane" {
+        /// Outward normal (normalized when built).
+        normal: [f32; 3],
+        /// Distance of the plane from the origin along `normal`; default 0.
+        #[serde(default, skip_serializing_if = "is_zero")]
+        offset: f32,
+    }
+    /// An ellipsoid with semi-axes `radii` (a distance bound, not exact).
+    Ellipsoid = "ellipsoid" {
+        /// Semi-axes (> 0): a number or `[x, y, z]`.
+        radii: ScalarOrVec3,
+    }
+    /// A regular octahedron.
+    Octahedron = "octahedron" {
+        /// Distance from the centre to a vertex (> 0).
+        size: f32,
+    }
+    /// A hexagonal prism along y.
+    HexPrism = "hex_prism" {
+        /// Inradius of the hexagon (> 0).
+        radius: f32,
+        /// Full height (> 0).
+        height: f32,
+    }
+    /// A triangular prism along y.
+    TriPrism = "tri_prism" {
+        /// Inradius of the triangle (> 0).
+        radius: f32,
+        /// Full height (> 0).
+        height: f32,
+    }
+    /// The union of `children`; smooth with radius `k` when `k > 0`.
+    Union = "union" {
+        /// Smoothing radius (≥ 0); default 0 (sharp).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        k: f32,
+        /// One or more shapes.
+        children: Vec<ShapeDesc>,
+    }
+    /// The intersection of `children` (two or more, folded left); smooth when `k > 0`.
+    Intersection = "intersection" {
+        /// Smoothing radius (≥ 0); default 0 (sharp).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        k: f32,
+        /// Two or more shapes.
+        children: Vec<ShapeDesc>,
+    }
+    /// The first child minus every later one; smooth when `k > 0`.
+    Difference = "difference" {
+        /// Smoothing radius (≥ 0); default 0 (sharp).
+        #[serde(default, skip_serializing_if = "is_zero")]
+        k: f32,
+        /// Two or more shapes: the first, then those cut from it.
+        children: Vec<ShapeDesc>,
+    }
+    /// The shape grown by `radius` (rounded edges).
+    Round = "round" {
+        /// Rounding radius (≥ 0).
+        radius: f32,
+        /// The shape to round.
+        shape: Box<ShapeDesc>,
+    }
+    /// A shell of `thickness` around the surface.
+    Onion = "onion" {
+        /// Shell thickness (> 0).
+        thickness: f32,
+        /// The shape to hollow.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape stretched by `amount` (full extents added per axis).
+    Elongate = "elongate" {
+        /// Added extents (≥ 0): a number or `[x, y, z]`.
+        amount: ScalarOrVec3,
+        /// The shape to stretch.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape moved by `offset`.
+    Translate = "translate" {
+        /// Displacement `[x, y, z]`.
+        offset: [f32; 3],
+        /// The shape to move.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape rotated: give `axis` and `degrees`, or `euler`.
+    Rotate = "rotate" {
+        /// Rotation axis (with `degrees`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        axis: Option<[f32; 3]>,
+        /// Rotation angle about `axis`, in degrees.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        degrees: Option<f32>,
+        /// Euler angles `[x, y, z]` in degrees, applied about x, then y, then z.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        euler: Option<[f32; 3]>,
+        /// The shape to rotate.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape scaled: a number is an exact uniform scale, `[x, y, z]` a
+    /// non-uniform one (a bound).
+    Scale = "scale" {
+        /// Scale factor(s) (> 0).
+        factor: ScalarOrVec3,
+        /// The shape to scale.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape mirrored across the planes of `axes` (`"x"` gives `f(|x|, y, z)`).
+    Mirror = "mirror" {
+        /// `"xz"` or `["x", "z"]`.
+        axes: MirrorAxes,
+        /// The shape to mirror.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape repeated with `period` per axis (0 leaves an axis alone),
+    /// forever or limited to `−count..=count` copies per axis.
+    Repeat = "repeat" {
+        /// Spacing (≥ 0, one axis > 0): a number or `[x, y, z]`.
+        period: ScalarOrVec3,
+        /// Copies on each side of the original, per axis; infinite when absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        count: Option<[u32; 3]>,
+        /// The shape to repeat.
+        shape: Box<ShapeDesc>,
+    }
+    /// A twist about y by `rate` degrees per unit of y.
+    Twist = "twist" {
+        /// Degrees per unit of y.
+        rate: f32,
+        /// The shape to twist (finite bounds).
+        shape: Box<ShapeDesc>,
+    }
+    /// A bend of the xy plane: rotation about z by `rate` degrees per unit of x.
+    Bend = "bend" {
+        /// Degrees per unit of x.
+        rate: f32,
+        /// The shape to bend (finite bounds).
+        shape: Box<ShapeDesc>,
+    }
+    /// The xz cross-section scaled by `1 + rate·y`.
+    Taper = "taper" {
+        /// Scale change per unit of y.
+        rate: f32,
+        /// The shape to taper (finite bounds).
+        shape: Box<ShapeDesc>,
+    }
+    /// `shape + clamp(by, −amplitude, amplitude)`.
+    Displace = "displace" {
+        /// Largest displacement (≥ 0).
+        amplitude: f32,
+        /// Declared Lipschitz bound of `by`; `by`'s own bound when absent.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        lipschitz: Option<f32>,
+        /// The shape to displace.
+        shape: Box<ShapeDesc>,
+        /// The displacement field (any node, typically an `expr`).
+        by: Box<ShapeDesc>,
+    }
+    /// Soft objects: point and segment skeletons summed into a density,
+    /// `f = threshold − Σ g(distance)`.
+    Blobs = "blobs" {
+        /// Point skeletons `[[x, y, z], ...]`.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        points: Vec<[f32; 3]>,
+        /// Segment skeletons `[[[ax, ay, az], [bx, by, bz]], ...]`.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        segments: Vec<[[f32; 3]; 2]>,
+        /// Radius of influence of every skeleton (> 0).
+        radius: f32,
+        /// Energy of every skeleton; default 1.
+        #[serde(default = "one", skip_serializing_if = "is_one")]
+        energy: f32,
+        /// Density of the surface.
+        threshold: f32,
+        /// `"cubic"` (default), `"quartic"` or `"cauchy"`.
+        #[serde(default, skip_serializing_if = "is_cubic")]
+        falloff: BlobFalloff,
+    }
+    /// An implicit expression over x, y, z, e.g. `"sqrt(x*x + y*y + z*z) - 1"`.
+    Expr = "expr" {
+        /// The formula (see `sdfray_shape::expr`).
+        expr: String,
+    }
+    /// A model in Matt Keeter's `.vm` clause format.
+    Vm = "vm" {
+        /// The `.vm` file, relative to the scene file's folder.
+        path: String,
+    }
+}
+
+impl ShapeDesc {
+    /// The child nodes, in order (`children`, then `shape`, then `by`).
+    #[must_use]
+    pub fn children(&self) -> Vec<&ShapeDesc> {
+        match self {
+            ShapeDesc::Union { children, .. }
+            | ShapeDesc::Intersection { children, .. }
+            | ShapeDesc::Difference { children, .. } => children.iter().collect(),
+            ShapeDesc::Round { shape, .. }
+            | ShapeDesc::Onion { shape, .. }
+            | ShapeDesc::Elongate { shape, .. }
+            | ShapeDesc::Translate { shape, .. }
+            | ShapeDesc::Rotate { shape, .. }
+            | ShapeDesc::Scale { shape, .. }
+            | ShapeDesc::Mirror { shape, .. }
+            | ShapeDesc::Repeat { shape, .. }
+            | ShapeDesc::Twist { shape, .. }
+            | ShapeDesc::Bend { shape, .. }
+            | ShapeDesc::Taper { shape, .. } => vec![shape],
+            ShapeDesc::Displace { shape, by, .. } => vec![shape, by],
+            ShapeDesc::Sphere { .. }
+            | ShapeDesc::Box { .. }
+            | ShapeDesc::RoundBox { .. }
+            | ShapeDesc::Torus { .. }
+            | ShapeDesc::CappedTorus { .. }
+            | ShapeDesc::Capsule { .. }
+            | ShapeDesc::Cylinder { .. }
+            | ShapeDesc::Cone { .. }
+            | ShapeDesc::Plane { .. }
+            | ShapeDesc::Ellipsoid { .. }
+            | ShapeDesc::Octahedron { .. }
+            | ShapeDesc::HexPrism { .. }
+            | ShapeDesc::TriPrism { .. }
+            | ShapeDesc::Blobs { .. }
+            | ShapeDesc::Expr { .. }
+            | ShapeDesc::Vm { .. } => vec![],
+        }
+    }
+
+    /// Levels of the tree under and including this node (a leaf has depth 1).
+    /// Computed without recursion, so any tree can be measured.
+    #[must_use]
+    pub fn depth(&self) -> usize {
+        let mut deepest = 0;
+        let mut stack = vec![(self, 1usize)];
+        while let Some((node, depth)) = stack.pop() {
+            deepest = deepest.max(depth);
+            stack.extend(node.children().into_iter().map(|c| (c, depth + 1)));
+        }
+        deepest
+    }
+
+    /// Number of nodes in the tree (each written node counted once).
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        let mut count = 0;
+        let mut stack = vec![self];
+        while let Some(node) = stack.pop() {
+            count += 1;
+            stack.extend(node.children());
+        }
+        count
+    }
+}
+
+// ---- reading a node ----
+//
+// serde's derived internally tagged enums buffer the whole node before reading
+// it, which loses the position of errors inside it (TOML then reports line 1).
+// A node whose `type` comes first (the usual way to write one, and the way this
+// crate writes them) is instead read straight from the parser, so errors point
+// at the offending key or value. A node whose `type` comes later is buffered.
+
+impl<'de> Deserialize<'de> for ShapeDesc {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<ShapeDesc, D::Error> {
+        deserializer.deserialize_map(NodeVisitor)
+    }
+}
+
+impl<'de> Deserialize<'de> for Tag {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Tag, D::Error> {
+        deserializer.deserialize_str(TagVisitor)
+    }
+}
+
+struct TagVisitor;
+
+impl<'de> Visitor<'de> for TagVisitor {
+    type Value = Tag;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("the name of a shape type, such as \"sphere\"")
+    }
+
+    fn visit_str<E: de::Error>(self, v: &str) -> Result<Tag, E> {
+        Tag::from_name(v).ok_or_else(|| E::unknown_variant(v, ShapeDesc::TYPE_NAMES))
+    }
+}
+
+struct NodeVisitor;
+
+impl<'de> Visitor<'de> for NodeVisitor {
+    type Value = ShapeDesc;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a shape node: a table/object with a `type` field")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<ShapeDesc, A::Error> {
+        let Some(first) = map.next_key::<String>()? else {
+            return Err(de::Error::missing_field("type"));
+        };
+        if first == "type" {
+            let tag: Tag = map.next_value()?;
+            return Fields::deserialize(TaggedMap { tag, map }).map(ShapeDesc::from);
+        }
+        // `type` comes later: buffer the node.
+        let mut entries = serde_json::Map::new();
+        entries.insert(first, map.next_value()?);
+        while let Some(key) = map.next_key::<String>()? {
+            if entries.contains_key(&key) {
+                return Err(de::Error::custom(format_args!("duplicate field `{key}`")));
+            }
+            let value = map.next_value()?;
+            entries.insert(key, value);
+        }
+        let tag = entries
+            .remove("type")
+            .ok_or_else(|| de::Error::missing_field("type"))?;
+        let tag = Tag::deserialize(tag).map_err(de::Error::custom)?;
+        Fields::deserialize(TaggedMap {
+            tag,
+            map: BufferedMap::<A::Error> {
+                entries: entries.into_iter(),
+                value: None,
+                error: std::marker::PhantomData,
+            },
+        })
+        .map(ShapeDesc::from)
+    }
+}
+
+/// The rest of a node's map after its `type`, presented to [`Fields`] as the
+/// variant named by the tag.
+struct TaggedMap<A> {
+    tag: Tag,
+    map: A,
+}
+
+impl<'de, A: MapAccess<'de>> Deserializer<'de> for TaggedMap<A> {
+    type Error = A::Error;
+
+    fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, A::Error> {
+        visitor.visit_enum(self)
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+        bytes byte_buf option unit unit_struct newtype_struct seq tuple
+        tuple_struct map struct enum identifier ignored_any
+    }
+}
+
+impl<'de, A: MapAccess<'de>> EnumAccess<'de> for TaggedMap<A> {
+    type Error = A::Error;
+    type Variant = RestOfMap<A>;
+
+    fn variant_seed<V: DeserializeSeed<'de>>(
+        self,
+        seed: V,
+    ) -> Result<(V::Value, RestOfMap<A>), A::Error> {
+        let name: de::value::StrDeserializer<A::Error> = self.tag.name().into_deserializer();
+        Ok((seed.deserialize(name)?, RestOfMap(self.map)))
+    }
+}
+
+struct RestOfMap<A>(A);
+
+impl<'de, A: MapAccess<'de>> VariantAccess<'de> for RestOfMap<A> {
+    type Error = A::Error;
+
+    fn unit_variant(self) -> Result<(), A::Error> {
+        Err(de::Error::custom("a shape node has fields"))
+    }
+
+    fn newtype_variant_seed<T: DeserializeSeed<'de>>(self, _seed: T) -> Result<T::Value, A::Error> {
+        Err(de::Error::custom("a shape node has fields"))
+    }
+
+    fn tuple_variant<V: Visitor<'de>>(
+        self,
+        _len: usize,
+        _visitor: V,
+    ) -> Result<V::Value, A::Error> {
+        Err(de::Error::custom("a shape node has fields"))
+    }
+
+    fn struct_variant<V: Visitor<'de>>(
+        self,
+        _fields: &'static [&'static str],
+        visitor: V,
+    ) -> Result<V::Value, A::Error> {
+        visitor.visit_map(self.0)
+    }
+}
+
+/// A buffered node's entries, read with the outer parser's error type.
+struct BufferedMap<E> {
+    entries: serde_json::map::IntoIter,
+    value: Option<serde_json::Value>,
+    error: std::marker::PhantomData<E>,
+}
+
+impl<'de, E: de::Error> MapAccess<'de> for BufferedMap<E> {
+    type Error = E;
+
+    fn next_key_seed<K: DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, E> {
+        match self.entries.next() {
+            Some((key, value)) => {
+                self.value = Some(value);
+                let key: de::value::StringDeserializer<E> = key.into_deserializer();
+                seed.deserialize(key).map(Some)
+            }
+            None => Ok(None),
+        }
+    }
+
+    fn next_value_seed<V: DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, E> {
+        let value = self
+            .value
+            .take()
+            .ok_or_else(|| E::custom("a value was read before its key"))?;
+        seed.deserialize(value).map_err(E::custom)
+    }
+}

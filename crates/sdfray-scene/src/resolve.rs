@@ -1,0 +1,305 @@
+//! Descriptions with their defaults filled in, and the loader.
+
+use crate::build::UNNAMED;
+use crate::desc::{Camera, LightDesc, RenderDesc, SceneFile};
+use crate::error::SceneError;
+use crate::read::Format;
+use glam::Vec3;
+use sdfray_shape::Shape;
+use std::path::{Path, PathBuf};
+
+/// Render settings with every default filled in. Plain data: the renderer
+/// checks method and normal names and ranges. Command-line flags override
+/// these (see [`RenderSettings::apply`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels; default 512.
+    pub width: u32,
+    /// Image height in pixels; default 512.
+    pub height: u32,
+    /// Tracer name; default `"auto-relaxed"`.
+    pub method: String,
+    /// Absolute hit tolerance; default `1e-4`.
+    pub eps: f32,
+    /// Use the pixel-cone ε instead of `eps`; default false.
+    pub pixel_eps: bool,
+    /// Most iterations per ray; default 256.
+    pub max_steps: u32,
+    /// Normal estimator; default `"dual"`.
+    pub normals: String,
+    /// Cone pre-pass tile size; default none.
+    pub cone_tile: Option<u32>,
+    /// Bracket refiner; default none (the method's own).
+    pub refine: Option<String>,
+    /// Smallest ray parameter; default 0.
+    pub t_min: f32,
+    /// Largest ray parameter; default 100.
+    pub t_max: f32,
+    /// ω of `relaxed`; default none (the method's own).
+    pub omega: Option<f32>,
+    /// β of `accelerated` / `auto-relaxed`; default none (the method's own).
+    pub beta: Option<f32>,
+    /// κ of `segment`; default none (the method's own).
+    pub kappa: Option<f32>,
+    /// Linear RGB of rays that miss; default `[0.1, 0.1, 0.1]`.
+    pub background: [f32; 3],
+    /// Shadow rays; default true.
+    pub shadows: bool,
+    /// Ambient occlusion; default false.
+    pub ao: bool,
+}
+
+impl Default for RenderSettings {
+    fn default() -> RenderSettings {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            method: "auto-relaxed".into(),
+            eps: 1e-4,
+            pixel_eps: false,
+            max_steps: 256,
+            normals: "dual".into(),
+            cone_tile: None,
+            refine: None,
+            t_min: 0.0,
+            t_max: 100.0,
+            omega: None,
+            beta: None,
+            kappa: None,
+            background: [0.1, 0.1, 0.1],
+            shadows: true,
+            ao: false,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// Overwrites every setting that `desc` sets, leaving the others.
+    pub fn apply(&mut self, desc: &RenderDesc) {
+        fn set<T: Clone>(slot: &mut T, value: &Option<T>) {
+            if let Some(v) = value {
+                *slot = v.clone();
+            }
+        }
+        fn set_opt<T: Clone>(slot: &mut Option<T>, value: &Option<T>) {
+            if value.is_some() {
+                slot.clone_from(value);
+            }
+        }
+        set(&mut self.width, &desc.width);
+        set(&mut self.height, &desc.height);
+        set(&mut self.method, &desc.method);
+        set(&mut self.eps, &desc.eps);
+        set(&mut self.pixel_eps, &desc.pixel_eps);
+        set(&mut self.max_steps, &desc.max_steps);
+        set(&mut self.normals, &desc.normals);
+        set_opt(&mut self.cone_tile, &desc.cone_tile);
+        set_opt(&mut self.refine, &desc.refine);
+        set(&mut self.t_min, &desc.t_min);
+        set(&mut self.t_max, &desc.t_max);
+        set_opt(&mut self.omega, &desc.omega);
+        set_opt(&mut self.beta, &desc.beta);
+        set_opt(&mut self.kappa, &desc.kappa);
+        set(&mut self.background, &desc.background);
+        set(&mut self.shadows, &desc.shadows);
+        set(&mut self.ao, &desc.ao);
+    }
+}
+
+impl RenderDesc {
+    /// The defaults overwritten by what this description sets.
+    #[must_use]
+    pub fn resolve(&self) -> RenderSettings {
+        let mut settings = RenderSettings::default();
+        settings.apply(self);
+        settings
+    }
+}
+
+/// What kind of light, and where.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LightKind {
+    /// A light at infinity.
+    Directional {
+        /// Unit direction the light travels (from the light into the scene).
+        direction: [f32; 3],
+    },
+    /// A point light.
+    Point {
+        /// Its position.
+        position: [f32; 3],
+    },
+}
+
+/// A checked light with its defaults filled in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// Directional or point.
+    pub kind: LightKind,
+    /// Linear RGB colour (finite, ≥ 0).
+    pub color: [f32; 3],
+    /// Intensity multiplier (finite, ≥ 0).
+    pub intensity: f32,
+}
+
+impl Light {
+    /// The light used when a scene has no `lights`: a white directional key light
+    /// from the upper right, on the side of the default camera.
+    #[must_use]
+    pub fn default_key() -> Light {
+        let d = Vec3::new(-1.0, -2.0, -1.0).normalize();
+        Light {
+            kind: LightKind::Directional {
+                direction: d.to_array(),
+            },
+            color: [1.0; 3],
+            intensity: 1.0,
+        }
+    }
+
+    /// From point `p`: the unit direction towards the light and the distance to
+    /// it (infinite for a directional light).
+    #[must_use]
+    pub fn towards(&self, p: Vec3) -> (Vec3, f32) {
+        match self.kind {
+            LightKind::Directional { direction } => (-Vec3::from(direction), f32::INFINITY),
+            LightKind::Point { position } => {
+                let d = Vec3::from(position) - p;
+                let len = d.length();
+                if len > 0.0 {
+                    (d / len, len)
+                } else {
+                    (Vec3::Y, 0.0)
+                }
+            }
+        }
+    }
+}
+
+fn finite(v: [f32; 3]) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+impl LightDesc {
+    /// Checks the light: exactly one of `direction` (finite, non-zero) and
+    /// `position` (finite); `color` finite and ≥ 0; `intensity` finite and ≥ 0.
+    /// The error message says what is expected.
+    pub fn resolve(&self) -> Result<Light, String> {
+        let kind = match (self.direction, self.position) {
+            (Some(d), None) => {
+                let dir = Vec3::from(d);
+                match dir.try_normalize() {
+                    Some(unit) if finite(d) => LightKind::Directional {
+                        direction: unit.to_array(),
+                    },
+                    _ => {
+                        return Err(format!(
+                            "`direction` = {d:?} must be a finite, non-zero vector"
+                        ))
+                    }
+                }
+            }
+            (None, Some(p)) if finite(p) => LightKind::Point { position: p },
+            (None, Some(p)) => return Err(format!("`position` = {p:?} must be finite")),
+            (Some(_), Some(_)) => {
+                return Err(
+                    "give either `direction` (a directional light) or `position` (a point light), not both"
+                        .into(),
+                )
+            }
+            (None, None) => {
+                return Err(
+                    "a light needs `direction` (a directional light) or `position` (a point light)"
+                        .into(),
+                )
+            }
+        };
+        if !(finite(self.color) && self.color.iter().all(|&c| c >= 0.0)) {
+            return Err(format!(
+                "`color` = {:?} must be finite and zero or greater",
+                self.color
+            ));
+        }
+        if !(self.intensity.is_finite() && self.intensity >= 0.0) {
+            return Err(format!(
+                "`intensity` = {} must be finite and zero or greater",
+                self.intensity
+            ));
+        }
+        Ok(Light {
+            kind,
+            color: self.color,
+            intensity: self.intensity,
+        })
+    }
+}
+
+/// A scene ready to render: the built shape and the settings with defaults
+/// filled in, plus the description it came from.
+#[derive(Debug, Clone)]
+pub struct LoadedScene {
+    /// The built shape graph.
+    pub shape: Shape,
+    /// The camera ([`Camera::default`] when the file has none). Not checked:
+    /// command-line flags may still override it.
+    pub camera: Camera,
+    /// The lights (one [`Light::default_key`] when the file has none).
+    pub lights: Vec<Light>,
+    /// The render settings.
+    pub render: RenderSettings,
+    /// The description as parsed.
+    pub description: SceneFile,
+    /// The file's name as used in errors (`<scene>` for text).
+    pub file: String,
+    /// The folder that relative paths (`vm` nodes) were resolved against.
+    pub base_dir: PathBuf,
+}
+
+impl SceneFile {
+    /// Builds the shape (`.vm` paths relative to `base_dir`), checks the lights and
+    /// fills in defaults; errors call the scene `file`.
+    pub fn resolve(&self, base_dir: &Path, file: &str) -> Result<LoadedScene, SceneError> {
+        let shape = self.shape.build_named(base_dir, file)?;
+        let lights = match &self.lights {
+            None => vec![Light::default_key()],
+            Some(list) => list
+                .iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    l.resolve().map_err(|message| SceneError::Invalid {
+                        file: file.to_string(),
+                        path: format!("lights[{i}]"),
+                        message,
+                    })
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        Ok(LoadedScene {
+            shape,
+            camera: self.camera.unwrap_or_default(),
+            lights,
+            render: self.render.resolve(),
+            description: self.clone(),
+            file: file.to_string(),
+            base_dir: base_dir.to_path_buf(),
+        })
+    }
+}
+
+/// Reads, parses and builds a `.json` or `.toml` scene file; `vm` paths are
+/// relative to the file's folder.
+pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene, SceneError> {
+    let path = path.as_ref();
+    let description = SceneFile::read(path)?;
+    let base_dir = match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => dir,
+        _ => Path::new("."),
+    };
+    description.resolve(base_dir, &path.display().to_string())
+}
+
+/// Parses and builds scene text; `vm` paths are relative to `base_dir`, and
+/// errors call the source `<scene>`.
+pub fn load_str(text: &str, format: Format, base_dir: &Path) -> Result<LoadedScene, SceneError> {
+    SceneFile::parse(text, format)?.resolve(base_dir, UNNAMED)
+}
