@@ -6,7 +6,9 @@
 //! so that every pixel ray of the tile, widened by half a pixel, lies in the
 //! union of the inscribed balls (centre `t` on the axis, radius `t sin θ`):
 //! with φ the largest angle from the axis to a pixel ray, `sin θ = tan φ`.
-//! A pixel ray then starts at `t_tile·cos θ`, which the cone proved empty.
+//! A pixel ray then starts at the far root of its intersection with the last
+//! inscribed ball (centre `t_tile` on the axis, radius `t_tile sin θ`): every
+//! point before it lies in an inscribed ball the cone proved empty.
 
 use crate::{CameraFrame, Settings, TraceError};
 use glam::Vec3;
@@ -19,8 +21,24 @@ use sdfray_tape::Tape;
 pub struct ConeTile {
     /// Distance along the axis proved empty (`+inf`: the whole tile misses).
     pub t: f32,
-    pub cos_theta: f32,
+    pub axis: Vec3,
+    pub sin_theta: f32,
     pub evals: u32,
+}
+
+impl ConeTile {
+    /// The start of a pixel ray with unit direction `dir` of this tile.
+    #[must_use]
+    pub fn start(&self, dir: Vec3) -> f32 {
+        if self.t.is_infinite() {
+            return f32::INFINITY;
+        }
+        let cos_phi = dir.dot(self.axis).clamp(-1.0, 1.0);
+        let sin2_phi = 1.0 - cos_phi * cos_phi;
+        let s = self.sin_theta * self.sin_theta - sin2_phi;
+        // Rounding slack: never start past the ball (shrink by a relative 1e-5).
+        (self.t * (cos_phi + s.max(0.0).sqrt()) * (1.0 - 1e-5)).max(0.0)
+    }
 }
 
 fn tile_axis(frame: &CameraFrame, tile: u32, tx: u32, ty: u32) -> (Vec3, f32) {
@@ -68,12 +86,19 @@ pub fn cone_pass(
                     // Too wide to be useful (and tan φ would exceed sin θ's range).
                     return ConeTile {
                         t: 0.0,
-                        cos_theta: 1.0,
+                        axis,
+                        sin_theta: 0.0,
                         evals: 0,
                     };
                 }
                 let sin_t = phi.tan();
                 let cos_t = (1.0 - sin_t * sin_t).sqrt();
+                let tile_of = |t: f32, evals: u32| ConeTile {
+                    t,
+                    axis,
+                    sin_theta: sin_t,
+                    evals,
+                };
                 let o = frame.position;
                 let mut t = settings.t_min;
                 let mut evals = 0;
@@ -90,18 +115,10 @@ pub fn cone_pass(
                     }
                     t = next;
                     if t * cos_t > settings.t_max {
-                        return ConeTile {
-                            t: f32::INFINITY,
-                            cos_theta: cos_t,
-                            evals,
-                        };
+                        return tile_of(f32::INFINITY, evals);
                     }
                 }
-                ConeTile {
-                    t,
-                    cos_theta: cos_t,
-                    evals,
-                }
+                tile_of(t, evals)
             },
         )
         .collect())
@@ -127,11 +144,7 @@ pub fn pixel_starts(frame: &CameraFrame, tiles: &[ConeTile], tile: u32) -> (Vec<
             for y in y0..y1 {
                 for x in x0..x1 {
                     let i = (y * w + x) as usize;
-                    starts[i] = if c.t.is_infinite() {
-                        f32::INFINITY
-                    } else {
-                        c.t * c.cos_theta
-                    };
+                    starts[i] = c.start(frame.pixel_direction(x, y));
                     extra[i] = c.evals / n + u32::from(k < c.evals % n);
                     k += 1;
                 }

@@ -28,9 +28,9 @@ mod normals;
 mod refine;
 
 pub use camera::{Camera, CameraError, CameraFrame};
-pub use cone::{ConeTile, cone_pass, pixel_starts as cone_pixel_starts};
+pub use cone::{cone_pass, pixel_starts as cone_pixel_starts, ConeTile};
 pub use march::{trace_rays, trace_rays_with_starts};
-pub use normals::{NormalMethod, normals};
+pub use normals::{normals, NormalMethod};
 pub use refine::Refiner;
 
 use sdfray_tape::Tape;

@@ -4,8 +4,8 @@
 //! After a tracer that stops outside the surface, a bracket is first found by
 //! probing a few growing steps ahead; every probe counts as an evaluation.
 
-use crate::TraceError;
 use crate::march::{Ctx, Params, Ray};
+use crate::TraceError;
 
 /// The refiners.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
