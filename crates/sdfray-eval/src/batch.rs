@@ -16,7 +16,7 @@
 //! backend's vector width (runs over the SSE2 and AVX2 builds were checked with
 //! `objdump`). Register storage is cache-line aligned.
 
-use sdfray_tape::{kernels, Op, Real, Tables, Tape};
+use sdfray_tape::{trig, kernels, Op, Real, Tables, Tape};
 
 /// Points per chunk (32 AVX2 vectors of 8 lanes). With the registers of a
 /// typical tape (about a hundred chunks for `colonnade.vm`, constants
@@ -349,6 +349,18 @@ fn map1(n: usize, o: &mut Chunk, a: &Chunk, f: impl Fn(f32) -> f32) {
     }
 }
 
+/// `trig::sin`/`cos` over lanes: the branch-free fast path for all lanes (it
+/// vectorizes), then the library function for the rare lanes beyond its range.
+#[inline(always)]
+fn trig_lanes(n: usize, o: &mut Chunk, a: &Chunk, fast: impl Fn(f32) -> f32, slow: impl Fn(f32) -> f32) {
+    map1(n, o, a, fast);
+    for (o, &a) in o[..n].iter_mut().zip(&a[..n]) {
+        if !(a.abs() <= trig::TRIG_REDUCTION_LIMIT) {
+            *o = slow(a);
+        }
+    }
+}
+
 /// `o[i] = f(a[i], b[i])` for `i < n`.
 #[inline(always)]
 fn map2(n: usize, o: &mut Chunk, a: &Chunk, b: &Chunk, f: impl Fn(f32, f32) -> f32) {
@@ -402,8 +414,8 @@ unsafe fn run_chunk(n: usize, steps: &[Step], slots: &[SlotPtr], tables: &Tables
             Op::Square => map1(n, o, a, |a| a * a),
             Op::Exp => map1(n, o, a, f32::exp),
             Op::Ln => map1(n, o, a, f32::ln),
-            Op::Sin => map1(n, o, a, f32::sin),
-            Op::Cos => map1(n, o, a, f32::cos),
+            Op::Sin => trig_lanes(n, o, a, trig::sin_in_range, f32::sin),
+            Op::Cos => trig_lanes(n, o, a, trig::cos_in_range, f32::cos),
             Op::Tan => map1(n, o, a, f32::tan),
             Op::Asin => map1(n, o, a, f32::asin),
             Op::Acos => map1(n, o, a, f32::acos),

@@ -6,7 +6,7 @@
 use crate::run;
 use glam::Vec3;
 use sdfray_shape::{BlobSet, GridField};
-use sdfray_tape::{Real, Tape};
+use sdfray_tape::{trig, Real, Tape};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A value with its gradient.
@@ -106,10 +106,10 @@ impl Real for Dual {
         self.chain(self.v.ln(), 1.0 / self.v)
     }
     fn sin(self) -> Self {
-        self.chain(self.v.sin(), self.v.cos())
+        self.chain(trig::sin(self.v), trig::cos(self.v))
     }
     fn cos(self) -> Self {
-        self.chain(self.v.cos(), -self.v.sin())
+        self.chain(trig::cos(self.v), -trig::sin(self.v))
     }
     fn tan(self) -> Self {
         let t = self.v.tan();

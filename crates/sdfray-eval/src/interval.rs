@@ -11,7 +11,7 @@
 use crate::run;
 use glam::Vec3;
 use sdfray_shape::{Aabb, BlobSet, GridField};
-use sdfray_tape::{Op, Real, Tape};
+use sdfray_tape::{trig, Op, Real, Tape};
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -41,6 +41,15 @@ fn up(x: f32) -> f32 {
         x.next_up()
     }
 }
+/// Range of `trig::sin`/`cos` values from a range of the true functions whose
+/// ends were computed with `trig` too: each side may be off by the stated error
+/// (the end's and the point's own), and library values beyond the fast range by ulps.
+fn trig_widen(lo: f32, hi: f32, nan: bool) -> Interval {
+    let e = 2.0 * trig::TRIG_ERROR;
+    let cap = 1.0 + trig::TRIG_ERROR;
+    Interval::with_nan(down_n(lo - e).max(-cap), up_n(hi + e).min(cap), nan)
+}
+
 /// Widens by a few ulps for library functions that are not correctly rounded.
 #[inline]
 fn down_n(x: f32) -> f32 {
@@ -315,7 +324,7 @@ impl Real for Interval {
                 self.nan || !self.lo.is_finite() || !self.hi.is_finite(),
             );
         }
-        let (a, b) = (self.lo.sin(), self.hi.sin());
+        let (a, b) = (trig::sin(self.lo), trig::sin(self.hi));
         let mut lo = a.min(b);
         let mut hi = a.max(b);
         if self.contains_periodic(FRAC_PI_2, TAU) {
@@ -324,7 +333,7 @@ impl Real for Interval {
         if self.contains_periodic(-FRAC_PI_2, TAU) {
             lo = -1.0;
         }
-        Self::with_nan(down_n(lo).max(-1.0), up_n(hi).min(1.0), self.nan)
+        trig_widen(lo, hi, self.nan)
     }
     fn cos(self) -> Self {
         if !(self.width() < TAU) {
@@ -334,7 +343,7 @@ impl Real for Interval {
                 self.nan || !self.lo.is_finite() || !self.hi.is_finite(),
             );
         }
-        let (a, b) = (self.lo.cos(), self.hi.cos());
+        let (a, b) = (trig::cos(self.lo), trig::cos(self.hi));
         let mut lo = a.min(b);
         let mut hi = a.max(b);
         if self.contains_periodic(0.0, TAU) {
@@ -343,7 +352,7 @@ impl Real for Interval {
         if self.contains_periodic(PI, TAU) {
             lo = -1.0;
         }
-        Self::with_nan(down_n(lo).max(-1.0), up_n(hi).min(1.0), self.nan)
+        trig_widen(lo, hi, self.nan)
     }
     fn tan(self) -> Self {
         if !(self.width() < PI) || self.contains_periodic(FRAC_PI_2, PI) {

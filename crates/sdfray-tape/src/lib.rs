@@ -18,7 +18,7 @@ mod real;
 
 pub use compile::{compile, MAX_DEPTH, MAX_INSTRUCTIONS};
 pub use op::Op;
-pub use real::Real;
+pub use real::{trig, Real};
 
 use sdfray_shape::{Aabb, BlobSet, Exactness, GridField, Shape};
 use std::sync::Arc;

@@ -98,11 +98,11 @@ impl Real for f32 {
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        f32::sin(self)
+        trig::sin(self)
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        f32::cos(self)
+        trig::cos(self)
     }
     #[inline(always)]
     fn tan(self) -> Self {
@@ -179,5 +179,87 @@ impl Real for f32 {
     #[inline]
     fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self {
         grid.value(glam::Vec3::new(x, y, z))
+    }
+}
+
+/// `sin` and `cos` of single precision by Cody–Waite reduction modulo π/2 and
+/// minimax polynomials on [−π/4, π/4] (the coefficients of Cephes' `sinf`/`cosf`,
+/// S. Moshier), written branch-free so the batch evaluator vectorizes them.
+/// Scalar, batch, dual and interval evaluation all use these, so they agree
+/// bit for bit. Beyond `|x| > TRIG_REDUCTION_LIMIT` the reduction loses
+/// accuracy and the library functions are used instead.
+pub mod trig {
+    /// Largest `|x|` reduced by the fast path.
+    pub const TRIG_REDUCTION_LIMIT: f32 = 8192.0;
+    /// A bound of `|sin_fast(x) − sin(x)|` (and of cos) for `|x| ≤ TRIG_REDUCTION_LIMIT`,
+    /// checked by the tests against `f64` over the whole range.
+    pub const TRIG_ERROR: f32 = 4e-7;
+
+    const FRAC_2_PI: f32 = std::f32::consts::FRAC_2_PI;
+    // π/2 split in three parts; the first two have few significant bits so that
+    // `j · part` is exact for the |j| of the fast path.
+    const PIO2_1: f32 = 1.570_312_5;
+    const PIO2_2: f32 = 4.837_513e-4;
+    const PIO2_3: f32 = 7.549_79e-8;
+
+    #[inline(always)]
+    fn reduce(x: f32) -> (f32, i32) {
+        let j = (x * FRAC_2_PI).round();
+        let r = ((x - j * PIO2_1) - j * PIO2_2) - j * PIO2_3;
+        (r, j as i32)
+    }
+
+    #[inline(always)]
+    fn sin_poly(r: f32) -> f32 {
+        let z = r * r;
+        let p = (-1.951_529_6e-4 * z + 8.332_160_9e-3) * z - 1.666_665_5e-1;
+        r + r * z * p
+    }
+
+    #[inline(always)]
+    fn cos_poly(r: f32) -> f32 {
+        let z = r * r;
+        let p = (2.443_315_7e-5 * z - 1.388_731_6e-3) * z + 4.166_664_6e-2;
+        1.0 - 0.5 * z + z * z * p
+    }
+
+    /// `sin(x)`.
+    #[inline(always)]
+    #[must_use]
+    pub fn sin(x: f32) -> f32 {
+        if !(x.abs() <= TRIG_REDUCTION_LIMIT) {
+            return x.sin();
+        }
+        sin_in_range(x)
+    }
+
+    /// `sin(x)` for `|x| ≤ TRIG_REDUCTION_LIMIT` (branch-free; callers fix up the rest).
+    #[inline(always)]
+    #[must_use]
+    pub fn sin_in_range(x: f32) -> f32 {
+        let (r, j) = reduce(x);
+        let (s, c) = (sin_poly(r), cos_poly(r));
+        let v = if j & 1 == 0 { s } else { c };
+        if j & 2 == 0 { v } else { -v }
+    }
+
+    /// `cos(x)`.
+    #[inline(always)]
+    #[must_use]
+    pub fn cos(x: f32) -> f32 {
+        if !(x.abs() <= TRIG_REDUCTION_LIMIT) {
+            return x.cos();
+        }
+        cos_in_range(x)
+    }
+
+    /// `cos(x)` for `|x| ≤ TRIG_REDUCTION_LIMIT` (branch-free; callers fix up the rest).
+    #[inline(always)]
+    #[must_use]
+    pub fn cos_in_range(x: f32) -> f32 {
+        let (r, j) = reduce(x);
+        let (s, c) = (sin_poly(r), cos_poly(r));
+        let v = if j & 1 == 0 { c } else { s };
+        if (j + 1) & 2 == 0 { v } else { -v }
     }
 }
