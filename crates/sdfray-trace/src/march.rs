@@ -540,7 +540,8 @@ fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     } else {
         f32::INFINITY
     };
-    if safe < p.eps_at(t) {
+    // An unbounded local bound proves nothing: creep by the minimum step.
+    if lambda.is_finite() && safe < p.eps_at(t) {
         hit(p, ctx, ray, t);
         return true;
     }

@@ -4,7 +4,7 @@
 use glam::Vec3;
 use sdfray_shape::{Falloff, Shape, Skeleton};
 use sdfray_tape::Tape;
-use sdfray_trace::{Method, Settings, Summary, trace_rays};
+use sdfray_trace::{trace_rays, Method, Settings, Summary};
 
 fn scene() -> Tape {
     let text = std::fs::read_to_string(concat!(

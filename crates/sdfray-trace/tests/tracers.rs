@@ -6,7 +6,7 @@ use glam::{DVec3, Vec3};
 use sdfray_eval::ScalarEvaluator;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
-use sdfray_trace::{Camera, Method, Outcome, Refiner, Settings, cone_pass, trace_rays};
+use sdfray_trace::{cone_pass, trace_rays, Camera, Method, Outcome, Refiner, Settings};
 
 struct Rng(u64);
 impl Rng {
