@@ -16,7 +16,7 @@
 //! backend's vector width (runs over the SSE2 and AVX2 builds were checked with
 //! `objdump`). Register storage is cache-line aligned.
 
-use sdfray_tape::{trig, kernels, Op, Real, Tables, Tape};
+use sdfray_tape::{kernels, trig, Op, Real, Tables, Tape};
 
 /// Points per chunk (32 AVX2 vectors of 8 lanes). With the registers of a
 /// typical tape (about a hundred chunks for `colonnade.vm`, constants
@@ -352,10 +352,17 @@ fn map1(n: usize, o: &mut Chunk, a: &Chunk, f: impl Fn(f32) -> f32) {
 /// `trig::sin`/`cos` over lanes: the branch-free fast path for all lanes (it
 /// vectorizes), then the library function for the rare lanes beyond its range.
 #[inline(always)]
-fn trig_lanes(n: usize, o: &mut Chunk, a: &Chunk, fast: impl Fn(f32) -> f32, slow: impl Fn(f32) -> f32) {
+fn trig_lanes(
+    n: usize,
+    o: &mut Chunk,
+    a: &Chunk,
+    fast: impl Fn(f32) -> f32,
+    slow: impl Fn(f32) -> f32,
+) {
     map1(n, o, a, fast);
     for (o, &a) in o[..n].iter_mut().zip(&a[..n]) {
-        if !(a.abs() <= trig::TRIG_REDUCTION_LIMIT) {
+        // Beyond the limit, or NaN: where `trig::sin`/`cos` call the library.
+        if a.is_nan() || a.abs() > trig::TRIG_REDUCTION_LIMIT {
             *o = slow(a);
         }
     }
@@ -384,6 +391,26 @@ fn map3(
     }
 }
 
+/// `o[i] = kernel(a[i], b[i], c[i], p)` for `i < n`: the fused primitives.
+///
+/// The kernel is a function item (not a closure around one) so that its
+/// `#[inline(always)]` holds inside the lane loop, which then vectorizes; the
+/// parameters are a fixed-size array, so the kernel's indexing needs no checks.
+#[inline(always)]
+fn prim(
+    n: usize,
+    o: &mut Chunk,
+    a: &Chunk,
+    b: &Chunk,
+    c: &Chunk,
+    p: &[f32; MAX_PARAMS],
+    kernel: impl Fn(f32, f32, f32, &[f32]) -> f32,
+) {
+    for (((o, &a), &b), &c) in o[..n].iter_mut().zip(&a[..n]).zip(&b[..n]).zip(&c[..n]) {
+        *o = kernel(a, b, c, p);
+    }
+}
+
 /// Runs every step over the first `n` lanes (`n ≤ CHUNK`) of one chunk.
 ///
 /// # Safety
@@ -404,23 +431,23 @@ unsafe fn run_chunk(n: usize, steps: &[Step], slots: &[SlotPtr], tables: &Tables
             )
         };
         // A local copy: the compiler need not reload parameters after each store.
-        let p: &[f32] = &{ s.p };
+        let p = s.p;
         match s.op {
             // Inputs and constants are slots, not steps.
             Op::VarX | Op::VarY | Op::VarZ | Op::Const => unreachable!("planned away"),
             Op::Neg => map1(n, o, a, |a| -a),
-            Op::Abs => map1(n, o, a, f32::abs),
-            Op::Sqrt => map1(n, o, a, f32::sqrt),
-            Op::Square => map1(n, o, a, |a| a * a),
-            Op::Exp => map1(n, o, a, f32::exp),
-            Op::Ln => map1(n, o, a, f32::ln),
+            Op::Abs => map1(n, o, a, Real::abs),
+            Op::Sqrt => map1(n, o, a, Real::sqrt),
+            Op::Square => map1(n, o, a, Real::square),
+            Op::Exp => map1(n, o, a, Real::exp),
+            Op::Ln => map1(n, o, a, Real::ln),
             Op::Sin => trig_lanes(n, o, a, trig::sin_in_range, f32::sin),
             Op::Cos => trig_lanes(n, o, a, trig::cos_in_range, f32::cos),
-            Op::Tan => map1(n, o, a, f32::tan),
-            Op::Asin => map1(n, o, a, f32::asin),
-            Op::Acos => map1(n, o, a, f32::acos),
-            Op::Atan => map1(n, o, a, f32::atan),
-            Op::Floor => map1(n, o, a, f32::floor),
+            Op::Tan => map1(n, o, a, Real::tan),
+            Op::Asin => map1(n, o, a, Real::asin),
+            Op::Acos => map1(n, o, a, Real::acos),
+            Op::Atan => map1(n, o, a, Real::atan),
+            Op::Floor => map1(n, o, a, Real::floor),
             Op::Not => map1(n, o, a, Real::not),
             Op::Add => map2(n, o, a, b, |a, b| a + b),
             Op::Sub => map2(n, o, a, b, |a, b| a - b),
@@ -456,20 +483,20 @@ unsafe fn run_chunk(n: usize, steps: &[Step], slots: &[SlotPtr], tables: &Tables
                 let k = p[0];
                 map2(n, o, a, b, |a, b| -kernels::smooth_min(-a, -b, k));
             }
-            Op::Sphere => map3(n, o, a, b, c, |a, b, c| kernels::sphere(a, b, c, p)),
-            Op::Box => map3(n, o, a, b, c, |a, b, c| kernels::cuboid(a, b, c, p)),
-            Op::RoundBox => map3(n, o, a, b, c, |a, b, c| kernels::round_box(a, b, c, p)),
-            Op::Torus => map3(n, o, a, b, c, |a, b, c| kernels::torus(a, b, c, p)),
+            Op::Sphere => prim(n, o, a, b, c, &p, kernels::sphere::<f32>),
+            Op::Box => prim(n, o, a, b, c, &p, kernels::cuboid::<f32>),
+            Op::RoundBox => prim(n, o, a, b, c, &p, kernels::round_box::<f32>),
+            Op::Torus => prim(n, o, a, b, c, &p, kernels::torus::<f32>),
             Op::CappedTorus => {
-                map3(n, o, a, b, c, |a, b, c| kernels::capped_torus(a, b, c, p));
+                prim(n, o, a, b, c, &p, kernels::capped_torus::<f32>);
             }
-            Op::Capsule => map3(n, o, a, b, c, |a, b, c| kernels::capsule(a, b, c, p)),
-            Op::Cylinder => map3(n, o, a, b, c, |a, b, c| kernels::cylinder(a, b, c, p)),
-            Op::Cone => map3(n, o, a, b, c, |a, b, c| kernels::cone(a, b, c, p)),
-            Op::Ellipsoid => map3(n, o, a, b, c, |a, b, c| kernels::ellipsoid(a, b, c, p)),
-            Op::Octahedron => map3(n, o, a, b, c, |a, b, c| kernels::octahedron(a, b, c, p)),
-            Op::HexPrism => map3(n, o, a, b, c, |a, b, c| kernels::hex_prism(a, b, c, p)),
-            Op::TriPrism => map3(n, o, a, b, c, |a, b, c| kernels::tri_prism(a, b, c, p)),
+            Op::Capsule => prim(n, o, a, b, c, &p, kernels::capsule::<f32>),
+            Op::Cylinder => prim(n, o, a, b, c, &p, kernels::cylinder::<f32>),
+            Op::Cone => prim(n, o, a, b, c, &p, kernels::cone::<f32>),
+            Op::Ellipsoid => prim(n, o, a, b, c, &p, kernels::ellipsoid::<f32>),
+            Op::Octahedron => prim(n, o, a, b, c, &p, kernels::octahedron::<f32>),
+            Op::HexPrism => prim(n, o, a, b, c, &p, kernels::hex_prism::<f32>),
+            Op::TriPrism => prim(n, o, a, b, c, &p, kernels::tri_prism::<f32>),
             Op::Blobs => {
                 let set = &tables.blobs[s.imm as usize];
                 map3(n, o, a, b, c, |a, b, c| apply_blobs(set, a, b, c));
