@@ -11,6 +11,9 @@
 //! them run the same [`sdfray_tape::kernels::apply`], instantiated for their
 //! number type, so an opcode has one definition.
 
+// `!(a <= b)` is used on purpose: it is true for NaN, unlike `a > b`.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod batch;
 mod dual;
 mod interval;

@@ -406,5 +406,5 @@ fn interval_over_a_point_is_tight() {
     assert!(r.lo > 0.85 && r.hi < 1.15, "{r:?}");
     let far = i.eval_box(&Aabb::new(Vec3::splat(5.0), Vec3::splat(6.0)));
     assert!(far.lo > 7.0, "{far:?}");
-    assert_eq!(Interval::new(0.0, 1.0).contains(f32::NAN), false);
+    assert!(!Interval::new(0.0, 1.0).contains(f32::NAN));
 }

@@ -554,8 +554,8 @@ fn finish(b: Builder, out: Id, shape: &Shape) -> Tape {
         }
     }
     let mut last_use = vec![0usize; n];
-    for i in 0..n {
-        if live[i] {
+    for (i, _) in live.iter().enumerate().filter(|(_, &l)| l) {
+        {
             let ins = &b.instrs[i];
             for &a in &ins.args[..ins.op.arity()] {
                 last_use[a as usize] = i;

@@ -11,6 +11,9 @@
 //! A [`Tape`] is cheap to share between threads (`Arc` inside); evaluators keep
 //! their own scratch registers.
 
+// `!(a <= b)` is used on purpose: it is true for NaN, unlike `a > b`.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod compile;
 pub mod kernels;
 mod op;

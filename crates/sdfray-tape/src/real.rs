@@ -212,7 +212,7 @@ pub mod trig {
     #[inline(always)]
     fn sin_poly(r: f32) -> f32 {
         let z = r * r;
-        let p = (-1.951_529_6e-4 * z + 8.332_160_9e-3) * z - 1.666_665_5e-1;
+        let p = (-1.951_529_6e-4 * z + 8.332_161e-3) * z - 1.666_665_5e-1;
         r + r * z * p
     }
 
@@ -240,7 +240,11 @@ pub mod trig {
         let (r, j) = reduce(x);
         let (s, c) = (sin_poly(r), cos_poly(r));
         let v = if j & 1 == 0 { s } else { c };
-        if j & 2 == 0 { v } else { -v }
+        if j & 2 == 0 {
+            v
+        } else {
+            -v
+        }
     }
 
     /// `cos(x)`.
@@ -260,6 +264,10 @@ pub mod trig {
         let (r, j) = reduce(x);
         let (s, c) = (sin_poly(r), cos_poly(r));
         let v = if j & 1 == 0 { c } else { s };
-        if (j + 1) & 2 == 0 { v } else { -v }
+        if (j + 1) & 2 == 0 {
+            v
+        } else {
+            -v
+        }
     }
 }

@@ -12,11 +12,16 @@ fn fast_trig_is_within_its_stated_error_over_the_whole_fast_range() {
         for x in [u * 8.0, u * u * TRIG_REDUCTION_LIMIT as f64] {
             for x in [x as f32, -(x as f32)] {
                 let xd = x as f64;
-                worst = worst.max((sin(x) as f64 - xd.sin()).abs()).max((cos(x) as f64 - xd.cos()).abs());
+                worst = worst
+                    .max((sin(x) as f64 - xd.sin()).abs())
+                    .max((cos(x) as f64 - xd.cos()).abs());
             }
         }
     }
-    assert!(worst <= TRIG_ERROR as f64, "largest error {worst:e} above the stated {TRIG_ERROR:e}");
+    assert!(
+        worst <= TRIG_ERROR as f64,
+        "largest error {worst:e} above the stated {TRIG_ERROR:e}"
+    );
     assert!(worst > 0.0);
     // Beyond the limit the library functions take over.
     assert_eq!(sin(1e6), 1e6f32.sin());

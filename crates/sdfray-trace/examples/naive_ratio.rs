@@ -9,7 +9,9 @@ use glam::Vec3;
 use sdfray_eval::ScalarEvaluator;
 use sdfray_shape::{expr, Shape};
 use sdfray_tape::Tape;
-use sdfray_trace::{normals, trace_image, Camera, Method, NormalMethod, Outcome, Settings, Summary};
+use sdfray_trace::{
+    normals, trace_image, Camera, Method, NormalMethod, Outcome, Settings, Summary,
+};
 use std::time::Instant;
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -18,16 +20,40 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let size: u32 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1024);
-    let runs: usize = std::env::var("RUNS").ok().and_then(|s| s.parse().ok()).unwrap_or(3);
-    let gyroid = expr::parse("abs(sin(4*x)*cos(4*y) + sin(4*y)*cos(4*z) + sin(4*z)*cos(4*x)) / 4 - 0.03").unwrap();
-    let shape = Shape::sphere(1.2).unwrap().intersection(&gyroid, 0.0).unwrap();
+    let size: u32 = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1024);
+    let runs: usize = std::env::var("RUNS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let gyroid =
+        expr::parse("abs(sin(4*x)*cos(4*y) + sin(4*y)*cos(4*z) + sin(4*z)*cos(4*x)) / 4 - 0.03")
+            .unwrap();
+    let shape = Shape::sphere(1.2)
+        .unwrap()
+        .intersection(&gyroid, 0.0)
+        .unwrap();
     let tape = Tape::new(&shape).unwrap();
-    let camera = Camera { position: Vec3::new(2.2, 1.6, 2.6), look_at: Vec3::ZERO, up: Vec3::Y, fov: 40.0 };
+    let camera = Camera {
+        position: Vec3::new(2.2, 1.6, 2.6),
+        look_at: Vec3::ZERO,
+        up: Vec3::Y,
+        fov: 40.0,
+    };
     let frame = camera.frame(size, size).unwrap();
-    let settings = Settings { eps: 1e-4, max_steps: 512, t_max: 20.0, ..Settings::default() };
+    let settings = Settings {
+        eps: 1e-4,
+        max_steps: 512,
+        t_max: 20.0,
+        ..Settings::default()
+    };
     let lambda = shape.lipschitz();
-    println!("sphere ∩ gyroid shell, {size}×{size}, λ = {lambda}, {} threads", rayon::current_num_threads());
+    println!(
+        "sphere ∩ gyroid shell, {size}×{size}, λ = {lambda}, {} threads",
+        rayon::current_num_threads()
+    );
 
     // The straightforward loop.
     let naive = |_: ()| {
@@ -48,7 +74,8 @@ fn main() {
                         for a in 0..3 {
                             let mut e = Vec3::ZERO;
                             e[a] = h;
-                            g[a] = eval.eval((p + e).x, (p + e).y, (p + e).z) - eval.eval((p - e).x, (p - e).y, (p - e).z);
+                            g[a] = eval.eval((p + e).x, (p + e).y, (p + e).z)
+                                - eval.eval((p - e).x, (p - e).y, (p - e).z);
                         }
                         std::hint::black_box(g.normalize_or_zero());
                         break;
@@ -76,7 +103,10 @@ fn main() {
     println!("|---|---|---|---|---|");
     println!("| naive scalar loop (sphere, central normals, 1 thread) | {naive_time:.3} | 1.0 | {naive_hits} | |");
     for method in Method::ALL {
-        let s = Settings { method, ..settings.clone() };
+        let s = Settings {
+            method,
+            ..settings.clone()
+        };
         let mut times = Vec::new();
         let mut summary = Summary::default();
         for _ in 0..runs {
@@ -86,7 +116,9 @@ fn main() {
                 .iter()
                 .enumerate()
                 .filter(|(_, r)| r.outcome == Outcome::Hit)
-                .map(|(i, r)| frame.position + frame.pixel_direction(i as u32 % size, i as u32 / size) * r.t)
+                .map(|(i, r)| {
+                    frame.position + frame.pixel_direction(i as u32 % size, i as u32 / size) * r.t
+                })
                 .collect();
             std::hint::black_box(normals(&tape, NormalMethod::Dual, &points, &[]));
             times.push(t0.elapsed().as_secs_f64());

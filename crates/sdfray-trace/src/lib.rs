@@ -21,6 +21,9 @@
 //! camera images ([`trace_image`]); refiners ([`Refiner`]) run after any tracer.
 //! This crate does not shade or write images; `sdfray-render` does.
 
+// `!(a <= b)` is used on purpose: it is true for NaN, unlike `a > b`.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 mod camera;
 mod cone;
 mod march;

@@ -560,7 +560,7 @@ fn march_bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
             return true;
         }
         let refiner = p.refine.unwrap_or(Refiner::Bisection);
-        let t_hit = refine::bracket(refiner, p, ctx, ray, ray.t_acc, t, ray.r_acc, f);
+        let t_hit = refine::bracket(refiner, p, ctx, ray, (ray.t_acc, ray.r_acc), (t, f));
         finish(ray, Outcome::Hit, t_hit);
         return true;
     }

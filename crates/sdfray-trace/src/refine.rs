@@ -81,7 +81,7 @@ pub(crate) fn after_hit(refiner: Refiner, p: &Params, ctx: &mut Ctx, ray: &mut R
         if a < t {
             let fa = sample(ctx, ray, a);
             if fa > 0.0 {
-                return bracket(refiner, p, ctx, ray, a, t, fa, f0);
+                return bracket(refiner, p, ctx, ray, (a, fa), (t, f0));
             }
         }
         return t;
@@ -94,7 +94,7 @@ pub(crate) fn after_hit(refiner: Refiner, p: &Params, ctx: &mut Ctx, ray: &mut R
         let b = a + step;
         let fb = sample(ctx, ray, b);
         if fb <= 0.0 {
-            return bracket(refiner, p, ctx, ray, a, b, fa, fb);
+            return bracket(refiner, p, ctx, ray, (a, fa), (b, fb));
         }
         // Keep only safe progress: the sphere at a covers [a, a + f(a)/λ].
         if fb < fa {
@@ -108,16 +108,15 @@ pub(crate) fn after_hit(refiner: Refiner, p: &Params, ctx: &mut Ctx, ray: &mut R
     t
 }
 
-/// Refines a bracket `F(a) > 0 ≥ F(b)`; returns a point within tolerance of the root.
+/// Refines a bracket `F(a) > 0 ≥ F(b)`, given as `(a, F(a))` and `(b, F(b))`;
+/// returns a point within tolerance of the root.
 pub(crate) fn bracket(
     refiner: Refiner,
     p: &Params,
     ctx: &mut Ctx,
     ray: &mut Ray,
-    a: f32,
-    b: f32,
-    fa: f32,
-    fb: f32,
+    (a, fa): (f32, f32),
+    (b, fb): (f32, f32),
 ) -> f32 {
     let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
     let tol = tolerance(p, b);

@@ -63,11 +63,14 @@ fn first_root(f: impl Fn(f64) -> f64, t_max: f64, h: f64) -> Option<f64> {
     None
 }
 
+/// The exact first hit (f64) of a ray and the unit normal there.
+type ExactHit = Box<dyn Fn(DVec3, DVec3) -> Option<(f64, DVec3)>>;
+
 struct Case {
     name: &'static str,
     shape: Shape,
     /// Exact first hit (f64) for a ray, and the unit normal there.
-    exact: Box<dyn Fn(DVec3, DVec3) -> Option<(f64, DVec3)>>,
+    exact: ExactHit,
 }
 
 fn cases() -> Vec<Case> {
