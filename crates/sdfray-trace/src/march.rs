@@ -84,6 +84,8 @@ pub(crate) struct Ray {
     pub slope: f32,
     /// Segment length (segment tracing).
     pub segment: f32,
+    /// Far end of the bracket being bisected (`march-bisect`); NaN before.
+    pub bracket_hi: f32,
     /// Minimum-error candidate (relaxed, force_hit).
     pub best_t: f32,
     pub best_err: f32,
@@ -109,6 +111,7 @@ impl Ray {
             omega: 1.0,
             slope: -1.0,
             segment: t_max - t_min,
+            bracket_hi: f32::NAN,
             best_t: t_min,
             best_err: f32::INFINITY,
             result: RayResult {
@@ -554,12 +557,32 @@ fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
 /// features thinner than the step can be jumped).
 fn march_bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let t = ray.t;
+    if ray.bracket_hi.is_finite() {
+        // Bisection inside the packet: each halving is one batch evaluation.
+        if f > 0.0 {
+            ray.t_acc = t;
+        } else {
+            ray.bracket_hi = t;
+        }
+        let (a, b) = (ray.t_acc, ray.bracket_hi);
+        if b - a <= refine::tolerance(p, b) || ray.result.iterations >= p.max_steps + 64 {
+            finish(ray, Outcome::Hit, 0.5 * (a + b));
+            return true;
+        }
+        ray.t = 0.5 * (a + b);
+        return false;
+    }
     if f <= 0.0 {
         if ray.first {
             finish(ray, Outcome::Hit, t);
             return true;
         }
         let refiner = p.refine.unwrap_or(Refiner::Bisection);
+        if refiner == Refiner::Bisection {
+            ray.bracket_hi = t;
+            ray.t = 0.5 * (ray.t_acc + t);
+            return false;
+        }
         let t_hit = refine::bracket(refiner, p, ctx, ray, (ray.t_acc, ray.r_acc), (t, f));
         finish(ray, Outcome::Hit, t_hit);
         return true;

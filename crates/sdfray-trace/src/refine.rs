@@ -58,7 +58,7 @@ fn sample(ctx: &mut Ctx, ray: &mut Ray, t: f32) -> f32 {
 }
 
 /// Tolerance of bracket refiners at t: a tenth of the hit tolerance.
-fn tolerance(p: &Params, t: f32) -> f32 {
+pub(crate) fn tolerance(p: &Params, t: f32) -> f32 {
     (p.eps_at(t) * 0.1).max(t.abs() * 4.0 * f32::EPSILON)
 }
 
