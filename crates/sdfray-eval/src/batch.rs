@@ -463,6 +463,7 @@ unsafe fn run_chunk(n: usize, steps: &[Step], slots: &[SlotPtr], tables: &Tables
             Op::Le => map2(n, o, a, b, Real::le),
             Op::Ge => map2(n, o, a, b, |a, b| b.le(a)),
             Op::Eq => map2(n, o, a, b, Real::eq_),
+            Op::Repeat => map1(n, o, a, |a| a.repeat(p[0], p[1], p[2])),
             Op::AddC => {
                 let k = p[0];
                 map1(n, o, a, |a| a + k);

@@ -440,6 +440,26 @@ impl Real for Interval {
             then.hull(otherwise)
         }
     }
+    fn repeat(self, period: f32, inv: f32, count: f32) -> Self {
+        if self.nan {
+            return Interval::EVERYTHING;
+        }
+        let cell = |x: f32| (x * inv + 0.5).floor().clamp(-count, count);
+        let (k_lo, k_hi) = (cell(self.lo), cell(self.hi));
+        if k_lo == k_hi {
+            // The cell index is monotone in x: every point shares it.
+            return self - Interval::point(k_lo * period);
+        }
+        if !(k_lo.is_finite() && k_hi.is_finite()) {
+            return Interval::EVERYTHING;
+        }
+        // Interior cells give |q| ≤ P/2 (plus rounding); the end cells reach
+        // down to lo − k_lo·P and up to hi − k_hi·P.
+        let slack = period.abs() * 4e-7 * (1.0 + k_lo.abs().max(k_hi.abs()));
+        let lo = (self.lo - k_lo * period).min(-0.5 * period) - slack;
+        let hi = (self.hi - k_hi * period).max(0.5 * period) + slack;
+        Interval::new(down(lo), up(hi))
+    }
     fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
         let (value, _) = blob_ranges(set, x, y, z, None);
         value
@@ -717,6 +737,11 @@ impl Real for DirInterval {
             DirInterval::new(then.v.hull(otherwise.v), then.d.hull(otherwise.d))
         }
     }
+    fn repeat(self, period: f32, inv: f32, count: f32) -> Self {
+        // d q / d t = d a / d t between cell planes; across them the repeated
+        // field is taken as continuous (see `Real::repeat`).
+        DirInterval::new(self.v.repeat(period, inv, count), self.d)
+    }
     fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self {
         let value = Interval::grid(grid, x.v, y.v, z.v);
         if value.nan {
@@ -810,7 +835,7 @@ impl IntervalEvaluator {
                     let (pa, pb, pc) = (self.dregs[ra], self.dregs[rb], self.dregs[rc]);
                     let mut r =
                         sdfray_tape::kernels::apply(op, pa, pb, pc, params, tape.tables(), ins.imm);
-                    if op.is_exact_primitive() {
+                    if op.is_unit_lipschitz() {
                         // 1-Lipschitz in its point: |d f/d t| ≤ |d p/d t|.
                         let s = (pa.d.magnitude().powi(2)
                             + pb.d.magnitude().powi(2)

@@ -350,15 +350,8 @@ impl Builder {
                 for axis in 0..3 {
                     let period = period[axis];
                     if period > 0.0 {
-                        let s = self.mul_c(p[axis], 1.0 / period)?;
-                        let s = self.add_c(s, 0.5)?;
-                        let mut cell = self.un(Op::Floor, s)?;
-                        if let Some(n) = count {
-                            let n = n[axis] as f32;
-                            cell = self.clamp(cell, -n, n)?;
-                        }
-                        let back = self.mul_c(cell, period)?;
-                        q[axis] = self.bin(Op::Sub, p[axis], back)?;
+                        let n = count.map_or(f32::INFINITY, |n| n[axis] as f32);
+                        q[axis] = self.emit(Op::Repeat, &[p[axis]], &[period, 1.0 / period, n])?;
                     }
                 }
                 self.compile(shape, q)?

@@ -48,6 +48,9 @@ pub enum Op {
     MulC,
     /// `p0·a + p1·b + p2·c + p3`: point transforms and planes.
     Affine,
+    /// Domain repetition of one coordinate: `a − P·clamp(floor(a/P + ½), −n, n)`
+    /// with `[P, 1/P, n]` (n = ∞ for infinite repetition).
+    Repeat,
     SmoothMin,
     SmoothMax,
     // fused primitives over (x, y, z)
@@ -71,7 +74,7 @@ pub enum Op {
 
 impl Op {
     /// Every opcode, in declaration order.
-    pub const ALL: [Op; 51] = [
+    pub const ALL: [Op; 52] = [
         Op::VarX,
         Op::VarY,
         Op::VarZ,
@@ -107,6 +110,7 @@ impl Op {
         Op::AddC,
         Op::MulC,
         Op::Affine,
+        Op::Repeat,
         Op::SmoothMin,
         Op::SmoothMax,
         Op::Sphere,
@@ -132,7 +136,7 @@ impl Op {
         match self {
             VarX | VarY | VarZ | Const => 0,
             Neg | Abs | Sqrt | Square | Exp | Ln | Sin | Cos | Tan | Asin | Acos | Atan | Floor
-            | Not | AddC | MulC => 1,
+            | Not | AddC | MulC | Repeat => 1,
             Add | Sub | Mul | Div | Min | Max | Pow | Atan2 | Mod | Lt | Gt | Le | Ge | Eq
             | SmoothMin | SmoothMax => 2,
             Affine | Sphere | Box | RoundBox | Torus | CappedTorus | Capsule | Cylinder | Cone
@@ -147,7 +151,7 @@ impl Op {
         match self {
             Const | AddC | MulC | SmoothMin | SmoothMax | Sphere | Octahedron => 1,
             Torus | Cylinder | HexPrism | TriPrism => 2,
-            Box | Cone => 3,
+            Box | Cone | Repeat => 3,
             Affine | RoundBox | CappedTorus | Ellipsoid => 4,
             Capsule => 8,
             _ => 0,
@@ -194,6 +198,7 @@ impl Op {
             AddC => "add-c",
             MulC => "mul-c",
             Affine => "affine",
+            Repeat => "repeat",
             SmoothMin => "smooth-min",
             SmoothMax => "smooth-max",
             Sphere => "sphere",
@@ -217,6 +222,13 @@ impl Op {
     #[must_use]
     pub fn uses_table(self) -> bool {
         matches!(self, Op::Blobs | Op::Grid)
+    }
+
+    /// Whether the op is 1-Lipschitz in its point (the exact primitives and the
+    /// ellipsoid bound): `|d f/d t| ≤ |d p/d t|`.
+    #[must_use]
+    pub fn is_unit_lipschitz(self) -> bool {
+        self.is_exact_primitive() || self == Op::Ellipsoid
     }
 
     /// Whether the op is one of the fused exact primitives (1-Lipschitz in x, y, z).

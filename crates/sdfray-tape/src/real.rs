@@ -50,6 +50,17 @@ pub trait Real:
     /// A sampled grid at the point `(x, y, z)`.
     fn grid(grid: &dyn GridField, x: Self, y: Self, z: Self) -> Self;
 
+    /// The repeated coordinate `self − P·clamp(floor(self/P + ½), −n, n)`
+    /// (`inv` = 1/P, `n` may be ∞). The default is exact for values and
+    /// gradients; range types override it, treating the repeated field as
+    /// continuous across cell planes (true when the child is symmetric about them).
+    fn repeat(self, period: f32, inv: f32, count: f32) -> Self {
+        let cell = (self * Self::konst(inv) + Self::konst(0.5))
+            .floor()
+            .clamp(Self::konst(-count), Self::konst(count));
+        self - cell * Self::konst(period)
+    }
+
     fn clamp(self, lo: Self, hi: Self) -> Self {
         self.max(lo).min(hi)
     }

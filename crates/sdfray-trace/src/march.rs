@@ -535,9 +535,18 @@ fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         hit(p, ctx, ray, t);
         return true;
     }
-    let (a, b) = (ray.at(t), ray.at((t + ray.segment).min(ray.t_max)));
-    let lambda = ctx.interval.segment_bound(a, b);
-    ray.result.bound_evals += 1;
+    // An unbounded local bound (a long segment through a singularity) proves
+    // nothing: retry on shorter segments before giving up.
+    let mut lambda;
+    loop {
+        let end = (t + ray.segment).min(ray.t_max);
+        lambda = ctx.interval.segment_bound(ray.at(t), ray.at(end));
+        ray.result.bound_evals += 1;
+        if lambda.is_finite() || ray.segment <= p.min_step {
+            break;
+        }
+        ray.segment = (ray.segment * 0.125).max(p.min_step);
+    }
     let safe = if lambda > 0.0 {
         f / lambda
     } else {
@@ -549,7 +558,7 @@ fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         return true;
     }
     let delta = safe.min(ray.segment);
-    ray.segment = p.kappa * delta;
+    ray.segment = (p.kappa * delta).max(p.min_step);
     go(p, ctx, ray, t + delta.max(p.min_step))
 }
 
