@@ -226,8 +226,9 @@ pub struct Shading {
     pub color_reach: Option<f32>,
     /// Strength of the highlight.
     pub specular: f32,
-    /// Fade hits into the background over the last half of `[0, t_max]`, so
-    /// infinite planes meet the sky smoothly.
+    /// Fade hits into the background between `max(t_max / 2, 4 × the
+    /// camera's distance to its look-at point)` and `t_max`, so infinite
+    /// planes meet the sky smoothly.
     pub horizon_fade: bool,
 }
 
@@ -276,8 +277,7 @@ impl Shading {
                 }
                 LightKind::Point { position } => position.is_finite(),
             };
-            if !place_ok || !colour_ok(l.color) || !(l.intensity.is_finite() && l.intensity >= 0.0)
-            {
+            if !(place_ok && colour_ok(l.color) && l.intensity.is_finite() && l.intensity >= 0.0) {
                 return bad(format!(
                     "light {i}: needs a finite non-zero direction or a finite position, and a colour and intensity ≥ 0"
                 ));
@@ -293,7 +293,10 @@ impl Shading {
         if self.shadow_steps == 0 || self.shadow_steps > 1 << 16 {
             return bad("shadow steps must be in 1..=65536".into());
         }
-        for (name, v) in [("ao distance", self.ao_distance), ("colour reach", self.color_reach)] {
+        for (name, v) in [
+            ("ao distance", self.ao_distance),
+            ("colour reach", self.color_reach),
+        ] {
             if let Some(v) = v {
                 if !(v.is_finite() && v > 0.0) {
                     return bad(format!("{name} must be finite and > 0"));
@@ -411,7 +414,13 @@ impl Rendered {
     /// with the quantity's name, 0 and the maximum) underneath.
     #[must_use]
     pub fn steps_map(&self, quantity: Quantity, map: ColorMap) -> Canvas {
-        let max = self.counts(quantity).iter().copied().max().unwrap_or(0).max(1) as f64;
+        let max = self
+            .counts(quantity)
+            .iter()
+            .copied()
+            .max()
+            .unwrap_or(0)
+            .max(1) as f64;
         let heat = self.heatmap(quantity, 0.0, max, map);
         with_color_bar(&heat, quantity.name(), 0.0, max, map)
     }
@@ -453,8 +462,15 @@ impl Rendered {
 #[must_use]
 pub fn with_color_bar(image: &Canvas, name: &str, min: f64, max: f64, map: ColorMap) -> Canvas {
     let scale = canvas::label_scale(image.width);
-    let label_room = font::text_width(&format!("{} {} {}", canvas::format_count(min), name, canvas::format_count(max)), scale)
-        + 16 * scale;
+    let label_room = font::text_width(
+        &format!(
+            "{} {} {}",
+            canvas::format_count(min),
+            name,
+            canvas::format_count(max)
+        ),
+        scale,
+    ) + 16 * scale;
     let width = image.width.max(label_room);
     let bar = canvas::color_bar(width, name, min, max, map, scale);
     let mut out = Canvas::new(width, image.height + bar.height, canvas::PANEL);

@@ -1,0 +1,325 @@
+//! The command line as clap sees it: raw flags, parsed and range-checked,
+//! not yet combined with a scene file (that is [`crate::job`]'s work).
+
+use clap::builder::PossibleValuesParser;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use sdfray_render::{ColorMap, Quantity};
+use sdfray_trace::{Method, NormalMethod, Refiner};
+use std::path::PathBuf;
+
+/// Renders signed distance fields and other implicit surfaces by ray sampling.
+///
+/// Exit codes: 0 success, 1 runtime error (bad scene, unwritable file, ...),
+/// 2 usage error (unknown flag, bad flag value).
+#[derive(Debug, Parser)]
+#[command(
+    name = "sdfray",
+    version,
+    propagate_version = true,
+    max_term_width = 100
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene to a PNG, and optionally depth, normals, step counts and statistics.
+    Render(RenderArgs),
+    /// Render a scene with several tracers: a mosaic of images and heatmaps, and a table.
+    Compare(CompareArgs),
+    /// Describe a scene's shape: nodes, exactness, Lipschitz bound, bounds, tape.
+    Info(InfoArgs),
+    /// Trace every scene of a suite with every tracer and tabulate the cost.
+    Bench(BenchArgs),
+}
+
+fn method_names() -> PossibleValuesParser {
+    PossibleValuesParser::new(Method::ALL.map(Method::name))
+}
+
+fn normal_names() -> PossibleValuesParser {
+    PossibleValuesParser::new(NormalMethod::ALL.map(NormalMethod::name))
+}
+
+fn refiner_names() -> PossibleValuesParser {
+    PossibleValuesParser::new(Refiner::ALL.map(Refiner::name))
+}
+
+/// Parses `WxH` (or `N` for a square), checking the size limits.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let parse = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("expected WIDTHxHEIGHT or N (whole numbers), got `{s}`"))
+    };
+    let (w, h) = match s.split_once(['x', 'X']) {
+        Some((w, h)) => (parse(w)?, parse(h)?),
+        None => {
+            let n = parse(s)?;
+            (n, n)
+        }
+    };
+    sdfray_render::check_size(w, h).map_err(|e| e.to_string())?;
+    Ok((w, h))
+}
+
+/// Parses `X,Y,Z`.
+pub fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 3 {
+        return Err(format!("expected three numbers X,Y,Z, got `{s}`"));
+    }
+    let mut v = [0.0; 3];
+    for (slot, p) in v.iter_mut().zip(parts) {
+        *slot = p
+            .trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("`{}` is not a finite number", p.trim()))?;
+    }
+    Ok(v)
+}
+
+fn parse_positive(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("expected a finite number > 0, got `{s}`")),
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("expected a finite number, got `{s}`")),
+    }
+}
+
+/// Where the work runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Device {
+    Cpu,
+    Gpu,
+}
+
+/// Colour maps by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MapName {
+    Viridis,
+    Turbo,
+}
+
+impl MapName {
+    pub fn map(self) -> ColorMap {
+        match self {
+            MapName::Viridis => ColorMap::Viridis,
+            MapName::Turbo => ColorMap::Turbo,
+        }
+    }
+}
+
+/// Heatmap quantities by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum QuantityName {
+    Evals,
+    Iterations,
+    BoundEvals,
+}
+
+impl QuantityName {
+    pub fn quantity(self) -> Quantity {
+        match self {
+            QuantityName::Evals => Quantity::Evals,
+            QuantityName::Iterations => Quantity::Iterations,
+            QuantityName::BoundEvals => Quantity::BoundEvals,
+        }
+    }
+}
+
+/// Flags shared by `render` and `compare`; each overrides the scene file.
+#[derive(Debug, Clone, Args)]
+pub struct TraceArgs {
+    /// Image size, `WIDTHxHEIGHT` or `N` (square); at most 16384 a side and 64 Mi pixels.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Side of the cone pre-pass tiles in pixels (1 to 256).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub cone_tile: Option<u32>,
+    /// Turn the cone pre-pass off, whatever the scene says.
+    #[arg(long, conflicts_with = "cone_tile")]
+    pub no_cone: bool,
+    /// Absolute hit tolerance ε.
+    #[arg(long, value_name = "EPS", value_parser = parse_positive, conflicts_with = "pixel_eps")]
+    pub eps: Option<f32>,
+    /// Use the pixel-cone ε (`tan(fov/2)/H` per unit of distance) instead of `--eps`.
+    #[arg(long)]
+    pub pixel_eps: bool,
+    /// Most tracer iterations per ray.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16_777_216))]
+    pub max_steps: Option<u32>,
+    /// Smallest ray parameter.
+    #[arg(long, value_name = "T", value_parser = parse_finite)]
+    pub t_min: Option<f32>,
+    /// Largest ray parameter.
+    #[arg(long, value_name = "T", value_parser = parse_positive)]
+    pub t_max: Option<f32>,
+    /// Normal estimator.
+    #[arg(long, value_name = "NAME", value_parser = normal_names())]
+    pub normals: Option<String>,
+    /// Refiner run after the tracer.
+    #[arg(long, value_name = "NAME", value_parser = refiner_names())]
+    pub refine: Option<String>,
+    /// Over-relaxation ω of `relaxed`, in [1, 2).
+    #[arg(long, value_name = "W", value_parser = parse_finite)]
+    pub omega: Option<f32>,
+    /// β of `accelerated` and `auto-relaxed`, in (0, 1].
+    #[arg(long, value_name = "B", value_parser = parse_finite)]
+    pub beta: Option<f32>,
+    /// Segment growth κ of `segment`, ≥ 1.
+    #[arg(long, value_name = "K", value_parser = parse_finite)]
+    pub kappa: Option<f32>,
+    /// Lipschitz bound to divide by instead of the shape's own.
+    #[arg(long, value_name = "L", value_parser = parse_positive)]
+    pub lipschitz: Option<f32>,
+    /// Camera position.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub camera_pos: Option<[f32; 3]>,
+    /// Point the camera looks at.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub look_at: Option<[f32; 3]>,
+    /// Camera up direction.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<[f32; 3]>,
+    /// Vertical field of view in degrees.
+    #[arg(long, value_name = "DEG", value_parser = parse_positive)]
+    pub fov: Option<f32>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// No shadows.
+    #[arg(long, conflicts_with = "shadows")]
+    pub no_shadows: bool,
+    /// Shadows (when the scene turns them off).
+    #[arg(long)]
+    pub shadows: bool,
+    /// No ambient occlusion.
+    #[arg(long, conflicts_with = "ao")]
+    pub no_ao: bool,
+    /// Ambient occlusion (when the scene leaves it off).
+    #[arg(long)]
+    pub ao: bool,
+    /// Background colour (linear R,G,B) instead of the sky gradient.
+    #[arg(long, value_name = "R,G,B", value_parser = parse_vec3)]
+    pub background: Option<[f32; 3]>,
+    /// Where to run.
+    #[arg(long, value_enum, default_value_t = Device::Cpu)]
+    pub device: Device,
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Scene file (`.toml` or `.json`).
+    pub scene: PathBuf,
+    /// Shaded image (PNG); default: the scene's name with `.png`, in the current folder.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Tracer.
+    #[arg(long, value_name = "NAME", value_parser = method_names())]
+    pub method: Option<String>,
+    #[command(flatten)]
+    pub trace: TraceArgs,
+    /// Depth (ray parameter t, +inf on misses) as `.exr` or `.npy`.
+    #[arg(long, value_name = "FILE")]
+    pub depth: Option<PathBuf>,
+    /// Normal map (PNG, `(n + 1) / 2`, black on misses).
+    #[arg(long, value_name = "FILE")]
+    pub normal_map: Option<PathBuf>,
+    /// Step-count heatmap with a colour bar (PNG).
+    #[arg(long, value_name = "FILE")]
+    pub steps_map: Option<PathBuf>,
+    /// What the heatmap shows.
+    #[arg(long, value_enum, default_value_t = QuantityName::Evals)]
+    pub steps_quantity: QuantityName,
+    /// Colour map of the heatmap.
+    #[arg(long, value_enum, default_value_t = MapName::Viridis)]
+    pub colormap: MapName,
+    /// Statistics (JSON).
+    #[arg(long, value_name = "FILE")]
+    pub stats: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Scene file (`.toml` or `.json`).
+    pub scene: PathBuf,
+    /// Tracers to compare, comma-separated; the first is the reference of the ratio column.
+    #[arg(
+        long,
+        value_name = "NAMES",
+        value_delimiter = ',',
+        value_parser = method_names(),
+        default_value = "sphere,relaxed,segment"
+    )]
+    pub methods: Vec<String>,
+    /// The mosaic (PNG); default: the scene's name with `-compare.png`.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub trace: TraceArgs,
+    /// What the heatmaps show.
+    #[arg(long, value_enum, default_value_t = QuantityName::Evals)]
+    pub steps_quantity: QuantityName,
+    /// Colour map of the heatmaps.
+    #[arg(long, value_enum, default_value_t = MapName::Viridis)]
+    pub colormap: MapName,
+}
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// Scene file (`.toml` or `.json`).
+    pub scene: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// `standard` (the `scenes/suite` folder of the project) or a folder of scene files.
+    #[arg(long, value_name = "NAME|DIR", default_value = "standard")]
+    pub suite: String,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Image size per scene, `WIDTHxHEIGHT` or `N`.
+    #[arg(long, value_name = "WxH", value_parser = parse_size, default_value = "128")]
+    pub size: (u32, u32),
+    /// Tracers, comma-separated (default: all).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', value_parser = method_names())]
+    pub methods: Vec<String>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn sizes_and_vectors_parse() {
+        assert_eq!(parse_size("1024x768"), Ok((1024, 768)));
+        assert_eq!(parse_size("32"), Ok((32, 32)));
+        assert!(parse_size("0x10").unwrap_err().contains("at least 1"));
+        assert!(parse_size("100000x100000").unwrap_err().contains("16384"));
+        assert!(parse_size("axb").is_err());
+        assert_eq!(parse_vec3("1,-2, 3.5"), Ok([1.0, -2.0, 3.5]));
+        assert!(parse_vec3("1,2").is_err());
+        assert!(parse_vec3("1,2,inf").is_err());
+    }
+}

@@ -1,0 +1,233 @@
+//! Flags and scene file combined into a checked job, before any work starts:
+//! every flag overrides the scene, names are resolved to enums, sizes and
+//! ranges are checked, and output paths are vetted.
+
+use crate::args::{Device, TraceArgs};
+use anyhow::{bail, Context, Result};
+use glam::Vec3;
+use sdfray_render::{Background, Light, LightKind, RenderOptions};
+use sdfray_scene::{LoadedScene, RenderSettings};
+use sdfray_trace::{Camera, Method, NormalMethod, Refiner, Settings};
+use std::path::{Path, PathBuf};
+
+/// Loads a scene file; errors carry its file:line:column.
+pub fn load_scene(path: &Path) -> Result<LoadedScene> {
+    // The scene error already starts with the file name.
+    sdfray_scene::load(path).map_err(anyhow::Error::new)
+}
+
+/// Applies the flags to the scene's render settings (each flag wins).
+fn apply_flags(render: &mut RenderSettings, args: &TraceArgs, method: Option<&str>) {
+    if let Some((w, h)) = args.size {
+        render.width = w;
+        render.height = h;
+    }
+    if let Some(m) = method {
+        render.method = m.to_string();
+    }
+    if let Some(t) = args.cone_tile {
+        render.cone_tile = Some(t);
+    }
+    if args.no_cone {
+        render.cone_tile = None;
+    }
+    if let Some(e) = args.eps {
+        render.eps = e;
+        render.pixel_eps = false;
+    }
+    if args.pixel_eps {
+        render.pixel_eps = true;
+    }
+    if let Some(n) = args.max_steps {
+        render.max_steps = n;
+    }
+    if let Some(t) = args.t_min {
+        render.t_min = t;
+    }
+    if let Some(t) = args.t_max {
+        render.t_max = t;
+    }
+    if let Some(n) = &args.normals {
+        render.normals = n.clone();
+    }
+    if let Some(r) = &args.refine {
+        render.refine = Some(r.clone());
+    }
+    if args.omega.is_some() {
+        render.omega = args.omega;
+    }
+    if args.beta.is_some() {
+        render.beta = args.beta;
+    }
+    if args.kappa.is_some() {
+        render.kappa = args.kappa;
+    }
+    if let Some(bg) = args.background {
+        render.background = bg;
+    }
+    if args.shadows {
+        render.shadows = true;
+    }
+    if args.no_shadows {
+        render.shadows = false;
+    }
+    if args.ao {
+        render.ao = true;
+    }
+    if args.no_ao {
+        render.ao = false;
+    }
+}
+
+/// The tracer settings of resolved render settings.
+pub fn tracer_settings(render: &RenderSettings, lipschitz: Option<f32>) -> Result<Settings> {
+    let mut s = Settings {
+        method: Method::from_name(&render.method)?,
+        eps: render.eps,
+        pixel_eps: render.pixel_eps,
+        max_steps: render.max_steps,
+        t_min: render.t_min,
+        t_max: render.t_max,
+        refine: render
+            .refine
+            .as_deref()
+            .map(Refiner::from_name)
+            .transpose()?,
+        lipschitz,
+        ..Settings::default()
+    };
+    if let Some(w) = render.omega {
+        s.omega = w;
+    }
+    if let Some(b) = render.beta {
+        s.beta_accelerated = b;
+        s.beta_auto = b;
+    }
+    if let Some(k) = render.kappa {
+        s.kappa = k;
+    }
+    s.validate()?;
+    Ok(s)
+}
+
+/// The camera of the scene with the flags applied.
+pub fn camera(scene: &LoadedScene, args: &TraceArgs) -> Camera {
+    let c = &scene.camera;
+    Camera {
+        position: Vec3::from(args.camera_pos.unwrap_or(c.position)),
+        look_at: Vec3::from(args.look_at.unwrap_or(c.look_at)),
+        up: Vec3::from(args.up.unwrap_or(c.up)),
+        fov: args.fov.unwrap_or(c.fov),
+    }
+}
+
+/// A scene ready to render: camera and options, all checked.
+pub struct Job {
+    pub camera: Camera,
+    pub options: RenderOptions,
+}
+
+/// Combines scene and flags; `method` overrides the tracer.
+pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> Result<Job> {
+    if args.device == Device::Gpu {
+        bail!("the GPU device is not available yet: use --device cpu");
+    }
+    let mut render = scene.render.clone();
+    apply_flags(&mut render, args, method);
+    let context = || format!("{}: render settings", scene.file);
+    sdfray_render::check_size(render.width, render.height).with_context(context)?;
+    let settings = tracer_settings(&render, args.lipschitz).with_context(context)?;
+    let normals = NormalMethod::from_name(&render.normals).with_context(context)?;
+    let camera = camera(scene, args);
+    camera
+        .frame(render.width, render.height)
+        .with_context(|| format!("{}: camera", scene.file))?;
+
+    let mut options = RenderOptions::new(render.width, render.height);
+    options.settings = settings;
+    options.cone_tile = render.cone_tile;
+    options.normals = normals;
+    options.shading.shadows = render.shadows;
+    options.shading.ambient_occlusion = render.ao;
+    // The sky gradient unless the scene or a flag sets a background colour.
+    if scene.description.render.background.is_some() || args.background.is_some() {
+        options.shading.background = Background::Solid(Vec3::from(render.background));
+    }
+    options.shading.lights = scene
+        .lights
+        .iter()
+        .map(|l| Light {
+            kind: match l.kind {
+                sdfray_scene::LightKind::Directional { direction } => LightKind::Directional {
+                    direction: Vec3::from(direction),
+                },
+                sdfray_scene::LightKind::Point { position } => LightKind::Point {
+                    position: Vec3::from(position),
+                },
+            },
+            color: Vec3::from(l.color),
+            intensity: l.intensity,
+        })
+        .collect();
+    options.shading.validate().with_context(context)?;
+    Ok(Job { camera, options })
+}
+
+/// Checks that an output path can be written: its folder exists, it is no
+/// folder itself, and its extension is one of `extensions`.
+pub fn check_output(path: &Path, what: &str, extensions: &[&str]) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    if !extensions.contains(&ext.as_str()) {
+        let list: Vec<String> = extensions.iter().map(|e| format!(".{e}")).collect();
+        bail!(
+            "{}: the {what} must be a {} file",
+            path.display(),
+            list.join(" or ")
+        );
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        bail!(
+            "{}: cannot write the {what}: the folder {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    if path.is_dir() {
+        bail!(
+            "{}: cannot write the {what}: it is a folder",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// `<scene stem><suffix>` in the current folder.
+pub fn default_output(scene: &Path, suffix: &str) -> PathBuf {
+    let stem = scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sdfray".into());
+    PathBuf::from(format!("{stem}{suffix}"))
+}
+
+/// Runs `work` on a pool of `threads` workers, or on the global pool.
+pub fn with_threads<T: Send>(threads: Option<u32>, work: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(work()),
+        Some(n) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n as usize)
+                .build()
+                .context("cannot start the worker threads")?;
+            Ok(pool.install(work))
+        }
+    }
+}

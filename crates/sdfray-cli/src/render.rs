@@ -1,0 +1,66 @@
+//! `sdfray render`: one scene, one tracer, the shaded image and whatever
+//! per-pixel outputs were asked for.
+
+use crate::args::RenderArgs;
+use crate::job::{self, check_output};
+use crate::progress::Bar;
+use crate::report;
+use anyhow::Result;
+
+pub fn run(args: &RenderArgs) -> Result<()> {
+    let scene = job::load_scene(&args.scene)?;
+    let job = job::resolve(&scene, &args.trace, args.method.as_deref())?;
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| job::default_output(&args.scene, ".png"));
+
+    // Every output is vetted before any work, so a typo costs nothing.
+    check_output(&output, "image", &["png"])?;
+    if let Some(p) = &args.depth {
+        check_output(p, "depth", &["exr", "npy"])?;
+    }
+    if let Some(p) = &args.normal_map {
+        check_output(p, "normal map", &["png"])?;
+    }
+    if let Some(p) = &args.steps_map {
+        check_output(p, "steps map", &["png"])?;
+    }
+    if let Some(p) = &args.stats {
+        check_output(p, "statistics", &["json"])?;
+    }
+
+    let image = job::with_threads(args.trace.threads, || {
+        let bar = Bar::new(1, "tracing");
+        sdfray_render::render_with_progress(&scene.shape, &job.camera, &job.options, &bar)
+    })??;
+
+    image.write_png(&output)?;
+    if let Some(p) = &args.depth {
+        image.write_depth(p)?;
+    }
+    if let Some(p) = &args.normal_map {
+        image.write_normal_map(p)?;
+    }
+    if let Some(p) = &args.steps_map {
+        image.write_steps_map(p, args.steps_quantity.quantity(), args.colormap.map())?;
+    }
+    if let Some(p) = &args.stats {
+        image.write_stats(p)?;
+    }
+    let s = &image.stats;
+    report::print(&format!(
+        "{}: {}x{} with {} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted; {:.2} evals per ray (max {})\n",
+        output.display(),
+        s.width,
+        s.height,
+        s.settings.method,
+        s.time_ms,
+        s.trace_ms,
+        s.hits,
+        s.misses,
+        s.exhausted,
+        s.evals.mean,
+        s.evals.max,
+    ))
+}

@@ -1,0 +1,666 @@
+//! The `sdfray` binary end to end: outputs, analytic depth, statistics,
+//! errors and exit codes, determinism, and a golden image.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+const BIN: &str = env!("CARGO_BIN_EXE_sdfray");
+
+fn sdfray(args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("the sdfray binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        stdout(o),
+        stderr(o)
+    );
+}
+
+/// Writes `text` as `name` in a fresh temporary folder; returns (folder, file).
+fn scene_file(name: &str, text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, text).unwrap();
+    (dir, path)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const SPHERE: &str = r#"
+[camera]
+position = [0, 0, 4]
+look_at = [0, 0, 0]
+fov = 45
+
+[render]
+eps = 1e-5
+
+[shape]
+type = "sphere"
+radius = 1
+"#;
+
+/// The workspace's `scenes` folder.
+fn scenes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
+}
+
+/// Reads a `<f4` C-order 2-D `.npy` file: (shape, values).
+fn read_npy(path: &Path) -> ((usize, usize), Vec<f32>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x93NUMPY\x01\x00");
+    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    assert_eq!((10 + header_len) % 64, 0, "data must start 64-byte aligned");
+    let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
+    assert!(header.contains("'descr': '<f4'"), "{header}");
+    assert!(header.contains("'fortran_order': False"), "{header}");
+    let shape = header.split("'shape': (").nth(1).unwrap();
+    let shape = shape.split(')').next().unwrap();
+    let dims: Vec<usize> = shape
+        .split(',')
+        .map(|d| d.trim().parse().unwrap())
+        .collect();
+    let data: Vec<f32> = bytes[10 + header_len..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect();
+    assert_eq!(data.len(), dims[0] * dims[1]);
+    ((dims[0], dims[1]), data)
+}
+
+#[test]
+fn render_writes_a_png_of_the_requested_size() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let out = dir.path().join("out.png");
+    let o = sdfray(&["render", s(&scene), "-o", s(&out), "--size", "64x48"]);
+    assert_ok(&o);
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (64, 48));
+    // The sphere is in the middle and lit; the corners are sky.
+    let centre = img.get_pixel(32, 24);
+    let corner = img.get_pixel(0, 0);
+    assert_ne!(centre, corner);
+    // Quiet on a pipe: no progress bar, nothing on stderr.
+    assert_eq!(stderr(&o), "");
+    // No temporary files are left next to the output.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn depth_of_a_unit_sphere_is_the_ray_sphere_intersection() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let (w, h) = (80usize, 60usize);
+    let depth = dir.path().join("depth.npy");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("img.png")),
+        "--size",
+        "80x60",
+        "--depth",
+        s(&depth),
+    ]);
+    assert_ok(&o);
+    let (shape, data) = read_npy(&depth);
+    assert_eq!(shape, (h, w));
+    // Rays from (0, 0, 4) towards −z through pixel centres, vertical fov 45°.
+    let tan_half = (45f64.to_radians() / 2.0).tan();
+    let aspect = w as f64 / h as f64;
+    let (mut hits, mut misses) = (0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let sx = ((x as f64 + 0.5) / w as f64 * 2.0 - 1.0) * aspect * tan_half;
+            let sy = (1.0 - (y as f64 + 0.5) / h as f64 * 2.0) * tan_half;
+            let len = (sx * sx + sy * sy + 1.0).sqrt();
+            let d = [sx / len, sy / len, -1.0 / len];
+            // |o + t d|² = 1 with o = (0, 0, 4): t² + 2·4·d_z t + 15 = 0.
+            let b = 4.0 * d[2];
+            let disc = b * b - 15.0;
+            let got = data[y * w + x];
+            if disc > 1e-2 {
+                let t = -b - disc.sqrt();
+                assert!(
+                    (got as f64 - t).abs() < 1e-3,
+                    "pixel ({x}, {y}): depth {got}, expected {t}"
+                );
+                hits += 1;
+            } else if disc < -1e-2 {
+                assert_eq!(got, f32::INFINITY, "pixel ({x}, {y}) should miss");
+                misses += 1;
+            }
+        }
+    }
+    assert!(hits > 500 && misses > 500, "{hits} hits, {misses} misses");
+}
+
+#[test]
+fn exr_depth_is_written() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let depth = dir.path().join("depth.exr");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("img.png")),
+        "--size",
+        "32x24",
+        "--depth",
+        s(&depth),
+    ]);
+    assert_ok(&o);
+    let bytes = std::fs::read(&depth).unwrap();
+    assert_eq!(
+        &bytes[..4],
+        &[0x76, 0x2f, 0x31, 0x01],
+        "OpenEXR magic number"
+    );
+}
+
+#[test]
+fn stats_have_their_fields_and_sane_values() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let stats = dir.path().join("stats.json");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("img.png")),
+        "--size",
+        "40x30",
+        "--stats",
+        s(&stats),
+        "--method",
+        "relaxed",
+    ]);
+    assert_ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    let n = |k: &str| v[k].as_u64().unwrap_or_else(|| panic!("no field {k}: {v}"));
+    assert_eq!(n("pixels"), 1200);
+    assert_eq!(n("hits") + n("misses") + n("exhausted"), 1200);
+    assert!(n("hits") > 100);
+    for counter in ["iterations", "evals", "bound_evals"] {
+        let c = &v[counter];
+        let (sum, mean, max) = (
+            c["sum"].as_u64().unwrap(),
+            c["mean"].as_f64().unwrap(),
+            c["max"].as_u64().unwrap(),
+        );
+        assert!(
+            mean <= max as f64 + 1e-9,
+            "{counter}: mean {mean} > max {max}"
+        );
+        assert!((mean * 1200.0 - sum as f64).abs() < 1e-6 * sum as f64 + 1e-9);
+    }
+    assert!(v["evals"]["mean"].as_f64().unwrap() >= v["iterations"]["mean"].as_f64().unwrap());
+    assert_eq!(n("normal_evals"), n("hits"));
+    assert!(v["time_ms"].as_f64().unwrap() > 0.0);
+    assert_eq!(v["settings"]["method"], "relaxed");
+    assert_eq!(v["settings"]["normals"], "dual");
+    assert_eq!(v["settings"]["eps"].as_f64().unwrap() as f32, 1e-5);
+}
+
+#[test]
+fn normal_map_and_steps_map_are_pngs() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let normals = dir.path().join("n.png");
+    let steps = dir.path().join("s.png");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("img.png")),
+        "--size",
+        "64x48",
+        "--normal-map",
+        s(&normals),
+        "--steps-map",
+        s(&steps),
+    ]);
+    assert_ok(&o);
+    let n = image::open(&normals).unwrap().to_rgb8();
+    assert_eq!(n.dimensions(), (64, 48));
+    assert_eq!(n.get_pixel(0, 0).0, [0, 0, 0], "misses are black");
+    // The sphere's centre faces the camera: n ≈ (0, 0, 1) → (128, 128, 255).
+    let c = n.get_pixel(32, 24).0;
+    assert!(
+        c[2] > 250 && (c[0] as i32 - 128).abs() < 8 && (c[1] as i32 - 128).abs() < 8,
+        "{c:?}"
+    );
+    // The heatmap has its colour bar underneath.
+    let st = image::open(&steps).unwrap().to_rgb8();
+    assert!(st.width() >= 64 && st.height() > 48);
+}
+
+#[test]
+fn malformed_scenes_report_file_line_and_column() {
+    let (_dir, scene) = scene_file(
+        "bad.toml",
+        "[camera]\nposition = [0, 0, 4]\nfov = \n[shape]\ntype = \"sphere\"\nradius = 1\n",
+    );
+    let o = sdfray(&["render", s(&scene), "--size", "8"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(err.starts_with("sdfray: error: "), "{err}");
+    assert!(err.contains("bad.toml:3:"), "no file:line:col in {err}");
+    assert!(!err.contains("panicked"), "{err}");
+
+    let (_dir, scene) = scene_file(
+        "bad.json",
+        "{\"shape\": {\"type\": \"sphere\", \"radius\": -1}}",
+    );
+    let o = sdfray(&["info", s(&scene)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("radius"), "{}", stderr(&o));
+
+    let o = sdfray(&["render", "/no/such/scene.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/no/such/scene.toml"), "{}", stderr(&o));
+}
+
+#[test]
+fn unknown_methods_list_the_valid_ones() {
+    let (_dir, scene) = scene_file("sphere.toml", SPHERE);
+    let o = sdfray(&["render", s(&scene), "--method", "warp-drive"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    for m in [
+        "sphere",
+        "relaxed",
+        "auto-relaxed",
+        "segment",
+        "march-bisect",
+    ] {
+        assert!(err.contains(m), "{m} not listed in {err}");
+    }
+    // The same from a scene file.
+    let (_dir, scene) = scene_file(
+        "m.toml",
+        "[render]\nmethod = \"warp-drive\"\n[shape]\ntype = \"sphere\"\nradius = 1\n",
+    );
+    let o = sdfray(&["render", s(&scene), "--size", "8"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warp-drive") && err.contains("sphere-planar") && err.contains("segment"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bad_sizes_are_refused_before_any_work() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    for size in ["0x10", "100000x100000", "16385x1", "10x"] {
+        let out = dir.path().join("never.png");
+        let start = std::time::Instant::now();
+        let o = sdfray(&["render", s(&scene), "--size", size, "-o", s(&out)]);
+        assert_eq!(o.status.code(), Some(2), "{size}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(err.contains(size), "{err}");
+        assert!(start.elapsed().as_secs() < 5);
+        assert!(!out.exists());
+    }
+    let o = sdfray(&["render", s(&scene), "--size", "0x10"]);
+    assert!(stderr(&o).contains("at least 1 pixel"), "{}", stderr(&o));
+    let o = sdfray(&["render", s(&scene), "--size", "100000x100000"]);
+    assert!(stderr(&o).contains("at most 16384"), "{}", stderr(&o));
+    // Sizes from the scene file are checked too.
+    let (_d, big) = scene_file(
+        "big.toml",
+        "[render]\nwidth = 16384\nheight = 16384\n[shape]\ntype = \"sphere\"\nradius = 1\n",
+    );
+    let o = sdfray(&["render", s(&big), "-o", s(&dir.path().join("big.png"))]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("64 Mi pixels"), "{}", stderr(&o));
+}
+
+#[test]
+fn unwritable_outputs_fail_and_leave_no_file() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let missing = dir.path().join("no/such/folder/out.png");
+    let o = sdfray(&["render", s(&scene), "--size", "16", "-o", s(&missing)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+    assert!(!missing.exists());
+    // A bad side output stops the render before the main image is written.
+    let out = dir.path().join("out.png");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "--size",
+        "16",
+        "-o",
+        s(&out),
+        "--depth",
+        s(&dir.path().join("nowhere/d.npy")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!out.exists());
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "--size",
+        "16",
+        "-o",
+        s(&out),
+        "--depth",
+        s(&dir.path().join("d.tiff")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains(".exr or .npy"), "{}", stderr(&o));
+    let entries: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(entries.len(), 1, "only the scene is left");
+}
+
+#[test]
+fn gpu_is_not_available_yet() {
+    let (_dir, scene) = scene_file("sphere.toml", SPHERE);
+    let o = sdfray(&["render", s(&scene), "--device", "gpu"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("not available yet"), "{}", stderr(&o));
+}
+
+#[test]
+fn flags_override_the_scene() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let stats = dir.path().join("s.json");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("i.png")),
+        "--size",
+        "20x10",
+        "--method",
+        "segment",
+        "--max-steps",
+        "77",
+        "--pixel-eps",
+        "--normals",
+        "central",
+        "--refine",
+        "itp",
+        "--cone-tile",
+        "4",
+        "--camera-pos",
+        "0,-0.5,3",
+        "--no-shadows",
+        "--ao",
+        "--stats",
+        s(&stats),
+    ]);
+    assert_ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    assert_eq!(
+        (v["width"].as_u64(), v["height"].as_u64()),
+        (Some(20), Some(10))
+    );
+    let st = &v["settings"];
+    assert_eq!(st["method"], "segment");
+    assert_eq!(st["max_steps"], 77);
+    assert_eq!(st["pixel_eps"], true);
+    assert_eq!(st["normals"], "central");
+    assert_eq!(st["refine"], "itp");
+    assert_eq!(st["cone_tile"], 4);
+    assert_eq!(st["shadows"], false);
+    assert_eq!(st["ambient_occlusion"], true);
+    assert_eq!(
+        v["normal_evals"].as_u64().unwrap(),
+        6 * v["hits"].as_u64().unwrap()
+    );
+}
+
+#[test]
+fn images_do_not_depend_on_the_thread_count() {
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/scene.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        let png = dir.path().join(format!("t{threads}.png"));
+        let npy = dir.path().join(format!("t{threads}.npy"));
+        let steps = dir.path().join(format!("s{threads}.png"));
+        let o = sdfray(&[
+            "render",
+            s(&golden),
+            "--threads",
+            threads,
+            "--size",
+            "80x60",
+            "--method",
+            "auto-relaxed",
+            "-o",
+            s(&png),
+            "--depth",
+            s(&npy),
+            "--steps-map",
+            s(&steps),
+        ]);
+        assert_ok(&o);
+        outputs.push([
+            std::fs::read(&png).unwrap(),
+            std::fs::read(&npy).unwrap(),
+            std::fs::read(&steps).unwrap(),
+        ]);
+    }
+    assert!(
+        outputs[0] == outputs[1],
+        "outputs differ between 1 and 2 threads"
+    );
+}
+
+/// Golden image: the render of tests/golden/scene.toml must match the
+/// committed tests/golden/scene.png within a mean absolute difference of
+/// 1/255 per channel, and within 8/255 on all but 0.2 % of the pixels (a
+/// silhouette pixel may flip between hit and miss on another CPU).
+/// `SDFRAY_UPDATE_GOLDEN=1 cargo test -p sdfray-cli` rewrites the golden file.
+#[test]
+fn golden_image_matches() {
+    let golden_dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden");
+    let golden = golden_dir.join("scene.png");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scene.png");
+    let o = sdfray(&["render", s(&golden_dir.join("scene.toml")), "-o", s(&out)]);
+    assert_ok(&o);
+    if std::env::var_os("SDFRAY_UPDATE_GOLDEN").is_some() {
+        std::fs::copy(&out, &golden).unwrap();
+        eprintln!("updated {}", golden.display());
+        return;
+    }
+    let want = image::open(&golden)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: {e} (write it with SDFRAY_UPDATE_GOLDEN=1)",
+                golden.display()
+            )
+        })
+        .to_rgb8();
+    let got = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(got.dimensions(), want.dimensions());
+    let pixels = (got.width() * got.height()) as f64;
+    let mut sum = [0f64; 3];
+    let mut far = 0usize;
+    for (a, b) in got.pixels().zip(want.pixels()) {
+        let mut worst = 0;
+        for (total, (x, y)) in sum.iter_mut().zip(a.0.iter().zip(b.0)) {
+            let d = (*x as i32 - y as i32).unsigned_abs();
+            *total += d as f64;
+            worst = worst.max(d);
+        }
+        if worst > 8 {
+            far += 1;
+        }
+    }
+    for (c, total) in sum.iter().enumerate() {
+        let mean = total / pixels;
+        assert!(
+            mean <= 1.0,
+            "channel {c}: mean absolute difference {mean:.3}/255 > 1/255"
+        );
+    }
+    assert!(
+        far as f64 <= 0.002 * pixels,
+        "{far} pixels differ by more than 8/255 (allowed {:.0})",
+        0.002 * pixels
+    );
+}
+
+#[test]
+fn compare_writes_a_mosaic_and_a_table() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let mosaic = dir.path().join("mosaic.png");
+    let o = sdfray(&[
+        "compare",
+        s(&scene),
+        "--methods",
+        "sphere,relaxed,segment,sphere-planar,march-bisect",
+        "-o",
+        s(&mosaic),
+        "--size",
+        "32",
+    ]);
+    assert_ok(&o);
+    let out = stdout(&o);
+    assert!(out.contains("| method"), "{out}");
+    for m in [
+        "| sphere ",
+        "| relaxed ",
+        "| segment ",
+        "sphere-planar (heuristic)",
+        "march-bisect (heuristic)",
+    ] {
+        assert!(out.contains(m), "{m} missing from\n{out}");
+    }
+    // The first method's ratio is 1.
+    let first = out.lines().find(|l| l.starts_with("| sphere ")).unwrap();
+    assert!(first.trim_end().ends_with("1.000 |"), "{first}");
+    let img = image::open(&mosaic).unwrap().to_rgb8();
+    // Five panels of two 32-pixel images side by side, at least.
+    assert!(
+        img.width() >= 4 * 32 && img.height() >= 2 * 64,
+        "{:?}",
+        img.dimensions()
+    );
+
+    let o = sdfray(&[
+        "compare",
+        s(&scene),
+        "--methods",
+        "sphere,teleport",
+        "--size",
+        "8",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn info_describes_the_shape() {
+    let o = sdfray(&["info", s(&scenes().join("showcase.toml"))]);
+    assert_ok(&o);
+    let out = stdout(&o);
+    for key in [
+        "nodes:",
+        "exactness:",
+        "lipschitz:",
+        "bounds:",
+        "tape:",
+        "registers",
+        "| kind",
+        "| torus",
+        "| twist",
+    ] {
+        assert!(out.contains(key), "{key} missing from\n{out}");
+    }
+    let o = sdfray(&["info", s(&scenes().join("suite/blobs-1001.json"))]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("| blobs"), "{}", stdout(&o));
+}
+
+#[test]
+fn bench_runs_the_suite() {
+    let o = sdfray(&["bench", "--size", "24"]);
+    assert_ok(&o);
+    let out = stdout(&o);
+    assert!(out.contains("| scene"), "{out}");
+    for scene in [
+        "blobs-1001",
+        "colonnade",
+        "gyroid-sphere",
+        "grazing-plane",
+        "primitives",
+        "twisted-bent",
+    ] {
+        assert!(out.contains(scene), "{scene} missing from\n{out}");
+    }
+    assert!(out.contains("march-bisect (heuristic)"));
+    // 6 scenes × 7 methods, plus header and alignment rows.
+    assert!(out.lines().filter(|l| l.starts_with('|')).count() >= 44);
+
+    let o = sdfray(&[
+        "bench",
+        "--size",
+        "8",
+        "--json",
+        "--methods",
+        "sphere,segment",
+    ]);
+    assert_ok(&o);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let records = v.as_array().unwrap();
+    assert_eq!(records.len(), 12);
+    for r in records {
+        assert_eq!(r["rays"], 64);
+        assert!(r["mean_evals"].as_f64().unwrap() <= r["max_evals"].as_f64().unwrap());
+    }
+}
+
+#[test]
+fn a_closed_stdout_is_a_quiet_exit() {
+    let mut child = Command::new(BIN)
+        .args(["bench", "--size", "8", "--methods", "sphere"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status.code(),
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
+
+#[test]
+fn usage_errors_exit_with_2() {
+    let o = sdfray(&["render"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = sdfray(&["frobnicate"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = sdfray(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stdout(&o).contains("render"));
+}

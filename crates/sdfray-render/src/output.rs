@@ -1,0 +1,276 @@
+//! Files: PNG (8-bit sRGB), EXR and NPY (f32 depth), JSON (statistics).
+//!
+//! Every file is written atomically: into a temporary file in the target's
+//! folder, flushed, then renamed over the target. If anything fails the
+//! temporary file is removed, so no partial file is ever left at the path,
+//! and an existing file there is left as it was.
+
+use crate::{Canvas, RenderError};
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+fn io_error(path: &Path, e: impl std::fmt::Display) -> RenderError {
+    RenderError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Writes `path` through `write`, atomically (see the module documentation).
+pub fn write_atomically<F>(path: &Path, write: F) -> Result<(), RenderError>
+where
+    F: FnOnce(&mut BufWriter<&mut File>) -> Result<(), RenderError>,
+{
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if path.file_name().is_none() {
+        return Err(io_error(path, "not a file name"));
+    }
+    if path.is_dir() {
+        return Err(io_error(path, "is a directory"));
+    }
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".sdfray-")
+        .suffix(".part")
+        .tempfile_in(dir)
+        .map_err(|e| {
+            io_error(
+                path,
+                format!("cannot create a file in {}: {e}", dir.display()),
+            )
+        })?;
+    {
+        let mut w = BufWriter::new(tmp.as_file_mut());
+        write(&mut w)?;
+        w.flush().map_err(|e| io_error(path, e))?;
+    }
+    // Temporary files are private (0600); give the result the usual mode.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644));
+    }
+    tmp.persist(path).map_err(|e| io_error(path, e.error))?;
+    Ok(())
+}
+
+/// Writes an 8-bit RGB PNG.
+pub fn write_png(path: &Path, canvas: &Canvas) -> Result<(), RenderError> {
+    use image::ImageEncoder;
+    let bytes = canvas.as_bytes();
+    write_atomically(path, |w| {
+        image::codecs::png::PngEncoder::new(w)
+            .write_image(
+                &bytes,
+                canvas.width,
+                canvas.height,
+                image::ExtendedColorType::Rgb8,
+            )
+            .map_err(|e| io_error(path, e))
+    })
+}
+
+/// The header of a version 1.0 `.npy` file for a C-order `<f4` array of
+/// `shape`, padded with spaces so the data starts at a multiple of 64 bytes.
+#[must_use]
+pub fn npy_header(shape: &[usize]) -> Vec<u8> {
+    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+    let shape = if dims.len() == 1 {
+        format!("({},)", dims[0])
+    } else {
+        format!("({})", dims.join(", "))
+    };
+    let mut dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape}, }}");
+    // magic (6) + version (2) + header length (2) + dict + '\n'
+    let unpadded = 10 + dict.len() + 1;
+    dict.push_str(&" ".repeat(unpadded.next_multiple_of(64) - unpadded));
+    dict.push('\n');
+    let mut out = Vec::with_capacity(10 + dict.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(dict.len() as u16).to_le_bytes());
+    out.extend_from_slice(dict.as_bytes());
+    out
+}
+
+/// Writes a `height × width` f32 array as `.npy`.
+pub fn write_npy(path: &Path, width: u32, height: u32, data: &[f32]) -> Result<(), RenderError> {
+    write_atomically(path, |w| {
+        let mut write = || -> std::io::Result<()> {
+            w.write_all(&npy_header(&[height as usize, width as usize]))?;
+            for v in data {
+                w.write_all(&v.to_le_bytes())?;
+            }
+            Ok(())
+        };
+        write().map_err(|e| io_error(path, e))
+    })
+}
+
+/// Writes a `width × height` f32 image as OpenEXR with one channel `Z`.
+pub fn write_exr(path: &Path, width: u32, height: u32, data: &[f32]) -> Result<(), RenderError> {
+    use exr::prelude::*;
+    let w = width as usize;
+    let channels = SpecificChannels::build()
+        .with_channel("Z")
+        .with_pixel_fn(|p: Vec2<usize>| (data[p.y() * w + p.x()],));
+    let image = Image::from_channels((width as usize, height as usize), channels);
+    write_atomically(path, |out| {
+        image
+            .write()
+            .to_buffered(out)
+            .map_err(|e| io_error(path, e))
+    })
+}
+
+/// Writes depth by the file's extension: `.exr` or `.npy`.
+pub fn write_depth(path: &Path, width: u32, height: u32, data: &[f32]) -> Result<(), RenderError> {
+    match DepthFormat::from_path(path)? {
+        DepthFormat::Exr => write_exr(path, width, height, data),
+        DepthFormat::Npy => write_npy(path, width, height, data),
+    }
+}
+
+/// The formats depth is written in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DepthFormat {
+    Exr,
+    Npy,
+}
+
+impl DepthFormat {
+    /// The format a path's extension names.
+    pub fn from_path(path: &Path) -> Result<DepthFormat, RenderError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("exr") => Ok(DepthFormat::Exr),
+            Some("npy") => Ok(DepthFormat::Npy),
+            _ => Err(RenderError::UnknownFormat {
+                path: path.to_path_buf(),
+                expected: "a .exr or .npy file",
+            }),
+        }
+    }
+}
+
+/// Checks that a path names a PNG file.
+pub fn check_png_path(path: &Path) -> Result<(), RenderError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if ext.as_deref() == Some("png") {
+        Ok(())
+    } else {
+        Err(RenderError::UnknownFormat {
+            path: path.to_path_buf(),
+            expected: "a .png file",
+        })
+    }
+}
+
+/// Writes a value as pretty JSON with a final newline.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), RenderError> {
+    write_atomically(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value).map_err(|e| io_error(path, e))?;
+        w.write_all(b"\n").map_err(|e| io_error(path, e))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_header_is_padded_to_64_bytes() {
+        for shape in [[1usize, 1], [48, 64], [16384, 4096]] {
+            let h = npy_header(&shape);
+            assert_eq!(h.len() % 64, 0);
+            assert_eq!(&h[..8], b"\x93NUMPY\x01\x00");
+            let len = u16::from_le_bytes([h[8], h[9]]) as usize;
+            assert_eq!(len + 10, h.len());
+            let text = std::str::from_utf8(&h[10..]).unwrap();
+            assert!(text.ends_with('\n'));
+            assert!(text.contains(&format!("'shape': ({}, {})", shape[0], shape[1])));
+        }
+    }
+
+    #[test]
+    fn npy_round_trips_its_values() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("d.npy");
+        let data = [1.0f32, f32::INFINITY, -2.5, 0.0, 3.0, 4.0];
+        write_npy(&path, 3, 2, &data).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let body = &bytes[bytes.len() - 24..];
+        let back: Vec<f32> = body
+            .chunks(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect();
+        assert_eq!(back, data);
+        assert_eq!((bytes.len() - 24) % 64, 0);
+    }
+
+    #[test]
+    fn exr_round_trips_its_values() {
+        use exr::prelude::*;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("d.exr");
+        let data: Vec<f32> = (0..12)
+            .map(|i| {
+                if i == 5 {
+                    f32::INFINITY
+                } else {
+                    i as f32 * 0.5
+                }
+            })
+            .collect();
+        write_exr(&path, 4, 3, &data).unwrap();
+        let image = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .specific_channels()
+            .required("Z")
+            .collect_pixels(
+                |res, _| vec![0.0f32; res.width() * res.height()],
+                |buf, pos, (z,): (f32,)| buf[pos.y() * 4 + pos.x()] = z,
+            )
+            .first_valid_layer()
+            .all_attributes()
+            .from_file(&path)
+            .unwrap();
+        assert_eq!(image.layer_data.channel_data.pixels, data);
+    }
+
+    #[test]
+    fn failed_writes_leave_no_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.png");
+        let r = write_atomically(&path, |_| Err(RenderError::InvalidOption("stop".into())));
+        assert!(r.is_err());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        let missing = dir.path().join("no/such/dir/out.png");
+        assert!(write_png(&missing, &Canvas::new(2, 2, [0; 3])).is_err());
+        assert!(!missing.exists());
+    }
+
+    #[test]
+    fn formats_follow_extensions() {
+        assert_eq!(
+            DepthFormat::from_path(Path::new("a.EXR")).unwrap(),
+            DepthFormat::Exr
+        );
+        assert_eq!(
+            DepthFormat::from_path(Path::new("a.npy")).unwrap(),
+            DepthFormat::Npy
+        );
+        assert!(DepthFormat::from_path(Path::new("a.png")).is_err());
+        assert!(check_png_path(Path::new("x/y.png")).is_ok());
+        assert!(check_png_path(Path::new("x/y.jpg")).is_err());
+    }
+}

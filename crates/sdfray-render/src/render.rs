@@ -1,0 +1,293 @@
+//! The render pipeline: check, compile, trace, shade, gather statistics.
+
+use crate::shade::{Counts, Pixel, Scene, Scratch};
+use crate::stats::{SettingsUsed, Stats};
+use crate::{check_size, ColorParts, NoProgress, Progress, RenderError, RenderOptions, Rendered};
+use rayon::prelude::*;
+use sdfray_shape::Shape;
+use sdfray_tape::Tape;
+use sdfray_trace::{trace_image, Camera};
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+/// Pixels shaded together (one job of a worker thread).
+const CHUNK: usize = 1024;
+
+/// Renders `shape` seen by `camera`.
+pub fn render(
+    shape: &Shape,
+    camera: &Camera,
+    opts: &RenderOptions,
+) -> Result<Rendered, RenderError> {
+    render_with_progress(shape, camera, opts, &NoProgress)
+}
+
+/// [`render`], reporting its stages (`"tracing"`, then `"shading"` in chunks)
+/// to `progress`.
+pub fn render_with_progress(
+    shape: &Shape,
+    camera: &Camera,
+    opts: &RenderOptions,
+    progress: &dyn Progress,
+) -> Result<Rendered, RenderError> {
+    let start = Instant::now();
+    // Check everything before allocating anything image-sized.
+    let (width, height) = (opts.width, opts.height);
+    check_size(width, height)?;
+    opts.settings.validate()?;
+    opts.shading.validate()?;
+    if let Some(tile) = opts.cone_tile {
+        if tile == 0 || tile > 256 {
+            return Err(RenderError::InvalidOption(format!(
+                "cone tile must be in 1..=256 pixels, not {tile}"
+            )));
+        }
+    }
+    let frame = camera.frame(width, height)?;
+    let tape = Tape::new(shape)?;
+    let parts = ColorParts::new(shape)?;
+
+    progress.stage("tracing", 1);
+    let trace_start = Instant::now();
+    let rays = trace_image(&tape, &frame, &opts.settings, opts.cone_tile)?;
+    let trace_ms = trace_start.elapsed().as_secs_f64() * 1e3;
+    progress.advance(1);
+
+    let shade_start = Instant::now();
+    let (lipschitz, _) = opts.settings.effective_lipschitz(&tape);
+    let scene = Scene::new(
+        &tape,
+        &frame,
+        &parts,
+        &opts.shading,
+        opts.normals,
+        opts.settings.t_max,
+        opts.settings.eps,
+        lipschitz,
+        camera.up,
+        (camera.look_at - camera.position).length(),
+    );
+    let mut pixels = vec![Pixel::default(); rays.len()];
+    let counts = Counts::default();
+    progress.stage("shading", rays.len().div_ceil(CHUNK) as u64);
+    pixels.par_chunks_mut(CHUNK).enumerate().for_each_init(
+        || Scratch::new(&tape, &parts),
+        |scratch, (chunk, out)| {
+            let first = chunk * CHUNK;
+            scene.shade_chunk(
+                scratch,
+                first,
+                &rays[first..first + out.len()],
+                out,
+                &counts,
+            );
+            progress.advance(1);
+        },
+    );
+    let shade_ms = shade_start.elapsed().as_secs_f64() * 1e3;
+
+    let settings = SettingsUsed::new(
+        &opts.settings,
+        &tape,
+        frame.pixel_radius(),
+        opts.cone_tile,
+        opts.normals,
+        opts.shading.shadows,
+        opts.shading.ambient_occlusion,
+    );
+    let mut stats = Stats::from_rays(width, height, &rays, &tape, settings);
+    stats.normal_evals = counts.normal.load(Ordering::Relaxed);
+    stats.shadow_evals = counts.shadow.load(Ordering::Relaxed);
+    stats.ao_evals = counts.ao.load(Ordering::Relaxed);
+    stats.color_evals = counts.color.load(Ordering::Relaxed);
+    stats.gradient_evals = counts.gradient.load(Ordering::Relaxed);
+    stats.color_parts = parts.len();
+    stats.color_parts_dropped = parts.dropped();
+    stats.trace_ms = trace_ms;
+    stats.shade_ms = shade_ms;
+    stats.time_ms = start.elapsed().as_secs_f64() * 1e3;
+
+    Ok(Rendered {
+        width,
+        height,
+        depth: pixels.iter().map(|p| p.depth).collect(),
+        normal: pixels.iter().map(|p| p.normal).collect(),
+        rgb: pixels.iter().map(|p| p.rgb).collect(),
+        iterations: rays.iter().map(|r| r.iterations).collect(),
+        evals: rays.iter().map(|r| r.evals).collect(),
+        bound_evals: rays.iter().map(|r| r.bound_evals).collect(),
+        outcome: rays.iter().map(|r| r.outcome as u8).collect(),
+        stats,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Quantity;
+    use glam::Vec3;
+    use sdfray_trace::Method;
+
+    fn scene() -> Shape {
+        let ball = Shape::sphere(1.0)
+            .unwrap()
+            .color(Vec3::new(0.8, 0.2, 0.1))
+            .unwrap();
+        let cube = Shape::round_box(Vec3::splat(1.2), 0.1)
+            .unwrap()
+            .translate(Vec3::new(1.8, -0.4, 0.0))
+            .unwrap();
+        let floor = Shape::plane(Vec3::Y, -1.0).unwrap();
+        ball.smooth_union(&cube, 0.2).unwrap().union(&floor)
+    }
+
+    fn camera() -> Camera {
+        Camera {
+            position: Vec3::new(1.0, 1.5, 5.0),
+            look_at: Vec3::new(0.5, -0.2, 0.0),
+            up: Vec3::Y,
+            fov: 45.0,
+        }
+    }
+
+    #[test]
+    fn same_image_with_one_or_two_threads() {
+        let opts = RenderOptions::new(96, 64);
+        let run = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| render(&scene(), &camera(), &opts).unwrap())
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.shaded(), b.shaded());
+        assert_eq!(a.rgb, b.rgb);
+        assert_eq!(a.normal, b.normal);
+        assert_eq!(a.evals, b.evals);
+        assert_eq!(
+            a.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+            b.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(a.stats.shadow_evals, b.stats.shadow_evals);
+    }
+
+    #[test]
+    fn depth_of_a_sphere_is_the_ray_parameter() {
+        let shape = Shape::sphere(1.0).unwrap();
+        let cam = Camera::default(); // at (0, 0, 4) looking at the origin
+        let mut opts = RenderOptions::new(40, 30);
+        opts.settings.eps = 1e-5;
+        let img = render(&shape, &cam, &opts).unwrap();
+        let frame = cam.frame(40, 30).unwrap();
+        let mut hits = 0;
+        for y in 0..30 {
+            for x in 0..40 {
+                let d = frame.pixel_direction(x, y);
+                let o = cam.position;
+                // |o + t d| = 1: t² + 2 (o·d) t + |o|² − 1 = 0.
+                let b = o.dot(d);
+                let disc = b * b - (o.length_squared() - 1.0);
+                let i = (y * 40 + x) as usize;
+                if disc > 1e-3 {
+                    let t = -b - disc.sqrt();
+                    assert!(
+                        (img.depth[i] - t).abs() < 1e-3,
+                        "pixel {x},{y}: {} vs {t}",
+                        img.depth[i]
+                    );
+                    let n = Vec3::from(img.normal[i]);
+                    assert!((n - (o + d * t)).length() < 1e-2);
+                    hits += 1;
+                } else if disc < -1e-3 {
+                    assert_eq!(img.depth[i], f32::INFINITY);
+                    assert_eq!(img.normal[i], [0.0; 3]);
+                }
+            }
+        }
+        assert!(hits > 100);
+        let s = &img.stats;
+        assert_eq!(s.hits + s.misses + s.exhausted, 1200);
+        assert!(s.evals.mean <= s.evals.max as f64);
+        assert_eq!(s.normal_evals, s.hits);
+    }
+
+    #[test]
+    fn shading_switches_change_the_cost() {
+        let mut opts = RenderOptions::new(48, 32);
+        let full = render(&scene(), &camera(), &opts).unwrap();
+        assert!(full.stats.shadow_evals > 0 && full.stats.ao_evals > 0);
+        assert_eq!(full.stats.color_parts, 1);
+        assert!(full.stats.color_evals > 0);
+        opts.shading.shadows = false;
+        opts.shading.ambient_occlusion = false;
+        let bare = render(&scene(), &camera(), &opts).unwrap();
+        assert_eq!((bare.stats.shadow_evals, bare.stats.ao_evals), (0, 0));
+        // The tracer is unaffected by shading.
+        assert_eq!(full.evals, bare.evals);
+        assert_ne!(full.rgb, bare.rgb);
+    }
+
+    #[test]
+    fn shadows_darken_the_floor_under_the_ball() {
+        let shape = Shape::sphere(0.5)
+            .unwrap()
+            .union(&Shape::plane(Vec3::Y, -1.0).unwrap());
+        let cam = Camera {
+            position: Vec3::new(0.0, 4.0, 0.01),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+            fov: 60.0,
+        };
+        let mut opts = RenderOptions::new(64, 64);
+        opts.shading.ambient_occlusion = false;
+        opts.shading.lights = vec![crate::Light {
+            kind: crate::LightKind::Directional {
+                direction: Vec3::new(1.0, -1.0, 0.0),
+            },
+            color: Vec3::ONE,
+            intensity: 1.0,
+        }];
+        let img = render(&shape, &cam, &opts).unwrap();
+        let frame = cam.frame(64, 64).unwrap();
+        // Floor points: one in the ball's shadow (the light travels along +x and
+        // down at 45°, so the shadow is centred at x = 1), one far from it.
+        let brightness_at = |p: Vec3| {
+            let (mut best, mut best_d) = (0, f32::INFINITY);
+            for i in 0..64 * 64 {
+                let q =
+                    cam.position + frame.pixel_direction(i % 64, i / 64) * img.depth[i as usize];
+                let dd = (q - p).length();
+                if dd < best_d {
+                    best_d = dd;
+                    best = i as usize;
+                }
+            }
+            img.rgb[best].iter().sum::<f32>()
+        };
+        let shadowed = brightness_at(Vec3::new(1.0, -1.0, 0.0));
+        let lit = brightness_at(Vec3::new(-1.2, -1.0, 1.2));
+        assert!(shadowed < 0.6 * lit, "shadowed {shadowed}, lit {lit}");
+    }
+
+    #[test]
+    fn bad_sizes_fail_before_tracing() {
+        let e = render(&scene(), &camera(), &RenderOptions::new(0, 10)).unwrap_err();
+        assert!(matches!(e, RenderError::InvalidSize { .. }));
+        let e = render(&scene(), &camera(), &RenderOptions::new(100_000, 100_000)).unwrap_err();
+        assert!(matches!(e, RenderError::InvalidSize { .. }));
+    }
+
+    #[test]
+    fn every_method_renders() {
+        for m in Method::ALL {
+            let mut opts = RenderOptions::new(24, 16);
+            opts.settings.method = m;
+            let img = render(&scene(), &camera(), &opts).unwrap();
+            assert_eq!(img.stats.settings.method, m.name());
+            assert!(img.stats.hits > 0);
+            let map = img.steps_map(Quantity::Evals, crate::ColorMap::Viridis);
+            assert!(map.height > 16 && map.width >= 24);
+        }
+    }
+}

@@ -1,0 +1,557 @@
+//! Shading of hit points, one chunk of pixels at a time.
+//!
+//! For the hits of a chunk, in this order:
+//! 1. normals ([`sdfray_trace::normals`]) with a finite-difference step of
+//!    `max(2·pixel_radius·t, 1e-5)`: the pixel's footprint at the hit; where
+//!    the chosen method gives no direction (a degenerate gradient), central
+//!    differences are tried;
+//! 2. colours from the coloured parts ([`crate::materials`]);
+//! 3. soft shadows towards each light: a sphere march from just above the
+//!    surface whose penumbra is the smallest `k·h/t` seen (Quilez, "soft
+//!    shadows in raymarched SDFs", 2010), all shadow rays of the chunk
+//!    marching together through the batch evaluator;
+//! 4. ambient occlusion: five samples along the normal, each occluding by
+//!    how much the field there falls short of the distance travelled
+//!    (Quilez, "Rendering worlds with two triangles", 2008), scaled to the
+//!    scene by the sample distance;
+//! 5. Lambert diffuse per light, a hemispherical sky/ground ambient term
+//!    times the occlusion, and a Blinn–Phong highlight; hits far away fade
+//!    into the background.
+//!
+//! Every field value is divided by the shape's Lipschitz bound, so shadows
+//! and occlusion measure distance also for fields that are no SDF; for
+//! general fields (whose global bound can be orders of magnitude too large,
+//! as for a thousand blobs) by the local gradient's length at the hit when
+//! that is smaller. Every
+//! pixel's result depends only on its own ray, never on how pixels are
+//! grouped, which keeps images identical whatever the thread count.
+
+use crate::materials::{ColorParts, LookupScratch};
+use crate::{Background, LightKind, Shading};
+use glam::Vec3;
+use sdfray_eval::{BatchEvaluator, GradientEvaluator};
+use sdfray_shape::{Aabb, Exactness};
+use sdfray_tape::Tape;
+use sdfray_trace::{CameraFrame, NormalMethod, Outcome, RayResult};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Sky and ground colours of the ambient term (linear RGB).
+const SKY_AMBIENT: Vec3 = Vec3::new(0.60, 0.70, 0.90);
+const GROUND_AMBIENT: Vec3 = Vec3::new(0.40, 0.34, 0.28);
+/// Exponent of the highlight.
+const SHININESS: f32 = 48.0;
+/// Ambient-occlusion samples.
+const AO_SAMPLES: usize = 5;
+
+/// One pixel's output.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Pixel {
+    pub depth: f32,
+    pub normal: [f32; 3],
+    pub rgb: [f32; 3],
+}
+
+impl Default for Pixel {
+    fn default() -> Self {
+        Pixel {
+            depth: f32::INFINITY,
+            normal: [0.0; 3],
+            rgb: [0.0; 3],
+        }
+    }
+}
+
+/// Evaluation counts of the shading, summed over threads.
+#[derive(Debug, Default)]
+pub(crate) struct Counts {
+    pub normal: AtomicU64,
+    pub shadow: AtomicU64,
+    pub ao: AtomicU64,
+    pub color: AtomicU64,
+    pub gradient: AtomicU64,
+}
+
+/// A light, resolved for shading.
+#[derive(Debug, Clone, Copy)]
+struct ShadeLight {
+    kind: LightKind,
+    /// Colour times intensity.
+    radiance: Vec3,
+}
+
+impl ShadeLight {
+    /// Unit direction from `p` towards the light, and the distance to it.
+    fn towards(&self, p: Vec3) -> (Vec3, f32) {
+        match self.kind {
+            LightKind::Directional { direction } => (-direction.normalize(), f32::INFINITY),
+            LightKind::Point { position } => {
+                let d = position - p;
+                let len = d.length();
+                if len > 0.0 {
+                    (d / len, len)
+                } else {
+                    (Vec3::Y, 0.0)
+                }
+            }
+        }
+    }
+}
+
+/// Everything shading needs, shared by all threads.
+pub(crate) struct Scene<'a> {
+    pub tape: &'a Tape,
+    pub frame: &'a CameraFrame,
+    pub parts: &'a ColorParts,
+    pub shading: &'a Shading,
+    pub normals: NormalMethod,
+    pub t_max: f32,
+    pub eps: f32,
+    /// The camera's up vector: the sky gradient's and the ambient term's "up".
+    pub up: Vec3,
+    pub ao_distance: f32,
+    pub color_reach: f32,
+    /// Where the horizon fade begins (it ends at `t_max`).
+    fade_start: f32,
+    inv_lipschitz: f32,
+    /// Scale shadow and occlusion samples by the local gradient (general
+    /// fields, whose global bound may be far too large) instead of the global bound.
+    local_scale: bool,
+    bounds: Aabb,
+    lights: Vec<ShadeLight>,
+}
+
+/// Per-thread scratch space.
+pub(crate) struct Scratch {
+    batch: BatchEvaluator,
+    gradient: GradientEvaluator,
+    lookup: LookupScratch,
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    out: Vec<f32>,
+}
+
+impl Scratch {
+    pub fn new(tape: &Tape, parts: &ColorParts) -> Scratch {
+        Scratch {
+            batch: BatchEvaluator::new(tape),
+            gradient: GradientEvaluator::new(tape),
+            lookup: LookupScratch::new(parts),
+            xs: Vec::new(),
+            ys: Vec::new(),
+            zs: Vec::new(),
+            out: Vec::new(),
+        }
+    }
+
+    /// Evaluates the field at `points`.
+    fn eval(&mut self, points: impl Iterator<Item = Vec3>) -> &[f32] {
+        self.xs.clear();
+        self.ys.clear();
+        self.zs.clear();
+        for p in points {
+            self.xs.push(p.x);
+            self.ys.push(p.y);
+            self.zs.push(p.z);
+        }
+        self.out.clear();
+        self.out.resize(self.xs.len(), 0.0);
+        self.batch.eval(&self.xs, &self.ys, &self.zs, &mut self.out);
+        &self.out
+    }
+}
+
+/// A shadow ray: from `origin` along unit `dir` up to `t_end`.
+#[derive(Debug, Clone, Copy)]
+struct ShadowRay {
+    origin: Vec3,
+    dir: Vec3,
+    t_end: f32,
+    /// Smallest step, and the distance below which the ray is blocked.
+    min_step: f32,
+    /// Field to distance: one over the Lipschitz bound used.
+    inv_lipschitz: f32,
+    /// Output slot.
+    slot: usize,
+}
+
+fn lerp(a: Vec3, b: Vec3, t: f32) -> Vec3 {
+    a + (b - a) * t
+}
+
+fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
+    let t = ((x - e0) / (e1 - e0)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Where the ray `o + t·d` (t ≥ 0) leaves `bounds`, at most `t_max`; 0 when
+/// it never enters.
+fn exit_distance(bounds: &Aabb, o: Vec3, d: Vec3, t_max: f32) -> f32 {
+    if bounds.is_empty() {
+        return 0.0;
+    }
+    let (mut t0, mut t1) = (0.0f32, t_max);
+    for axis in 0..3 {
+        let (lo, hi) = (bounds.min[axis], bounds.max[axis]);
+        if lo == f32::NEG_INFINITY && hi == f32::INFINITY {
+            continue;
+        }
+        if d[axis] == 0.0 {
+            if o[axis] < lo || o[axis] > hi {
+                return 0.0;
+            }
+            continue;
+        }
+        let inv = 1.0 / d[axis];
+        let (a, b) = ((lo - o[axis]) * inv, (hi - o[axis]) * inv);
+        t0 = t0.max(a.min(b));
+        t1 = t1.min(a.max(b));
+    }
+    if t1 < t0 {
+        0.0
+    } else {
+        t1
+    }
+}
+
+impl<'a> Scene<'a> {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        tape: &'a Tape,
+        frame: &'a CameraFrame,
+        parts: &'a ColorParts,
+        shading: &'a Shading,
+        normals: NormalMethod,
+        t_max: f32,
+        eps: f32,
+        lipschitz: f32,
+        up: Vec3,
+        view_distance: f32,
+    ) -> Scene<'a> {
+        let view = if view_distance.is_finite() && view_distance > 0.0 {
+            view_distance
+        } else {
+            1.0
+        };
+        let bounds = tape.bounds();
+        // Leave a margin so shadow rays leaving a primitive's box still see it.
+        let bounds = if bounds.is_finite() {
+            bounds.grown(1e-3 * (bounds.max - bounds.min).length() + 1e-3)
+        } else {
+            bounds
+        };
+        Scene {
+            tape,
+            frame,
+            parts,
+            shading,
+            normals,
+            t_max,
+            eps,
+            up: up.try_normalize().unwrap_or(Vec3::Y),
+            ao_distance: shading.ao_distance.unwrap_or(0.04 * view),
+            color_reach: shading.color_reach.unwrap_or(0.05 * view),
+            // Far beyond what the camera looks at: only unbounded surfaces
+            // (planes, repetitions) reach it.
+            fade_start: (0.5 * t_max).max(4.0 * view),
+            inv_lipschitz: 1.0 / lipschitz,
+            local_scale: tape.exactness() == Exactness::Field,
+            bounds,
+            lights: shading
+                .lights
+                .iter()
+                .map(|l| ShadeLight {
+                    kind: l.kind,
+                    radiance: l.color * l.intensity,
+                })
+                .collect(),
+        }
+    }
+
+    /// The background seen along unit direction `dir`.
+    pub fn background(&self, dir: Vec3) -> Vec3 {
+        match self.shading.background {
+            Background::Solid(c) => c,
+            Background::Sky {
+                zenith,
+                horizon,
+                ground,
+            } => {
+                let u = dir.dot(self.up).clamp(-1.0, 1.0);
+                if u >= 0.0 {
+                    lerp(horizon, zenith, u.sqrt())
+                } else {
+                    lerp(horizon, ground, (-u).sqrt())
+                }
+            }
+        }
+    }
+
+    /// Shades the pixels `first .. first + out.len()` whose rays are `rays`.
+    pub fn shade_chunk(
+        &self,
+        scratch: &mut Scratch,
+        first: usize,
+        rays: &[RayResult],
+        out: &mut [Pixel],
+        counts: &Counts,
+    ) {
+        let width = self.frame.width as usize;
+        let pixel_radius = self.frame.pixel_radius();
+        let origin = self.frame.position;
+
+        // Misses get the background; hits are gathered.
+        let mut hit_slot = Vec::new();
+        let mut dirs = Vec::new();
+        let mut ts = Vec::new();
+        let mut points = Vec::new();
+        let mut steps = Vec::new();
+        for (k, (ray, px)) in rays.iter().zip(out.iter_mut()).enumerate() {
+            let i = first + k;
+            let d = self
+                .frame
+                .pixel_direction((i % width) as u32, (i / width) as u32);
+            if ray.outcome == Outcome::Hit && ray.t.is_finite() {
+                hit_slot.push(k);
+                dirs.push(d);
+                ts.push(ray.t);
+                points.push(origin + d * ray.t);
+                steps.push((2.0 * pixel_radius * ray.t).max(1e-5));
+            } else {
+                *px = Pixel {
+                    rgb: self.background(d).to_array(),
+                    ..Pixel::default()
+                };
+            }
+        }
+        let n = hit_slot.len();
+        if n == 0 {
+            return;
+        }
+
+        // 1. Normals; shading uses them turned towards the viewer.
+        let mut normals = sdfray_trace::normals(self.tape, self.normals, &points, &steps);
+        counts
+            .normal
+            .fetch_add(n as u64 * self.normals.evals() as u64, Ordering::Relaxed);
+        // Where the gradient is degenerate (a kink, or a kernel without a
+        // derivative there), central differences over the pixel's footprint
+        // usually still see the surface's orientation.
+        if self.normals != NormalMethod::Central {
+            let retry: Vec<usize> = (0..n).filter(|&j| normals[j] == Vec3::ZERO).collect();
+            if !retry.is_empty() {
+                let p: Vec<Vec3> = retry.iter().map(|&j| points[j]).collect();
+                let h: Vec<f32> = retry.iter().map(|&j| steps[j]).collect();
+                let again = sdfray_trace::normals(self.tape, NormalMethod::Central, &p, &h);
+                for (&j, nr) in retry.iter().zip(again) {
+                    normals[j] = nr;
+                }
+                counts.normal.fetch_add(
+                    retry.len() as u64 * NormalMethod::Central.evals() as u64,
+                    Ordering::Relaxed,
+                );
+            }
+        }
+        let facing: Vec<Vec3> = normals
+            .iter()
+            .zip(&dirs)
+            .map(|(&nr, &d)| {
+                let nr = if nr == Vec3::ZERO { -d } else { nr };
+                if nr.dot(d) > 0.0 {
+                    -nr
+                } else {
+                    nr
+                }
+            })
+            .collect();
+
+        // Field to distance at each hit: the global bound, or for general
+        // fields the local gradient's length when that is smaller (a
+        // first-order distance estimate: right for shading, which need not
+        // be conservative, and far better than a loose global bound).
+        let inv_lipschitz: Vec<f32> = if self.local_scale {
+            counts.gradient.fetch_add(n as u64, Ordering::Relaxed);
+            points
+                .iter()
+                .map(|&p| {
+                    let g = scratch.gradient.eval(p).1.length();
+                    if g.is_finite() && g > 1e-6 {
+                        self.inv_lipschitz.max(1.0 / g)
+                    } else {
+                        self.inv_lipschitz
+                    }
+                })
+                .collect()
+        } else {
+            vec![self.inv_lipschitz; n]
+        };
+
+        // 2. Colours.
+        let mut colors = vec![Vec3::ZERO; n];
+        let evals = self.parts.lookup(
+            &mut scratch.lookup,
+            &points,
+            self.color_reach,
+            self.shading.default_color,
+            &mut colors,
+        );
+        counts.color.fetch_add(evals, Ordering::Relaxed);
+
+        // 3. Shadows, per light; 1 where lit.
+        let offsets: Vec<f32> = ts
+            .iter()
+            .map(|&t| 2.0 * pixel_radius * t + 4.0 * self.eps + 1e-5)
+            .collect();
+        let mut shadow = vec![vec![1.0f32; n]; self.lights.len()];
+        if self.shading.shadows {
+            for (li, light) in self.lights.iter().enumerate() {
+                let mut shadow_rays = Vec::with_capacity(n);
+                for j in 0..n {
+                    let (l, dist) = light.towards(points[j]);
+                    if facing[j].dot(l) <= 0.0 {
+                        continue;
+                    }
+                    let o = points[j] + facing[j] * offsets[j];
+                    let t_end =
+                        exit_distance(&self.bounds, o, l, self.t_max).min(dist - offsets[j]);
+                    shadow_rays.push(ShadowRay {
+                        origin: o,
+                        dir: l,
+                        t_end,
+                        min_step: 0.5 * offsets[j],
+                        inv_lipschitz: inv_lipschitz[j],
+                        slot: j,
+                    });
+                }
+                let evals = self.soft_shadows(scratch, &shadow_rays, &mut shadow[li]);
+                counts.shadow.fetch_add(evals, Ordering::Relaxed);
+            }
+        }
+
+        // 4. Ambient occlusion; 1 where open.
+        let mut ao = vec![1.0f32; n];
+        if self.shading.ambient_occlusion {
+            let scale = self.ao_distance / 0.13;
+            let mut occlusion = vec![0.0f32; n];
+            let mut weight = 1.0;
+            for i in 0..AO_SAMPLES {
+                let h = scale * (0.01 + 0.12 * i as f32 / (AO_SAMPLES - 1) as f32);
+                let f = scratch.eval(points.iter().zip(&facing).map(|(&p, &nr)| p + nr * h));
+                for ((occ, &v), &inv_l) in occlusion.iter_mut().zip(f).zip(&inv_lipschitz) {
+                    *occ += (h - v * inv_l) * weight;
+                }
+                weight *= 0.95;
+            }
+            counts
+                .ao
+                .fetch_add((n * AO_SAMPLES) as u64, Ordering::Relaxed);
+            for (a, occ) in ao.iter_mut().zip(occlusion) {
+                *a = (1.0 - 3.0 * occ / scale).clamp(0.0, 1.0);
+            }
+        }
+
+        // 5. Light.
+        for j in 0..n {
+            let (p, d, nr, base) = (points[j], dirs[j], facing[j], colors[j]);
+            let hemisphere = 0.5 + 0.5 * nr.dot(self.up);
+            let ambient =
+                lerp(GROUND_AMBIENT, SKY_AMBIENT, hemisphere) * (self.shading.ambient * ao[j]);
+            let mut c = base * ambient;
+            for (li, light) in self.lights.iter().enumerate() {
+                let (l, _) = light.towards(p);
+                let ndl = nr.dot(l);
+                if ndl <= 0.0 {
+                    continue;
+                }
+                let lit = light.radiance * shadow[li][j];
+                c += base * lit * ndl;
+                let half = (l - d).normalize_or_zero();
+                let spec = nr.dot(half).max(0.0).powf(SHININESS) * self.shading.specular;
+                c += lit * (spec * ndl.min(1.0));
+            }
+            if self.shading.horizon_fade && self.fade_start < self.t_max {
+                let fade = smoothstep(self.fade_start, self.t_max, ts[j]);
+                c = lerp(c, self.background(d), fade);
+            }
+            out[hit_slot[j]] = Pixel {
+                depth: ts[j],
+                normal: normals[j].to_array(),
+                rgb: c.clamp(Vec3::ZERO, Vec3::ONE).to_array(),
+            };
+        }
+    }
+
+    /// Marches all `rays` together; writes the light fraction (0 blocked to
+    /// 1 lit, smoothed) to `out[ray.slot]` and returns the evaluations spent.
+    fn soft_shadows(&self, scratch: &mut Scratch, rays: &[ShadowRay], out: &mut [f32]) -> u64 {
+        let k = self.shading.shadow_softness;
+        let mut t: Vec<f32> = rays.iter().map(|r| r.min_step * 2.0).collect();
+        let mut res = vec![1.0f32; rays.len()];
+        let mut active: Vec<usize> = (0..rays.len()).filter(|&i| t[i] < rays[i].t_end).collect();
+        let mut evals = 0u64;
+        for _ in 0..self.shading.shadow_steps {
+            if active.is_empty() {
+                break;
+            }
+            evals += active.len() as u64;
+            let f = scratch.eval(active.iter().map(|&i| rays[i].origin + rays[i].dir * t[i]));
+            let mut still = 0;
+            for a in 0..active.len() {
+                let i = active[a];
+                let ray = &rays[i];
+                let h = f[a] * ray.inv_lipschitz;
+                if h < 0.5 * ray.min_step {
+                    res[i] = 0.0;
+                    continue;
+                }
+                res[i] = res[i].min(k * h / t[i]);
+                if res[i] < 1e-3 {
+                    res[i] = 0.0;
+                    continue;
+                }
+                t[i] += h.max(ray.min_step);
+                if t[i] < ray.t_end {
+                    active[still] = i;
+                    still += 1;
+                }
+            }
+            active.truncate(still);
+        }
+        for (ray, r) in rays.iter().zip(res) {
+            let r = r.clamp(0.0, 1.0);
+            out[ray.slot] = r * r * (3.0 - 2.0 * r);
+        }
+        evals
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exit_distance_of_boxes() {
+        let b = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+        assert_eq!(exit_distance(&b, Vec3::ZERO, Vec3::X, 100.0), 1.0);
+        assert_eq!(
+            exit_distance(&b, Vec3::new(-3.0, 0.0, 0.0), Vec3::X, 100.0),
+            4.0
+        );
+        assert_eq!(
+            exit_distance(&b, Vec3::new(3.0, 0.0, 0.0), Vec3::X, 100.0),
+            0.0
+        );
+        assert_eq!(
+            exit_distance(&Aabb::INFINITE, Vec3::ZERO, Vec3::Y, 50.0),
+            50.0
+        );
+        let half_space = Aabb::new(
+            Vec3::NEG_INFINITY,
+            Vec3::new(f32::INFINITY, 0.0, f32::INFINITY),
+        );
+        assert_eq!(
+            exit_distance(&half_space, Vec3::new(0.0, -1.0, 0.0), Vec3::Y, 50.0),
+            1.0
+        );
+    }
+}

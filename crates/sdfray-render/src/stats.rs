@@ -1,0 +1,179 @@
+//! Per-image statistics: what the tracer and the shading cost, and the
+//! settings that produced the image, serializable to JSON.
+
+use sdfray_tape::Tape;
+use sdfray_trace::{NormalMethod, RayResult, Settings, Summary};
+use serde::Serialize;
+
+/// Sum, mean and maximum of a per-ray count.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Counter {
+    pub sum: u64,
+    pub mean: f64,
+    pub max: u32,
+}
+
+impl Counter {
+    fn new(sum: u64, max: u32, rays: u64) -> Counter {
+        Counter {
+            sum,
+            mean: sum as f64 / rays.max(1) as f64,
+            max,
+        }
+    }
+}
+
+/// The tracer settings an image was made with, resolved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SettingsUsed {
+    pub method: &'static str,
+    /// Whether the method never skips the first surface (given true bounds).
+    pub conservative: bool,
+    pub eps: f32,
+    pub pixel_eps: bool,
+    /// The relative tolerance (`tan(fov/2)/H` with `pixel_eps`).
+    pub eps_rel: f32,
+    pub max_steps: u32,
+    pub t_min: f32,
+    pub t_max: f32,
+    pub omega: f32,
+    pub keep_omega: bool,
+    pub force_hit: bool,
+    pub beta_accelerated: f32,
+    pub beta_auto: f32,
+    pub kappa: f32,
+    pub min_step: f32,
+    pub march_step: f32,
+    pub refine: Option<&'static str>,
+    /// The Lipschitz bound the tracer divides by.
+    pub lipschitz: f32,
+    /// Whether that bound is the shape's own (`false`: given or assumed).
+    pub lipschitz_is_shapes: bool,
+    pub packet: usize,
+    pub cone_tile: Option<u32>,
+    pub normals: &'static str,
+    pub shadows: bool,
+    pub ambient_occlusion: bool,
+}
+
+impl SettingsUsed {
+    /// The record of `settings` as used on `tape` for an image of pixel radius
+    /// `pixel_radius`.
+    #[must_use]
+    pub fn new(
+        settings: &Settings,
+        tape: &Tape,
+        pixel_radius: f32,
+        cone_tile: Option<u32>,
+        normals: NormalMethod,
+        shadows: bool,
+        ambient_occlusion: bool,
+    ) -> SettingsUsed {
+        let (lipschitz, lipschitz_is_shapes) = settings.effective_lipschitz(tape);
+        SettingsUsed {
+            method: settings.method.name(),
+            conservative: settings.method.is_conservative(),
+            eps: settings.eps,
+            pixel_eps: settings.pixel_eps,
+            eps_rel: if settings.pixel_eps {
+                pixel_radius
+            } else {
+                settings.eps_rel
+            },
+            max_steps: settings.max_steps,
+            t_min: settings.t_min,
+            t_max: settings.t_max,
+            omega: settings.omega,
+            keep_omega: settings.keep_omega,
+            force_hit: settings.force_hit,
+            beta_accelerated: settings.beta_accelerated,
+            beta_auto: settings.beta_auto,
+            kappa: settings.kappa,
+            min_step: settings.min_step,
+            march_step: settings.march_step,
+            refine: settings.refine.map(|r| r.name()),
+            lipschitz,
+            lipschitz_is_shapes,
+            packet: settings.packet,
+            cone_tile,
+            normals: normals.name(),
+            shadows,
+            ambient_occlusion,
+        }
+    }
+}
+
+/// What an image cost and how it was made.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stats {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: u64,
+    pub hits: u64,
+    pub misses: u64,
+    pub exhausted: u64,
+    pub iterations: Counter,
+    /// Field evaluations of the tracer, wasted ones included.
+    pub evals: Counter,
+    pub bound_evals: Counter,
+    /// Field evaluations of the normals (per hit: 1 for `dual`, 3 to 6 for
+    /// finite differences).
+    pub normal_evals: u64,
+    pub shadow_evals: u64,
+    pub ao_evals: u64,
+    /// Evaluations of coloured parts' fields.
+    pub color_evals: u64,
+    /// Gradient evaluations that scale shadows and occlusion of general
+    /// fields (one per hit; none for SDFs and bounds).
+    pub gradient_evals: u64,
+    pub color_parts: usize,
+    /// `Color` nodes beyond the cap, ignored.
+    pub color_parts_dropped: usize,
+    pub tape_len: usize,
+    pub tape_registers: usize,
+    pub threads: usize,
+    /// Wall time of the whole render (compiling, tracing, shading), in ms.
+    pub time_ms: f64,
+    pub trace_ms: f64,
+    pub shade_ms: f64,
+    pub settings: SettingsUsed,
+}
+
+impl Stats {
+    /// Summarizes traced rays; shading counts and times start at zero.
+    #[must_use]
+    pub fn from_rays(
+        width: u32,
+        height: u32,
+        rays: &[RayResult],
+        tape: &Tape,
+        settings: SettingsUsed,
+    ) -> Stats {
+        let s = Summary::of(rays);
+        Stats {
+            width,
+            height,
+            pixels: s.rays,
+            hits: s.hits,
+            misses: s.misses,
+            exhausted: s.exhausted,
+            iterations: Counter::new(s.iterations, s.max_iterations, s.rays),
+            evals: Counter::new(s.evals, s.max_evals, s.rays),
+            bound_evals: Counter::new(s.bound_evals, s.max_bound_evals, s.rays),
+            normal_evals: 0,
+            shadow_evals: 0,
+            ao_evals: 0,
+            color_evals: 0,
+            gradient_evals: 0,
+            color_parts: 0,
+            color_parts_dropped: 0,
+            tape_len: tape.len(),
+            tape_registers: tape.reg_count(),
+            threads: rayon::current_num_threads(),
+            time_ms: 0.0,
+            trace_ms: 0.0,
+            shade_ms: 0.0,
+            settings,
+        }
+    }
+}
