@@ -18,8 +18,12 @@ if [ -f pyproject.toml ]; then
   . .venv/bin/activate
   python -m pip install --quiet --upgrade pip
   python -m pip install --quiet -r python/requirements-test.txt
+  # Builds the abi3 wheel in release mode (maturin) and installs it, replacing
+  # any editable `maturin develop` install of the checkout.
   python -m pip install --quiet .
+  # Tests import the installed package, never the sources in python/.
   python -m pytest -q python/tests
   python -m mypy.stubtest sdfray --allowlist python/stubtest-allowlist.txt
+  python -m mypy --strict python/sdfray/__init__.pyi python/sdfray/_native.pyi
 fi
 echo "== all checks passed"

@@ -1,0 +1,374 @@
+//! numpy arrays in and out: `(N, 3)` points and rays, read in place.
+//!
+//! Points are read where numpy keeps them, without a copy of the array:
+//! C-ordered `(N, 3)` arrays are split into x, y, z a chunk at a time (the
+//! chunk stays in L1), Fortran-ordered float32 arrays are already three
+//! columns and go to the batch evaluator as they are. Work is spread over
+//! rayon's threads with the GIL released; every point is checked for NaN in
+//! the chunk loop, and the first bad row is named in the error.
+
+use crate::errors::invalid;
+use crate::shape::NativeShape;
+use glam::Vec3;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+use sdfray_eval::{BatchEvaluator, GradientEvaluator, ScalarEvaluator};
+use sdfray_tape::Tape;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Points per job: large enough to amortize a job, small enough to balance.
+const JOB: usize = 1 << 14;
+
+/// A coordinate type numpy may hand us.
+pub trait Coord: numpy::Element + Copy + Send + Sync {
+    fn to_f32(self) -> f32;
+    /// The slice itself when it already holds f32 (no conversion needed).
+    fn as_f32(s: &[Self]) -> Option<&[f32]>;
+}
+
+impl Coord for f32 {
+    #[inline]
+    fn to_f32(self) -> f32 {
+        self
+    }
+    fn as_f32(s: &[f32]) -> Option<&[f32]> {
+        Some(s)
+    }
+}
+
+impl Coord for f64 {
+    #[inline]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    fn as_f32(_: &[f64]) -> Option<&[f32]> {
+        None
+    }
+}
+
+/// How three coordinates per point lie in memory.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layout {
+    /// `x0 y0 z0 x1 y1 z1 ...` (C order).
+    Rows,
+    /// `x0 x1 ... y0 y1 ... z0 z1 ...` (Fortran order).
+    Columns,
+}
+
+/// A borrowed `(N, 3)` array of points.
+pub struct PointsView<'a, T> {
+    pub data: &'a [T],
+    pub n: usize,
+    pub layout: Layout,
+}
+
+impl<T: Coord> PointsView<'_, T> {
+    #[inline]
+    pub fn get(&self, i: usize) -> Vec3 {
+        match self.layout {
+            Layout::Rows => Vec3::new(
+                self.data[3 * i].to_f32(),
+                self.data[3 * i + 1].to_f32(),
+                self.data[3 * i + 2].to_f32(),
+            ),
+            Layout::Columns => Vec3::new(
+                self.data[i].to_f32(),
+                self.data[self.n + i].to_f32(),
+                self.data[2 * self.n + i].to_f32(),
+            ),
+        }
+    }
+}
+
+/// An `(N, 3)` array of either float type, borrowed read-only.
+pub enum Points<'py> {
+    F32(PyReadonlyArray2<'py, f32>),
+    F64(PyReadonlyArray2<'py, f64>),
+}
+
+fn check_layout(shape: &[usize], c: bool, f: bool, what: &str) -> PyResult<Layout> {
+    if shape[1] != 3 {
+        return Err(invalid(format!(
+            "{what} must have shape (N, 3), not ({}, {})",
+            shape[0], shape[1]
+        )));
+    }
+    if c {
+        Ok(Layout::Rows)
+    } else if f {
+        Ok(Layout::Columns)
+    } else {
+        Err(invalid(format!(
+            "{what} must be contiguous (C or Fortran order): pass numpy.ascontiguousarray({what})"
+        )))
+    }
+}
+
+impl<'py> Points<'py> {
+    /// Reads `obj` (a float32 or float64 ndarray of shape `(N, 3)`); the
+    /// message of a refusal names `what`.
+    pub fn extract(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Points<'py>> {
+        if let Ok(a) = obj.cast::<PyArray2<f32>>() {
+            check_layout(
+                a.shape(),
+                a.is_c_contiguous(),
+                a.is_fortran_contiguous(),
+                what,
+            )?;
+            return Ok(Points::F32(a.readonly()));
+        }
+        if let Ok(a) = obj.cast::<PyArray2<f64>>() {
+            check_layout(
+                a.shape(),
+                a.is_c_contiguous(),
+                a.is_fortran_contiguous(),
+                what,
+            )?;
+            return Ok(Points::F64(a.readonly()));
+        }
+        Err(invalid(format!(
+            "{what} must be a float32 or float64 numpy array of shape (N, 3)"
+        )))
+    }
+
+    pub fn len(&self) -> usize {
+        match self {
+            Points::F32(a) => a.shape()[0],
+            Points::F64(a) => a.shape()[0],
+        }
+    }
+}
+
+fn view<'a, T: Coord>(a: &'a PyReadonlyArray2<'_, T>) -> PointsView<'a, T> {
+    let n = a.shape()[0];
+    let layout = if a.is_c_contiguous() {
+        Layout::Rows
+    } else {
+        Layout::Columns
+    };
+    // Checked contiguous in `extract`, so `as_slice` cannot fail.
+    let data = a.as_slice().expect("contiguous array");
+    PointsView { data, n, layout }
+}
+
+/// Runs `f` on a view of the points, whichever their float type.
+macro_rules! with_view {
+    ($points:expr, |$v:ident| $body:expr) => {
+        match $points {
+            Points::F32(a) => {
+                let $v = view(a);
+                $body
+            }
+            Points::F64(a) => {
+                let $v = view(a);
+                $body
+            }
+        }
+    };
+}
+
+fn nan_error(what: &str, row: usize) -> PyErr {
+    invalid(format!("{what}[{row}] contains NaN"))
+}
+
+/// Copies points `base..base + xs.len()` into columns.
+fn split<T: Coord>(
+    pts: &PointsView<'_, T>,
+    base: usize,
+    xs: &mut [f32],
+    ys: &mut [f32],
+    zs: &mut [f32],
+) {
+    let len = xs.len();
+    match pts.layout {
+        Layout::Rows => {
+            let rows = pts.data[3 * base..3 * (base + len)].chunks_exact(3);
+            for (((p, x), y), z) in rows.zip(xs).zip(ys.iter_mut()).zip(zs.iter_mut()) {
+                *x = p[0].to_f32();
+                *y = p[1].to_f32();
+                *z = p[2].to_f32();
+            }
+        }
+        Layout::Columns => {
+            let n = pts.n;
+            for (dst, offset) in [(xs, 0), (ys, n), (zs, 2 * n)] {
+                let src = &pts.data[offset + base..offset + base + len];
+                for (d, s) in dst.iter_mut().zip(src) {
+                    *d = s.to_f32();
+                }
+            }
+        }
+    }
+}
+
+/// `f` at every point into `out`; `Err(row)` names the first row with NaN.
+fn eval_into<T: Coord>(tape: &Tape, pts: &PointsView<'_, T>, out: &mut [f32]) -> Result<(), usize> {
+    let first_nan = AtomicUsize::new(usize::MAX);
+    let n = pts.n;
+    out.par_chunks_mut(JOB).enumerate().for_each_init(
+        || (BatchEvaluator::new(tape), vec![0.0f32; 3 * JOB]),
+        |(ev, buf), (job, out)| {
+            let base = job * JOB;
+            let len = out.len();
+            let (bx, rest) = buf.split_at_mut(JOB);
+            let (by, bz) = rest.split_at_mut(JOB);
+            let columns = match pts.layout {
+                Layout::Columns => T::as_f32(pts.data),
+                Layout::Rows => None,
+            };
+            let (xs, ys, zs): (&[f32], &[f32], &[f32]) = match columns {
+                Some(c) => (
+                    &c[base..base + len],
+                    &c[n + base..n + base + len],
+                    &c[2 * n + base..2 * n + base + len],
+                ),
+                None => {
+                    split(pts, base, &mut bx[..len], &mut by[..len], &mut bz[..len]);
+                    (&bx[..len], &by[..len], &bz[..len])
+                }
+            };
+            // Branch-free scan first (it vectorizes); find the row only when needed.
+            let any_nan = |s: &[f32]| s.iter().fold(false, |acc, v| acc | v.is_nan());
+            if any_nan(xs) | any_nan(ys) | any_nan(zs) {
+                let bad = |s: &[f32]| s.iter().position(|v| v.is_nan());
+                let k = [bad(xs), bad(ys), bad(zs)].into_iter().flatten().min();
+                first_nan.fetch_min(base + k.unwrap_or(0), Ordering::Relaxed);
+                return;
+            }
+            ev.eval(xs, ys, zs, out);
+        },
+    );
+    match first_nan.into_inner() {
+        usize::MAX => Ok(()),
+        row => Err(row),
+    }
+}
+
+/// `∇f` at every point into `out` (`3 N` values, row-major).
+fn gradient_into<T: Coord>(
+    tape: &Tape,
+    pts: &PointsView<'_, T>,
+    out: &mut [f32],
+) -> Result<(), usize> {
+    let first_nan = AtomicUsize::new(usize::MAX);
+    out.par_chunks_mut(3 * JOB).enumerate().for_each_init(
+        || GradientEvaluator::new(tape),
+        |ev, (job, out)| {
+            let base = job * JOB;
+            for (k, g) in out.chunks_exact_mut(3).enumerate() {
+                let p = pts.get(base + k);
+                if p.is_nan() {
+                    first_nan.fetch_min(base + k, Ordering::Relaxed);
+                    return;
+                }
+                let (_, grad) = ev.eval(p);
+                g.copy_from_slice(&grad.to_array());
+            }
+        },
+    );
+    match first_nan.into_inner() {
+        usize::MAX => Ok(()),
+        row => Err(row),
+    }
+}
+
+/// `f` at each row of `points` (`(N, 3)` float32 or float64), as `(N,)`
+/// float32: into `out` when given (a C-contiguous float32 array of N), else
+/// into a new array.
+#[pyfunction]
+#[pyo3(signature = (shape, points, out=None))]
+pub fn eval<'py>(
+    py: Python<'py>,
+    shape: &NativeShape,
+    points: &Bound<'py, PyAny>,
+    out: Option<Bound<'py, PyArray1<f32>>>,
+) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    let points = Points::extract(points, "points")?;
+    let tape = shape.tape_detached(py)?;
+    let n = points.len();
+    let out = match out {
+        Some(out) => out,
+        // SAFETY: every element is written below before the array is returned
+        // (an error drops the array unseen).
+        None => unsafe { PyArray1::<f32>::new(py, [n], false) },
+    };
+    let mut guard = out
+        .try_readwrite()
+        .map_err(|_| invalid("out must be a writable array that no other view is borrowing"))?;
+    let slice = guard
+        .as_slice_mut()
+        .map_err(|_| invalid("out must be C-contiguous"))?;
+    if slice.len() != n {
+        return Err(invalid(format!(
+            "out has {} elements but points has {n} rows",
+            slice.len()
+        )));
+    }
+    let result = with_view!(&points, |v| py.detach(|| eval_into(&tape, &v, slice)));
+    drop(guard);
+    result.map_err(|row| nan_error("points", row))?;
+    Ok(out)
+}
+
+/// `∇f` at each row of `points`, as `(N, 3)` float32.
+#[pyfunction]
+pub fn gradient<'py>(
+    py: Python<'py>,
+    shape: &NativeShape,
+    points: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f32>>> {
+    let points = Points::extract(points, "points")?;
+    let tape = shape.tape_detached(py)?;
+    let n = points.len();
+    // SAFETY: as in `eval`.
+    let out = unsafe { PyArray2::<f32>::new(py, [n, 3], false) };
+    // SAFETY: as in `eval`.
+    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    let result = with_view!(&points, |v| py.detach(|| gradient_into(&tape, &v, slice)));
+    result.map_err(|row| nan_error("points", row))?;
+    Ok(out)
+}
+
+/// `f` at each row by the scalar evaluator, one point at a time: the oracle
+/// the batch evaluator is tested against (private: for the tests).
+#[pyfunction(name = "_scalar_eval")]
+pub fn scalar_eval<'py>(
+    py: Python<'py>,
+    shape: &NativeShape,
+    points: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f32>>> {
+    let points = Points::extract(points, "points")?;
+    let tape = shape.tape_detached(py)?;
+    let values: Vec<f32> = with_view!(&points, |v| {
+        let mut ev = ScalarEvaluator::new(&tape);
+        (0..v.n)
+            .map(|i| {
+                let p = v.get(i);
+                ev.eval(p.x, p.y, p.z)
+            })
+            .collect()
+    });
+    Ok(PyArray1::from_vec(py, values))
+}
+
+const _: () = assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4);
+
+/// Rays as `Vec3`s: borrowed in place from C-ordered float32 arrays,
+/// converted otherwise. `what` names the argument in errors.
+pub fn vectors<'a, T: Coord>(v: &PointsView<'a, T>) -> std::borrow::Cow<'a, [Vec3]> {
+    if let (Layout::Rows, Some(s)) = (v.layout, T::as_f32(v.data)) {
+        if s.as_ptr().cast::<Vec3>().is_aligned() {
+            // SAFETY: `Vec3` is `#[repr(C)]` of three f32 (size 12, align 4), the
+            // pointer is aligned for it, and `s` holds exactly `3 n` f32.
+            let vs = unsafe { std::slice::from_raw_parts(s.as_ptr().cast::<Vec3>(), v.n) };
+            return std::borrow::Cow::Borrowed(vs);
+        }
+    }
+    std::borrow::Cow::Owned((0..v.n).map(|i| v.get(i)).collect())
+}
+
+/// Copies rays out of `points`, or borrows them.
+pub fn with_vectors<R>(points: &Points<'_>, f: impl FnOnce(&[Vec3]) -> R) -> R {
+    with_view!(points, |v| f(&vectors(&v)))
+}

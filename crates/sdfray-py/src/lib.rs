@@ -1,0 +1,70 @@
+//! `sdfray._native`: the compiled half of the `sdfray` Python package.
+//!
+//! The curated API lives in Python (`python/sdfray/__init__.py`): argument
+//! normalization, operators, docstrings. This module owns what must be fast
+//! or must touch Rust types: shape handles ([`shape`]), numpy points and rays
+//! ([`arrays`]), tracing and rendering ([`trace`]), scene files ([`scene`]),
+//! and the mapping of Rust errors to Python exceptions ([`errors`]). Every
+//! long call releases the GIL. Keyword parameters are resolved in
+//! [`options`], which is plain Rust shared with the benchmark example.
+
+mod arrays;
+mod convert;
+mod errors;
+mod options;
+mod scene;
+mod shape;
+mod trace;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    use shape::*;
+    m.add_class::<NativeShape>()?;
+    m.add_function(wrap_pyfunction!(sphere, m)?)?;
+    m.add_function(wrap_pyfunction!(box_, m)?)?;
+    m.add_function(wrap_pyfunction!(round_box, m)?)?;
+    m.add_function(wrap_pyfunction!(torus, m)?)?;
+    m.add_function(wrap_pyfunction!(capped_torus, m)?)?;
+    m.add_function(wrap_pyfunction!(capsule, m)?)?;
+    m.add_function(wrap_pyfunction!(cylinder, m)?)?;
+    m.add_function(wrap_pyfunction!(cone, m)?)?;
+    m.add_function(wrap_pyfunction!(plane, m)?)?;
+    m.add_function(wrap_pyfunction!(ellipsoid, m)?)?;
+    m.add_function(wrap_pyfunction!(octahedron, m)?)?;
+    m.add_function(wrap_pyfunction!(hex_prism, m)?)?;
+    m.add_function(wrap_pyfunction!(tri_prism, m)?)?;
+    m.add_function(wrap_pyfunction!(expr, m)?)?;
+    m.add_function(wrap_pyfunction!(load_vm, m)?)?;
+    m.add_function(wrap_pyfunction!(blobs, m)?)?;
+    m.add_function(wrap_pyfunction!(arrays::eval, m)?)?;
+    m.add_function(wrap_pyfunction!(arrays::gradient, m)?)?;
+    m.add_function(wrap_pyfunction!(arrays::scalar_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::trace, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::camera_rays, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::render, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::write_png, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::encode_png, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::write_depth, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::write_steps_map, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::load_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::write_scene, m)?)?;
+    m.add("HIT", sdfray_trace::Outcome::Hit as u8)?;
+    m.add("MISS", sdfray_trace::Outcome::Miss as u8)?;
+    m.add("EXHAUSTED", sdfray_trace::Outcome::Exhausted as u8)?;
+    m.add(
+        "METHODS",
+        sdfray_trace::Method::ALL.map(|x| x.name()).to_vec(),
+    )?;
+    m.add(
+        "REFINERS",
+        sdfray_trace::Refiner::ALL.map(|x| x.name()).to_vec(),
+    )?;
+    m.add(
+        "NORMALS",
+        sdfray_trace::NormalMethod::ALL.map(|x| x.name()).to_vec(),
+    )?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,83 @@
+//! Scene files: loading into Python values, writing descriptions back.
+
+use crate::errors::{render_error, scene_error};
+use crate::options::{self, Value};
+use crate::shape::NativeShape;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use sdfray_scene::{Format, SceneError, SceneFile};
+use std::path::PathBuf;
+
+fn to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::Unset => py.None().into_bound(py),
+        Value::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        Value::Number(x) if x.fract() == 0.0 && x.abs() < 1e15 => {
+            (*x as i64).into_pyobject(py)?.into_any()
+        }
+        Value::Number(x) => x.into_pyobject(py)?.into_any(),
+        Value::Text(s) => s.into_pyobject(py)?.into_any(),
+        Value::Numbers(xs) => pyo3::types::PyTuple::new(py, xs)?.into_any(),
+        Value::Lights(list) => {
+            let out = PyList::empty(py);
+            for fields in list {
+                let d = PyDict::new(py);
+                for (k, v) in fields {
+                    d.set_item(k, to_py(py, v)?)?;
+                }
+                out.append(d)?;
+            }
+            out.into_any()
+        }
+    })
+}
+
+/// Loads a `.json` or `.toml` scene: a dict with `shape`, `camera`,
+/// `lights`, `settings`, `description` (the file as JSON text) and `file`.
+#[pyfunction]
+pub fn load_scene(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> {
+    let scene = py
+        .detach(|| sdfray_scene::load(&path))
+        .map_err(scene_error)?;
+    let out = PyDict::new(py);
+    out.set_item("shape", NativeShape::new(scene.shape.clone()))?;
+    let camera = PyDict::new(py);
+    let v = |a: [f32; 3]| a.map(options::decimal);
+    camera.set_item("position", v(scene.camera.position))?;
+    camera.set_item("look_at", v(scene.camera.look_at))?;
+    camera.set_item("up", v(scene.camera.up))?;
+    camera.set_item("fov", options::decimal(scene.camera.fov))?;
+    out.set_item("camera", camera)?;
+    out.set_item("lights", to_py(py, &options::scene_lights(&scene))?)?;
+    let settings = PyDict::new(py);
+    for (k, v) in options::scene_params(&scene.render) {
+        settings.set_item(k, to_py(py, &v)?)?;
+    }
+    out.set_item("settings", settings)?;
+    let json = scene.description.to_json_string().map_err(scene_error)?;
+    out.set_item("description", json)?;
+    out.set_item("file", scene.file)?;
+    Ok(out)
+}
+
+/// Writes a scene description (JSON text, checked against the schema) to
+/// `path` as JSON or TOML by its extension, atomically.
+#[pyfunction]
+pub fn write_scene(py: Python<'_>, description: &str, path: PathBuf) -> PyResult<()> {
+    let format = Format::from_path(&path)
+        .ok_or_else(|| scene_error(SceneError::UnknownFormat { path: path.clone() }))?;
+    let scene =
+        SceneFile::parse_named(description, Format::Json, "<description>").map_err(scene_error)?;
+    let text = scene.to_string_as(format).map_err(scene_error)?;
+    py.detach(|| {
+        sdfray_render::output::write_atomically(&path, |w| {
+            use std::io::Write;
+            w.write_all(text.as_bytes())
+                .map_err(|e| sdfray_render::RenderError::Io {
+                    path: path.clone(),
+                    message: e.to_string(),
+                })
+        })
+    })
+    .map_err(render_error)
+}

@@ -1,0 +1,260 @@
+//! The native shape handle and its constructors.
+//!
+//! `NativeShape` wraps an immutable [`Shape`] and compiles its [`Tape`] once,
+//! on first use. Arguments arrive already normalized by `sdfray/__init__.py`
+//! (floats and 3-tuples); everything is validated by `sdfray-shape`, whose
+//! errors become `InvalidParameterError` / `ShapeError`.
+
+use crate::errors::{invalid, io_error, shape_error};
+use glam::Vec3;
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use sdfray_shape::{Falloff, Shape, ShapeError, Skeleton};
+use sdfray_tape::Tape;
+use std::sync::OnceLock;
+
+/// A shape graph node (immutable; shared, never copied).
+#[pyclass(frozen, module = "sdfray._native", name = "NativeShape")]
+pub struct NativeShape {
+    pub shape: Shape,
+    tape: OnceLock<Result<Tape, ShapeError>>,
+}
+
+impl NativeShape {
+    pub fn new(shape: Shape) -> NativeShape {
+        NativeShape {
+            shape,
+            tape: OnceLock::new(),
+        }
+    }
+
+    /// The compiled tape (compiled on first use, then shared).
+    pub fn tape(&self) -> Result<Tape, ShapeError> {
+        self.tape.get_or_init(|| Tape::new(&self.shape)).clone()
+    }
+
+    /// The tape, compiling with the GIL released.
+    pub fn tape_detached(&self, py: Python<'_>) -> PyResult<Tape> {
+        py.detach(|| self.tape()).map_err(|e| shape_error(e, None))
+    }
+}
+
+type Made = PyResult<NativeShape>;
+
+fn made(r: Result<Shape, ShapeError>) -> Made {
+    r.map(NativeShape::new).map_err(|e| shape_error(e, None))
+}
+
+fn v(a: [f32; 3]) -> Vec3 {
+    Vec3::from(a)
+}
+
+#[pymethods]
+impl NativeShape {
+    /// `"exact"`, `"bound"` or `"field"`.
+    #[getter]
+    fn exactness(&self) -> &'static str {
+        self.shape.exactness().name()
+    }
+
+    /// A global Lipschitz bound (`inf` when unknown).
+    fn lipschitz(&self) -> f32 {
+        self.shape.lipschitz()
+    }
+
+    /// The bounding box as `((min x, y, z), (max x, y, z))`.
+    #[getter]
+    fn bounds(&self) -> ([f32; 3], [f32; 3]) {
+        let b = self.shape.bounds();
+        (b.min.to_array(), b.max.to_array())
+    }
+
+    /// The node's kind (`"sphere"`, `"union"`, ...).
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.shape.kind()
+    }
+
+    /// Distinct nodes of the graph.
+    #[getter]
+    fn node_count(&self) -> usize {
+        self.shape.node_count()
+    }
+
+    /// Instructions of the compiled tape.
+    fn tape_len(&self, py: Python<'_>) -> PyResult<usize> {
+        Ok(self.tape_detached(py)?.len())
+    }
+
+    /// Whether two handles are the same node.
+    fn same(&self, other: &NativeShape) -> bool {
+        self.shape == other.shape
+    }
+
+    fn union(&self, others: Vec<PyRef<'_, NativeShape>>, k: f32) -> Made {
+        let mut children = vec![self.shape.clone()];
+        children.extend(others.iter().map(|o| o.shape.clone()));
+        made(Shape::union_all(children, k))
+    }
+    fn intersection(&self, other: &NativeShape, k: f32) -> Made {
+        made(self.shape.intersection(&other.shape, k))
+    }
+    fn difference(&self, other: &NativeShape, k: f32) -> Made {
+        made(self.shape.difference(&other.shape, k))
+    }
+    fn round(&self, radius: f32) -> Made {
+        made(self.shape.round(radius))
+    }
+    fn onion(&self, thickness: f32) -> Made {
+        made(self.shape.onion(thickness))
+    }
+    fn elongate(&self, amount: [f32; 3]) -> Made {
+        made(self.shape.elongate(v(amount)))
+    }
+    fn translate(&self, offset: [f32; 3]) -> Made {
+        made(self.shape.translate(v(offset)))
+    }
+    fn rotate(&self, axis: [f32; 3], degrees: f32) -> Made {
+        made(self.shape.rotate(v(axis), degrees))
+    }
+    fn rotate_euler(&self, degrees: [f32; 3]) -> Made {
+        made(self.shape.rotate_euler(v(degrees)))
+    }
+    fn scale(&self, factor: [f32; 3]) -> Made {
+        made(self.shape.scale_xyz(v(factor)))
+    }
+    fn mirror(&self, x: bool, y: bool, z: bool) -> NativeShape {
+        NativeShape::new(self.shape.mirror(x, y, z))
+    }
+    #[pyo3(signature = (period, count=None))]
+    fn repeat(&self, period: [f32; 3], count: Option<[u32; 3]>) -> Made {
+        made(self.shape.repeat(v(period), count))
+    }
+    fn twist(&self, rate: f32) -> Made {
+        made(self.shape.twist(rate))
+    }
+    fn bend(&self, rate: f32) -> Made {
+        made(self.shape.bend(rate))
+    }
+    fn taper(&self, rate: f32) -> Made {
+        made(self.shape.taper(rate))
+    }
+    #[pyo3(signature = (by, amplitude, lipschitz=None))]
+    fn displace(&self, by: &NativeShape, amplitude: f32, lipschitz: Option<f32>) -> Made {
+        made(self.shape.displace(&by.shape, amplitude, lipschitz))
+    }
+    fn color(&self, rgb: [f32; 3]) -> Made {
+        made(self.shape.color(v(rgb)))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<NativeShape {}>", self.shape.kind())
+    }
+}
+
+#[pyfunction]
+pub fn sphere(radius: f32) -> Made {
+    made(Shape::sphere(radius))
+}
+#[pyfunction(name = "box")]
+pub fn box_(size: [f32; 3]) -> Made {
+    made(Shape::cube(v(size)))
+}
+#[pyfunction]
+pub fn round_box(size: [f32; 3], radius: f32) -> Made {
+    made(Shape::round_box(v(size), radius))
+}
+#[pyfunction]
+pub fn torus(major: f32, minor: f32) -> Made {
+    made(Shape::torus(major, minor))
+}
+#[pyfunction]
+pub fn capped_torus(major: f32, minor: f32, angle: f32) -> Made {
+    made(Shape::capped_torus(major, minor, angle))
+}
+#[pyfunction]
+pub fn capsule(a: [f32; 3], b: [f32; 3], radius: f32) -> Made {
+    made(Shape::capsule(v(a), v(b), radius))
+}
+#[pyfunction]
+pub fn cylinder(radius: f32, height: f32) -> Made {
+    made(Shape::cylinder(radius, height))
+}
+#[pyfunction]
+pub fn cone(height: f32, bottom: f32, top: f32) -> Made {
+    made(Shape::cone(height, bottom, top))
+}
+#[pyfunction]
+pub fn plane(normal: [f32; 3], offset: f32) -> Made {
+    made(Shape::plane(v(normal), offset))
+}
+#[pyfunction]
+pub fn ellipsoid(radii: [f32; 3]) -> Made {
+    made(Shape::ellipsoid(v(radii)))
+}
+#[pyfunction]
+pub fn octahedron(size: f32) -> Made {
+    made(Shape::octahedron(size))
+}
+#[pyfunction]
+pub fn hex_prism(radius: f32, height: f32) -> Made {
+    made(Shape::hex_prism(radius, height))
+}
+#[pyfunction]
+pub fn tri_prism(radius: f32, height: f32) -> Made {
+    made(Shape::tri_prism(radius, height))
+}
+
+/// An implicit expression over x, y, z.
+#[pyfunction]
+pub fn expr(py: Python<'_>, text: &str) -> Made {
+    made(py.detach(|| sdfray_shape::expr::parse(text)))
+}
+
+/// A shape from Matt Keeter's `.vm` text format.
+#[pyfunction]
+pub fn load_vm(py: Python<'_>, path: std::path::PathBuf) -> Made {
+    let text = std::fs::read_to_string(&path).map_err(|e| io_error(&path, e))?;
+    let source = path.display().to_string();
+    made(py.detach(|| sdfray_shape::vm::parse(&text, &source)))
+}
+
+/// Soft objects: skeleton `i` runs from `a[i]` to `b[i]` (a point when they
+/// are equal) with `radius[i]` and `energy[i]`.
+#[pyfunction]
+pub fn blobs(
+    py: Python<'_>,
+    a: PyReadonlyArray2<'_, f32>,
+    b: PyReadonlyArray2<'_, f32>,
+    radius: PyReadonlyArray1<'_, f32>,
+    energy: PyReadonlyArray1<'_, f32>,
+    falloff: &str,
+    threshold: f32,
+) -> Made {
+    let falloff = Falloff::from_name(falloff).ok_or_else(|| {
+        invalid(format!(
+            "blobs: unknown falloff `{falloff}`: expected one of {}",
+            Falloff::ALL.map(Falloff::name).join(", ")
+        ))
+    })?;
+    let a = a.as_array();
+    let b = b.as_array();
+    let radius = radius.as_array();
+    let energy = energy.as_array();
+    let n = a.nrows();
+    if a.ncols() != 3 || b.ncols() != 3 || b.nrows() != n || radius.len() != n || energy.len() != n
+    {
+        return Err(invalid(
+            "blobs: a and b must be (N, 3) arrays, radius and energy (N,) arrays",
+        ));
+    }
+    let skeletons: Vec<Skeleton> = (0..n)
+        .map(|i| Skeleton {
+            a: Vec3::new(a[[i, 0]], a[[i, 1]], a[[i, 2]]),
+            b: Vec3::new(b[[i, 0]], b[[i, 1]], b[[i, 2]]),
+            radius: radius[i],
+            energy: energy[i],
+        })
+        .collect();
+    made(py.detach(|| Shape::blobs(skeletons, falloff, threshold)))
+}

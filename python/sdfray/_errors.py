@@ -1,0 +1,75 @@
+"""The exceptions of sdfray: one class per kind of Rust error, all under
+:class:`Error`.
+
+Classes that describe bad values also derive from :class:`ValueError`, and
+the file error from :class:`OSError`, so that ``except ValueError`` keeps
+working in code that does not know sdfray.
+
+>>> import sdfray as sr
+>>> try:
+...     sr.sphere(-1)
+... except sr.InvalidParameterError as e:
+...     print(e.node, e.param, e.value)
+sphere radius -1.0
+"""
+
+from __future__ import annotations
+
+
+class Error(Exception):
+    """The base class of every error sdfray raises."""
+
+
+class InvalidParameterError(Error, ValueError):
+    """A parameter is out of its domain: a negative radius, a NaN in an input
+    array, an unknown tracer name, an image size of zero.
+
+    ``node``, ``param`` and ``value`` name the shape parameter when the error
+    comes from a shape constructor (``None`` otherwise).
+    """
+
+    node: str | None = None
+    param: str | None = None
+    value: float | None = None
+
+
+class ShapeError(Error, ValueError):
+    """A shape graph that cannot be built or compiled: an empty union, a twist
+    of an unbounded shape, a graph above the size limits, ``smooth`` on a
+    shape that is no union, intersection or difference."""
+
+    node: str | None = None
+
+
+class ParseError(Error, ValueError):
+    """Text that could not be parsed (an expression, a ``.vm`` file).
+
+    ``file``, ``line`` and ``column`` (1-based) say where; ``reason`` says what
+    was found and what was expected.
+    """
+
+    file: str | None = None
+    line: int | None = None
+    column: int | None = None
+    reason: str | None = None
+
+
+class SceneParseError(ParseError):
+    """A scene file that is not valid JSON/TOML or does not fit the schema
+    (unknown field, wrong type, missing value), with ``file``, ``line`` and
+    ``column``."""
+
+
+class SceneError(Error, ValueError):
+    """A scene that parses but makes no sense (a light without a direction or
+    a position, an unknown file extension, a file above the size limit).
+    ``file`` names the scene file and ``node_path`` the entry when known."""
+
+    file: str | None = None
+    node_path: str | None = None
+
+
+class SdfIOError(Error, OSError):
+    """A file that could not be read or written; ``path`` names it."""
+
+    path: str | None = None
