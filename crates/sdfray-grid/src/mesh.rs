@@ -1,0 +1,483 @@
+//! Triangle meshes for baking: reading OBJ (`tobj`), STL (`stl_io`), PLY
+//! (`ply-rs-bw`) and OFF (by hand), and cleaning what was read.
+//!
+//! Cleaning skips, and counts, triangles with a non-finite vertex and
+//! degenerate triangles (repeated indices or zero area); a mesh with no
+//! triangle left is refused. Topology is only reported (open edges,
+//! non-manifold edges, edges whose two triangles disagree on orientation):
+//! the generalized winding number used for signs tolerates holes and
+//! self-intersections, but a region bounded by flipped triangles gets the
+//! opposite sign, which the report makes visible. Polygons are fan-triangulated.
+
+use crate::error::{GridError, Result};
+use glam::Vec3;
+use sdfray_shape::Aabb;
+use std::collections::HashMap;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+
+/// A triangle mesh: positions and index triples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mesh {
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+}
+
+/// What reading and cleaning a mesh found.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct MeshReport {
+    pub vertices: usize,
+    /// Triangles read (after fan triangulation).
+    pub triangles_read: usize,
+    /// Triangles kept.
+    pub triangles: usize,
+    /// Skipped: a vertex was NaN or infinite.
+    pub skipped_non_finite: usize,
+    /// Skipped: repeated vertex or zero area.
+    pub skipped_degenerate: usize,
+    /// Edges used by one triangle only (holes, open borders).
+    pub boundary_edges: usize,
+    /// Edges used by more than two triangles.
+    pub non_manifold_edges: usize,
+    /// Edges whose two triangles traverse them in the same direction
+    /// (inconsistent winding).
+    pub inconsistent_edges: usize,
+}
+
+impl MeshReport {
+    /// Whether the mesh is closed, manifold and consistently oriented.
+    #[must_use]
+    pub fn is_watertight(&self) -> bool {
+        self.boundary_edges == 0 && self.non_manifold_edges == 0 && self.inconsistent_edges == 0
+    }
+}
+
+impl std::fmt::Display for MeshReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} vertices, {} of {} triangles kept ({} non-finite, {} degenerate skipped); \
+             {} open, {} non-manifold, {} inconsistently wound edges",
+            self.vertices,
+            self.triangles,
+            self.triangles_read,
+            self.skipped_non_finite,
+            self.skipped_degenerate,
+            self.boundary_edges,
+            self.non_manifold_edges,
+            self.inconsistent_edges
+        )
+    }
+}
+
+impl Mesh {
+    /// A mesh from positions and triangles, cleaned (see the module
+    /// documentation). Out-of-range indices are an error.
+    pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<(Mesh, MeshReport)> {
+        let mut report = MeshReport {
+            vertices: positions.len(),
+            triangles_read: triangles.len(),
+            ..MeshReport::default()
+        };
+        if positions.is_empty() || triangles.is_empty() {
+            return Err(GridError::BadMesh(
+                "the mesh is empty (no vertices or no triangles)".into(),
+            ));
+        }
+        let n = positions.len();
+        if let Some((i, t)) = triangles
+            .iter()
+            .enumerate()
+            .find(|(_, t)| t.iter().any(|&v| v as usize >= n))
+        {
+            return Err(GridError::BadMesh(format!(
+                "triangle {i} refers to vertex {} but there are only {n} vertices",
+                t.iter().copied().max().unwrap_or(0)
+            )));
+        }
+        let mut kept = Vec::with_capacity(triangles.len());
+        for t in triangles {
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            if !(a.is_finite() && b.is_finite() && c.is_finite()) {
+                report.skipped_non_finite += 1;
+                continue;
+            }
+            let repeated = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+            let cross = (b - a).cross(c - a);
+            if repeated || cross.length_squared() == 0.0 || !cross.is_finite() {
+                report.skipped_degenerate += 1;
+                continue;
+            }
+            kept.push(t);
+        }
+        if kept.is_empty() {
+            return Err(GridError::BadMesh(format!(
+                "no usable triangle: {} had a non-finite vertex, {} were degenerate",
+                report.skipped_non_finite, report.skipped_degenerate
+            )));
+        }
+        report.triangles = kept.len();
+        topology(&kept, &mut report);
+        Ok((
+            Mesh {
+                positions,
+                triangles: kept,
+            },
+            report,
+        ))
+    }
+
+    /// Reads a mesh; the format is chosen by the extension (`.obj`, `.stl`,
+    /// `.ply`, `.off`, any case).
+    pub fn load(path: impl AsRef<Path>) -> Result<(Mesh, MeshReport)> {
+        let path = path.as_ref();
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .unwrap_or_default();
+        let (positions, triangles) = match ext.as_str() {
+            "obj" => read_obj(path)?,
+            "stl" => read_stl(path)?,
+            "ply" => read_ply(path)?,
+            "off" => read_off(path)?,
+            _ => return Err(GridError::UnknownFormat { path: path.into() }),
+        };
+        Mesh::new(positions, triangles).map_err(|e| match e {
+            GridError::BadMesh(m) => GridError::BadMesh(format!("{}: {m}", path.display())),
+            e => e,
+        })
+    }
+
+    #[must_use]
+    pub fn positions(&self) -> &[Vec3] {
+        &self.positions
+    }
+
+    #[must_use]
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// The box of the vertices used by triangles.
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for t in &self.triangles {
+            for &i in t {
+                let p = self.positions[i as usize];
+                b = Aabb::new(b.min.min(p), b.max.max(p));
+            }
+        }
+        b
+    }
+
+    /// Each triangle split into four at its edge midpoints (the same surface,
+    /// four times the triangles; shared edges share their midpoint).
+    #[must_use]
+    pub fn subdivided(&self) -> Mesh {
+        let mut positions = self.positions.clone();
+        let mut midpoints: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut mid = |a: u32, b: u32, positions: &mut Vec<Vec3>| -> u32 {
+            let key = (a.min(b), a.max(b));
+            *midpoints.entry(key).or_insert_with(|| {
+                positions.push((positions[a as usize] + positions[b as usize]) * 0.5);
+                (positions.len() - 1) as u32
+            })
+        };
+        let mut triangles = Vec::with_capacity(self.triangles.len() * 4);
+        for &[a, b, c] in &self.triangles {
+            let ab = mid(a, b, &mut positions);
+            let bc = mid(b, c, &mut positions);
+            let ca = mid(c, a, &mut positions);
+            triangles.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        Mesh {
+            positions,
+            triangles,
+        }
+    }
+
+    /// A closed torus around the y axis (ring in the xz plane), `segments`
+    /// around the ring and `sides` around the tube: `2·segments·sides`
+    /// triangles, outward-facing.
+    #[must_use]
+    pub fn torus(major: f32, minor: f32, segments: u32, sides: u32) -> Mesh {
+        let (segments, sides) = (segments.max(3), sides.max(3));
+        let mut positions = Vec::with_capacity((segments * sides) as usize);
+        for i in 0..segments {
+            let u = i as f32 / segments as f32 * std::f32::consts::TAU;
+            for j in 0..sides {
+                let v = j as f32 / sides as f32 * std::f32::consts::TAU;
+                let r = major + minor * v.cos();
+                positions.push(Vec3::new(r * u.cos(), minor * v.sin(), r * u.sin()));
+            }
+        }
+        let at = |i: u32, j: u32| (i % segments) * sides + (j % sides);
+        let mut triangles = Vec::with_capacity((2 * segments * sides) as usize);
+        for i in 0..segments {
+            for j in 0..sides {
+                let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+                triangles.push([a, c, b]);
+                triangles.push([a, d, c]);
+            }
+        }
+        Mesh {
+            positions,
+            triangles,
+        }
+    }
+}
+
+/// Counts open, non-manifold and inconsistently oriented edges.
+fn topology(triangles: &[[u32; 3]], report: &mut MeshReport) {
+    // Per undirected edge: uses in the (low → high) and (high → low) directions.
+    let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(triangles.len() * 2);
+    for t in triangles {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let e = edges.entry((a.min(b), a.max(b))).or_insert((0, 0));
+            if a < b {
+                e.0 += 1;
+            } else {
+                e.1 += 1;
+            }
+        }
+    }
+    for &(forward, backward) in edges.values() {
+        match forward + backward {
+            1 => report.boundary_edges += 1,
+            2 if forward == 1 => {}
+            2 => report.inconsistent_edges += 1,
+            _ => report.non_manifold_edges += 1,
+        }
+    }
+}
+
+type Parts = (Vec<Vec3>, Vec<[u32; 3]>);
+
+/// Fan-triangulates a polygon given by vertex indices.
+fn fan(poly: &[u32], out: &mut Vec<[u32; 3]>) {
+    for k in 1..poly.len().saturating_sub(1) {
+        out.push([poly[0], poly[k], poly[k + 1]]);
+    }
+}
+
+fn read_obj(path: &Path) -> Result<Parts> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: false,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let mut reader = BufReader::new(file);
+    // Materials are irrelevant to distances: never open .mtl files.
+    let (models, _) = tobj::load_obj_buf(&mut reader, &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| GridError::corrupt(path, format!("not a readable OBJ file: {e}")))?;
+    let mut positions = Vec::new();
+    let mut triangles = Vec::new();
+    for model in models {
+        let base = positions.len() as u32;
+        let m = &model.mesh;
+        positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|c| Vec3::new(c[0], c[1], c[2])),
+        );
+        triangles.extend(
+            m.indices
+                .chunks_exact(3)
+                .map(|c| [c[0] + base, c[1] + base, c[2] + base]),
+        );
+    }
+    Ok((positions, triangles))
+}
+
+fn read_stl(path: &Path) -> Result<Parts> {
+    let mut file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let mesh = stl_io::read_stl(&mut file)
+        .map_err(|e| GridError::corrupt(path, format!("not a readable STL file: {e}")))?;
+    let positions = mesh
+        .vertices
+        .iter()
+        .map(|v| Vec3::new(v.0[0], v.0[1], v.0[2]))
+        .collect();
+    let triangles = mesh
+        .faces
+        .iter()
+        .map(|f| f.vertices.map(|i| i as u32))
+        .collect();
+    Ok((positions, triangles))
+}
+
+fn read_ply(path: &Path) -> Result<Parts> {
+    use ply_rs_bw::parser::Parser;
+    use ply_rs_bw::ply::{DefaultElement, Property};
+    let mut file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let ply = Parser::<DefaultElement>::new()
+        .read_ply(&mut file)
+        .map_err(|e| GridError::corrupt(path, format!("not a readable PLY file: {e}")))?;
+    let scalar = |p: &Property| -> Option<f32> {
+        Some(match *p {
+            Property::Char(v) => f32::from(v),
+            Property::UChar(v) => f32::from(v),
+            Property::Short(v) => f32::from(v),
+            Property::UShort(v) => f32::from(v),
+            Property::Int(v) => v as f32,
+            Property::UInt(v) => v as f32,
+            Property::Float(v) => v,
+            Property::Double(v) => v as f32,
+            _ => return None,
+        })
+    };
+    let list = |p: &Property| -> Option<Vec<i64>> {
+        Some(match p {
+            Property::ListChar(v) => v.iter().map(|&x| i64::from(x)).collect(),
+            Property::ListUChar(v) => v.iter().map(|&x| i64::from(x)).collect(),
+            Property::ListShort(v) => v.iter().map(|&x| i64::from(x)).collect(),
+            Property::ListUShort(v) => v.iter().map(|&x| i64::from(x)).collect(),
+            Property::ListInt(v) => v.iter().map(|&x| i64::from(x)).collect(),
+            Property::ListUInt(v) => v.iter().map(|&x| i64::from(x)).collect(),
+            _ => return None,
+        })
+    };
+    let vertices = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| GridError::corrupt(path, "PLY file has no `vertex` element"))?;
+    let mut positions = Vec::with_capacity(vertices.len());
+    for (i, v) in vertices.iter().enumerate() {
+        let coord = |name: &str| v.get(name).and_then(scalar);
+        match (coord("x"), coord("y"), coord("z")) {
+            (Some(x), Some(y), Some(z)) => positions.push(Vec3::new(x, y, z)),
+            _ => {
+                return Err(GridError::corrupt(
+                    path,
+                    format!("PLY vertex {i} lacks numeric x, y and z properties"),
+                ));
+            }
+        }
+    }
+    let faces = ply
+        .payload
+        .get("face")
+        .ok_or_else(|| GridError::corrupt(path, "PLY file has no `face` element"))?;
+    let mut triangles = Vec::with_capacity(faces.len());
+    for (i, f) in faces.iter().enumerate() {
+        let indices = f
+            .get("vertex_indices")
+            .or_else(|| f.get("vertex_index"))
+            .and_then(list)
+            .ok_or_else(|| {
+                GridError::corrupt(
+                    path,
+                    format!("PLY face {i} has no integer list `vertex_indices`"),
+                )
+            })?;
+        let poly: Vec<u32> = indices
+            .iter()
+            .map(|&x| {
+                u32::try_from(x)
+                    .map_err(|_| GridError::corrupt(path, format!("PLY face {i}: bad index {x}")))
+            })
+            .collect::<Result<_>>()?;
+        fan(&poly, &mut triangles);
+    }
+    Ok((positions, triangles))
+}
+
+/// Object File Format: `OFF`, then `nv nf ne`, `nv` lines `x y z`, `nf` lines
+/// `n i₁ … iₙ` (extra values such as colours ignored); `#` starts a comment.
+fn read_off(path: &Path) -> Result<Parts> {
+    let file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let mut lines = Vec::new();
+    for (number, line) in BufReader::new(file).lines().enumerate() {
+        let line = line.map_err(|e| GridError::io(path, e))?;
+        let content = line.split('#').next().unwrap_or("").trim().to_string();
+        if !content.is_empty() {
+            lines.push((number + 1, content));
+        }
+    }
+    let bad = |line: usize, what: &str| GridError::corrupt(path, format!("line {line}: {what}"));
+    let mut it = lines.into_iter();
+    let (first_line, header) = it
+        .next()
+        .ok_or_else(|| GridError::corrupt(path, "empty OFF file"))?;
+    let mut tokens: Vec<&str> = header.split_whitespace().collect();
+    if !tokens.first().is_some_and(|t| t.ends_with("OFF")) {
+        return Err(bad(first_line, "expected the `OFF` keyword"));
+    }
+    if tokens
+        .first()
+        .is_some_and(|t| *t != "OFF" && *t != "COFF" && *t != "NOFF" && *t != "CNOFF")
+    {
+        return Err(bad(
+            first_line,
+            "unsupported OFF variant (expected OFF, COFF, NOFF or CNOFF)",
+        ));
+    }
+    tokens.remove(0);
+    let counts_line;
+    let counts_text;
+    if tokens.is_empty() {
+        let (l, text) = it
+            .next()
+            .ok_or_else(|| bad(first_line, "missing vertex and face counts"))?;
+        counts_line = l;
+        counts_text = text;
+    } else {
+        counts_line = first_line;
+        counts_text = tokens.join(" ");
+    }
+    let counts: Vec<usize> = counts_text
+        .split_whitespace()
+        .take(2)
+        .map(|t| t.parse::<usize>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| bad(counts_line, "expected vertex and face counts"))?;
+    if counts.len() < 2 {
+        return Err(bad(counts_line, "expected vertex and face counts"));
+    }
+    let (nv, nf) = (counts[0], counts[1]);
+    // Guard allocations against absurd counts in a corrupt header.
+    let mut positions = Vec::with_capacity(nv.min(1 << 24));
+    for _ in 0..nv {
+        let (l, text) = it.next().ok_or_else(|| {
+            GridError::corrupt(path, format!("expected {nv} vertices, the file ends early"))
+        })?;
+        let c: Vec<f32> = text
+            .split_whitespace()
+            .take(3)
+            .map(|t| t.parse::<f32>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad(l, "expected three vertex coordinates"))?;
+        if c.len() < 3 {
+            return Err(bad(l, "expected three vertex coordinates"));
+        }
+        positions.push(Vec3::new(c[0], c[1], c[2]));
+    }
+    let mut triangles = Vec::with_capacity(nf.min(1 << 24));
+    for _ in 0..nf {
+        let (l, text) = it.next().ok_or_else(|| {
+            GridError::corrupt(path, format!("expected {nf} faces, the file ends early"))
+        })?;
+        let mut t = text.split_whitespace();
+        let n: usize = t
+            .next()
+            .and_then(|x| x.parse().ok())
+            .ok_or_else(|| bad(l, "expected a face's vertex count"))?;
+        let poly: Vec<u32> = t
+            .take(n)
+            .map(|x| x.parse::<u32>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad(l, "expected vertex indices"))?;
+        if poly.len() < n || n < 3 {
+            return Err(bad(l, "a face needs at least 3 vertex indices"));
+        }
+        fan(&poly, &mut triangles);
+    }
+    Ok((positions, triangles))
+}
