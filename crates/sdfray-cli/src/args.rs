@@ -33,6 +33,8 @@ pub enum Command {
     Info(InfoArgs),
     /// Trace every scene of a suite with every tracer and tabulate the cost.
     Bench(BenchArgs),
+    /// Bake a triangle mesh (OBJ, STL, PLY, OFF) into a distance grid.
+    Bake(BakeArgs),
 }
 
 fn method_names() -> PossibleValuesParser {
@@ -280,6 +282,27 @@ pub struct CompareArgs {
 pub struct InfoArgs {
     /// Scene file (`.toml` or `.json`).
     pub scene: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct BakeArgs {
+    /// Mesh file (`.obj`, `.stl`, `.ply` or `.off`).
+    pub mesh: PathBuf,
+    /// Grid file to write (`.sdfgrid`, or `.npy` for the fine level as f32).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Nodes along the longest side of the mesh's box.
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(2..=4096))]
+    pub resolution: u32,
+    /// Storage of distances.
+    #[arg(long, default_value = "u8", value_parser = PossibleValuesParser::new(["u8", "u16", "f16", "f32"]))]
+    pub storage: String,
+    /// Half-width in voxels of the band of exact distances.
+    #[arg(long, default_value_t = 4.0, value_parser = parse_positive)]
+    pub band: f32,
+    /// Build the mip pyramid of coarser levels.
+    #[arg(long)]
+    pub mips: bool,
 }
 
 #[derive(Debug, Args)]

@@ -6,6 +6,7 @@
 //! `sdfray: error: ...`; scene errors carry `file:line:column`.
 
 mod args;
+mod bake;
 mod bench;
 mod compare;
 mod info;
@@ -25,6 +26,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Compare(a) => compare::run(a),
         Command::Info(a) => info::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Bake(a) => bake::run(a),
     }
 }
 

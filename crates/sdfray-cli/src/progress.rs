@@ -61,6 +61,10 @@ impl Bar {
     pub fn inc(&self, n: u64) {
         self.bar.inc(n);
     }
+
+    pub fn set_position(&self, position: u64) {
+        self.bar.set_position(position);
+    }
 }
 
 impl sdfray_render::Progress for Bar {

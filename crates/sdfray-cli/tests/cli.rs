@@ -664,3 +664,35 @@ fn usage_errors_exit_with_2() {
     assert_eq!(o.status.code(), Some(0));
     assert!(stdout(&o).contains("render"));
 }
+
+#[test]
+fn bake_writes_a_grid_that_reads_back_and_refuses_bad_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("../sdfray-grid/tests/data/bunny.obj");
+    let out = dir.path().join("bunny.sdfgrid");
+    let o = sdfray(&[
+        "bake",
+        s(&mesh),
+        "-o",
+        s(&out),
+        "--resolution",
+        "32",
+        "--mips",
+    ]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("3674 triangles"), "{}", stdout(&o));
+    let grid = sdfray_grid::GridMips::read(&out).unwrap();
+    assert!(grid.level_count() >= 2);
+    let longest = grid.fine().dims().into_iter().max().unwrap();
+    assert!(
+        (32..=40).contains(&longest),
+        "{longest} nodes on the longest side"
+    );
+    let missing = sdfray(&["bake", "/no/such/mesh.obj", "-o", s(&out)]);
+    assert_eq!(missing.status.code(), Some(1));
+    assert!(stderr(&missing).contains("/no/such/mesh.obj"));
+    let bad_dir = dir.path().join("no-folder/x.sdfgrid");
+    let o = sdfray(&["bake", s(&mesh), "-o", s(&bad_dir)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!bad_dir.exists());
+}
