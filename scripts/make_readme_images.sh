@@ -10,3 +10,4 @@ mkdir -p docs/images
   --steps-map docs/images/primitives-steps.png
 "$bin" compare scenes/suite/grazing-plane.toml --size 320x160 \
   --methods sphere,relaxed,auto-relaxed,segment -o docs/images/compare.png
+python3 scripts/make_gallery.py "$bin" > /dev/null
