@@ -32,6 +32,7 @@ __all__ = [
     "Z",
     "Camera",
     "Error",
+    "Grid",
     "Hits",
     "Image",
     "InvalidParameterError",
@@ -42,6 +43,7 @@ __all__ = [
     "SdfIOError",
     "Shape",
     "ShapeError",
+    "bake",
     "blobs",
     "box",
     "capped_torus",
@@ -54,6 +56,7 @@ __all__ = [
     "hex_prism",
     "intersection",
     "load",
+    "load_grid",
     "load_vm",
     "octahedron",
     "plane",
@@ -259,3 +262,26 @@ class Scene:
     def save(self, path: _PathLike) -> None: ...
 
 def load(path: _PathLike) -> Scene: ...
+
+class Grid(Shape):
+    def __init__(self, grid: _native.NativeGrid) -> None: ...
+    @property
+    def dims(self) -> tuple[int, int, int]: ...
+    @property
+    def voxel(self) -> float: ...
+    @property
+    def levels(self) -> int: ...
+    @property
+    def memory_bytes(self) -> int: ...
+    def save(self, path: _PathLike) -> None: ...
+
+def bake(
+    source: Shape | _PathLike,
+    resolution: int = 128,
+    *,
+    storage: str = "u8",
+    band: float = 4.0,
+    mips: bool = True,
+    padding: float = 0.1,
+) -> Grid: ...
+def load_grid(path: _PathLike) -> Grid: ...

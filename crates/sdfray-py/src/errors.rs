@@ -157,3 +157,12 @@ pub fn io_error(path: &std::path::Path, e: std::io::Error) -> PyErr {
         vec![("path", Attr::Str(path.display().to_string()))],
     )
 }
+
+/// An I/O-kind error (unreadable, unwritable or corrupt file) with its path.
+pub fn raise_io(path: &std::path::Path, message: String) -> PyErr {
+    raise(
+        "SdfIOError",
+        message,
+        vec![("path", Attr::Str(path.display().to_string()))],
+    )
+}

@@ -11,6 +11,7 @@
 mod arrays;
 mod convert;
 mod errors;
+mod grid;
 mod options;
 mod scene;
 mod shape;
@@ -48,6 +49,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trace::encode_png, m)?)?;
     m.add_function(wrap_pyfunction!(trace::write_depth, m)?)?;
     m.add_function(wrap_pyfunction!(trace::write_steps_map, m)?)?;
+    m.add_class::<grid::NativeGrid>()?;
+    m.add_function(wrap_pyfunction!(grid::bake_mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::bake_shape_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(grid::load_grid, m)?)?;
     m.add_function(wrap_pyfunction!(scene::load_scene, m)?)?;
     m.add_function(wrap_pyfunction!(scene::write_scene, m)?)?;
     m.add("HIT", sdfray_trace::Outcome::Hit as u8)?;
