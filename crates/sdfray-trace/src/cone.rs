@@ -36,8 +36,10 @@ impl ConeTile {
         let cos_phi = dir.dot(self.axis).clamp(-1.0, 1.0);
         let sin2_phi = 1.0 - cos_phi * cos_phi;
         let s = self.sin_theta * self.sin_theta - sin2_phi;
-        // Rounding slack: never start past the ball (shrink by a relative 1e-5).
-        (self.t * (cos_phi + s.max(0.0).sqrt()) * (1.0 - 1e-5)).max(0.0)
+        // Back off by a relative 1e-4: the start may lie just before a surface,
+        // and the first sample there must not round to the inside (it decides
+        // whether the ray starts inside or outside).
+        (self.t * (cos_phi + s.max(0.0).sqrt()) * (1.0 - 1e-4)).max(0.0)
     }
 }
 
@@ -52,7 +54,7 @@ fn tile_axis(frame: &CameraFrame, tile: u32, tx: u32, ty: u32) -> (Vec3, f32) {
     for (cx, cy) in [(x0, y0), (x1, y0), (x0, y1), (x1, y1)] {
         cos_min = cos_min.min(axis.dot(frame.direction_at(cx as f32, cy as f32)));
     }
-    let phi = cos_min.clamp(-1.0, 1.0).acos() + frame.pixel_radius() * 2.0;
+    let phi = cos_min.clamp(-1.0, 1.0).acos() + frame.pixel_radius();
     (axis, phi)
 }
 
