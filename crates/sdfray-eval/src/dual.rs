@@ -83,8 +83,11 @@ impl Real for Dual {
         self.chain(r, if r > 0.0 { 0.5 / r } else { 0.0 })
     }
     #[inline]
+    // Ties take the first argument: distance formulas write `term.min(0)` and
+    // `term.max(0)`, and on a surface the term, not the constant, carries the
+    // gradient (otherwise points exactly on a box face get a zero normal).
     fn min(self, o: Self) -> Self {
-        if self.v < o.v {
+        if self.v <= o.v {
             self
         } else {
             o
@@ -92,7 +95,7 @@ impl Real for Dual {
     }
     #[inline]
     fn max(self, o: Self) -> Self {
-        if self.v > o.v {
+        if self.v >= o.v {
             self
         } else {
             o

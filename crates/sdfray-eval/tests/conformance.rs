@@ -408,3 +408,45 @@ fn interval_over_a_point_is_tight() {
     assert!(far.lo > 7.0, "{far:?}");
     assert!(!Interval::new(0.0, 1.0).contains(f32::NAN));
 }
+
+#[test]
+fn gradients_exactly_on_flat_faces_are_the_face_normals() {
+    // Hit points often land exactly on a face (rounding to the face's coordinate);
+    // the exact gradient there must not vanish.
+    let cases = [
+        (
+            Shape::cube(Vec3::new(1.0, 2.0, 1.0)).unwrap(),
+            Vec3::new(0.1, 1.0, -0.2),
+            Vec3::Y,
+        ),
+        (
+            Shape::cube(Vec3::new(1.0, 2.0, 1.0)).unwrap(),
+            Vec3::new(0.5, 0.3, 0.1),
+            Vec3::X,
+        ),
+        (
+            Shape::tri_prism(0.5, 1.2).unwrap(),
+            Vec3::new(0.0, 0.6, 0.0),
+            Vec3::Y,
+        ),
+        (
+            Shape::hex_prism(0.5, 1.2).unwrap(),
+            Vec3::new(0.1, -0.6, 0.0),
+            Vec3::NEG_Y,
+        ),
+        (
+            Shape::cylinder(0.5, 1.0).unwrap(),
+            Vec3::new(0.2, 0.5, 0.1),
+            Vec3::Y,
+        ),
+    ];
+    for (shape, p, normal) in cases {
+        let t = tape(&shape);
+        let (v, g) = GradientEvaluator::new(&t).eval(p);
+        assert_eq!(v, 0.0, "{p} is on the surface");
+        assert!(
+            (g - normal).length() < 1e-5,
+            "gradient {g} at {p}, expected {normal}"
+        );
+    }
+}
