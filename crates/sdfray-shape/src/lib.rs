@@ -30,6 +30,35 @@ use error::{check_finite, check_non_negative, check_positive};
 use glam::{Quat, Vec3};
 use std::sync::Arc;
 
+/// The one list of which fields of a node are its children, for shared and
+/// mutable access alike (`$iter` is `iter` or `iter_mut`).
+macro_rules! children_of {
+    ($node:expr, $iter:ident) => {
+        match $node {
+            Node::Union { children, .. } => children.$iter().collect(),
+            Node::Intersection { a, b, .. }
+            | Node::Difference { a, b, .. }
+            | Node::Binary(_, a, b) => vec![a, b],
+            Node::Displace { shape, by, .. } => vec![shape, by],
+            Node::Round { shape, .. }
+            | Node::Onion { shape, .. }
+            | Node::Elongate { shape, .. }
+            | Node::Translate { shape, .. }
+            | Node::Rotate { shape, .. }
+            | Node::Scale { shape, .. }
+            | Node::ScaleXyz { shape, .. }
+            | Node::Mirror { shape, .. }
+            | Node::Repeat { shape, .. }
+            | Node::Twist { shape, .. }
+            | Node::Bend { shape, .. }
+            | Node::Taper { shape, .. }
+            | Node::Color { shape, .. }
+            | Node::Unary(_, shape) => vec![shape],
+            _ => vec![],
+        }
+    };
+}
+
 /// Largest number of distinct nodes a graph may have.
 pub const MAX_NODES: usize = 4_000_000;
 
@@ -669,27 +698,7 @@ impl Shape {
     /// Children of this node, in order.
     #[must_use]
     pub fn children(&self) -> Vec<&Shape> {
-        match self.node() {
-            Node::Union { children, .. } => children.iter().collect(),
-            Node::Intersection { a, b, .. } | Node::Difference { a, b, .. } => vec![a, b],
-            Node::Binary(_, a, b) => vec![a, b],
-            Node::Displace { shape, by, .. } => vec![shape, by],
-            Node::Round { shape, .. }
-            | Node::Onion { shape, .. }
-            | Node::Elongate { shape, .. }
-            | Node::Translate { shape, .. }
-            | Node::Rotate { shape, .. }
-            | Node::Scale { shape, .. }
-            | Node::ScaleXyz { shape, .. }
-            | Node::Mirror { shape, .. }
-            | Node::Repeat { shape, .. }
-            | Node::Twist { shape, .. }
-            | Node::Bend { shape, .. }
-            | Node::Taper { shape, .. }
-            | Node::Color { shape, .. } => vec![shape],
-            Node::Unary(_, a) => vec![a],
-            _ => vec![],
-        }
+        children_of!(self.node(), iter)
     }
 
     /// The node's kind as a short name (`"sphere"`, `"union"`, ...).
@@ -761,28 +770,7 @@ fn placeholder() -> Arc<Node> {
 
 impl Node {
     fn children_mut(&mut self) -> Vec<&mut Shape> {
-        match self {
-            Node::Union { children, .. } => children.iter_mut().collect(),
-            Node::Intersection { a, b, .. }
-            | Node::Difference { a, b, .. }
-            | Node::Binary(_, a, b) => vec![a, b],
-            Node::Displace { shape, by, .. } => vec![shape, by],
-            Node::Round { shape, .. }
-            | Node::Onion { shape, .. }
-            | Node::Elongate { shape, .. }
-            | Node::Translate { shape, .. }
-            | Node::Rotate { shape, .. }
-            | Node::Scale { shape, .. }
-            | Node::ScaleXyz { shape, .. }
-            | Node::Mirror { shape, .. }
-            | Node::Repeat { shape, .. }
-            | Node::Twist { shape, .. }
-            | Node::Bend { shape, .. }
-            | Node::Taper { shape, .. }
-            | Node::Color { shape, .. }
-            | Node::Unary(_, shape) => vec![shape],
-            _ => vec![],
-        }
+        children_of!(self, iter_mut)
     }
 }
 

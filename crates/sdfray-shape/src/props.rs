@@ -350,7 +350,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 range: FULL,
                 exactness: Field,
                 lipschitz: c.lipschitz + lipschitz,
-                bounds: if c.exactness <= Bound && c.exactness == Exact {
+                bounds: if c.exactness == Exact {
                     c.bounds.grown(*amplitude)
                 } else {
                     Aabb::INFINITE

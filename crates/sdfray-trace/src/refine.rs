@@ -235,7 +235,6 @@ pub(crate) fn bracket(
                     x = 0.5 * (a + b);
                 }
             }
-            let _ = (fa, fb);
         }
     }
     0.5 * (a + b)
