@@ -26,7 +26,7 @@ pub struct Interval {
 // A result that rounded to a signed zero keeps the sign of its exact value, so
 // `+0` needs no widening downward and `−0` none upward (this keeps `x·x ≥ 0`).
 #[inline]
-fn down(x: f32) -> f32 {
+pub(crate) fn down(x: f32) -> f32 {
     if x == 0.0 && x.is_sign_positive() || !x.is_finite() {
         x
     } else {
@@ -34,7 +34,7 @@ fn down(x: f32) -> f32 {
     }
 }
 #[inline]
-fn up(x: f32) -> f32 {
+pub(crate) fn up(x: f32) -> f32 {
     if x == 0.0 && x.is_sign_negative() || !x.is_finite() {
         x
     } else {
@@ -518,7 +518,7 @@ fn blob_ranges(
 /// fall-off slope over the segment's exact distance range, times the largest
 /// `|cos|` between the segment and the radial direction (monotone along a line
 /// for point skeletons, so taken at the ends; 1 for segment skeletons).
-fn blob_segment_slope(set: &BlobSet, a: Vec3, b: Vec3) -> f32 {
+pub(crate) fn blob_segment_slope(set: &BlobSet, a: Vec3, b: Vec3) -> f32 {
     let region = Aabb::new(a.min(b), a.max(b));
     let ab = b - a;
     let len = ab.length();

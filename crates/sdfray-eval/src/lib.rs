@@ -6,6 +6,7 @@
 //! | [`BatchEvaluator`] | `f32` × 8 lanes, SoA | many points; AVX2+FMA at run time, portable fallback |
 //! | [`GradientEvaluator`] | [`Dual`] | value and exact gradient (forward-mode AD) |
 //! | [`IntervalEvaluator`] | [`Interval`] | a guaranteed range of `f` over a box, and a guaranteed bound of `|∇f·u|` over a segment ([`DirInterval`]) |
+//! | [`SegmentBatchEvaluator`] | [`DirInterval`] × 16 lanes, SoA | the same segment bounds for many segments at once, bit for bit (segment tracing's packets) |
 //!
 //! Each evaluator owns its registers and allocates nothing per call. All of
 //! them run the same [`sdfray_tape::kernels::apply`], instantiated for their
@@ -17,10 +18,14 @@
 mod batch;
 mod dual;
 mod interval;
+// Lane loops index several arrays by the lane number: the form LLVM vectorizes.
+#[allow(clippy::needless_range_loop)]
+mod wide;
 
 pub use batch::{Backend, BatchEvaluator, CHUNK};
 pub use dual::{Dual, GradientEvaluator};
 pub use interval::{DirInterval, Interval, IntervalEvaluator};
+pub use wide::SegmentBatchEvaluator;
 
 use sdfray_tape::{kernels::apply, Op, Real, Tape};
 

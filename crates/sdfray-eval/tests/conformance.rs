@@ -7,6 +7,7 @@ use common::{all_shapes, primitives, vm_models, Rng};
 use glam::Vec3;
 use sdfray_eval::{
     Backend, BatchEvaluator, GradientEvaluator, Interval, IntervalEvaluator, ScalarEvaluator,
+    SegmentBatchEvaluator,
 };
 use sdfray_shape::{Aabb, Exactness, Shape};
 use sdfray_tape::{Op, Tape};
@@ -331,6 +332,58 @@ fn exact_primitives_are_distances() {
         }
         assert!(inside >= 5, "{name}: only {inside} sampled points inside");
     }
+}
+
+/// The batched segment bounds (16 lanes, wide interval arithmetic) give the
+/// scalar evaluator's bits on every shape, for both builds.
+fn check_segment_batch_equals_scalar(backend: Backend) {
+    if !backend.available() {
+        eprintln!("backend {backend:?} not available here; skipped");
+        return;
+    }
+    let mut rng = Rng::new(8);
+    let mut shapes = all_shapes();
+    shapes.extend(vm_models().into_iter().filter(|(n, _)| *n != "prospero.vm"));
+    for (name, s) in shapes {
+        let t = tape(&s);
+        let mut interval = IntervalEvaluator::new(&t);
+        let mut wide = SegmentBatchEvaluator::with_backend(&t, backend);
+        // An odd count exercises the partial last group; lengths from 0 to 3.
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        for i in 0..203 {
+            let p = rng.point(2.0);
+            let len = if i % 7 == 0 {
+                0.0
+            } else {
+                rng.range(1e-3, 3.0)
+            };
+            a.push(p);
+            b.push(p + rng.direction() * len);
+        }
+        let mut out = vec![0.0; a.len()];
+        wide.bounds(&a, &b, &mut out);
+        for i in 0..a.len() {
+            let want = interval.segment_bound(a[i], b[i]);
+            assert_eq!(
+                out[i].to_bits(),
+                want.to_bits(),
+                "{name}: segment {} → {}: batch {} scalar {want} ({backend:?})",
+                a[i],
+                b[i],
+                out[i]
+            );
+        }
+    }
+}
+
+#[test]
+fn segment_batch_equals_scalar_bit_exact_avx2() {
+    check_segment_batch_equals_scalar(Backend::Avx2);
+}
+
+#[test]
+fn segment_batch_equals_scalar_bit_exact_portable() {
+    check_segment_batch_equals_scalar(Backend::Portable);
 }
 
 #[test]

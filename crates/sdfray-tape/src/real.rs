@@ -217,7 +217,11 @@ pub mod trig {
     fn reduce(x: f32) -> (f32, i32) {
         let j = (x * FRAC_2_PI).round();
         let r = ((x - j * PIO2_1) - j * PIO2_2) - j * PIO2_3;
-        (r, j as i32)
+        // `j as i32` without the saturating conversion, which does not
+        // vectorize: adding 1.5·2²³ puts the integer j (|j| < 2²² here, or
+        // any value for the NaN/huge inputs callers discard) in the low bits.
+        let bits = (j + 12_582_912.0).to_bits() as i32 - 0x4b40_0000;
+        (r, bits)
     }
 
     #[inline(always)]

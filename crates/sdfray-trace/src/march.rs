@@ -9,7 +9,9 @@ use crate::refine::{self, Refiner};
 use crate::{Method, Outcome, RayResult, Settings, TraceError};
 use glam::Vec3;
 use rayon::prelude::*;
-use sdfray_eval::{BatchEvaluator, GradientEvaluator, IntervalEvaluator, ScalarEvaluator};
+use sdfray_eval::{
+    BatchEvaluator, GradientEvaluator, IntervalEvaluator, ScalarEvaluator, SegmentBatchEvaluator,
+};
 use sdfray_shape::Aabb;
 use sdfray_tape::Tape;
 
@@ -18,6 +20,7 @@ pub(crate) struct Ctx {
     pub batch: BatchEvaluator,
     pub scalar: ScalarEvaluator,
     pub interval: IntervalEvaluator,
+    pub segment: SegmentBatchEvaluator,
     pub gradient: GradientEvaluator,
 }
 
@@ -27,6 +30,7 @@ impl Ctx {
             batch: BatchEvaluator::new(tape),
             scalar: ScalarEvaluator::new(tape),
             interval: IntervalEvaluator::new(tape),
+            segment: SegmentBatchEvaluator::new(tape),
             gradient: GradientEvaluator::new(tape),
         }
     }
@@ -280,6 +284,7 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
     let mut active: Vec<u32> = Vec::with_capacity(width);
     let mut next = 0usize;
     let (mut xs, mut ys, mut zs, mut values) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut seg = SegmentScratch::default();
     loop {
         // Refill once half the packet has finished.
         if active.len() <= width / 2 {
@@ -303,6 +308,10 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
         }
         values.resize(active.len(), 0.0);
         ctx.batch.eval(&xs, &ys, &zs, &mut values);
+        if p.method == Method::Segment {
+            segment_round(p, ctx, rays, &mut active, &values, &mut seg);
+            continue;
+        }
         let mut keep = 0;
         for k in 0..active.len() {
             let i = active[k] as usize;
@@ -327,6 +336,89 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
         }
         active.truncate(keep);
     }
+}
+
+/// Buffers of one segment-tracing round.
+#[derive(Default)]
+struct SegmentScratch {
+    /// (slot in `active`, sign-corrected field value) of rays waiting for a bound.
+    pending: Vec<(u32, f32)>,
+    retry: Vec<(u32, f32)>,
+    a: Vec<Vec3>,
+    b: Vec<Vec3>,
+    bounds: Vec<f32>,
+    done: Vec<bool>,
+}
+
+/// One round of segment tracing over the packet: the field values are in;
+/// the local bounds of every ray's segment come from one batched interval
+/// walk (16 segments per walk), then each ray steps as [`segment`] would.
+fn segment_round(
+    p: &Params,
+    ctx: &mut Ctx,
+    rays: &mut [Ray],
+    active: &mut Vec<u32>,
+    values: &[f32],
+    s: &mut SegmentScratch,
+) {
+    s.pending.clear();
+    s.done.clear();
+    s.done.resize(active.len(), false);
+    for (k, &i) in active.iter().enumerate() {
+        let ray = &mut rays[i as usize];
+        ray.result.evals += 1;
+        let mut f = values[k];
+        if ray.sign == 0.0 {
+            ray.sign = if f < 0.0 { -1.0 } else { 1.0 };
+        }
+        f *= ray.sign;
+        if f.is_nan() {
+            finish(ray, Outcome::Exhausted, f32::INFINITY);
+            s.done[k] = true;
+            continue;
+        }
+        ray.result.iterations += 1;
+        if f <= 0.0 {
+            let t = ray.t;
+            hit(p, ctx, ray, t);
+            s.done[k] = true;
+            continue;
+        }
+        s.pending.push((k as u32, f));
+    }
+    // Bounds for every pending ray; an unbounded one retries on a shorter segment.
+    while !s.pending.is_empty() {
+        s.a.clear();
+        s.b.clear();
+        for &(k, _) in &s.pending {
+            let ray = &rays[active[k as usize] as usize];
+            let end = (ray.t + ray.segment).min(ray.t_max);
+            s.a.push(ray.at(ray.t));
+            s.b.push(ray.at(end));
+        }
+        s.bounds.resize(s.pending.len(), 0.0);
+        ctx.segment.bounds(&s.a, &s.b, &mut s.bounds);
+        s.retry.clear();
+        for (&(k, f), &lambda) in s.pending.iter().zip(&s.bounds) {
+            let ray = &mut rays[active[k as usize] as usize];
+            ray.result.bound_evals += 1;
+            if !lambda.is_finite() && ray.segment > p.min_step {
+                ray.segment = (ray.segment * 0.125).max(p.min_step);
+                s.retry.push((k, f));
+                continue;
+            }
+            s.done[k as usize] = segment_step(p, ctx, ray, f, lambda);
+        }
+        std::mem::swap(&mut s.pending, &mut s.retry);
+    }
+    let mut keep = 0;
+    for k in 0..active.len() {
+        if !s.done[k] {
+            active[keep] = active[k];
+            keep += 1;
+        }
+    }
+    active.truncate(keep);
 }
 
 #[inline]
@@ -529,6 +621,8 @@ fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
 }
 
 /// Galin et al. 2020: local Lipschitz bounds over a segment that grows by κ.
+/// (The packet engine batches the bounds in [`segment_round`]; this is the
+/// same step for one ray.)
 fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let t = ray.t;
     if f <= 0.0 {
@@ -547,6 +641,12 @@ fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         }
         ray.segment = (ray.segment * 0.125).max(p.min_step);
     }
+    segment_step(p, ctx, ray, f, lambda)
+}
+
+/// The segment-tracing step from `f > 0` at `ray.t` with the local bound `lambda`.
+fn segment_step(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32, lambda: f32) -> bool {
+    let t = ray.t;
     let safe = if lambda > 0.0 {
         f / lambda
     } else {
