@@ -296,17 +296,18 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
         if active.is_empty() {
             break;
         }
-        xs.clear();
-        ys.clear();
-        zs.clear();
-        for &i in &active {
+        // Sized once, then written in place: pushes would reload each vector
+        // around every store.
+        let n = active.len();
+        xs.resize(n, 0.0);
+        ys.resize(n, 0.0);
+        zs.resize(n, 0.0);
+        for (((&i, x), y), z) in active.iter().zip(&mut xs).zip(&mut ys).zip(&mut zs) {
             let r = &rays[i as usize];
             let q = r.at(r.t);
-            xs.push(q.x);
-            ys.push(q.y);
-            zs.push(q.z);
+            (*x, *y, *z) = (q.x, q.y, q.z);
         }
-        values.resize(active.len(), 0.0);
+        values.resize(n, 0.0);
         ctx.batch.eval(&xs, &ys, &zs, &mut values);
         if p.method == Method::Segment {
             segment_round(p, ctx, rays, &mut active, &values, &mut seg);
@@ -703,11 +704,16 @@ fn march_bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         finish(ray, Outcome::Miss, f32::INFINITY);
         return true;
     }
-    let h = if p.march_step > 0.0 {
-        p.march_step
-    } else {
-        ((ray.t_max - ray.t_min) / p.max_steps.saturating_sub(2).max(1) as f32).max(1e-6)
-    };
+    // The fixed step, computed at the first sample and kept in `step` (which
+    // this method does not otherwise use).
+    if ray.step == 0.0 {
+        ray.step = if p.march_step > 0.0 {
+            p.march_step
+        } else {
+            ((ray.t_max - ray.t_min) / p.max_steps.saturating_sub(2).max(1) as f32).max(1e-6)
+        };
+    }
+    let h = ray.step;
     // The far end itself is sampled: a crossing just before it must be seen.
     if ray.result.iterations >= p.max_steps {
         exhausted(p, ctx, ray);

@@ -1,0 +1,106 @@
+//! How far can a two-ball method go? For each ray of a scene, an oracle
+//! takes, from every sample, the longest step whose end ball still overlaps
+//! the current one (`r_i + |f(t_i + s)| ≥ s`, the certificate of Keinert et
+//! al., Bálint–Valasek and Bán–Valasek), found by probing the field at steps
+//! `r·2^(j/32)`; the probes are not counted, only the samples the oracle
+//! steps to. Its evaluation count bounds from below (up to the 2^(1/32)
+//! probe grid and the greedy choice) what any method certified by two
+//! overlapping balls and never wasting a sample can reach, compared with
+//! plain sphere tracing on the same rays, start, ε and step cap.
+//!
+//! `cargo run --release -p sdfray-trace --example overlap_oracle -- scenes/suite/primitives.toml [SIZE]`
+
+use glam::Vec3;
+use sdfray_eval::ScalarEvaluator;
+use sdfray_tape::Tape;
+use sdfray_trace::Camera;
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let path = args.next().expect("usage: overlap_oracle SCENE [SIZE]");
+    let size: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(128);
+    let scene = sdfray_scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let tape = Tape::new(&scene.shape).expect("compiles");
+    let c = &scene.camera;
+    let camera = Camera {
+        position: Vec3::from(c.position),
+        look_at: Vec3::from(c.look_at),
+        up: Vec3::from(c.up),
+        fov: c.fov,
+    };
+    let aspect = scene.render.height as f32 / scene.render.width as f32;
+    let height = ((size as f32 * aspect).round() as u32).max(1);
+    let frame = camera.frame(size, height).expect("camera");
+    let lambda = scene.shape.lipschitz().max(1.0);
+    let eps = scene.render.eps;
+    let cap = scene.render.max_steps;
+    let (t_min, t_max) = (scene.render.t_min, scene.render.t_max);
+    let mut eval = ScalarEvaluator::new(&tape);
+    let mut f = |p: Vec3| eval.eval(p.x, p.y, p.z) / lambda;
+    let (mut sphere_total, mut oracle_total, mut rays) = (0u64, 0u64, 0u64);
+    let (mut sphere_hits, mut oracle_hits) = (0u64, 0u64);
+    for y in 0..height {
+        for x in 0..size {
+            let d = frame.pixel_direction(x, y);
+            let o = frame.position;
+            rays += 1;
+            // Plain sphere tracing.
+            let mut t = t_min;
+            for _ in 0..cap {
+                let r = f(o + d * t);
+                sphere_total += 1;
+                if r < eps {
+                    sphere_hits += 1;
+                    break;
+                }
+                t += r;
+                if t >= t_max {
+                    break;
+                }
+            }
+            // The oracle.
+            let mut t = t_min;
+            for _ in 0..cap {
+                let r = f(o + d * t);
+                oracle_total += 1;
+                if r < eps {
+                    oracle_hits += 1;
+                    break;
+                }
+                let mut best = r;
+                let mut j = 1;
+                loop {
+                    let s = r * 2f32.powf(j as f32 / 32.0);
+                    if t + s >= t_max {
+                        // Reaching the far end with overlapping balls proves a miss.
+                        if r + f(o + d * t_max).abs() >= t_max - t {
+                            best = t_max - t;
+                        }
+                        break;
+                    }
+                    if r + f(o + d * (t + s)).abs() >= s {
+                        best = s;
+                    }
+                    j += 1;
+                    // Beyond 4× the last certified step nothing is likely to certify.
+                    if s > 4.0 * best {
+                        break;
+                    }
+                }
+                t += best;
+                if t >= t_max {
+                    break;
+                }
+            }
+        }
+    }
+    let (ms, mo) = (
+        sphere_total as f64 / rays as f64,
+        oracle_total as f64 / rays as f64,
+    );
+    println!(
+        "{path} {size}x{height}: sphere {ms:.2} evals/ray ({sphere_hits} hits), \
+         overlap oracle {mo:.2} evals/ray ({oracle_hits} hits): ratio {:.3}",
+        mo / ms
+    );
+}
