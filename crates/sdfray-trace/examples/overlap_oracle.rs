@@ -28,8 +28,8 @@ fn main() {
         up: Vec3::from(c.up),
         fov: c.fov,
     };
-    let aspect = scene.render.height as f32 / scene.render.width as f32;
-    let height = ((size as f32 * aspect).round() as u32).max(1);
+    // SIZE × SIZE, as `sdfray bench --size SIZE` traces.
+    let height = size;
     let frame = camera.frame(size, height).expect("camera");
     let lambda = scene.shape.lipschitz().max(1.0);
     let eps = scene.render.eps;
