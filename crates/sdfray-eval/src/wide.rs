@@ -711,7 +711,7 @@ impl Real for WDir {
             d: WInterval::splat(Interval::point(0.0)),
         }
     }
-    #[inline]
+    #[inline(always)]
     fn abs(self) -> Self {
         self.abs_w()
     }
@@ -720,15 +720,15 @@ impl Real for WDir {
     fn sqrt(self) -> Self {
         self.sqrt_w()
     }
-    #[inline]
+    #[inline(always)]
     fn square(self) -> Self {
         self.square_w()
     }
-    #[inline]
+    #[inline(always)]
     fn min(self, o: Self) -> Self {
         self.min_w(o)
     }
-    #[inline]
+    #[inline(always)]
     fn max(self, o: Self) -> Self {
         self.max_w(o)
     }
@@ -986,6 +986,11 @@ wide_ops! {
         + *c * WDir::konst(p[2])
         + WDir::konst(p[3]);
     Sphere => |a, b, c, p| clamp_unit(kernels::sphere(*a, *b, *c, p), a, b, c);
+    Box => |a, b, c, p| clamp_unit(kernels::cuboid(*a, *b, *c, p), a, b, c);
+    RoundBox => |a, b, c, p| clamp_unit(kernels::round_box(*a, *b, *c, p), a, b, c);
+    Torus => |a, b, c, p| clamp_unit(kernels::torus(*a, *b, *c, p), a, b, c);
+    Capsule => |a, b, c, p| clamp_unit(kernels::capsule(*a, *b, *c, p), a, b, c);
+    Cylinder => |a, b, c, p| clamp_unit(kernels::cylinder(*a, *b, *c, p), a, b, c);
 }
 
 /// One walk of the tape over `LANES` segments; the derivative part of the result.
