@@ -1175,6 +1175,12 @@ def trace(
 
 
 _CAMERA_KEYS = ("position", "look_at", "up", "fov")
+#: The settings a scene file holds (its ``render`` entry), by the names
+#: :func:`render` takes.
+_RENDER_KEYS = (
+    "width", "height", "method", "eps", "pixel_eps", "max_steps", "normals", "cone_tile", "refine",
+    "t_min", "t_max", "omega", "beta", "kappa", "background", "shadows", "ao",
+)
 
 
 class Scene:
@@ -1225,11 +1231,30 @@ class Scene:
         return render(self.shape, self.camera, width, height, **params)
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Writes the scene as JSON or TOML (by the extension), atomically.
-        Scenes read by :func:`load` can be saved, with changed camera,
-        settings and lights; shapes built in Python cannot be written yet.
+        """Writes the scene as JSON or TOML (by the extension), atomically: a
+        temporary file renamed into place, so an error leaves no file or the
+        old one. Shapes built in Python are written as their tree of nodes
+        (a part shared by several parents once per use; expressions as
+        formula text); a shape read by :func:`load` and not replaced keeps
+        its own description (``vm`` file references included). Camera,
+        settings and lights are written as they are now.
+
+        Raises :class:`SceneError`, naming the node (``node``, ``node_path``),
+        for shapes a scene file cannot hold, such as voxel grids.
 
         >>> import sdfray as sr, tempfile, os
+        >>> shape = (sr.sphere(1) | sr.box(0.8).translate((1, 0, 0))).smooth(0.2)
+        >>> scene = sr.Scene(shape, sr.Camera(position=(0, 1, -4)), {"method": "segment"})
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     scene.save(os.path.join(d, "a.toml"))
+        ...     back = sr.load(os.path.join(d, "a.toml"))
+        >>> back.settings["method"], back.camera.position, back.shape.kind
+        ('segment', (0.0, 1.0, -4.0), 'union')
+        >>> bool(back.shape.eval([[0.5, 0.3, 0.1]]) == shape.eval([[0.5, 0.3, 0.1]]))
+        True
+
+        A scene read from a file is written with its changes:
+
         >>> with tempfile.TemporaryDirectory() as d:
         ...     src = os.path.join(d, "a.toml")
         ...     _ = open(src, "w").write('[shape]\\ntype = "sphere"\\nradius = 1\\n')
@@ -1239,18 +1264,24 @@ class Scene:
         ...     sr.load(os.path.join(d, "b.json")).camera.position
         (0.0, 0.0, 6.0)
         """
-        if self._loaded is None:
-            raise ShapeError(
-                "only scenes read by sdfray.load() can be saved: writing shapes built in Python "
-                "to scene files is not supported yet"
+        target = os.fspath(path)
+        unknown = sorted(set(self.settings) - set(_RENDER_KEYS))
+        if unknown:
+            raise SceneError(
+                f"{target}: settings {', '.join(map(repr, unknown))} cannot be written to a scene "
+                f"file, which holds {', '.join(_RENDER_KEYS)}"
             )
-        text, shape, camera, settings, lights = self._loaded
-        if not self.shape._native.same(shape._native):
-            raise ShapeError(
-                "the scene's shape was replaced by one built in Python, which cannot be written "
-                "to a scene file yet"
-            )
-        desc = json.loads(text)
+        # What the file says now, and the values it says them for.
+        desc: dict[str, Any] = {}
+        shape: Shape | None = None
+        camera: Camera | None = None
+        settings: dict[str, Any] = {}
+        lights: list[dict[str, Any]] | None = None
+        if self._loaded is not None:
+            text, shape, camera, settings, lights = self._loaded
+            desc = json.loads(text)
+        if shape is None or not self.shape._native.same(shape._native):
+            desc["shape"] = json.loads(_native.describe_shape(self.shape._native, target))
         if self.camera != camera:
             desc["camera"] = {k: list(v) if isinstance(v, tuple) else v for k, v in
                               zip(_CAMERA_KEYS, self.camera._args())}
@@ -1265,7 +1296,7 @@ class Scene:
                 render_desc[key] = list(new) if isinstance(new, (tuple, np.ndarray)) else new
         if not render_desc:
             desc.pop("render")
-        if self.lights != lights:
+        if self.lights != lights or self._loaded is None:
             if self.lights is None:
                 desc.pop("lights", None)
             else:
@@ -1273,7 +1304,7 @@ class Scene:
                     {k: list(v) if isinstance(v, (tuple, np.ndarray)) else v for k, v in light.items()}
                     for light in self.lights
                 ]
-        _native.write_scene(json.dumps(desc), os.fspath(path))
+        _native.write_scene(json.dumps(desc), target)
 
     def __repr__(self) -> str:
         where = f" from {self.file}" if self.file else ""

@@ -62,11 +62,14 @@ class SceneParseError(ParseError):
 
 class SceneError(Error, ValueError):
     """A scene that parses but makes no sense (a light without a direction or
-    a position, an unknown file extension, a file above the size limit).
-    ``file`` names the scene file and ``node_path`` the entry when known."""
+    a position, an unknown file extension, a file above the size limit), or a
+    scene that cannot be written (a shape with a node that scene files cannot
+    hold, such as a voxel grid). ``file`` names the scene file, ``node_path``
+    the entry and ``node`` the kind of node, when known."""
 
     file: str | None = None
     node_path: str | None = None
+    node: str | None = None
 
 
 class SdfIOError(Error, OSError):

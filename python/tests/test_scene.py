@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import sdfray as sr
 
@@ -62,15 +63,119 @@ def test_saved_changes(data: Path, tmp_path: Path) -> None:
     assert back.lights == [{"position": (0, 5, 0), "color": (1, 0.5, 0.5), "intensity": 2}]
 
 
-def test_scene_made_in_python(tmp_path: Path) -> None:
-    scene = sr.Scene(sr.sphere(1), settings={"width": 8, "height": 8, "method": "sphere"})
-    assert scene.render().stats["settings"]["method"] == "sphere"
-    try:
-        scene.save(tmp_path / "x.json")
-    except sr.ShapeError as e:
-        assert "not supported yet" in str(e)
-    else:
-        raise AssertionError("expected ShapeError")
+def every_node_shape() -> sr.Shape:
+    """A shape built in Python from every kind of node a scene file holds."""
+    primitives = [
+        sr.sphere(0.6),
+        sr.box((0.8, 0.5, 0.6)),
+        sr.round_box((1, 0.8, 0.6), 0.1),
+        sr.torus(0.9, 0.2),
+        sr.capped_torus(0.9, 0.2, 120),
+        sr.capsule((-0.5, 0, 0.2), (0.5, 0.7, 0), 0.3),
+        sr.cylinder(0.5, 1.5),
+        sr.cone(1.5, 0.8, 0.2),
+        sr.plane((0.3, 1, -0.2), -1.5),
+        sr.ellipsoid((1, 0.5, 0.7)),
+        sr.octahedron(0.9),
+        sr.hex_prism(0.5, 1),
+        sr.tri_prism(0.5, 1),
+    ]
+    b = sr.box((0.8, 0.5, 0.6))
+    s = sr.sphere(0.6)
+    shared = (s - b.scale(0.5)).color((0.1, 0.2, 0.3))
+    parts = [
+        *(p.translate((1.3 * i - 8, 0, 0)) for i, p in enumerate(primitives)),
+        (s | b.translate((0.7, 0, 0)) | sr.torus(0.8, 0.1)).smooth(0.2),
+        (s & b & sr.cylinder(0.4, 3)).smooth(0.1),
+        sr.difference(b, s, sr.cylinder(0.2, 3), k=0.05),
+        b.round(0.1).onion(0.05).elongate((0.5, 0, 0.25)),
+        b.rotate(35, (1, 2, 0.5)).rotate((10, 200, -30)).rotate_z(90),
+        b.scale(1.5).scale((1, 2, 0.5)),
+        b.translate((0.6, 0.4, 0)).mirror("xz"),
+        sr.sphere(0.3).repeat((1, 0, 1.2)),
+        sr.sphere(0.3).repeat(0.9, count=(1, 2, 0)),
+        b.twist(40).bend(20).taper(0.3),
+        s.displace("0.05*sin(10*x)*cos(7*y)", 0.05),
+        s.displace(sr.expr("0.05*sin(10*x)"), 0.04, lipschitz=0.6),
+        sr.blobs([[0, 0, 0], [0.8, 0, 0.1]], radius=[1.0, 0.7, 0.8], energy=[1, 1.5, 2], threshold=0.4,
+                 segments=[[[0.5, 0.2, 0], [-0.5, 0.6, 0.3]]]),
+        sr.blobs([[0, 0, 0], [0.7, 0, 0]], radius=1.2, threshold=0.5, falloff="cauchy"),
+        sr.expr("sqrt(x*x + y*y + z*z) - 1 + 0.1*min(sin(5*x), cos(3*z)) - -0.25"),
+        b.color((0.8, 0.2, 0.1)).color((0, 1, 0)),
+        shared | shared.translate((1.2, 0, 0)) | shared.rotate_z(90),
+    ]
+    return sr.union(*parts).translate((0.1, -0.2, 0.3))
+
+
+def test_shapes_built_in_python_save_and_load_back(tmp_path: Path) -> None:
+    shape = every_node_shape()
+    points = np.random.default_rng(11).uniform(-9, 9, (20000, 3)).astype(np.float32)
+    want = shape.eval(points)
+    camera = sr.Camera(position=(0, 2, -6), look_at=(0, 0.5, 0), fov=35)
+    lights = [{"position": (0.0, 5.0, 0.0), "color": (1.0, 0.5, 0.5), "intensity": 2.0}]
+    scene = sr.Scene(shape, camera, {"width": 32, "height": 24, "method": "segment", "kappa": 1.5}, lights)
+    for name in ("scene.json", "scene.toml"):
+        scene.save(tmp_path / name)
+        back = sr.load(tmp_path / name)
+        np.testing.assert_allclose(back.shape.eval(points), want, rtol=1e-6, atol=1e-6)
+        assert back.shape.exactness == shape.exactness
+        assert back.camera == camera
+        assert back.lights == lights
+        assert (back.settings["width"], back.settings["height"]) == (32, 24)
+        assert back.settings["method"] == "segment" and back.settings["kappa"] == 1.5
+        # Saving what was loaded gives the same file again.
+        back.save(tmp_path / ("again-" + name))
+        assert (tmp_path / ("again-" + name)).read_text() == (tmp_path / name).read_text()
+
+
+def test_a_scene_of_defaults_keeps_its_defaults(tmp_path: Path) -> None:
+    sr.Scene(sr.sphere(1)).save(tmp_path / "s.toml")
+    back = sr.load(tmp_path / "s.toml")
+    assert back.camera == sr.Camera()
+    assert back.settings == sr.load(tmp_path / "s.toml").settings
+    # No lights given: the file's default key light; an empty list: none.
+    assert back.lights is not None and len(back.lights) == 1
+    sr.Scene(sr.sphere(1), lights=[]).save(tmp_path / "dark.json")
+    assert sr.load(tmp_path / "dark.json").lights == []
+
+
+def test_a_loaded_scene_with_a_new_shape(data: Path, tmp_path: Path) -> None:
+    scene = sr.load(data / "scene.toml")
+    scene.shape = (scene.shape | sr.sphere(0.4).translate((0, -1, 0))).rotate_y(30)
+    scene.save(tmp_path / "new.json")
+    back = sr.load(tmp_path / "new.json")
+    np.testing.assert_allclose(back.shape.eval(POINTS), scene.shape.eval(POINTS), rtol=1e-6, atol=1e-6)
+    assert back.camera == scene.camera and back.settings == scene.settings and back.lights == scene.lights
+
+
+def test_nodes_a_scene_cannot_hold_are_named(tmp_path: Path) -> None:
+    grid = sr.bake(sr.sphere(1), resolution=8)
+    scene = sr.Scene(sr.sphere(1) | sr.box(1) | grid.translate((1, 0, 0)))
+    old = tmp_path / "old.toml"
+    old.write_text("# kept\n")
+    for target in (tmp_path / "new.json", old):
+        with pytest.raises(sr.SceneError) as e:
+            scene.save(target)
+        assert e.value.node == "grid"
+        assert e.value.node_path == "shape.children[2].shape"
+        assert e.value.file == str(target)
+        assert str(e.value).startswith(f"{target}: shape.children[2].shape: grid nodes cannot be written")
+    # Nothing was written, and the old file is as it was.
+    assert not (tmp_path / "new.json").exists()
+    assert old.read_text() == "# kept\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.toml"]
+
+
+def test_settings_a_scene_cannot_hold_are_named(tmp_path: Path) -> None:
+    scene = sr.Scene(sr.sphere(1), settings={"width": 8, "min_step": 0.01})
+    with pytest.raises(sr.SceneError, match="'min_step'"):
+        scene.save(tmp_path / "x.toml")
+    assert not (tmp_path / "x.toml").exists()
+
+
+def test_scene_settings_are_the_render_entries(data: Path) -> None:
+    # A loaded scene has every setting a file holds, and save accepts each.
+    assert set(sr.load(data / "scene.toml").settings) == set(sr._RENDER_KEYS)
 
 
 def test_vm_leaves_load_relative_to_the_scene(tmp_path: Path, data: Path) -> None:

@@ -128,6 +128,20 @@ pub fn scene_error(e: SceneError) -> PyErr {
         SceneError::TooLarge { file, .. } => {
             raise("SceneError", message, vec![("file", Attr::Str(file))])
         }
+        SceneError::Unwritable {
+            file,
+            node_path,
+            node,
+            ..
+        } => raise(
+            "SceneError",
+            message,
+            vec![
+                ("file", Attr::Str(file)),
+                ("node_path", Attr::Str(node_path)),
+                ("node", Attr::Str(node.into())),
+            ],
+        ),
         SceneError::Serialize { .. } => raise("SceneError", message, vec![]),
     }
 }

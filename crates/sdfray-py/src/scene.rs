@@ -5,7 +5,7 @@ use crate::options::{self, Value};
 use crate::shape::NativeShape;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use sdfray_scene::{Format, SceneError, SceneFile};
+use sdfray_scene::{Format, SceneError, SceneFile, ShapeDesc};
 use std::path::PathBuf;
 
 fn to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
@@ -58,6 +58,21 @@ pub fn load_scene(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> 
     out.set_item("description", json)?;
     out.set_item("file", scene.file)?;
     Ok(out)
+}
+
+/// The description of a shape graph as JSON text (a `shape` entry of a scene
+/// file); errors name `file`, the scene file it is meant for, and the node.
+#[pyfunction]
+pub fn describe_shape(py: Python<'_>, shape: &NativeShape, file: &str) -> PyResult<String> {
+    let shape = shape.shape.clone();
+    py.detach(|| {
+        let desc = ShapeDesc::describe_named(&shape, file)?;
+        serde_json::to_string(&desc).map_err(|e| SceneError::Serialize {
+            format: "JSON",
+            message: e.to_string(),
+        })
+    })
+    .map_err(scene_error)
 }
 
 /// Writes a scene description (JSON text, checked against the schema) to

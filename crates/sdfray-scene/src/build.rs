@@ -179,16 +179,34 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
             falloff,
             ..
         } => {
-            let skeleton = |a: [f32; 3], b: [f32; 3]| Skeleton {
-                a: v(a),
-                b: v(b),
-                radius: *radius,
-                energy: *energy,
-            };
-            let skeletons = points
+            let count = points.len() + segments.len();
+            for (name, values) in [("radius", radius), ("energy", energy)] {
+                if let crate::ScalarOrList::List(list) = values {
+                    if list.len() != count {
+                        return Err(err(ShapeError::InvalidStructure {
+                            node: "blobs",
+                            reason: format!(
+                                "`{name}` has {} values for {count} skeletons: give one number, \
+                                 or one per skeleton (points first, then segments)",
+                                list.len()
+                            ),
+                        }));
+                    }
+                }
+            }
+            let ends = points
                 .iter()
-                .map(|p| skeleton(*p, *p))
-                .chain(segments.iter().map(|[a, b]| skeleton(*a, *b)))
+                .map(|p| (*p, *p))
+                .chain(segments.iter().map(|[a, b]| (*a, *b)));
+            let skeletons = ends
+                .enumerate()
+                .map(|(i, (a, b))| Skeleton {
+                    a: v(a),
+                    b: v(b),
+                    // Lengths checked above.
+                    radius: radius.get(i).unwrap_or(f32::NAN),
+                    energy: energy.get(i).unwrap_or(f32::NAN),
+                })
                 .collect();
             Shape::blobs(skeletons, (*falloff).into(), *threshold)
         }

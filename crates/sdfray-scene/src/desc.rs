@@ -256,6 +256,89 @@ impl<'de> Deserialize<'de> for ScalarOrVec3 {
     }
 }
 
+/// A number shared by every item of a list, or one number per item (the
+/// `radius` and `energy` of a `blobs` node's skeletons).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ScalarOrList {
+    /// One number for every item.
+    Scalar(f32),
+    /// One number per item, in order.
+    List(Vec<f32>),
+}
+
+impl ScalarOrList {
+    /// The value of item `i`; `None` past the end of a list.
+    #[must_use]
+    pub fn get(&self, i: usize) -> Option<f32> {
+        match self {
+            ScalarOrList::Scalar(s) => Some(*s),
+            ScalarOrList::List(v) => v.get(i).copied(),
+        }
+    }
+
+    /// A scalar when every value is the same (bit for bit), else a list.
+    #[must_use]
+    pub fn from_values(values: Vec<f32>) -> ScalarOrList {
+        match values.split_first() {
+            Some((first, rest)) if rest.iter().all(|v| v.to_bits() == first.to_bits()) => {
+                ScalarOrList::Scalar(*first)
+            }
+            _ => ScalarOrList::List(values),
+        }
+    }
+}
+
+impl From<f32> for ScalarOrList {
+    fn from(s: f32) -> ScalarOrList {
+        ScalarOrList::Scalar(s)
+    }
+}
+
+impl Serialize for ScalarOrList {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            ScalarOrList::Scalar(s) => serializer.serialize_f32(*s),
+            ScalarOrList::List(v) => v.serialize(serializer),
+        }
+    }
+}
+
+struct ScalarOrListVisitor;
+
+impl<'de> Visitor<'de> for ScalarOrListVisitor {
+    type Value = ScalarOrList;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a number or a list of numbers (one per skeleton)")
+    }
+
+    fn visit_f64<E: de::Error>(self, v: f64) -> Result<ScalarOrList, E> {
+        Ok(ScalarOrList::Scalar(v as f32))
+    }
+
+    fn visit_i64<E: de::Error>(self, v: i64) -> Result<ScalarOrList, E> {
+        Ok(ScalarOrList::Scalar(v as f32))
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<ScalarOrList, E> {
+        Ok(ScalarOrList::Scalar(v as f32))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<ScalarOrList, A::Error> {
+        let mut v = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(1 << 16));
+        while let Some(x) = seq.next_element::<f32>()? {
+            v.push(x);
+        }
+        Ok(ScalarOrList::List(v))
+    }
+}
+
+impl<'de> Deserialize<'de> for ScalarOrList {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<ScalarOrList, D::Error> {
+        deserializer.deserialize_any(ScalarOrListVisitor)
+    }
+}
+
 /// Which coordinate planes a `mirror` node reflects across. Written as a string
 /// of axis letters (`"xz"`) or a list (`["x", "z"]`); written back as a string.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -373,8 +456,12 @@ fn is_zero(v: &f32) -> bool {
     *v == 0.0
 }
 
-fn is_one(v: &f32) -> bool {
-    *v == 1.0
+fn one_each() -> ScalarOrList {
+    ScalarOrList::Scalar(1.0)
+}
+
+fn is_one_each(v: &ScalarOrList) -> bool {
+    *v == ScalarOrList::Scalar(1.0)
 }
 
 fn is_cubic(f: &BlobFalloff) -> bool {
@@ -713,11 +800,12 @@ shape_desc! {
         /// Segment skeletons `[[[ax, ay, az], [bx, by, bz]], ...]`.
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         segments: Vec<[[f32; 3]; 2]>,
-        /// Radius of influence of every skeleton (> 0).
-        radius: f32,
-        /// Energy of every skeleton; default 1.
-        #[serde(default = "one", skip_serializing_if = "is_one")]
-        energy: f32,
+        /// Radius of influence (> 0): one number for every skeleton, or a
+        /// list with one per skeleton (points first, then segments).
+        radius: ScalarOrList,
+        /// Energy: one number or one per skeleton, like `radius`; default 1.
+        #[serde(default = "one_each", skip_serializing_if = "is_one_each")]
+        energy: ScalarOrList,
         /// Density of the surface.
         threshold: f32,
         /// `"cubic"` (default), `"quartic"` or `"cauchy"`.

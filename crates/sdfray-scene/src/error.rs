@@ -68,6 +68,20 @@ pub enum SceneError {
         /// The limit in bytes.
         limit: u64,
     },
+    /// A node of a shape graph that a scene file cannot hold (a voxel grid,
+    /// an expression over other shapes, ...), met by
+    /// [`ShapeDesc::describe`](crate::ShapeDesc::describe).
+    #[error("{file}: {node_path}: {message}")]
+    Unwritable {
+        /// The scene file being written.
+        file: String,
+        /// Where the node would sit in the tree, e.g. `shape.children[1]`.
+        node_path: String,
+        /// The node's kind (`"grid"`, ...).
+        node: &'static str,
+        /// Why it cannot be written.
+        message: String,
+    },
     /// A scene description could not be written in the requested format.
     #[error("cannot write the scene as {format}: {message}")]
     Serialize {

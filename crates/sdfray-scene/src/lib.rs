@@ -15,7 +15,9 @@
 //! - [`SceneFile::read`], [`SceneFile::parse`] and [`SceneFile::parse_named`] only
 //!   parse; [`SceneFile::to_json_string`] and [`SceneFile::to_toml_string`] write a
 //!   description back (parse → write → parse gives an equal value).
-//! - [`ShapeDesc::build`] turns a shape tree into a shape graph.
+//! - [`ShapeDesc::build`] turns a shape tree into a shape graph, and
+//!   [`ShapeDesc::describe`] a shape graph back into a tree (for every node
+//!   the schema can express; others are [`SceneError::Unwritable`]).
 //!
 //! Every error is a [`SceneError`] whose message starts with the file: parse
 //! errors read `file:line:column: message` and say what was expected; shape
@@ -69,7 +71,7 @@
 //! | `bend` | `shape`, `rate` (degrees per unit of x) |
 //! | `taper` | `shape`, `rate` (xz scale change per unit of y) |
 //! | `displace` | `shape`, `by` (a node), `amplitude`, `lipschitz` (`by`'s own) |
-//! | `blobs` | `points` ([[x, y, z], ...]) and/or `segments` ([[[ax, ay, az], [bx, by, bz]], ...]), `radius`, `energy` (1), `threshold`, `falloff` (`"cubic"`, `"quartic"`, `"cauchy"`) |
+//! | `blobs` | `points` ([[x, y, z], ...]) and/or `segments` ([[[ax, ay, az], [bx, by, bz]], ...]), `radius`, `energy` (1) (each one number, or a list of one per skeleton: points first, then segments), `threshold`, `falloff` (`"cubic"`, `"quartic"`, `"cauchy"`) |
 //! | `expr` | `expr`: a formula in x, y, z, e.g. `"sqrt(x*x + y*y + z*z) - 1"` |
 //! | `vm` | `path`: a `.vm` file, relative to the scene file's folder |
 //!
@@ -91,6 +93,7 @@
 
 mod build;
 mod desc;
+mod describe;
 mod error;
 mod read;
 mod resolve;
@@ -98,7 +101,8 @@ mod stack;
 
 pub use build::MAX_DEPTH;
 pub use desc::{
-    BlobFalloff, Camera, LightDesc, MirrorAxes, RenderDesc, ScalarOrVec3, SceneFile, ShapeDesc,
+    BlobFalloff, Camera, LightDesc, MirrorAxes, RenderDesc, ScalarOrList, ScalarOrVec3, SceneFile,
+    ShapeDesc,
 };
 pub use error::SceneError;
 pub use read::{Format, MAX_FILE_SIZE};

@@ -116,10 +116,13 @@ impl SceneFile {
         })
     }
 
-    /// The description as TOML.
+    /// The description as TOML; numbers are written as the shortest decimals
+    /// that read back as the same values (`0.6`, not `0.6000000238418579`).
     pub fn to_toml_string(&self) -> Result<String, SceneError> {
         self.write_with("TOML", |s| {
-            toml::to_string_pretty(s).map_err(|e| e.to_string())
+            let mut value = toml::Value::try_from(s).map_err(|e| e.to_string())?;
+            shorten_floats(&mut value);
+            toml::to_string(&value).map_err(|e| e.to_string())
         })
     }
 
@@ -148,6 +151,31 @@ impl SceneFile {
             Err(_) => Err(error(format!(
                 "the scene would nest deeper than {MAX_DEPTH} levels"
             ))),
+        }
+    }
+}
+
+/// Every number of the schema is an f32, which TOML writes as the f64 of the
+/// same value (`0.6000000238418579` for `0.6f32`). Each float that is an f32
+/// becomes instead the f64 nearest to the f32's shortest decimal (`0.6`)
+/// when that f64 rounds back to the same f32, which is what reading it does.
+fn shorten_floats(value: &mut toml::Value) {
+    let mut stack = vec![value];
+    while let Some(v) = stack.pop() {
+        match v {
+            toml::Value::Float(f) => {
+                let x = *f as f32;
+                if x.is_finite() && f64::from(x).to_bits() == f.to_bits() {
+                    if let Ok(short) = x.to_string().parse::<f64>() {
+                        if (short as f32).to_bits() == x.to_bits() {
+                            *f = short;
+                        }
+                    }
+                }
+            }
+            toml::Value::Array(items) => stack.extend(items.iter_mut()),
+            toml::Value::Table(table) => stack.extend(table.iter_mut().map(|(_, v)| v)),
+            _ => {}
         }
     }
 }

@@ -118,6 +118,9 @@ fn every_node_json(vm_path: &str) -> String {
             .into(),
         r#"{"type": "expr", "expr": "sqrt(x*x + y*y + z*z) - 1"}"#.into(),
         format!(r#"{{"type": "vm", "path": "{vm_path}", "color": [0, 1, 0]}}"#),
+        r#"{"type": "blobs", "points": [[0, 0, 0], [1, 0, 0]], "segments": [[[0, 1, 0], [0, 2, 0]]],
+            "radius": [1, 0.5, 0.75], "energy": [1, 2, 3], "threshold": 0.4}"#
+            .into(),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -165,6 +168,7 @@ const EVERY_KIND: &[&str] = &[
     "blobs",
     "binary",
     "color",
+    "blobs",
 ];
 
 #[test]
@@ -221,6 +225,16 @@ fn every_node_type_builds() {
             assert_eq!(set.skeletons.len(), 1);
             assert_eq!(set.skeletons[0].energy, 2.0);
             assert_eq!(set.falloff, sdfray_shape::Falloff::Cauchy);
+        }
+        other => panic!("{other:?}"),
+    }
+    // One radius and energy per skeleton, points first.
+    match children[38].node() {
+        Node::Blobs(set) => {
+            let each: Vec<(f32, f32)> =
+                set.skeletons.iter().map(|s| (s.radius, s.energy)).collect();
+            assert_eq!(each, [(1.0, 1.0), (0.5, 2.0), (0.75, 3.0)]);
+            assert_eq!(set.skeletons[2].b.to_array(), [0.0, 2.0, 0.0]);
         }
         other => panic!("{other:?}"),
     }
@@ -495,6 +509,19 @@ shape = { type = "sphere", radius = -1 }
     )
     .unwrap_err();
     assert!(e.to_string().starts_with("<scene>: shape: expr:1:"), "{e}");
+    let e = load_str(
+        r#"{"shape": {"type": "union", "children": [{"type": "sphere", "radius": 1},
+            {"type": "blobs", "points": [[0, 0, 0], [1, 0, 0]], "radius": [1, 2, 3], "threshold": 0.5}]}}"#,
+        Format::Json,
+        Path::new("."),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().starts_with(
+            "<scene>: shape.children[1]: blobs: `radius` has 3 values for 2 skeletons"
+        ),
+        "{e}"
+    );
 
     // Lights are checked too.
     let e = load_str(

@@ -4,8 +4,11 @@
 //! unary `−`, `^` (right-associative power), then numbers, `x y z`, `pi`,
 //! parentheses and calls `name(args)` to the unary and binary operators of
 //! [`UnaryOp`] and [`BinaryOp`] by name. Errors give the column.
+//!
+//! [`to_text`] goes the other way: it prints an expression graph as text that
+//! [`parse`] reads back into the same operations on the same constants.
 
-use crate::{BinaryOp, Location, Result, Shape, ShapeError, UnaryOp};
+use crate::{Axis, BinaryOp, Location, Node, Result, Shape, ShapeError, UnaryOp};
 
 /// Deepest nesting accepted (protects the stack from hostile input).
 pub const MAX_DEPTH: usize = 200;
@@ -273,6 +276,166 @@ impl Parser<'_> {
     }
 }
 
+/// Binding strength of the grammar's levels, loosest first.
+const LEVEL_COMPARISON: u8 = 1;
+const LEVEL_ADDITIVE: u8 = 2;
+const LEVEL_MULTIPLICATIVE: u8 = 3;
+const LEVEL_UNARY: u8 = 4;
+const LEVEL_PRIMARY: u8 = 5;
+
+/// The infix spelling and level of `op`; `None` for operators written as calls.
+fn infix(op: BinaryOp) -> Option<(&'static str, u8)> {
+    Some(match op {
+        BinaryOp::Add => (" + ", LEVEL_ADDITIVE),
+        BinaryOp::Sub => (" - ", LEVEL_ADDITIVE),
+        BinaryOp::Mul => (" * ", LEVEL_MULTIPLICATIVE),
+        BinaryOp::Div => (" / ", LEVEL_MULTIPLICATIVE),
+        BinaryOp::Mod => (" % ", LEVEL_MULTIPLICATIVE),
+        BinaryOp::Lt => (" < ", LEVEL_COMPARISON),
+        BinaryOp::Gt => (" > ", LEVEL_COMPARISON),
+        BinaryOp::Le => (" <= ", LEVEL_COMPARISON),
+        BinaryOp::Ge => (" >= ", LEVEL_COMPARISON),
+        BinaryOp::Eq => (" == ", LEVEL_COMPARISON),
+        BinaryOp::Min | BinaryOp::Max | BinaryOp::Pow | BinaryOp::Atan2 => return None,
+    })
+}
+
+/// Whether `shape` is a node of an expression (a variable, a constant or an
+/// operator), i.e. one that [`to_text`] can print.
+#[must_use]
+pub fn is_expression_node(shape: &Shape) -> bool {
+    matches!(
+        shape.node(),
+        Node::Var(_) | Node::Const(_) | Node::Unary(..) | Node::Binary(..)
+    )
+}
+
+/// Prints an expression graph (variables, constants, unary and binary
+/// operators) as text that [`parse`] reads back into the same operations on
+/// the same constants (bit for bit; a negative constant reads back as the
+/// negation of its magnitude, which has the same value).
+///
+/// Arithmetic and comparisons are written infix with the fewest parentheses
+/// the grammar needs, the other operators as calls (`min(x, y)`,
+/// `pow(x, 2.0)`, `sqrt(x)`). A subgraph used several times is written out at
+/// each use.
+///
+/// # Errors
+/// [`ShapeError::InvalidStructure`] naming the node when the graph holds a
+/// node that is no expression (a primitive, an operator of the shape graph,
+/// a colour) or a constant that is not finite, and when the text would be
+/// longer than [`MAX_LENGTH`] or nest deeper than [`MAX_DEPTH`] (so that
+/// `parse` would refuse it).
+///
+/// ```
+/// use sdfray_shape::expr::{parse, to_text};
+/// let e = parse("sqrt(x*x + y*y + z*z) - 1").unwrap();
+/// assert_eq!(to_text(&e).unwrap(), "sqrt(x * x + y * y + z * z) - 1.0");
+/// ```
+pub fn to_text(shape: &Shape) -> Result<String> {
+    enum Item<'a> {
+        Node(&'a Shape, u8),
+        Text(&'static str),
+    }
+    let too_long = || ShapeError::InvalidStructure {
+        node: "expression",
+        reason: format!(
+            "written out as text (shared parts once per use) it is longer than {MAX_LENGTH} bytes"
+        ),
+    };
+    let mut out = String::new();
+    let mut visited = 0usize;
+    let mut stack = vec![Item::Node(shape, LEVEL_COMPARISON)];
+    while let Some(item) = stack.pop() {
+        let (node, need) = match item {
+            Item::Text(t) => {
+                out.push_str(t);
+                continue;
+            }
+            Item::Node(node, need) => (node, need),
+        };
+        // Every node writes at least one byte, so this bounds the work too.
+        visited += 1;
+        if out.len() > MAX_LENGTH || visited > MAX_LENGTH {
+            return Err(too_long());
+        }
+        let level = match node.node() {
+            Node::Const(c) if c.is_sign_negative() => LEVEL_UNARY,
+            Node::Unary(UnaryOp::Neg, _) => LEVEL_UNARY,
+            Node::Binary(op, ..) => infix(*op).map_or(LEVEL_PRIMARY, |(_, l)| l),
+            _ => LEVEL_PRIMARY,
+        };
+        let wrap = level < need;
+        if wrap {
+            out.push('(');
+            stack.push(Item::Text(")"));
+        }
+        match node.node() {
+            Node::Var(axis) => out.push_str(match axis {
+                Axis::X => "x",
+                Axis::Y => "y",
+                Axis::Z => "z",
+            }),
+            Node::Const(c) => {
+                if !c.is_finite() {
+                    return Err(ShapeError::InvalidStructure {
+                        node: "const",
+                        reason: format!("the constant {c} cannot be written as a number"),
+                    });
+                }
+                if c.is_sign_negative() {
+                    out.push('-');
+                }
+                // `{:?}` is the shortest text that reads back as the same f32.
+                out.push_str(&format!("{:?}", c.abs()));
+            }
+            Node::Unary(UnaryOp::Neg, a) => {
+                out.push('-');
+                stack.push(Item::Node(a, LEVEL_UNARY));
+            }
+            Node::Unary(op, a) => {
+                out.push_str(op.name());
+                out.push('(');
+                stack.push(Item::Text(")"));
+                stack.push(Item::Node(a, LEVEL_COMPARISON));
+            }
+            Node::Binary(op, a, b) => match infix(*op) {
+                Some((text, level)) => {
+                    // Left-associative: the right operand binds tighter.
+                    stack.push(Item::Node(b, level + 1));
+                    stack.push(Item::Text(text));
+                    stack.push(Item::Node(a, level));
+                }
+                None => {
+                    out.push_str(op.name());
+                    out.push('(');
+                    stack.push(Item::Text(")"));
+                    stack.push(Item::Node(b, LEVEL_COMPARISON));
+                    stack.push(Item::Text(", "));
+                    stack.push(Item::Node(a, LEVEL_COMPARISON));
+                }
+            },
+            _ => {
+                return Err(ShapeError::InvalidStructure {
+                    node: node.kind(),
+                    reason: "cannot be an operand of an expression written as text \
+                             (such text holds x, y, z, numbers and operators only)"
+                        .into(),
+                })
+            }
+        }
+    }
+    if out.len() > MAX_LENGTH {
+        return Err(too_long());
+    }
+    // Only hand out what reads back (the parser also limits nesting).
+    parse(&out).map_err(|e| ShapeError::InvalidStructure {
+        node: "expression",
+        reason: format!("written out as text it cannot be read back: {e}"),
+    })?;
+    Ok(out)
+}
+
 fn number_length(s: &str) -> usize {
     let b = s.as_bytes();
     let mut i = 0;
@@ -314,6 +477,134 @@ mod tests {
         assert!(e.to_string().contains("expected `)`"), "{e}");
         let deep = "(".repeat(1000) + "x" + &")".repeat(1000);
         assert!(parse(&deep).unwrap_err().to_string().contains("nesting"));
+    }
+
+    /// Whether two expression graphs apply the same operators to the same
+    /// variables and constants (bit for bit), shape for shape.
+    fn same_tree(a: &Shape, b: &Shape) -> bool {
+        let mut stack = vec![(a, b)];
+        while let Some((a, b)) = stack.pop() {
+            let ok = match (a.node(), b.node()) {
+                (Node::Var(p), Node::Var(q)) => p == q,
+                (Node::Const(p), Node::Const(q)) => p.to_bits() == q.to_bits(),
+                (Node::Unary(p, _), Node::Unary(q, _)) => p == q,
+                (Node::Binary(p, ..), Node::Binary(q, ..)) => p == q,
+                _ => false,
+            };
+            if !ok {
+                return false;
+            }
+            stack.extend(a.children().into_iter().zip(b.children()));
+        }
+        true
+    }
+
+    #[test]
+    fn printed_expressions_read_back_as_the_same_tree() {
+        let mut texts = vec![
+            "sqrt(x*x + y*y + z*z) - 1",
+            "x - (y - z)",
+            "(x - y) - z",
+            "x / (y * z) % 2.5",
+            "(x + y) * (z - 1)",
+            "-x^2 + (-x)^2",
+            "--x - -y",
+            "x ^ y ^ z",
+            "(x < y) + (y >= z) * (x == z) - (x <= 1 > y)",
+            "min(x, y, z) + max(x, 1e-7, 3.4028235e38) + atan2(y, x) + pow(x, 0.5)",
+            "-(x + y)",
+            "x - -(y * z)",
+            "pi * 0.1 + 123456.78",
+        ];
+        let ops: Vec<String> = UnaryOp::ALL
+            .iter()
+            .map(|o| format!("{}(x - y)", o.name()))
+            .chain(
+                BinaryOp::ALL
+                    .iter()
+                    .map(|o| format!("{}(x, y + z)", o.name())),
+            )
+            .collect();
+        texts.extend(ops.iter().map(String::as_str));
+        for text in texts {
+            let e = parse(text).unwrap();
+            let printed = to_text(&e).unwrap();
+            let back = parse(&printed).unwrap();
+            assert!(same_tree(&e, &back), "{text} printed as {printed}");
+            // Printing is stable.
+            assert_eq!(to_text(&back).unwrap(), printed);
+        }
+    }
+
+    #[test]
+    fn printing_uses_the_fewest_parentheses() {
+        let cases = [
+            ("x - (y - z)", "x - (y - z)"),
+            ("(x - y) - z", "x - y - z"),
+            ("((x))", "x"),
+            ("(x*y) + (z/2)", "x * y + z / 2.0"),
+            ("x * (y + z)", "x * (y + z)"),
+            ("-(x*y)", "-(x * y)"),
+            ("(-x)*y", "-x * y"),
+            ("x^2", "pow(x, 2.0)"),
+            ("-x^2", "-pow(x, 2.0)"),
+            ("(x < y) < z", "x < y < z"),
+            ("x < (y < z)", "x < (y < z)"),
+        ];
+        for (text, want) in cases {
+            assert_eq!(to_text(&parse(text).unwrap()).unwrap(), want, "{text}");
+        }
+    }
+
+    #[test]
+    fn negative_constants_read_back_as_negations() {
+        for c in [-2.5f32, -0.0, -1e-30] {
+            let e = Shape::constant(c).unwrap();
+            let text = to_text(&e).unwrap();
+            let back = parse(&text).unwrap();
+            match back.node() {
+                Node::Unary(UnaryOp::Neg, a) => match a.node() {
+                    Node::Const(m) => assert_eq!((-m).to_bits(), c.to_bits(), "{text}"),
+                    other => panic!("{text}: {other:?}"),
+                },
+                other => panic!("{text}: {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn what_cannot_be_printed_is_refused() {
+        let sphere = Shape::sphere(1.0).unwrap();
+        let mixed = Shape::binary(BinaryOp::Add, &Shape::x(), &sphere);
+        match to_text(&mixed) {
+            Err(ShapeError::InvalidStructure { node, .. }) => assert_eq!(node, "sphere"),
+            other => panic!("{other:?}"),
+        }
+        let nan = Shape::from_node(Node::Const(f32::NAN));
+        match to_text(&nan) {
+            Err(ShapeError::InvalidStructure { node, .. }) => assert_eq!(node, "const"),
+            other => panic!("{other:?}"),
+        }
+        // A shared term doubled 30 times: 2^30 terms written out.
+        let mut e = Shape::x();
+        for _ in 0..30 {
+            e = Shape::binary(BinaryOp::Add, &e, &e);
+        }
+        let err = to_text(&e).unwrap_err().to_string();
+        assert!(err.contains("longer than"), "{err}");
+        // Nested deeper than the parser reads.
+        let mut e = Shape::x();
+        for _ in 0..(MAX_DEPTH + 10) {
+            e = Shape::binary(BinaryOp::Sub, &Shape::y(), &e);
+        }
+        let err = to_text(&e).unwrap_err().to_string();
+        assert!(err.contains("cannot be read back"), "{err}");
+        // A long left fold needs no parentheses and is fine.
+        let mut e = Shape::x();
+        for _ in 0..10 * MAX_DEPTH {
+            e = Shape::binary(BinaryOp::Sub, &e, &Shape::y());
+        }
+        assert!(same_tree(&parse(&to_text(&e).unwrap()).unwrap(), &e));
     }
 
     #[test]
