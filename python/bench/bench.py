@@ -4,6 +4,7 @@ work done in Rust without Python (crates/sdfray-py/examples/bench_native.rs).
     python python/bench/bench.py                      # all, default sizes
     python python/bench/bench.py --size 256x256 --repeat 3 --points 1000000
     python python/bench/bench.py --cli target/release/sdfray   # also time the CLI
+    python python/bench/bench.py --rounds 8                    # evals by turns, for a busy machine
 
 Needs the package installed (``pip install .`` or ``maturin develop --release``)
 and builds the Rust example in release mode first. Prints a Markdown table
@@ -98,6 +99,20 @@ def eval_child(scene: str, points: int, repeat: int, threads: int | None) -> dic
     return json.loads(out.stdout)
 
 
+def merged(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Rounds of one measurement as one: the best of the bests and the median
+    of the medians of every ``*best_ms`` / ``*median_ms`` figure."""
+    out: dict[str, Any] = dict(runs[0])
+    for key, value in runs[0].items():
+        if isinstance(value, dict):
+            out[key] = merged([r[key] for r in runs])
+        elif key.endswith("best_ms"):
+            out[key] = min(r[key] for r in runs)
+        elif key.endswith("median_ms"):
+            out[key] = statistics.median(r[key] for r in runs)
+    return out
+
+
 def ratio(python_ms: float, rust_ms: float) -> str:
     return f"{python_ms / rust_ms:.3f}"
 
@@ -109,6 +124,13 @@ def main() -> None:
     parser.add_argument("--points", type=int, default=1_000_000)
     parser.add_argument("--cli", help="path of the sdfray command, to time `sdfray render` too")
     parser.add_argument("--json", action="store_true", help="print the raw figures as JSON")
+    parser.add_argument(
+        "--rounds",
+        type=int,
+        default=1,
+        help="evals: time the Rust and Python sides by turns this many times, keeping the best of "
+        "the bests and the median of the medians (both sides then see the same load on a shared machine)",
+    )
     parser.add_argument("--child-eval", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child_eval:
@@ -139,9 +161,12 @@ def main() -> None:
         raw["renders"].append(entry)
     for scene in EVALS:
         path = SCENES / scene
-        rust = native("eval", str(path), "--points", str(args.points), "--repeat", str(args.repeat))
-        one = eval_child(scene, args.points, args.repeat, 1)
-        all_threads = eval_child(scene, args.points, args.repeat, None)
+        rust_runs, one_runs, all_runs = [], [], []
+        for _ in range(max(1, args.rounds)):
+            rust_runs.append(native("eval", str(path), "--points", str(args.points), "--repeat", str(args.repeat)))
+            one_runs.append(eval_child(scene, args.points, args.repeat, 1))
+            all_runs.append(eval_child(scene, args.points, args.repeat, None))
+        rust, one, all_threads = merged(rust_runs), merged(one_runs), merged(all_runs)
         raw["evals"].append({"scene": scene, "rust": rust, "python_1_thread": one, "python": all_threads})
         n = f"{args.points:,}"
         for label, py, kind in (("1 thread", one, "single"), (f"{rust['threads']} threads", all_threads, "parallel")):

@@ -81,8 +81,13 @@ def test_bad_arrays(points: object, message: str) -> None:
 
 def test_nan_rows_are_named() -> None:
     points = np.zeros((50_000, 3), np.float32)
+    # The first NaN is named, whatever comes after it in its chunk, its job or later jobs.
     points[40_123, 2] = np.nan
-    for p in (points, np.asfortranarray(points), points.astype(np.float64)):
+    points[40_124, 0] = np.nan
+    points[40_300, 1] = np.nan
+    points[49_999, 0] = np.nan
+    wide = points.astype(np.float64)
+    for p in (points, np.asfortranarray(points), wide, np.asfortranarray(wide)):
         with pytest.raises(sr.InvalidParameterError, match=r"points\[40123\] contains NaN"):
             sr.sphere(1).eval(p)
         with pytest.raises(ValueError, match=r"points\[40123\]"):

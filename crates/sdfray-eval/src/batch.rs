@@ -15,6 +15,14 @@
 //! plain element-wise loop over distinct chunks, which LLVM vectorizes for the
 //! backend's vector width (runs over the SSE2 and AVX2 builds were checked with
 //! `objdump`). Register storage is cache-line aligned.
+//!
+//! Points that are not three f32 columns (interleaved `x y z` rows, or f64)
+//! are read a chunk at a time into the evaluator's own chunk buffers, in the
+//! pass that also checks them for NaN ([`BatchEvaluator::eval_interleaved`],
+//! [`BatchEvaluator::eval_checked`]), so no copy of the whole input is made
+//! and the copied chunk is still in L1 when the tape runs over it. The next
+//! chunk's points are prefetched while a chunk runs, so that the copy does
+//! not wait for memory.
 
 use sdfray_tape::{kernels, trig, Op, Real, Tables, Tape};
 
@@ -56,6 +64,232 @@ impl Backend {
             Backend::Portable => true,
             Backend::Avx2 => Backend::detect() == Backend::Avx2,
         }
+    }
+}
+
+/// A coordinate type the checked entry points read: `f32` as it is, `f64`
+/// rounded to `f32` (as `as f32` rounds) a chunk at a time.
+pub trait Coord: Copy + Send + Sync + sealed::Sealed + 'static {
+    /// The value as an `f32`.
+    fn to_f32(self) -> f32;
+    /// The slice itself when it already holds `f32` (read in place).
+    fn as_f32(s: &[Self]) -> Option<&[f32]>;
+}
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+impl Coord for f32 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self
+    }
+    #[inline(always)]
+    fn as_f32(s: &[f32]) -> Option<&[f32]> {
+        Some(s)
+    }
+}
+
+impl Coord for f64 {
+    #[inline(always)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+    #[inline(always)]
+    fn as_f32(_: &[f64]) -> Option<&[f32]> {
+        None
+    }
+}
+
+/// The checked entry points found a point with a NaN coordinate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NanPoint {
+    /// Index of the first such point of the call.
+    pub index: usize,
+}
+
+impl std::fmt::Display for NanPoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "point {} has a NaN coordinate", self.index)
+    }
+}
+
+impl std::error::Error for NanPoint {}
+
+/// Where the points of a call come from, a chunk at a time.
+trait Source {
+    /// Whether points are checked for NaN.
+    const CHECK: bool;
+    /// Number of points.
+    fn len(&self) -> usize;
+    /// The x, y and z of the full chunk at `start` in the caller's memory
+    /// (`CHUNK` f32 each), when they can be read in place.
+    fn in_place(&self, start: usize) -> Option<[*const f32; 3]>;
+    /// Whether a point of `start..start + len` has a NaN coordinate (for
+    /// chunks read in place).
+    fn scan(&self, start: usize, len: usize) -> bool;
+    /// Copies points `start..start + x.len()` into `x`, `y`, `z`; whether one
+    /// of them has a NaN coordinate (always `false` without `CHECK`).
+    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> bool;
+    /// The first point of `start..start + len` with a NaN coordinate.
+    fn first_nan(&self, start: usize, len: usize) -> usize;
+    /// Asks for the points of the chunk at `start` (if any) to be brought
+    /// into the cache while the current chunk runs, for sources that copy.
+    #[inline(always)]
+    fn prefetch(&self, _start: usize) {}
+}
+
+/// Asks for `s` to be brought into the L1 cache (a hint; no effect on values).
+#[inline(always)]
+fn prefetch<T>(s: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let base = s.as_ptr().cast::<i8>();
+        for offset in (0..std::mem::size_of_val(s)).step_by(64) {
+            // SAFETY: SSE is part of x86-64; a prefetch reads nothing and
+            // the address lies inside `s`.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch(
+                    base.wrapping_add(offset),
+                    std::arch::x86_64::_MM_HINT_T0,
+                );
+            }
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = s;
+}
+
+/// Whether a slice holds a NaN: branch-free, so it vectorizes.
+#[inline(always)]
+fn any_nan<T: Coord>(s: &[T]) -> bool {
+    s.iter().fold(false, |acc, v| acc | v.to_f32().is_nan())
+}
+
+/// Three columns of one length.
+struct Columns<'a, T, const CHECK: bool> {
+    xs: &'a [T],
+    ys: &'a [T],
+    zs: &'a [T],
+}
+
+impl<T: Coord, const CHECK: bool> Source for Columns<'_, T, CHECK> {
+    const CHECK: bool = CHECK;
+
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.xs.len()
+    }
+
+    #[inline(always)]
+    fn in_place(&self, start: usize) -> Option<[*const f32; 3]> {
+        let [x, y, z] = [self.xs, self.ys, self.zs].map(T::as_f32);
+        Some([
+            x?[start..].as_ptr(),
+            y?[start..].as_ptr(),
+            z?[start..].as_ptr(),
+        ])
+    }
+
+    #[inline(always)]
+    fn scan(&self, start: usize, len: usize) -> bool {
+        let r = start..start + len;
+        any_nan(&self.xs[r.clone()]) | any_nan(&self.ys[r.clone()]) | any_nan(&self.zs[r])
+    }
+
+    #[inline(always)]
+    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> bool {
+        let mut nan = false;
+        for (dst, src) in [(x, self.xs), (y, self.ys), (z, self.zs)] {
+            let src = &src[start..start + dst.len()];
+            for (d, s) in dst.iter_mut().zip(src) {
+                *d = s.to_f32();
+                nan |= CHECK & d.is_nan();
+            }
+        }
+        nan
+    }
+
+    #[inline(always)]
+    fn prefetch(&self, start: usize) {
+        // f32 columns are read in place, as `eval` reads them.
+        if T::as_f32(self.xs).is_none() {
+            let end = (start + CHUNK).min(self.xs.len());
+            for column in [self.xs, self.ys, self.zs] {
+                if let Some(part) = column.get(start..end) {
+                    prefetch(part);
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn first_nan(&self, start: usize, len: usize) -> usize {
+        (start..start + len)
+            .position(|i| {
+                self.xs[i].to_f32().is_nan()
+                    || self.ys[i].to_f32().is_nan()
+                    || self.zs[i].to_f32().is_nan()
+            })
+            .unwrap_or(0)
+    }
+}
+
+/// Interleaved points `x0 y0 z0 x1 y1 z1 ...`, always checked.
+struct Rows<'a, T> {
+    xyz: &'a [T],
+}
+
+impl<T: Coord> Source for Rows<'_, T> {
+    const CHECK: bool = true;
+
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.xyz.len() / 3
+    }
+
+    #[inline(always)]
+    fn in_place(&self, _start: usize) -> Option<[*const f32; 3]> {
+        None
+    }
+
+    #[inline(always)]
+    fn scan(&self, start: usize, len: usize) -> bool {
+        any_nan(&self.xyz[3 * start..3 * (start + len)])
+    }
+
+    #[inline(always)]
+    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> bool {
+        let len = x.len();
+        let rows = self.xyz[3 * start..3 * (start + len)].chunks_exact(3);
+        // A 32-bit flag per lane: the vector loop then needs no packing.
+        let mut nan = 0u32;
+        for (((p, x), y), z) in rows.zip(x).zip(y.iter_mut()).zip(z.iter_mut()) {
+            *x = p[0].to_f32();
+            *y = p[1].to_f32();
+            *z = p[2].to_f32();
+            nan |= u32::from(x.is_nan()) | u32::from(y.is_nan()) | u32::from(z.is_nan());
+        }
+        nan != 0
+    }
+
+    #[inline(always)]
+    fn prefetch(&self, start: usize) {
+        let end = (3 * (start + CHUNK)).min(self.xyz.len());
+        if let Some(rows) = self.xyz.get(3 * start..end) {
+            prefetch(rows);
+        }
+    }
+
+    #[inline(always)]
+    fn first_nan(&self, start: usize, len: usize) -> usize {
+        self.xyz[3 * start..3 * (start + len)]
+            .iter()
+            .position(|v| v.to_f32().is_nan())
+            .map_or(0, |k| k / 3)
     }
 }
 
@@ -151,11 +385,82 @@ impl BatchEvaluator {
             xs.len() == ys.len() && ys.len() == zs.len() && zs.len() == out.len(),
             "BatchEvaluator::eval: slices of different lengths"
         );
+        // Unchecked columns never report a NaN.
+        let _ = self.run(&Columns::<f32, false> { xs, ys, zs }, out);
+    }
+
+    /// Like [`eval`](Self::eval), for columns of `f32` (read in place) or
+    /// `f64` (rounded to `f32` a chunk at a time), and checked: each chunk is
+    /// scanned for NaN before it runs. The values are bit for bit those of
+    /// `eval` over the same points as `f32`.
+    ///
+    /// # Errors
+    /// [`NanPoint`] with the first point that has a NaN coordinate; `out` is
+    /// then written up to the chunk of that point, and unspecified after it.
+    ///
+    /// # Panics
+    /// When the slice lengths differ (a programming error).
+    pub fn eval_checked<T: Coord>(
+        &mut self,
+        xs: &[T],
+        ys: &[T],
+        zs: &[T],
+        out: &mut [f32],
+    ) -> Result<(), NanPoint> {
+        assert!(
+            xs.len() == ys.len() && ys.len() == zs.len() && zs.len() == out.len(),
+            "BatchEvaluator::eval_checked: slices of different lengths"
+        );
+        self.run(&Columns::<T, true> { xs, ys, zs }, out)
+            .map_err(|index| NanPoint { index })
+    }
+
+    /// Like [`eval_checked`](Self::eval_checked), for interleaved points
+    /// `[x0, y0, z0, x1, y1, z1, ...]` (a C-ordered `(N, 3)` array): each
+    /// chunk is split into x, y and z (and rounded to `f32`) in the pass
+    /// that checks it for NaN, then run. The values are bit for bit those of
+    /// `eval` over the same points as columns.
+    ///
+    /// # Errors
+    /// As [`eval_checked`](Self::eval_checked).
+    ///
+    /// # Panics
+    /// When `xyz.len() != 3 * out.len()` (a programming error).
+    ///
+    /// ```
+    /// use sdfray_eval::BatchEvaluator;
+    /// use sdfray_shape::Shape;
+    /// use sdfray_tape::Tape;
+    /// let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
+    /// let mut ev = BatchEvaluator::new(&tape);
+    /// let mut out = [0.0; 2];
+    /// ev.eval_interleaved(&[0.0, 0.0, 0.0, 3.0, 0.0, 0.0], &mut out).unwrap();
+    /// assert_eq!(out, [-1.0, 2.0]);
+    /// let nan = ev.eval_interleaved(&[0.0, 0.0, 0.0, 3.0, f64::NAN, 0.0], &mut out);
+    /// assert_eq!(nan.unwrap_err().index, 1);
+    /// ```
+    pub fn eval_interleaved<T: Coord>(
+        &mut self,
+        xyz: &[T],
+        out: &mut [f32],
+    ) -> Result<(), NanPoint> {
+        assert!(
+            xyz.len() == 3 * out.len(),
+            "BatchEvaluator::eval_interleaved: {} coordinates for {} results",
+            xyz.len(),
+            out.len()
+        );
+        self.run(&Rows { xyz }, out)
+            .map_err(|index| NanPoint { index })
+    }
+
+    fn run<S: Source>(&mut self, src: &S, out: &mut [f32]) -> Result<(), usize> {
+        debug_assert_eq!(src.len(), out.len());
         match self.backend {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx2` is only constructed when the CPU reports AVX2 and FMA.
-            Backend::Avx2 => unsafe { eval_avx2(self, xs, ys, zs, out) },
-            _ => eval_body(self, xs, ys, zs, out),
+            Backend::Avx2 => unsafe { eval_avx2(self, src, out) },
+            _ => eval_body(self, src, out),
         }
     }
 }
@@ -282,12 +587,18 @@ fn plan(tape: &Tape) -> (Vec<Step>, Vec<Block>, u32) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn eval_avx2(e: &mut BatchEvaluator, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
-    eval_body(e, xs, ys, zs, out);
+unsafe fn eval_avx2<S: Source>(
+    e: &mut BatchEvaluator,
+    src: &S,
+    out: &mut [f32],
+) -> Result<(), usize> {
+    eval_body(e, src, out)
 }
 
+/// Runs the plan over every chunk of `src` into `out`; `Err` with the first
+/// point with a NaN coordinate when `src` checks.
 #[inline(always)]
-fn eval_body(e: &mut BatchEvaluator, xs: &[f32], ys: &[f32], zs: &[f32], out: &mut [f32]) {
+fn eval_body<S: Source>(e: &mut BatchEvaluator, src: &S, out: &mut [f32]) -> Result<(), usize> {
     let nbuf = e.buf.len();
     for (slot, chunk) in e.slots.iter_mut().zip(e.buf.iter_mut()) {
         *slot = SlotPtr(chunk.0.as_mut_ptr());
@@ -295,50 +606,59 @@ fn eval_body(e: &mut BatchEvaluator, xs: &[f32], ys: &[f32], zs: &[f32], out: &m
     let io = nbuf;
     let out_slot = nbuf + 3;
     let result = e.result as usize;
-    let n = xs.len();
+    let n = out.len();
     let mut start = 0;
     while start < n {
         let len = CHUNK.min(n - start);
-        if len == CHUNK {
-            // Reads of x, y, z go to the caller's slices, which no step writes.
-            e.slots[io] = SlotPtr(xs[start..].as_ptr().cast_mut());
-            e.slots[io + 1] = SlotPtr(ys[start..].as_ptr().cast_mut());
-            e.slots[io + 2] = SlotPtr(zs[start..].as_ptr().cast_mut());
-            e.slots[out_slot] = SlotPtr(out[start..].as_mut_ptr());
-            // SAFETY: every slot points at CHUNK valid f32s for this chunk
-            // (buffer chunks or full chunks of the caller's slices); `plan`
-            // never makes a step write an input or a constant slot, nor one of
-            // its own arguments; `out` is not otherwise used while the steps run.
-            unsafe { run_chunk(CHUNK, &e.steps, &e.slots, e.tape.tables()) };
-            if result != out_slot {
-                // SAFETY: `result` is a buffer chunk or an input slice's chunk,
-                // CHUNK f32s that do not overlap `out`.
-                let src = unsafe { std::slice::from_raw_parts(e.slots[result].0, CHUNK) };
-                out[start..start + CHUNK].copy_from_slice(src);
+        let full = len == CHUNK;
+        // A partial chunk runs over whole vectors only (padded copies).
+        let lanes = if full { CHUNK } else { len.div_ceil(W) * W };
+        let [tx, ty, tz, to] = &mut e.tail[..] else {
+            unreachable!("four tail chunks")
+        };
+        let nan = match if full { src.in_place(start) } else { None } {
+            Some([px, py, pz]) => {
+                // Reads of x, y, z go to the caller's memory, which no step writes.
+                e.slots[io] = SlotPtr(px.cast_mut());
+                e.slots[io + 1] = SlotPtr(py.cast_mut());
+                e.slots[io + 2] = SlotPtr(pz.cast_mut());
+                S::CHECK && src.scan(start, len)
             }
+            None => {
+                let nan = src.load(start, &mut tx.0[..len], &mut ty.0[..len], &mut tz.0[..len]);
+                for t in [&mut *tx, &mut *ty, &mut *tz] {
+                    t.0[len..lanes].fill(0.0);
+                }
+                e.slots[io] = SlotPtr(tx.0.as_mut_ptr());
+                e.slots[io + 1] = SlotPtr(ty.0.as_mut_ptr());
+                e.slots[io + 2] = SlotPtr(tz.0.as_mut_ptr());
+                nan
+            }
+        };
+        if nan {
+            return Err(start + src.first_nan(start, len));
+        }
+        // The next chunk's points arrive while this one runs.
+        src.prefetch(start + CHUNK);
+        e.slots[out_slot] = SlotPtr(if full {
+            out[start..].as_mut_ptr()
         } else {
-            // A partial chunk: padded copies, run over whole vectors only.
-            let lanes = len.div_ceil(W) * W;
-            let [tx, ty, tz, to] = &mut e.tail[..] else {
-                unreachable!("four tail chunks")
-            };
-            for (t, s) in [(&mut *tx, xs), (&mut *ty, ys), (&mut *tz, zs)] {
-                t.0[..len].copy_from_slice(&s[start..start + len]);
-                t.0[len..lanes].fill(0.0);
-            }
-            e.slots[io] = SlotPtr(tx.0.as_mut_ptr());
-            e.slots[io + 1] = SlotPtr(ty.0.as_mut_ptr());
-            e.slots[io + 2] = SlotPtr(tz.0.as_mut_ptr());
-            e.slots[out_slot] = SlotPtr(to.0.as_mut_ptr());
-            // SAFETY: as above, with the tail copies in place of the caller's
-            // slices.
-            unsafe { run_chunk(lanes, &e.steps, &e.slots, e.tape.tables()) };
-            // SAFETY: the slot is a buffer chunk or a tail copy of CHUNK f32s.
+            to.0.as_mut_ptr()
+        });
+        // SAFETY: every slot points at CHUNK valid f32s for this chunk
+        // (buffer chunks, tail copies, or full chunks of the caller's slices);
+        // `plan` never makes a step write an input or a constant slot, nor one
+        // of its own arguments; `out` is not otherwise used while the steps run.
+        unsafe { run_chunk(lanes, &e.steps, &e.slots, e.tape.tables()) };
+        if !full || result != out_slot {
+            // SAFETY: `result` is a buffer chunk, a tail copy or an input
+            // chunk, CHUNK f32s that do not overlap `out`.
             let src = unsafe { std::slice::from_raw_parts(e.slots[result].0, len) };
             out[start..start + len].copy_from_slice(src);
         }
         start += len;
     }
+    Ok(())
 }
 
 /// `o[i] = f(a[i])` for `i < n` (`n ≤ CHUNK`).
@@ -634,6 +954,160 @@ mod tests {
         for s in &steps {
             assert!(!s.args[..s.op.arity()].contains(&s.out), "{s:?}");
             assert!(s.out as usize <= buf.len() + 3);
+        }
+    }
+
+    /// A shape with a bit of everything, and tapes whose result is an input
+    /// or a constant.
+    fn entry_point_shapes() -> Vec<Shape> {
+        let v = Vec3::new;
+        let body = Shape::union_all(
+            vec![
+                Shape::sphere(0.7).unwrap(),
+                Shape::cube(v(0.5, 0.9, 0.4))
+                    .unwrap()
+                    .rotate(v(1.0, 2.0, 0.5), 35.0)
+                    .unwrap(),
+                Shape::torus(0.6, 0.2).unwrap().twist(40.0).unwrap(),
+            ],
+            0.2,
+        )
+        .unwrap();
+        vec![body, Shape::y(), Shape::constant(0.5).unwrap()]
+    }
+
+    /// The same points as f32 columns and rows, and as f64 columns and rows.
+    type Layouts = ([Vec<f32>; 3], Vec<f32>, [Vec<f64>; 3], Vec<f64>);
+
+    /// The points of `points` as rows `x y z x y z ...`, and in f64.
+    fn layouts(n: usize, seed: u64) -> Layouts {
+        let cols = points(n, seed);
+        let rows: Vec<f32> = (0..n)
+            .flat_map(|i| [cols[0][i], cols[1][i], cols[2][i]])
+            .collect();
+        // f64 values that are not f32s, so that rounding is exercised.
+        let wide = |c: &Vec<f32>| -> Vec<f64> {
+            c.iter()
+                .enumerate()
+                .map(|(i, &x)| f64::from(x) + (i % 7) as f64 * 1e-9)
+                .collect()
+        };
+        let cols64 = [wide(&cols[0]), wide(&cols[1]), wide(&cols[2])];
+        let rows64: Vec<f64> = (0..n)
+            .flat_map(|i| [cols64[0][i], cols64[1][i], cols64[2][i]])
+            .collect();
+        (cols, rows, cols64, rows64)
+    }
+
+    #[test]
+    fn every_entry_point_matches_eval_bit_for_bit() {
+        for shape in entry_point_shapes() {
+            let tape = Tape::new(&shape).unwrap();
+            for backend in [Backend::Portable, Backend::Avx2] {
+                let Some(mut ev) = BatchEvaluator::with_backend(&tape, backend) else {
+                    continue;
+                };
+                for (k, &n) in LENGTHS.iter().chain(&[1001, 4099]).enumerate() {
+                    let (cols, rows, cols64, rows64) = layouts(n, 31 + k as u64);
+                    let mut want = vec![0.0; n];
+                    ev.eval(&cols[0], &cols[1], &cols[2], &mut want);
+                    // The same points rounded from f64, as columns for `eval`.
+                    let rounded: Vec<Vec<f32>> = cols64
+                        .iter()
+                        .map(|c| c.iter().map(|&x| x as f32).collect())
+                        .collect();
+                    let mut want64 = vec![0.0; n];
+                    ev.eval(&rounded[0], &rounded[1], &rounded[2], &mut want64);
+                    let mut got = vec![f32::NAN; n];
+                    let check = |label: &str, got: &[f32], want: &[f32]| {
+                        for i in 0..n {
+                            assert!(
+                                same(got[i], want[i]),
+                                "{backend:?} {label}, n = {n}, point {i}: {} vs {}",
+                                got[i],
+                                want[i]
+                            );
+                        }
+                    };
+                    ev.eval_interleaved(&rows, &mut got).unwrap();
+                    check("rows f32", &got, &want);
+                    got.fill(f32::NAN);
+                    ev.eval_checked(&cols[0], &cols[1], &cols[2], &mut got)
+                        .unwrap();
+                    check("columns f32", &got, &want);
+                    got.fill(f32::NAN);
+                    ev.eval_interleaved(&rows64, &mut got).unwrap();
+                    check("rows f64", &got, &want64);
+                    got.fill(f32::NAN);
+                    ev.eval_checked(&cols64[0], &cols64[1], &cols64[2], &mut got)
+                        .unwrap();
+                    check("columns f64", &got, &want64);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn checked_entry_points_name_the_first_nan() {
+        let tape = Tape::new(&entry_point_shapes()[0]).unwrap();
+        for backend in [Backend::Portable, Backend::Avx2] {
+            let Some(mut ev) = BatchEvaluator::with_backend(&tape, backend) else {
+                continue;
+            };
+            let n = 3 * CHUNK + 37;
+            // (point, axis) of the NaNs; the first one is the answer.
+            let cases: [&[(usize, usize)]; 6] = [
+                &[(0, 0)],
+                &[(CHUNK + 5, 2)],
+                &[(n - 1, 1)],
+                &[(2 * CHUNK + 3, 1), (2 * CHUNK + 1, 2)],
+                &[(n - 2, 0), (CHUNK - 1, 2), (CHUNK + 9, 0)],
+                &[(3 * CHUNK, 2)],
+            ];
+            for nans in cases {
+                let first = nans.iter().map(|&(i, _)| i).min().unwrap();
+                let (mut cols, _, mut cols64, _) = layouts(n, 5);
+                for &(i, axis) in nans {
+                    cols[axis][i] = f32::NAN;
+                    cols64[axis][i] = f64::NAN;
+                }
+                let rows: Vec<f32> = (0..n)
+                    .flat_map(|i| [cols[0][i], cols[1][i], cols[2][i]])
+                    .collect();
+                let rows64: Vec<f64> = (0..n)
+                    .flat_map(|i| [cols64[0][i], cols64[1][i], cols64[2][i]])
+                    .collect();
+                let want = Err(NanPoint { index: first });
+                // What `eval` gives (NaN included) for the f32 and rounded f64 points.
+                let rounded: Vec<Vec<f32>> = cols64
+                    .iter()
+                    .map(|c| c.iter().map(|&x| x as f32).collect())
+                    .collect();
+                let mut all = vec![0.0; n];
+                ev.eval(&cols[0], &cols[1], &cols[2], &mut all);
+                let mut all64 = vec![0.0; n];
+                ev.eval(&rounded[0], &rounded[1], &rounded[2], &mut all64);
+                // The points before the NaN's chunk are evaluated.
+                let done = first / CHUNK * CHUNK;
+                let prefix = |out: &[f32], all: &[f32]| (0..done).all(|i| same(out[i], all[i]));
+                let mut out = vec![0.0; n];
+                assert_eq!(ev.eval_interleaved(&rows, &mut out), want, "{nans:?}");
+                assert!(prefix(&out, &all), "{nans:?}");
+                assert_eq!(ev.eval_interleaved(&rows64, &mut out), want, "{nans:?}");
+                assert!(prefix(&out, &all64), "{nans:?}");
+                assert_eq!(
+                    ev.eval_checked(&cols[0], &cols[1], &cols[2], &mut out),
+                    want,
+                    "{nans:?}"
+                );
+                assert!(prefix(&out, &all), "{nans:?}");
+                assert_eq!(
+                    ev.eval_checked(&cols64[0], &cols64[1], &cols64[2], &mut out),
+                    want,
+                    "{nans:?}"
+                );
+                assert!(prefix(&out, &all64), "{nans:?}");
+            }
         }
     }
 

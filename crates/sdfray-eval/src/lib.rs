@@ -3,7 +3,7 @@
 //! | evaluator | number type | what for |
 //! |---|---|---|
 //! | [`ScalarEvaluator`] | `f32` | one point; the oracle every other evaluator is tested against |
-//! | [`BatchEvaluator`] | `f32` × 8 lanes, SoA | many points; AVX2+FMA at run time, portable fallback |
+//! | [`BatchEvaluator`] | `f32` × 8 lanes, SoA | many points (columns, or `x y z` rows and f64 split a chunk at a time, checked for NaN); AVX2+FMA at run time, portable fallback |
 //! | [`GradientEvaluator`] | [`Dual`] | value and exact gradient (forward-mode AD) |
 //! | [`IntervalEvaluator`] | [`Interval`] | a guaranteed range of `f` over a box, and a guaranteed bound of `|∇f·u|` over a segment ([`DirInterval`]) |
 //!
@@ -18,7 +18,7 @@ mod batch;
 mod dual;
 mod interval;
 
-pub use batch::{Backend, BatchEvaluator, CHUNK};
+pub use batch::{Backend, BatchEvaluator, Coord, NanPoint, CHUNK};
 pub use dual::{Dual, GradientEvaluator};
 pub use interval::{DirInterval, Interval, IntervalEvaluator};
 

@@ -1,11 +1,13 @@
 //! numpy arrays in and out: `(N, 3)` points and rays, read in place.
 //!
 //! Points are read where numpy keeps them, without a copy of the array:
-//! C-ordered `(N, 3)` arrays are split into x, y, z a chunk at a time (the
-//! chunk stays in L1), Fortran-ordered float32 arrays are already three
-//! columns and go to the batch evaluator as they are. Work is spread over
-//! rayon's threads with the GIL released; every point is checked for NaN in
-//! the chunk loop, and the first bad row is named in the error.
+//! the batch evaluator splits C-ordered `(N, 3)` rows into x, y, z (and
+//! rounds float64 to float32) one chunk of [`sdfray_eval::CHUNK`] points at
+//! a time into its own buffers, checking each value for NaN in the same
+//! pass; Fortran-ordered float32 arrays are already three columns and are
+//! read in place (scanned for NaN a chunk at a time). Work is spread over
+//! rayon's threads with the GIL released, and the first bad row is named in
+//! the error.
 
 use crate::errors::invalid;
 use crate::shape::NativeShape;
@@ -20,32 +22,13 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// Points per job: large enough to amortize a job, small enough to balance.
 const JOB: usize = 1 << 14;
 
-/// A coordinate type numpy may hand us.
-pub trait Coord: numpy::Element + Copy + Send + Sync {
-    fn to_f32(self) -> f32;
-    /// The slice itself when it already holds f32 (no conversion needed).
-    fn as_f32(s: &[Self]) -> Option<&[f32]>;
-}
+/// A coordinate type numpy may hand us (f32 or f64; the conversion and the
+/// in-place view are [`sdfray_eval::Coord`]'s).
+pub trait Coord: numpy::Element + sdfray_eval::Coord {}
 
-impl Coord for f32 {
-    #[inline]
-    fn to_f32(self) -> f32 {
-        self
-    }
-    fn as_f32(s: &[f32]) -> Option<&[f32]> {
-        Some(s)
-    }
-}
+impl Coord for f32 {}
 
-impl Coord for f64 {
-    #[inline]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
-    fn as_f32(_: &[f64]) -> Option<&[f32]> {
-        None
-    }
-}
+impl Coord for f64 {}
 
 /// How three coordinates per point lie in memory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -172,71 +155,27 @@ fn nan_error(what: &str, row: usize) -> PyErr {
     invalid(format!("{what}[{row}] contains NaN"))
 }
 
-/// Copies points `base..base + xs.len()` into columns.
-fn split<T: Coord>(
-    pts: &PointsView<'_, T>,
-    base: usize,
-    xs: &mut [f32],
-    ys: &mut [f32],
-    zs: &mut [f32],
-) {
-    let len = xs.len();
-    match pts.layout {
-        Layout::Rows => {
-            let rows = pts.data[3 * base..3 * (base + len)].chunks_exact(3);
-            for (((p, x), y), z) in rows.zip(xs).zip(ys.iter_mut()).zip(zs.iter_mut()) {
-                *x = p[0].to_f32();
-                *y = p[1].to_f32();
-                *z = p[2].to_f32();
-            }
-        }
-        Layout::Columns => {
-            let n = pts.n;
-            for (dst, offset) in [(xs, 0), (ys, n), (zs, 2 * n)] {
-                let src = &pts.data[offset + base..offset + base + len];
-                for (d, s) in dst.iter_mut().zip(src) {
-                    *d = s.to_f32();
-                }
-            }
-        }
-    }
-}
-
 /// `f` at every point into `out`; `Err(row)` names the first row with NaN.
 fn eval_into<T: Coord>(tape: &Tape, pts: &PointsView<'_, T>, out: &mut [f32]) -> Result<(), usize> {
     let first_nan = AtomicUsize::new(usize::MAX);
     let n = pts.n;
     out.par_chunks_mut(JOB).enumerate().for_each_init(
-        || (BatchEvaluator::new(tape), vec![0.0f32; 3 * JOB]),
-        |(ev, buf), (job, out)| {
-            let base = job * JOB;
-            let len = out.len();
-            let (bx, rest) = buf.split_at_mut(JOB);
-            let (by, bz) = rest.split_at_mut(JOB);
-            let columns = match pts.layout {
-                Layout::Columns => T::as_f32(pts.data),
-                Layout::Rows => None,
-            };
-            let (xs, ys, zs): (&[f32], &[f32], &[f32]) = match columns {
-                Some(c) => (
-                    &c[base..base + len],
-                    &c[n + base..n + base + len],
-                    &c[2 * n + base..2 * n + base + len],
+        || BatchEvaluator::new(tape),
+        |ev, (job, out)| {
+            let rows = job * JOB..job * JOB + out.len();
+            let d = pts.data;
+            let checked = match pts.layout {
+                Layout::Rows => ev.eval_interleaved(&d[3 * rows.start..3 * rows.end], out),
+                Layout::Columns => ev.eval_checked(
+                    &d[rows.clone()],
+                    &d[n + rows.start..n + rows.end],
+                    &d[2 * n + rows.start..2 * n + rows.end],
+                    out,
                 ),
-                None => {
-                    split(pts, base, &mut bx[..len], &mut by[..len], &mut bz[..len]);
-                    (&bx[..len], &by[..len], &bz[..len])
-                }
             };
-            // Branch-free scan first (it vectorizes); find the row only when needed.
-            let any_nan = |s: &[f32]| s.iter().fold(false, |acc, v| acc | v.is_nan());
-            if any_nan(xs) | any_nan(ys) | any_nan(zs) {
-                let bad = |s: &[f32]| s.iter().position(|v| v.is_nan());
-                let k = [bad(xs), bad(ys), bad(zs)].into_iter().flatten().min();
-                first_nan.fetch_min(base + k.unwrap_or(0), Ordering::Relaxed);
-                return;
+            if let Err(nan) = checked {
+                first_nan.fetch_min(rows.start + nan.index, Ordering::Relaxed);
             }
-            ev.eval(xs, ys, zs, out);
         },
     );
     match first_nan.into_inner() {
