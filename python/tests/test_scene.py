@@ -166,6 +166,27 @@ def test_nodes_a_scene_cannot_hold_are_named(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["old.toml"]
 
 
+def test_expressions_are_written_as_formulas(tmp_path: Path) -> None:
+    # A `.vm` model becomes formula text that reads back to the same values.
+    lines = ["_x var-x", "_y var-y", "_0 const 0.5"]
+    for k in range(1, 40):
+        lines.append(f"_{k} sub _y _{k - 1}" if k % 2 else f"_{k} mul _x _{k - 1}")
+    (tmp_path / "chain.vm").write_text("\n".join(lines) + "\n")
+    shape = sr.load_vm(tmp_path / "chain.vm")
+    sr.Scene(shape.translate((0.5, 0, 0))).save(tmp_path / "chain.toml")
+    back = sr.load(tmp_path / "chain.toml")
+    np.testing.assert_array_equal(back.shape.eval(POINTS), shape.translate((0.5, 0, 0)).eval(POINTS))
+    # Nested deeper than the formula parser reads: refused, naming the node.
+    deep = ["_x var-x", "_y var-y", "_0 const 0.5"]
+    deep += [f"_{k} sub _y _{k - 1}" for k in range(1, 400)]
+    (tmp_path / "deep.vm").write_text("\n".join(deep) + "\n")
+    with pytest.raises(sr.SceneError) as e:
+        sr.Scene(sr.sphere(1) | sr.load_vm(tmp_path / "deep.vm")).save(tmp_path / "deep.json")
+    assert e.value.node == "expression" and e.value.node_path == "shape.children[1]"
+    assert "cannot be written to a scene file" in str(e.value)
+    assert not (tmp_path / "deep.json").exists()
+
+
 def test_settings_a_scene_cannot_hold_are_named(tmp_path: Path) -> None:
     scene = sr.Scene(sr.sphere(1), settings={"width": 8, "min_step": 0.01})
     with pytest.raises(sr.SceneError, match="'min_step'"):

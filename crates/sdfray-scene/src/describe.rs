@@ -447,14 +447,20 @@ fn describe_node(
             match expr::to_text(shape) {
                 Ok(text) => ShapeDesc::Expr { expr: text, color },
                 Err(e) => {
-                    let node = match &e {
-                        ShapeError::InvalidStructure { node, .. } => *node,
-                        _ => "expression",
+                    let (node, why) = match e {
+                        ShapeError::InvalidStructure {
+                            node: "expression",
+                            reason,
+                        } => ("expression", reason),
+                        ShapeError::InvalidStructure { node, reason } => {
+                            (node, format!("a `{node}` node {reason}"))
+                        }
+                        other => ("expression", other.to_string()),
                     };
                     return Err(ctx.unwritable(
                         path,
                         node,
-                        format!("this expression cannot be written to a scene file: {e}"),
+                        format!("this expression cannot be written to a scene file: {why}"),
                     ));
                 }
             }

@@ -380,7 +380,7 @@ pub fn to_text(shape: &Shape) -> Result<String> {
                 if !c.is_finite() {
                     return Err(ShapeError::InvalidStructure {
                         node: "const",
-                        reason: format!("the constant {c} cannot be written as a number"),
+                        reason: format!("is not finite ({c}) and cannot be written as a number"),
                     });
                 }
                 if c.is_sign_negative() {
