@@ -680,10 +680,18 @@ fn trig_lanes(
     slow: impl Fn(f32) -> f32,
 ) {
     map1(n, o, a, fast);
-    for (o, &a) in o[..n].iter_mut().zip(&a[..n]) {
-        // Beyond the limit, or NaN: where `trig::sin`/`cos` call the library.
-        if a.is_nan() || a.abs() > trig::TRIG_REDUCTION_LIMIT {
-            *o = slow(a);
+    // Beyond the limit, or NaN: where `trig::sin`/`cos` call the library.
+    // A branch-free scan first (it vectorizes); the fix-up loop runs only
+    // for chunks that need it.
+    let mut any = false;
+    for &a in &a[..n] {
+        any |= !(a.abs() <= trig::TRIG_REDUCTION_LIMIT);
+    }
+    if any {
+        for (o, &a) in o[..n].iter_mut().zip(&a[..n]) {
+            if !(a.abs() <= trig::TRIG_REDUCTION_LIMIT) {
+                *o = slow(a);
+            }
         }
     }
 }
