@@ -44,6 +44,9 @@ pub(crate) struct Params {
     pub eps_rel: f32,
     pub max_steps: u32,
     pub inv_lipschitz: f32,
+    /// The shape's own global Lipschitz bound (∞ when it has none): segment
+    /// tracing takes the smaller of it and each local bound.
+    pub global_lipschitz: f32,
     pub omega: f32,
     pub keep_omega: bool,
     pub force_hit: bool,
@@ -220,6 +223,14 @@ pub fn trace_rays_with_starts(
         eps_rel: settings.eps_rel,
         max_steps: settings.max_steps,
         inv_lipschitz: 1.0 / lipschitz,
+        global_lipschitz: {
+            let l = tape.lipschitz();
+            if l.is_finite() && l > 0.0 {
+                l
+            } else {
+                f32::INFINITY
+            }
+        },
         omega: settings.omega,
         keep_omega: settings.keep_omega,
         force_hit: settings.force_hit,
@@ -403,6 +414,8 @@ fn segment_round(
         for (&(k, f), &lambda) in s.pending.iter().zip(&s.bounds) {
             let ray = &mut rays[active[k as usize] as usize];
             ray.result.bound_evals += 1;
+            // The global bound holds on every segment too.
+            let lambda = lambda.min(p.global_lipschitz);
             if !lambda.is_finite() && ray.segment > p.min_step {
                 ray.segment = (ray.segment * 0.125).max(p.min_step);
                 s.retry.push((k, f));
@@ -621,8 +634,8 @@ fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     propose(p, ctx, ray, step)
 }
 
-/// Galin et al. 2020: local Lipschitz bounds over a segment that grows by κ.
-/// (The packet engine batches the bounds in [`segment_round`]; this is the
+/// Galin et al. 2020: local Lipschitz bounds over a segment that grows by κ,
+/// each capped by the shape's global bound where it has one. (The packet engine batches the bounds in [`segment_round`]; this is the
 /// same step for one ray.)
 fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let t = ray.t;
@@ -635,7 +648,10 @@ fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let mut lambda;
     loop {
         let end = (t + ray.segment).min(ray.t_max);
-        lambda = ctx.interval.segment_bound(ray.at(t), ray.at(end));
+        lambda = ctx
+            .interval
+            .segment_bound(ray.at(t), ray.at(end))
+            .min(p.global_lipschitz);
         ray.result.bound_evals += 1;
         if lambda.is_finite() || ray.segment <= p.min_step {
             break;

@@ -339,6 +339,12 @@ fn conservative_tracers_never_skip_the_first_surface() {
             .unwrap(),
         ),
         ("grazing sphere", Shape::sphere(1.0).unwrap()),
+        // A warp whose interval bounds are loose: segment tracing then leans on
+        // the global bound, which must keep it conservative too.
+        (
+            "twisted bar",
+            Shape::cube(v(0.9, 2.5, 0.3)).unwrap().twist(90.0).unwrap(),
+        ),
     ];
     let mut rng = Rng(0xfeed_beef_cafe_f00d);
     for (name, shape) in scenes {
