@@ -127,6 +127,11 @@ fn main() {
         let mut eval = ScalarEvaluator::new(&tape);
         let mut interval = IntervalEvaluator::new(&tape);
         let (kappa, min_step) = (settings.kappa, settings.min_step);
+        let lambda_global = if lambda.is_finite() {
+            lambda
+        } else {
+            f32::INFINITY
+        };
         let mut hits = 0u64;
         for y in 0..size {
             for x in 0..size {
@@ -150,7 +155,8 @@ fn main() {
                     let mut lambda;
                     loop {
                         let end = (t + seg).min(t1);
-                        lambda = interval.segment_bound(p, o + d * end);
+                        // Capped by the global bound, as the packet tracer does.
+                        lambda = interval.segment_bound(p, o + d * end).min(lambda_global);
                         if lambda.is_finite() || seg <= min_step {
                             break;
                         }
