@@ -220,7 +220,8 @@ pub mod trig {
         // `j as i32` without the saturating conversion, which does not
         // vectorize: adding 1.5·2²³ puts the integer j (|j| < 2²² here, or
         // any value for the NaN/huge inputs callers discard) in the low bits.
-        let bits = (j + 12_582_912.0).to_bits() as i32 - 0x4b40_0000;
+        // Wrapping: out-of-range inputs give garbage bits, never an overflow.
+        let bits = ((j + 12_582_912.0).to_bits() as i32).wrapping_sub(0x4b40_0000);
         (r, bits)
     }
 

@@ -27,3 +27,33 @@ fn fast_trig_is_within_its_stated_error_over_the_whole_fast_range() {
     assert_eq!(sin(1e6), 1e6f32.sin());
     assert!(sin(f32::NAN).is_nan() && cos(f32::INFINITY).is_nan());
 }
+
+/// The branch-free kernels run on every lane, in range or not (callers fix up
+/// the rest): they must never trap, whatever the input (debug builds check
+/// integer overflow).
+#[test]
+fn in_range_kernels_accept_any_input() {
+    use sdfray_tape::trig::{cos_in_range, sin_in_range};
+    let specials = [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::MAX,
+        f32::MIN,
+        -1e30,
+        -3.0e7,
+        -1.98e7,
+        1.98e7,
+        -0.0,
+    ];
+    for x in specials {
+        std::hint::black_box((sin_in_range(x), cos_in_range(x)));
+    }
+    // And a sweep of bit patterns across the whole float range.
+    let mut b = 0u32;
+    while let Some(next) = b.checked_add(0x0001_0001) {
+        let x = f32::from_bits(b);
+        std::hint::black_box((sin_in_range(x), cos_in_range(x)));
+        b = next;
+    }
+}
