@@ -1282,6 +1282,14 @@ class Scene:
             desc = json.loads(text)
         if shape is None or not self.shape._native.same(shape._native):
             desc["shape"] = json.loads(_native.describe_shape(self.shape._native, target))
+        elif self.file is not None and "shape" in desc:
+            # The loaded description's file references are relative to the
+            # file it came from: make them point to the same files from here.
+            _rebase_files(
+                desc["shape"],
+                os.path.dirname(os.path.abspath(self.file)),
+                os.path.dirname(os.path.abspath(target)),
+            )
         if self.camera != camera:
             desc["camera"] = {k: list(v) if isinstance(v, tuple) else v for k, v in
                               zip(_CAMERA_KEYS, self.camera._args())}
@@ -1309,6 +1317,28 @@ class Scene:
     def __repr__(self) -> str:
         where = f" from {self.file}" if self.file else ""
         return f"<sdfray.Scene{where}: {self.shape!r}, {self.camera!r}>"
+
+
+def _rebase_files(node: Any, src_dir: str, dst_dir: str) -> None:
+    """Rewrites the relative ``path`` of every ``vm`` node under ``node``
+    (read relative to ``src_dir``) to name the same file from ``dst_dir``."""
+    if isinstance(node, list):
+        for child in node:
+            _rebase_files(child, src_dir, dst_dir)
+        return
+    if not isinstance(node, dict):
+        return
+    if node.get("type") == "vm" and isinstance(node.get("path"), str):
+        p = node["path"]
+        if not os.path.isabs(p):
+            full = os.path.normpath(os.path.join(src_dir, p))
+            try:
+                node["path"] = os.path.relpath(full, dst_dir)
+            except ValueError:  # another drive (Windows): keep it absolute
+                node["path"] = full
+    for value in node.values():
+        if isinstance(value, (dict, list)):
+            _rebase_files(value, src_dir, dst_dir)
 
 
 def load(path: str | os.PathLike[str]) -> Scene:

@@ -204,3 +204,24 @@ def test_vm_leaves_load_relative_to_the_scene(tmp_path: Path, data: Path) -> Non
     (tmp_path / "scene.json").write_text('{"shape": {"type": "vm", "path": "s.vm"}}')
     scene = sr.load(tmp_path / "scene.json")
     assert scene.shape.eval([[0, 0, 2]]).tolist() == [1.0]
+
+
+def test_saving_a_loaded_scene_elsewhere_keeps_its_vm_files(tmp_path: Path, data: Path) -> None:
+    # A `vm` reference is relative to the scene file: saved into another
+    # folder, the scene must still name the same .vm file.
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "s.vm").write_text((data / "sphere.vm").read_text())
+    (src / "scene.json").write_text('{"shape": {"type": "vm", "path": "s.vm"}}')
+    scene = sr.load(src / "scene.json")
+    scene.camera = sr.Camera(position=(0, 0, 7))
+    out = tmp_path / "elsewhere" / "deeper"
+    out.mkdir(parents=True)
+    for name in ("moved.toml", "moved.json"):
+        scene.save(out / name)
+        back = sr.load(out / name)
+        assert back.shape.eval([[0, 0, 2]]).tolist() == [1.0]
+        assert back.camera.position == (0.0, 0.0, 7.0)
+    # Saved next to the original, the reference stays as it was.
+    scene.save(src / "again.json")
+    assert '"s.vm"' in (src / "again.json").read_text()
