@@ -126,6 +126,21 @@ fn main() {
                 ev.eval(&xs, &ys, &zs, &mut out);
                 one.push(start.elapsed().as_secs_f64() * 1e3);
             }
+            // The same points as rows (x, y, z per point), float32 and float64:
+            // the Rust entry points a caller with interleaved data uses.
+            let rows32: Vec<f32> = (0..n).flat_map(|i| [xs[i], ys[i], zs[i]]).collect();
+            let rows64: Vec<f64> = rows32.iter().map(|&v| v as f64).collect();
+            let (mut r32, mut r64) = (Vec::new(), Vec::new());
+            for _ in 0..repeat {
+                let start = Instant::now();
+                ev.eval_interleaved(&rows32, &mut out).expect("no NaN");
+                r32.push(start.elapsed().as_secs_f64() * 1e3);
+                let start = Instant::now();
+                ev.eval_interleaved(&rows64, &mut out).expect("no NaN");
+                r64.push(start.elapsed().as_secs_f64() * 1e3);
+            }
+            let (r32_best, r32_median) = summary(&mut r32);
+            let (r64_best, r64_median) = summary(&mut r64);
             const JOB: usize = 1 << 14;
             let mut all = Vec::new();
             for _ in 0..repeat {
@@ -143,7 +158,7 @@ fn main() {
             let (all_best, all_median) = summary(&mut all);
             let checksum: f64 = out.iter().map(|&v| v as f64).sum();
             println!(
-                "{{\"mode\": \"eval\", \"points\": {n}, \"tape_len\": {}, \"threads\": {}, \"single_best_ms\": {one_best:.3}, \"single_median_ms\": {one_median:.3}, \"parallel_best_ms\": {all_best:.3}, \"parallel_median_ms\": {all_median:.3}, \"checksum\": {checksum:.6e}}}",
+                "{{\"mode\": \"eval\", \"points\": {n}, \"tape_len\": {}, \"threads\": {}, \"single_best_ms\": {one_best:.3}, \"single_median_ms\": {one_median:.3}, \"parallel_best_ms\": {all_best:.3}, \"parallel_median_ms\": {all_median:.3}, \"rows_f32_best_ms\": {r32_best:.3}, \"rows_f32_median_ms\": {r32_median:.3}, \"rows_f64_best_ms\": {r64_best:.3}, \"rows_f64_median_ms\": {r64_median:.3}, \"checksum\": {checksum:.6e}}}",
                 tape.len(),
                 rayon::current_num_threads()
             );
