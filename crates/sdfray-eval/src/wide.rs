@@ -295,6 +295,17 @@ impl WInterval {
     fn max(self, o: Self) -> Self {
         self.min_max::<true>(o)
     }
+    /// Lane by lane: `a` where `c`, else `b`.
+    #[inline(always)]
+    fn select(c: &[bool; LANES], a: &Self, b: &Self) -> Self {
+        let mut r = *b;
+        for k in 0..LANES {
+            r.lo[k] = if c[k] { a.lo[k] } else { b.lo[k] };
+            r.hi[k] = if c[k] { a.hi[k] } else { b.hi[k] };
+            r.nan[k] = if c[k] { a.nan[k] } else { b.nan[k] };
+        }
+        r
+    }
     #[inline(always)]
     fn hull(self, o: Self) -> Self {
         let mut r = self;
@@ -432,6 +443,14 @@ impl WDir {
         }
         r
     }
+    /// Lane by lane: `a` where `c1`, else `b` where `c2`, else `m`.
+    #[inline(always)]
+    fn select3(c1: &[bool; LANES], a: &Self, c2: &[bool; LANES], b: &Self, m: &Self) -> Self {
+        WDir {
+            v: WInterval::select(c1, &a.v, &WInterval::select(c2, &b.v, &m.v)),
+            d: WInterval::select(c1, &a.d, &WInterval::select(c2, &b.d, &m.d)),
+        }
+    }
     #[inline(always)]
     fn two() -> WInterval {
         WInterval::splat(Interval::point(2.0))
@@ -498,53 +517,12 @@ impl WDir {
             v: self.v.abs(),
             d: self.d.hull(self.d.neg()),
         };
-        let mut r = self;
+        let (mut c1, mut c2) = ([false; LANES], [false; LANES]);
         for k in 0..LANES {
-            let (c1, c2) = (self.v.lo[k] >= 0.0, self.v.hi[k] <= 0.0);
-            r.v.lo[k] = if c1 {
-                pos.v.lo[k]
-            } else if c2 {
-                neg.v.lo[k]
-            } else {
-                mid.v.lo[k]
-            };
-            r.v.hi[k] = if c1 {
-                pos.v.hi[k]
-            } else if c2 {
-                neg.v.hi[k]
-            } else {
-                mid.v.hi[k]
-            };
-            r.v.nan[k] = if c1 {
-                pos.v.nan[k]
-            } else if c2 {
-                neg.v.nan[k]
-            } else {
-                mid.v.nan[k]
-            };
-            r.d.lo[k] = if c1 {
-                pos.d.lo[k]
-            } else if c2 {
-                neg.d.lo[k]
-            } else {
-                mid.d.lo[k]
-            };
-            r.d.hi[k] = if c1 {
-                pos.d.hi[k]
-            } else if c2 {
-                neg.d.hi[k]
-            } else {
-                mid.d.hi[k]
-            };
-            r.d.nan[k] = if c1 {
-                pos.d.nan[k]
-            } else if c2 {
-                neg.d.nan[k]
-            } else {
-                mid.d.nan[k]
-            };
+            c1[k] = self.v.lo[k] >= 0.0;
+            c2[k] = self.v.hi[k] <= 0.0;
         }
-        r
+        Self::select3(&c1, &pos, &c2, &neg, &mid)
     }
     #[inline(always)]
     fn sqrt_w(self) -> Self {
@@ -555,13 +533,11 @@ impl WDir {
         let one = WInterval::splat(Interval::point(1.0));
         let chained = self.d.mul(one.div(Self::two().mul(r)));
         // Lanes whose derivative is exactly 0 keep it (the scalar shortcut).
-        let mut d = chained;
+        let mut zero = [false; LANES];
         for k in 0..LANES {
-            let zero = (self.d.lo[k] == 0.0) & (self.d.hi[k] == 0.0) & (self.d.nan[k] == 0);
-            d.lo[k] = if zero { self.d.lo[k] } else { chained.lo[k] };
-            d.hi[k] = if zero { self.d.hi[k] } else { chained.hi[k] };
-            d.nan[k] = if zero { self.d.nan[k] } else { chained.nan[k] };
+            zero[k] = (self.d.lo[k] == 0.0) & (self.d.hi[k] == 0.0) & (self.d.nan[k] == 0);
         }
+        let d = WInterval::select(&zero, &self.d, &chained);
         WDir { v: r, d }
     }
     #[inline(always)]
@@ -577,57 +553,13 @@ impl WDir {
             v: self.v.min(o.v),
             d: self.d.hull(o.d),
         };
-        let mut r = mid;
+        let (mut c1, mut c2) = ([false; LANES], [false; LANES]);
         for k in 0..LANES {
             let clean = (self.v.nan[k] | o.v.nan[k]) == 0;
-            let (c1, c2) = (
-                clean & (self.v.hi[k] < o.v.lo[k]),
-                clean & (o.v.hi[k] < self.v.lo[k]),
-            );
-            r.v.lo[k] = if c1 {
-                self.v.lo[k]
-            } else if c2 {
-                o.v.lo[k]
-            } else {
-                mid.v.lo[k]
-            };
-            r.v.hi[k] = if c1 {
-                self.v.hi[k]
-            } else if c2 {
-                o.v.hi[k]
-            } else {
-                mid.v.hi[k]
-            };
-            r.v.nan[k] = if c1 {
-                self.v.nan[k]
-            } else if c2 {
-                o.v.nan[k]
-            } else {
-                mid.v.nan[k]
-            };
-            r.d.lo[k] = if c1 {
-                self.d.lo[k]
-            } else if c2 {
-                o.d.lo[k]
-            } else {
-                mid.d.lo[k]
-            };
-            r.d.hi[k] = if c1 {
-                self.d.hi[k]
-            } else if c2 {
-                o.d.hi[k]
-            } else {
-                mid.d.hi[k]
-            };
-            r.d.nan[k] = if c1 {
-                self.d.nan[k]
-            } else if c2 {
-                o.d.nan[k]
-            } else {
-                mid.d.nan[k]
-            };
+            c1[k] = clean & (self.v.hi[k] < o.v.lo[k]);
+            c2[k] = clean & (o.v.hi[k] < self.v.lo[k]);
         }
-        r
+        Self::select3(&c1, &self, &c2, &o, &mid)
     }
     #[inline(always)]
     fn max_w(self, o: Self) -> Self {
@@ -635,57 +567,13 @@ impl WDir {
             v: self.v.max(o.v),
             d: self.d.hull(o.d),
         };
-        let mut r = mid;
+        let (mut c1, mut c2) = ([false; LANES], [false; LANES]);
         for k in 0..LANES {
             let clean = (self.v.nan[k] | o.v.nan[k]) == 0;
-            let (c1, c2) = (
-                clean & (self.v.lo[k] > o.v.hi[k]),
-                clean & (o.v.lo[k] > self.v.hi[k]),
-            );
-            r.v.lo[k] = if c1 {
-                self.v.lo[k]
-            } else if c2 {
-                o.v.lo[k]
-            } else {
-                mid.v.lo[k]
-            };
-            r.v.hi[k] = if c1 {
-                self.v.hi[k]
-            } else if c2 {
-                o.v.hi[k]
-            } else {
-                mid.v.hi[k]
-            };
-            r.v.nan[k] = if c1 {
-                self.v.nan[k]
-            } else if c2 {
-                o.v.nan[k]
-            } else {
-                mid.v.nan[k]
-            };
-            r.d.lo[k] = if c1 {
-                self.d.lo[k]
-            } else if c2 {
-                o.d.lo[k]
-            } else {
-                mid.d.lo[k]
-            };
-            r.d.hi[k] = if c1 {
-                self.d.hi[k]
-            } else if c2 {
-                o.d.hi[k]
-            } else {
-                mid.d.hi[k]
-            };
-            r.d.nan[k] = if c1 {
-                self.d.nan[k]
-            } else if c2 {
-                o.d.nan[k]
-            } else {
-                mid.d.nan[k]
-            };
+            c1[k] = clean & (self.v.lo[k] > o.v.hi[k]);
+            c2[k] = clean & (o.v.lo[k] > self.v.hi[k]);
         }
-        r
+        Self::select3(&c1, &self, &c2, &o, &mid)
     }
     #[inline(always)]
     fn sin_w(self) -> Self {
