@@ -9,9 +9,7 @@ use crate::refine::{self, Refiner};
 use crate::{Method, Outcome, RayResult, Settings, TraceError};
 use glam::Vec3;
 use rayon::prelude::*;
-use sdfray_eval::{
-    BatchEvaluator, GradientEvaluator, IntervalEvaluator, ScalarEvaluator, SegmentBatchEvaluator,
-};
+use sdfray_eval::{BatchEvaluator, GradientEvaluator, ScalarEvaluator, SegmentBatchEvaluator};
 use sdfray_shape::Aabb;
 use sdfray_tape::Tape;
 
@@ -19,7 +17,6 @@ use sdfray_tape::Tape;
 pub(crate) struct Ctx {
     pub batch: BatchEvaluator,
     pub scalar: ScalarEvaluator,
-    pub interval: IntervalEvaluator,
     pub segment: SegmentBatchEvaluator,
     pub gradient: GradientEvaluator,
 }
@@ -29,7 +26,6 @@ impl Ctx {
         Ctx {
             batch: BatchEvaluator::new(tape),
             scalar: ScalarEvaluator::new(tape),
-            interval: IntervalEvaluator::new(tape),
             segment: SegmentBatchEvaluator::new(tape),
             gradient: GradientEvaluator::new(tape),
         }
@@ -328,18 +324,9 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
         for k in 0..active.len() {
             let i = active[k] as usize;
             let ray = &mut rays[i];
-            ray.result.evals += 1;
-            let mut f = values[k];
-            if ray.sign == 0.0 {
-                ray.sign = if f < 0.0 { -1.0 } else { 1.0 };
-            }
-            f *= ray.sign;
-            let done = if f.is_nan() {
-                // A NaN field gives no information to step on: stop honestly.
-                finish(ray, Outcome::Exhausted, f32::INFINITY);
-                true
-            } else {
-                step(p, ctx, ray, f)
+            let done = match intake(ray, values[k]) {
+                Some(f) => step(p, ctx, ray, f),
+                None => true,
             };
             if !done {
                 active[keep] = active[k];
@@ -364,7 +351,7 @@ struct SegmentScratch {
 
 /// One round of segment tracing over the packet: the field values are in;
 /// the local bounds of every ray's segment come from one batched interval
-/// walk (16 segments per walk), then each ray steps as [`segment`] would.
+/// walk (16 segments per walk), then each ray takes [`segment_step`].
 fn segment_round(
     p: &Params,
     ctx: &mut Ctx,
@@ -378,17 +365,10 @@ fn segment_round(
     s.done.resize(active.len(), false);
     for (k, &i) in active.iter().enumerate() {
         let ray = &mut rays[i as usize];
-        ray.result.evals += 1;
-        let mut f = values[k];
-        if ray.sign == 0.0 {
-            ray.sign = if f < 0.0 { -1.0 } else { 1.0 };
-        }
-        f *= ray.sign;
-        if f.is_nan() {
-            finish(ray, Outcome::Exhausted, f32::INFINITY);
+        let Some(f) = intake(ray, values[k]) else {
             s.done[k] = true;
             continue;
-        }
+        };
         ray.result.iterations += 1;
         if f <= 0.0 {
             let t = ray.t;
@@ -435,6 +415,23 @@ fn segment_round(
     active.truncate(keep);
 }
 
+/// Counts the field value `v` sampled at `ray.t` and returns it as the ray
+/// traces it (`sign·v`; the first sample fixes the sign), or `None` after
+/// ending the ray on a NaN, which gives nothing to step on.
+#[inline]
+fn intake(ray: &mut Ray, v: f32) -> Option<f32> {
+    ray.result.evals += 1;
+    if ray.sign == 0.0 {
+        ray.sign = if v < 0.0 { -1.0 } else { 1.0 };
+    }
+    let f = v * ray.sign;
+    if f.is_nan() {
+        finish(ray, Outcome::Exhausted, f32::INFINITY);
+        return None;
+    }
+    Some(f)
+}
+
 #[inline]
 fn finish(ray: &mut Ray, outcome: Outcome, t: f32) {
     ray.result.outcome = outcome;
@@ -472,7 +469,7 @@ fn step(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         Method::Relaxed => relaxed(p, ctx, ray, f),
         Method::Accelerated => accelerated(p, ctx, ray, f),
         Method::AutoRelaxed => auto_relaxed(p, ctx, ray, f),
-        Method::Segment => segment(p, ctx, ray, f),
+        Method::Segment => unreachable!("segment rays are stepped by segment_round"),
         Method::MarchBisect => march_bisect(p, ctx, ray, f),
     }
 }
@@ -634,34 +631,9 @@ fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     propose(p, ctx, ray, step)
 }
 
-/// Galin et al. 2020: local Lipschitz bounds over a segment that grows by κ,
-/// each capped by the shape's global bound where it has one. (The packet engine batches the bounds in [`segment_round`]; this is the
-/// same step for one ray.)
-fn segment(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
-    let t = ray.t;
-    if f <= 0.0 {
-        hit(p, ctx, ray, t);
-        return true;
-    }
-    // An unbounded local bound (a long segment through a singularity) proves
-    // nothing: retry on shorter segments before giving up.
-    let mut lambda;
-    loop {
-        let end = (t + ray.segment).min(ray.t_max);
-        lambda = ctx
-            .interval
-            .segment_bound(ray.at(t), ray.at(end))
-            .min(p.global_lipschitz);
-        ray.result.bound_evals += 1;
-        if lambda.is_finite() || ray.segment <= p.min_step {
-            break;
-        }
-        ray.segment = (ray.segment * 0.125).max(p.min_step);
-    }
-    segment_step(p, ctx, ray, f, lambda)
-}
-
-/// The segment-tracing step from `f > 0` at `ray.t` with the local bound `lambda`.
+/// Galin et al. 2020: the segment-tracing step from `f > 0` at `ray.t` with
+/// the local bound `lambda` of the segment ahead (capped by the shape's
+/// global bound); the next segment is κ times this step.
 fn segment_step(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32, lambda: f32) -> bool {
     let t = ray.t;
     let safe = if lambda > 0.0 {
