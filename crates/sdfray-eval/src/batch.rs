@@ -20,7 +20,9 @@
 //! are read a chunk at a time into the evaluator's own chunk buffers, in the
 //! pass that also checks them for NaN ([`BatchEvaluator::eval_interleaved`],
 //! [`BatchEvaluator::eval_checked`]), so no copy of the whole input is made
-//! and the copied chunk is still in L1 when the tape runs over it. The next
+//! and the copied chunk is still in L1 when the tape runs over it. Rows are
+//! split by lane permutations (AVX-512F where the CPU has it, else AVX2, else
+//! a plain loop), all tested against the plain loop bit for bit. The next
 //! chunk's points are prefetched while a chunk runs, so that the copy does
 //! not wait for memory.
 
@@ -74,6 +76,8 @@ pub trait Coord: Copy + Send + Sync + sealed::Sealed + 'static {
     fn to_f32(self) -> f32;
     /// The slice itself when it already holds `f32` (read in place).
     fn as_f32(s: &[Self]) -> Option<&[f32]>;
+    /// The slice itself when it holds `f64` (for the AVX2 row split).
+    fn as_f64(s: &[Self]) -> Option<&[f64]>;
 }
 
 mod sealed {
@@ -91,6 +95,10 @@ impl Coord for f32 {
     fn as_f32(s: &[f32]) -> Option<&[f32]> {
         Some(s)
     }
+    #[inline(always)]
+    fn as_f64(_: &[f32]) -> Option<&[f64]> {
+        None
+    }
 }
 
 impl Coord for f64 {
@@ -101,6 +109,10 @@ impl Coord for f64 {
     #[inline(always)]
     fn as_f32(_: &[f64]) -> Option<&[f32]> {
         None
+    }
+    #[inline(always)]
+    fn as_f64(s: &[f64]) -> Option<&[f64]> {
+        Some(s)
     }
 }
 
@@ -132,8 +144,10 @@ trait Source {
     /// chunks read in place).
     fn scan(&self, start: usize, len: usize) -> bool;
     /// Copies points `start..start + x.len()` into `x`, `y`, `z`; whether one
-    /// of them has a NaN coordinate (always `false` without `CHECK`).
-    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> bool;
+    /// of them has a NaN coordinate (always `false` without `CHECK`). `avx2`
+    /// says the CPU has AVX2 (the evaluator's backend), for sources with a
+    /// hand-vectorized copy.
+    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32], avx2: bool) -> bool;
     /// The first point of `start..start + len` with a NaN coordinate.
     fn first_nan(&self, start: usize, len: usize) -> usize;
     /// Asks for the points of the chunk at `start` (if any) to be brought
@@ -201,7 +215,7 @@ impl<T: Coord, const CHECK: bool> Source for Columns<'_, T, CHECK> {
     }
 
     #[inline(always)]
-    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> bool {
+    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32], _avx2: bool) -> bool {
         let mut nan = false;
         for (dst, src) in [(x, self.xs), (y, self.ys), (z, self.zs)] {
             let src = &src[start..start + dst.len()];
@@ -238,6 +252,325 @@ impl<T: Coord, const CHECK: bool> Source for Columns<'_, T, CHECK> {
     }
 }
 
+/// Splits rows `x y z` into `x`, `y`, `z` (rounded to `f32`); whether one
+/// of them is NaN.
+#[inline(always)]
+fn split_rows<T: Coord>(rows: &[T], x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> bool {
+    // A 32-bit flag per lane: the vector loop then needs no packing.
+    let mut nan = 0u32;
+    for (((p, x), y), z) in rows
+        .chunks_exact(3)
+        .zip(x)
+        .zip(y.iter_mut())
+        .zip(z.iter_mut())
+    {
+        *x = p[0].to_f32();
+        *y = p[1].to_f32();
+        *z = p[2].to_f32();
+        nan |= u32::from(x.is_nan()) | u32::from(y.is_nan()) | u32::from(z.is_nan());
+    }
+    nan != 0
+}
+
+/// The row split with AVX2: eight points (three vectors of rows) become one
+/// vector each of x, y and z by two blends and one lane permutation per
+/// column. `f64` rows are rounded to `f32` first by `vcvtpd2ps`, which rounds
+/// to nearest even as `as f32` does, so the values are those of
+/// [`split_rows`] bit for bit.
+#[cfg(target_arch = "x86_64")]
+mod rows_avx2 {
+    use super::split_rows;
+    use std::arch::x86_64::{
+        __m256, _mm256_blend_ps, _mm256_cmp_ps, _mm256_cvtpd_ps, _mm256_loadu_pd, _mm256_loadu_ps,
+        _mm256_movemask_ps, _mm256_or_ps, _mm256_permutevar8x32_ps, _mm256_set_m128,
+        _mm256_setr_epi32, _mm256_setzero_ps, _mm256_storeu_ps, _CMP_UNORD_Q,
+    };
+
+    /// One group of eight points: `m0 = x0 y0 z0 x1 y1 z1 x2 y2`,
+    /// `m1 = z2 x3 y3 z3 x4 y4 z4 x5`, `m2 = y5 z5 x6 y6 z6 x7 y7 z7`.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    fn deinterleave(m0: __m256, m1: __m256, m2: __m256) -> [__m256; 3] {
+        // x: m0 lanes 0 3 6, m1 lanes 1 4 7, m2 lanes 2 5.
+        let x = _mm256_blend_ps::<0b0010_0100>(_mm256_blend_ps::<0b1001_0010>(m0, m1), m2);
+        // y: m0 lanes 1 4 7, m1 lanes 2 5, m2 lanes 0 3 6.
+        let y = _mm256_blend_ps::<0b0100_1001>(_mm256_blend_ps::<0b0010_0100>(m0, m1), m2);
+        // z: m0 lanes 2 5, m1 lanes 0 3 6, m2 lanes 1 4 7.
+        let z = _mm256_blend_ps::<0b1001_0010>(_mm256_blend_ps::<0b0100_1001>(m0, m1), m2);
+        [
+            _mm256_permutevar8x32_ps(x, _mm256_setr_epi32(0, 3, 6, 1, 4, 7, 2, 5)),
+            _mm256_permutevar8x32_ps(y, _mm256_setr_epi32(1, 4, 7, 2, 5, 0, 3, 6)),
+            _mm256_permutevar8x32_ps(z, _mm256_setr_epi32(2, 5, 0, 3, 6, 1, 4, 7)),
+        ]
+    }
+
+    /// Stores one group and folds its NaN lanes into `nan`.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn store(v: [__m256; 3], x: *mut f32, y: *mut f32, z: *mut f32, nan: __m256) -> __m256 {
+        // SAFETY: the caller passes eight writable f32 at each address.
+        unsafe {
+            _mm256_storeu_ps(x, v[0]);
+            _mm256_storeu_ps(y, v[1]);
+            _mm256_storeu_ps(z, v[2]);
+        }
+        let n = _mm256_or_ps(
+            _mm256_cmp_ps::<_CMP_UNORD_Q>(v[0], v[1]),
+            _mm256_cmp_ps::<_CMP_UNORD_Q>(v[2], v[2]),
+        );
+        _mm256_or_ps(nan, n)
+    }
+
+    /// [`split_rows`] for `f32` rows.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn split_f32(
+        rows: &[f32],
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+    ) -> bool {
+        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
+        let groups = n / 8;
+        let mut nan = _mm256_setzero_ps();
+        let r = rows.as_ptr();
+        for g in 0..groups {
+            // SAFETY: group `g` covers rows `24 g .. 24 g + 24` and lanes
+            // `8 g .. 8 g + 8`, inside the slices since `8 groups ≤ n`.
+            unsafe {
+                let p = r.add(24 * g);
+                let v = deinterleave(
+                    _mm256_loadu_ps(p),
+                    _mm256_loadu_ps(p.add(8)),
+                    _mm256_loadu_ps(p.add(16)),
+                );
+                nan = store(
+                    v,
+                    x.as_mut_ptr().add(8 * g),
+                    y.as_mut_ptr().add(8 * g),
+                    z.as_mut_ptr().add(8 * g),
+                    nan,
+                );
+            }
+        }
+        let done = 8 * groups;
+        let tail = split_rows(
+            &rows[3 * done..3 * n],
+            &mut x[done..n],
+            &mut y[done..n],
+            &mut z[done..n],
+        );
+        tail | (_mm256_movemask_ps(nan) != 0)
+    }
+
+    /// [`split_rows`] for `f64` rows.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn split_f64(
+        rows: &[f64],
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+    ) -> bool {
+        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
+        let groups = n / 8;
+        let mut nan = _mm256_setzero_ps();
+        let r = rows.as_ptr();
+        for g in 0..groups {
+            // SAFETY: as in `split_f32`, with 24 f64 per group.
+            unsafe {
+                let p = r.add(24 * g);
+                let half = |k: usize| _mm256_cvtpd_ps(_mm256_loadu_pd(p.add(4 * k)));
+                let v = deinterleave(
+                    _mm256_set_m128(half(1), half(0)),
+                    _mm256_set_m128(half(3), half(2)),
+                    _mm256_set_m128(half(5), half(4)),
+                );
+                nan = store(
+                    v,
+                    x.as_mut_ptr().add(8 * g),
+                    y.as_mut_ptr().add(8 * g),
+                    z.as_mut_ptr().add(8 * g),
+                    nan,
+                );
+            }
+        }
+        let done = 8 * groups;
+        let tail = split_rows(
+            &rows[3 * done..3 * n],
+            &mut x[done..n],
+            &mut y[done..n],
+            &mut z[done..n],
+        );
+        tail | (_mm256_movemask_ps(nan) != 0)
+    }
+}
+
+/// The row split with AVX-512F, for CPUs that have it: sixteen points (three
+/// 512-bit vectors of rows) become one vector each of x, y and z by two
+/// two-table lane permutations per column. Values are those of
+/// [`split_rows`] bit for bit (`vcvtpd2ps` rounds to nearest even).
+#[cfg(target_arch = "x86_64")]
+mod rows_avx512 {
+    use super::split_rows;
+    use std::arch::x86_64::{
+        __m256, __m512, __m512i, _mm256_castps_pd, _mm512_castpd256_pd512, _mm512_castpd_ps,
+        _mm512_cmp_ps_mask, _mm512_cvtpd_ps, _mm512_insertf64x4, _mm512_loadu_epi32,
+        _mm512_loadu_pd, _mm512_loadu_ps, _mm512_permutex2var_ps, _mm512_storeu_ps, _CMP_UNORD_Q,
+    };
+
+    /// For column `c`: the first permutation gathers the lanes found in the
+    /// first 32 floats, the second keeps those and takes the rest from the
+    /// third vector.
+    const fn indices(c: usize) -> ([i32; 16], [i32; 16]) {
+        let mut first = [0; 16];
+        let mut second = [0; 16];
+        let mut k = 0;
+        while k < 16 {
+            let at = 3 * k + c;
+            if at < 32 {
+                first[k] = at as i32;
+                second[k] = k as i32;
+            } else {
+                second[k] = (16 + at - 32) as i32;
+            }
+            k += 1;
+        }
+        (first, second)
+    }
+
+    const INDICES: [([i32; 16], [i32; 16]); 3] = [indices(0), indices(1), indices(2)];
+
+    /// Splits one group of sixteen points and stores it; whether it has a NaN.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn group(
+        m: [__m512; 3],
+        x: *mut f32,
+        y: *mut f32,
+        z: *mut f32,
+        idx: &[[__m512i; 2]; 3],
+    ) -> bool {
+        let mut nan = 0u16;
+        for (c, dst) in [x, y, z].into_iter().enumerate() {
+            let t = _mm512_permutex2var_ps(m[0], idx[c][0], m[1]);
+            let v = _mm512_permutex2var_ps(t, idx[c][1], m[2]);
+            nan |= _mm512_cmp_ps_mask::<_CMP_UNORD_Q>(v, v);
+            // SAFETY: the caller passes sixteen writable f32 at each address.
+            unsafe { _mm512_storeu_ps(dst, v) };
+        }
+        nan != 0
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    fn load_indices() -> [[__m512i; 2]; 3] {
+        // SAFETY: each array holds sixteen i32.
+        INDICES.map(|(a, b)| unsafe {
+            [
+                _mm512_loadu_epi32(a.as_ptr()),
+                _mm512_loadu_epi32(b.as_ptr()),
+            ]
+        })
+    }
+
+    /// [`split_rows`] for `f32` rows.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn split_f32(
+        rows: &[f32],
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+    ) -> bool {
+        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
+        let groups = n / 16;
+        let idx = load_indices();
+        let mut nan = false;
+        let r = rows.as_ptr();
+        for g in 0..groups {
+            // SAFETY: group `g` covers rows `48 g .. 48 g + 48` and lanes
+            // `16 g .. 16 g + 16`, inside the slices since `16 groups ≤ n`.
+            unsafe {
+                let p = r.add(48 * g);
+                let m = [0, 16, 32].map(|k| _mm512_loadu_ps(p.add(k)));
+                nan |= group(
+                    m,
+                    x.as_mut_ptr().add(16 * g),
+                    y.as_mut_ptr().add(16 * g),
+                    z.as_mut_ptr().add(16 * g),
+                    &idx,
+                );
+            }
+        }
+        let done = 16 * groups;
+        let tail = split_rows(
+            &rows[3 * done..3 * n],
+            &mut x[done..n],
+            &mut y[done..n],
+            &mut z[done..n],
+        );
+        tail | nan
+    }
+
+    /// [`split_rows`] for `f64` rows.
+    ///
+    /// # Safety
+    /// The CPU must have AVX-512F.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn split_f64(
+        rows: &[f64],
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+    ) -> bool {
+        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
+        let groups = n / 16;
+        let idx = load_indices();
+        let mut nan = false;
+        let r = rows.as_ptr();
+        for g in 0..groups {
+            // SAFETY: as in `split_f32`, with 48 f64 per group.
+            unsafe {
+                let p = r.add(48 * g);
+                let half = |k: usize| -> __m256 { _mm512_cvtpd_ps(_mm512_loadu_pd(p.add(8 * k))) };
+                let join = |lo: __m256, hi: __m256| {
+                    _mm512_castpd_ps(_mm512_insertf64x4::<1>(
+                        _mm512_castpd256_pd512(_mm256_castps_pd(lo)),
+                        _mm256_castps_pd(hi),
+                    ))
+                };
+                let m = [
+                    join(half(0), half(1)),
+                    join(half(2), half(3)),
+                    join(half(4), half(5)),
+                ];
+                nan |= group(
+                    m,
+                    x.as_mut_ptr().add(16 * g),
+                    y.as_mut_ptr().add(16 * g),
+                    z.as_mut_ptr().add(16 * g),
+                    &idx,
+                );
+            }
+        }
+        let done = 16 * groups;
+        let tail = split_rows(
+            &rows[3 * done..3 * n],
+            &mut x[done..n],
+            &mut y[done..n],
+            &mut z[done..n],
+        );
+        tail | nan
+    }
+}
+
 /// Interleaved points `x0 y0 z0 x1 y1 z1 ...`, always checked.
 struct Rows<'a, T> {
     xyz: &'a [T],
@@ -262,18 +595,33 @@ impl<T: Coord> Source for Rows<'_, T> {
     }
 
     #[inline(always)]
-    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32]) -> bool {
+    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32], avx2: bool) -> bool {
         let len = x.len();
-        let rows = self.xyz[3 * start..3 * (start + len)].chunks_exact(3);
-        // A 32-bit flag per lane: the vector loop then needs no packing.
-        let mut nan = 0u32;
-        for (((p, x), y), z) in rows.zip(x).zip(y.iter_mut()).zip(z.iter_mut()) {
-            *x = p[0].to_f32();
-            *y = p[1].to_f32();
-            *z = p[2].to_f32();
-            nan |= u32::from(x.is_nan()) | u32::from(y.is_nan()) | u32::from(z.is_nan());
+        let rows = &self.xyz[3 * start..3 * (start + len)];
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            // SAFETY: `avx2` is only set for the AVX2 backend, which is only
+            // constructed when the CPU reports AVX2 and FMA.
+            unsafe {
+                if std::is_x86_feature_detected!("avx512f") {
+                    if let Some(rows) = T::as_f32(rows) {
+                        return rows_avx512::split_f32(rows, x, y, z);
+                    }
+                    if let Some(rows) = T::as_f64(rows) {
+                        return rows_avx512::split_f64(rows, x, y, z);
+                    }
+                }
+                if let Some(rows) = T::as_f32(rows) {
+                    return rows_avx2::split_f32(rows, x, y, z);
+                }
+                if let Some(rows) = T::as_f64(rows) {
+                    return rows_avx2::split_f64(rows, x, y, z);
+                }
+            }
         }
-        nan != 0
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = avx2;
+        split_rows(rows, x, y, z)
     }
 
     #[inline(always)]
@@ -625,7 +973,13 @@ fn eval_body<S: Source>(e: &mut BatchEvaluator, src: &S, out: &mut [f32]) -> Res
                 S::CHECK && src.scan(start, len)
             }
             None => {
-                let nan = src.load(start, &mut tx.0[..len], &mut ty.0[..len], &mut tz.0[..len]);
+                let nan = src.load(
+                    start,
+                    &mut tx.0[..len],
+                    &mut ty.0[..len],
+                    &mut tz.0[..len],
+                    e.backend == Backend::Avx2,
+                );
                 for t in [&mut *tx, &mut *ty, &mut *tz] {
                     t.0[len..lanes].fill(0.0);
                 }
@@ -856,6 +1210,78 @@ mod tests {
 
     fn same(a: f32, b: f32) -> bool {
         a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// Every hand-vectorized row split this CPU can run gives the values and
+    /// the NaN flag of the plain loop, on every length up to a few groups
+    /// and with a NaN in any one coordinate.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_row_splits_equal_the_plain_loop() {
+        type Split32 = unsafe fn(&[f32], &mut [f32], &mut [f32], &mut [f32]) -> bool;
+        type Split64 = unsafe fn(&[f64], &mut [f32], &mut [f32], &mut [f32]) -> bool;
+        let mut splits: Vec<(&str, Split32, Split64)> = Vec::new();
+        if Backend::Avx2.available() {
+            splits.push(("avx2", rows_avx2::split_f32, rows_avx2::split_f64));
+        }
+        if std::is_x86_feature_detected!("avx512f") {
+            splits.push(("avx512", rows_avx512::split_f32, rows_avx512::split_f64));
+        }
+        // Values that round differently from f64 to f32, and extremes.
+        let value = |i: usize| -> f64 {
+            match i % 7 {
+                0 => 1.0 + (i as f64) * 1e-9,
+                1 => -(i as f64) * 0.1,
+                2 => 1e39,
+                3 => -1e-46,
+                4 => f64::from(f32::MAX) * 1.5,
+                5 => (i as f64).sin() * 1e6,
+                _ => f64::from(i as u32) / 3.0,
+            }
+        };
+        for (name, s32, s64) in splits {
+            for n in 0..70 {
+                for nan_at in std::iter::once(None).chain((0..3 * n).step_by(5).map(Some)) {
+                    let mut rows64: Vec<f64> = (0..3 * n).map(value).collect();
+                    if let Some(k) = nan_at {
+                        rows64[k] = f64::NAN;
+                    }
+                    let rows32: Vec<f32> = rows64.iter().map(|&v| v as f32).collect();
+                    let mut want = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+                    let [wx, wy, wz] = &mut want;
+                    let want_nan = split_rows(&rows64, wx, wy, wz);
+                    assert_eq!(want_nan, nan_at.is_some());
+                    for (kind, got_nan, got) in [
+                        ("f32", {
+                            let mut g = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+                            let [x, y, z] = &mut g;
+                            // SAFETY: only pushed when the CPU has the features.
+                            (unsafe { s32(&rows32, x, y, z) }, g)
+                        }),
+                        ("f64", {
+                            let mut g = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+                            let [x, y, z] = &mut g;
+                            // SAFETY: as above.
+                            (unsafe { s64(&rows64, x, y, z) }, g)
+                        }),
+                    ]
+                    .map(|(k, (f, g))| (k, f, g))
+                    {
+                        assert_eq!(got_nan, want_nan, "{name} {kind} n={n} nan at {nan_at:?}");
+                        for c in 0..3 {
+                            for i in 0..n {
+                                assert!(
+                                    same(got[c][i], want[c][i]),
+                                    "{name} {kind} n={n} column {c} point {i}: {} != {}",
+                                    got[c][i],
+                                    want[c][i]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// Points spread over `[-2, 2]³` by xorshift.
