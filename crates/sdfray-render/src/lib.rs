@@ -52,6 +52,7 @@ pub use render::{render, render_with_progress};
 pub use stats::{Counter, SettingsUsed, Stats};
 
 use glam::Vec3;
+use rayon::prelude::*;
 use sdfray_trace::{NormalMethod, Settings};
 use std::path::PathBuf;
 
@@ -371,7 +372,11 @@ impl Rendered {
         Canvas {
             width: self.width,
             height: self.height,
-            pixels: self.rgb.iter().map(|c| c.map(linear_to_srgb8)).collect(),
+            pixels: self
+                .rgb
+                .par_iter()
+                .map(|c| c.map(linear_to_srgb8))
+                .collect(),
         }
     }
 
@@ -480,8 +485,30 @@ pub fn with_color_bar(image: &Canvas, name: &str, min: f64, max: f64, map: Color
 }
 
 /// Linear `[0, 1]` to 8-bit sRGB (the IEC 61966-2-1 transfer function).
+///
+/// The value is that of [`linear_to_srgb8_formula`] bit for bit, found in a
+/// table of the 255 inputs where the formula's output steps up (each found
+/// by bisection over the `f32` values with the formula itself), so no
+/// power is computed per pixel. (Checked against the formula on every `f32`
+/// of `[0, 1]`; the tests check the steps and a dense sweep.)
 #[must_use]
 pub fn linear_to_srgb8(c: f32) -> u8 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    let table = srgb_table();
+    // The bucket of `c` gives the output at its low end; the next steps, if
+    // any lie inside the bucket, are passed one by one (at most a few).
+    let bucket = ((c * SRGB_BUCKETS as f32) as usize).min(SRGB_BUCKETS - 1);
+    let mut k = table.bucket_start[bucket] as usize;
+    while k < 255 && c >= table.steps[k] {
+        k += 1;
+    }
+    k as u8
+}
+
+/// The IEC 61966-2-1 transfer function computed directly (one `powf`), to
+/// 8 bits: the definition [`linear_to_srgb8`] follows.
+#[must_use]
+pub fn linear_to_srgb8_formula(c: f32) -> u8 {
     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
     let s = if c <= 0.003_130_8 {
         12.92 * c
@@ -489,6 +516,46 @@ pub fn linear_to_srgb8(c: f32) -> u8 {
         1.055 * c.powf(1.0 / 2.4) - 0.055
     };
     (s * 255.0 + 0.5) as u8
+}
+
+const SRGB_BUCKETS: usize = 4096;
+
+struct SrgbTable {
+    /// `steps[k]`: the smallest input whose output is `k + 1`.
+    steps: [f32; 255],
+    /// The output at the low end of each of `SRGB_BUCKETS` equal buckets of `[0, 1]`.
+    bucket_start: [u8; SRGB_BUCKETS],
+}
+
+fn srgb_table() -> &'static SrgbTable {
+    static TABLE: std::sync::OnceLock<SrgbTable> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut steps = [0.0f32; 255];
+        for (k, step) in steps.iter_mut().enumerate() {
+            // The formula is monotone in its input: bisect over the bit
+            // patterns of [0, 1] (ordered as the values are) for the first
+            // input reaching k + 1.
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if usize::from(linear_to_srgb8_formula(f32::from_bits(mid))) > k {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            *step = f32::from_bits(lo);
+        }
+        let mut bucket_start = [0u8; SRGB_BUCKETS];
+        for (b, start) in bucket_start.iter_mut().enumerate() {
+            let c = b as f32 / SRGB_BUCKETS as f32;
+            *start = steps.iter().take_while(|&&s| s <= c).count() as u8;
+        }
+        SrgbTable {
+            steps,
+            bucket_start,
+        }
+    })
 }
 
 /// Reports the stages of a long render (implemented by the command line's
@@ -517,6 +584,33 @@ mod tests {
         for (w, h) in [(0, 10), (10, 0), (16385, 1), (1, 100_000), (16384, 4097)] {
             let e = check_size(w, h).unwrap_err().to_string();
             assert!(e.contains(&format!("{w}x{h}")), "{e}");
+        }
+    }
+
+    #[test]
+    fn srgb_table_equals_the_formula() {
+        // Every step, the values either side of it, and a dense sweep.
+        for &s in &srgb_table().steps {
+            let mut c = f32::from_bits(s.to_bits() - 3);
+            for _ in 0..6 {
+                assert_eq!(linear_to_srgb8(c), linear_to_srgb8_formula(c), "{c:e}");
+                c = f32::from_bits(c.to_bits() + 1);
+            }
+        }
+        for i in 0..=1_000_000u32 {
+            let c = i as f32 / 1e6;
+            assert_eq!(linear_to_srgb8(c), linear_to_srgb8_formula(c), "{c:e}");
+        }
+        for c in [
+            -1.0,
+            -0.0,
+            1e-40,
+            2.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ] {
+            assert_eq!(linear_to_srgb8(c), linear_to_srgb8_formula(c), "{c:e}");
         }
     }
 

@@ -335,13 +335,19 @@ pub fn trace_image(
     if s.pixel_eps {
         s.eps_rel = frame.pixel_radius();
     }
-    let (origins, dirs) = frame.rays();
+    s.validate()?;
+    let width = frame.width as usize;
+    let ray = |i: usize| {
+        let d = frame.pixel_direction((i % width) as u32, (i / width) as u32);
+        (frame.position, d)
+    };
+    let n = width * frame.height as usize;
     match cone_tile {
-        None => trace_rays(tape, &origins, &dirs, &s),
+        None => march::trace_with(tape, n, ray, &[], &s),
         Some(tile) => {
             let tiles = cone_pass(tape, frame, &s, tile)?;
             let (starts, extra) = cone::pixel_starts(frame, &tiles, tile);
-            let mut out = trace_rays_with_starts(tape, &origins, &dirs, &starts, &s)?;
+            let mut out = march::trace_with(tape, n, ray, &starts, &s)?;
             for (r, e) in out.iter_mut().zip(extra) {
                 r.evals += e;
             }

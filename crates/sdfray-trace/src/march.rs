@@ -170,20 +170,24 @@ fn validate_rays(origins: &[Vec3], dirs: &[Vec3]) -> Result<(), TraceError> {
             dirs.len()
         )));
     }
-    for (i, (o, d)) in origins.iter().zip(dirs).enumerate() {
+    let bad = |(o, d): (&Vec3, &Vec3)| {
+        !o.is_finite() || !d.is_finite() || (d.length() - 1.0).abs() > 1e-3
+    };
+    // In parallel, reporting the first bad ray as a serial scan would.
+    let Some(i) = origins.par_iter().zip(dirs).position_first(bad) else {
+        return Ok(());
+    };
+    let (o, d) = (origins[i], dirs[i]);
+    Err(TraceError::InvalidParameter(
         if !o.is_finite() || !d.is_finite() {
-            return Err(TraceError::InvalidParameter(format!(
-                "ray {i}: origin and direction must be finite"
-            )));
-        }
-        if (d.length() - 1.0).abs() > 1e-3 {
-            return Err(TraceError::InvalidParameter(format!(
+            format!("ray {i}: origin and direction must be finite")
+        } else {
+            format!(
                 "ray {i}: direction must have unit length (has {})",
                 d.length()
-            )));
-        }
-    }
-    Ok(())
+            )
+        },
+    ))
 }
 
 /// Traces arbitrary rays (unit directions), in parallel; results in ray order.
@@ -207,7 +211,26 @@ pub fn trace_rays_with_starts(
 ) -> Result<Vec<RayResult>, TraceError> {
     settings.validate()?;
     validate_rays(origins, dirs)?;
-    if !starts.is_empty() && starts.len() != origins.len() {
+    trace_with(
+        tape,
+        origins.len(),
+        |i| (origins[i], dirs[i]),
+        starts,
+        settings,
+    )
+}
+
+/// The packet tracer over `n` rays, ray `i` being `ray(i)` (a unit
+/// direction): rays are made inside the parallel jobs, so camera images need
+/// no arrays of origins and directions. `settings` must be valid.
+pub(crate) fn trace_with(
+    tape: &Tape,
+    n: usize,
+    ray: impl Fn(usize) -> (Vec3, Vec3) + Sync,
+    starts: &[f32],
+    settings: &Settings,
+) -> Result<Vec<RayResult>, TraceError> {
+    if !starts.is_empty() && starts.len() != n {
         return Err(TraceError::InvalidParameter(
             "one start per ray is needed".into(),
         ));
@@ -254,7 +277,7 @@ pub fn trace_rays_with_starts(
             bound_evals: 0,
             outcome: Outcome::Miss,
         };
-        origins.len()
+        n
     ];
     // Each job streams its rays through a packet of `settings.packet` active
     // rays, refilling as rays finish so that batches stay full.
@@ -272,8 +295,9 @@ pub fn trace_rays_with_starts(
                     .copied()
                     .unwrap_or(settings.t_min)
                     .max(settings.t_min);
-                if let Some((t0, t1)) = clip(&bounds, origins[i], dirs[i], start, settings.t_max) {
-                    rays.push(Ray::new(origins[i], dirs[i], t0, t1));
+                let (o, d) = ray(i);
+                if let Some((t0, t1)) = clip(&bounds, o, d, start, settings.t_max) {
+                    rays.push(Ray::new(o, d, t0, t1));
                     slots.push(k);
                 }
             }
@@ -539,12 +563,16 @@ fn accept(p: &Params, ctx: &mut Ctx, ray: &mut Ray, r: f32) -> bool {
     }
     ray.t_acc = t;
     ray.r_acc = r;
-    let err = r.abs() / p.eps_at(t).max(f32::MIN_POSITIVE);
-    if err < ray.best_err {
-        ray.best_err = err;
-        ray.best_t = t;
+    let eps = p.eps_at(t);
+    // The minimum-error candidate is only ever used by `force_hit`.
+    if p.force_hit {
+        let err = r.abs() / eps.max(f32::MIN_POSITIVE);
+        if err < ray.best_err {
+            ray.best_err = err;
+            ray.best_t = t;
+        }
     }
-    if r < p.eps_at(t) {
+    if r < eps {
         hit(p, ctx, ray, t);
         return true;
     }
