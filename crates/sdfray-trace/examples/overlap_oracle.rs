@@ -8,7 +8,11 @@
 //! overlapping balls and never wasting a sample can reach, compared with
 //! plain sphere tracing on the same rays, start, ε and step cap.
 //!
-//! `cargo run --release -p sdfray-trace --example overlap_oracle -- scenes/suite/primitives.toml [SIZE]`
+//! `cargo run --release -p sdfray-trace --example overlap_oracle -- scenes/suite/primitives.toml [SIZE [OCTAVE [REACH]]]`
+//!
+//! `OCTAVE` probes per doubling of the step (default 32) and `REACH`, how far
+//! past the longest certified probe the probes go (default 4×); the gap after
+//! the longest certified probe is then bisected 12 times.
 
 use glam::Vec3;
 use sdfray_eval::ScalarEvaluator;
@@ -19,6 +23,10 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args.next().expect("usage: overlap_oracle SCENE [SIZE]");
     let size: u32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(128);
+    // Probes per doubling of the step, and how far past the last certified
+    // step the probes go (as a multiple of it).
+    let octave: f32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(32.0);
+    let reach: f32 = args.next().and_then(|s| s.parse().ok()).unwrap_or(4.0);
     let scene = sdfray_scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let tape = Tape::new(&scene.shape).expect("compiles");
     let c = &scene.camera;
@@ -68,24 +76,44 @@ fn main() {
                     break;
                 }
                 let mut best = r;
+                // The first probe past `best` that failed, if it was the next one.
+                let mut failed_after_best = f32::INFINITY;
                 let mut j = 1;
                 loop {
-                    let s = r * 2f32.powf(j as f32 / 32.0);
+                    let s = r * 2f32.powf(j as f32 / octave);
                     if t + s >= t_max {
                         // Reaching the far end with overlapping balls proves a miss.
                         if r + f(o + d * t_max).abs() >= t_max - t {
                             best = t_max - t;
+                            failed_after_best = f32::INFINITY;
                         }
                         break;
                     }
                     if r + f(o + d * (t + s)).abs() >= s {
                         best = s;
+                        failed_after_best = f32::INFINITY;
+                    } else if failed_after_best == f32::INFINITY {
+                        failed_after_best = s;
                     }
                     j += 1;
-                    // Beyond 4× the last certified step nothing is likely to certify.
-                    if s > 4.0 * best {
+                    // Beyond `reach` times the last certified step nothing is likely to certify.
+                    if s > reach * best {
                         break;
                     }
+                }
+                // Between the longest certified probe and the failed one after
+                // it, bisect for a longer certified step.
+                if failed_after_best.is_finite() {
+                    let (mut lo, mut hi) = (best, failed_after_best);
+                    for _ in 0..12 {
+                        let mid = 0.5 * (lo + hi);
+                        if r + f(o + d * (t + mid)).abs() >= mid {
+                            lo = mid;
+                        } else {
+                            hi = mid;
+                        }
+                    }
+                    best = lo;
                 }
                 t += best;
                 if t >= t_max {
