@@ -145,6 +145,7 @@ fn bench_scene(c: &mut Criterion, name: &str, shape: &Shape, region: Aabb) {
     for (label, backend) in [
         ("batch-portable", Backend::Portable),
         ("batch-avx2", Backend::Avx2),
+        ("batch-avx512", Backend::Avx512),
     ] {
         let Some(mut batch) = BatchEvaluator::with_backend(&tape, backend) else {
             eprintln!("{name}: backend {backend:?} not available on this CPU; skipped");

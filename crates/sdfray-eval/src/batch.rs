@@ -4,6 +4,8 @@
 //! loop is picked at run time; the portable build is the fallback and is tested
 //! on every machine. Both run the same kernels as the scalar evaluator in the
 //! same order (no fused multiply-adds are introduced), so results are bit-exact.
+//! On CPUs with AVX-512 the same loops are also built for 16 lanes
+//! ([`Backend::Avx512`]), picked first.
 //!
 //! The tape is rewritten once, when the evaluator is made, into a plan of
 //! steps over *slots*: scratch registers, constant chunks filled once, the
@@ -40,6 +42,9 @@ const W: usize = 8;
 /// Which build of the lane loops runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Backend {
+    /// x86-64 AVX-512 (F, BW, DQ, VL) with AVX2 and FMA: 16 lanes of f32 per
+    /// vector, chosen at run time when the CPU has them.
+    Avx512,
     /// x86-64 AVX2 + FMA, chosen at run time when the CPU has them.
     Avx2,
     /// Plain Rust (SSE2 on x86-64): the fallback.
@@ -50,22 +55,41 @@ impl Backend {
     /// The fastest backend this CPU supports.
     #[must_use]
     pub fn detect() -> Backend {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                return Backend::Avx2;
-            }
-        }
-        Backend::Portable
+        [Backend::Avx512, Backend::Avx2]
+            .into_iter()
+            .find(|b| b.available())
+            .unwrap_or(Backend::Portable)
     }
 
     /// Whether this CPU can run the backend.
     #[must_use]
     pub fn available(self) -> bool {
-        match self {
-            Backend::Portable => true,
-            Backend::Avx2 => Backend::detect() == Backend::Avx2,
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::is_x86_feature_detected as has;
+            match self {
+                Backend::Portable => true,
+                Backend::Avx2 => has!("avx2") && has!("fma"),
+                Backend::Avx512 => {
+                    has!("avx2")
+                        && has!("fma")
+                        && has!("avx512f")
+                        && has!("avx512bw")
+                        && has!("avx512dq")
+                        && has!("avx512vl")
+                }
+            }
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self == Backend::Portable
+        }
+    }
+
+    /// Whether the backend has the AVX2 instructions (AVX2 or AVX-512).
+    #[must_use]
+    pub fn has_avx2(self) -> bool {
+        matches!(self, Backend::Avx2 | Backend::Avx512)
     }
 }
 
@@ -600,8 +624,8 @@ impl<T: Coord> Source for Rows<'_, T> {
         let rows = &self.xyz[3 * start..3 * (start + len)];
         #[cfg(target_arch = "x86_64")]
         if avx2 {
-            // SAFETY: `avx2` is only set for the AVX2 backend, which is only
-            // constructed when the CPU reports AVX2 and FMA.
+            // SAFETY: `avx2` is only set for the AVX2 and AVX-512 backends,
+            // which are only constructed when the CPU reports AVX2 and FMA.
             unsafe {
                 if std::is_x86_feature_detected!("avx512f") {
                     if let Some(rows) = T::as_f32(rows) {
@@ -808,6 +832,9 @@ impl BatchEvaluator {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Avx2` is only constructed when the CPU reports AVX2 and FMA.
             Backend::Avx2 => unsafe { eval_avx2(self, src, out) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Avx512` is only constructed when the CPU reports its features.
+            Backend::Avx512 => unsafe { eval_avx512(self, src, out) },
             _ => eval_body(self, src, out),
         }
     }
@@ -934,6 +961,16 @@ fn plan(tape: &Tape) -> (Vec<Step>, Vec<Block>, u32) {
 }
 
 #[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,avx512f,avx512bw,avx512dq,avx512vl")]
+unsafe fn eval_avx512<S: Source>(
+    e: &mut BatchEvaluator,
+    src: &S,
+    out: &mut [f32],
+) -> Result<(), usize> {
+    eval_body(e, src, out)
+}
+
+#[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn eval_avx2<S: Source>(
     e: &mut BatchEvaluator,
@@ -978,7 +1015,7 @@ fn eval_body<S: Source>(e: &mut BatchEvaluator, src: &S, out: &mut [f32]) -> Res
                     &mut tx.0[..len],
                     &mut ty.0[..len],
                     &mut tz.0[..len],
-                    e.backend == Backend::Avx2,
+                    e.backend.has_avx2(),
                 );
                 for t in [&mut *tx, &mut *ty, &mut *tz] {
                     t.0[len..lanes].fill(0.0);
@@ -1305,7 +1342,7 @@ mod tests {
     fn check(shape: &Shape, lengths: &[usize]) {
         let tape = Tape::new(shape).expect("compiles");
         let mut scalar = crate::ScalarEvaluator::new(&tape);
-        for backend in [Backend::Portable, Backend::Avx2] {
+        for backend in [Backend::Portable, Backend::Avx2, Backend::Avx512] {
             let Some(mut batch) = BatchEvaluator::with_backend(&tape, backend) else {
                 continue;
             };
@@ -1437,7 +1474,7 @@ mod tests {
     fn every_entry_point_matches_eval_bit_for_bit() {
         for shape in entry_point_shapes() {
             let tape = Tape::new(&shape).unwrap();
-            for backend in [Backend::Portable, Backend::Avx2] {
+            for backend in [Backend::Portable, Backend::Avx2, Backend::Avx512] {
                 let Some(mut ev) = BatchEvaluator::with_backend(&tape, backend) else {
                     continue;
                 };
@@ -1484,7 +1521,7 @@ mod tests {
     #[test]
     fn checked_entry_points_name_the_first_nan() {
         let tape = Tape::new(&entry_point_shapes()[0]).unwrap();
-        for backend in [Backend::Portable, Backend::Avx2] {
+        for backend in [Backend::Portable, Backend::Avx2, Backend::Avx512] {
             let Some(mut ev) = BatchEvaluator::with_backend(&tape, backend) else {
                 continue;
             };

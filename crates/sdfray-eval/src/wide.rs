@@ -757,7 +757,7 @@ impl SegmentBatchEvaluator {
     }
 
     fn group(&mut self, a: &[Vec3; LANES], b: &[Vec3; LANES]) -> WInterval {
-        let avx2 = self.backend == Backend::Avx2;
+        let avx2 = self.backend.has_avx2();
         group_body(self, avx2, a, b)
     }
 }

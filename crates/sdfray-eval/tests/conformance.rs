@@ -86,6 +86,11 @@ fn batch_equals_scalar_bit_exact_avx2() {
 }
 
 #[test]
+fn batch_equals_scalar_bit_exact_avx512() {
+    check_batch_equals_scalar(Backend::Avx512);
+}
+
+#[test]
 fn batch_equals_scalar_bit_exact_portable_fallback() {
     check_batch_equals_scalar(Backend::Portable);
 }
