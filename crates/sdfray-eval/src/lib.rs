@@ -23,7 +23,7 @@ mod interval;
 mod wide;
 
 pub use batch::{Backend, BatchEvaluator, Coord, NanPoint, CHUNK};
-pub use dual::{Dual, GradientEvaluator};
+pub use dual::{Dual, GradientBatchEvaluator, GradientEvaluator};
 pub use interval::{DirInterval, Interval, IntervalEvaluator};
 pub use wide::SegmentBatchEvaluator;
 

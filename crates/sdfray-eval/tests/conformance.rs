@@ -6,8 +6,8 @@ mod common;
 use common::{all_shapes, primitives, vm_models, Rng};
 use glam::Vec3;
 use sdfray_eval::{
-    Backend, BatchEvaluator, GradientEvaluator, Interval, IntervalEvaluator, ScalarEvaluator,
-    SegmentBatchEvaluator,
+    Backend, BatchEvaluator, GradientBatchEvaluator, GradientEvaluator, Interval,
+    IntervalEvaluator, ScalarEvaluator, SegmentBatchEvaluator,
 };
 use sdfray_shape::{Aabb, Exactness, Shape};
 use sdfray_tape::{Op, Tape};
@@ -83,6 +83,50 @@ fn check_batch_equals_scalar(backend: Backend) {
 #[test]
 fn batch_equals_scalar_bit_exact_avx2() {
     check_batch_equals_scalar(Backend::Avx2);
+}
+
+/// The batch gradient evaluator gives [`GradientEvaluator`]'s values and
+/// gradients bit for bit, on every shape, with partial chunks, for `backend`.
+fn check_gradient_batch_equals_scalar(backend: Backend) {
+    if !backend.available() {
+        eprintln!("backend {backend:?} not available here; skipped");
+        return;
+    }
+    let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    let mut rng = Rng::new(5);
+    let mut shapes = all_shapes();
+    shapes.extend(vm_models());
+    for (name, s) in shapes {
+        let t = tape(&s);
+        let mut batch = GradientBatchEvaluator::with_backend(&t, backend);
+        assert_eq!(batch.backend(), backend);
+        let mut single = GradientEvaluator::new(&t);
+        // 64-point chunks: an odd count exercises the partial last one.
+        let mut points = sample_points(&mut rng, 131, 2.5);
+        // Far points take the trigonometric fix-up path.
+        points.push(Vec3::new(1e5, -3e4, 9000.0));
+        let (mut values, mut grads) = (vec![0.0; points.len()], vec![Vec3::ZERO; points.len()]);
+        batch.eval(&points, &mut values, &mut grads);
+        for (k, &p) in points.iter().enumerate() {
+            let (v, g) = single.eval(p);
+            let ok = same(v, values[k])
+                && same(g.x, grads[k].x)
+                && same(g.y, grads[k].y)
+                && same(g.z, grads[k].z);
+            assert!(
+                ok,
+                "{name} at {p}: single ({v}, {g}) batch ({}, {}) ({backend:?})",
+                values[k], grads[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn gradient_batch_equals_single_bit_exact() {
+    for backend in [Backend::Portable, Backend::Avx2, Backend::Avx512] {
+        check_gradient_batch_equals_scalar(backend);
+    }
 }
 
 #[test]

@@ -15,7 +15,7 @@ use glam::Vec3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rayon::prelude::*;
-use sdfray_eval::{BatchEvaluator, GradientEvaluator, ScalarEvaluator};
+use sdfray_eval::{BatchEvaluator, GradientBatchEvaluator, ScalarEvaluator};
 use sdfray_tape::Tape;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -192,16 +192,18 @@ fn gradient_into<T: Coord>(
 ) -> Result<(), usize> {
     let first_nan = AtomicUsize::new(usize::MAX);
     out.par_chunks_mut(3 * JOB).enumerate().for_each_init(
-        || GradientEvaluator::new(tape),
+        || GradientBatchEvaluator::new(tape),
         |ev, (job, out)| {
             let base = job * JOB;
-            for (k, g) in out.chunks_exact_mut(3).enumerate() {
-                let p = pts.get(base + k);
-                if p.is_nan() {
-                    first_nan.fetch_min(base + k, Ordering::Relaxed);
-                    return;
-                }
-                let (_, grad) = ev.eval(p);
+            let points: Vec<Vec3> = (0..out.len() / 3).map(|k| pts.get(base + k)).collect();
+            if let Some(k) = points.iter().position(|p| p.is_nan()) {
+                first_nan.fetch_min(base + k, Ordering::Relaxed);
+                return;
+            }
+            let mut values = vec![0.0; points.len()];
+            let mut grads = vec![Vec3::ZERO; points.len()];
+            ev.eval(&points, &mut values, &mut grads);
+            for (g, grad) in out.chunks_exact_mut(3).zip(grads) {
                 g.copy_from_slice(&grad.to_array());
             }
         },

@@ -4,7 +4,7 @@
 
 use crate::TraceError;
 use glam::Vec3;
-use sdfray_eval::{GradientEvaluator, ScalarEvaluator};
+use sdfray_eval::{GradientBatchEvaluator, ScalarEvaluator};
 use sdfray_tape::Tape;
 
 /// How normals are computed.
@@ -63,15 +63,21 @@ impl NormalMethod {
 /// (ignored by `Dual`). Degenerate gradients give the zero vector.
 #[must_use]
 pub fn normals(tape: &Tape, method: NormalMethod, points: &[Vec3], steps: &[f32]) -> Vec<Vec3> {
+    if method == NormalMethod::Dual {
+        // All points in one batch: the same gradients as `GradientEvaluator`.
+        let mut values = vec![0.0; points.len()];
+        let mut grads = vec![Vec3::ZERO; points.len()];
+        GradientBatchEvaluator::new(tape).eval(points, &mut values, &mut grads);
+        return grads.into_iter().map(Vec3::normalize_or_zero).collect();
+    }
     let mut scalar = ScalarEvaluator::new(tape);
-    let mut dual = GradientEvaluator::new(tape);
     points
         .iter()
         .zip(steps.iter().chain(std::iter::repeat(&1e-4)))
         .map(|(&p, &h)| {
             let mut f = |q: Vec3| scalar.eval(q.x, q.y, q.z);
             let g = match method {
-                NormalMethod::Dual => dual.eval(p).1,
+                NormalMethod::Dual => unreachable!("batched above"),
                 NormalMethod::Central => Vec3::new(
                     f(p + Vec3::X * h) - f(p - Vec3::X * h),
                     f(p + Vec3::Y * h) - f(p - Vec3::Y * h),
