@@ -40,6 +40,12 @@ pub struct CameraFrame {
     pub tan_half: f32,
     pub width: u32,
     pub height: u32,
+    /// Image-plane coordinates of pixel `(px, py)` are
+    /// `(px·sx_step − sx_half, sy_half − py·sy_step)`: no division per ray.
+    sx_step: f32,
+    sx_half: f32,
+    sy_step: f32,
+    sy_half: f32,
 }
 
 impl Camera {
@@ -61,14 +67,21 @@ impl Camera {
             .cross(self.up)
             .try_normalize()
             .ok_or(CameraError("up must not be parallel to the view direction"))?;
+        let tan_half = (self.fov.to_radians() * 0.5).tan();
+        let (w, h) = (width as f32, height as f32);
+        let sx_half = w / h * tan_half;
         Ok(CameraFrame {
             position: self.position,
             forward,
             right,
             up: right.cross(forward),
-            tan_half: (self.fov.to_radians() * 0.5).tan(),
+            tan_half,
             width,
             height,
+            sx_step: 2.0 * sx_half / w,
+            sx_half,
+            sy_step: 2.0 * tan_half / h,
+            sy_half: tan_half,
         })
     }
 }
@@ -84,9 +97,8 @@ impl CameraFrame {
     /// (pixel centres are at `+0.5`).
     #[must_use]
     pub fn direction_at(&self, px: f32, py: f32) -> Vec3 {
-        let aspect = self.width as f32 / self.height as f32;
-        let sx = (px / self.width as f32 * 2.0 - 1.0) * aspect * self.tan_half;
-        let sy = (1.0 - py / self.height as f32 * 2.0) * self.tan_half;
+        let sx = px * self.sx_step - self.sx_half;
+        let sy = self.sy_half - py * self.sy_step;
         (self.forward + self.right * sx + self.up * sy).normalize()
     }
 
