@@ -1,14 +1,18 @@
 //! Evaluation throughput: points per second of the scalar evaluator against the
-//! batch evaluator (AVX2 and portable backends), single-threaded, on four scenes:
+//! batch evaluator (AVX-512, AVX2 and portable backends), single-threaded, on four scenes:
 //! a unit sphere, a 20-primitive union, `colonnade.vm` and the 1,001-blob
-//! reference scene of Segment Tracing. Each scene is evaluated at one fixed
-//! pseudo-random set of points inside its bounding region, reused every iteration.
+//! reference scene of Segment Tracing, plus the gyroid shell ∩ sphere. Each
+//! scene is evaluated at one fixed pseudo-random set of points inside its
+//! bounding region, reused every iteration; `gradient/*` times value and
+//! gradient (dual numbers) one point at a time and batched.
 //!
 //! `cargo bench -p sdfray-eval --bench eval -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
-use sdfray_eval::{Backend, BatchEvaluator, ScalarEvaluator};
+use sdfray_eval::{
+    Backend, BatchEvaluator, GradientBatchEvaluator, GradientEvaluator, ScalarEvaluator,
+};
 use sdfray_shape::{Aabb, Falloff, Shape, Skeleton};
 use sdfray_tape::Tape;
 use std::hint::black_box;
@@ -164,11 +168,55 @@ fn bench_scene(c: &mut Criterion, name: &str, shape: &Shape, region: Aabb) {
         });
     }
     group.finish();
+
+    // Value and gradient (dual numbers): one point at a time, and batched.
+    let points: Vec<Vec3> = (0..POINTS)
+        .map(|i| Vec3::new(pts.xs[i], pts.ys[i], pts.zs[i]))
+        .collect();
+    let mut grads = vec![Vec3::ZERO; POINTS];
+    let mut group = c.benchmark_group(format!("gradient/{name}"));
+    group.throughput(Throughput::Elements(POINTS as u64));
+    let mut single = GradientEvaluator::new(&tape);
+    group.bench_function(BenchmarkId::from_parameter("single"), |b| {
+        b.iter(|| {
+            for (p, g) in points.iter().zip(&mut grads) {
+                *g = single.eval(*p).1;
+            }
+            black_box(&mut grads);
+        });
+    });
+    for (label, backend) in [
+        ("batch-portable", Backend::Portable),
+        ("batch-avx2", Backend::Avx2),
+        ("batch-avx512", Backend::Avx512),
+    ] {
+        if !backend.available() {
+            eprintln!("{name}: backend {backend:?} not available on this CPU; skipped");
+            continue;
+        }
+        let mut batch = GradientBatchEvaluator::with_backend(&tape, backend);
+        group.bench_function(BenchmarkId::from_parameter(label), |b| {
+            b.iter(|| {
+                batch.eval(black_box(&points), &mut out, &mut grads);
+                black_box(&mut grads);
+            });
+        });
+    }
+    group.finish();
 }
 
 fn benches(c: &mut Criterion) {
     let sphere = Shape::sphere(1.0).unwrap();
     bench_scene(c, "sphere", &sphere, Aabb::centered(Vec3::splat(1.5)));
+
+    // The gyroid shell ∩ sphere of scenes/suite/gyroid-sphere.toml (six sines and cosines).
+    let gyroid = sdfray_shape::expr::parse(
+        "abs(sin(8*x)*cos(8*y) + sin(8*y)*cos(8*z) + sin(8*z)*cos(8*x)) / 8 - 0.03",
+    )
+    .expect("parses")
+    .intersection(&sphere, 0.0)
+    .expect("intersects");
+    bench_scene(c, "gyroid-sphere", &gyroid, Aabb::centered(Vec3::splat(1.0)));
 
     let scene = twenty_primitives();
     let region = scene.bounds().grown(0.25);

@@ -312,6 +312,9 @@ pub(crate) fn trace_with(
 
 /// Advances every ray to its end, `width` rays at a time.
 pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
+    if p.method == Method::MarchBisect {
+        return run_packet_march(p, ctx, rays, width);
+    }
     let mut active: Vec<u32> = Vec::with_capacity(width);
     let mut next = 0usize;
     let (mut xs, mut ys, mut zs, mut values) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -352,6 +355,108 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
                 Some(f) => step(p, ctx, ray, f),
                 None => true,
             };
+            if !done {
+                active[keep] = active[k];
+                keep += 1;
+            }
+        }
+        active.truncate(keep);
+    }
+}
+
+/// Fixed-step samples a marching `march-bisect` ray takes per round.
+const MARCH_AHEAD: usize = 8;
+
+/// [`run_packet`] for `march-bisect`. A ray past its first sample and not yet
+/// bisecting has known sample positions (fixed steps, clamped to its far
+/// end), so each round evaluates up to [`MARCH_AHEAD`] of them at once and
+/// passes the positive ones before the far end with a few instructions each,
+/// exactly as [`march_bisect`] would. The first other sample (a sign change,
+/// NaN, the far end, the step cap) goes to the state machine, and the samples
+/// after it are wasted (counted as evaluations). Hits, misses and their `t`
+/// are those of one sample per round.
+fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
+    let width = width.max(1);
+    let mut active: Vec<u32> = Vec::with_capacity(width);
+    let mut count: Vec<usize> = Vec::with_capacity(width);
+    let mut next = 0usize;
+    let cap = width * MARCH_AHEAD;
+    // Sized once, then written in place: pushes would reload each vector
+    // around every store.
+    let [mut xs, mut ys, mut zs, mut values, mut ts] = std::array::from_fn(|_| vec![0.0f32; cap]);
+    loop {
+        if active.len() <= width / 2 {
+            while active.len() < width && next < rays.len() {
+                active.push(next as u32);
+                next += 1;
+            }
+        }
+        if active.is_empty() {
+            break;
+        }
+        count.clear();
+        let mut n = 0;
+        for &i in &active {
+            let r = &rays[i as usize];
+            let marching = !r.first && r.bracket_hi.is_nan() && r.step > 0.0;
+            let ahead = if marching { MARCH_AHEAD } else { 1 };
+            let (o, d, h, t_max) = (r.origin, r.dir, r.step, r.t_max);
+            let mut t = r.t;
+            let mut c = 0;
+            for (((x, y), z), ts) in xs[n..n + ahead]
+                .iter_mut()
+                .zip(&mut ys[n..n + ahead])
+                .zip(&mut zs[n..n + ahead])
+                .zip(&mut ts[n..n + ahead])
+            {
+                let q = o + d * t;
+                (*x, *y, *z, *ts) = (q.x, q.y, q.z, t);
+                c += 1;
+                if t >= t_max {
+                    break;
+                }
+                t = (t + h).min(t_max);
+            }
+            n += c;
+            count.push(c);
+        }
+        ctx.batch
+            .eval(&xs[..n], &ys[..n], &zs[..n], &mut values[..n]);
+        let mut keep = 0;
+        let mut base = 0;
+        for k in 0..active.len() {
+            let i = active[k] as usize;
+            let ray = &mut rays[i];
+            let c = count[k];
+            let (samples, at) = (&values[base..base + c], &ts[base..base + c]);
+            base += c;
+            // The positive samples before the far end, within the step cap:
+            // what `step` and `march_bisect` do with each is to accept it and
+            // move on by one fixed step.
+            let mut j = 0;
+            if ray.sign != 0.0 && !ray.first && ray.bracket_hi.is_nan() && ray.step > 0.0 {
+                let limit = (p.max_steps.saturating_sub(1)).saturating_sub(ray.result.iterations);
+                let limit = (limit as usize).min(c);
+                while j < limit && samples[j] * ray.sign > 0.0 && at[j] < ray.t_max {
+                    j += 1;
+                }
+                if j > 0 {
+                    ray.result.iterations += j as u32;
+                    ray.result.evals += j as u32;
+                    ray.t_acc = at[j - 1];
+                    ray.r_acc = samples[j - 1] * ray.sign;
+                    ray.t = (at[j - 1] + ray.step).min(ray.t_max);
+                }
+            }
+            let mut done = false;
+            if j < c {
+                done = match intake(ray, samples[j]) {
+                    Some(f) => step(p, ctx, ray, f),
+                    None => true,
+                };
+                // Samples evaluated past this one were taken for nothing.
+                ray.result.evals += (c - j - 1) as u32;
+            }
             if !done {
                 active[keep] = active[k];
                 keep += 1;
