@@ -216,7 +216,12 @@ fn benches(c: &mut Criterion) {
     .expect("parses")
     .intersection(&sphere, 0.0)
     .expect("intersects");
-    bench_scene(c, "gyroid-sphere", &gyroid, Aabb::centered(Vec3::splat(1.0)));
+    bench_scene(
+        c,
+        "gyroid-sphere",
+        &gyroid,
+        Aabb::centered(Vec3::splat(1.0)),
+    );
 
     let scene = twenty_primitives();
     let region = scene.bounds().grown(0.25);
