@@ -41,11 +41,11 @@ pub struct CameraFrame {
     pub width: u32,
     pub height: u32,
     /// Image-plane coordinates of pixel `(px, py)` are
-    /// `(px·sx_step − sx_half, sy_half − py·sy_step)`: no division per ray.
-    sx_step: f32,
-    sx_half: f32,
-    sy_step: f32,
-    sy_half: f32,
+    /// `((px − w/2)·scale, (h/2 − py)·scale)`: no division per ray, exactly 0
+    /// at the centre and mirror-symmetric about it.
+    half_w: f32,
+    half_h: f32,
+    scale: f32,
 }
 
 impl Camera {
@@ -69,7 +69,6 @@ impl Camera {
             .ok_or(CameraError("up must not be parallel to the view direction"))?;
         let tan_half = (self.fov.to_radians() * 0.5).tan();
         let (w, h) = (width as f32, height as f32);
-        let sx_half = w / h * tan_half;
         Ok(CameraFrame {
             position: self.position,
             forward,
@@ -78,10 +77,9 @@ impl Camera {
             tan_half,
             width,
             height,
-            sx_step: 2.0 * sx_half / w,
-            sx_half,
-            sy_step: 2.0 * tan_half / h,
-            sy_half: tan_half,
+            half_w: 0.5 * w,
+            half_h: 0.5 * h,
+            scale: 2.0 * tan_half / h,
         })
     }
 }
@@ -97,8 +95,8 @@ impl CameraFrame {
     /// (pixel centres are at `+0.5`).
     #[must_use]
     pub fn direction_at(&self, px: f32, py: f32) -> Vec3 {
-        let sx = px * self.sx_step - self.sx_half;
-        let sy = self.sy_half - py * self.sy_step;
+        let sx = (px - self.half_w) * self.scale;
+        let sy = (self.half_h - py) * self.scale;
         (self.forward + self.right * sx + self.up * sy).normalize()
     }
 
