@@ -23,8 +23,9 @@
 //! pass that also checks them for NaN ([`BatchEvaluator::eval_interleaved`],
 //! [`BatchEvaluator::eval_checked`]), so no copy of the whole input is made
 //! and the copied chunk is still in L1 when the tape runs over it. Rows are
-//! split by lane permutations (AVX-512F where the CPU has it, else AVX2, else
-//! a plain loop), all tested against the plain loop bit for bit. The next
+//! split by lane permutations with the AVX-512 and AVX2 backends (a plain
+//! loop with the portable one), all tested against the plain loop bit for
+//! bit. The next
 //! chunk's points are prefetched while a chunk runs, so that the copy does
 //! not wait for memory.
 
@@ -168,10 +169,16 @@ trait Source {
     /// chunks read in place).
     fn scan(&self, start: usize, len: usize) -> bool;
     /// Copies points `start..start + x.len()` into `x`, `y`, `z`; whether one
-    /// of them has a NaN coordinate (always `false` without `CHECK`). `avx2`
-    /// says the CPU has AVX2 (the evaluator's backend), for sources with a
-    /// hand-vectorized copy.
-    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32], avx2: bool) -> bool;
+    /// of them has a NaN coordinate (always `false` without `CHECK`), with
+    /// the evaluator's backend (for sources with a hand-vectorized copy).
+    fn load(
+        &self,
+        start: usize,
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+        backend: Backend,
+    ) -> bool;
     /// The first point of `start..start + len` with a NaN coordinate.
     fn first_nan(&self, start: usize, len: usize) -> usize;
     /// Asks for the points of the chunk at `start` (if any) to be brought
@@ -239,7 +246,14 @@ impl<T: Coord, const CHECK: bool> Source for Columns<'_, T, CHECK> {
     }
 
     #[inline(always)]
-    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32], _avx2: bool) -> bool {
+    fn load(
+        &self,
+        start: usize,
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+        _backend: Backend,
+    ) -> bool {
         let mut nan = false;
         for (dst, src) in [(x, self.xs), (y, self.ys), (z, self.zs)] {
             let src = &src[start..start + dst.len()];
@@ -296,6 +310,40 @@ fn split_rows<T: Coord>(rows: &[T], x: &mut [f32], y: &mut [f32], z: &mut [f32])
     nan != 0
 }
 
+/// Splits `rows` into `x`, `y`, `z` `LANES` points at a time with `group`,
+/// which gets a group's first row value (`3 · LANES` readable) and its first
+/// lane in each column (`LANES` writable) and keeps its own NaN flag; the
+/// points after the last whole group go through [`split_rows`], whose NaN
+/// flag is returned.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn split_groups<T: Coord, const LANES: usize>(
+    rows: &[T],
+    x: &mut [f32],
+    y: &mut [f32],
+    z: &mut [f32],
+    mut group: impl FnMut(*const T, [*mut f32; 3]),
+) -> bool {
+    let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
+    let done = n / LANES * LANES;
+    for g in (0..done).step_by(LANES) {
+        group(
+            rows[3 * g..].as_ptr(),
+            [
+                x[g..].as_mut_ptr(),
+                y[g..].as_mut_ptr(),
+                z[g..].as_mut_ptr(),
+            ],
+        );
+    }
+    split_rows(
+        &rows[3 * done..3 * n],
+        &mut x[done..n],
+        &mut y[done..n],
+        &mut z[done..n],
+    )
+}
+
 /// The row split with AVX2: eight points (three vectors of rows) become one
 /// vector each of x, y and z by two blends and one lane permutation per
 /// column. `f64` rows are rounded to `f32` first by `vcvtpd2ps`, which rounds
@@ -303,7 +351,7 @@ fn split_rows<T: Coord>(rows: &[T], x: &mut [f32], y: &mut [f32], z: &mut [f32])
 /// [`split_rows`] bit for bit.
 #[cfg(target_arch = "x86_64")]
 mod rows_avx2 {
-    use super::split_rows;
+    use super::split_groups;
     use std::arch::x86_64::{
         __m256, _mm256_blend_ps, _mm256_cmp_ps, _mm256_cvtpd_ps, _mm256_loadu_pd, _mm256_loadu_ps,
         _mm256_movemask_ps, _mm256_or_ps, _mm256_permutevar8x32_ps, _mm256_set_m128,
@@ -356,36 +404,19 @@ mod rows_avx2 {
         y: &mut [f32],
         z: &mut [f32],
     ) -> bool {
-        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
-        let groups = n / 8;
         let mut nan = _mm256_setzero_ps();
-        let r = rows.as_ptr();
-        for g in 0..groups {
-            // SAFETY: group `g` covers rows `24 g .. 24 g + 24` and lanes
-            // `8 g .. 8 g + 8`, inside the slices since `8 groups ≤ n`.
+        let tail = split_groups::<f32, 8>(rows, x, y, z, |p, [x, y, z]| {
+            // SAFETY: `split_groups` passes 24 readable values at `p` and
+            // eight writable lanes at `x`, `y`, `z`.
             unsafe {
-                let p = r.add(24 * g);
                 let v = deinterleave(
                     _mm256_loadu_ps(p),
                     _mm256_loadu_ps(p.add(8)),
                     _mm256_loadu_ps(p.add(16)),
                 );
-                nan = store(
-                    v,
-                    x.as_mut_ptr().add(8 * g),
-                    y.as_mut_ptr().add(8 * g),
-                    z.as_mut_ptr().add(8 * g),
-                    nan,
-                );
+                nan = store(v, x, y, z, nan);
             }
-        }
-        let done = 8 * groups;
-        let tail = split_rows(
-            &rows[3 * done..3 * n],
-            &mut x[done..n],
-            &mut y[done..n],
-            &mut z[done..n],
-        );
+        });
         tail | (_mm256_movemask_ps(nan) != 0)
     }
 
@@ -400,36 +431,19 @@ mod rows_avx2 {
         y: &mut [f32],
         z: &mut [f32],
     ) -> bool {
-        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
-        let groups = n / 8;
         let mut nan = _mm256_setzero_ps();
-        let r = rows.as_ptr();
-        for g in 0..groups {
-            // SAFETY: as in `split_f32`, with 24 f64 per group.
+        let tail = split_groups::<f64, 8>(rows, x, y, z, |p, [x, y, z]| {
+            // SAFETY: as in `split_f32`, with 24 f64 at `p`.
             unsafe {
-                let p = r.add(24 * g);
                 let half = |k: usize| _mm256_cvtpd_ps(_mm256_loadu_pd(p.add(4 * k)));
                 let v = deinterleave(
                     _mm256_set_m128(half(1), half(0)),
                     _mm256_set_m128(half(3), half(2)),
                     _mm256_set_m128(half(5), half(4)),
                 );
-                nan = store(
-                    v,
-                    x.as_mut_ptr().add(8 * g),
-                    y.as_mut_ptr().add(8 * g),
-                    z.as_mut_ptr().add(8 * g),
-                    nan,
-                );
+                nan = store(v, x, y, z, nan);
             }
-        }
-        let done = 8 * groups;
-        let tail = split_rows(
-            &rows[3 * done..3 * n],
-            &mut x[done..n],
-            &mut y[done..n],
-            &mut z[done..n],
-        );
+        });
         tail | (_mm256_movemask_ps(nan) != 0)
     }
 }
@@ -440,7 +454,7 @@ mod rows_avx2 {
 /// [`split_rows`] bit for bit (`vcvtpd2ps` rounds to nearest even).
 #[cfg(target_arch = "x86_64")]
 mod rows_avx512 {
-    use super::split_rows;
+    use super::split_groups;
     use std::arch::x86_64::{
         __m256, __m512, __m512i, _mm256_castps_pd, _mm512_castpd256_pd512, _mm512_castpd_ps,
         _mm512_cmp_ps_mask, _mm512_cvtpd_ps, _mm512_insertf64x4, _mm512_loadu_epi32,
@@ -513,33 +527,16 @@ mod rows_avx512 {
         y: &mut [f32],
         z: &mut [f32],
     ) -> bool {
-        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
-        let groups = n / 16;
         let idx = load_indices();
         let mut nan = false;
-        let r = rows.as_ptr();
-        for g in 0..groups {
-            // SAFETY: group `g` covers rows `48 g .. 48 g + 48` and lanes
-            // `16 g .. 16 g + 16`, inside the slices since `16 groups ≤ n`.
+        let tail = split_groups::<f32, 16>(rows, x, y, z, |p, [x, y, z]| {
+            // SAFETY: `split_groups` passes 48 readable values at `p` and
+            // sixteen writable lanes at `x`, `y`, `z`.
             unsafe {
-                let p = r.add(48 * g);
                 let m = [0, 16, 32].map(|k| _mm512_loadu_ps(p.add(k)));
-                nan |= group(
-                    m,
-                    x.as_mut_ptr().add(16 * g),
-                    y.as_mut_ptr().add(16 * g),
-                    z.as_mut_ptr().add(16 * g),
-                    &idx,
-                );
+                nan |= group(m, x, y, z, &idx);
             }
-        }
-        let done = 16 * groups;
-        let tail = split_rows(
-            &rows[3 * done..3 * n],
-            &mut x[done..n],
-            &mut y[done..n],
-            &mut z[done..n],
-        );
+        });
         tail | nan
     }
 
@@ -554,15 +551,11 @@ mod rows_avx512 {
         y: &mut [f32],
         z: &mut [f32],
     ) -> bool {
-        let n = x.len().min(y.len()).min(z.len()).min(rows.len() / 3);
-        let groups = n / 16;
         let idx = load_indices();
         let mut nan = false;
-        let r = rows.as_ptr();
-        for g in 0..groups {
-            // SAFETY: as in `split_f32`, with 48 f64 per group.
+        let tail = split_groups::<f64, 16>(rows, x, y, z, |p, [x, y, z]| {
+            // SAFETY: as in `split_f32`, with 48 f64 at `p`.
             unsafe {
-                let p = r.add(48 * g);
                 let half = |k: usize| -> __m256 { _mm512_cvtpd_ps(_mm512_loadu_pd(p.add(8 * k))) };
                 let join = |lo: __m256, hi: __m256| {
                     _mm512_castpd_ps(_mm512_insertf64x4::<1>(
@@ -575,22 +568,9 @@ mod rows_avx512 {
                     join(half(2), half(3)),
                     join(half(4), half(5)),
                 ];
-                nan |= group(
-                    m,
-                    x.as_mut_ptr().add(16 * g),
-                    y.as_mut_ptr().add(16 * g),
-                    z.as_mut_ptr().add(16 * g),
-                    &idx,
-                );
+                nan |= group(m, x, y, z, &idx);
             }
-        }
-        let done = 16 * groups;
-        let tail = split_rows(
-            &rows[3 * done..3 * n],
-            &mut x[done..n],
-            &mut y[done..n],
-            &mut z[done..n],
-        );
+        });
         tail | nan
     }
 }
@@ -619,32 +599,30 @@ impl<T: Coord> Source for Rows<'_, T> {
     }
 
     #[inline(always)]
-    fn load(&self, start: usize, x: &mut [f32], y: &mut [f32], z: &mut [f32], avx2: bool) -> bool {
+    fn load(
+        &self,
+        start: usize,
+        x: &mut [f32],
+        y: &mut [f32],
+        z: &mut [f32],
+        backend: Backend,
+    ) -> bool {
         let len = x.len();
         let rows = &self.xyz[3 * start..3 * (start + len)];
         #[cfg(target_arch = "x86_64")]
-        if avx2 {
-            // SAFETY: `avx2` is only set for the AVX2 and AVX-512 backends,
-            // which are only constructed when the CPU reports AVX2 and FMA.
-            unsafe {
-                if std::is_x86_feature_detected!("avx512f") {
-                    if let Some(rows) = T::as_f32(rows) {
-                        return rows_avx512::split_f32(rows, x, y, z);
-                    }
-                    if let Some(rows) = T::as_f64(rows) {
-                        return rows_avx512::split_f64(rows, x, y, z);
-                    }
-                }
-                if let Some(rows) = T::as_f32(rows) {
-                    return rows_avx2::split_f32(rows, x, y, z);
-                }
-                if let Some(rows) = T::as_f64(rows) {
-                    return rows_avx2::split_f64(rows, x, y, z);
-                }
+        // SAFETY: the AVX2 and AVX-512 backends are only constructed when the
+        // CPU reports their features (AVX-512F and AVX2 included).
+        unsafe {
+            match (backend, T::as_f32(rows), T::as_f64(rows)) {
+                (Backend::Avx512, Some(r), _) => return rows_avx512::split_f32(r, x, y, z),
+                (Backend::Avx512, _, Some(r)) => return rows_avx512::split_f64(r, x, y, z),
+                (Backend::Avx2, Some(r), _) => return rows_avx2::split_f32(r, x, y, z),
+                (Backend::Avx2, _, Some(r)) => return rows_avx2::split_f64(r, x, y, z),
+                _ => {}
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        let _ = avx2;
+        let _ = backend;
         split_rows(rows, x, y, z)
     }
 
@@ -1015,7 +993,7 @@ fn eval_body<S: Source>(e: &mut BatchEvaluator, src: &S, out: &mut [f32]) -> Res
                     &mut tx.0[..len],
                     &mut ty.0[..len],
                     &mut tz.0[..len],
-                    e.backend.has_avx2(),
+                    e.backend,
                 );
                 for t in [&mut *tx, &mut *ty, &mut *tz] {
                     t.0[len..lanes].fill(0.0);
