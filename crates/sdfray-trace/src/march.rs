@@ -320,13 +320,7 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
     let (mut xs, mut ys, mut zs, mut values) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut seg = SegmentScratch::default();
     loop {
-        // Refill once half the packet has finished.
-        if active.len() <= width / 2 {
-            while active.len() < width && next < rays.len() {
-                active.push(next as u32);
-                next += 1;
-            }
-        }
+        refill(&mut active, &mut next, rays.len(), width);
         if active.is_empty() {
             break;
         }
@@ -364,6 +358,24 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
     }
 }
 
+/// Refills the packet with the next rays once half of it has finished.
+#[inline]
+fn refill(active: &mut Vec<u32>, next: &mut usize, rays: usize, width: usize) {
+    if active.len() <= width / 2 {
+        while active.len() < width && *next < rays {
+            active.push(*next as u32);
+            *next += 1;
+        }
+    }
+}
+
+/// Whether a `march-bisect` ray is taking fixed steps: past its first sample
+/// (which fixed its sign and step) and not bisecting.
+#[inline]
+fn marching(r: &Ray) -> bool {
+    r.sign != 0.0 && !r.first && r.bracket_hi.is_nan() && r.step > 0.0
+}
+
 /// Fixed-step samples a marching `march-bisect` ray takes per round.
 const MARCH_AHEAD: usize = 8;
 
@@ -385,12 +397,7 @@ fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
     // around every store.
     let [mut xs, mut ys, mut zs, mut values, mut ts] = std::array::from_fn(|_| vec![0.0f32; cap]);
     loop {
-        if active.len() <= width / 2 {
-            while active.len() < width && next < rays.len() {
-                active.push(next as u32);
-                next += 1;
-            }
-        }
+        refill(&mut active, &mut next, rays.len(), width);
         if active.is_empty() {
             break;
         }
@@ -398,8 +405,7 @@ fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
         let mut n = 0;
         for &i in &active {
             let r = &rays[i as usize];
-            let marching = !r.first && r.bracket_hi.is_nan() && r.step > 0.0;
-            let ahead = if marching { MARCH_AHEAD } else { 1 };
+            let ahead = if marching(r) { MARCH_AHEAD } else { 1 };
             let (o, d, h, t_max) = (r.origin, r.dir, r.step, r.t_max);
             let mut t = r.t;
             let mut c = 0;
@@ -434,7 +440,7 @@ fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
             // what `step` and `march_bisect` do with each is to accept it and
             // move on by one fixed step.
             let mut j = 0;
-            if ray.sign != 0.0 && !ray.first && ray.bracket_hi.is_nan() && ray.step > 0.0 {
+            if marching(ray) {
                 let limit = (p.max_steps.saturating_sub(1)).saturating_sub(ray.result.iterations);
                 let limit = (limit as usize).min(c);
                 while j < limit && samples[j] * ray.sign > 0.0 && at[j] < ray.t_max {
