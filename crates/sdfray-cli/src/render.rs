@@ -50,7 +50,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     let s = &image.stats;
     report::print(&format!(
-        "{}: {}x{} with {} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted; {:.2} evals per ray (max {})\n",
+        "{}: {}x{} with {} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted{}; {:.2} evals per ray (max {})\n",
         output.display(),
         s.width,
         s.height,
@@ -60,7 +60,21 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         s.hits,
         s.misses,
         s.exhausted,
+        trouble(s),
         s.evals.mean,
         s.evals.max,
     ))
+}
+
+/// The outcomes a user must be told of when there are any: rays ended on a
+/// NaN or pole of the field, rays that took uncertified steps.
+fn trouble(s: &sdfray_render::Stats) -> String {
+    let mut t = String::new();
+    if s.invalid > 0 {
+        t += &format!(", {} invalid (NaN or pole of the field)", s.invalid);
+    }
+    if s.uncertified > 0 {
+        t += &format!(", {} uncertified (no finite bound)", s.uncertified);
+    }
+    t
 }

@@ -737,11 +737,38 @@ impl SegmentBatchEvaluator {
     /// # Panics
     /// If the three slices differ in length.
     pub fn bounds(&mut self, a: &[Vec3], b: &[Vec3], out: &mut [f32]) {
+        self.walk(a, b, out, None);
+    }
+
+    /// [`bounds`](Self::bounds), and in `range[i]` an interval holding `f`
+    /// at every point of segment `i` (NaN-flagged where `f` may be NaN there).
+    ///
+    /// # Panics
+    /// If the four slices differ in length.
+    pub fn bounds_and_ranges(
+        &mut self,
+        a: &[Vec3],
+        b: &[Vec3],
+        out: &mut [f32],
+        range: &mut [Interval],
+    ) {
+        assert_eq!(range.len(), out.len());
+        self.walk(a, b, out, Some(range));
+    }
+
+    fn walk(
+        &mut self,
+        a: &[Vec3],
+        b: &[Vec3],
+        out: &mut [f32],
+        mut range: Option<&mut [Interval]>,
+    ) {
         assert!(a.len() == b.len() && a.len() == out.len());
-        for ((a, b), out) in a
+        for (g, ((a, b), out)) in a
             .chunks(LANES)
             .zip(b.chunks(LANES))
             .zip(out.chunks_mut(LANES))
+            .enumerate()
         {
             // A partial group repeats its first segment in the spare lanes.
             let mut ga = [a[0]; LANES];
@@ -750,13 +777,21 @@ impl SegmentBatchEvaluator {
             gb[..b.len()].copy_from_slice(b);
             let r = self.group(&ga, &gb);
             for (k, o) in out.iter_mut().enumerate() {
-                let d = r.lane(k);
+                let d = r.d.lane(k);
                 *o = if d.nan { f32::INFINITY } else { d.magnitude() };
+            }
+            if let Some(range) = range.as_deref_mut() {
+                for (k, v) in range[g * LANES..g * LANES + out.len()]
+                    .iter_mut()
+                    .enumerate()
+                {
+                    *v = r.v.lane(k);
+                }
             }
         }
     }
 
-    fn group(&mut self, a: &[Vec3; LANES], b: &[Vec3; LANES]) -> WInterval {
+    fn group(&mut self, a: &[Vec3; LANES], b: &[Vec3; LANES]) -> WDir {
         let avx2 = self.backend.has_avx2();
         group_body(self, avx2, a, b)
     }
@@ -881,13 +916,14 @@ wide_ops! {
     Cylinder => |a, b, c, p| clamp_unit(kernels::cylinder(*a, *b, *c, p), a, b, c);
 }
 
-/// One walk of the tape over `LANES` segments; the derivative part of the result.
+/// One walk of the tape over `LANES` segments: the value range and the
+/// directional derivative of the output.
 fn group_body(
     e: &mut SegmentBatchEvaluator,
     avx2: bool,
     a: &[Vec3; LANES],
     b: &[Vec3; LANES],
-) -> WInterval {
+) -> WDir {
     let mut axes = [WDir::konst(0.0); 3];
     for k in 0..LANES {
         let u = (b[k] - a[k]).normalize_or_zero();
@@ -969,7 +1005,7 @@ fn group_body(
         }
         var_of[o] = out_var;
     }
-    regs[tape.output() as usize].d
+    *regs[tape.output() as usize]
 }
 
 /// Every other operation, through the shared kernels (out of line: the

@@ -208,13 +208,7 @@ impl<'a> Tracer<'a> {
     }
 
     fn trace(&self, o: Vec3, d: Vec3, counts: &mut [u64; MAX_LEVELS]) -> (RayResult, Option<Hit>) {
-        let mut result = RayResult {
-            t: f32::INFINITY,
-            iterations: 0,
-            evals: 0,
-            bound_evals: 0,
-            outcome: Outcome::Miss,
-        };
+        let mut result = RayResult::MISS;
         let Some((t0, t1)) = self.clip(o, d) else {
             return (result, None);
         };

@@ -59,6 +59,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("HIT", sdfray_trace::Outcome::Hit as u8)?;
     m.add("MISS", sdfray_trace::Outcome::Miss as u8)?;
     m.add("EXHAUSTED", sdfray_trace::Outcome::Exhausted as u8)?;
+    m.add("INVALID", sdfray_trace::Outcome::Invalid as u8)?;
     m.add(
         "METHODS",
         sdfray_trace::Method::ALL.map(|x| x.name()).to_vec(),

@@ -350,7 +350,7 @@ pub struct Rendered {
     pub iterations: Vec<u32>,
     pub evals: Vec<u32>,
     pub bound_evals: Vec<u32>,
-    /// [`sdfray_trace::Outcome`] as `u8`: 0 hit, 1 miss, 2 exhausted.
+    /// [`sdfray_trace::Outcome`] as `u8`: 0 hit, 1 miss, 2 exhausted, 3 invalid.
     pub outcome: Vec<u8>,
     pub stats: Stats,
 }

@@ -207,7 +207,7 @@ mod tests {
         }
         assert!(hits > 100);
         let s = &img.stats;
-        assert_eq!(s.hits + s.misses + s.exhausted, 1200);
+        assert_eq!(s.hits + s.misses + s.exhausted + s.invalid, 1200);
         assert!(s.evals.mean <= s.evals.max as f64);
         assert_eq!(s.normal_evals, s.hits);
     }

@@ -112,9 +112,16 @@ pub struct Stats {
     pub hits: u64,
     pub misses: u64,
     pub exhausted: u64,
+    /// Rays ended on a NaN or a pole of the field (no surface certified).
+    pub invalid: u64,
+    /// Rays that crossed part of their range by uncertified fixed steps
+    /// (segment tracing where no finite bound exists).
+    pub uncertified: u64,
     pub iterations: Counter,
     /// Field evaluations of the tracer, wasted ones included.
     pub evals: Counter,
+    /// The part of `evals` spent refining hits (crossing brackets, refiners).
+    pub refine_evals: u64,
     pub bound_evals: Counter,
     /// Field evaluations of the normals (per hit: 1 for `dual`, 3 to 6 for
     /// finite differences).
@@ -157,8 +164,11 @@ impl Stats {
             hits: s.hits,
             misses: s.misses,
             exhausted: s.exhausted,
+            invalid: s.invalid,
+            uncertified: s.uncertified,
             iterations: Counter::new(s.iterations, s.max_iterations, s.rays),
             evals: Counter::new(s.evals, s.max_evals, s.rays),
+            refine_evals: s.refine_evals,
             bound_evals: Counter::new(s.bound_evals, s.max_bound_evals, s.rays),
             normal_evals: 0,
             shadow_evals: 0,

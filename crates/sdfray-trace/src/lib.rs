@@ -47,6 +47,10 @@ pub enum Outcome {
     Miss = 1,
     /// Reached the step cap.
     Exhausted = 2,
+    /// The field is NaN where the ray needs it (`sqrt` or `ln` of a negative
+    /// value), or changes sign without a root (a pole): no surface can be
+    /// certified on this ray, and none is reported.
+    Invalid = 3,
 }
 
 impl Outcome {
@@ -56,6 +60,7 @@ impl Outcome {
             Outcome::Hit => "hit",
             Outcome::Miss => "miss",
             Outcome::Exhausted => "exhausted",
+            Outcome::Invalid => "invalid",
         }
     }
 }
@@ -68,9 +73,29 @@ pub struct RayResult {
     pub iterations: u32,
     /// Field evaluations, wasted ones (failed relaxed steps, refiner probes) included.
     pub evals: u32,
+    /// Field evaluations spent refining the hit (a crossing's bracket, or the
+    /// chosen refiner), counted in `evals` too.
+    pub refine_evals: u32,
     /// Interval / local-bound evaluations (segment tracing).
     pub bound_evals: u32,
     pub outcome: Outcome,
+    /// False when part of the ray was crossed by uncertified fixed steps
+    /// (segment tracing where no finite bound exists): a surface thinner than
+    /// such a step may have been missed there.
+    pub certified: bool,
+}
+
+impl RayResult {
+    /// A ray that has not been traced: a miss after no work.
+    pub const MISS: RayResult = RayResult {
+        t: f32::INFINITY,
+        iterations: 0,
+        evals: 0,
+        refine_evals: 0,
+        bound_evals: 0,
+        outcome: Outcome::Miss,
+        certified: true,
+    };
 }
 
 /// The tracers.
@@ -282,8 +307,13 @@ pub struct Summary {
     pub hits: u64,
     pub misses: u64,
     pub exhausted: u64,
+    /// Rays ended on a NaN or a pole of the field ([`Outcome::Invalid`]).
+    pub invalid: u64,
+    /// Rays that took uncertified steps ([`RayResult::certified`] false).
+    pub uncertified: u64,
     pub iterations: u64,
     pub evals: u64,
+    pub refine_evals: u64,
     pub bound_evals: u64,
     pub max_iterations: u32,
     pub max_evals: u32,
@@ -300,9 +330,12 @@ impl Summary {
                 Outcome::Hit => s.hits += 1,
                 Outcome::Miss => s.misses += 1,
                 Outcome::Exhausted => s.exhausted += 1,
+                Outcome::Invalid => s.invalid += 1,
             }
+            s.uncertified += u64::from(!r.certified);
             s.iterations += r.iterations as u64;
             s.evals += r.evals as u64;
+            s.refine_evals += r.refine_evals as u64;
             s.bound_evals += r.bound_evals as u64;
             s.max_iterations = s.max_iterations.max(r.iterations);
             s.max_evals = s.max_evals.max(r.evals);
@@ -313,6 +346,11 @@ impl Summary {
     #[must_use]
     pub fn mean_evals(&self) -> f64 {
         self.evals as f64 / self.rays.max(1) as f64
+    }
+    /// Mean field evaluations per ray spent refining hits (part of [`mean_evals`](Self::mean_evals)).
+    #[must_use]
+    pub fn mean_refine_evals(&self) -> f64 {
+        self.refine_evals as f64 / self.rays.max(1) as f64
     }
     #[must_use]
     pub fn mean_iterations(&self) -> f64 {

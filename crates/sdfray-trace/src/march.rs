@@ -9,7 +9,9 @@ use crate::refine::{self, Refiner};
 use crate::{Method, Outcome, RayResult, Settings, TraceError};
 use glam::Vec3;
 use rayon::prelude::*;
-use sdfray_eval::{BatchEvaluator, GradientEvaluator, ScalarEvaluator, SegmentBatchEvaluator};
+use sdfray_eval::{
+    BatchEvaluator, GradientEvaluator, Interval, ScalarEvaluator, SegmentBatchEvaluator,
+};
 use sdfray_shape::Aabb;
 use sdfray_tape::Tape;
 
@@ -39,6 +41,9 @@ pub(crate) struct Params {
     pub eps: f32,
     pub eps_rel: f32,
     pub max_steps: u32,
+    /// The bound the sphere family divides by (the shape's own, the user's,
+    /// or 1 for fields with none) and its inverse.
+    pub lipschitz: f32,
     pub inv_lipschitz: f32,
     /// The shape's own global Lipschitz bound (∞ when it has none): segment
     /// tracing takes the smaller of it and each local bound.
@@ -87,8 +92,12 @@ pub(crate) struct Ray {
     pub slope: f32,
     /// Segment length (segment tracing).
     pub segment: f32,
-    /// Far end of the bracket being bisected (`march-bisect`); NaN before.
+    /// Far end of the bracket being refined after a sign change; NaN before.
     pub bracket_hi: f32,
+    /// Segment tracing: the local bound that certifies the gap between
+    /// `t_acc` and the pending sample (a step shorter than the certified one
+    /// was not possible), or of the bracket being refined; 0 when none.
+    pub verify: f32,
     /// Minimum-error candidate (relaxed, force_hit).
     pub best_t: f32,
     pub best_err: f32,
@@ -115,15 +124,10 @@ impl Ray {
             slope: -1.0,
             segment: t_max - t_min,
             bracket_hi: f32::NAN,
+            verify: 0.0,
             best_t: t_min,
             best_err: f32::INFINITY,
-            result: RayResult {
-                t: f32::INFINITY,
-                iterations: 0,
-                evals: 0,
-                bound_evals: 0,
-                outcome: Outcome::Miss,
-            },
+            result: RayResult::MISS,
         }
     }
 
@@ -241,6 +245,7 @@ pub(crate) fn trace_with(
         eps: settings.eps,
         eps_rel: settings.eps_rel,
         max_steps: settings.max_steps,
+        lipschitz,
         inv_lipschitz: 1.0 / lipschitz,
         global_lipschitz: {
             let l = tape.lipschitz();
@@ -269,16 +274,7 @@ pub(crate) fn trace_with(
         0.0
     };
     let bounds = bounds.grown(margin);
-    let mut out = vec![
-        RayResult {
-            t: f32::INFINITY,
-            iterations: 0,
-            evals: 0,
-            bound_evals: 0,
-            outcome: Outcome::Miss,
-        };
-        n
-    ];
+    let mut out = vec![RayResult::MISS; n];
     // Each job streams its rays through a packet of `settings.packet` active
     // rays, refilling as rays finish so that batches stay full.
     let job = settings.packet * 16;
@@ -481,12 +477,17 @@ struct SegmentScratch {
     a: Vec<Vec3>,
     b: Vec<Vec3>,
     bounds: Vec<f32>,
+    ranges: Vec<Interval>,
     done: Vec<bool>,
+    /// Slots of rays refining a crossing: their next sample waits for a
+    /// bound over their bracket.
+    brackets: Vec<u32>,
 }
 
 /// One round of segment tracing over the packet: the field values are in;
-/// the local bounds of every ray's segment come from one batched interval
-/// walk (16 segments per walk), then each ray takes [`segment_step`].
+/// the local bounds (and value ranges) of every ray's segment come from one
+/// batched interval walk (16 segments per walk), then each ray takes
+/// [`segment_step`].
 fn segment_round(
     p: &Params,
     ctx: &mut Ctx,
@@ -496,6 +497,7 @@ fn segment_round(
     s: &mut SegmentScratch,
 ) {
     s.pending.clear();
+    s.brackets.clear();
     s.done.clear();
     s.done.resize(active.len(), false);
     for (k, &i) in active.iter().enumerate() {
@@ -505,13 +507,66 @@ fn segment_round(
             continue;
         };
         ray.result.iterations += 1;
-        if f <= 0.0 {
-            let t = ray.t;
-            hit(p, ctx, ray, t);
-            s.done[k] = true;
+        if ray.bracket_hi.is_finite() {
+            ray.result.refine_evals += 1;
+            bracket_update(ray, f);
+            if bracket_done(p, ctx, ray) {
+                s.done[k] = true;
+            } else {
+                s.brackets.push(k as u32);
+            }
             continue;
         }
+        if f <= 0.0 {
+            s.done[k] = if ray.first {
+                let t = ray.t;
+                hit(p, ctx, ray, t);
+                true
+            } else {
+                let (a, fa, b) = (ray.t_acc, ray.r_acc, ray.t);
+                let done = crossing(p, ctx, ray, (a, fa), (b, f));
+                if !done && ray.bracket_hi.is_finite() {
+                    s.brackets.push(k as u32);
+                }
+                done
+            };
+            continue;
+        }
+        if ray.verify > 0.0 {
+            // The step was longer than the certified one (the minimum step):
+            // the balls of radius F/λ around both ends must cover the gap
+            // (the overlap test of Keinert et al. 2014), else a surface
+            // thinner than the step could lie in it. On failure, this sample
+            // is wasted and the ray takes the certified step instead.
+            let lambda = std::mem::take(&mut ray.verify);
+            if ray.r_acc + f < lambda * (ray.t - ray.t_acc) {
+                let t = ray.t_acc + ray.r_acc / lambda;
+                s.done[k] = go(p, ctx, ray, t);
+                continue;
+            }
+        }
         s.pending.push((k as u32, f));
+    }
+    // Rays refining a crossing: a bound over the near half of each bracket
+    // places the next sample (no root lies before `min(mid, a + F(a)/λ)`).
+    if !s.brackets.is_empty() {
+        s.a.clear();
+        s.b.clear();
+        for &k in &s.brackets {
+            // The bound of the bracket's near half, where the next sample lies.
+            let ray = &rays[active[k as usize] as usize];
+            s.a.push(ray.at(ray.t_acc));
+            s.b.push(ray.at(0.5 * (ray.t_acc + ray.bracket_hi)));
+        }
+        s.bounds.resize(s.brackets.len(), 0.0);
+        ctx.segment.bounds(&s.a, &s.b, &mut s.bounds);
+        for (&k, &lambda) in s.brackets.iter().zip(&s.bounds) {
+            let ray = &mut rays[active[k as usize] as usize];
+            ray.result.bound_evals += 1;
+            let lambda = lambda.min(p.global_lipschitz);
+            ray.verify = if lambda.is_finite() { lambda } else { 0.0 };
+            bracket_sample(ray);
+        }
     }
     // Bounds for every pending ray; an unbounded one retries on a shorter segment.
     while !s.pending.is_empty() {
@@ -524,19 +579,28 @@ fn segment_round(
             s.b.push(ray.at(end));
         }
         s.bounds.resize(s.pending.len(), 0.0);
-        ctx.segment.bounds(&s.a, &s.b, &mut s.bounds);
+        s.ranges.resize(s.pending.len(), Interval::point(0.0));
+        ctx.segment
+            .bounds_and_ranges(&s.a, &s.b, &mut s.bounds, &mut s.ranges);
         s.retry.clear();
-        for (&(k, f), &lambda) in s.pending.iter().zip(&s.bounds) {
+        for ((&(k, f), &lambda), range) in s.pending.iter().zip(&s.bounds).zip(&s.ranges) {
             let ray = &mut rays[active[k as usize] as usize];
             ray.result.bound_evals += 1;
             // The global bound holds on every segment too.
             let lambda = lambda.min(p.global_lipschitz);
-            if !lambda.is_finite() && ray.segment > p.min_step {
+            // A range of sign·f above 0 proves the whole segment empty.
+            let empty = !range.nan
+                && if ray.sign > 0.0 {
+                    range.lo > 0.0
+                } else {
+                    range.hi < 0.0
+                };
+            if !lambda.is_finite() && !empty && ray.segment > p.min_step {
                 ray.segment = (ray.segment * 0.125).max(p.min_step);
                 s.retry.push((k, f));
                 continue;
             }
-            s.done[k as usize] = segment_step(p, ctx, ray, f, lambda);
+            s.done[k as usize] = segment_step(p, ctx, ray, f, lambda, empty);
         }
         std::mem::swap(&mut s.pending, &mut s.retry);
     }
@@ -552,7 +616,8 @@ fn segment_round(
 
 /// Counts the field value `v` sampled at `ray.t` and returns it as the ray
 /// traces it (`sign·v`; the first sample fixes the sign), or `None` after
-/// ending the ray on a NaN, which gives nothing to step on.
+/// ending the ray as [`Outcome::Invalid`] on a NaN: no step and no sign
+/// change can be certified from it.
 #[inline]
 fn intake(ray: &mut Ray, v: f32) -> Option<f32> {
     ray.result.evals += 1;
@@ -561,7 +626,7 @@ fn intake(ray: &mut Ray, v: f32) -> Option<f32> {
     }
     let f = v * ray.sign;
     if f.is_nan() {
-        finish(ray, Outcome::Exhausted, f32::INFINITY);
+        finish(ray, Outcome::Invalid, f32::INFINITY);
         return None;
     }
     Some(f)
@@ -577,13 +642,144 @@ fn finish(ray: &mut Ray, outcome: Outcome, t: f32) {
     };
 }
 
-/// A hit at `t`: run the refiner, then record.
+/// A hit at `t` by the value test (`F < ε`): run the refiner, then record.
 fn hit(p: &Params, ctx: &mut Ctx, ray: &mut Ray, t: f32) {
     let t = match p.refine {
         Some(refiner) => refine::after_hit(refiner, p, ctx, ray, t),
         None => t,
     };
     finish(ray, Outcome::Hit, t);
+}
+
+/// Samples a bracket refinement may take beyond the tracer's step cap.
+const BRACKET_SAMPLES: u32 = 96;
+/// Samples of a bracket placed by its local bound before it is bisected.
+const CERTIFIED_SAMPLES: u32 = 24;
+
+/// A sign change between the accepted sample `(a, F(a))`, `F(a) > 0`, and
+/// `(b, F(b))`, `F(b) ≤ 0`: the crossing is refined to the bracket
+/// tolerance before it is reported (bisection inside the packet, or the
+/// chosen bracket refiner). Returns whether the ray is done.
+fn crossing(
+    p: &Params,
+    ctx: &mut Ctx,
+    ray: &mut Ray,
+    (a, fa): (f32, f32),
+    (b, fb): (f32, f32),
+) -> bool {
+    match p.refine {
+        Some(refiner @ (Refiner::Illinois | Refiner::Itp | Refiner::Newton)) => {
+            ray.verify = 0.0;
+            match refine::bracket(refiner, p, ctx, ray, (a, fa), (b, fb)) {
+                Some((t, lo, hi)) => land(p, ctx, ray, t, lo, hi),
+                None => {
+                    finish(ray, Outcome::Invalid, f32::INFINITY);
+                    true
+                }
+            }
+        }
+        _ => {
+            ray.t_acc = a;
+            ray.r_acc = fa;
+            ray.bracket_hi = b;
+            ray.step = 0.0;
+            bracket_next(p, ctx, ray)
+        }
+    }
+}
+
+/// One sample of the crossing refinement: `F(t_acc) > 0 ≥ F(bracket_hi)`.
+fn bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+    ray.result.refine_evals += 1;
+    bracket_update(ray, f);
+    bracket_next(p, ctx, ray)
+}
+
+/// Moves the end of the bracket that the sample `F(t) = f` replaces.
+#[inline]
+fn bracket_update(ray: &mut Ray, f: f32) {
+    if f > 0.0 {
+        ray.t_acc = ray.t;
+        ray.r_acc = f;
+    } else {
+        ray.bracket_hi = ray.t;
+    }
+}
+
+/// Ends the bracket refinement when it is within tolerance, or sets its next
+/// sample with the bound already known for it.
+fn bracket_next(p: &Params, ctx: &mut Ctx, ray: &mut Ray) -> bool {
+    if bracket_done(p, ctx, ray) {
+        return true;
+    }
+    bracket_sample(ray);
+    false
+}
+
+/// Whether the bracket refinement ends now (and the ray with it): the bracket
+/// is within tolerance (a hit), its samples are used up (exhausted), or (with
+/// a local bound λ of the bracket) the value test holds at `a` (a hit).
+fn bracket_done(p: &Params, ctx: &mut Ctx, ray: &mut Ray) -> bool {
+    let (a, b, fa) = (ray.t_acc, ray.bracket_hi, ray.r_acc);
+    let lambda = ray.verify;
+    // `step` counts the bracket's samples (its own use has ended with the march).
+    ray.step += 1.0;
+    if lambda > 0.0 && fa * p.inv_lipschitz < p.eps_at(a) && fa < lambda * p.eps_at(a) {
+        ray.verify = 0.0;
+        finish(ray, Outcome::Hit, a);
+        return true;
+    }
+    let mid = 0.5 * (a + b);
+    if b - a <= refine::tolerance(p, b) || mid <= a || mid >= b {
+        land(p, ctx, ray, mid, a, b)
+    } else if ray.step > BRACKET_SAMPLES as f32 {
+        // Not refined to the tolerance: no hit can be claimed.
+        ray.verify = 0.0;
+        finish(ray, Outcome::Exhausted, f32::INFINITY);
+        true
+    } else {
+        false
+    }
+}
+
+/// The next sample of a bracket: its midpoint, or where a local bound λ of
+/// the bracket is known, never beyond `a + F(a)/λ`, so that the root found
+/// is the first one of the bracket. Without a bound, or after
+/// [`CERTIFIED_SAMPLES`] (the ray is then marked uncertified), it is plain
+/// bisection: some root of the bracket.
+#[inline]
+fn bracket_sample(ray: &mut Ray) {
+    let (a, b, fa, lambda) = (ray.t_acc, ray.bracket_hi, ray.r_acc, ray.verify);
+    let mid = 0.5 * (a + b);
+    ray.t = if lambda > 0.0 && ray.step <= CERTIFIED_SAMPLES as f32 {
+        mid.min(a + fa / lambda).max(a.next_up())
+    } else {
+        if lambda > 0.0 {
+            // A loose bound on a near-tangent ray: bisect the rest. The hit is
+            // then within the bracket's width of the first root.
+            ray.result.certified = false;
+        }
+        mid
+    };
+}
+
+/// Reports the refined crossing `t` of the bracket `[a, b]` as a hit. A sign
+/// change is a root only where the field is continuous: when the shape has
+/// no finite global bound, a finite local bound over the bracket must prove
+/// continuity, else (a pole, a jump) the ray is invalid.
+fn land(p: &Params, ctx: &mut Ctx, ray: &mut Ray, t: f32, a: f32, b: f32) -> bool {
+    ray.verify = 0.0;
+    if a < b && !p.global_lipschitz.is_finite() {
+        ray.result.bound_evals += 1;
+        let mut bound = [0.0f32];
+        ctx.segment.bounds(&[ray.at(a)], &[ray.at(b)], &mut bound);
+        if !bound[0].is_finite() {
+            finish(ray, Outcome::Invalid, f32::INFINITY);
+            return true;
+        }
+    }
+    finish(ray, Outcome::Hit, t);
+    true
 }
 
 /// Ends a ray that ran out of steps (or returns its best candidate with `force_hit`).
@@ -599,6 +795,9 @@ fn exhausted(p: &Params, ctx: &mut Ctx, ray: &mut Ray) {
 /// Consumes the sample `f = sign·f(r(t))`; returns whether the ray is done.
 fn step(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     ray.result.iterations += 1;
+    if ray.bracket_hi.is_finite() {
+        return bisect(p, ctx, ray, f);
+    }
     match p.method {
         Method::Sphere | Method::SpherePlanar => sphere(p, ctx, ray, f),
         Method::Relaxed => relaxed(p, ctx, ray, f),
@@ -648,6 +847,11 @@ fn propose(p: &Params, ctx: &mut Ctx, ray: &mut Ray, step: f32) -> bool {
 fn sphere(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let r = f * p.inv_lipschitz;
     let t = ray.t;
+    if r < 0.0 && !ray.first {
+        // Stepped past a sign change (the divisor is no true bound here).
+        let fa = ray.r_acc * p.lipschitz;
+        return crossing(p, ctx, ray, (ray.t_acc, fa), (t, f));
+    }
     if r < p.eps_at(t) {
         let mut t_hit = t;
         if p.method == Method::SpherePlanar && !ray.first && ray.r_acc > r {
@@ -661,13 +865,20 @@ fn sphere(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     ray.first = false;
     ray.d_prev = r;
     ray.r_acc = r;
+    ray.t_acc = t;
     go(p, ctx, ray, t + r)
 }
 
-/// Records an accepted sample; returns true when it ends the ray as a hit.
+/// Records an accepted sample: `Some(done)` when it ends the ray's stepping
+/// (a hit by the value test, or a sign change past the last accepted sample,
+/// which is then refined), `None` to go on.
 #[inline]
-fn accept(p: &Params, ctx: &mut Ctx, ray: &mut Ray, r: f32) -> bool {
+fn accept(p: &Params, ctx: &mut Ctx, ray: &mut Ray, r: f32) -> Option<bool> {
     let t = ray.t;
+    if r < 0.0 && !ray.first {
+        let (a, fa) = (ray.t_acc, ray.r_acc * p.lipschitz);
+        return Some(crossing(p, ctx, ray, (a, fa), (t, r * p.lipschitz)));
+    }
     if !ray.first {
         ray.d_prev = t - ray.t_acc;
         ray.r_prev = ray.r_acc;
@@ -685,9 +896,9 @@ fn accept(p: &Params, ctx: &mut Ctx, ray: &mut Ray, r: f32) -> bool {
     }
     if r < eps {
         hit(p, ctx, ray, t);
-        return true;
+        return Some(true);
     }
-    false
+    None
 }
 
 /// Keinert et al. 2014: steps of `ω·r`, accepted when the unbounding spheres overlap.
@@ -709,8 +920,8 @@ fn relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         ray.plain = true;
         return go(p, ctx, ray, t);
     }
-    if accept(p, ctx, ray, r) {
-        return true;
+    if let Some(done) = accept(p, ctx, ray, r) {
+        return done;
     }
     ray.first = false;
     ray.plain = false;
@@ -727,8 +938,8 @@ fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         return go(p, ctx, ray, ray.t_acc + ray.r_acc);
     }
     let was_plain = ray.plain || ray.first;
-    if accept(p, ctx, ray, r) {
-        return true;
+    if let Some(done) = accept(p, ctx, ray, r) {
+        return done;
     }
     let first = ray.first;
     ray.first = false;
@@ -759,8 +970,8 @@ fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
             ray.slope += (secant - ray.slope) * p.beta_auto;
         }
     }
-    if accept(p, ctx, ray, r) {
-        return true;
+    if let Some(done) = accept(p, ctx, ray, r) {
+        return done;
     }
     ray.first = false;
     let m = ray.slope.min(1.0 - 1e-4);
@@ -770,59 +981,80 @@ fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     propose(p, ctx, ray, step)
 }
 
-/// Galin et al. 2020: the segment-tracing step from `f > 0` at `ray.t` with
-/// the local bound `lambda` of the segment ahead (capped by the shape's
+/// Galin et al. 2020: the segment-tracing step from `F = f > 0` at `ray.t`
+/// with the local bound `lambda` of the segment ahead (capped by the shape's
 /// global bound); the next segment is κ times this step.
-fn segment_step(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32, lambda: f32) -> bool {
+///
+/// - Hit when `F < ε·L` (L the divisor of the sphere family) and `F < ε·λ`.
+/// - The whole segment when its value range (`empty`) excludes 0.
+/// - Where the certified step `F/λ` is shorter than the minimum step, the
+///   minimum step, which the next sample verifies (overlap test).
+/// - Where no finite bound exists even on a segment of the minimum step, the
+///   ray marches by the minimum step and is marked uncertified.
+fn segment_step(
+    p: &Params,
+    ctx: &mut Ctx,
+    ray: &mut Ray,
+    f: f32,
+    lambda: f32,
+    empty: bool,
+) -> bool {
     let t = ray.t;
-    let safe = if lambda > 0.0 {
+    let eps = p.eps_at(t);
+    if f * p.inv_lipschitz < eps && f < lambda * eps {
+        hit(p, ctx, ray, t);
+        return true;
+    }
+    ray.first = false;
+    ray.t_acc = t;
+    ray.r_acc = f;
+    let end = (t + ray.segment).min(ray.t_max);
+    let safe = if !lambda.is_finite() {
+        0.0
+    } else if lambda > 0.0 {
         f / lambda
     } else {
         f32::INFINITY
     };
-    // An unbounded local bound proves nothing: creep by the minimum step.
-    if lambda.is_finite() && safe < p.eps_at(t) {
-        hit(p, ctx, ray, t);
-        return true;
+    if empty {
+        // The value range certifies the whole segment.
+        if end >= ray.t_max {
+            finish(ray, Outcome::Miss, f32::INFINITY);
+            return true;
+        }
+        ray.segment = (p.kappa * (end - t)).max(p.min_step);
+        return go(p, ctx, ray, end.max(t.next_up()));
     }
     let delta = safe.min(ray.segment);
-    ray.segment = (p.kappa * delta).max(p.min_step);
-    go(p, ctx, ray, t + delta.max(p.min_step))
+    if delta >= p.min_step {
+        // Galin et al.'s step.
+        ray.segment = (p.kappa * delta).max(p.min_step);
+        return go(p, ctx, ray, t + delta);
+    }
+    if lambda.is_finite() {
+        // λ holds on [t, t + min_step]: the segment is at least that long,
+        // or ends at the far end, where the ray misses anyway. The next
+        // sample verifies the step.
+        ray.segment = (p.kappa * delta).max(p.min_step);
+        ray.verify = lambda;
+        return go(p, ctx, ray, t + p.min_step);
+    }
+    ray.result.certified = false;
+    ray.segment = p.min_step;
+    go(p, ctx, ray, t + p.min_step)
 }
 
 /// Fixed steps until the sign changes, then a bracket refiner (heuristic:
 /// features thinner than the step can be jumped).
 fn march_bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let t = ray.t;
-    if ray.bracket_hi.is_finite() {
-        // Bisection inside the packet: each halving is one batch evaluation.
-        if f > 0.0 {
-            ray.t_acc = t;
-        } else {
-            ray.bracket_hi = t;
-        }
-        let (a, b) = (ray.t_acc, ray.bracket_hi);
-        if b - a <= refine::tolerance(p, b) || ray.result.iterations >= p.max_steps + 64 {
-            finish(ray, Outcome::Hit, 0.5 * (a + b));
-            return true;
-        }
-        ray.t = 0.5 * (a + b);
-        return false;
-    }
     if f <= 0.0 {
         if ray.first {
             finish(ray, Outcome::Hit, t);
             return true;
         }
-        let refiner = p.refine.unwrap_or(Refiner::Bisection);
-        if refiner == Refiner::Bisection {
-            ray.bracket_hi = t;
-            ray.t = 0.5 * (ray.t_acc + t);
-            return false;
-        }
-        let t_hit = refine::bracket(refiner, p, ctx, ray, (ray.t_acc, ray.r_acc), (t, f));
-        finish(ray, Outcome::Hit, t_hit);
-        return true;
+        let (a, fa) = (ray.t_acc, ray.r_acc);
+        return crossing(p, ctx, ray, (a, fa), (t, f));
     }
     ray.first = false;
     ray.t_acc = t;

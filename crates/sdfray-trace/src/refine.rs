@@ -53,6 +53,7 @@ impl Refiner {
 /// `sign·f` at ray parameter t, counted.
 fn sample(ctx: &mut Ctx, ray: &mut Ray, t: f32) -> f32 {
     ray.result.evals += 1;
+    ray.result.refine_evals += 1;
     let q = ray.at(t);
     ray.sign * ctx.scalar.eval(q.x, q.y, q.z)
 }
@@ -70,18 +71,24 @@ pub(crate) fn after_hit(refiner: Refiner, p: &Params, ctx: &mut Ctx, ray: &mut R
         let mut t = t;
         for _ in 0..3 {
             let f = sample(ctx, ray, t) * p.inv_lipschitz;
+            if f.is_nan() {
+                break;
+            }
             t = (t + f - p.eps_at(t)).max(ray.t_min);
         }
         return t;
     }
     let f0 = sample(ctx, ray, t);
+    if f0.is_nan() {
+        return t;
+    }
     if f0 <= 0.0 {
         // Already inside: bracket backwards from the last safe sample.
         let a = ray.t_acc.min(t);
         if a < t {
             let fa = sample(ctx, ray, a);
             if fa > 0.0 {
-                return bracket(refiner, p, ctx, ray, (a, fa), (t, f0));
+                return bracket(refiner, p, ctx, ray, (a, fa), (t, f0)).map_or(t, |(x, _, _)| x);
             }
         }
         return t;
@@ -93,8 +100,12 @@ pub(crate) fn after_hit(refiner: Refiner, p: &Params, ctx: &mut Ctx, ray: &mut R
         step *= 2.0;
         let b = a + step;
         let fb = sample(ctx, ray, b);
+        if fb.is_nan() {
+            // The hit itself stands; nothing beyond a NaN can refine it.
+            return t;
+        }
         if fb <= 0.0 {
-            return bracket(refiner, p, ctx, ray, (a, fa), (b, fb));
+            return bracket(refiner, p, ctx, ray, (a, fa), (b, fb)).map_or(t, |(x, _, _)| x);
         }
         // Keep only safe progress: the sphere at a covers [a, a + f(a)/λ].
         if fb < fa {
@@ -109,7 +120,9 @@ pub(crate) fn after_hit(refiner: Refiner, p: &Params, ctx: &mut Ctx, ray: &mut R
 }
 
 /// Refines a bracket `F(a) > 0 ≥ F(b)`, given as `(a, F(a))` and `(b, F(b))`;
-/// returns a point within tolerance of the root.
+/// returns a point within tolerance of a sign change and the final bracket
+/// holding it, or `None` when a sample inside is NaN (no sign change can be
+/// trusted then).
 pub(crate) fn bracket(
     refiner: Refiner,
     p: &Params,
@@ -117,7 +130,7 @@ pub(crate) fn bracket(
     ray: &mut Ray,
     (a, fa): (f32, f32),
     (b, fb): (f32, f32),
-) -> f32 {
+) -> Option<(f32, f32, f32)> {
     let (mut a, mut b, mut fa, mut fb) = (a, b, fa, fb);
     let tol = tolerance(p, b);
     let mut guard = 0;
@@ -127,6 +140,9 @@ pub(crate) fn bracket(
                 guard += 1;
                 let m = 0.5 * (a + b);
                 let fm = sample(ctx, ray, m);
+                if fm.is_nan() {
+                    return None;
+                }
                 if fm > 0.0 {
                     a = m;
                 } else {
@@ -142,8 +158,11 @@ pub(crate) fn bracket(
                 let m = ((a * fb - b * fa) / (fb - fa)).clamp(a, b);
                 let m = if m <= a || m >= b { 0.5 * (a + b) } else { m };
                 let fm = sample(ctx, ray, m);
+                if fm.is_nan() {
+                    return None;
+                }
                 if fm == 0.0 {
-                    return m;
+                    return Some((m, m, m));
                 }
                 if fm > 0.0 {
                     a = m;
@@ -190,6 +209,9 @@ pub(crate) fn bracket(
                 };
                 let x = if x > a && x < b { x } else { half };
                 let fx = sample(ctx, ray, x);
+                if fx.is_nan() {
+                    return None;
+                }
                 if fx > 0.0 {
                     a = x;
                     fa = fx;
@@ -197,7 +219,7 @@ pub(crate) fn bracket(
                     b = x;
                     fb = fx;
                 } else {
-                    return x;
+                    return Some((x, x, x));
                 }
                 j += 1.0;
             }
@@ -210,10 +232,14 @@ pub(crate) fn bracket(
             while b - a > tol && guard < 64 {
                 guard += 1;
                 ray.result.evals += 1;
+                ray.result.refine_evals += 1;
                 let (f, g) = ctx.gradient.eval(ray.at(x));
                 let (f, df) = (ray.sign * f, ray.sign * g.dot(ray.dir));
+                if f.is_nan() {
+                    return None;
+                }
                 if f == 0.0 {
-                    return x;
+                    return Some((x, x, x));
                 }
                 if f > 0.0 {
                     a = x;
@@ -228,7 +254,7 @@ pub(crate) fn bracket(
                     && (newton - x).abs() < 0.5 * (b - a)
                 {
                     if (newton - x).abs() <= tol * 0.5 {
-                        return newton;
+                        return Some((newton, a, b));
                     }
                     x = newton;
                 } else {
@@ -237,5 +263,5 @@ pub(crate) fn bracket(
             }
         }
     }
-    0.5 * (a + b)
+    Some((0.5 * (a + b), a, b))
 }

@@ -4,7 +4,7 @@
 use glam::Vec3;
 use sdfray_shape::{Falloff, Shape, Skeleton};
 use sdfray_tape::Tape;
-use sdfray_trace::{trace_rays, Method, Settings, Summary};
+use sdfray_trace::{trace_rays, Method, Outcome, Settings, Summary};
 
 fn scene() -> Tape {
     let text = std::fs::read_to_string(concat!(
@@ -68,17 +68,22 @@ fn segment_tracing_matches_the_reference_hits_and_cost() {
     let results = trace_rays(&tape, &o, &d, &settings).unwrap();
     let s = Summary::of(&results);
     println!(
-        "hits {} mean evals {:.3} max {} mean bound evals {:.3}",
+        "hits {} ({} uncertified) mean evals {:.3} (refining hits {:.3}) max {} mean bound evals {:.3}",
         s.hits,
+        s.uncertified,
         s.mean_evals(),
+        s.mean_refine_evals(),
         s.max_evals,
         s.mean_bound_evals()
     );
     assert_eq!(s.hits, 34_380, "reference: 34,380 hits");
+    // The authors' loop reports a hit at the first sample past the surface
+    // (up to the minimum step inside); ours refines that crossing to the
+    // tolerance, at a cost counted apart. The stepping itself is compared.
+    let stepping = s.mean_evals() - s.mean_refine_evals();
     assert!(
-        s.mean_evals() <= 5.431,
-        "mean field evaluations per pixel {} > reference 5.431",
-        s.mean_evals()
+        stepping <= 5.431,
+        "mean field evaluations per pixel before refinement {stepping} > reference 5.431",
     );
 }
 
@@ -181,7 +186,7 @@ fn segment_tracing_follows_the_reference_loop_ray_by_ray() {
     let pick: Vec<usize> = (0..o.len()).step_by(997).collect();
     let (po, pd): (Vec<Vec3>, Vec<Vec3>) = pick.iter().map(|&i| (o[i], d[i])).unzip();
     let ours = trace_rays(&tape, &po, &pd, &settings).unwrap();
-    let (mut sum_ours, mut sum_ref, mut worst) = (0u64, 0u64, 0u32);
+    let (mut sum_ours, mut sum_ref, mut worst, mut far) = (0u64, 0u64, 0u32, 0usize);
     for (k, &i) in pick.iter().enumerate() {
         let (oo, dd) = (o[i], d[i]);
         let inv = Vec3::ONE / dd;
@@ -192,7 +197,7 @@ fn segment_tracing_follows_the_reference_loop_ray_by_ray() {
         let t1 = ((bounds.min - oo) * inv)
             .max((bounds.max - oo) * inv)
             .min_element();
-        let (evals, _) = if t0 <= t1 {
+        let (evals, hit) = if t0 <= t1 {
             reference_evals(
                 &centers,
                 oo.as_dvec3().to_array(),
@@ -203,18 +208,35 @@ fn segment_tracing_follows_the_reference_loop_ray_by_ray() {
         } else {
             (0, false)
         };
-        sum_ours += ours[k].evals as u64;
+        assert_eq!(
+            ours[k].outcome == Outcome::Hit,
+            hit,
+            "ray {i}: hit or miss differs from the reference loop"
+        );
+        // Samples taken to step, not to refine the crossing (which the
+        // authors' loop does not do).
+        let stepping = ours[k].evals - ours[k].refine_evals;
+        sum_ours += stepping as u64;
         sum_ref += evals as u64;
-        // f32 against f64 moves a step now and then, never the whole walk.
-        worst = worst.max(ours[k].evals.abs_diff(evals));
+        worst = worst.max(stepping.saturating_sub(evals));
+        if stepping > evals + 5 {
+            println!("ray {i}: {stepping} samples, the reference loop {evals}");
+            far += 1;
+        }
     }
-    println!("ours {sum_ours} reference {sum_ref}, largest per-ray difference {worst}");
+    println!("ours {sum_ours} reference {sum_ref}, most extra samples on one ray {worst}");
+    // Ours differs from the authors' loop in two certificates: a segment
+    // whose value range excludes 0 is crossed in one step (fewer samples),
+    // and a minimum step longer than the certified one is verified by the
+    // overlap test and retaken on failure (a sample more).
     assert!(
-        sum_ours.abs_diff(sum_ref) * 100 <= sum_ref,
-        "{sum_ours} vs {sum_ref}"
+        sum_ours <= sum_ref + sum_ref / 100,
+        "{sum_ours} samples against the reference loop's {sum_ref}"
     );
+    // Grazing rays near a surface are where the overlap test fails.
     assert!(
-        worst <= 5,
-        "a ray differs from the reference loop by {worst} evaluations"
+        far * 100 <= pick.len(),
+        "{far} of {} rays take more than 5 samples more than the reference loop (most: {worst})",
+        pick.len()
     );
 }
