@@ -35,6 +35,16 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| job::default_output(&args.scene, "-compare.png"));
     check_output(&output, "mosaic", &["png"])?;
+    let own = scene.shape.lipschitz();
+    if let Some(w) = methods.iter().find_map(|&m| {
+        let settings = sdfray_trace::Settings {
+            method: m,
+            ..base.options.settings.clone()
+        };
+        settings.conservative_warning(own)
+    }) {
+        eprintln!("warning: {w}");
+    }
 
     let images: Vec<Rendered> = job::with_threads(args.trace.threads, || {
         let bar = Bar::new(methods.len() as u64, "comparing");

@@ -133,6 +133,12 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
         bail!("the GPU device is not available yet: use --device cpu");
     }
     let mut render = scene.render.clone();
+    if method.is_none() && scene.description.render.method.is_none() {
+        // No method given anywhere: one that is conservative for this field.
+        render.method = Method::default_for(scene.shape.lipschitz(), args.lipschitz)
+            .name()
+            .into();
+    }
     apply_flags(&mut render, args, method);
     let context = || format!("{}: render settings", scene.file);
     sdfray_render::check_size(render.width, render.height).with_context(context)?;

@@ -30,6 +30,13 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         check_output(p, "statistics", &["json"])?;
     }
 
+    if let Some(w) = job
+        .options
+        .settings
+        .conservative_warning(scene.shape.lipschitz())
+    {
+        eprintln!("warning: {w}");
+    }
     let image = job::with_threads(args.trace.threads, || {
         let bar = Bar::new(1, "tracing");
         sdfray_render::render_with_progress(&scene.shape, &job.camera, &job.options, &bar)

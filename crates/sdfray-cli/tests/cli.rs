@@ -696,3 +696,73 @@ fn bake_writes_a_grid_that_reads_back_and_refuses_bad_paths() {
     assert_eq!(o.status.code(), Some(1));
     assert!(!bad_dir.exists());
 }
+
+/// A field with no known Lipschitz bound (a division) that NaNs outside
+/// `x > -1` (a logarithm), seen through a box.
+const UNBOUNDED: &str = r#"
+[camera]
+position = [0.3, 0.2, 5]
+look_at = [0, 0, 0]
+fov = 45
+
+[render]
+width = 32
+height = 32
+
+[shape]
+type = "intersection"
+children = [
+  { type = "expr", expr = "(x*x + y*y + z*z - 1) / (2 + x) + 0*ln(x + 1.5)" },
+  { type = "box", size = 4 },
+]
+"#;
+
+#[test]
+fn fields_without_a_bound_default_to_segment_and_the_sphere_family_warns() {
+    let (dir, scene) = scene_file("u.toml", UNBOUNDED);
+    let stats = dir.path().join("u.json");
+    let png = dir.path().join("u.png");
+    let o = sdfray(&["render", s(&scene), "-o", s(&png), "--stats", s(&stats)]);
+    assert_ok(&o);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["settings"]["method"], "segment", "{json}");
+    assert_eq!(json["settings"]["conservative"], true, "{json}");
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    // Rays that reach x ≤ −1.5 see NaN: reported, never hits.
+    assert!(json["invalid"].as_u64().unwrap() > 0, "{json}");
+    assert!(stdout(&o).contains("invalid"), "{}", stdout(&o));
+
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&png),
+        "--stats",
+        s(&stats),
+        "--method",
+        "auto-relaxed",
+    ]);
+    assert_ok(&o);
+    assert!(
+        stderr(&o).contains("warning: the field has no known Lipschitz bound"),
+        "{}",
+        stderr(&o)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(json["settings"]["conservative"], false, "{json}");
+    // A bound given by the user silences it.
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&png),
+        "--method",
+        "sphere",
+        "--lipschitz",
+        "5",
+    ]);
+    assert_ok(&o);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}

@@ -72,7 +72,8 @@ impl SettingsUsed {
         let (lipschitz, lipschitz_is_shapes) = settings.effective_lipschitz(tape);
         SettingsUsed {
             method: settings.method.name(),
-            conservative: settings.method.is_conservative(),
+            conservative: settings.method.is_conservative()
+                && settings.conservative_warning(tape.lipschitz()).is_none(),
             eps: settings.eps,
             pixel_eps: settings.pixel_eps,
             eps_rel: if settings.pixel_eps {

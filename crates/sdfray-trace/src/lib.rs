@@ -300,6 +300,45 @@ impl Settings {
     }
 }
 
+impl Method {
+    /// The method to use when none is given, for a field whose own global
+    /// Lipschitz bound is `own` (∞ when unknown) and the user's `lipschitz`:
+    /// `auto-relaxed`, or `segment` for fields without a known bound, where
+    /// the sphere family would divide by an assumed 1.
+    #[must_use]
+    pub fn default_for(own: f32, lipschitz: Option<f32>) -> Method {
+        if lipschitz.is_none() && !(own.is_finite() && own > 0.0) {
+            Method::Segment
+        } else {
+            Method::AutoRelaxed
+        }
+    }
+}
+
+impl Settings {
+    /// Why these settings cannot be conservative on a field whose own global
+    /// Lipschitz bound is `own` (∞ when unknown), when they cannot: the
+    /// sphere family on a field without a known bound (it divides by 1,
+    /// which may not bound the field, and can skip surfaces). `None` when
+    /// they can, or when the method never is (`sphere-planar`,
+    /// `march-bisect` are heuristics by definition).
+    #[must_use]
+    pub fn conservative_warning(&self, own: f32) -> Option<String> {
+        let sphere_family = matches!(
+            self.method,
+            Method::Sphere | Method::Relaxed | Method::Accelerated | Method::AutoRelaxed
+        );
+        let known = own.is_finite() && own > 0.0;
+        (sphere_family && !known && self.lipschitz.is_none()).then(|| {
+            format!(
+                "the field has no known Lipschitz bound: `{}` divides by 1, which may not bound it, \
+                 and can skip surfaces; use method `segment` (local bounds) or give a Lipschitz bound",
+                self.method.name()
+            )
+        })
+    }
+}
+
 /// Sums, means and maxima over rays.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Summary {
