@@ -8,7 +8,7 @@ use crate::report::{self, markdown_table};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use sdfray_tape::Tape;
-use sdfray_trace::{trace_image, Camera, Method, Summary};
+use sdfray_trace::{hit_agreement, reference_image, trace_image, Camera, Method, Summary};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -25,6 +25,10 @@ pub struct Record {
     pub hits: u64,
     pub misses: u64,
     pub exhausted: u64,
+    pub invalid: u64,
+    /// Fraction of rays whose hit or no-hit agrees with the brute-force
+    /// reference (`sdfray_trace::reference_image`).
+    pub agreement: f64,
     pub mean_evals: f64,
     pub max_evals: u32,
     pub mean_iterations: f64,
@@ -125,6 +129,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             let settings = job::tracer_settings(&render, None)
                 .with_context(|| format!("{}: render settings", scene.file))?;
             trace_image(tape, warm_up, &settings, render.cone_tile)?;
+            bar.set_message(format!("{name} reference"));
+            let reference = reference_image(tape, frame, &settings)?;
             for &m in &methods {
                 bar.set_message(format!("{name} {}", m.name()));
                 let mut render = scene.render.clone();
@@ -145,6 +151,8 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     hits: s.hits,
                     misses: s.misses,
                     exhausted: s.exhausted,
+                    invalid: s.invalid,
+                    agreement: hit_agreement(&rays, &reference),
                     mean_evals: s.mean_evals(),
                     max_evals: s.max_evals,
                     mean_iterations: s.mean_iterations(),
@@ -176,7 +184,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 r.max_evals.to_string(),
                 format!("{:.0}", r.rays_per_second),
                 r.hits.to_string(),
+                format!("{:.2}", r.agreement * 100.0),
                 r.exhausted.to_string(),
+                r.invalid.to_string(),
             ]
         })
         .collect();
@@ -188,7 +198,9 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             "max evals",
             "rays/s",
             "hits",
+            "hit mask = reference %",
             "exhausted",
+            "invalid",
         ],
         &rows,
         2,

@@ -83,6 +83,23 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     let mosaic = canvas::mosaic(&panels, Some(&footer), columns, scale);
     sdfray_render::output::write_png(&output, &mosaic)?;
 
+    // Hit masks against the brute-force reference.
+    let tape = sdfray_tape::Tape::new(&scene.shape)?;
+    let frame = base.camera.frame(base.options.width, base.options.height)?;
+    let reference = sdfray_trace::reference_image(&tape, &frame, &base.options.settings)?;
+    let reference_hit: Vec<bool> = reference
+        .iter()
+        .map(|r| r.outcome == sdfray_trace::Outcome::Hit)
+        .collect();
+    let agreement = |img: &Rendered| {
+        let same = img
+            .outcome
+            .iter()
+            .zip(&reference_hit)
+            .filter(|(&o, &h)| (o == sdfray_trace::Outcome::Hit as u8) == h)
+            .count();
+        100.0 * same as f64 / reference_hit.len().max(1) as f64
+    };
     let first = images[0].stats.evals.mean.max(f64::MIN_POSITIVE);
     let rows: Vec<Vec<String>> = methods
         .iter()
@@ -94,8 +111,10 @@ pub fn run(args: &CompareArgs) -> Result<()> {
                 format!("{:.2}", s.evals.mean),
                 s.evals.max.to_string(),
                 s.hits.to_string(),
+                format!("{:.2}", agreement(img)),
                 s.misses.to_string(),
                 s.exhausted.to_string(),
+                s.invalid.to_string(),
                 format!("{:.1}", s.trace_ms),
                 format!("{:.3}", s.evals.mean / first),
             ]
@@ -107,8 +126,10 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             "mean evals/ray",
             "max evals",
             "hits",
+            "hit mask = reference %",
             "misses",
             "exhausted",
+            "invalid",
             "time ms",
             "evals vs first",
         ],

@@ -432,3 +432,37 @@ pub fn trace_image(
         }
     }
 }
+
+/// Fixed steps per ray of [`reference_image`].
+pub const REFERENCE_STEPS: u32 = 4096;
+
+/// A brute-force reference for a camera image: a dense march of
+/// [`REFERENCE_STEPS`] fixed steps over each ray's range (clipped to the
+/// shape's bounds), every crossing refined by bisection. It makes no use of
+/// any Lipschitz bound, so it is right wherever the surface is thicker than
+/// its step; `bench` and `compare` measure hit masks against it.
+pub fn reference_image(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+) -> Result<Vec<RayResult>, TraceError> {
+    let s = Settings {
+        method: Method::MarchBisect,
+        max_steps: REFERENCE_STEPS,
+        march_step: 0.0,
+        refine: None,
+        ..settings.clone()
+    };
+    trace_image(tape, frame, &s, None)
+}
+
+/// The fraction of rays whose hit or no-hit agrees between `a` and `b`.
+#[must_use]
+pub fn hit_agreement(a: &[RayResult], b: &[RayResult]) -> f64 {
+    let same = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| (x.outcome == Outcome::Hit) == (y.outcome == Outcome::Hit))
+        .count();
+    same as f64 / a.len().max(1) as f64
+}

@@ -405,6 +405,7 @@ fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
             let (o, d, h, t_max) = (r.origin, r.dir, r.step, r.t_max);
             let mut t = r.t;
             let mut c = 0;
+            let mut k = r.result.iterations;
             for (((x, y), z), ts) in xs[n..n + ahead]
                 .iter_mut()
                 .zip(&mut ys[n..n + ahead])
@@ -417,7 +418,8 @@ fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
                 if t >= t_max {
                     break;
                 }
-                t = (t + h).min(t_max);
+                k += 1;
+                t = march_at(r, k, h, t_max);
             }
             n += c;
             count.push(c);
@@ -447,7 +449,7 @@ fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
                     ray.result.evals += j as u32;
                     ray.t_acc = at[j - 1];
                     ray.r_acc = samples[j - 1] * ray.sign;
-                    ray.t = (at[j - 1] + ray.step).min(ray.t_max);
+                    ray.t = march_at(ray, ray.result.iterations, ray.step, ray.t_max);
                 }
             }
             let mut done = false;
@@ -1078,6 +1080,14 @@ fn march_bisect(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         exhausted(p, ctx, ray);
         return true;
     }
-    ray.t = (t + h).min(ray.t_max);
+    ray.t = march_at(ray, ray.result.iterations, h, ray.t_max);
     false
+}
+
+/// The `k`-th fixed-step sample of a `march-bisect` ray (the 0-th at its
+/// start), from the start rather than by adding steps, so that rounding
+/// cannot shorten the steps and leave the far end beyond the step cap.
+#[inline]
+fn march_at(ray: &Ray, k: u32, h: f32, t_max: f32) -> f32 {
+    (ray.t_min + k as f32 * h).min(t_max)
 }

@@ -309,3 +309,47 @@ fn conservative_hits_land_within_tolerance_of_the_first_root_on_grazing_rays() {
         }
     }
 }
+
+#[test]
+fn the_brute_force_reference_matches_analytic_hits_and_never_runs_out_of_steps() {
+    let shape = Shape::sphere(1.0)
+        .unwrap()
+        .union(&Shape::cube(Vec3::new(3.0, 0.02, 3.0)).unwrap());
+    let tape = Tape::new(&shape).unwrap();
+    let camera = Camera {
+        position: Vec3::new(0.5, 1.5, 4.0),
+        look_at: Vec3::ZERO,
+        up: Vec3::Y,
+        fov: 50.0,
+    };
+    let (w, h) = (40u32, 30u32);
+    let frame = camera.frame(w, h).unwrap();
+    let reference =
+        sdfray_trace::reference_image(&tape, &frame, &settings(Method::Sphere)).unwrap();
+    let mut agree = 0;
+    for (i, r) in reference.iter().enumerate() {
+        let d = frame.pixel_direction(i as u32 % w, i as u32 / w);
+        let o = camera.position;
+        let truth = [
+            sphere_hit(o, d, Vec3::ZERO, 1.0),
+            box_hit(o, d, Vec3::new(1.5, 0.01, 1.5)),
+        ]
+        .into_iter()
+        .flatten()
+        .reduce(f32::min);
+        assert_ne!(r.outcome, Outcome::Exhausted, "ray {i}: {r:?}");
+        if (r.outcome == Outcome::Hit) == truth.is_some() {
+            agree += 1;
+        }
+        if let (Outcome::Hit, Some(t)) = (r.outcome, truth) {
+            assert!((r.t - t).abs() < 1e-3, "ray {i}: {r:?} against {t}");
+        }
+    }
+    assert!(
+        agree * 1000 >= reference.len() * 999,
+        "{agree} of {}",
+        reference.len()
+    );
+    let traced = trace_image(&tape, &frame, &settings(Method::Segment), None).unwrap();
+    assert_eq!(sdfray_trace::hit_agreement(&traced, &reference), 1.0);
+}
