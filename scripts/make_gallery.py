@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
-"""Renders one thumbnail per primitive and operator into docs/images/gallery/ and
-prints the Markdown table the README shows. Usage: scripts/make_gallery.py [sdfray binary]"""
+"""Renders one thumbnail per primitive and operator into docs/images/gallery/ (or
+OUT_DIR/gallery) and prints the Markdown table the README shows.
+Usage: scripts/make_gallery.py [sdfray binary] [OUT_DIR]"""
 import pathlib
 import subprocess
 import sys
 import tempfile
 
 BIN = sys.argv[1] if len(sys.argv) > 1 else "target/release/sdfray"
-OUT = pathlib.Path("docs/images/gallery")
+OUT = pathlib.Path(sys.argv[2] if len(sys.argv) > 2 else "docs/images") / "gallery"
 ITEMS = [
     ("sphere", '{ type = "sphere", radius = 0.8 }'),
     ("box", '{ type = "box", size = [1.2, 1.0, 0.9] }'),
