@@ -33,6 +33,21 @@ class InvalidParameterError(Error, ValueError):
     value: float | None = None
 
 
+class ParameterTypeError(InvalidParameterError, TypeError):
+    """A parameter of the wrong type: a string or a bool where a number is
+    expected, a float where an integer is (``width=1.5``), a number where
+    ``True`` or ``False`` is. ``param`` names it. It is also a
+    :class:`TypeError`, the error Python itself raises for a wrong type.
+
+    >>> import sdfray as sr
+    >>> try:
+    ...     sr.sphere("1")
+    ... except sr.ParameterTypeError as e:
+    ...     print(e.param, isinstance(e, TypeError), isinstance(e, sr.InvalidParameterError))
+    radius True True
+    """
+
+
 class ShapeError(Error, ValueError):
     """A shape graph that cannot be built or compiled: an empty union, a twist
     of an unbounded shape, a graph above the size limits, ``smooth`` on a

@@ -8,8 +8,14 @@ import pytest
 
 import sdfray
 import sdfray._errors
+import sdfray._grid
+import sdfray._render
+import sdfray._scene
+import sdfray._shapes
 
-MODULES = [sdfray, sdfray._errors]
+# The package and the modules its API comes from (a doctest finder looks only
+# at what a module defines itself).
+MODULES = [sdfray, sdfray._errors, sdfray._shapes, sdfray._render, sdfray._scene, sdfray._grid]
 FINDER = doctest.DocTestFinder()
 TESTS = [t for m in MODULES for t in FINDER.find(m) if t.examples]
 
@@ -19,9 +25,11 @@ def test_every_public_function_has_an_example() -> None:
     public = set(sdfray.__all__) - {
         "HIT", "MISS", "EXHAUSTED", "METHODS", "REFINERS", "NORMALS", "X", "Y", "Z", "ORIGIN",
         # The exception classes are shown together in sdfray._errors' docstring.
-        "Error", "InvalidParameterError", "ParseError", "SceneError", "SceneParseError", "SdfIOError", "ShapeError",
+        "Error", "InvalidParameterError", "ParameterTypeError", "ParseError", "SceneError", "SceneParseError", "SdfIOError", "ShapeError",
     }
     assert public <= documented, sorted(public - documented)
+    # Every module of the API has its examples found.
+    assert {t.name.split(".")[1] for t in TESTS if "." in t.name} >= {"_shapes", "_render", "_scene", "_grid"}
     methods = {n for n in vars(sdfray.Shape) if not n.startswith("_") and n != "shell"}
     assert methods <= documented, sorted(methods - documented)
 

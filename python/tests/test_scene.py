@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import sdfray as sr
+import sdfray._scene
 
 POINTS = np.random.default_rng(5).uniform(-2, 2, (2000, 3)).astype(np.float32)
 
@@ -196,7 +197,7 @@ def test_settings_a_scene_cannot_hold_are_named(tmp_path: Path) -> None:
 
 def test_scene_settings_are_the_render_entries(data: Path) -> None:
     # A loaded scene has every setting a file holds, and save accepts each.
-    assert set(sr.load(data / "scene.toml").settings) == set(sr._RENDER_KEYS)
+    assert set(sr.load(data / "scene.toml").settings) == set(sdfray._scene._RENDER_KEYS)
 
 
 def test_vm_leaves_load_relative_to_the_scene(tmp_path: Path, data: Path) -> None:

@@ -425,7 +425,8 @@ fn flags_override_the_scene() {
     assert_eq!(st["refine"], "itp");
     assert_eq!(st["cone_tile"], 4);
     assert_eq!(st["shadows"], false);
-    assert_eq!(st["ambient_occlusion"], true);
+    assert_eq!(st["ao"], true);
+    assert!(st.get("ambient_occlusion").is_none(), "{st}");
     assert_eq!(
         v["normal_evals"].as_u64().unwrap(),
         6 * v["hits"].as_u64().unwrap()

@@ -12,7 +12,10 @@
 use crate::errors::invalid;
 use crate::shape::NativeShape;
 use glam::Vec3;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 use sdfray_eval::{BatchEvaluator, GradientBatchEvaluator, ScalarEvaluator};
@@ -88,9 +91,29 @@ fn check_layout(shape: &[usize], c: bool, f: bool, what: &str) -> PyResult<Layou
     }
 }
 
+/// `a` borrowed read-only, or an aligned copy of it when numpy keeps it at an
+/// address that is no multiple of its element size (a view at a byte offset
+/// into a buffer): Rust reads only aligned values. The copy keeps the layout
+/// (C or Fortran order). `what` names the argument in errors.
+pub fn aligned<'py, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    a: Bound<'py, PyArray<T, D>>,
+    what: &str,
+) -> PyResult<PyReadonlyArray<'py, T, D>> {
+    let a = if a.is_aligned() {
+        a
+    } else {
+        a.call_method1("copy", ("K",))?
+            .cast_into::<PyArray<T, D>>()
+            .map_err(|_| invalid(format!("{what}: numpy could not copy the array")))?
+    };
+    a.try_readonly()
+        .map_err(|_| invalid(format!("{what} is being written through another view")))
+}
+
 impl<'py> Points<'py> {
-    /// Reads `obj` (a float32 or float64 ndarray of shape `(N, 3)`); the
-    /// message of a refusal names `what`.
+    /// Reads `obj` (a float32 or float64 ndarray of shape `(N, 3)`, C or
+    /// Fortran order; misaligned arrays are copied); the message of a refusal
+    /// names `what`.
     pub fn extract(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Points<'py>> {
         if let Ok(a) = obj.cast::<PyArray2<f32>>() {
             check_layout(
@@ -99,7 +122,7 @@ impl<'py> Points<'py> {
                 a.is_fortran_contiguous(),
                 what,
             )?;
-            return Ok(Points::F32(a.readonly()));
+            return Ok(Points::F32(aligned(a.clone(), what)?));
         }
         if let Ok(a) = obj.cast::<PyArray2<f64>>() {
             check_layout(
@@ -108,7 +131,7 @@ impl<'py> Points<'py> {
                 a.is_fortran_contiguous(),
                 what,
             )?;
-            return Ok(Points::F64(a.readonly()));
+            return Ok(Points::F64(aligned(a.clone(), what)?));
         }
         Err(invalid(format!(
             "{what} must be a float32 or float64 numpy array of shape (N, 3)"
@@ -123,28 +146,31 @@ impl<'py> Points<'py> {
     }
 }
 
-fn view<'a, T: Coord>(a: &'a PyReadonlyArray2<'_, T>) -> PointsView<'a, T> {
+fn view<'a, T: Coord>(a: &'a PyReadonlyArray2<'_, T>) -> PyResult<PointsView<'a, T>> {
     let n = a.shape()[0];
     let layout = if a.is_c_contiguous() {
         Layout::Rows
     } else {
         Layout::Columns
     };
-    // Checked contiguous in `extract`, so `as_slice` cannot fail.
-    let data = a.as_slice().expect("contiguous array");
-    PointsView { data, n, layout }
+    // Checked contiguous and aligned in `extract`, so `as_slice` succeeds.
+    let data = a
+        .as_slice()
+        .map_err(|e| invalid(format!("points cannot be read in place: {e}")))?;
+    Ok(PointsView { data, n, layout })
 }
 
-/// Runs `f` on a view of the points, whichever their float type.
+/// Runs `f` on a view of the points, whichever their float type (`?` on
+/// the view: the enclosing function returns a `PyResult`).
 macro_rules! with_view {
     ($points:expr, |$v:ident| $body:expr) => {
         match $points {
             Points::F32(a) => {
-                let $v = view(a);
+                let $v = view(a)?;
                 $body
             }
             Points::F64(a) => {
-                let $v = view(a);
+                let $v = view(a)?;
                 $body
             }
         }
@@ -234,6 +260,11 @@ pub fn eval<'py>(
         // (an error drops the array unseen).
         None => unsafe { PyArray1::<f32>::new(py, [n], false) },
     };
+    if !out.is_aligned() {
+        return Err(invalid(
+            "out must be an aligned float32 array (this one starts at a byte offset into its buffer)",
+        ));
+    }
     let mut guard = out
         .try_readwrite()
         .map_err(|_| invalid("out must be a writable array that no other view is borrowing"))?;
@@ -264,8 +295,9 @@ pub fn gradient<'py>(
     let n = points.len();
     // SAFETY: as in `eval`.
     let out = unsafe { PyArray2::<f32>::new(py, [n, 3], false) };
-    // SAFETY: as in `eval`.
-    let slice = unsafe { out.as_slice_mut() }.expect("new array is contiguous");
+    // SAFETY: as in `eval`; a new array is aligned and contiguous.
+    let slice = unsafe { out.as_slice_mut() }
+        .map_err(|e| invalid(format!("gradient: cannot write the result: {e}")))?;
     let result = with_view!(&points, |v| py.detach(|| gradient_into(&tape, &v, slice)));
     result.map_err(|row| nan_error("points", row))?;
     Ok(out)
@@ -310,6 +342,6 @@ pub fn vectors<'a, T: Coord>(v: &PointsView<'a, T>) -> std::borrow::Cow<'a, [Vec
 }
 
 /// Copies rays out of `points`, or borrows them.
-pub fn with_vectors<R>(points: &Points<'_>, f: impl FnOnce(&[Vec3]) -> R) -> R {
-    with_view!(points, |v| f(&vectors(&v)))
+pub fn with_vectors<R>(points: &Points<'_>, f: impl FnOnce(&[Vec3]) -> R) -> PyResult<R> {
+    Ok(with_view!(points, |v| f(&vectors(&v))))
 }

@@ -163,15 +163,6 @@ pub fn render_error(e: RenderError) -> PyErr {
     }
 }
 
-/// A file that could not be read.
-pub fn io_error(path: &std::path::Path, e: std::io::Error) -> PyErr {
-    raise(
-        "SdfIOError",
-        format!("{}: {e}", path.display()),
-        vec![("path", Attr::Str(path.display().to_string()))],
-    )
-}
-
 /// An I/O-kind error (unreadable, unwritable or corrupt file) with its path.
 pub fn raise_io(path: &std::path::Path, message: String) -> PyErr {
     raise(

@@ -1,7 +1,7 @@
 //! Distance grids: baking meshes and shapes, loading and saving `.sdfgrid`
 //! files. A grid is also a shape (`Shape::grid`), so it combines with any node.
 
-use crate::errors::{invalid, raise_io};
+use crate::errors::{invalid, raise, raise_io, Attr};
 use crate::shape::NativeShape;
 use pyo3::prelude::*;
 use sdfray_grid::{
@@ -56,12 +56,25 @@ impl NativeGrid {
     fn memory_bytes(&self) -> usize {
         self.grid.memory_bytes()
     }
-    /// Writes `.sdfgrid` (all levels) or `.npy` (the fine level as f32).
+    /// Writes `.sdfgrid` (all levels) or `.npy` (the fine level as f32); any
+    /// other extension is refused (nothing is written).
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let grid = self.grid.clone();
-        let is_npy = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+        let has = |ext: &str| {
+            path.extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+        };
+        let is_npy = has("npy");
+        if !is_npy && !has("sdfgrid") {
+            return Err(raise(
+                "InvalidParameterError",
+                format!(
+                    "{}: unknown grid format: expected a `.sdfgrid` file (every level) or `.npy` (the finest level as float32)",
+                    path.display()
+                ),
+                vec![("param", Attr::Str("path".into()))],
+            ));
+        }
         py.detach(|| {
             if is_npy {
                 grid.fine().write_npy(&path)

@@ -55,6 +55,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(grid::load_grid, m)?)?;
     m.add_function(wrap_pyfunction!(scene::load_scene, m)?)?;
     m.add_function(wrap_pyfunction!(scene::write_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::write_text, m)?)?;
     m.add_function(wrap_pyfunction!(scene::describe_shape, m)?)?;
     m.add("HIT", sdfray_trace::Outcome::Hit as u8)?;
     m.add("MISS", sdfray_trace::Outcome::Miss as u8)?;

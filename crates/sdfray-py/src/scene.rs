@@ -84,6 +84,13 @@ pub fn write_scene(py: Python<'_>, description: &str, path: PathBuf) -> PyResult
     let scene =
         SceneFile::parse_named(description, Format::Json, "<description>").map_err(scene_error)?;
     let text = scene.to_string_as(format).map_err(scene_error)?;
+    write_text(py, path, &text)
+}
+
+/// Writes `text` to `path` atomically: a temporary file in the same folder,
+/// renamed into place, so an error leaves no file or the old one.
+#[pyfunction]
+pub fn write_text(py: Python<'_>, path: PathBuf, text: &str) -> PyResult<()> {
     py.detach(|| {
         sdfray_render::output::write_atomically(&path, |w| {
             use std::io::Write;

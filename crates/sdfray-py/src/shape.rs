@@ -5,9 +5,10 @@
 //! (floats and 3-tuples); everything is validated by `sdfray-shape`, whose
 //! errors become `InvalidParameterError` / `ShapeError`.
 
-use crate::errors::{invalid, io_error, shape_error};
+use crate::arrays::aligned;
+use crate::errors::{invalid, scene_error, shape_error};
 use glam::Vec3;
-use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use sdfray_shape::{Falloff, Shape, ShapeError, Skeleton};
 use sdfray_tape::Tape;
@@ -211,12 +212,18 @@ pub fn expr(py: Python<'_>, text: &str) -> Made {
     made(py.detach(|| sdfray_shape::expr::parse(text)))
 }
 
-/// A shape from Matt Keeter's `.vm` text format.
+/// A shape from Matt Keeter's `.vm` text format, read and parsed with the GIL
+/// released, under the limits of a scene file's `vm` node: a regular file of
+/// at most [`sdfray_scene::MAX_FILE_SIZE`] bytes and
+/// [`sdfray_shape::vm::MAX_CLAUSES`] clauses.
 #[pyfunction]
 pub fn load_vm(py: Python<'_>, path: std::path::PathBuf) -> Made {
-    let text = std::fs::read_to_string(&path).map_err(|e| io_error(&path, e))?;
     let source = path.display().to_string();
-    made(py.detach(|| sdfray_shape::vm::parse(&text, &source)))
+    let read = py.detach(|| {
+        sdfray_scene::read_vm_text(&path)
+            .map(|text| sdfray_shape::vm::parse(&text, &source).map(NativeShape::new))
+    });
+    read.map_err(scene_error)?.map_err(|e| shape_error(e, None))
 }
 
 /// Soft objects: skeleton `i` runs from `a[i]` to `b[i]` (a point when they
@@ -224,13 +231,17 @@ pub fn load_vm(py: Python<'_>, path: std::path::PathBuf) -> Made {
 #[pyfunction]
 pub fn blobs(
     py: Python<'_>,
-    a: PyReadonlyArray2<'_, f32>,
-    b: PyReadonlyArray2<'_, f32>,
-    radius: PyReadonlyArray1<'_, f32>,
-    energy: PyReadonlyArray1<'_, f32>,
+    a: Bound<'_, PyArray2<f32>>,
+    b: Bound<'_, PyArray2<f32>>,
+    radius: Bound<'_, PyArray1<f32>>,
+    energy: Bound<'_, PyArray1<f32>>,
     falloff: &str,
     threshold: f32,
 ) -> Made {
+    let a = aligned(a, "points")?;
+    let b = aligned(b, "segments")?;
+    let radius = aligned(radius, "radius")?;
+    let energy = aligned(energy, "energy")?;
     let falloff = Falloff::from_name(falloff).ok_or_else(|| {
         invalid(format!(
             "blobs: unknown falloff `{falloff}`: expected one of {}",

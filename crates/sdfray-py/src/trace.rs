@@ -1,6 +1,6 @@
 //! `trace`, camera rays and `render`: the tracers and the renderer over numpy.
 
-use crate::arrays::{with_vectors, Points};
+use crate::arrays::{aligned, with_vectors, Points};
 use crate::errors::{invalid, render_error, trace_error};
 use crate::options::{self, Value};
 use crate::shape::NativeShape;
@@ -114,7 +114,7 @@ pub fn trace<'py>(
         with_vectors(&directions, |d| {
             py.detach(|| sdfray_trace::trace_rays(&tape, o, d, &settings))
         })
-    });
+    })??;
     Ok(columns(py, &result.map_err(trace_error)?))
 }
 
@@ -284,8 +284,9 @@ pub fn encode_png<'py>(
 pub fn write_depth(
     py: Python<'_>,
     path: std::path::PathBuf,
-    depth: numpy::PyReadonlyArray2<'_, f32>,
+    depth: Bound<'_, PyArray2<f32>>,
 ) -> PyResult<()> {
+    let depth = aligned(depth, "depth")?;
     let (h, w) = (depth.shape()[0] as u32, depth.shape()[1] as u32);
     let data = depth
         .as_slice()
@@ -299,10 +300,11 @@ pub fn write_depth(
 pub fn write_steps_map(
     py: Python<'_>,
     path: std::path::PathBuf,
-    counts: numpy::PyReadonlyArray2<'_, u32>,
+    counts: Bound<'_, PyArray2<u32>>,
     quantity: &str,
     colormap: &str,
 ) -> PyResult<()> {
+    let counts = aligned(counts, "counts")?;
     sdfray_render::output::check_png_path(&path).map_err(render_error)?;
     let quantity = Quantity::from_name(quantity).ok_or_else(|| {
         invalid(format!(

@@ -53,6 +53,9 @@ pub struct SettingsUsed {
     pub cone_tile: Option<u32>,
     pub normals: &'static str,
     pub shadows: bool,
+    /// Ambient occlusion; written `ao`, the name of the scene file's key, the
+    /// command line's flag and the Python keyword.
+    #[serde(rename = "ao")]
     pub ambient_occlusion: bool,
 }
 

@@ -3,7 +3,7 @@
 
 use crate::desc::ShapeDesc;
 use crate::error::SceneError;
-use crate::read::read_text;
+use crate::read::read_vm_text;
 use crate::stack::with_stack_for;
 use glam::Vec3;
 use sdfray_shape::{Shape, ShapeError, Skeleton};
@@ -213,7 +213,7 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::Expr { expr, .. } => sdfray_shape::expr::parse_named(expr, "expr"),
         ShapeDesc::Vm { path: file, .. } => {
             let full = ctx.base_dir.join(file);
-            let text = read_text(&full).map_err(|e| match e {
+            let text = read_vm_text(&full).map_err(|e| match e {
                 SceneError::Io {
                     path: vm_path,
                     message,

@@ -105,7 +105,7 @@ pub use desc::{
     ShapeDesc,
 };
 pub use error::SceneError;
-pub use read::{Format, MAX_FILE_SIZE};
+pub use read::{read_vm_text, Format, MAX_FILE_SIZE};
 pub use resolve::{load, load_str, Light, LightKind, LoadedScene, RenderSettings};
 
 /// The example scene of the crate documentation, in TOML.

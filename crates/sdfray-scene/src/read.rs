@@ -182,6 +182,24 @@ fn shorten_floats(value: &mut toml::Value) {
 
 /// Reads a UTF-8 text file of at most [`MAX_FILE_SIZE`] bytes.
 pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
+    read_text_of(path, false)
+}
+
+/// The text of a `.vm` file, as scene files read it: a regular file (not a
+/// FIFO, a device or a socket, which could stream without end) of at most
+/// [`MAX_FILE_SIZE`] bytes of UTF-8. Parse it with
+/// [`sdfray_shape::vm::parse`], which caps the clauses at
+/// [`sdfray_shape::vm::MAX_CLAUSES`].
+///
+/// # Errors
+/// [`SceneError::Io`] for a file that cannot be read or is no regular file,
+/// [`SceneError::TooLarge`] above the size limit, [`SceneError::Parse`] for
+/// text that is not UTF-8.
+pub fn read_vm_text(path: &Path) -> Result<String, SceneError> {
+    read_text_of(path, true)
+}
+
+fn read_text_of(path: &Path, regular_only: bool) -> Result<String, SceneError> {
     let io = |e: std::io::Error| SceneError::Io {
         path: path.to_path_buf(),
         message: format!("cannot read the file: {e}"),
@@ -198,6 +216,14 @@ pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
         return Err(SceneError::Io {
             path: path.to_path_buf(),
             message: "cannot read the file: it is a directory".into(),
+        });
+    }
+    if regular_only && !meta.is_file() {
+        return Err(SceneError::Io {
+            path: path.to_path_buf(),
+            message:
+                "cannot read the file: it is not a regular file (a FIFO, a device or a socket)"
+                    .into(),
         });
     }
     if meta.len() > MAX_FILE_SIZE {

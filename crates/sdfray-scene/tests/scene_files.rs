@@ -615,6 +615,51 @@ fn vm_nodes_load_relative_to_the_scene() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn vm_files_must_be_regular_files_within_the_size_limit() {
+    let dir = temp_dir("vm-regular");
+    std::fs::write(dir.join("sphere.vm"), SPHERE_VM).unwrap();
+    let text = sdfray_scene::read_vm_text(&dir.join("sphere.vm")).unwrap();
+    assert_eq!(text, SPHERE_VM);
+    // A directory, a missing file.
+    for bad in [dir.clone(), dir.join("missing.vm")] {
+        match sdfray_scene::read_vm_text(&bad) {
+            Err(SceneError::Io { path, .. }) => assert_eq!(path, bad),
+            other => panic!("{}: {other:?}", bad.display()),
+        }
+    }
+    // A device that never ends is refused before anything is read.
+    #[cfg(unix)]
+    {
+        let zero = Path::new("/dev/zero");
+        match sdfray_scene::read_vm_text(zero) {
+            Err(e @ SceneError::Io { .. }) => {
+                assert!(e.to_string().contains("not a regular file"), "{e}");
+                assert!(e.to_string().contains("/dev/zero"), "{e}");
+            }
+            other => panic!("/dev/zero: {other:?}"),
+        }
+        // A scene whose `vm` node names the device says which scene it is.
+        let scene = dir.join("zero.toml");
+        std::fs::write(&scene, "[shape]\ntype = \"vm\"\npath = \"/dev/zero\"\n").unwrap();
+        let e = load(&scene).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        assert!(e.to_string().contains("zero.toml"), "{e}");
+    }
+    // Above the size limit (a sparse file: no disk space is used).
+    let big = dir.join("big.vm");
+    let file = std::fs::File::create(&big).unwrap();
+    file.set_len(MAX_FILE_SIZE + 1).unwrap();
+    drop(file);
+    match sdfray_scene::read_vm_text(&big) {
+        Err(SceneError::TooLarge { size, limit, .. }) => {
+            assert_eq!((size, limit), (MAX_FILE_SIZE + 1, MAX_FILE_SIZE));
+        }
+        other => panic!("big.vm: {other:?}"),
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A JSON scene of `levels` nested `round` nodes around a sphere (`type` last
 /// when `late`, which takes the buffered path).
 fn deep_json(levels: usize, late: bool) -> String {

@@ -15,6 +15,15 @@ pub const MAX_DEPTH: usize = 200;
 /// Longest expression accepted, in bytes.
 pub const MAX_LENGTH: usize = 1 << 20;
 
+/// The functions of the documented grammar, by the names users write
+/// (`log` and `sq` are accepted too, as `ln` and `square`). The other
+/// operator names (`neg`, `not`, `add`, ...) also parse as calls, so that
+/// printed text reads back, but error messages list only these.
+pub const FUNCTIONS: [&str; 17] = [
+    "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sqrt", "square", "exp", "ln", "abs",
+    "floor", "min", "max", "pow", "mod",
+];
+
 /// Parses an expression over x, y, z into a shape.
 pub fn parse(text: &str) -> Result<Shape> {
     parse_named(text, "<expression>")
@@ -263,11 +272,9 @@ impl Parser<'_> {
                 return Err(self.error(format!("`{name}` takes 2 arguments, got {}", args.len())));
             }
             self.pos = start;
-            let mut known: Vec<&str> = UnaryOp::ALL.iter().map(|o| o.name()).collect();
-            known.extend(BinaryOp::ALL.iter().map(|o| o.name()));
             return Err(self.error(format!(
                 "unknown function `{name}`: expected one of {}",
-                known.join(", ")
+                FUNCTIONS.join(", ")
             )));
         }
         Err(self.error(format!(
@@ -469,6 +476,8 @@ mod tests {
         assert!(e.to_string().contains("empty expression"), "{e}");
         let e = parse("foo(x)").unwrap_err();
         assert!(e.to_string().contains("unknown function `foo`"), "{e}");
+        let e = parse("1 + foo(x)").unwrap_err();
+        assert!(e.to_string().contains("<expression>:1:5"), "{e}");
         let e = parse("min(x)").unwrap_err();
         assert!(e.to_string().contains("takes 2 arguments"), "{e}");
         let e = parse("sqrt(x, y)").unwrap_err();
@@ -497,6 +506,27 @@ mod tests {
             stack.extend(a.children().into_iter().zip(b.children()));
         }
         true
+    }
+
+    #[test]
+    fn an_unknown_function_lists_the_documented_ones() {
+        let message = parse("foo(x)").unwrap_err().to_string();
+        let (_, list) = message
+            .split_once("expected one of ")
+            .unwrap_or_else(|| panic!("no list in: {message}"));
+        let listed: Vec<&str> = list.split(", ").collect();
+        assert_eq!(listed, FUNCTIONS, "{message}");
+        for internal in ["neg", "not", "add", "sub", "mul", "div", "lt", "eq"] {
+            assert!(!listed.contains(&internal), "{internal} in: {message}");
+        }
+        // Every listed function parses with its number of arguments.
+        for name in FUNCTIONS {
+            let one = parse(&format!("{name}(x)"));
+            let two = parse(&format!("{name}(x, y)"));
+            assert!(one.is_ok() || two.is_ok(), "`{name}` does not parse");
+        }
+        // The aliases parse too, as the documented functions.
+        assert!(parse("log(x) + sq(y)").is_ok());
     }
 
     #[test]

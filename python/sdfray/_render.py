@@ -1,0 +1,372 @@
+"""Cameras, tracing and rendering: :class:`Camera`, :func:`trace` and its
+:class:`Hits`, :func:`render` and its :class:`Image`."""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _native
+from ._args import Points, Vector, array3, integer, number, vec3
+from ._errors import InvalidParameterError
+from ._shapes import Shape, _native_of
+
+#: Outcome of a ray that met the surface.
+HIT: int = _native.HIT
+#: Outcome of a ray that left ``[t_min, t_max]`` or the shape's bounds.
+MISS: int = _native.MISS
+#: Outcome of a ray that used up ``max_steps``.
+EXHAUSTED: int = _native.EXHAUSTED
+
+#: The tracer names ``render`` and ``trace`` accept as ``method``.
+METHODS: tuple[str, ...] = tuple(_native.METHODS)
+#: The refiner names accepted as ``refine``.
+REFINERS: tuple[str, ...] = tuple(_native.REFINERS)
+#: The normal estimators accepted as ``normals``.
+NORMALS: tuple[str, ...] = tuple(_native.NORMALS)
+
+
+class Camera:
+    """A pinhole camera: ``position``, ``look_at``, ``up`` and ``fov``, the
+    vertical field of view in degrees. Pixel (0, 0) is the top-left one and
+    primary rays pass through pixel centres.
+
+    >>> import sdfray as sr
+    >>> cam = sr.Camera(position=(0, 0, 5), fov=30)
+    >>> cam
+    Camera(position=(0.0, 0.0, 5.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=30.0)
+    """
+
+    __slots__ = ("fov", "look_at", "position", "up")
+
+    def __init__(
+        self,
+        position: Vector = (0.0, 0.0, 4.0),
+        look_at: Vector = (0.0, 0.0, 0.0),
+        up: Vector = (0.0, 1.0, 0.0),
+        fov: float = 45.0,
+    ) -> None:
+        self.position = vec3(position, "position", scalar=False)
+        self.look_at = vec3(look_at, "look_at", scalar=False)
+        self.up = vec3(up, "up", scalar=False)
+        self.fov = number(fov, "fov")
+
+    def rays(self, width: int, height: int) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
+        """The primary rays of a ``width × height`` image, row by row from the
+        top-left pixel: ``(origins, directions)``, each ``(H·W, 3)`` float32,
+        directions of unit length.
+
+        >>> import sdfray as sr
+        >>> o, d = sr.Camera(position=(0, 0, 4)).rays(3, 3)
+        >>> o.shape, d[4].tolist()
+        ((9, 3), [0.0, 0.0, -1.0])
+        """
+        return _native.camera_rays(
+            self.position, self.look_at, self.up, self.fov, integer(width, "width"), integer(height, "height")
+        )
+
+    def _args(self) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float], float]:
+        return (self.position, self.look_at, self.up, self.fov)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Camera):
+            return NotImplemented
+        return self._args() == other._args()
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"Camera(position={self.position}, look_at={self.look_at}, up={self.up}, fov={self.fov})"
+
+
+class Hits:
+    """What :func:`trace` found for each ray: ``(N,)`` arrays ``t`` (float32,
+    ``inf`` unless the ray hit), ``iterations``, ``evals`` (field evaluations,
+    wasted ones included), ``bound_evals`` (uint32) and ``outcome`` (uint8:
+    :data:`HIT`, :data:`MISS`, :data:`EXHAUSTED`).
+
+    >>> import sdfray as sr
+    >>> hits = sr.trace(sr.sphere(1), [[0, 0, -3]], [[0, 0, 1]])
+    >>> hits.hit.tolist(), len(hits)
+    ([True], 1)
+    """
+
+    __slots__ = ("bound_evals", "evals", "iterations", "outcome", "t")
+
+    def __init__(
+        self,
+        t: npt.NDArray[np.float32],
+        iterations: npt.NDArray[np.uint32],
+        evals: npt.NDArray[np.uint32],
+        bound_evals: npt.NDArray[np.uint32],
+        outcome: npt.NDArray[np.uint8],
+    ) -> None:
+        self.t = t
+        self.iterations = iterations
+        self.evals = evals
+        self.bound_evals = bound_evals
+        self.outcome = outcome
+
+    @property
+    def hit(self) -> npt.NDArray[np.bool_]:
+        """A boolean mask of the rays that hit."""
+        hit: npt.NDArray[np.bool_] = self.outcome == HIT
+        return hit
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """Counts of outcomes and the sum, mean and maximum of each per-ray count.
+
+        >>> import sdfray as sr
+        >>> sr.trace(sr.sphere(1), [[0, 0, -3]] * 2, [[0, 0, 1], [0, 1, 0]]).stats["hits"]
+        1
+        """
+        n = len(self)
+        out: dict[str, Any] = {
+            "rays": n,
+            "hits": int(np.count_nonzero(self.outcome == HIT)),
+            "misses": int(np.count_nonzero(self.outcome == MISS)),
+            "exhausted": int(np.count_nonzero(self.outcome == EXHAUSTED)),
+        }
+        for name in ("iterations", "evals", "bound_evals"):
+            a = getattr(self, name)
+            total = int(a.sum(dtype=np.uint64))
+            out[name] = {"sum": total, "mean": total / max(n, 1), "max": int(a.max()) if n else 0}
+        return out
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def __repr__(self) -> str:
+        return f"<sdfray.Hits {len(self)} rays, {int(np.count_nonzero(self.hit))} hits>"
+
+
+class Image:
+    """A rendered image: per-pixel numpy arrays (row-major, pixel (0, 0)
+    top-left) and statistics.
+
+    - ``rgb``: ``(H, W, 3)`` uint8, sRGB, the shaded picture
+    - ``depth``: ``(H, W)`` float32, the ray parameter t of the hit, ``inf`` on a miss
+    - ``normal``: ``(H, W, 3)`` float32 unit normals, zero on a miss
+    - ``steps`` (tracer iterations), ``evals``, ``bound_evals``: ``(H, W)`` uint32
+    - ``outcome``: ``(H, W)`` uint8 (:data:`HIT`, :data:`MISS`, :data:`EXHAUSTED`)
+    - ``stats``: a dict of sums, means, maxima (``stats["evals"]["mean"]``, with
+      the shortcuts ``mean_iterations``, ``mean_evals``, ``mean_bound_evals``),
+      times (``time_ms``, ``trace_ms``, ``shade_ms``) and the settings used
+
+    In Jupyter an image shows itself (``_repr_png_``).
+
+    >>> import sdfray as sr
+    >>> img = sr.render(sr.sphere(1), sr.Camera(), 32, 24)
+    >>> img.width, img.height, img.normal.shape, img.steps.dtype
+    (32, 24, (24, 32, 3), dtype('uint32'))
+    """
+
+    __slots__ = ("bound_evals", "depth", "evals", "normal", "outcome", "rgb", "stats", "steps")
+
+    def __init__(self, arrays: dict[str, Any]) -> None:
+        self.rgb: npt.NDArray[np.uint8] = arrays["rgb"]
+        self.depth: npt.NDArray[np.float32] = arrays["depth"]
+        self.normal: npt.NDArray[np.float32] = arrays["normal"]
+        self.steps: npt.NDArray[np.uint32] = arrays["iterations"]
+        self.evals: npt.NDArray[np.uint32] = arrays["evals"]
+        self.bound_evals: npt.NDArray[np.uint32] = arrays["bound_evals"]
+        self.outcome: npt.NDArray[np.uint8] = arrays["outcome"]
+        self.stats: dict[str, Any] = json.loads(arrays["stats"])
+        for name in ("iterations", "evals", "bound_evals"):
+            self.stats[f"mean_{name}"] = self.stats[name]["mean"]
+
+    @property
+    def width(self) -> int:
+        """Width in pixels."""
+        return int(self.depth.shape[1])
+
+    @property
+    def height(self) -> int:
+        """Height in pixels."""
+        return int(self.depth.shape[0])
+
+    @property
+    def normal_map(self) -> npt.NDArray[np.uint8]:
+        """The normals as colours, ``(n + 1) / 2`` per component, black on a miss.
+
+        >>> import sdfray as sr
+        >>> img = sr.render(sr.sphere(1), sr.Camera(), 8, 8)
+        >>> img.normal_map[0, 0].tolist(), img.normal_map.dtype
+        ([0, 0, 0], dtype('uint8'))
+        """
+        n = np.clip(self.normal, -1.0, 1.0)
+        out = ((n + 1.0) * 0.5 * 255.0 + 0.5).astype(np.uint8)
+        out[~np.any(self.normal != 0.0, axis=2)] = 0
+        return out
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the shaded picture as PNG (8-bit sRGB), atomically.
+
+        >>> import sdfray as sr, tempfile, os
+        >>> img = sr.render(sr.sphere(1), sr.Camera(), 16, 16)
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     img.save(os.path.join(d, "out.png"))
+        ...     sorted(os.listdir(d))
+        ['out.png']
+        """
+        _native.write_png(os.fspath(path), self.rgb)
+
+    def save_depth(self, path: str | os.PathLike[str]) -> None:
+        """Writes the depth as ``.npy`` (float32, ``(H, W)``) or ``.exr`` (channel ``Z``).
+
+        >>> import sdfray as sr, numpy as np, tempfile, os
+        >>> img = sr.render(sr.sphere(1), sr.Camera(), 8, 8)
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     img.save_depth(os.path.join(d, "depth.npy"))
+        ...     np.load(os.path.join(d, "depth.npy")).shape
+        (8, 8)
+        """
+        _native.write_depth(os.fspath(path), np.ascontiguousarray(self.depth))
+
+    def save_normal_map(self, path: str | os.PathLike[str]) -> None:
+        """Writes :attr:`normal_map` as PNG.
+
+        >>> import sdfray as sr, tempfile, os
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     sr.render(sr.sphere(1), sr.Camera(), 8, 8).save_normal_map(os.path.join(d, "n.png"))
+        """
+        _native.write_png(os.fspath(path), self.normal_map)
+
+    def save_steps_map(
+        self, path: str | os.PathLike[str], quantity: str = "evals", colormap: str = "viridis"
+    ) -> None:
+        """Writes a heatmap of ``quantity`` (``"iterations"``, ``"evals"`` or
+        ``"bound-evals"``) in a perceptual ``colormap`` (``"viridis"`` or
+        ``"turbo"``) with a labelled colour bar, as PNG.
+
+        >>> import sdfray as sr, tempfile, os
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     sr.render(sr.sphere(1), sr.Camera(), 64, 64).save_steps_map(os.path.join(d, "s.png"))
+        """
+        counts = {"iterations": self.steps, "evals": self.evals, "bound-evals": self.bound_evals}.get(quantity)
+        if counts is None:
+            raise InvalidParameterError(
+                f"unknown quantity {quantity!r}: expected one of iterations, evals, bound-evals"
+            )
+        _native.write_steps_map(os.fspath(path), np.ascontiguousarray(counts), quantity, colormap)
+
+    def save_stats(self, path: str | os.PathLike[str]) -> None:
+        """Writes :attr:`stats` as pretty JSON, atomically (a temporary file
+        renamed into place, so an error leaves no file or the old one).
+
+        >>> import sdfray as sr, json, tempfile, os
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     p = os.path.join(d, "stats.json")
+        ...     sr.render(sr.sphere(1), sr.Camera(), 8, 8).save_stats(p)
+        ...     json.load(open(p))["pixels"]
+        64
+        """
+        _native.write_text(os.fspath(path), json.dumps(self.stats, indent=2) + "\n")
+
+    def _repr_png_(self) -> bytes:
+        return _native.encode_png(self.rgb)
+
+    def __repr__(self) -> str:
+        s = self.stats
+        return (
+            f"<sdfray.Image {self.width}x{self.height}, {s['hits']} hits, "
+            f"{s['evals']['mean']:.1f} evals/ray, {s['time_ms']:.1f} ms>"
+        )
+
+
+#: The tracer and render parameters that take a count (the rest are checked
+#: by the native side, which reads every number as a float).
+_INTEGER_PARAMS = ("max_steps", "cone_tile", "packet")
+
+
+def _check_integers(params: dict[str, Any]) -> None:
+    """Refuses a float, a string or a bool given for an integer parameter."""
+    for name in _INTEGER_PARAMS:
+        value = params.get(name)
+        if value is not None:
+            params[name] = integer(value, name)
+
+
+def _camera_args(camera: Camera | None) -> tuple[Any, ...]:
+    if camera is None:
+        camera = Camera()
+    if not isinstance(camera, Camera):
+        raise TypeError(f"camera must be an sdfray.Camera, not {type(camera).__name__}")
+    return camera._args()
+
+
+def render(
+    shape: Shape,
+    camera: Camera | None = None,
+    width: int = 512,
+    height: int = 512,
+    *,
+    method: str = "auto-relaxed",
+    cone_tile: int | None = None,
+    refine: str | None = None,
+    normals: str = "dual",
+    eps: float = 1e-4,
+    max_steps: int = 256,
+    **params: Any,
+) -> Image:
+    """Renders ``shape`` seen by ``camera`` (default :class:`Camera`) into a
+    ``width × height`` :class:`Image`, with the GIL released.
+
+    ``method`` is one of :data:`METHODS`; ``cone_tile`` puts the cone pre-pass
+    (tiles of that many pixels) in front of it; ``refine`` (one of
+    :data:`REFINERS`) polishes hits; ``normals`` is one of :data:`NORMALS`.
+    Other keyword parameters: ``pixel_eps``, ``t_min``, ``t_max``,
+    ``lipschitz``, ``packet``, the method's own (``omega``, ``keep_omega``,
+    ``force_hit`` for relaxed; ``beta`` for accelerated and auto-relaxed;
+    ``kappa``, ``min_step`` for segment; ``march_step`` for march-bisect) and
+    shading: ``shadows``, ``ao``, ``background`` (``"sky"`` or linear RGB),
+    ``lights`` (dicts with ``direction`` or ``position``, ``color``,
+    ``intensity``), ``ambient``, ``specular``.
+
+    >>> import sdfray as sr
+    >>> img = sr.render(sr.sphere(1), sr.Camera(position=(0, 0, 4)), 33, 33, method="sphere",
+    ...                 cone_tile=8, refine="itp", normals="dual")
+    >>> round(float(img.depth[16, 16]), 3), img.stats["settings"]["method"]
+    (3.0, 'sphere')
+    """
+    native = _native_of(shape)
+    pos, look, up, fov = _camera_args(camera)
+    kwargs = dict(params)
+    kwargs.update(method=method, cone_tile=cone_tile, refine=refine, normals=normals, eps=eps, max_steps=max_steps)
+    _check_integers(kwargs)
+    return Image(
+        _native.render(native, pos, look, up, fov, integer(width, "width"), integer(height, "height"), **kwargs)
+    )
+
+
+def trace(
+    shape: Shape,
+    origins: Points,
+    directions: Points,
+    method: str = "relaxed",
+    **params: Any,
+) -> Hits:
+    """Traces rays with origins and unit ``directions`` (``(N, 3)`` each,
+    float32 or float64; C-ordered float32 is read in place) by ``method`` (one
+    of :data:`METHODS`), with the GIL released. Parameters as for
+    :func:`render` (tracer ones only): ``eps``, ``max_steps``, ``t_min``,
+    ``t_max``, ``refine``, ``omega``, ``beta``, ``kappa``, ``min_step``, ...
+
+    >>> import sdfray as sr
+    >>> hits = sr.trace(sr.sphere(1), [[0, 0, -3]], [[0, 0, 1]], method="segment", kappa=1.5,
+    ...                 min_step=1e-3, eps=1e-4, max_steps=512)
+    >>> round(float(hits.t[0]), 3), int(hits.outcome[0]) == sr.HIT
+    (2.0, True)
+    """
+    native = _native_of(shape)
+    o = array3(origins, "origins")
+    d = array3(directions, "directions")
+    _check_integers(params)
+    return Hits(*_native.trace(native, o, d, method=method, **params))
+
+

@@ -1,0 +1,703 @@
+"""Shapes: the :class:`Shape` handle, its operators and transforms, the
+primitives, expressions, ``.vm`` files and soft objects."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _native
+from ._args import Points, Vector, array3, integer, is_number, number, numeric_array, type_error, vec3
+from ._errors import InvalidParameterError, ShapeError
+
+
+def _axis(values: tuple[float, float, float]) -> npt.NDArray[np.float64]:
+    a = np.array(values, dtype=np.float64)
+    a.flags.writeable = False
+    return a
+
+
+#: The unit vectors and the origin, for ``translate(2 * sr.X)`` and the like.
+X = _axis((1.0, 0.0, 0.0))
+Y = _axis((0.0, 1.0, 0.0))
+Z = _axis((0.0, 0.0, 1.0))
+ORIGIN = _axis((0.0, 0.0, 0.0))
+
+
+def _native_of(shape: Any, name: str = "shape") -> _native.NativeShape:
+    if isinstance(shape, Shape):
+        return shape._native
+    if isinstance(shape, str):
+        return _native.expr(shape)
+    raise TypeError(f"{name} must be an sdfray.Shape (or an expression string), not {type(shape).__name__}")
+
+
+# ---------------------------------------------------------------------------
+# Shapes
+
+
+class Shape:
+    """An immutable signed distance field (or general implicit field).
+
+    Shapes combine with operators (``a | b`` union, ``a & b`` intersection,
+    ``a - b`` difference) and chain transforms; every call returns a new shape
+    and shares the old one. ``f < 0`` inside, ``f > 0`` outside.
+
+    >>> import sdfray as sr
+    >>> s = sr.sphere(1).translate((2, 0, 0))
+    >>> s.eval([[2, 0, 0], [4, 0, 0]]).tolist()
+    [-1.0, 1.0]
+    """
+
+    __slots__ = ("_native", "_op")
+
+    def __init__(self, native: _native.NativeShape, op: tuple[str, tuple[Shape, ...]] | None = None) -> None:
+        self._native = native
+        self._op = op
+
+    # ---- operators ----
+    def __or__(self, other: Shape) -> Shape:
+        if not isinstance(other, Shape):
+            return NotImplemented
+        return union(self, other)
+
+    def __and__(self, other: Shape) -> Shape:
+        if not isinstance(other, Shape):
+            return NotImplemented
+        return intersection(self, other)
+
+    def __sub__(self, other: Shape) -> Shape:
+        if not isinstance(other, Shape):
+            return NotImplemented
+        return difference(self, other)
+
+    def union(self, *others: Shape, k: float = 0.0) -> Shape:
+        """Union with ``others``, smooth with radius ``k`` when ``k > 0``.
+
+        >>> import sdfray as sr
+        >>> s = sr.sphere(1).union(sr.sphere(1).translate((1.5, 0, 0)), k=0.25)
+        >>> round(float(s.eval([[0.75, 0.9, 0]])[0]), 4) < 0.2
+        True
+        """
+        return union(self, *others, k=k)
+
+    def intersection(self, other: Shape, k: float = 0.0) -> Shape:
+        """Intersection with ``other``, smooth with radius ``k`` when ``k > 0``.
+
+        >>> import sdfray as sr
+        >>> lens = sr.sphere(1).translate((0.5, 0, 0)).intersection(sr.sphere(1).translate((-0.5, 0, 0)))
+        >>> lens.eval([[0, 0, 0]]).tolist()
+        [-0.5]
+        """
+        return intersection(self, other, k=k)
+
+    def difference(self, other: Shape, k: float = 0.0) -> Shape:
+        """This shape minus ``other``, smooth with radius ``k`` when ``k > 0``.
+
+        >>> import sdfray as sr
+        >>> hollow = sr.sphere(1).difference(sr.sphere(0.5))
+        >>> hollow.eval([[0, 0, 0]]).tolist()
+        [0.5]
+        """
+        return difference(self, other, k=k)
+
+    def smooth(self, k: float) -> Shape:
+        """The last union, intersection or difference made smooth with radius ``k``.
+
+        ``(a | b).smooth(0.2)`` is ``union(a, b, k=0.2)``; unions made with ``|``
+        are flattened, so ``(a | b | c).smooth(k)`` blends all three.
+
+        >>> import sdfray as sr
+        >>> a, b = sr.sphere(1), sr.sphere(1).translate((1.5, 0, 0))
+        >>> sharp, smooth = a | b, (a | b).smooth(0.5)
+        >>> bool(smooth.eval([[0.75, 0.8, 0]])[0] < sharp.eval([[0.75, 0.8, 0]])[0])
+        True
+        """
+        if self._op is None:
+            raise ShapeError(
+                f"smooth() applies to a union, intersection or difference, not to a {self.kind} "
+                "(write (a | b).smooth(k), or union(a, b, k=k))"
+            )
+        kind, operands = self._op
+        if kind == "union":
+            return union(*operands, k=k)
+        if kind == "intersection":
+            return intersection(operands[0], operands[1], k=k)
+        return difference(operands[0], operands[1], k=k)
+
+    # ---- modifiers ----
+    def round(self, radius: float) -> Shape:
+        """Rounds edges by ``radius`` (the shape grows by ``radius``).
+
+        >>> import sdfray as sr
+        >>> sr.box(1).round(0.1).eval([[1.6, 0, 0]]).tolist()
+        [1.0]
+        """
+        return Shape(self._native.round(number(radius, "radius")))
+
+    def onion(self, thickness: float) -> Shape:
+        """A shell of ``thickness`` around the surface (``|f| − thickness``).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).onion(0.1).eval([[0, 0, 0]]).tolist()
+        [0.8999999761581421]
+        """
+        return Shape(self._native.onion(number(thickness, "thickness")))
+
+    shell = onion
+
+    def elongate(self, amount: Vector) -> Shape:
+        """Stretches the shape by ``amount`` (full extents added per axis).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).elongate((2, 0, 0)).eval([[2, 0, 0]]).tolist()
+        [0.0]
+        """
+        return Shape(self._native.elongate(vec3(amount, "amount")))
+
+    # ---- transforms ----
+    def translate(self, offset: Vector) -> Shape:
+        """Moves the shape by ``offset``.
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).translate((0, 2, 0)).eval([[0, 2, 0]]).tolist()
+        [-1.0]
+        """
+        return Shape(self._native.translate(vec3(offset, "offset", scalar=False)))
+
+    def rotate(self, angle: float | Vector, axis: Vector | None = None) -> Shape:
+        """Rotates by ``angle`` degrees about ``axis`` (default z); with three
+        angles and no axis, by Euler angles in degrees applied x, then y, then z.
+
+        >>> import sdfray as sr
+        >>> bar = sr.box((2, 0.2, 0.2)).rotate(90, (0, 0, 1))
+        >>> print(f"{bar.eval([[0, 3, 0]])[0]:.4f}")
+        2.0000
+        >>> print(f"{sr.box((2, 0.2, 0.2)).rotate((0, 0, 90)).eval([[0, 3, 0]])[0]:.4f}")
+        2.0000
+        """
+        if axis is None and not is_number(angle):
+            return Shape(self._native.rotate_euler(vec3(angle, "angles", scalar=False)))
+        axis3 = (0.0, 0.0, 1.0) if axis is None else vec3(axis, "axis", scalar=False)
+        return Shape(self._native.rotate(axis3, number(angle, "angle")))
+
+    def rotate_x(self, degrees: float) -> Shape:
+        """Rotates about the x axis.
+
+        >>> import sdfray as sr
+        >>> print(f"{sr.cylinder(0.3, 3).rotate_x(90).eval([[0, 0, 2.5]])[0]:.4f}")
+        1.0000
+        """
+        return self.rotate(degrees, (1.0, 0.0, 0.0))
+
+    def rotate_y(self, degrees: float) -> Shape:
+        """Rotates about the y axis.
+
+        >>> import sdfray as sr
+        >>> print(f"{sr.box((2, 0.2, 0.2)).rotate_y(90).eval([[0, 0, 3]])[0]:.4f}")
+        2.0000
+        """
+        return self.rotate(degrees, (0.0, 1.0, 0.0))
+
+    def rotate_z(self, degrees: float) -> Shape:
+        """Rotates about the z axis.
+
+        >>> import sdfray as sr
+        >>> print(f"{sr.box((2, 0.2, 0.2)).rotate_z(90).eval([[0, 3, 0]])[0]:.4f}")
+        2.0000
+        """
+        return self.rotate(degrees, (0.0, 0.0, 1.0))
+
+    def scale(self, factor: Vector) -> Shape:
+        """Scales by ``factor``: one number keeps an exact distance, three
+        numbers give a bound (the Lipschitz bound is adjusted).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).scale(2).eval([[0, 0, 0]]).tolist()
+        [-2.0]
+        >>> sr.sphere(1).scale((2, 1, 1)).exactness
+        'bound'
+        """
+        return Shape(self._native.scale(vec3(factor, "factor")))
+
+    def mirror(self, axes: str | Iterable[str] = "x") -> Shape:
+        """Mirrors across the planes of ``axes`` (``"x"``, ``"xz"``, ...): the
+        positive side is reflected onto the negative one.
+
+        >>> import sdfray as sr
+        >>> pair = sr.sphere(0.5).translate((1, 0, 0)).mirror("x")
+        >>> pair.eval([[-1, 0, 0]]).tolist()
+        [-0.5]
+        """
+        letters = "".join(axes) if not isinstance(axes, str) else axes
+        bad = set(letters) - set("xyz")
+        if bad or not letters:
+            raise InvalidParameterError(f"mirror axes must be letters from 'xyz', not {axes!r}")
+        return Shape(self._native.mirror("x" in letters, "y" in letters, "z" in letters))
+
+    def repeat(self, period: Vector, count: int | Sequence[int] | None = None) -> Shape:
+        """Repeats the shape every ``period`` (0 leaves an axis alone), forever
+        or ``count`` copies on each side of the original.
+
+        >>> import sdfray as sr
+        >>> row = sr.sphere(0.25).repeat((1, 0, 0), count=2)
+        >>> row.eval([[2, 0, 0], [3, 0, 0]]).tolist()
+        [-0.25, 0.75]
+        """
+        counts: tuple[int, int, int] | None = None
+        if count is not None:
+            if isinstance(count, (int, np.integer)) and not isinstance(count, bool):
+                raw: list[Any] = [count] * 3
+            elif isinstance(count, (str, bytes)) or not isinstance(count, Iterable):
+                raise InvalidParameterError(
+                    f"repeat count must be an integer ≥ 0 or three of them, not {count!r}"
+                )
+            else:
+                raw = list(count)
+            if len(raw) != 3:
+                raise InvalidParameterError(
+                    f"repeat count must be an integer ≥ 0 or three of them, not {count!r}"
+                )
+            counts = (integer(raw[0], "repeat count"), integer(raw[1], "repeat count"), integer(raw[2], "repeat count"))
+        return Shape(self._native.repeat(vec3(period, "period"), counts))
+
+    # ---- deformations ----
+    def twist(self, rate: float) -> Shape:
+        """Twists about the y axis by ``rate`` degrees per unit of y.
+
+        >>> import sdfray as sr
+        >>> twisted = sr.box((1, 2, 0.2)).twist(45)
+        >>> twisted.exactness, twisted.lipschitz() > 1
+        ('field', True)
+        """
+        return Shape(self._native.twist(number(rate, "rate")))
+
+    def bend(self, rate: float) -> Shape:
+        """Bends the xy plane: rotation about z by ``rate`` degrees per unit of x.
+
+        >>> import sdfray as sr
+        >>> sr.box((2, 0.2, 0.2)).bend(20).lipschitz() >= 1
+        True
+        """
+        return Shape(self._native.bend(number(rate, "rate")))
+
+    def taper(self, rate: float) -> Shape:
+        """Scales the xz cross-section by ``1 + rate·y``.
+
+        >>> import sdfray as sr
+        >>> sr.cylinder(0.5, 1).taper(-0.5).eval([[0, 0, 0]]).tolist()
+        [-0.5]
+        """
+        return Shape(self._native.taper(number(rate, "rate")))
+
+    def displace(self, by: Shape | str, amplitude: float, lipschitz: float | None = None) -> Shape:
+        """Adds ``clamp(by, −amplitude, amplitude)``; ``by`` is a shape or an
+        expression string; ``lipschitz`` declares its Lipschitz bound when its
+        own is unknown or too loose.
+
+        >>> import sdfray as sr
+        >>> bumpy = sr.sphere(1).displace("0.05*sin(20*x)", 0.05)
+        >>> bumpy.exactness, bumpy.lipschitz()
+        ('field', 2.0)
+        """
+        lip = None if lipschitz is None else number(lipschitz, "lipschitz")
+        return Shape(self._native.displace(_native_of(by, "by"), number(amplitude, "amplitude"), lip))
+
+    def color(self, rgb: Vector) -> Shape:
+        """Paints the shape with a diffuse colour (linear RGB in [0, 1]).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).color((0.8, 0.3, 0.2)).kind
+        'color'
+        """
+        return Shape(self._native.color(vec3(rgb, "rgb")))
+
+    # ---- evaluation ----
+    def eval(self, points: Points, out: npt.NDArray[np.float32] | None = None) -> npt.NDArray[np.float32]:
+        """The field at each row of ``points`` (``(N, 3)``, float32 or float64):
+        an ``(N,)`` float32 array, written into ``out`` when given (C-contiguous
+        float32 of length N; saves allocating a result per call). Runs in
+        parallel without the GIL; ``points`` is read in place (Fortran-ordered
+        float32 is not even split into x, y, z), except an array numpy keeps
+        at a misaligned address (a view at a byte offset into a buffer),
+        which is copied first. Non-contiguous arrays (``a[::2]``, ``a[::-1]``)
+        are refused: pass ``numpy.ascontiguousarray(a)``.
+
+        >>> import numpy as np, sdfray as sr
+        >>> sr.sphere(1).eval(np.array([[0, 0, 0], [0, 3, 0]], dtype=np.float32)).tolist()
+        [-1.0, 2.0]
+        >>> buf = np.empty(2, np.float32)
+        >>> sr.sphere(2).eval([[0, 0, 0], [0, 3, 0]], out=buf) is buf, buf.tolist()
+        (True, [-2.0, 1.0])
+        """
+        arr = array3(points, "points")
+        if out is not None:
+            if not (
+                isinstance(out, np.ndarray)
+                and out.dtype == np.float32
+                and out.shape == (arr.shape[0],)
+                and out.flags.c_contiguous
+                and out.flags.aligned
+                and out.flags.writeable
+            ):
+                raise InvalidParameterError(
+                    f"out must be a writable, contiguous, aligned float32 array of shape ({arr.shape[0]},)"
+                )
+        return _native.eval(self._native, arr, out)
+
+    __call__ = eval
+
+    def gradient(self, points: Points) -> npt.NDArray[np.float32]:
+        """The exact gradient (forward-mode automatic differentiation) at each
+        row of ``points``: an ``(N, 3)`` float32 array.
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).gradient([[0, 2, 0]]).tolist()
+        [[0.0, 1.0, 0.0]]
+        """
+        return _native.gradient(self._native, array3(points, "points"))
+
+    def lipschitz(self) -> float:
+        """A global Lipschitz bound of the field (``inf`` when unknown).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).lipschitz(), sr.expr("x*x").lipschitz()
+        (1.0, inf)
+        """
+        return self._native.lipschitz()
+
+    @property
+    def exactness(self) -> str:
+        """``"exact"`` (Euclidean distance), ``"bound"`` (a lower bound of it)
+        or ``"field"`` (right sign and zero set only).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).exactness, sr.ellipsoid((1, 2, 3)).exactness, sr.expr("x*x + y*y + z*z - 1").exactness
+        ('exact', 'bound', 'field')
+        """
+        return self._native.exactness
+
+    @property
+    def bounds(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The bounding box ``((min x, y, z), (max x, y, z))``; infinite
+        components for unbounded shapes.
+
+        >>> import sdfray as sr
+        >>> sr.box((2, 1, 1)).translate((1, 0, 0)).bounds
+        ((0.0, -0.5, -0.5), (2.0, 0.5, 0.5))
+        """
+        lo, hi = self._native.bounds
+        return (tuple(lo), tuple(hi))  # type: ignore[return-value]
+
+    @property
+    def kind(self) -> str:
+        """The root node's kind (``"sphere"``, ``"union"``, ...).
+
+        >>> import sdfray as sr
+        >>> (sr.sphere(1) | sr.box(1)).kind
+        'union'
+        """
+        return self._native.kind
+
+    @property
+    def node_count(self) -> int:
+        """Distinct nodes of the graph (shared parts counted once).
+
+        >>> import sdfray as sr
+        >>> s = sr.sphere(1)
+        >>> (s | s.translate((1, 0, 0))).node_count
+        3
+        """
+        return self._native.node_count
+
+    def __repr__(self) -> str:
+        return (
+            f"<sdfray.Shape {self.kind}: {self.node_count} nodes, {self.exactness}, "
+            f"lipschitz {self.lipschitz():g}>"
+        )
+
+
+def union(*shapes: Shape, k: float = 0.0) -> Shape:
+    """The union of ``shapes``, smooth with radius ``k`` when ``k > 0``
+    (polynomial smooth minimum). ``a | b`` is ``union(a, b)``.
+
+    >>> import sdfray as sr
+    >>> s = sr.union(sr.sphere(1), sr.sphere(1).translate((3, 0, 0)), sr.box(0.5), k=0.1)
+    >>> s.kind, s.node_count
+    ('union', 5)
+    """
+    if not shapes:
+        raise ShapeError("union needs at least one shape")
+    children: list[Shape] = []
+    for s in shapes:
+        if not isinstance(s, Shape):
+            raise TypeError(f"union takes sdfray.Shape arguments, not {type(s).__name__}")
+        if k == 0 and s._op is not None and s._op[0] == "union" and s._native.kind == "union":
+            children.extend(s._op[1])  # a sharp union of sharp unions is one union
+        else:
+            children.append(s)
+    if len(children) == 1:
+        return children[0]
+    native = children[0]._native.union([c._native for c in children[1:]], number(k, "k"))
+    return Shape(native, None if k else ("union", tuple(children)))
+
+
+def intersection(*shapes: Shape, k: float = 0.0) -> Shape:
+    """The intersection of ``shapes`` (folded left), smooth with radius ``k``.
+    ``a & b`` is ``intersection(a, b)``.
+
+    >>> import sdfray as sr
+    >>> sr.intersection(sr.box(2), sr.sphere(1.2)).eval([[0, 0, 0]]).tolist()
+    [-1.0]
+    """
+    return _fold("intersection", shapes, k)
+
+
+def difference(*shapes: Shape, k: float = 0.0) -> Shape:
+    """The first shape minus each of the others (folded left), smooth with
+    radius ``k``. ``a - b`` is ``difference(a, b)``.
+
+    >>> import sdfray as sr
+    >>> ring = sr.difference(sr.cylinder(1, 0.2), sr.cylinder(0.8, 1))
+    >>> round(float(ring.eval([[0.9, 0, 0]])[0]), 5)
+    -0.1
+    """
+    return _fold("difference", shapes, k)
+
+
+def _fold(kind: str, shapes: Sequence[Shape], k: float) -> Shape:
+    if len(shapes) < 2:
+        raise ShapeError(f"{kind} needs at least two shapes")
+    for s in shapes:
+        if not isinstance(s, Shape):
+            raise TypeError(f"{kind} takes sdfray.Shape arguments, not {type(s).__name__}")
+    kk = number(k, "k")
+    acc = shapes[0]
+    for s in shapes[1:]:
+        op = getattr(acc._native, kind)
+        acc = Shape(op(s._native, kk), (kind, (acc, s)))
+    return acc
+
+
+# ---- primitives ----
+
+
+def sphere(radius: float = 1.0) -> Shape:
+    """A sphere of ``radius`` at the origin (exact).
+
+    >>> import sdfray as sr
+    >>> sr.sphere(2).eval([[3, 0, 0]]).tolist()
+    [1.0]
+    """
+    return Shape(_native.sphere(number(radius, "radius")))
+
+
+def box(size: Vector = 1.0) -> Shape:
+    """A box of full extents ``size`` (one number: a cube), exact.
+
+    >>> import sdfray as sr
+    >>> sr.box((2, 1, 1)).eval([[2, 0, 0]]).tolist()
+    [1.0]
+    """
+    return Shape(_native.box(vec3(size, "size")))
+
+
+def round_box(size: Vector, radius: float) -> Shape:
+    """A box of full extents ``size`` with edges rounded by ``radius`` (exact).
+
+    >>> import sdfray as sr
+    >>> sr.round_box(1, 0.1).eval([[1, 0, 0]]).tolist()
+    [0.5]
+    """
+    return Shape(_native.round_box(vec3(size, "size"), number(radius, "radius")))
+
+
+def torus(major: float, minor: float) -> Shape:
+    """A ring of radius ``major`` in the xz plane around y, tube radius ``minor``.
+
+    >>> import sdfray as sr
+    >>> sr.torus(1, 0.25).eval([[1, 0, 0]]).tolist()
+    [-0.25]
+    """
+    return Shape(_native.torus(number(major, "major"), number(minor, "minor")))
+
+
+def capped_torus(major: float, minor: float, angle: float) -> Shape:
+    """An arc of a torus of ``angle`` degrees (full opening), centred on +z.
+
+    >>> import sdfray as sr
+    >>> sr.capped_torus(1, 0.2, 90).eval([[0, 0, 1]]).tolist()
+    [-0.20000000298023224]
+    """
+    return Shape(_native.capped_torus(number(major, "major"), number(minor, "minor"), number(angle, "angle")))
+
+
+def capsule(a: Vector, b: Vector, radius: float) -> Shape:
+    """The points within ``radius`` of the segment from ``a`` to ``b``.
+
+    >>> import sdfray as sr
+    >>> sr.capsule((0, 0, 0), (2, 0, 0), 0.5).eval([[1, 1, 0]]).tolist()
+    [0.5]
+    """
+    return Shape(_native.capsule(vec3(a, "a", scalar=False), vec3(b, "b", scalar=False), number(radius, "radius")))
+
+
+def cylinder(radius: float, height: float) -> Shape:
+    """A capped cylinder along y of ``radius`` and full ``height``.
+
+    >>> import sdfray as sr
+    >>> sr.cylinder(0.5, 2).eval([[0, 2, 0]]).tolist()
+    [1.0]
+    """
+    return Shape(_native.cylinder(number(radius, "radius"), number(height, "height")))
+
+
+def cone(height: float, bottom: float, top: float = 0.0) -> Shape:
+    """A capped cone along y: radius ``bottom`` at ``y = −height/2``, ``top`` at ``+height/2``.
+
+    >>> import sdfray as sr
+    >>> sr.cone(2, 1).eval([[0, -2, 0]]).tolist()
+    [1.0]
+    """
+    return Shape(_native.cone(number(height, "height"), number(bottom, "bottom"), number(top, "top")))
+
+
+def plane(normal: Vector = (0.0, 1.0, 0.0), offset: float = 0.0) -> Shape:
+    """The half-space ``n·p − offset ≤ 0`` (``normal`` is normalized).
+
+    >>> import sdfray as sr
+    >>> sr.plane((0, 2, 0), 1).eval([[5, 3, 5]]).tolist()
+    [2.0]
+    """
+    return Shape(_native.plane(vec3(normal, "normal", scalar=False), number(offset, "offset")))
+
+
+def ellipsoid(radii: Vector) -> Shape:
+    """An ellipsoid with semi-axes ``radii`` (a distance bound, not exact).
+
+    >>> import sdfray as sr
+    >>> sr.ellipsoid((2, 1, 1)).eval([[2, 0, 0]]).tolist()
+    [0.0]
+    """
+    return Shape(_native.ellipsoid(vec3(radii, "radii")))
+
+
+def octahedron(size: float = 1.0) -> Shape:
+    """A regular octahedron with vertices at distance ``size`` from the centre.
+
+    >>> import sdfray as sr
+    >>> round(float(sr.octahedron(1).eval([[1, 0, 0]])[0]), 6)
+    0.0
+    """
+    return Shape(_native.octahedron(number(size, "size")))
+
+
+def hex_prism(radius: float, height: float) -> Shape:
+    """A hexagonal prism along y: inradius ``radius`` in xz, full ``height``.
+
+    >>> import sdfray as sr
+    >>> sr.hex_prism(1, 2).eval([[0, 2, 0]]).tolist()
+    [1.0]
+    """
+    return Shape(_native.hex_prism(number(radius, "radius"), number(height, "height")))
+
+
+def tri_prism(radius: float, height: float) -> Shape:
+    """A triangular prism along y: equilateral triangle of inradius ``radius`` in xz.
+
+    >>> import sdfray as sr
+    >>> sr.tri_prism(1, 2).eval([[0, 2, 0]]).tolist()
+    [1.0]
+    """
+    return Shape(_native.tri_prism(number(radius, "radius"), number(height, "height")))
+
+
+def expr(text: str) -> Shape:
+    """An implicit surface from a formula in ``x``, ``y``, ``z``: ``+ - * / ^ %``,
+    comparisons, ``pi`` and the functions ``min max abs sqrt square exp ln sin
+    cos tan asin acos atan atan2 pow mod floor``. Errors raise
+    :class:`ParseError` with the column.
+
+    >>> import sdfray as sr
+    >>> s = sr.expr("sqrt(x*x + y*y + z*z) - 1")
+    >>> s.eval([[0, 0, 2]]).tolist()
+    [1.0]
+    """
+    if not isinstance(text, str):
+        raise type_error("text", "a string", text)
+    return Shape(_native.expr(text))
+
+
+def load_vm(path: str | os.PathLike[str]) -> Shape:
+    """A shape from Matt Keeter's ``.vm`` text format (one clause a line:
+    ``_id opcode args``, ``#`` comments), as used by the Fidget/MPR models.
+
+    >>> import sdfray as sr, tempfile, os
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     p = os.path.join(d, "sphere.vm")
+    ...     _ = open(p, "w").write("_0 var-x\\n_1 square _0\\n_2 var-y\\n_3 square _2\\n"
+    ...                            "_4 add _1 _3\\n_5 sqrt _4\\n_6 const 1\\n_7 sub _5 _6\\n")
+    ...     sr.load_vm(p).eval([[3, 0, 0]]).tolist()
+    [2.0]
+    """
+    return Shape(_native.load_vm(os.fspath(path)))
+
+
+def blobs(
+    points: Points | None,
+    radius: float | Sequence[float] | npt.NDArray[Any] = 2.25,
+    energy: float | Sequence[float] | npt.NDArray[Any] = 1.0,
+    threshold: float = 0.5,
+    falloff: str = "cubic",
+    segments: npt.ArrayLike | None = None,
+) -> Shape:
+    """Soft objects: the surface ``Σ g_i(d_i) = threshold`` of point skeletons
+    (``points``, ``(N, 3)``) and segment skeletons (``segments``, ``(M, 2, 3)``),
+    as the field ``threshold − Σ g_i`` (negative inside). ``radius`` and
+    ``energy`` are one number or one per skeleton (points first); ``falloff`` is
+    ``"cubic"``, ``"quartic"`` (Wyvill) or ``"cauchy"``.
+
+    >>> import sdfray as sr
+    >>> b = sr.blobs([[0, 0, 0], [1, 0, 0]], radius=1.0, threshold=0.3)
+    >>> bool(b.eval([[0.5, 0, 0]])[0] < 0), b.exactness
+    (True, 'field')
+    """
+    a_parts: list[npt.NDArray[np.float32]] = []
+    b_parts: list[npt.NDArray[np.float32]] = []
+    if points is not None:
+        pts = np.asarray(array3(points, "points"), dtype=np.float32)
+        a_parts.append(pts)
+        b_parts.append(pts)
+    if segments is not None:
+        seg = numeric_array(segments, "segments").astype(np.float32)
+        if seg.ndim != 3 or seg.shape[1:] != (2, 3):
+            raise InvalidParameterError(f"segments must have shape (M, 2, 3), not {seg.shape}")
+        a_parts.append(seg[:, 0, :])
+        b_parts.append(seg[:, 1, :])
+    if not a_parts:
+        raise ShapeError("blobs needs points or segments")
+    a = np.ascontiguousarray(np.concatenate(a_parts), dtype=np.float32)
+    b = np.ascontiguousarray(np.concatenate(b_parts), dtype=np.float32)
+    n = a.shape[0]
+
+    def per_skeleton(value: Any, name: str) -> npt.NDArray[np.float32]:
+        if is_number(value):
+            return np.full(n, number(value, name), dtype=np.float32)
+        arr = numeric_array(value, name).astype(np.float32)
+        if arr.shape != (n,):
+            raise InvalidParameterError(f"{name} must be one number or {n} numbers (one per skeleton), not shape {arr.shape}")
+        return np.ascontiguousarray(arr)
+
+    if not isinstance(falloff, str):
+        raise type_error("falloff", "a string", falloff)
+    return Shape(
+        _native.blobs(
+            a, b, per_skeleton(radius, "radius"), per_skeleton(energy, "energy"), falloff, number(threshold, "threshold")
+        )
+    )
+
+
