@@ -23,7 +23,10 @@ if [ -f pyproject.toml ]; then
   python -m pip install --quiet .
   # Tests import the installed package, never the sources in python/.
   python -m pytest -q python/tests
+  # Types: the Python modules are annotated inline, the native module has
+  # stubs (python/sdfray/_native.pyi). stubtest checks every module of the
+  # installed package against its types; mypy checks them all, strictly.
   python -m mypy.stubtest sdfray --allowlist python/stubtest-allowlist.txt
-  python -m mypy --strict python/sdfray/__init__.pyi python/sdfray/_native.pyi
+  python -m mypy --strict python/sdfray
 fi
 echo "== all checks passed"

@@ -1,6 +1,6 @@
 //! `sdfray._native`: the compiled half of the `sdfray` Python package.
 //!
-//! The curated API lives in Python (`python/sdfray/__init__.py`): argument
+//! The curated API lives in Python (`python/sdfray/`, one module per concern): argument
 //! normalization, operators, docstrings. This module owns what must be fast
 //! or must touch Rust types: shape handles ([`shape`]), numpy points and rays
 //! ([`arrays`]), tracing and rendering ([`trace`]), scene files ([`scene`]),

@@ -1,7 +1,7 @@
 //! The native shape handle and its constructors.
 //!
 //! `NativeShape` wraps an immutable [`Shape`] and compiles its [`Tape`] once,
-//! on first use. Arguments arrive already normalized by `sdfray/__init__.py`
+//! on first use. Arguments arrive already normalized by `sdfray/_shapes.py`
 //! (floats and 3-tuples); everything is validated by `sdfray-shape`, whose
 //! errors become `InvalidParameterError` / `ShapeError`.
 
