@@ -214,7 +214,7 @@ class Image:
         ...     sorted(os.listdir(d))
         ['out.png']
         """
-        _native.write_png(os.fspath(path), self.rgb)
+        _native.write_png(os.fspath(path), np.ascontiguousarray(self.rgb, dtype=np.uint8))
 
     def save_depth(self, path: str | os.PathLike[str]) -> None:
         """Writes the depth as ``.npy`` (float32, ``(H, W)``) or ``.exr`` (channel ``Z``).
@@ -226,7 +226,7 @@ class Image:
         ...     np.load(os.path.join(d, "depth.npy")).shape
         (8, 8)
         """
-        _native.write_depth(os.fspath(path), np.ascontiguousarray(self.depth))
+        _native.write_depth(os.fspath(path), np.ascontiguousarray(self.depth, dtype=np.float32))
 
     def save_normal_map(self, path: str | os.PathLike[str]) -> None:
         """Writes :attr:`normal_map` as PNG.
@@ -253,7 +253,7 @@ class Image:
             raise InvalidParameterError(
                 f"unknown quantity {quantity!r}: expected one of iterations, evals, bound-evals"
             )
-        _native.write_steps_map(os.fspath(path), np.ascontiguousarray(counts), quantity, colormap)
+        _native.write_steps_map(os.fspath(path), np.ascontiguousarray(counts, dtype=np.uint32), quantity, colormap)
 
     def save_stats(self, path: str | os.PathLike[str]) -> None:
         """Writes :attr:`stats` as pretty JSON, atomically (a temporary file
@@ -269,7 +269,7 @@ class Image:
         _native.write_text(os.fspath(path), json.dumps(self.stats, indent=2) + "\n")
 
     def _repr_png_(self) -> bytes:
-        return _native.encode_png(self.rgb)
+        return _native.encode_png(np.ascontiguousarray(self.rgb, dtype=np.uint8))
 
     def __repr__(self) -> str:
         s = self.stats

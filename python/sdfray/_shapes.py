@@ -250,19 +250,15 @@ class Shape:
         """
         counts: tuple[int, int, int] | None = None
         if count is not None:
-            if isinstance(count, (int, np.integer)) and not isinstance(count, bool):
-                raw: list[Any] = [count] * 3
-            elif isinstance(count, (str, bytes)) or not isinstance(count, Iterable):
-                raise InvalidParameterError(
-                    f"repeat count must be an integer ≥ 0 or three of them, not {count!r}"
-                )
-            else:
+            raw: list[Any] = [count] * 3
+            if isinstance(count, Iterable) and not isinstance(count, (str, bytes)):
                 raw = list(count)
-            if len(raw) != 3:
-                raise InvalidParameterError(
-                    f"repeat count must be an integer ≥ 0 or three of them, not {count!r}"
-                )
-            counts = (integer(raw[0], "repeat count"), integer(raw[1], "repeat count"), integer(raw[2], "repeat count"))
+                if len(raw) != 3:
+                    raise InvalidParameterError(
+                        f"repeat count must be an integer ≥ 0 or three of them, not {count!r}"
+                    )
+            c = [integer(v, "repeat count") for v in raw]
+            counts = (c[0], c[1], c[2])
         return Shape(self._native.repeat(vec3(period, "period"), counts))
 
     # ---- deformations ----

@@ -5,6 +5,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -54,9 +55,14 @@ def test_render_accepts_an_expression_string() -> None:
     assert img.stats["hits"] > 0
 
 
-def test_render_and_eval_release_the_gil() -> None:
+def test_render_eval_and_load_vm_release_the_gil(tmp_path: Path) -> None:
     shape = sr.blobs(np.random.default_rng(0).uniform(-1, 1, (300, 3)), radius=0.6, threshold=0.4)
     points = np.random.default_rng(1).uniform(-1.5, 1.5, (400_000, 3)).astype(np.float32)
+    # A long chain of clauses: reading and parsing it takes a while.
+    vm = tmp_path / "chain.vm"
+    lines = ["_0 var-x", "_1 const 0.5"]
+    lines += [f"_{i + 2:x} {'add' if i % 2 else 'mul'} _{i + 1:x} _1" for i in range(60_000)]
+    vm.write_text("\n".join(lines) + "\n")
 
     def longest_pause(work: Callable[[], object]) -> tuple[float, float]:
         span: list[float] = []
@@ -77,7 +83,11 @@ def test_render_and_eval_release_the_gil() -> None:
         gaps = np.diff([start, *inside, end])
         return float(gaps.max()), end - start
 
-    for work in (lambda: shape.eval(points), lambda: sr.render(shape, sr.Camera(), 96, 96, ao=False)):
+    for work in (
+        lambda: shape.eval(points),
+        lambda: sr.render(shape, sr.Camera(), 96, 96, ao=False),
+        lambda: sr.load_vm(vm),
+    ):
         pause, duration = longest_pause(work)
         if duration < 0.05:
             pytest.skip("too fast on this machine to tell")

@@ -210,6 +210,18 @@ fn read_text_of(path: &Path, regular_only: bool) -> Result<String, SceneError> {
         size,
         limit: MAX_FILE_SIZE,
     };
+    let not_regular = || SceneError::Io {
+        path: path.to_path_buf(),
+        message: "cannot read the file: it is not a regular file (a FIFO, a device or a socket)"
+            .into(),
+    };
+    // Looked at before opening, too: opening a FIFO waits for a writer.
+    if regular_only {
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() && !meta.is_dir() {
+            return Err(not_regular());
+        }
+    }
     let file = File::open(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
     if meta.is_dir() {
@@ -219,12 +231,7 @@ fn read_text_of(path: &Path, regular_only: bool) -> Result<String, SceneError> {
         });
     }
     if regular_only && !meta.is_file() {
-        return Err(SceneError::Io {
-            path: path.to_path_buf(),
-            message:
-                "cannot read the file: it is not a regular file (a FIFO, a device or a socket)"
-                    .into(),
-        });
+        return Err(not_regular());
     }
     if meta.len() > MAX_FILE_SIZE {
         return Err(too_large(meta.len()));

@@ -639,6 +639,20 @@ fn vm_files_must_be_regular_files_within_the_size_limit() {
             }
             other => panic!("/dev/zero: {other:?}"),
         }
+        // A FIFO is refused without waiting for a writer.
+        let fifo = dir.join("pipe.vm");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .is_ok_and(|s| s.success());
+        if made {
+            match sdfray_scene::read_vm_text(&fifo) {
+                Err(e @ SceneError::Io { .. }) => {
+                    assert!(e.to_string().contains("not a regular file"), "{e}");
+                }
+                other => panic!("FIFO: {other:?}"),
+            }
+        }
         // A scene whose `vm` node names the device says which scene it is.
         let scene = dir.join("zero.toml");
         std::fs::write(&scene, "[shape]\ntype = \"vm\"\npath = \"/dev/zero\"\n").unwrap();
