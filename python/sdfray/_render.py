@@ -157,6 +157,8 @@ class Image:
     - ``stats``: a dict of sums, means, maxima (``stats["evals"]["mean"]``, with
       the shortcuts ``mean_iterations``, ``mean_evals``, ``mean_bound_evals``),
       times (``time_ms``, ``trace_ms``, ``shade_ms``) and the settings used
+      (``stats["settings"]``, by the names :func:`render` and scene files
+      give them: ``method``, ``max_steps``, ``beta``, ``shadows``, ``ao``, ...)
 
     In Jupyter an image shows itself (``_repr_png_``).
 

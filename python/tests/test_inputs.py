@@ -147,6 +147,11 @@ def test_integers_of_numpy_types_are_taken() -> None:
     assert sr.bake(S, np.int16(8)).dims == (9, 9, 9)
 
 
+def test_lights_keys_must_be_strings() -> None:
+    with pytest.raises(sr.InvalidParameterError, match=r"`lights\[0\]` has a key that is not a string: 1"):
+        sr.render(S, CAM, 4, 4, lights=[{1: 2}])
+
+
 def test_one_pixel_wide_is_not_what_width_1_5_renders() -> None:
     # The issue: width=1.5 rendered one pixel instead of being refused.
     with pytest.raises(sr.ParameterTypeError, match="width must be an integer, not 1.5"):
@@ -274,3 +279,8 @@ def test_stats_name_settings_as_render_and_scene_files_do(tmp_path: Path) -> Non
         assert key in settings, key
     assert settings["ao"] is False and settings["shadows"] is False
     assert sr.render(S, CAM, 8, 8, ao=True).stats["settings"]["ao"] is True
+    # One `beta`, as `render` takes it and scene files write it.
+    for method in ("accelerated", "auto-relaxed"):
+        used = sr.render(S, CAM, 8, 8, method=method, beta=0.7).stats["settings"]
+        assert used["beta"] == pytest.approx(0.7) and used["method"] == method
+        assert "beta_auto" not in used and "beta_accelerated" not in used

@@ -7,7 +7,9 @@
 //! pass; Fortran-ordered float32 arrays are already three columns and are
 //! read in place (scanned for NaN a chunk at a time). Work is spread over
 //! rayon's threads with the GIL released, and the first bad row is named in
-//! the error.
+//! the error. An array numpy keeps at a misaligned address (a view at a byte
+//! offset into a buffer) cannot be read as a Rust slice: it is copied first
+//! ([`aligned`]); non-contiguous arrays are refused, naming the argument.
 
 use crate::errors::invalid;
 use crate::shape::NativeShape;

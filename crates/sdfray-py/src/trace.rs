@@ -28,12 +28,17 @@ fn value(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
     if let Ok(list) = obj.cast::<PyList>() {
         if list.iter().all(|item| item.cast::<PyDict>().is_ok()) && !list.is_empty() {
             let mut lights = Vec::new();
-            for item in list.iter() {
+            for (i, item) in list.iter().enumerate() {
                 let d = item.cast::<PyDict>()?;
                 let mut fields = Vec::new();
                 for (k, v) in d.iter() {
-                    let key: String = k.extract()?;
-                    let v = value(&v, &key)?;
+                    let key: String = k.extract().map_err(|_| {
+                        invalid(format!(
+                            "`{name}[{i}]` has a key that is not a string: {}",
+                            k.repr().map(|r| r.to_string()).unwrap_or_default()
+                        ))
+                    })?;
+                    let v = value(&v, &format!("{name}[{i}].{key}"))?;
                     fields.push((key, v));
                 }
                 lights.push(fields);

@@ -2,7 +2,7 @@
 //! settings that produced the image, serializable to JSON.
 
 use sdfray_tape::Tape;
-use sdfray_trace::{NormalMethod, RayResult, Settings, Summary};
+use sdfray_trace::{Method, NormalMethod, RayResult, Settings, Summary};
 use serde::Serialize;
 
 /// Sum, mean and maximum of a per-ray count.
@@ -39,8 +39,9 @@ pub struct SettingsUsed {
     pub omega: f32,
     pub keep_omega: bool,
     pub force_hit: bool,
-    pub beta_accelerated: f32,
-    pub beta_auto: f32,
+    /// β of the method: `accelerated`'s for it, `auto-relaxed`'s for every
+    /// other method (the one parameter `beta` of a scene file sets either).
+    pub beta: f32,
     pub kappa: f32,
     pub min_step: f32,
     pub march_step: f32,
@@ -89,8 +90,11 @@ impl SettingsUsed {
             omega: settings.omega,
             keep_omega: settings.keep_omega,
             force_hit: settings.force_hit,
-            beta_accelerated: settings.beta_accelerated,
-            beta_auto: settings.beta_auto,
+            beta: if settings.method == Method::Accelerated {
+                settings.beta_accelerated
+            } else {
+                settings.beta_auto
+            },
             kappa: settings.kappa,
             min_step: settings.min_step,
             march_step: settings.march_step,
