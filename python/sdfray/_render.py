@@ -11,7 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from . import _native
-from ._args import Points, Vector, array3, integer, number, vec3
+from ._args import Points, Vector, array3, integer, number, type_error, vec3
 from ._errors import InvalidParameterError
 from ._shapes import Shape, _native_of
 
@@ -255,6 +255,8 @@ class Image:
             raise InvalidParameterError(
                 f"unknown quantity {quantity!r}: expected one of iterations, evals, bound-evals"
             )
+        if not isinstance(colormap, str):
+            raise type_error("colormap", "a string", colormap)
         _native.write_steps_map(os.fspath(path), np.ascontiguousarray(counts, dtype=np.uint32), quantity, colormap)
 
     def save_stats(self, path: str | os.PathLike[str]) -> None:

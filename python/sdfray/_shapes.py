@@ -233,7 +233,10 @@ class Shape:
         >>> pair.eval([[-1, 0, 0]]).tolist()
         [-0.5]
         """
-        letters = "".join(axes) if not isinstance(axes, str) else axes
+        try:
+            letters = axes if isinstance(axes, str) else "".join(axes)
+        except TypeError:
+            raise InvalidParameterError(f"mirror axes must be letters from 'xyz', not {axes!r}") from None
         bad = set(letters) - set("xyz")
         if bad or not letters:
             raise InvalidParameterError(f"mirror axes must be letters from 'xyz', not {axes!r}")

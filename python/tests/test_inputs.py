@@ -120,6 +120,10 @@ def test_wrong_types_are_parameter_type_errors() -> None:
         sr.blobs([[0, 0, 0]], falloff=3)  # type: ignore[arg-type]
     with pytest.raises(sr.ParameterTypeError, match="text must be a string"):
         sr.expr(3)  # type: ignore[arg-type]
+    with pytest.raises(sr.InvalidParameterError, match="mirror axes"):
+        S.mirror(3)  # type: ignore[arg-type]
+    with pytest.raises(sr.ParameterTypeError, match="colormap must be a string"):
+        sr.render(S, CAM, 4, 4).save_steps_map("never-written.png", colormap=1)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(("param", "call"), VECTOR_PARAMS, ids=[f"{i}-{p}" for i, (p, _) in enumerate(VECTOR_PARAMS)])
