@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import _native
+from ._args import flag, integer, number, type_error
 from ._errors import SceneError
 from ._render import Camera, Image, render
 from ._shapes import Shape
@@ -20,6 +21,30 @@ _RENDER_KEYS = (
     "width", "height", "method", "eps", "pixel_eps", "max_steps", "normals", "cone_tile", "refine",
     "t_min", "t_max", "omega", "beta", "kappa", "background", "shadows", "ao",
 )
+
+
+#: The type of each setting a scene file holds (``background`` is checked
+#: when the file is written).
+_INTEGER_KEYS = ("width", "height", "max_steps", "cone_tile")
+_FLAG_KEYS = ("pixel_eps", "shadows", "ao")
+_NUMBER_KEYS = ("eps", "t_min", "t_max", "omega", "beta", "kappa")
+_TEXT_KEYS = ("method", "normals", "refine")
+
+
+def _check_settings(settings: dict[str, Any]) -> None:
+    """Refuses a setting of the wrong type by its name (``width=1.5``,
+    ``ao="yes"``), before it reaches the file."""
+    for key, value in settings.items():
+        if value is None:
+            continue
+        if key in _INTEGER_KEYS:
+            integer(value, key)
+        elif key in _FLAG_KEYS:
+            flag(value, key)
+        elif key in _NUMBER_KEYS:
+            number(value, key)
+        elif key in _TEXT_KEYS and not isinstance(value, str):
+            raise type_error(key, "a string", value)
 
 
 class Scene:
@@ -110,6 +135,7 @@ class Scene:
                 f"{target}: settings {', '.join(map(repr, unknown))} cannot be written to a scene "
                 f"file, which holds {', '.join(_RENDER_KEYS)}"
             )
+        _check_settings(self.settings)
         # What the file says now, and the values it says them for.
         desc: dict[str, Any] = {}
         shape: Shape | None = None

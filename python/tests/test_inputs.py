@@ -151,6 +151,19 @@ def test_integers_of_numpy_types_are_taken() -> None:
     assert sr.bake(S, np.int16(8)).dims == (9, 9, 9)
 
 
+@pytest.mark.parametrize(
+    ("key", "bad"),
+    [("width", 1.5), ("height", "4"), ("max_steps", 2.0), ("cone_tile", True), ("ao", 1), ("shadows", "no"),
+     ("pixel_eps", 0), ("eps", "1e-4"), ("kappa", True), ("method", 3), ("refine", 1.0)],
+)
+def test_scene_settings_of_the_wrong_type_are_refused_by_name(tmp_path: Path, key: str, bad: object) -> None:
+    scene = sr.Scene(S, CAM, {key: bad})
+    with pytest.raises(sr.ParameterTypeError) as e:
+        scene.save(tmp_path / "s.toml")
+    assert e.value.param == key and key in str(e.value)
+    assert os.listdir(tmp_path) == []
+
+
 def test_lights_keys_must_be_strings() -> None:
     with pytest.raises(sr.InvalidParameterError, match=r"`lights\[0\]` has a key that is not a string: 1"):
         sr.render(S, CAM, 4, 4, lights=[{1: 2}])
