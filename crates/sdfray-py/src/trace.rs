@@ -1,6 +1,6 @@
 //! `trace`, camera rays and `render`: the tracers and the renderer over numpy.
 
-use crate::arrays::{with_vectors, Points};
+use crate::arrays::{aligned, with_vectors, Points};
 use crate::errors::{invalid, render_error, trace_error};
 use crate::options::{self, Value};
 use crate::shape::NativeShape;
@@ -28,12 +28,17 @@ fn value(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
     if let Ok(list) = obj.cast::<PyList>() {
         if list.iter().all(|item| item.cast::<PyDict>().is_ok()) && !list.is_empty() {
             let mut lights = Vec::new();
-            for item in list.iter() {
+            for (i, item) in list.iter().enumerate() {
                 let d = item.cast::<PyDict>()?;
                 let mut fields = Vec::new();
                 for (k, v) in d.iter() {
-                    let key: String = k.extract()?;
-                    let v = value(&v, &key)?;
+                    let key: String = k.extract().map_err(|_| {
+                        invalid(format!(
+                            "`{name}[{i}]` has a key that is not a string: {}",
+                            k.repr().map(|r| r.to_string()).unwrap_or_default()
+                        ))
+                    })?;
+                    let v = value(&v, &format!("{name}[{i}].{key}"))?;
                     fields.push((key, v));
                 }
                 lights.push(fields);
@@ -114,7 +119,7 @@ pub fn trace<'py>(
         with_vectors(&directions, |d| {
             py.detach(|| sdfray_trace::trace_rays(&tape, o, d, &settings))
         })
-    });
+    })??;
     Ok(columns(py, &result.map_err(trace_error)?))
 }
 
@@ -284,8 +289,9 @@ pub fn encode_png<'py>(
 pub fn write_depth(
     py: Python<'_>,
     path: std::path::PathBuf,
-    depth: numpy::PyReadonlyArray2<'_, f32>,
+    depth: Bound<'_, PyArray2<f32>>,
 ) -> PyResult<()> {
+    let depth = aligned(depth, "depth")?;
     let (h, w) = (depth.shape()[0] as u32, depth.shape()[1] as u32);
     let data = depth
         .as_slice()
@@ -299,10 +305,11 @@ pub fn write_depth(
 pub fn write_steps_map(
     py: Python<'_>,
     path: std::path::PathBuf,
-    counts: numpy::PyReadonlyArray2<'_, u32>,
+    counts: Bound<'_, PyArray2<u32>>,
     quantity: &str,
     colormap: &str,
 ) -> PyResult<()> {
+    let counts = aligned(counts, "counts")?;
     sdfray_render::output::check_png_path(&path).map_err(render_error)?;
     let quantity = Quantity::from_name(quantity).ok_or_else(|| {
         invalid(format!(
