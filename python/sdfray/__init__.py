@@ -36,6 +36,7 @@ from ._grid import Grid, bake, load_grid
 from ._render import (
     EXHAUSTED,
     HIT,
+    INVALID,
     METHODS,
     MISS,
     NORMALS,
@@ -78,6 +79,7 @@ __version__: str = _native.__version__
 
 __all__ = [
     "EXHAUSTED",
+    "INVALID",
     "HIT",
     "METHODS",
     "MISS",

@@ -47,6 +47,7 @@ __all__ = [
     "HIT",
     "MISS",
     "EXHAUSTED",
+    "INVALID",
     "METHODS",
     "REFINERS",
     "NORMALS",
@@ -56,6 +57,7 @@ __version__: str
 HIT: int
 MISS: int
 EXHAUSTED: int
+INVALID: int
 METHODS: list[str]
 REFINERS: list[str]
 NORMALS: list[str]
@@ -120,6 +122,7 @@ def trace(
     npt.NDArray[np.uint32],
     npt.NDArray[np.uint32],
     npt.NDArray[np.uint8],
+    npt.NDArray[np.bool_],
 ]: ...
 def camera_rays(
     position: _Vec3, look_at: _Vec3, up: _Vec3, fov: float, width: int, height: int

@@ -19,8 +19,11 @@ from ._shapes import Shape, _native_of
 HIT: int = _native.HIT
 #: Outcome of a ray that left ``[t_min, t_max]`` or the shape's bounds.
 MISS: int = _native.MISS
-#: Outcome of a ray that used up ``max_steps``.
+#: Outcome of a ray that used up ``max_steps`` (or could not refine its crossing).
 EXHAUSTED: int = _native.EXHAUSTED
+#: Outcome of a ray on which the field is NaN, or changes sign at a pole:
+#: no surface can be certified there, and none is reported.
+INVALID: int = _native.INVALID
 
 #: The tracer names ``render`` and ``trace`` accept as ``method``.
 METHODS: tuple[str, ...] = tuple(_native.METHODS)
@@ -86,8 +89,10 @@ class Camera:
 class Hits:
     """What :func:`trace` found for each ray: ``(N,)`` arrays ``t`` (float32,
     ``inf`` unless the ray hit), ``iterations``, ``evals`` (field evaluations,
-    wasted ones included), ``bound_evals`` (uint32) and ``outcome`` (uint8:
-    :data:`HIT`, :data:`MISS`, :data:`EXHAUSTED`).
+    wasted ones included), ``bound_evals`` (uint32), ``outcome`` (uint8:
+    :data:`HIT`, :data:`MISS`, :data:`EXHAUSTED`, :data:`INVALID`) and
+    ``certified`` (bool: false where segment tracing had to march without
+    any bound, so a thin surface may have been missed).
 
     >>> import sdfray as sr
     >>> hits = sr.trace(sr.sphere(1), [[0, 0, -3]], [[0, 0, 1]])
@@ -95,7 +100,7 @@ class Hits:
     ([True], 1)
     """
 
-    __slots__ = ("bound_evals", "evals", "iterations", "outcome", "t")
+    __slots__ = ("bound_evals", "certified", "evals", "iterations", "outcome", "t")
 
     def __init__(
         self,
@@ -104,12 +109,14 @@ class Hits:
         evals: npt.NDArray[np.uint32],
         bound_evals: npt.NDArray[np.uint32],
         outcome: npt.NDArray[np.uint8],
+        certified: npt.NDArray[np.bool_],
     ) -> None:
         self.t = t
         self.iterations = iterations
         self.evals = evals
         self.bound_evals = bound_evals
         self.outcome = outcome
+        self.certified = certified
 
     @property
     def hit(self) -> npt.NDArray[np.bool_]:
@@ -131,6 +138,8 @@ class Hits:
             "hits": int(np.count_nonzero(self.outcome == HIT)),
             "misses": int(np.count_nonzero(self.outcome == MISS)),
             "exhausted": int(np.count_nonzero(self.outcome == EXHAUSTED)),
+            "invalid": int(np.count_nonzero(self.outcome == INVALID)),
+            "uncertified": int(np.count_nonzero(~self.certified)),
         }
         for name in ("iterations", "evals", "bound_evals"):
             a = getattr(self, name)
@@ -153,7 +162,7 @@ class Image:
     - ``depth``: ``(H, W)`` float32, the ray parameter t of the hit, ``inf`` on a miss
     - ``normal``: ``(H, W, 3)`` float32 unit normals, zero on a miss
     - ``steps`` (tracer iterations), ``evals``, ``bound_evals``: ``(H, W)`` uint32
-    - ``outcome``: ``(H, W)`` uint8 (:data:`HIT`, :data:`MISS`, :data:`EXHAUSTED`)
+    - ``outcome``: ``(H, W)`` uint8 (:data:`HIT`, :data:`MISS`, :data:`EXHAUSTED`, :data:`INVALID`)
     - ``stats``: a dict of sums, means, maxima (``stats["evals"]["mean"]``, with
       the shortcuts ``mean_iterations``, ``mean_evals``, ``mean_bound_evals``),
       times (``time_ms``, ``trace_ms``, ``shade_ms``) and the settings used
@@ -310,18 +319,21 @@ def render(
     width: int = 512,
     height: int = 512,
     *,
-    method: str = "auto-relaxed",
+    method: str | None = None,
     cone_tile: int | None = None,
     refine: str | None = None,
     normals: str = "dual",
-    eps: float = 1e-4,
-    max_steps: int = 256,
+    eps: float | None = None,
+    max_steps: int | None = None,
     **params: Any,
 ) -> Image:
     """Renders ``shape`` seen by ``camera`` (default :class:`Camera`) into a
     ``width × height`` :class:`Image`, with the GIL released.
 
-    ``method`` is one of :data:`METHODS`; ``cone_tile`` puts the cone pre-pass
+    ``method`` is one of :data:`METHODS` (by default ``auto-relaxed``, or
+    ``segment`` where the shape has no known Lipschitz bound and no
+    ``lipschitz`` is given); ``eps`` (1e-4) and ``max_steps`` (256) default
+    as everywhere else; ``cone_tile`` puts the cone pre-pass
     (tiles of that many pixels) in front of it; ``refine`` (one of
     :data:`REFINERS`) polishes hits; ``normals`` is one of :data:`NORMALS`.
     Other keyword parameters: ``pixel_eps``, ``t_min``, ``t_max``,
@@ -352,12 +364,12 @@ def trace(
     shape: Shape,
     origins: Points,
     directions: Points,
-    method: str = "relaxed",
+    method: str | None = None,
     **params: Any,
 ) -> Hits:
     """Traces rays with origins and unit ``directions`` (``(N, 3)`` each,
     float32 or float64; C-ordered float32 is read in place) by ``method`` (one
-    of :data:`METHODS`), with the GIL released. Parameters as for
+    of :data:`METHODS`; the default is :func:`render`'s), with the GIL released. Parameters as for
     :func:`render` (tracer ones only): ``eps``, ``max_steps``, ``t_min``,
     ``t_max``, ``refine``, ``omega``, ``beta``, ``kappa``, ``min_step``, ...
 

@@ -149,14 +149,17 @@ fn owners(name: &str) -> Option<&'static [Method]> {
 /// method are refused; ranges are checked ([`Settings::validate`]).
 /// Names in `also_allowed` are skipped (the caller handles them).
 pub fn trace_settings(
-    default_method: Method,
+    own_lipschitz: f32,
     params: &[(String, Value)],
     also_allowed: &[&str],
 ) -> Result<Settings, String> {
-    let mut s = Settings {
-        method: default_method,
-        ..Settings::default()
+    let mut s = Settings::default();
+    let user_lipschitz = match params.iter().find(|(k, _)| k == "lipschitz") {
+        Some((name, v)) if *v != Value::Unset => Some(number(name, v)?),
+        _ => None,
     };
+    // Without a method: one that is conservative for the field.
+    s.method = Method::default_for(own_lipschitz, user_lipschitz);
     if let Some((_, v)) = params.iter().find(|(k, _)| k == "method") {
         if *v != Value::Unset {
             s.method = Method::from_name(text("method", v)?).map_err(|e| e.to_string())?;
@@ -256,9 +259,10 @@ fn light(fields: &[(String, Value)], i: usize) -> Result<Light, String> {
 pub fn render_options(
     width: u32,
     height: u32,
+    own_lipschitz: f32,
     params: &[(String, Value)],
 ) -> Result<RenderOptions, String> {
-    let settings = trace_settings(Method::AutoRelaxed, params, &RENDER_PARAMS)?;
+    let settings = trace_settings(own_lipschitz, params, &RENDER_PARAMS)?;
     let mut opts = RenderOptions::new(width, height);
     opts.settings = settings;
     let mut shading = Shading::default();
@@ -403,5 +407,5 @@ pub fn scene_render_options(
         .filter(|(k, _)| k != "width" && k != "height")
         .collect();
     params.push(("lights".into(), scene_lights(scene)));
-    render_options(width, height, &params)
+    render_options(width, height, scene.shape.lipschitz(), &params)
 }

@@ -9,7 +9,7 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
 use sdfray_render::{Canvas, ColorMap, Quantity, Rendered};
-use sdfray_trace::{Camera, Method, RayResult};
+use sdfray_trace::{Camera, RayResult};
 
 /// A Python value as an option [`Value`].
 fn value(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
@@ -74,13 +74,15 @@ pub fn params(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(String, Value
     Ok(out)
 }
 
-/// The results of [`trace`]: t, iterations, evals, bound evals, outcome.
+/// The results of [`trace`]: t, iterations, evals, bound evals, outcome,
+/// certified.
 type Hits<'py> = (
     Bound<'py, PyArray1<f32>>,
     Bound<'py, PyArray1<u32>>,
     Bound<'py, PyArray1<u32>>,
     Bound<'py, PyArray1<u32>>,
     Bound<'py, PyArray1<u8>>,
+    Bound<'py, PyArray1<bool>>,
 );
 
 fn columns<'py>(py: Python<'py>, rays: &[RayResult]) -> Hits<'py> {
@@ -90,6 +92,7 @@ fn columns<'py>(py: Python<'py>, rays: &[RayResult]) -> Hits<'py> {
         PyArray1::from_iter(py, rays.iter().map(|r| r.evals)),
         PyArray1::from_iter(py, rays.iter().map(|r| r.bound_evals)),
         PyArray1::from_iter(py, rays.iter().map(|r| r.outcome as u8)),
+        PyArray1::from_iter(py, rays.iter().map(|r| r.certified)),
     )
 }
 
@@ -104,7 +107,7 @@ pub fn trace<'py>(
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Hits<'py>> {
     let settings =
-        options::trace_settings(Method::Relaxed, &params(kwargs)?, &[]).map_err(invalid)?;
+        options::trace_settings(shape.shape.lipschitz(), &params(kwargs)?, &[]).map_err(invalid)?;
     let origins = Points::extract(origins, "origins")?;
     let directions = Points::extract(directions, "directions")?;
     if origins.len() != directions.len() {
@@ -208,7 +211,8 @@ pub fn render<'py>(
     height: u32,
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let opts = options::render_options(width, height, &params(kwargs)?).map_err(invalid)?;
+    let opts = options::render_options(width, height, shape.shape.lipschitz(), &params(kwargs)?)
+        .map_err(invalid)?;
     let cam = camera(position, look_at, up, fov);
     let rendered = py
         .detach(|| sdfray_render::render(&shape.shape, &cam, &opts))

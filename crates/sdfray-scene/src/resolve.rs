@@ -17,7 +17,8 @@ pub struct RenderSettings {
     pub width: u32,
     /// Image height in pixels; default 512.
     pub height: u32,
-    /// Tracer name; default `"auto-relaxed"`.
+    /// Tracer name; default `"auto-relaxed"`, or `"segment"` when the scene's
+    /// shape has no known Lipschitz bound (`sdfray_trace::Method::default_for`).
     pub method: String,
     /// Absolute hit tolerance; default `1e-4`.
     pub eps: f32,
@@ -274,11 +275,18 @@ impl SceneFile {
                 })
                 .collect::<Result<_, _>>()?,
         };
+        let mut render = self.render.resolve();
+        if self.render.method.is_none() {
+            // No method in the file: one that is conservative for this field.
+            render.method = sdfray_trace::Method::default_for(shape.lipschitz(), None)
+                .name()
+                .into();
+        }
         Ok(LoadedScene {
             shape,
             camera: self.camera.unwrap_or_default(),
             lights,
-            render: self.render.resolve(),
+            render,
             description: self.clone(),
             file: file.to_string(),
             base_dir: base_dir.to_path_buf(),
