@@ -92,7 +92,7 @@ def test_trace_reads_every_layout(name: str, origins: npt.NDArray[Any]) -> None:
         hits = sr.trace(SHAPE, o, d)
         np.testing.assert_array_equal(hits.t, reference.t, err_msg=name)
         np.testing.assert_array_equal(hits.outcome, reference.outcome, err_msg=name)
-    t, *_ = _native.trace(SHAPE._native, origins, directions, method="relaxed")
+    t, *_ = _native.trace(SHAPE._native, origins, directions)
     np.testing.assert_array_equal(t, reference.t, err_msg=name)
 
 

@@ -23,7 +23,7 @@ TESTS = [t for m in MODULES for t in FINDER.find(m) if t.examples]
 def test_every_public_function_has_an_example() -> None:
     documented = {t.name.split(".")[-1] for t in TESTS}
     public = set(sdfray.__all__) - {
-        "HIT", "MISS", "EXHAUSTED", "METHODS", "REFINERS", "NORMALS", "X", "Y", "Z", "ORIGIN",
+        "HIT", "MISS", "EXHAUSTED", "INVALID", "METHODS", "REFINERS", "NORMALS", "X", "Y", "Z", "ORIGIN",
         # The exception classes are shown together in sdfray._errors' docstring.
         "Error", "InvalidParameterError", "ParameterTypeError", "ParseError", "SceneError", "SceneParseError", "SdfIOError", "ShapeError",
     }

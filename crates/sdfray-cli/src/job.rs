@@ -63,7 +63,7 @@ fn apply_flags(render: &mut RenderSettings, args: &TraceArgs, method: Option<&st
         render.kappa = args.kappa;
     }
     if let Some(bg) = args.background {
-        render.background = bg;
+        render.background = Some(bg);
     }
     if args.shadows {
         render.shadows = true;
@@ -156,8 +156,8 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
     options.shading.shadows = render.shadows;
     options.shading.ambient_occlusion = render.ao;
     // The sky gradient unless the scene or a flag sets a background colour.
-    if scene.description.render.background.is_some() || args.background.is_some() {
-        options.shading.background = Background::Solid(Vec3::from(render.background));
+    if let Some(bg) = render.background {
+        options.shading.background = Background::Solid(Vec3::from(bg));
     }
     options.shading.lights = scene
         .lights

@@ -767,3 +767,71 @@ fn fields_without_a_bound_default_to_segment_and_the_sphere_family_warns() {
     assert_ok(&o);
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
 }
+
+/// A scene with nothing but a camera and a shape: every setting its default.
+const BARE: &str = r#"
+[camera]
+position = [0, 0.5, 4]
+look_at = [0, 0, 0]
+fov = 40
+
+[shape]
+type = "expr"
+expr = "SHAPE"
+"#;
+
+#[test]
+fn the_command_line_and_the_library_give_the_same_defaults() {
+    // A shape with a known bound and one without (the default method differs).
+    for (text, method) in [
+        ("abs(x) - 1", "auto-relaxed"),
+        ("(x*x + y*y + z*z - 1) / (3 + x)", "segment"),
+    ] {
+        let (dir, scene) = scene_file("bare.toml", &BARE.replace("SHAPE", text));
+        let stats = dir.path().join("s.json");
+        let o = sdfray(&[
+            "render",
+            s(&scene),
+            "-o",
+            s(&dir.path().join("o.png")),
+            "--size",
+            "8",
+            "--stats",
+            s(&stats),
+        ]);
+        assert_ok(&o);
+        let cli: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+
+        // The library with nothing set but the size, and the method rule.
+        let shape = sdfray_shape::expr::parse(text).unwrap();
+        let mut options = sdfray_render::RenderOptions::new(8, 8);
+        options.settings.method = sdfray_trace::Method::default_for(shape.lipschitz(), None);
+        let camera = sdfray_trace::Camera {
+            position: glam::Vec3::new(0.0, 0.5, 4.0),
+            look_at: glam::Vec3::ZERO,
+            up: glam::Vec3::Y,
+            fov: 40.0,
+        };
+        let lib = sdfray_render::render(&shape, &camera, &options).unwrap();
+        let lib_stats = dir.path().join("lib.json");
+        lib.write_stats(&lib_stats).unwrap();
+        let lib: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&lib_stats).unwrap()).unwrap();
+        assert_eq!(cli["settings"]["method"], method, "{text}");
+        assert_eq!(cli["settings"], lib["settings"], "{text}");
+        // And the defaults a scene file fills in are those too.
+        let loaded = sdfray_scene::load(&scene).unwrap();
+        let d = sdfray_render::RenderOptions::default();
+        assert_eq!(loaded.render.eps, d.settings.eps);
+        assert_eq!(loaded.render.max_steps, d.settings.max_steps);
+        assert_eq!(loaded.render.t_max, d.settings.t_max);
+        assert_eq!(loaded.render.shadows, d.shading.shadows);
+        assert_eq!(loaded.render.ao, d.shading.ambient_occlusion);
+        assert_eq!(
+            (loaded.render.width, loaded.render.height),
+            (d.width, d.height)
+        );
+        assert_eq!(loaded.render.background, None, "the sky, as the library's");
+    }
+}

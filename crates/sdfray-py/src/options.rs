@@ -349,7 +349,12 @@ pub fn scene_params(render: &RenderSettings) -> Vec<(String, Value)> {
         ("omega".into(), opt_num(render.omega)),
         ("beta".into(), opt_num(render.beta)),
         ("kappa".into(), opt_num(render.kappa)),
-        ("background".into(), list(render.background)),
+        (
+            "background".into(),
+            render
+                .background
+                .map_or_else(|| Value::Text("sky".into()), list),
+        ),
         ("shadows".into(), Value::Bool(render.shadows)),
         ("ao".into(), Value::Bool(render.ao)),
     ]

@@ -237,7 +237,7 @@ impl Default for Shading {
     fn default() -> Self {
         Shading {
             shadows: true,
-            ambient_occlusion: true,
+            ambient_occlusion: false,
             background: Background::default(),
             lights: vec![Light::key()],
             ambient: 0.35,
@@ -319,6 +319,18 @@ pub struct RenderOptions {
     pub cone_tile: Option<u32>,
     pub normals: NormalMethod,
     pub shading: Shading,
+}
+
+/// Default image size, pixels a side.
+pub const DEFAULT_SIZE: u32 = 512;
+
+impl Default for RenderOptions {
+    /// Every default: a [`DEFAULT_SIZE`]² image, the tracer's and the
+    /// shader's defaults. Scene files, the command line and Python take
+    /// theirs from here.
+    fn default() -> RenderOptions {
+        RenderOptions::new(DEFAULT_SIZE, DEFAULT_SIZE)
+    }
 }
 
 impl RenderOptions {

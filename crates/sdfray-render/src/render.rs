@@ -215,6 +215,7 @@ mod tests {
     #[test]
     fn shading_switches_change_the_cost() {
         let mut opts = RenderOptions::new(48, 32);
+        opts.shading.ambient_occlusion = true;
         let full = render(&scene(), &camera(), &opts).unwrap();
         assert!(full.stats.shadow_evals > 0 && full.stats.ao_evals > 0);
         assert_eq!(full.stats.color_parts, 1);

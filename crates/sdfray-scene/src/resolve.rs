@@ -42,8 +42,8 @@ pub struct RenderSettings {
     pub beta: Option<f32>,
     /// κ of `segment`; default none (the method's own).
     pub kappa: Option<f32>,
-    /// Linear RGB of rays that miss; default `[0.1, 0.1, 0.1]`.
-    pub background: [f32; 3],
+    /// Linear RGB of rays that miss; default none: the sky gradient.
+    pub background: Option<[f32; 3]>,
     /// Shadow rays; default true.
     pub shadows: bool,
     /// Ambient occlusion; default false.
@@ -51,25 +51,31 @@ pub struct RenderSettings {
 }
 
 impl Default for RenderSettings {
+    /// The tracer's and the shader's own defaults ([`sdfray_trace::Settings`],
+    /// [`sdfray_render::Shading`]), so that a scene file, the command line,
+    /// Python and Rust agree on every setting not given.
     fn default() -> RenderSettings {
+        let trace = sdfray_trace::Settings::default();
+        let shading = sdfray_render::Shading::default();
+        let size = sdfray_render::RenderOptions::default();
         RenderSettings {
-            width: 512,
-            height: 512,
-            method: "auto-relaxed".into(),
-            eps: 1e-4,
-            pixel_eps: false,
-            max_steps: 256,
-            normals: "dual".into(),
-            cone_tile: None,
-            refine: None,
-            t_min: 0.0,
-            t_max: 100.0,
+            width: size.width,
+            height: size.height,
+            method: trace.method.name().into(),
+            eps: trace.eps,
+            pixel_eps: trace.pixel_eps,
+            max_steps: trace.max_steps,
+            normals: size.normals.name().into(),
+            cone_tile: size.cone_tile,
+            refine: trace.refine.map(|r| r.name().into()),
+            t_min: trace.t_min,
+            t_max: trace.t_max,
             omega: None,
             beta: None,
             kappa: None,
-            background: [0.1, 0.1, 0.1],
-            shadows: true,
-            ao: false,
+            background: None,
+            shadows: shading.shadows,
+            ao: shading.ambient_occlusion,
         }
     }
 }
@@ -101,7 +107,9 @@ impl RenderSettings {
         set_opt(&mut self.omega, &desc.omega);
         set_opt(&mut self.beta, &desc.beta);
         set_opt(&mut self.kappa, &desc.kappa);
-        set(&mut self.background, &desc.background);
+        if desc.background.is_some() {
+            self.background = desc.background;
+        }
         set(&mut self.shadows, &desc.shadows);
         set(&mut self.ao, &desc.ao);
     }

@@ -312,7 +312,7 @@ fn defaults_are_filled_in() {
     assert_eq!(scene.render.height, 512);
     assert_eq!(scene.render.cone_tile, Some(8));
     assert!(scene.render.pixel_eps);
-    assert_eq!(scene.render.background, [1.0, 0.0, 0.0]);
+    assert_eq!(scene.render.background, Some([1.0, 0.0, 0.0]));
 
     // An empty list means no lights.
     let scene = load_str(
