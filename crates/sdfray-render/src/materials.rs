@@ -83,26 +83,14 @@ impl ColorParts {
 
     /// As [`ColorParts::new`] with another cap on the coloured parts.
     pub fn with_limit(shape: &Shape, limit: usize) -> Result<ColorParts, ShapeError> {
-        let mut has_color = HashMap::new();
-        if !contains_color(shape, &mut has_color) {
+        let has_color = color_reach(shape);
+        if !has_color.get(&shape.id()).copied().unwrap_or(false) {
             return Ok(ColorParts::default());
         }
-        let mut found = Vec::new();
-        let mut dropped = 0;
-        let mut ancestors = Vec::new();
-        collect(
-            shape,
-            &mut ancestors,
-            1,
-            &has_color,
-            limit,
-            &mut found,
-            &mut dropped,
-        );
+        let (found, dropped) = collect(shape, &has_color, limit);
 
         let mut parts = Vec::with_capacity(found.len() + 1);
-        let mut memo = HashMap::new();
-        if let Some(rest) = strip_colors(shape, &has_color, &mut memo) {
+        if let Some(rest) = strip_colors(shape, &has_color) {
             parts.push(Part::new(&rest, Vec3::NAN, 0)?);
         }
         for (part, rgb, depth) in found {
@@ -206,18 +194,16 @@ impl Part {
     }
 }
 
-/// Whether a `Color` node is reachable from `shape` (memoized by node id).
-fn contains_color(shape: &Shape, memo: &mut HashMap<usize, bool>) -> bool {
-    if let Some(&v) = memo.get(&shape.id()) {
-        return v;
-    }
-    // Every child is visited (no short circuit): the walk reads the memo of each.
-    let mut v = matches!(shape.node(), Node::Color { .. });
-    for c in shape.children() {
-        v |= contains_color(c, memo);
-    }
-    memo.insert(shape.id(), v);
-    v
+/// Whether a `Color` node is reachable from each node of `shape`, by node id.
+/// The walk is iterative ([`Shape::fold`]), so graph depth costs no stack.
+fn color_reach(shape: &Shape) -> HashMap<usize, bool> {
+    let mut memo = HashMap::new();
+    shape.fold(|s, children: &[bool]| {
+        let v = matches!(s.node(), Node::Color { .. }) || children.iter().any(|&c| c);
+        memo.insert(s.id(), v);
+        v
+    });
+    memo
 }
 
 /// Whether a node is rebuilt around the parts below it.
@@ -331,121 +317,121 @@ fn wrapped(node: &Node) -> Option<&Shape> {
     }
 }
 
-/// Depth-first walk collecting `(part, colour, nesting depth)`; `ancestors`
-/// holds the wrappers on the path, outermost first.
-fn collect<'a>(
-    shape: &'a Shape,
-    ancestors: &mut Vec<&'a Node>,
-    depth: u32,
+/// Depth-first walk collecting `(part, colour, nesting depth)` for the
+/// first `limit` coloured parts, and the number of further ones (dropped).
+/// The walk keeps its own stack (no recursion); the wrappers on the path,
+/// outermost first, are rebuilt around each part.
+fn collect(
+    shape: &Shape,
     has_color: &HashMap<usize, bool>,
     limit: usize,
-    found: &mut Vec<(Shape, Vec3, u32)>,
-    dropped: &mut usize,
-) {
-    if !has_color.get(&shape.id()).copied().unwrap_or(false) {
-        return;
+) -> (Vec<(Shape, Vec3, u32)>, usize) {
+    enum Step<'a> {
+        Visit(&'a Shape, u32),
+        /// Leaves the innermost wrapper on the path.
+        Leave,
     }
-    let node = shape.node();
-    match node {
-        Node::Color { shape: inner, rgb } => {
-            if found.len() < limit {
-                let part = ancestors
-                    .iter()
-                    .rev()
-                    .fold(inner.clone(), |acc, anc| rewrap(anc, acc));
-                found.push((part, *rgb, depth));
-            } else {
-                *dropped += 1;
-            }
-            collect(
-                inner,
-                ancestors,
-                depth + 1,
-                has_color,
-                limit,
-                found,
-                dropped,
-            );
-        }
-        n if is_wrapper(n) => {
-            if let Some(inner) = wrapped(n) {
-                ancestors.push(n);
-                collect(inner, ancestors, depth, has_color, limit, found, dropped);
+    let mut found = Vec::new();
+    let mut dropped = 0;
+    let mut ancestors: Vec<&Node> = Vec::new();
+    let mut stack = vec![Step::Visit(shape, 1)];
+    while let Some(step) = stack.pop() {
+        let (shape, depth) = match step {
+            Step::Leave => {
                 ancestors.pop();
+                continue;
             }
+            Step::Visit(shape, depth) => (shape, depth),
+        };
+        if !has_color.get(&shape.id()).copied().unwrap_or(false) {
+            continue;
         }
-        Node::Union { children, .. } => {
-            for c in children {
-                collect(c, ancestors, depth, has_color, limit, found, dropped);
+        let node = shape.node();
+        match node {
+            Node::Color { shape: inner, rgb } => {
+                if found.len() < limit {
+                    let part = ancestors
+                        .iter()
+                        .rev()
+                        .fold(inner.clone(), |acc, anc| rewrap(anc, acc));
+                    found.push((part, *rgb, depth));
+                } else {
+                    dropped += 1;
+                }
+                stack.push(Step::Visit(inner, depth + 1));
             }
+            n if is_wrapper(n) => {
+                if let Some(inner) = wrapped(n) {
+                    ancestors.push(n);
+                    stack.push(Step::Leave);
+                    stack.push(Step::Visit(inner, depth));
+                }
+            }
+            Node::Union { children, .. } => {
+                stack.extend(children.iter().rev().map(|c| Step::Visit(c, depth)));
+            }
+            Node::Intersection { a, b, .. } | Node::Difference { a, b, .. } => {
+                stack.push(Step::Visit(b, depth));
+                stack.push(Step::Visit(a, depth));
+            }
+            // Colours inside expressions (and displacement functions) do not make parts.
+            _ => {}
         }
-        Node::Intersection { a, b, .. } | Node::Difference { a, b, .. } => {
-            collect(a, ancestors, depth, has_color, limit, found, dropped);
-            collect(b, ancestors, depth, has_color, limit, found, dropped);
-        }
-        // Colours inside expressions (and displacement functions) do not make parts.
-        _ => {}
     }
+    (found, dropped)
 }
 
 /// The scene with every coloured subtree taken out (`None`: nothing is left).
 /// A union drops absent children; an intersection with an absent side, a
 /// difference of an absent shape, and a wrapper of one are absent; a
-/// difference minus an absent shape is its first shape.
-fn strip_colors(
-    shape: &Shape,
-    has_color: &HashMap<usize, bool>,
-    memo: &mut HashMap<usize, Option<Shape>>,
-) -> Option<Shape> {
-    if !has_color.get(&shape.id()).copied().unwrap_or(false) {
-        return Some(shape.clone());
-    }
-    if let Some(v) = memo.get(&shape.id()) {
-        return v.clone();
-    }
-    let node = shape.node();
-    let result = match node {
-        Node::Color { .. } => None,
-        Node::Union { children, k } => {
-            let kept: Vec<Shape> = children
-                .iter()
-                .filter_map(|c| strip_colors(c, has_color, memo))
-                .collect();
-            match kept.len() {
-                0 => None,
-                1 => kept.into_iter().next(),
-                _ => Some(Shape::from_node(Node::Union {
-                    children: kept,
+/// difference minus an absent shape is its first shape. Built bottom-up
+/// without recursion ([`Shape::fold`]).
+fn strip_colors(shape: &Shape, has_color: &HashMap<usize, bool>) -> Option<Shape> {
+    shape.fold(|shape, children: &[Option<Shape>]| {
+        if !has_color.get(&shape.id()).copied().unwrap_or(false) {
+            return Some(shape.clone());
+        }
+        let node = shape.node();
+        match node {
+            Node::Color { .. } => None,
+            Node::Union { k, .. } => {
+                let kept: Vec<Shape> = children.iter().flatten().cloned().collect();
+                match kept.len() {
+                    0 => None,
+                    1 => kept.into_iter().next(),
+                    _ => Some(Shape::from_node(Node::Union {
+                        children: kept,
+                        k: *k,
+                    })),
+                }
+            }
+            Node::Intersection { k, .. } => match children {
+                [Some(a), Some(b)] => Some(Shape::from_node(Node::Intersection {
+                    a: a.clone(),
+                    b: b.clone(),
                     k: *k,
                 })),
-            }
-        }
-        Node::Intersection { a, b, k } => {
-            let a = strip_colors(a, has_color, memo);
-            let b = strip_colors(b, has_color, memo);
-            match (a, b) {
-                (Some(a), Some(b)) => Some(Shape::from_node(Node::Intersection { a, b, k: *k })),
                 _ => None,
-            }
+            },
+            Node::Difference { k, .. } => match children {
+                [Some(a), Some(b)] => Some(Shape::from_node(Node::Difference {
+                    a: a.clone(),
+                    b: b.clone(),
+                    k: *k,
+                })),
+                [Some(a), None] => Some(a.clone()),
+                _ => None,
+            },
+            // The wrapped shape is the first child of every wrapper.
+            n if is_wrapper(n) => children
+                .first()
+                .cloned()
+                .flatten()
+                .map(|inner| rewrap(n, inner)),
+            // Expressions keep their colours, which compile to nothing.
+            _ => Some(shape.clone()),
         }
-        Node::Difference { a, b, k } => {
-            let a = strip_colors(a, has_color, memo);
-            let b = strip_colors(b, has_color, memo);
-            match (a, b) {
-                (Some(a), Some(b)) => Some(Shape::from_node(Node::Difference { a, b, k: *k })),
-                (Some(a), None) => Some(a),
-                (None, _) => None,
-            }
-        }
-        n if is_wrapper(n) => {
-            let inner = wrapped(n).and_then(|c| strip_colors(c, has_color, memo));
-            inner.map(|i| rewrap(n, i))
-        }
-        // Expressions keep their colours, which compile to nothing.
-        _ => Some(shape.clone()),
-    };
-    memo.insert(shape.id(), result.clone());
-    result
+    })
 }
 
 #[cfg(test)]

@@ -199,7 +199,235 @@ impl Builder {
         Ok(id)
     }
 
+    /// Runs one arm of [`Builder::compile_node`] in a stack frame of its own.
+    /// Unoptimized builds give a function a stack slot for every local of
+    /// every arm (about 30 KiB for `compile_node`), and the compiler recurses
+    /// through `compile_node` once per level of the graph: with the arms
+    /// that recurse outlined, a level costs a few hundred bytes, so
+    /// [`MAX_DEPTH`] levels fit the compiler thread's stack in every build.
+    #[inline(never)]
+    fn outlined(
+        &mut self,
+        arm: impl FnOnce(&mut Self) -> Result<Id, ShapeError>,
+    ) -> Result<Id, ShapeError> {
+        arm(self)
+    }
+
     fn compile_node(&mut self, shape: &Shape, p: [Id; 3]) -> Result<Id, ShapeError> {
+        match shape.node() {
+            Node::Union { children, k } => self.outlined(|this| {
+                let mut acc = this.compile(&children[0], p)?;
+                for c in &children[1..] {
+                    let v = this.compile(c, p)?;
+                    acc = if *k > 0.0 {
+                        this.emit(Op::SmoothMin, &[acc, v], &[*k])?
+                    } else {
+                        this.bin(Op::Min, acc, v)?
+                    };
+                }
+                Ok(acc)
+            }),
+            Node::Intersection { a, b, k } | Node::Difference { a, b, k } => {
+                self.outlined(|this| {
+                    let va = this.compile(a, p)?;
+                    let mut vb = this.compile(b, p)?;
+                    if matches!(shape.node(), Node::Difference { .. }) {
+                        vb = this.un(Op::Neg, vb)?;
+                    }
+                    Ok(if *k > 0.0 {
+                        this.emit(Op::SmoothMax, &[va, vb], &[*k])?
+                    } else {
+                        this.bin(Op::Max, va, vb)?
+                    })
+                })
+            }
+            Node::Round { shape, radius } => self.outlined(|this| {
+                let v = this.compile(shape, p)?;
+                this.add_c(v, -radius)
+            }),
+            Node::Onion { shape, thickness } => self.outlined(|this| {
+                let v = this.compile(shape, p)?;
+                let a = this.un(Op::Abs, v)?;
+                this.add_c(a, -thickness)
+            }),
+            Node::Elongate { shape, half } => self.outlined(|this| {
+                let mut q = p;
+                for axis in 0..3 {
+                    if half[axis] > 0.0 {
+                        let c = this.clamp(p[axis], -half[axis], half[axis])?;
+                        q[axis] = this.bin(Op::Sub, p[axis], c)?;
+                    }
+                }
+                this.compile(shape, q)
+            }),
+            Node::Translate { shape, offset } => self.outlined(|this| {
+                let mut q = p;
+                for axis in 0..3 {
+                    q[axis] = this.add_c(p[axis], -offset[axis])?;
+                }
+                this.compile(shape, q)
+            }),
+            Node::Rotate { shape, rotation } => self.outlined(|this| {
+                let m = Mat3::from_quat(rotation.inverse());
+                let q = [
+                    this.affine(p, m.row(0), 0.0)?,
+                    this.affine(p, m.row(1), 0.0)?,
+                    this.affine(p, m.row(2), 0.0)?,
+                ];
+                this.compile(shape, q)
+            }),
+            Node::Scale { shape, factor } => self.outlined(|this| {
+                let q = [
+                    this.mul_c(p[0], 1.0 / factor)?,
+                    this.mul_c(p[1], 1.0 / factor)?,
+                    this.mul_c(p[2], 1.0 / factor)?,
+                ];
+                let v = this.compile(shape, q)?;
+                this.mul_c(v, *factor)
+            }),
+            Node::ScaleXyz { shape, factor } => self.outlined(|this| {
+                let q = [
+                    this.mul_c(p[0], 1.0 / factor.x)?,
+                    this.mul_c(p[1], 1.0 / factor.y)?,
+                    this.mul_c(p[2], 1.0 / factor.z)?,
+                ];
+                let v = this.compile(shape, q)?;
+                this.mul_c(v, factor.min_element())
+            }),
+            Node::Mirror { shape, x, y, z } => self.outlined(|this| {
+                let mut q = p;
+                for (axis, on) in [*x, *y, *z].into_iter().enumerate() {
+                    if on {
+                        q[axis] = this.un(Op::Abs, p[axis])?;
+                    }
+                }
+                this.compile(shape, q)
+            }),
+            Node::Repeat {
+                shape,
+                period,
+                count,
+            } => self.outlined(|this| {
+                let mut q = p;
+                for axis in 0..3 {
+                    let period = period[axis];
+                    if period > 0.0 {
+                        let n = count.map_or(f32::INFINITY, |n| n[axis] as f32);
+                        q[axis] = this.emit(Op::Repeat, &[p[axis]], &[period, 1.0 / period, n])?;
+                    }
+                }
+                this.compile(shape, q)
+            }),
+            Node::Twist { shape, rate } => self.outlined(|this| {
+                let rho = deform::twist_radius(&shape.bounds()).max(1e-6);
+                // Project onto the cylinder of radius ρ, twist, add the radial excess.
+                let xx = this.un(Op::Square, p[0])?;
+                let zz = this.un(Op::Square, p[2])?;
+                let r2 = this.bin(Op::Add, xx, zz)?;
+                let r = this.un(Op::Sqrt, r2)?;
+                let rho_c = this.konst(rho)?;
+                let rm = this.bin(Op::Max, r, rho_c)?;
+                let s = this.bin(Op::Div, rho_c, rm)?;
+                let xp = this.bin(Op::Mul, p[0], s)?;
+                let zp = this.bin(Op::Mul, p[2], s)?;
+                let angle = this.mul_c(p[1], rate.to_radians())?;
+                let c = this.un(Op::Cos, angle)?;
+                let sn = this.un(Op::Sin, angle)?;
+                let (t0, t1) = (this.bin(Op::Mul, c, xp)?, this.bin(Op::Mul, sn, zp)?);
+                let x2 = this.bin(Op::Sub, t0, t1)?;
+                let (t2, t3) = (this.bin(Op::Mul, sn, xp)?, this.bin(Op::Mul, c, zp)?);
+                let z2 = this.bin(Op::Add, t2, t3)?;
+                let v = this.compile(shape, [x2, p[1], z2])?;
+                let excess = this.add_c(r, -rho)?;
+                let zero = this.konst(0.0)?;
+                let excess = this.bin(Op::Max, excess, zero)?;
+                this.bin(Op::Add, v, excess)
+            }),
+            Node::Bend { shape, rate } => self.outlined(|this| {
+                let b = deform::bend_box(&shape.bounds());
+                let (q, dist) = this.clamp_to_box(p, &b)?;
+                let angle = this.mul_c(q[0], rate.to_radians())?;
+                let c = this.un(Op::Cos, angle)?;
+                let sn = this.un(Op::Sin, angle)?;
+                let (t0, t1) = (this.bin(Op::Mul, c, q[0])?, this.bin(Op::Mul, sn, q[1])?);
+                let x2 = this.bin(Op::Sub, t0, t1)?;
+                let (t2, t3) = (this.bin(Op::Mul, sn, q[0])?, this.bin(Op::Mul, c, q[1])?);
+                let y2 = this.bin(Op::Add, t2, t3)?;
+                let v = this.compile(shape, [x2, y2, q[2]])?;
+                this.bin(Op::Add, v, dist)
+            }),
+            Node::Taper { shape, rate } => self.outlined(|this| {
+                let (b, _, _) = deform::taper_box(&shape.bounds(), *rate);
+                let (q, dist) = this.clamp_to_box(p, &b)?;
+                let s = this.mul_c(q[1], *rate)?;
+                let s = this.add_c(s, 1.0)?;
+                let x2 = this.bin(Op::Div, q[0], s)?;
+                let z2 = this.bin(Op::Div, q[2], s)?;
+                let v = this.compile(shape, [x2, q[1], z2])?;
+                this.bin(Op::Add, v, dist)
+            }),
+            Node::Displace {
+                shape,
+                by,
+                amplitude,
+                ..
+            } => self.outlined(|this| {
+                let v = this.compile(shape, p)?;
+                let g = this.compile(by, p)?;
+                let g = this.clamp(g, -amplitude, *amplitude)?;
+                this.bin(Op::Add, v, g)
+            }),
+            Node::Unary(op, a) => self.outlined(|this| {
+                let a = this.compile(a, p)?;
+                let op = match op {
+                    UnaryOp::Neg => Op::Neg,
+                    UnaryOp::Abs => Op::Abs,
+                    UnaryOp::Sqrt => Op::Sqrt,
+                    UnaryOp::Square => Op::Square,
+                    UnaryOp::Exp => Op::Exp,
+                    UnaryOp::Ln => Op::Ln,
+                    UnaryOp::Sin => Op::Sin,
+                    UnaryOp::Cos => Op::Cos,
+                    UnaryOp::Tan => Op::Tan,
+                    UnaryOp::Asin => Op::Asin,
+                    UnaryOp::Acos => Op::Acos,
+                    UnaryOp::Atan => Op::Atan,
+                    UnaryOp::Floor => Op::Floor,
+                    UnaryOp::Not => Op::Not,
+                };
+                this.un(op, a)
+            }),
+            Node::Binary(op, a, b) => self.outlined(|this| {
+                let a = this.compile(a, p)?;
+                let b = this.compile(b, p)?;
+                let op = match op {
+                    BinaryOp::Add => Op::Add,
+                    BinaryOp::Sub => Op::Sub,
+                    BinaryOp::Mul => Op::Mul,
+                    BinaryOp::Div => Op::Div,
+                    BinaryOp::Min => Op::Min,
+                    BinaryOp::Max => Op::Max,
+                    BinaryOp::Pow => Op::Pow,
+                    BinaryOp::Atan2 => Op::Atan2,
+                    BinaryOp::Mod => Op::Mod,
+                    BinaryOp::Lt => Op::Lt,
+                    BinaryOp::Gt => Op::Gt,
+                    BinaryOp::Le => Op::Le,
+                    BinaryOp::Ge => Op::Ge,
+                    BinaryOp::Eq => Op::Eq,
+                };
+                this.bin(op, a, b)
+            }),
+            Node::Color { shape, .. } => self.compile(shape, p),
+            // Leaves: no recursion, so their locals stay off the recursion path.
+            _ => self.compile_leaf(shape, p),
+        }
+    }
+
+    /// The nodes without children (see [`Builder::outlined`] for why they
+    /// are apart).
+    #[inline(never)]
+    fn compile_leaf(&mut self, shape: &Shape, p: [Id; 3]) -> Result<Id, ShapeError> {
         let prim = |b: &mut Self, op: Op, params: &[f32]| b.emit(op, &p, params);
         Ok(match shape.node() {
             Node::Sphere { radius } => prim(self, Op::Sphere, &[*radius])?,
@@ -255,166 +483,6 @@ impl Builder {
             Node::TriPrism { radius, height } => {
                 prim(self, Op::TriPrism, &[*radius, height * 0.5])?
             }
-            Node::Union { children, k } => {
-                let mut acc = self.compile(&children[0], p)?;
-                for c in &children[1..] {
-                    let v = self.compile(c, p)?;
-                    acc = if *k > 0.0 {
-                        self.emit(Op::SmoothMin, &[acc, v], &[*k])?
-                    } else {
-                        self.bin(Op::Min, acc, v)?
-                    };
-                }
-                acc
-            }
-            Node::Intersection { a, b, k } | Node::Difference { a, b, k } => {
-                let va = self.compile(a, p)?;
-                let mut vb = self.compile(b, p)?;
-                if matches!(shape.node(), Node::Difference { .. }) {
-                    vb = self.un(Op::Neg, vb)?;
-                }
-                if *k > 0.0 {
-                    self.emit(Op::SmoothMax, &[va, vb], &[*k])?
-                } else {
-                    self.bin(Op::Max, va, vb)?
-                }
-            }
-            Node::Round { shape, radius } => {
-                let v = self.compile(shape, p)?;
-                self.add_c(v, -radius)?
-            }
-            Node::Onion { shape, thickness } => {
-                let v = self.compile(shape, p)?;
-                let a = self.un(Op::Abs, v)?;
-                self.add_c(a, -thickness)?
-            }
-            Node::Elongate { shape, half } => {
-                let mut q = p;
-                for axis in 0..3 {
-                    if half[axis] > 0.0 {
-                        let c = self.clamp(p[axis], -half[axis], half[axis])?;
-                        q[axis] = self.bin(Op::Sub, p[axis], c)?;
-                    }
-                }
-                self.compile(shape, q)?
-            }
-            Node::Translate { shape, offset } => {
-                let mut q = p;
-                for axis in 0..3 {
-                    q[axis] = self.add_c(p[axis], -offset[axis])?;
-                }
-                self.compile(shape, q)?
-            }
-            Node::Rotate { shape, rotation } => {
-                let m = Mat3::from_quat(rotation.inverse());
-                let q = [
-                    self.affine(p, m.row(0), 0.0)?,
-                    self.affine(p, m.row(1), 0.0)?,
-                    self.affine(p, m.row(2), 0.0)?,
-                ];
-                self.compile(shape, q)?
-            }
-            Node::Scale { shape, factor } => {
-                let q = [
-                    self.mul_c(p[0], 1.0 / factor)?,
-                    self.mul_c(p[1], 1.0 / factor)?,
-                    self.mul_c(p[2], 1.0 / factor)?,
-                ];
-                let v = self.compile(shape, q)?;
-                self.mul_c(v, *factor)?
-            }
-            Node::ScaleXyz { shape, factor } => {
-                let q = [
-                    self.mul_c(p[0], 1.0 / factor.x)?,
-                    self.mul_c(p[1], 1.0 / factor.y)?,
-                    self.mul_c(p[2], 1.0 / factor.z)?,
-                ];
-                let v = self.compile(shape, q)?;
-                self.mul_c(v, factor.min_element())?
-            }
-            Node::Mirror { shape, x, y, z } => {
-                let mut q = p;
-                for (axis, on) in [*x, *y, *z].into_iter().enumerate() {
-                    if on {
-                        q[axis] = self.un(Op::Abs, p[axis])?;
-                    }
-                }
-                self.compile(shape, q)?
-            }
-            Node::Repeat {
-                shape,
-                period,
-                count,
-            } => {
-                let mut q = p;
-                for axis in 0..3 {
-                    let period = period[axis];
-                    if period > 0.0 {
-                        let n = count.map_or(f32::INFINITY, |n| n[axis] as f32);
-                        q[axis] = self.emit(Op::Repeat, &[p[axis]], &[period, 1.0 / period, n])?;
-                    }
-                }
-                self.compile(shape, q)?
-            }
-            Node::Twist { shape, rate } => {
-                let rho = deform::twist_radius(&shape.bounds()).max(1e-6);
-                // Project onto the cylinder of radius ρ, twist, add the radial excess.
-                let xx = self.un(Op::Square, p[0])?;
-                let zz = self.un(Op::Square, p[2])?;
-                let r2 = self.bin(Op::Add, xx, zz)?;
-                let r = self.un(Op::Sqrt, r2)?;
-                let rho_c = self.konst(rho)?;
-                let rm = self.bin(Op::Max, r, rho_c)?;
-                let s = self.bin(Op::Div, rho_c, rm)?;
-                let xp = self.bin(Op::Mul, p[0], s)?;
-                let zp = self.bin(Op::Mul, p[2], s)?;
-                let angle = self.mul_c(p[1], rate.to_radians())?;
-                let c = self.un(Op::Cos, angle)?;
-                let sn = self.un(Op::Sin, angle)?;
-                let (t0, t1) = (self.bin(Op::Mul, c, xp)?, self.bin(Op::Mul, sn, zp)?);
-                let x2 = self.bin(Op::Sub, t0, t1)?;
-                let (t2, t3) = (self.bin(Op::Mul, sn, xp)?, self.bin(Op::Mul, c, zp)?);
-                let z2 = self.bin(Op::Add, t2, t3)?;
-                let v = self.compile(shape, [x2, p[1], z2])?;
-                let excess = self.add_c(r, -rho)?;
-                let zero = self.konst(0.0)?;
-                let excess = self.bin(Op::Max, excess, zero)?;
-                self.bin(Op::Add, v, excess)?
-            }
-            Node::Bend { shape, rate } => {
-                let b = deform::bend_box(&shape.bounds());
-                let (q, dist) = self.clamp_to_box(p, &b)?;
-                let angle = self.mul_c(q[0], rate.to_radians())?;
-                let c = self.un(Op::Cos, angle)?;
-                let sn = self.un(Op::Sin, angle)?;
-                let (t0, t1) = (self.bin(Op::Mul, c, q[0])?, self.bin(Op::Mul, sn, q[1])?);
-                let x2 = self.bin(Op::Sub, t0, t1)?;
-                let (t2, t3) = (self.bin(Op::Mul, sn, q[0])?, self.bin(Op::Mul, c, q[1])?);
-                let y2 = self.bin(Op::Add, t2, t3)?;
-                let v = self.compile(shape, [x2, y2, q[2]])?;
-                self.bin(Op::Add, v, dist)?
-            }
-            Node::Taper { shape, rate } => {
-                let (b, _, _) = deform::taper_box(&shape.bounds(), *rate);
-                let (q, dist) = self.clamp_to_box(p, &b)?;
-                let s = self.mul_c(q[1], *rate)?;
-                let s = self.add_c(s, 1.0)?;
-                let x2 = self.bin(Op::Div, q[0], s)?;
-                let z2 = self.bin(Op::Div, q[2], s)?;
-                let v = self.compile(shape, [x2, q[1], z2])?;
-                self.bin(Op::Add, v, dist)?
-            }
-            Node::Displace {
-                shape,
-                by,
-                amplitude,
-                ..
-            } => {
-                let v = self.compile(shape, p)?;
-                let g = self.compile(by, p)?;
-                let g = self.clamp(g, -amplitude, *amplitude)?;
-                self.bin(Op::Add, v, g)?
-            }
             Node::Blobs(set) => {
                 let blobs = &mut self.tables.blobs;
                 let index = blobs
@@ -443,48 +511,12 @@ impl Builder {
                 Axis::Z => p[2],
             },
             Node::Const(v) => self.konst(*v)?,
-            Node::Unary(op, a) => {
-                let a = self.compile(a, p)?;
-                let op = match op {
-                    UnaryOp::Neg => Op::Neg,
-                    UnaryOp::Abs => Op::Abs,
-                    UnaryOp::Sqrt => Op::Sqrt,
-                    UnaryOp::Square => Op::Square,
-                    UnaryOp::Exp => Op::Exp,
-                    UnaryOp::Ln => Op::Ln,
-                    UnaryOp::Sin => Op::Sin,
-                    UnaryOp::Cos => Op::Cos,
-                    UnaryOp::Tan => Op::Tan,
-                    UnaryOp::Asin => Op::Asin,
-                    UnaryOp::Acos => Op::Acos,
-                    UnaryOp::Atan => Op::Atan,
-                    UnaryOp::Floor => Op::Floor,
-                    UnaryOp::Not => Op::Not,
-                };
-                self.un(op, a)?
+            _ => {
+                return Err(ShapeError::InvalidStructure {
+                    node: shape.kind(),
+                    reason: "has children and was compiled as a leaf".into(),
+                })
             }
-            Node::Binary(op, a, b) => {
-                let a = self.compile(a, p)?;
-                let b = self.compile(b, p)?;
-                let op = match op {
-                    BinaryOp::Add => Op::Add,
-                    BinaryOp::Sub => Op::Sub,
-                    BinaryOp::Mul => Op::Mul,
-                    BinaryOp::Div => Op::Div,
-                    BinaryOp::Min => Op::Min,
-                    BinaryOp::Max => Op::Max,
-                    BinaryOp::Pow => Op::Pow,
-                    BinaryOp::Atan2 => Op::Atan2,
-                    BinaryOp::Mod => Op::Mod,
-                    BinaryOp::Lt => Op::Lt,
-                    BinaryOp::Gt => Op::Gt,
-                    BinaryOp::Le => Op::Le,
-                    BinaryOp::Ge => Op::Ge,
-                    BinaryOp::Eq => Op::Eq,
-                };
-                self.bin(op, a, b)?
-            }
-            Node::Color { shape, .. } => self.compile(shape, p)?,
         })
     }
 }
