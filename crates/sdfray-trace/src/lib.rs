@@ -206,6 +206,14 @@ impl Default for Settings {
 /// Largest step cap accepted.
 pub const MAX_STEPS_LIMIT: u32 = 1 << 24;
 
+/// Largest `t_max` accepted. Far ends beyond it help no image (points that
+/// far have no f32 precision left, and their squared coordinates near the
+/// f32 range), and they let a tracer's arithmetic reach infinity: with an
+/// infinite far end, `march-bisect` on an unbounded shape steps to `t = ∞`
+/// and halves a bracket `[t, ∞]` forever, and a bracket near `f32::MAX`
+/// overflows when halved in the same way.
+pub const MAX_T: f32 = 1e15;
+
 impl Settings {
     /// Checks every parameter, naming the first bad one.
     pub fn validate(&self) -> Result<(), TraceError> {
@@ -225,7 +233,10 @@ impl Settings {
         if !(self.t_min.is_finite() && self.t_min >= 0.0) {
             return bad("t_min must be a finite number ≥ 0");
         }
-        if !(self.t_max > self.t_min) || self.t_max.is_nan() {
+        if !(self.t_max.is_finite() && self.t_max <= MAX_T) {
+            return bad("t_max must be a finite number ≤ 1e15");
+        }
+        if self.t_max <= self.t_min {
             return bad("t_max must be greater than t_min");
         }
         if !(self.omega >= 1.0 && self.omega < 2.0) {

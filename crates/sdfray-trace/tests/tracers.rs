@@ -541,3 +541,54 @@ fn cone_pass_never_starts_a_pixel_beyond_its_first_hit() {
         );
     }
 }
+
+/// An infinite far end made `march-bisect` step to `t = ∞` on unbounded
+/// shapes and halve `[t, ∞]` forever; a far end near `f32::MAX` overflowed
+/// the same way. Such far ends are refused, and the largest one accepted
+/// ends every ray of every tracer on unbounded shapes.
+#[test]
+fn far_ends_are_finite_and_bounded_and_every_ray_ends() {
+    use sdfray_trace::MAX_T;
+    for t_max in [f32::INFINITY, f32::MAX, 1e38, MAX_T * 2.0, f32::NAN] {
+        let s = Settings {
+            t_max,
+            ..settings(Method::MarchBisect)
+        };
+        let e = s.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("t_max must be a finite number ≤ 1e15"),
+            "{t_max}: {e}"
+        );
+    }
+    let plane = Shape::plane(Vec3::Y, -1.0).unwrap();
+    let wavy = sdfray_shape::expr::parse("y + 1 + 0.1 * sin(x)").unwrap();
+    let (origins, dirs): (Vec<Vec3>, Vec<Vec3>) = (0..64)
+        .map(|i| {
+            let a = i as f32 / 64.0 * std::f32::consts::TAU;
+            (
+                Vec3::new(0.0, 0.5, 0.0),
+                Vec3::new(a.cos(), 0.3 * a.sin(), a.sin()).normalize(),
+            )
+        })
+        .unzip();
+    for shape in [&plane, &wavy] {
+        let tape = Tape::new(shape).unwrap();
+        for method in Method::ALL {
+            let s = Settings {
+                t_max: MAX_T,
+                max_steps: 256,
+                ..settings(method)
+            };
+            let results = trace_rays(&tape, &origins, &dirs, &s).unwrap();
+            // Rays pointing down hit the floor at y = -1 (the wavy one near it).
+            for (r, d) in results.iter().zip(&dirs) {
+                if r.outcome == Outcome::Hit {
+                    assert!(r.t.is_finite() && r.t <= MAX_T, "{method:?}: {r:?}");
+                }
+                if d.y < -0.1 && method.is_conservative() {
+                    assert_ne!(r.outcome, Outcome::Miss, "{method:?} {d}: {r:?}");
+                }
+            }
+        }
+    }
+}
