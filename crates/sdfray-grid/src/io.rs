@@ -39,7 +39,8 @@ pub const VERSION: u32 = 1;
 const HEADER_BYTES: usize = 64;
 const LEVEL_BYTES: usize = 24;
 
-/// Writes `bytes` produced by `write` to `path` atomically.
+/// Writes `bytes` produced by `write` to `path` atomically, keeping the
+/// permissions of a file it replaces.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
@@ -56,6 +57,8 @@ pub fn write_atomic(
     }
     tmp.as_file()
         .sync_all()
+        .map_err(|e| GridError::io(path, e))?;
+    sdfray_shape::files::set_replacement_permissions(tmp.path(), path)
         .map_err(|e| GridError::io(path, e))?;
     tmp.persist(path)
         .map_err(|e| GridError::io(path, e.error))?;
@@ -116,7 +119,8 @@ impl GridMips {
     pub fn read(path: impl AsRef<Path>) -> Result<GridMips> {
         let path = path.as_ref();
         let corrupt = |why: String| GridError::corrupt(path, why);
-        let mut file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+        let mut file =
+            sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
         let file_len = file.metadata().map_err(|e| GridError::io(path, e))?.len();
         if file_len < HEADER_BYTES as u64 {
             return Err(corrupt(format!(
@@ -276,7 +280,7 @@ impl Grid {
     ) -> Result<Grid> {
         let path = path.as_ref();
         let corrupt = |why: String| GridError::corrupt(path, why);
-        let bytes = std::fs::read(path).map_err(|e| GridError::io(path, e))?;
+        let bytes = sdfray_shape::files::read_regular(path).map_err(|e| GridError::io(path, e))?;
         if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
             return Err(corrupt("not a .npy file (bad magic)".into()));
         }

@@ -270,7 +270,7 @@ fn read_obj(path: &Path) -> Result<Parts> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let file = sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
     let mut reader = BufReader::new(file);
     // Materials are irrelevant to distances: never open .mtl files.
     let (models, _) = tobj::load_obj_buf(&mut reader, &options, |_| {
@@ -297,7 +297,7 @@ fn read_obj(path: &Path) -> Result<Parts> {
 }
 
 fn read_stl(path: &Path) -> Result<Parts> {
-    let mut file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let mut file = sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
     let mesh = stl_io::read_stl(&mut file)
         .map_err(|e| GridError::corrupt(path, format!("not a readable STL file: {e}")))?;
     let positions = mesh
@@ -316,7 +316,7 @@ fn read_stl(path: &Path) -> Result<Parts> {
 fn read_ply(path: &Path) -> Result<Parts> {
     use ply_rs_bw::parser::Parser;
     use ply_rs_bw::ply::{DefaultElement, Property};
-    let mut file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let mut file = sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut file)
         .map_err(|e| GridError::corrupt(path, format!("not a readable PLY file: {e}")))?;
@@ -392,7 +392,7 @@ fn read_ply(path: &Path) -> Result<Parts> {
 /// Object File Format: `OFF`, then `nv nf ne`, `nv` lines `x y z`, `nf` lines
 /// `n i₁ … iₙ` (extra values such as colours ignored); `#` starts a comment.
 fn read_off(path: &Path) -> Result<Parts> {
-    let file = std::fs::File::open(path).map_err(|e| GridError::io(path, e))?;
+    let file = sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
     let mut lines = Vec::new();
     for (number, line) in BufReader::new(file).lines().enumerate() {
         let line = line.map_err(|e| GridError::io(path, e))?;

@@ -192,3 +192,44 @@ fn a_write_into_a_missing_directory_is_an_error() {
     let e = mips.write("/nonexistent/dir/grid.sdfgrid").unwrap_err();
     assert!(matches!(e, GridError::Io { .. }), "{e}");
 }
+
+/// FIFOs given as a grid, `.npy` or mesh path are refused before they are
+/// opened (opening one waits for a writer).
+#[cfg(unix)]
+#[test]
+fn fifos_are_refused_without_blocking() {
+    let dir = tempfile::tempdir().unwrap();
+    let names = ["g.sdfgrid", "g.npy", "m.obj", "m.stl", "m.ply", "m.off"];
+    for name in names {
+        let made = std::process::Command::new("mkfifo")
+            .arg(dir.path().join(name))
+            .status()
+            .unwrap();
+        assert!(made.success());
+    }
+    let root = dir.path().to_path_buf();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut errors = vec![
+            GridMips::read(root.join("g.sdfgrid")).unwrap_err(),
+            Grid::read_npy(root.join("g.npy"), Vec3::ZERO, 1.0, Storage::F32, 0.0).unwrap_err(),
+        ];
+        for mesh in &names[2..] {
+            errors.push(sdfray_grid::Mesh::load(root.join(mesh)).unwrap_err());
+        }
+        tx.send(errors).unwrap();
+    });
+    let errors = rx
+        .recv_timeout(std::time::Duration::from_secs(20))
+        .expect("reading a FIFO blocked");
+    assert_eq!(errors.len(), names.len());
+    for (e, name) in errors.iter().zip(names) {
+        assert!(matches!(e, GridError::Io { .. }), "{e:?}");
+        let text = e.to_string();
+        assert!(text.contains(name), "{text}");
+        assert!(
+            text.contains("a FIFO (named pipe), not a regular file"),
+            "{text}"
+        );
+    }
+}

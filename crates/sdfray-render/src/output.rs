@@ -3,12 +3,14 @@
 //! Every file is written atomically: into a temporary file in the target's
 //! folder, flushed, then renamed over the target. If anything fails the
 //! temporary file is removed, so no partial file is ever left at the path,
-//! and an existing file there is left as it was.
+//! and an existing file there is left as it was; a file replaced keeps its
+//! permissions. [`all_or_nothing`] extends this to a set of files.
 
 use crate::{Canvas, RenderError};
+use std::cell::RefCell;
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn io_error(path: &Path, e: impl std::fmt::Display) -> RenderError {
     RenderError::Io {
@@ -17,7 +19,47 @@ fn io_error(path: &Path, e: impl std::fmt::Display) -> RenderError {
     }
 }
 
-/// Writes `path` through `write`, atomically (see the module documentation).
+/// A file written to a temporary file beside its target, not yet renamed
+/// over it (see [`all_or_nothing`]). Dropping it removes the temporary file.
+struct Staged {
+    tmp: tempfile::NamedTempFile,
+    path: PathBuf,
+}
+
+impl Staged {
+    fn commit(self) -> Result<(), RenderError> {
+        let path = self.path;
+        self.tmp
+            .persist(&path)
+            .map_err(|e| io_error(&path, e.error))?;
+        Ok(())
+    }
+}
+
+thread_local! {
+    /// Files written inside [`all_or_nothing`] on this thread, waiting.
+    static STAGED: RefCell<Option<Vec<Staged>>> = const { RefCell::new(None) };
+}
+
+/// Runs `write`, in which every file this module writes (on this thread) is
+/// only staged; when `write` succeeds all of them are renamed into place,
+/// and when it fails none is and their temporary files are removed. So a
+/// set of outputs appears together or not at all (a rename itself failing
+/// half way, which needs the folder to change under us, can still leave the
+/// first ones in place).
+pub fn all_or_nothing<T>(write: impl FnOnce() -> Result<T, RenderError>) -> Result<T, RenderError> {
+    let outer = STAGED.with(|s| s.borrow_mut().replace(Vec::new()));
+    let result = write();
+    let staged = STAGED.with(|s| std::mem::replace(&mut *s.borrow_mut(), outer));
+    let value = result?;
+    for file in staged.unwrap_or_default() {
+        file.commit()?;
+    }
+    Ok(value)
+}
+
+/// Writes `path` through `write`, atomically (see the module documentation),
+/// keeping the permissions of a file it replaces.
 pub fn write_atomically<F>(path: &Path, write: F) -> Result<(), RenderError>
 where
     F: FnOnce(&mut BufWriter<&mut File>) -> Result<(), RenderError>,
@@ -47,14 +89,23 @@ where
         write(&mut w)?;
         w.flush().map_err(|e| io_error(path, e))?;
     }
-    // Temporary files are private (0600); give the result the usual mode.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644));
+    sdfray_shape::files::set_replacement_permissions(tmp.path(), path)
+        .map_err(|e| io_error(path, e))?;
+    let staged = Staged {
+        tmp,
+        path: path.to_path_buf(),
+    };
+    let waiting = STAGED.with(|s| match s.borrow_mut().as_mut() {
+        Some(list) => {
+            list.push(staged);
+            None
+        }
+        None => Some(staged),
+    });
+    match waiting {
+        Some(staged) => staged.commit(),
+        None => Ok(()),
     }
-    tmp.persist(path).map_err(|e| io_error(path, e.error))?;
-    Ok(())
 }
 
 /// Writes an 8-bit RGB PNG.
@@ -198,6 +249,48 @@ mod tests {
             assert!(text.ends_with('\n'));
             assert!(text.contains(&format!("'shape': ({}, {})", shape[0], shape[1])));
         }
+    }
+
+    #[test]
+    fn a_set_of_files_appears_together_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+        std::fs::write(&a, "old\n").unwrap();
+        // The second write fails: the first is not renamed into place.
+        let e = all_or_nothing(|| {
+            write_json(&a, &1)?;
+            write_json(&b, &2)?;
+            Err::<(), _>(io_error(&b, "failed on purpose"))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("failed on purpose"), "{e}");
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old\n");
+        assert!(!b.exists());
+        // Only the old file is left (no temporary files).
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+        // Both succeed: both are there.
+        all_or_nothing(|| {
+            write_json(&a, &1)?;
+            write_json(&b, &2)
+        })
+        .unwrap();
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "1\n");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "2\n");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn replacing_a_file_keeps_its_permissions() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("private.json");
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        write_json(&path, &1).unwrap();
+        assert_eq!(mode(&path), 0o644);
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o600)).unwrap();
+        write_json(&path, &2).unwrap();
+        assert_eq!(mode(&path), 0o600);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "2\n");
     }
 
     #[test]

@@ -5,7 +5,6 @@ use crate::build::{MAX_DEPTH, UNNAMED};
 use crate::desc::SceneFile;
 use crate::error::SceneError;
 use crate::stack::with_stack_for;
-use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
@@ -192,14 +191,8 @@ pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
         size,
         limit: MAX_FILE_SIZE,
     };
-    let file = File::open(path).map_err(io)?;
+    let file = sdfray_shape::files::open_regular(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
-    if meta.is_dir() {
-        return Err(SceneError::Io {
-            path: path.to_path_buf(),
-            message: "cannot read the file: it is a directory".into(),
-        });
-    }
     if meta.len() > MAX_FILE_SIZE {
         return Err(too_large(meta.len()));
     }

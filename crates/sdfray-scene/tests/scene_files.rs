@@ -557,6 +557,41 @@ fn missing_and_unreadable_files_are_io_errors() {
     std::fs::create_dir_all(&sub).unwrap();
     assert!(matches!(load(&sub), Err(SceneError::Io { .. })));
 
+    // A FIFO as the scene or as a `.vm` file is refused, not opened (opening
+    // one would wait for a writer forever).
+    #[cfg(unix)]
+    {
+        let fifo = dir.join("pipe.json");
+        let vm_fifo = dir.join("pipe.vm");
+        for f in [&fifo, &vm_fifo] {
+            let made = std::process::Command::new("mkfifo")
+                .arg(f)
+                .status()
+                .unwrap();
+            assert!(made.success());
+        }
+        let vm_scene = dir.join("vm-fifo.json");
+        std::fs::write(&vm_scene, r#"{"shape": {"type": "vm", "path": "pipe.vm"}}"#).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (a, b) = (fifo.clone(), vm_scene.clone());
+        std::thread::spawn(move || tx.send((load(&a), load(&b))).unwrap());
+        let (scene, vm) = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("loading a FIFO blocked");
+        for (result, path) in [(scene, &fifo), (vm, &vm_fifo)] {
+            match result.unwrap_err() {
+                SceneError::Io { path: p, message } => {
+                    assert_eq!(&p, path);
+                    assert!(
+                        message.contains("a FIFO (named pipe), not a regular file"),
+                        "{message}"
+                    );
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+
     // An extension that names no format.
     let e = load(dir.join("scene.yaml")).unwrap_err();
     assert!(matches!(e, SceneError::UnknownFormat { .. }), "{e:?}");

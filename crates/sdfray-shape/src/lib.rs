@@ -16,6 +16,7 @@ mod aabb;
 mod blobs;
 mod error;
 pub mod expr;
+pub mod files;
 mod grid;
 mod ops;
 pub mod vm;
