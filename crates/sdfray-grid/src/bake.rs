@@ -18,6 +18,7 @@ use crate::bvh::{Bvh, WindingApprox};
 use crate::eikonal::Eikonal;
 use crate::error::{GridError, Result};
 use crate::grid::{check_grid_size, Grid};
+use crate::memory::{available_memory, human_bytes};
 use crate::mesh::{Mesh, MeshReport};
 use crate::mips::{surface_distance_bounds, GridMips, MipOptions};
 use crate::storage::{check_clamp, Storage};
@@ -186,10 +187,7 @@ pub fn bake_shape(
     options.validate()?;
     let (origin, voxel, dims) = layout(region, resolution)?;
     check_grid_size(dims, options.storage.bytes_per_value() as u64, u64::MAX)?;
-    let mem = bake_memory(dims, options.storage, options.mips.is_some());
-    if mem > options.memory_limit {
-        return Err(too_large(dims, mem, options.memory_limit));
-    }
+    check_memory(dims, options)?;
     let dims = dims.map(|d| d as usize);
     let tape = Tape::new(shape)?;
     let scale = match tape.exactness() {
@@ -252,15 +250,41 @@ pub fn bake_shape(
     }
 }
 
-fn too_large(dims: [u64; 3], needed: u64, limit: u64) -> GridError {
-    GridError::TooLarge {
+/// Checks the memory a bake needs against [`BakeOptions::memory_limit`] and
+/// against what this process can still allocate ([`available_memory`]), so
+/// that a bake too large for the machine is refused with the figures instead
+/// of dying in the allocator.
+fn check_memory(dims: [u64; 3], options: &BakeOptions) -> Result<()> {
+    check_memory_against(dims, options, available_memory())
+}
+
+/// [`check_memory`] with the memory available given (`None`: unknown).
+fn check_memory_against(
+    dims: [u64; 3],
+    options: &BakeOptions,
+    available: Option<(u64, &str)>,
+) -> Result<()> {
+    let needed = bake_memory(dims, options.storage, options.mips.is_some());
+    let mut limit = (
+        options.memory_limit,
+        format!("the bake limit of {}", human_bytes(options.memory_limit)),
+    );
+    if let Some((room, what)) = available {
+        if room < limit.0 {
+            limit = (room, format!("{what}, {}", human_bytes(room)));
+        }
+    }
+    if needed <= limit.0 {
+        return Ok(());
+    }
+    Err(GridError::TooLarge {
         nx: dims[0],
         ny: dims[1],
         nz: dims[2],
         needed_bytes: needed,
-        needed_gib: needed as f64 / (1u64 << 30) as f64,
-        limit_bytes: limit,
-    }
+        needed: human_bytes(needed),
+        limit: limit.1,
+    })
 }
 
 /// Reads and bakes a mesh file (see [`bake_mesh`]).
@@ -522,10 +546,7 @@ pub fn bake_mesh(
     let region = bounds.grown(pad * voxel);
     let (origin, voxel, dims) = layout(&region, resolution)?;
     check_grid_size(dims, options.storage.bytes_per_value() as u64, u64::MAX)?;
-    let mem = bake_memory(dims, options.storage, options.mips.is_some());
-    if mem > options.memory_limit {
-        return Err(too_large(dims, mem, options.memory_limit));
-    }
+    check_memory(dims, options)?;
     let dims = dims.map(|d| d as usize);
 
     // 1. Hierarchy.
@@ -629,4 +650,40 @@ fn propagate_beyond_band(
             *v = v.signum() * lb;
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bakes_larger_than_the_memory_available_are_refused_with_the_figures() {
+        // 1101³ nodes of f32 with mips: about 11.5 GiB, under the 16 GiB limit.
+        let dims = [1101; 3];
+        let options = BakeOptions {
+            storage: Storage::F32,
+            ..BakeOptions::default()
+        };
+        let ample = Some((64u64 << 30, "the memory available (MemAvailable)"));
+        assert!(check_memory_against(dims, &options, ample).is_ok());
+        assert!(check_memory_against(dims, &options, None).is_ok());
+        let scarce = Some((8u64 << 30, "the memory available (MemAvailable)"));
+        let e = check_memory_against(dims, &options, scarce).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "grid of 1101×1101×1101 nodes is too large: it needs 11.5 GiB, more than \
+             the memory available (MemAvailable), 8.0 GiB"
+        );
+        // Without a machine limit below it, the bake limit is named.
+        let tight = BakeOptions {
+            memory_limit: 4 << 30,
+            ..options
+        };
+        let e = check_memory_against(dims, &tight, ample).unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("more than the bake limit of 4.0 GiB"),
+            "{e}"
+        );
+    }
 }

@@ -22,18 +22,19 @@ pub enum GridError {
     /// A mesh with nothing usable in it.
     #[error("mesh: {0}")]
     BadMesh(String),
-    /// A grid whose size is out of the limits.
-    #[error(
-        "grid of {nx}×{ny}×{nz} nodes is too large: it needs {needed_bytes} bytes \
-         ({needed_gib:.2} GiB), the limit is {limit_bytes} bytes and 2^31 nodes"
-    )]
+    /// A grid whose size is out of the limits: what it needs and the limit
+    /// it passes, both in readable units.
+    #[error("grid of {nx}×{ny}×{nz} nodes is too large: it needs {needed}, more than {limit}")]
     TooLarge {
         nx: u64,
         ny: u64,
         nz: u64,
+        /// Bytes needed (`u64::MAX` when the count overflows).
         needed_bytes: u64,
-        needed_gib: f64,
-        limit_bytes: u64,
+        /// `needed_bytes` for people.
+        needed: String,
+        /// The limit passed, for people (`the bake limit of 16.0 GiB`).
+        limit: String,
     },
     /// A parameter out of its valid range.
     #[error("invalid parameter: {0}")]

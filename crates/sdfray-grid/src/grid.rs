@@ -24,6 +24,7 @@
 //! This module knows nothing of mip levels ([`crate::GridMips`]) or files ([`crate::io`]).
 
 use crate::error::{GridError, Result};
+use crate::memory::human_bytes;
 use crate::storage::{check_clamp, Quantizer, Samples, Storage};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -127,21 +128,21 @@ pub fn check_grid_size(dims: [u64; 3], bytes_per_node: u64, limit_bytes: u64) ->
         .checked_mul(dims[1])
         .and_then(|n| n.checked_mul(dims[2]));
     let needed = nodes.and_then(|n| n.checked_mul(bytes_per_node));
-    match (nodes, needed) {
-        (Some(n), Some(b)) if n <= MAX_NODES && b <= limit_bytes => Ok(()),
-        _ => {
-            let needed_bytes = needed.unwrap_or(u64::MAX);
-            Err(GridError::TooLarge {
-                nx: dims[0],
-                ny: dims[1],
-                nz: dims[2],
-                needed_bytes,
-                needed_gib: dims.iter().map(|&n| n as f64).product::<f64>() * bytes_per_node as f64
-                    / (1u64 << 30) as f64,
-                limit_bytes,
-            })
-        }
-    }
+    let limit = match (nodes, needed) {
+        (Some(n), Some(b)) if n <= MAX_NODES && b <= limit_bytes => return Ok(()),
+        (Some(n), _) if n > MAX_NODES => "the limit of 2^31 nodes".to_string(),
+        (None, _) => "the limit of 2^31 nodes".to_string(),
+        _ => format!("the limit of {}", human_bytes(limit_bytes)),
+    };
+    let needed_bytes = needed.unwrap_or(u64::MAX);
+    Err(GridError::TooLarge {
+        nx: dims[0],
+        ny: dims[1],
+        nz: dims[2],
+        needed_bytes,
+        needed: human_bytes(needed_bytes),
+        limit,
+    })
 }
 
 impl Grid {
@@ -878,7 +879,20 @@ mod tests {
     fn too_large_is_refused_with_the_memory_needed() {
         let e = check_grid_size([4096, 4096, 4096], 4, 16 << 30).unwrap_err();
         let text = e.to_string();
-        assert!(text.contains("GiB"), "{text}");
+        assert_eq!(
+            text,
+            "grid of 4096×4096×4096 nodes is too large: it needs 256.0 GiB, \
+             more than the limit of 2^31 nodes"
+        );
+        let e = check_grid_size([1024, 1024, 1024], 4, 1 << 30).unwrap_err();
+        assert!(
+            e.to_string()
+                .ends_with("needs 4.0 GiB, more than the limit of 1.0 GiB"),
+            "{e}"
+        );
+        // No limit prints as a byte count nobody can read.
+        let e = check_grid_size([1 << 32; 3], 4, u64::MAX).unwrap_err();
+        assert!(!e.to_string().contains("18446744073709551615"), "{e}");
         assert!(check_grid_size([1, 4, 4], 1, 1 << 30).is_err());
         assert!(check_grid_size([64, 64, 64], 4, 16 << 30).is_ok());
     }

@@ -41,6 +41,7 @@ pub mod eikonal;
 mod error;
 pub mod grid;
 pub mod io;
+pub mod memory;
 pub mod mesh;
 pub mod mips;
 pub mod storage;
