@@ -3,11 +3,17 @@
 //!
 //! Cleaning skips, and counts, triangles with a non-finite vertex and
 //! degenerate triangles (repeated indices or zero area); a mesh with no
-//! triangle left is refused. Topology is only reported (open edges,
-//! non-manifold edges, edges whose two triangles disagree on orientation):
-//! the generalized winding number used for signs tolerates holes and
-//! self-intersections, but a region bounded by flipped triangles gets the
-//! opposite sign, which the report makes visible. Polygons are fan-triangulated.
+//! triangle left is refused. Topology is reported (open edges, non-manifold
+//! edges, edges whose two triangles disagree on orientation) and winding is
+//! made consistent, since the generalized winding number used for signs
+//! tolerates holes and self-intersections but gives a region bounded by
+//! flipped triangles the opposite sign: within each connected component
+//! (triangles joined by edges shared by exactly two of them) triangles are
+//! turned to agree with their neighbours, breadth first; then each closed
+//! component is turned to face out of what it bounds (positive signed
+//! volume, or negative for a cavity: a component inside an odd number of
+//! other closed components). A closed component whose triangles cannot all
+//! agree (a one-sided surface) is refused. Polygons are fan-triangulated.
 
 use crate::error::{GridError, Result};
 use glam::Vec3;
@@ -40,15 +46,22 @@ pub struct MeshReport {
     /// Edges used by more than two triangles.
     pub non_manifold_edges: usize,
     /// Edges whose two triangles traverse them in the same direction
-    /// (inconsistent winding).
+    /// (inconsistent winding), as read.
     pub inconsistent_edges: usize,
+    /// Triangles turned over to make the winding consistent and closed
+    /// components face outwards.
+    pub reoriented_triangles: usize,
+    /// Edges whose two triangles still disagree after reorientation (open
+    /// one-sided surfaces such as a Möbius strip).
+    pub unorientable_edges: usize,
 }
 
 impl MeshReport {
-    /// Whether the mesh is closed, manifold and consistently oriented.
+    /// Whether the mesh is closed, manifold and (after reorientation)
+    /// consistently oriented.
     #[must_use]
     pub fn is_watertight(&self) -> bool {
-        self.boundary_edges == 0 && self.non_manifold_edges == 0 && self.inconsistent_edges == 0
+        self.boundary_edges == 0 && self.non_manifold_edges == 0 && self.unorientable_edges == 0
     }
 }
 
@@ -57,7 +70,8 @@ impl std::fmt::Display for MeshReport {
         write!(
             f,
             "{} vertices, {} of {} triangles kept ({} non-finite, {} degenerate skipped); \
-             {} open, {} non-manifold, {} inconsistently wound edges",
+             {} open, {} non-manifold, {} inconsistently wound edges; \
+             {} triangles turned over",
             self.vertices,
             self.triangles,
             self.triangles_read,
@@ -65,7 +79,8 @@ impl std::fmt::Display for MeshReport {
             self.skipped_degenerate,
             self.boundary_edges,
             self.non_manifold_edges,
-            self.inconsistent_edges
+            self.inconsistent_edges,
+            self.reoriented_triangles
         )
     }
 }
@@ -118,6 +133,17 @@ impl Mesh {
         }
         report.triangles = kept.len();
         topology(&kept, &mut report);
+        let orientation = orient(&positions, &mut kept);
+        report.reoriented_triangles = orientation.turned;
+        report.unorientable_edges = orientation.conflicts;
+        if orientation.closed_conflicts > 0 {
+            return Err(GridError::BadMesh(format!(
+                "a closed part of the mesh cannot be oriented consistently (a one-sided \
+                 surface): {} of its edges disagree however its triangles are turned; \
+                 inside and outside are undefined ({report})",
+                orientation.closed_conflicts
+            )));
+        }
         Ok((
             Mesh {
                 positions,
@@ -480,4 +506,166 @@ fn read_off(path: &Path) -> Result<Parts> {
         fan(&poly, &mut triangles);
     }
     Ok((positions, triangles))
+}
+
+/// What [`orient`] did.
+struct Orientation {
+    /// Triangles whose winding was reversed.
+    turned: usize,
+    /// Edges shared by two triangles that still disagree.
+    conflicts: usize,
+    /// Those of `conflicts` in closed components.
+    closed_conflicts: usize,
+}
+
+/// Most closed components whose nesting is worked out (pairwise box tests);
+/// beyond it closed components are made consistent and keep the orientation
+/// of their first triangle.
+const MAX_NESTED_COMPONENTS: usize = 20_000;
+
+/// Makes the winding consistent and turns closed components outwards (see
+/// the module documentation).
+fn orient(positions: &[Vec3], triangles: &mut [[u32; 3]]) -> Orientation {
+    let n = triangles.len();
+    // Per undirected edge: its number of uses and its first two triangles.
+    let mut edges: HashMap<(u32, u32), (u32, u32, u32)> = HashMap::with_capacity(n * 2);
+    for (i, t) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            let e = edges.entry((a.min(b), a.max(b))).or_insert((0, 0, 0));
+            match e.0 {
+                0 => e.1 = i as u32,
+                1 => e.2 = i as u32,
+                _ => {}
+            }
+            e.0 += 1;
+        }
+    }
+    let traverses = |t: &[u32; 3], a: u32, b: u32| (0..3).any(|k| t[k] == a && t[(k + 1) % 3] == b);
+
+    const NONE: u32 = u32::MAX;
+    let mut flip = vec![false; n];
+    let mut component = vec![NONE; n];
+    // Per component: closed, conflicting edge sightings (two per edge).
+    let mut components: Vec<(bool, usize)> = Vec::new();
+    let mut queue = std::collections::VecDeque::new();
+    for start in 0..n {
+        if component[start] != NONE {
+            continue;
+        }
+        let c = components.len() as u32;
+        let (mut closed, mut seen_conflicts) = (true, 0usize);
+        component[start] = c;
+        queue.push_back(start);
+        while let Some(i) = queue.pop_front() {
+            let t = triangles[i];
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let (uses, first, second) = edges[&(a.min(b), a.max(b))];
+                if uses != 2 {
+                    closed = false;
+                    continue;
+                }
+                let j = if first as usize == i { second } else { first } as usize;
+                // As read, `i` runs a → b; `j` agrees when it runs b → a.
+                let want = flip[i] ^ traverses(&triangles[j], a, b);
+                if component[j] == NONE {
+                    component[j] = c;
+                    flip[j] = want;
+                    queue.push_back(j);
+                } else if flip[j] != want {
+                    seen_conflicts += 1;
+                }
+            }
+        }
+        components.push((closed, seen_conflicts));
+    }
+    for (t, &f) in triangles.iter_mut().zip(&flip) {
+        if f {
+            t.swap(1, 2);
+        }
+    }
+
+    // Closed, consistent components face out of what they bound.
+    let m = components.len();
+    let mut volume = vec![0f64; m];
+    let mut boxes = vec![Aabb::EMPTY; m];
+    let mut sample = vec![None; m];
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); m];
+    for (i, t) in triangles.iter().enumerate() {
+        let c = component[i] as usize;
+        if !(components[c].0 && components[c].1 == 0) {
+            continue;
+        }
+        let [a, b, d] = t.map(|v| positions[v as usize]);
+        volume[c] += a.as_dvec3().dot(b.as_dvec3().cross(d.as_dvec3()));
+        boxes[c] = Aabb::new(
+            boxes[c].min.min(a.min(b).min(d)),
+            boxes[c].max.max(a.max(b).max(d)),
+        );
+        sample[c].get_or_insert((a + b + d) / 3.0);
+        members[c].push(i as u32);
+    }
+    let closed: Vec<usize> = (0..m).filter(|&c| sample[c].is_some()).collect();
+    let nested = closed.len() <= MAX_NESTED_COMPONENTS;
+    let mut turn = vec![false; m];
+    for &c in &closed {
+        let Some(p) = sample[c] else { continue };
+        let depth = if nested {
+            closed
+                .iter()
+                .filter(|&&d| {
+                    d != c
+                        && box_contains(&boxes[d], &boxes[c])
+                        && winding(positions, triangles, &members[d], p).abs() > 0.5
+                })
+                .count()
+        } else {
+            0
+        };
+        let outward = volume[c] > 0.0;
+        let wanted = depth % 2 == 0;
+        turn[c] = volume[c] != 0.0 && outward != wanted;
+    }
+    let mut turned = 0;
+    for (i, t) in triangles.iter_mut().enumerate() {
+        let c = component[i] as usize;
+        if turn[c] {
+            t.swap(1, 2);
+        }
+        if flip[i] != turn[c] {
+            turned += 1;
+        }
+    }
+    let conflicts = components.iter().map(|c| c.1).sum::<usize>() / 2;
+    let closed_conflicts = components
+        .iter()
+        .filter(|c| c.0)
+        .map(|c| c.1)
+        .sum::<usize>()
+        / 2;
+    Orientation {
+        turned,
+        conflicts,
+        closed_conflicts,
+    }
+}
+
+/// The winding number at `p` of the triangles `members` (solid angles, van
+/// Oosterom and Strackee 1983), in f64.
+fn winding(positions: &[Vec3], triangles: &[[u32; 3]], members: &[u32], p: Vec3) -> f64 {
+    let p = p.as_dvec3();
+    let mut total = 0.0;
+    for &i in members {
+        let [a, b, c] = triangles[i as usize].map(|v| positions[v as usize].as_dvec3() - p);
+        let (la, lb, lc) = (a.length(), b.length(), c.length());
+        let det = a.dot(b.cross(c));
+        let div = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+        total += 2.0 * det.atan2(div);
+    }
+    total / (4.0 * std::f64::consts::PI)
+}
+
+fn box_contains(outer: &Aabb, inner: &Aabb) -> bool {
+    outer.min.cmple(inner.min).all() && inner.max.cmple(outer.max).all()
 }

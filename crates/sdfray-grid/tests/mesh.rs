@@ -314,3 +314,108 @@ fn huge_resolutions_are_refused_with_the_memory_they_need() {
     let err = bake_mesh(&mesh, 3, &BakeOptions::default(), &|_| {}).unwrap_err();
     assert!(matches!(err, GridError::InvalidParameter(_)), "{err}");
 }
+
+/// The cube with the triangles of `faces` (indices into its six faces) reversed.
+fn cube_with_reversed_faces(faces: &[usize]) -> Mesh {
+    let (p, mut t) = cube_triangles(false);
+    for &f in faces {
+        for tri in &mut t[2 * f..2 * f + 2] {
+            tri.swap(1, 2);
+        }
+    }
+    Mesh::new(p, t).unwrap().0
+}
+
+fn bake_centre(mesh: &Mesh) -> f32 {
+    let options = BakeOptions {
+        storage: Storage::F32,
+        mips: None,
+        ..BakeOptions::default()
+    };
+    let (grid, _) = bake_mesh(mesh, 16, &options, &|_| {}).unwrap();
+    grid.fine().value(Vec3::ZERO)
+}
+
+#[test]
+fn inconsistently_wound_cubes_are_turned_outwards_and_reported() {
+    // Half the faces reversed: the winding number alone gave the centre +0.5.
+    let (p, mut t) = cube_triangles(false);
+    for tri in &mut t[..6] {
+        tri.swap(1, 2);
+    }
+    let (mesh, report) = Mesh::new(p, t).unwrap();
+    assert!(report.inconsistent_edges > 0, "{report}");
+    assert_eq!(report.unorientable_edges, 0, "{report}");
+    assert_eq!(report.reoriented_triangles, 6, "{report}");
+    assert!(report.is_watertight(), "{report}");
+    assert!(
+        report.to_string().contains("inconsistently wound edges"),
+        "{report}"
+    );
+    assert!((bake_centre(&mesh) + 0.5).abs() < 1e-4);
+    // Every face reversed (consistent, but inside out), and any single face.
+    for faces in [vec![0, 1, 2, 3, 4, 5], vec![3], vec![0, 2, 5]] {
+        let mesh = cube_with_reversed_faces(&faces);
+        assert!((bake_centre(&mesh) + 0.5).abs() < 1e-4, "{faces:?}");
+    }
+}
+
+#[test]
+fn cavities_keep_facing_inwards() {
+    // A hollow cube: the outer cube of side 1 and an inner one of side 0.5
+    // facing inwards, as a correct mesh of a shell has it.
+    let (mut p, mut t) = cube_triangles(false);
+    let (inner_p, inner_t) = cube_triangles(false);
+    let base = p.len() as u32;
+    p.extend(inner_p.iter().map(|v| *v * 0.5));
+    t.extend(
+        inner_t
+            .iter()
+            .map(|tri| [tri[0] + base, tri[2] + base, tri[1] + base]),
+    );
+    let (mesh, report) = Mesh::new(p.clone(), t.clone()).unwrap();
+    assert_eq!(report.reoriented_triangles, 0, "{report}");
+    let inside_cavity = bake_centre(&mesh);
+    assert!(
+        inside_cavity > 0.0,
+        "the cavity is outside the solid: {inside_cavity}"
+    );
+    // The same shell with its outer cube inside out is put right.
+    for tri in &mut t[..12] {
+        tri.swap(1, 2);
+    }
+    let (mesh, report) = Mesh::new(p, t).unwrap();
+    assert_eq!(report.reoriented_triangles, 12, "{report}");
+    assert!((bake_centre(&mesh) - inside_cavity).abs() < 1e-5);
+}
+
+#[test]
+fn one_sided_surfaces_are_reported_or_refused() {
+    // A Möbius strip of 8 quads: open, so it is kept, with its seam reported.
+    let segments = 8u32;
+    let mut p = Vec::new();
+    for i in 0..segments {
+        let u = i as f32 / segments as f32 * std::f32::consts::TAU;
+        let (s, c) = (u * 0.5).sin_cos();
+        let centre = Vec3::new(u.cos(), 0.0, u.sin());
+        let across = Vec3::new(c * u.cos(), s, c * u.sin()) * 0.3;
+        p.push(centre - across);
+        p.push(centre + across);
+    }
+    let mut t = Vec::new();
+    for i in 0..segments {
+        let (a, b) = (2 * i, 2 * i + 1);
+        // The last quad joins the strip to itself with a half turn.
+        let (c, d) = if i + 1 < segments {
+            (2 * i + 2, 2 * i + 3)
+        } else {
+            (1, 0)
+        };
+        t.push([a, c, b]);
+        t.push([b, c, d]);
+    }
+    let (_, report) = Mesh::new(p, t).unwrap();
+    assert_eq!(report.unorientable_edges, 1, "{report}");
+    assert!(report.boundary_edges > 0, "{report}");
+    assert!(!report.is_watertight());
+}
