@@ -188,7 +188,7 @@ impl LightDesc {
         let kind = match (self.direction, self.position) {
             (Some(d), None) => {
                 let dir = Vec3::from(d);
-                match dir.try_normalize() {
+                match sdfray_shape::unit_vector(dir) {
                     Some(unit) if finite(d) => LightKind::Directional {
                         direction: unit.to_array(),
                     },

@@ -285,6 +285,22 @@ impl PartialEq for Shape {
     }
 }
 
+/// `v` scaled to unit length, or `None` for the zero vector and vectors with
+/// a non-finite component. Unlike [`Vec3::try_normalize`] (whose result it
+/// gives whenever that has one) it handles every finite vector: when the
+/// squared length overflows or underflows, the length is taken after
+/// dividing by the largest component, so `(1e38, 0, 0)` is fine.
+#[must_use]
+pub fn unit_vector(v: Vec3) -> Option<Vec3> {
+    v.try_normalize().or_else(|| {
+        let largest = v.abs().max_element();
+        if !(largest.is_finite() && largest > 0.0) {
+            return None;
+        }
+        (v / largest).try_normalize()
+    })
+}
+
 fn v3(node: &'static str, param: &'static str, v: Vec3) -> Result<()> {
     check_finite(node, param, v.x)?;
     check_finite(node, param, v.y)?;
@@ -389,7 +405,7 @@ impl Shape {
     pub fn plane(normal: Vec3, offset: f32) -> Result<Shape> {
         v3("plane", "normal", normal)?;
         check_finite("plane", "offset", offset)?;
-        let normal = normal.try_normalize().ok_or(ShapeError::InvalidParameter {
+        let normal = unit_vector(normal).ok_or(ShapeError::InvalidParameter {
             node: "plane",
             param: "normal",
             value: 0.0,
@@ -499,7 +515,7 @@ impl Shape {
     pub fn rotate(&self, axis: Vec3, degrees: f32) -> Result<Shape> {
         v3("rotate", "axis", axis)?;
         check_finite("rotate", "degrees", degrees)?;
-        let axis = axis.try_normalize().ok_or(ShapeError::InvalidParameter {
+        let axis = unit_vector(axis).ok_or(ShapeError::InvalidParameter {
             node: "rotate",
             param: "axis",
             value: 0.0,

@@ -93,3 +93,29 @@ fn products_of_bounded_terms_have_finite_lipschitz_bounds() {
     assert!(shell.lipschitz().is_finite());
     assert!(expr::parse("x*y").unwrap().lipschitz().is_infinite());
 }
+
+#[test]
+fn huge_but_finite_directions_are_directions() {
+    // 1e38² overflows f32: such a normal or axis is still no zero vector.
+    let plane = Shape::plane(Vec3::new(0.0, 1e38, 0.0), 0.5).unwrap();
+    match plane.node() {
+        sdfray_shape::Node::Plane { normal, .. } => assert_eq!(*normal, Vec3::Y),
+        other => panic!("{other:?}"),
+    }
+    let s = Shape::sphere(1.0).unwrap();
+    assert!(s.rotate(Vec3::new(1e38, 1e38, 0.0), 30.0).is_ok());
+    assert_eq!(
+        sdfray_shape::unit_vector(Vec3::new(3e38, 0.0, -3e38)),
+        Some(Vec3::new(1.0, 0.0, -1.0).normalize())
+    );
+    assert_eq!(
+        sdfray_shape::unit_vector(Vec3::new(1e-40, 0.0, 0.0)),
+        Some(Vec3::X)
+    );
+    assert_eq!(sdfray_shape::unit_vector(Vec3::ZERO), None);
+    assert_eq!(
+        sdfray_shape::unit_vector(Vec3::new(f32::INFINITY, 0.0, 0.0)),
+        None
+    );
+    assert!(message(Shape::plane(Vec3::ZERO, 0.0)).contains("zero vector"));
+}

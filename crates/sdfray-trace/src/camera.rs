@@ -2,6 +2,7 @@
 //! vertical field of view in degrees, right-handed with y up by default.
 
 use glam::Vec3;
+use sdfray_shape::unit_vector;
 
 /// A pinhole camera.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,12 +61,15 @@ impl Camera {
         if width == 0 || height == 0 {
             return Err(CameraError("image size must be at least 1x1"));
         }
-        let forward = (self.look_at - self.position)
-            .try_normalize()
-            .ok_or(CameraError("look_at must differ from position"))?;
-        let right = forward
-            .cross(self.up)
-            .try_normalize()
+        let view = self.look_at - self.position;
+        if !view.is_finite() {
+            return Err(CameraError(
+                "look_at and position are too far apart (their difference overflows f32)",
+            ));
+        }
+        let forward = unit_vector(view).ok_or(CameraError("look_at must differ from position"))?;
+        let up = unit_vector(self.up).ok_or(CameraError("up must not be the zero vector"))?;
+        let right = unit_vector(forward.cross(up))
             .ok_or(CameraError("up must not be parallel to the view direction"))?;
         let tan_half = (self.fov.to_radians() * 0.5).tan();
         let (w, h) = (width as f32, height as f32);
@@ -118,5 +122,39 @@ impl CameraFrame {
             }
         }
         (origins, dirs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn camera(position: Vec3, look_at: Vec3) -> Camera {
+        Camera {
+            position,
+            look_at,
+            ..Camera::default()
+        }
+    }
+
+    #[test]
+    fn far_cameras_get_a_frame_and_bad_ones_the_right_reason() {
+        // 1e38 away: the squared distance overflows, the direction does not.
+        let frame = camera(Vec3::new(0.0, 0.0, 1e38), Vec3::ZERO)
+            .frame(4, 4)
+            .unwrap();
+        assert_eq!(frame.forward, -Vec3::Z);
+        let e = camera(Vec3::new(0.0, 0.0, 3e38), Vec3::new(0.0, 0.0, -3e38))
+            .frame(4, 4)
+            .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "camera: look_at and position are too far apart (their difference overflows f32)"
+        );
+        let e = camera(Vec3::ONE, Vec3::ONE).frame(4, 4).unwrap_err();
+        assert_eq!(e.to_string(), "camera: look_at must differ from position");
+        let mut c = camera(Vec3::Z, Vec3::ZERO);
+        c.up = Vec3::new(0.0, 1e38, 0.0);
+        assert_eq!(c.frame(4, 4).unwrap().right, Vec3::X);
     }
 }
