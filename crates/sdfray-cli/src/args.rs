@@ -144,28 +144,28 @@ impl QuantityName {
 #[derive(Debug, Clone, Args)]
 pub struct TraceArgs {
     /// Image size, `WIDTHxHEIGHT` or `N` (square); at most 16384 a side and 64 Mi pixels.
-    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    #[arg(long, value_name = "WxH", value_parser = parse_size, allow_negative_numbers = true)]
     pub size: Option<(u32, u32)>,
     /// Side of the cone pre-pass tiles in pixels (1 to 256).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256), allow_negative_numbers = true)]
     pub cone_tile: Option<u32>,
     /// Turn the cone pre-pass off, whatever the scene says.
     #[arg(long, conflicts_with = "cone_tile")]
     pub no_cone: bool,
     /// Absolute hit tolerance ε.
-    #[arg(long, value_name = "EPS", value_parser = parse_positive, conflicts_with = "pixel_eps")]
+    #[arg(long, value_name = "EPS", value_parser = parse_positive, conflicts_with = "pixel_eps", allow_negative_numbers = true)]
     pub eps: Option<f32>,
     /// Use the pixel-cone ε (`tan(fov/2)/H` per unit of distance) instead of `--eps`.
     #[arg(long)]
     pub pixel_eps: bool,
     /// Most tracer iterations per ray.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16_777_216))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16_777_216), allow_negative_numbers = true)]
     pub max_steps: Option<u32>,
     /// Smallest ray parameter.
-    #[arg(long, value_name = "T", value_parser = parse_finite)]
+    #[arg(long, value_name = "T", value_parser = parse_finite, allow_negative_numbers = true)]
     pub t_min: Option<f32>,
     /// Largest ray parameter.
-    #[arg(long, value_name = "T", value_parser = parse_positive)]
+    #[arg(long, value_name = "T", value_parser = parse_positive, allow_negative_numbers = true)]
     pub t_max: Option<f32>,
     /// Normal estimator.
     #[arg(long, value_name = "NAME", value_parser = normal_names())]
@@ -174,16 +174,16 @@ pub struct TraceArgs {
     #[arg(long, value_name = "NAME", value_parser = refiner_names())]
     pub refine: Option<String>,
     /// Over-relaxation ω of `relaxed`, in [1, 2).
-    #[arg(long, value_name = "W", value_parser = parse_finite)]
+    #[arg(long, value_name = "W", value_parser = parse_finite, allow_negative_numbers = true)]
     pub omega: Option<f32>,
     /// β of `accelerated` and `auto-relaxed`, in (0, 1].
-    #[arg(long, value_name = "B", value_parser = parse_finite)]
+    #[arg(long, value_name = "B", value_parser = parse_finite, allow_negative_numbers = true)]
     pub beta: Option<f32>,
     /// Segment growth κ of `segment`, ≥ 1.
-    #[arg(long, value_name = "K", value_parser = parse_finite)]
+    #[arg(long, value_name = "K", value_parser = parse_finite, allow_negative_numbers = true)]
     pub kappa: Option<f32>,
     /// Lipschitz bound to divide by instead of the shape's own.
-    #[arg(long, value_name = "L", value_parser = parse_positive)]
+    #[arg(long, value_name = "L", value_parser = parse_positive, allow_negative_numbers = true)]
     pub lipschitz: Option<f32>,
     /// Camera position.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
@@ -195,10 +195,10 @@ pub struct TraceArgs {
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub up: Option<[f32; 3]>,
     /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEG", value_parser = parse_positive)]
+    #[arg(long, value_name = "DEG", value_parser = parse_positive, allow_negative_numbers = true)]
     pub fov: Option<f32>,
     /// Worker threads (default: one per core).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_negative_numbers = true)]
     pub threads: Option<u32>,
     /// No shadows.
     #[arg(long, conflicts_with = "shadows")]
@@ -213,7 +213,7 @@ pub struct TraceArgs {
     #[arg(long)]
     pub ao: bool,
     /// Background colour (linear R,G,B) instead of the sky gradient.
-    #[arg(long, value_name = "R,G,B", value_parser = parse_vec3)]
+    #[arg(long, value_name = "R,G,B", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub background: Option<[f32; 3]>,
     /// Where to run.
     #[arg(long, value_enum, default_value_t = Device::Cpu)]
@@ -292,13 +292,13 @@ pub struct BakeArgs {
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
     /// Nodes along the longest side of the mesh's box.
-    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(2..=4096))]
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(2..=4096), allow_negative_numbers = true)]
     pub resolution: u32,
     /// Storage of distances.
     #[arg(long, default_value = "u8", value_parser = PossibleValuesParser::new(["u8", "u16", "f16", "f32"]))]
     pub storage: String,
     /// Half-width in voxels of the band of exact distances.
-    #[arg(long, default_value_t = 4.0, value_parser = parse_positive)]
+    #[arg(long, default_value_t = 4.0, value_parser = parse_positive, allow_negative_numbers = true)]
     pub band: f32,
     /// Build the mip pyramid of coarser levels.
     #[arg(long)]
@@ -314,13 +314,13 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: bool,
     /// Image size per scene, `WIDTHxHEIGHT` or `N`.
-    #[arg(long, value_name = "WxH", value_parser = parse_size, default_value = "128")]
+    #[arg(long, value_name = "WxH", value_parser = parse_size, default_value = "128", allow_negative_numbers = true)]
     pub size: (u32, u32),
     /// Tracers, comma-separated (default: all).
     #[arg(long, value_name = "NAMES", value_delimiter = ',', value_parser = method_names())]
     pub methods: Vec<String>,
     /// Worker threads (default: one per core).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_negative_numbers = true)]
     pub threads: Option<u32>,
 }
 

@@ -58,5 +58,7 @@ pub fn run(args: &BakeArgs) -> anyhow::Result<()> {
         mesh_report.triangles,
         report.seconds
     );
+    // What cleaning and orienting found, inconsistent winding included.
+    println!("mesh: {mesh_report}");
     Ok(())
 }

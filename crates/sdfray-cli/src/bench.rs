@@ -105,7 +105,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         };
         let frame = camera
             .frame(width, height)
-            .with_context(|| format!("{}: camera", f.display()))?;
+            .with_context(|| f.display().to_string())?;
         let name = f
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())

@@ -5,7 +5,7 @@ use crate::args::CompareArgs;
 use crate::job::{self, check_output};
 use crate::progress::Bar;
 use crate::report::{self, markdown_table};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use sdfray_render::canvas::{self, Panel};
 use sdfray_render::Rendered;
 use sdfray_trace::Method;
@@ -47,7 +47,8 @@ pub fn run(args: &CompareArgs) -> Result<()> {
             bar.inc(1);
         }
         Ok::<_, sdfray_render::RenderError>(out)
-    })??;
+    })?
+    .with_context(|| scene.file.clone())?;
 
     // One colour scale for all heatmaps: 0 to the largest count of any method.
     let quantity = args.steps_quantity.quantity();

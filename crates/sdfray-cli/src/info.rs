@@ -4,7 +4,7 @@
 use crate::args::InfoArgs;
 use crate::job;
 use crate::report::{self, markdown_table};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use sdfray_render::ColorParts;
 use sdfray_shape::{Aabb, Shape};
 use sdfray_tape::Tape;
@@ -51,8 +51,8 @@ fn bounds(b: &Aabb) -> String {
 pub fn run(args: &InfoArgs) -> Result<()> {
     let scene = job::load_scene(&args.scene)?;
     let shape = &scene.shape;
-    let tape = Tape::new(shape)?;
-    let parts = ColorParts::new(shape)?;
+    let tape = Tape::new(shape).with_context(|| scene.file.clone())?;
+    let parts = ColorParts::new(shape).with_context(|| scene.file.clone())?;
     let r = &scene.render;
     let cam = &scene.camera;
 

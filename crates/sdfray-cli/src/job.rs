@@ -141,7 +141,7 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
     let camera = camera(scene, args);
     camera
         .frame(render.width, render.height)
-        .with_context(|| format!("{}: camera", scene.file))?;
+        .with_context(|| scene.file.clone())?;
 
     let mut options = RenderOptions::new(render.width, render.height);
     options.settings = settings;
@@ -205,6 +205,38 @@ pub fn check_output(path: &Path, what: &str, extensions: &[&str]) -> Result<()> 
             "{}: cannot write the {what}: it is a folder",
             path.display()
         );
+    }
+    Ok(())
+}
+
+/// The path a file would be written at, with its folder and any symbolic
+/// link resolved (the file itself need not exist).
+fn resolved(path: &Path) -> PathBuf {
+    if let Ok(p) = path.canonicalize() {
+        return p;
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match (dir.canonicalize(), path.file_name()) {
+        (Ok(d), Some(name)) => d.join(name),
+        _ => path.to_path_buf(),
+    }
+}
+
+/// Refuses two outputs (`(path, what)`) that name the same file, however
+/// they spell it (`out.png`, `./out.png`, a link to it).
+pub fn check_distinct(outputs: &[(&Path, &str)]) -> Result<()> {
+    let resolved: Vec<PathBuf> = outputs.iter().map(|(p, _)| resolved(p)).collect();
+    for (i, (path, what)) in outputs.iter().enumerate() {
+        if let Some(j) = (0..i).find(|&j| resolved[j] == resolved[i]) {
+            bail!(
+                "{}: the {} and the {what} would be the same file; give each output its own path",
+                path.display(),
+                outputs[j].1
+            );
+        }
     }
     Ok(())
 }

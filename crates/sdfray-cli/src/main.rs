@@ -39,6 +39,25 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
+/// An error and its causes, joined by `: `. A cause whose text the message
+/// so far already ends with is left out: library errors print the error
+/// they wrap (`file: cannot read the file: <cause>`) and also report it as
+/// their source.
+fn message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if text.is_empty() || out.ends_with(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
+}
+
 fn main() -> ExitCode {
     // A panic is a bug: say so plainly instead of showing a backtrace request.
     std::panic::set_hook(Box::new(|info| {
@@ -67,7 +86,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "sdfray: error: {e:#}");
+            let _ = writeln!(std::io::stderr(), "sdfray: error: {}", message(&e));
             ExitCode::from(1)
         }
     }

@@ -5,7 +5,8 @@ use crate::args::RenderArgs;
 use crate::job::{self, check_output};
 use crate::progress::Bar;
 use crate::report;
-use anyhow::Result;
+use anyhow::{Context, Result};
+use std::path::Path;
 
 pub fn run(args: &RenderArgs) -> Result<()> {
     let scene = job::load_scene(&args.scene)?;
@@ -29,25 +30,43 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if let Some(p) = &args.stats {
         check_output(p, "statistics", &["json"])?;
     }
+    let named = [
+        (Some(&output), "image"),
+        (args.depth.as_ref(), "depth"),
+        (args.normal_map.as_ref(), "normal map"),
+        (args.steps_map.as_ref(), "steps map"),
+        (args.stats.as_ref(), "statistics"),
+    ];
+    let outputs: Vec<(&Path, &str)> = named
+        .iter()
+        .filter_map(|(p, what)| p.map(|p| (p.as_path(), *what)))
+        .collect();
+    job::check_distinct(&outputs)?;
 
     let image = job::with_threads(args.trace.threads, || {
         let bar = Bar::new(1, "tracing");
         sdfray_render::render_with_progress(&scene.shape, &job.camera, &job.options, &bar)
-    })??;
+    })?
+    .with_context(|| scene.file.clone())?;
 
-    image.write_png(&output)?;
-    if let Some(p) = &args.depth {
-        image.write_depth(p)?;
-    }
-    if let Some(p) = &args.normal_map {
-        image.write_normal_map(p)?;
-    }
-    if let Some(p) = &args.steps_map {
-        image.write_steps_map(p, args.steps_quantity.quantity(), args.colormap.map())?;
-    }
-    if let Some(p) = &args.stats {
-        image.write_stats(p)?;
-    }
+    // Every output or none: each is written beside its target, and all are
+    // renamed into place once the last one is written.
+    sdfray_render::output::all_or_nothing(|| {
+        image.write_png(&output)?;
+        if let Some(p) = &args.depth {
+            image.write_depth(p)?;
+        }
+        if let Some(p) = &args.normal_map {
+            image.write_normal_map(p)?;
+        }
+        if let Some(p) = &args.steps_map {
+            image.write_steps_map(p, args.steps_quantity.quantity(), args.colormap.map())?;
+        }
+        if let Some(p) = &args.stats {
+            image.write_stats(p)?;
+        }
+        Ok(())
+    })?;
     let s = &image.stats;
     report::print(&format!(
         "{}: {}x{} with {} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted; {:.2} evals per ray (max {})\n",

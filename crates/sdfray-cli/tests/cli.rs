@@ -696,3 +696,279 @@ fn bake_writes_a_grid_that_reads_back_and_refuses_bad_paths() {
     assert_eq!(o.status.code(), Some(1));
     assert!(!bad_dir.exists());
 }
+
+/// A scene whose graph is `depth` nodes deep on its longest path: a union
+/// (one level) of a coloured sphere and `min(x, …, x)` with `depth − 1`
+/// arguments (a chain of `depth − 2` minimums over the leaf `x`).
+fn deep_scene(depth: usize) -> String {
+    let args = vec!["x"; depth - 1].join(",");
+    format!(
+        "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\n\n\
+         [render]\nshadows = false\n\n\
+         [shape]\ntype = \"union\"\nchildren = [\n  \
+         {{ type = \"sphere\", radius = 0.5, color = [1, 0, 0] }},\n  \
+         {{ type = \"expr\", expr = \"min({args})\" }},\n]\n"
+    )
+}
+
+#[test]
+fn the_deepest_accepted_graph_renders_compares_and_benches_and_one_more_level_is_refused() {
+    let depth = sdfray_tape::MAX_DEPTH;
+    let dir = tempfile::tempdir().unwrap();
+    let suite = dir.path().join("suite");
+    std::fs::create_dir(&suite).unwrap();
+    let scene = suite.join("deep.toml");
+    std::fs::write(&scene, deep_scene(depth)).unwrap();
+    let out = dir.path().join("deep.png");
+    // Worker threads have small stacks: nothing may recurse per level there.
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&out),
+        "--size",
+        "8",
+        "--threads",
+        "3",
+    ]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("8x8"), "{}", stdout(&o));
+    let mosaic = dir.path().join("deep-compare.png");
+    let o = sdfray(&[
+        "compare",
+        s(&scene),
+        "-o",
+        s(&mosaic),
+        "--size",
+        "8",
+        "--threads",
+        "2",
+        "--methods",
+        "sphere,segment",
+    ]);
+    assert_ok(&o);
+    assert!(mosaic.exists());
+    let o = sdfray(&["info", s(&scene)]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("1 coloured parts"), "{}", stdout(&o));
+    let o = sdfray(&[
+        "bench",
+        "--suite",
+        s(&suite),
+        "--size",
+        "8",
+        "--threads",
+        "2",
+        "--methods",
+        "sphere",
+    ]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("| deep"), "{}", stdout(&o));
+
+    std::fs::write(&scene, deep_scene(depth + 1)).unwrap();
+    for args in [
+        vec![
+            "render",
+            s(&scene),
+            "-o",
+            s(&out),
+            "--size",
+            "8",
+            "--threads",
+            "2",
+        ],
+        vec!["info", s(&scene)],
+    ] {
+        let o = sdfray(&args);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(s(&scene)), "{e}");
+        assert!(e.contains(&format!("above the limit of {depth}")), "{e}");
+        // The cause is said once.
+        assert_eq!(e.matches("above the limit").count(), 1, "{e}");
+    }
+}
+
+#[test]
+fn an_infinite_far_end_in_a_scene_is_refused_not_traced_forever() {
+    let text = "[render]\nmethod = \"march-bisect\"\nt_max = inf\n\n\
+                [shape]\ntype = \"plane\"\nnormal = [0, 1, 0]\noffset = -1\n";
+    let (dir, scene) = scene_file("far.toml", text);
+    let out = dir.path().join("far.png");
+    for args in [
+        vec!["render", s(&scene), "-o", s(&out), "--size", "8"],
+        vec![
+            "compare",
+            s(&scene),
+            "-o",
+            s(&out),
+            "--size",
+            "8",
+            "--methods",
+            "march-bisect",
+        ],
+    ] {
+        let o = sdfray(&args);
+        assert_eq!(o.status.code(), Some(1));
+        let e = stderr(&o);
+        assert!(e.contains("far.toml: render settings"), "{e}");
+        assert!(e.contains("t_max must be a finite number ≤ 1e15"), "{e}");
+    }
+    assert!(!out.exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_as_scene_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe.toml");
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    // Nothing ever writes to the FIFO: opening it would block forever.
+    let o = sdfray(&["info", s(&fifo)]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("pipe.toml"), "{e}");
+    assert!(
+        e.contains("it is a FIFO (named pipe), not a regular file"),
+        "{e}"
+    );
+}
+
+#[test]
+fn outputs_naming_the_same_file_are_refused_before_any_work() {
+    let (dir, scene) = scene_file("s.toml", SPHERE);
+    let out = dir.path().join("x.png");
+    let same = dir.path().join(".").join("x.png");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&out),
+        "--normal-map",
+        s(&same),
+        "--size",
+        "8",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("the image and the normal map would be the same file"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn outputs_appear_all_or_not_at_all_and_keep_their_permissions() {
+    let (dir, scene) = scene_file("s.toml", SPHERE);
+    let image = dir.path().join("s.png");
+    let depth = dir.path().join("s.npy");
+    std::fs::write(&image, b"old").unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&image, std::fs::Permissions::from_mode(0o600)).unwrap();
+    }
+    // The statistics pass the checks (their folder exists) but cannot be
+    // written (no file can be created in /proc): the image and the depth,
+    // written before them, must not replace anything either.
+    #[cfg(target_os = "linux")]
+    {
+        let stats = Path::new("/proc/sdfray-cli-test-stats.json");
+        let o = sdfray(&[
+            "render",
+            s(&scene),
+            "-o",
+            s(&image),
+            "--depth",
+            s(&depth),
+            "--stats",
+            s(stats),
+            "--size",
+            "8",
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("sdfray-cli-test-stats.json"),
+            "{}",
+            stderr(&o)
+        );
+        assert_eq!(std::fs::read(&image).unwrap(), b"old");
+        assert!(!depth.exists());
+        // No temporary file is left beside the outputs.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+    // Everything written: the image keeps its 0600.
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&image),
+        "--depth",
+        s(&depth),
+        "--size",
+        "8",
+    ]);
+    assert_ok(&o);
+    assert!(depth.exists());
+    assert_ne!(std::fs::read(&image).unwrap(), b"old");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(&image).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600);
+        let mode = std::fs::metadata(&depth).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o644);
+    }
+}
+
+#[test]
+fn negative_numbers_are_values_and_messages_say_things_once() {
+    let (_dir, scene) = scene_file("s.toml", SPHERE);
+    // A negative value reaches the value check instead of reading as a flag.
+    let o = sdfray(&["render", s(&scene), "--fov", "-10"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("expected a finite number > 0, got `-10`"), "{e}");
+    let o = sdfray(&["render", s(&scene), "--t-min", "-100", "--size", "4"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("t_min must be a finite number ≥ 0"),
+        "{}",
+        stderr(&o)
+    );
+    // A camera 1e38 away renders; camera errors say `camera:` once.
+    let (dir, far) = scene_file(
+        "far.toml",
+        &SPHERE.replace("position = [0, 0, 4]", "position = [0, 0, 1e38]"),
+    );
+    let out = dir.path().join("far.png");
+    let o = sdfray(&[
+        "render",
+        s(&far),
+        "-o",
+        s(&out),
+        "--size",
+        "4",
+        "--t-max",
+        "1e15",
+    ]);
+    assert!(
+        !stderr(&o).contains("look_at must differ"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sdfray(&["render", s(&scene), "-o", s(&out), "--look-at", "0,0,4"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("s.toml: camera: look_at must differ from position"),
+        "{e}"
+    );
+    assert!(!e.contains("camera: camera:"), "{e}");
+    // A missing file names its cause once.
+    let o = sdfray(&["info", "/no/such/scene.toml"]);
+    let e = stderr(&o);
+    assert_eq!(e.matches("No such file").count(), 1, "{e}");
+}
