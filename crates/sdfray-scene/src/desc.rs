@@ -12,9 +12,75 @@ use serde::de::{
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 
+/// Serde reads a derived struct from a map *or* from a sequence of its
+/// fields in order (`[null, null, {}, {...}]`, a camera as
+/// `[[0, 0, 5], [0, 0, 0], [0, 1, 0], 45]`), which no scene file means.
+/// The structs below derive their (de)serializers as inherent functions
+/// (`remote = "Self"`), and the trait impls here read them through
+/// [`MapOnly`], which asks the format for a map only.
+macro_rules! map_only_serde {
+    ($($ty:ident),*) => {$(
+        impl<'de> Deserialize<'de> for $ty {
+            fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<$ty, D::Error> {
+                $ty::deserialize(MapOnly(deserializer))
+            }
+        }
+        impl Serialize for $ty {
+            fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                $ty::serialize(self, serializer)
+            }
+        }
+    )*};
+}
+
+map_only_serde!(SceneFile, Camera, LightDesc, RenderDesc);
+
+/// A deserializer that reads whatever is asked of it as a map, and hands
+/// the struct's visitor only maps (see [`map_only_serde`]): a sequence is
+/// then a type error of the format, with its line and column. (JSON's
+/// `deserialize_map` refuses sequences itself; TOML's passes them on.)
+struct MapOnly<D>(D);
+
+impl<'de, D: Deserializer<'de>> Deserializer<'de> for MapOnly<D> {
+    type Error = D::Error;
+
+    fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, D::Error> {
+        self.0.deserialize_map(MapOnlyVisitor(visitor))
+    }
+
+    fn is_human_readable(&self) -> bool {
+        self.0.is_human_readable()
+    }
+
+    serde::forward_to_deserialize_any! {
+        bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+        bytes byte_buf option unit unit_struct newtype_struct seq tuple
+        tuple_struct map struct enum identifier ignored_any
+    }
+}
+
+/// A visitor that accepts maps only, and otherwise expects what `V` does.
+struct MapOnlyVisitor<V>(V);
+
+impl<'de, V: Visitor<'de>> Visitor<'de> for MapOnlyVisitor<V> {
+    type Value = V::Value;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        self.0.expecting(f)
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<V::Value, A::Error> {
+        self.0.visit_map(map)
+    }
+}
+
 /// A whole scene file: the shape tree plus optional camera, lights and render settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    remote = "Self",
+    deny_unknown_fields,
+    expecting = "a scene: a table/object with `shape` and optional `camera`, `lights`, `render`"
+)]
 pub struct SceneFile {
     /// The camera; [`Camera::default`] when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -46,7 +112,12 @@ impl SceneFile {
 /// A pinhole camera. Every field has a default, so `[camera]` with only
 /// `fov = 30` is fine.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(
+    remote = "Self",
+    default,
+    deny_unknown_fields,
+    expecting = "a camera: a table/object with `position`, `look_at`, `up`, `fov`"
+)]
 pub struct Camera {
     /// Eye position; default `[0, 0, 5]`.
     pub position: [f32; 3],
@@ -80,7 +151,11 @@ fn one() -> f32 {
 /// A light as written: give exactly one of `direction` (a directional light)
 /// or `position` (a point light).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    remote = "Self",
+    deny_unknown_fields,
+    expecting = "a light: a table/object with `direction` or `position`"
+)]
 pub struct LightDesc {
     /// The direction the light travels (from the light into the scene):
     /// `[0, -1, 0]` shines straight down. Need not be unit length.
@@ -101,7 +176,11 @@ pub struct LightDesc {
 /// default" ([`RenderSettings::default`](crate::RenderSettings::default)).
 /// Values are not checked here: the renderer validates method and normal names.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    remote = "Self",
+    deny_unknown_fields,
+    expecting = "render settings: a table/object such as `{ width = 640, method = \"segment\" }`"
+)]
 pub struct RenderDesc {
     /// Image width in pixels.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -837,3 +837,47 @@ fn hostile_text_never_panics() {
         assert!(load_str(text, Format::Toml, Path::new(".")).is_err(), "{text}");
     }
 }
+
+/// Serde reads derived structs from sequences of their fields too; a scene
+/// file never means that, so lists where tables belong are refused, with
+/// the place and what belongs there.
+#[test]
+fn structs_written_as_lists_are_refused() {
+    let sphere = r#"{"type": "sphere", "radius": 1}"#;
+    let json_cases = [
+        (
+            format!("[null, null, {{}}, {sphere}]"),
+            "a scene: a table/object",
+        ),
+        (
+            format!(r#"{{"camera": [[0, 0, 5], [0, 0, 0], [0, 1, 0], 45], "shape": {sphere}}}"#),
+            "a camera: a table/object",
+        ),
+        (
+            format!(r#"{{"lights": [[[0, -1, 0], null, [1, 1, 1], 1]], "shape": {sphere}}}"#),
+            "a light: a table/object",
+        ),
+        (
+            format!(r#"{{"render": [64, 64], "shape": {sphere}}}"#),
+            "render settings: a table/object",
+        ),
+    ];
+    for (text, expected) in &json_cases {
+        let e = SceneFile::parse_named(text, Format::Json, "list.json").unwrap_err();
+        let message = e.to_string();
+        assert!(matches!(e, SceneError::Parse { .. }), "{message}");
+        assert!(message.starts_with("list.json:1:"), "{message}");
+        assert!(message.contains("invalid type: sequence"), "{message}");
+        assert!(message.contains(expected), "{message}");
+    }
+    let toml = "camera = [[0, 0, 5], [0, 0, 0], [0, 1, 0], 45]\n\n\
+                [shape]\ntype = \"sphere\"\nradius = 1\n";
+    let e = SceneFile::parse_named(toml, Format::Toml, "list.toml").unwrap_err();
+    let message = e.to_string();
+    assert!(message.starts_with("list.toml:1:"), "{message}");
+    assert!(message.contains("a camera: a table/object"), "{message}");
+    // Tables are still tables.
+    let ok = format!(r#"{{"camera": {{"fov": 30}}, "render": {{"width": 8}}, "shape": {sphere}}}"#);
+    let scene = SceneFile::parse(&ok, Format::Json).unwrap();
+    assert_eq!(scene.camera.unwrap().fov, 30.0);
+}
