@@ -972,3 +972,77 @@ fn negative_numbers_are_values_and_messages_say_things_once() {
     let e = stderr(&o);
     assert_eq!(e.matches("No such file").count(), 1, "{e}");
 }
+
+/// A unit cube centred on the origin as OBJ, with the triangles of its first
+/// three faces wound inwards (the winding number alone inverted the signs).
+fn half_reversed_cube_obj() -> String {
+    let mut text = String::new();
+    for i in 0..8 {
+        let c = |bit: i32| if i & bit != 0 { 0.5 } else { -0.5 };
+        text.push_str(&format!("v {} {} {}\n", c(1), c(2), c(4)));
+    }
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    for (f, q) in quads.iter().enumerate() {
+        for t in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
+            let t = if f < 3 { [t[0], t[2], t[1]] } else { t };
+            text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+        }
+    }
+    text
+}
+
+#[test]
+fn bake_orients_inconsistent_meshes_and_reports_them() {
+    let (dir, mesh) = scene_file("cube.obj", &half_reversed_cube_obj());
+    let out = dir.path().join("cube.npy");
+    let o = sdfray(&[
+        "bake",
+        s(&mesh),
+        "-o",
+        s(&out),
+        "--resolution",
+        "16",
+        "--storage",
+        "f32",
+    ]);
+    assert_ok(&o);
+    let text = stdout(&o);
+    assert!(text.contains("6 triangles turned over"), "{text}");
+    assert!(!text.contains(" 0 inconsistently wound edges"), "{text}");
+    // The node nearest the centre is inside: about −0.5.
+    let mips = sdfray_grid::Grid::read_npy(
+        &out,
+        glam::Vec3::ZERO,
+        1.0,
+        sdfray_grid::Storage::F32,
+        f32::INFINITY,
+    )
+    .unwrap();
+    let values = mips.values();
+    let min = values.iter().copied().fold(f32::INFINITY, f32::min);
+    assert!(min < -0.4, "deepest value {min}");
+
+    #[cfg(unix)]
+    {
+        let fifo = dir.path().join("pipe.obj");
+        assert!(Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success());
+        let o = sdfray(&["bake", s(&fifo), "-o", s(&out)]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            stderr(&o).contains("pipe.obj: it is a FIFO"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
