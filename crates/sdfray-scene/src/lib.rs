@@ -35,7 +35,7 @@
 //! |---|---|
 //! | `camera` | `position` (`[0, 0, 5]`), `look_at` (`[0, 0, 0]`), `up` (`[0, 1, 0]`), `fov` vertical degrees (45) |
 //! | `lights` | a list of `{ direction` *or* `position, color ([1, 1, 1]), intensity (1) }`; `direction` is the way the light travels. Absent: one key light; `[]`: none |
-//! | `render` | `width` (512), `height` (512), `method` (`"auto-relaxed"`), `eps` (1e-4), `pixel_eps` (false), `max_steps` (256), `normals` (`"dual"`), `cone_tile` (none), `refine` (none), `t_min` (0), `t_max` (100), `omega`, `beta`, `kappa` (none: the method's own), `background` (`[0.1, 0.1, 0.1]`), `shadows` (true), `ao` (false) |
+//! | `render` | `width` (512), `height` (512), `method` (`"auto-relaxed"`), `eps` (1e-4), `pixel_eps` (false), `max_steps` (256), `normals` (`"dual"`), `cone_tile` (none), `refine` (none), `t_min` (0), `t_max` (100; finite, at most 1e15), `omega`, `beta`, `kappa` (none: the method's own), `background` (`[0.1, 0.1, 0.1]`), `shadows` (true), `ao` (false) |
 //! | `shape` | a node (below) |
 //!
 //! Every node is a table/object with a `type` and, optionally, `color` (which
