@@ -48,11 +48,28 @@ thread_local! {
 /// half way, which needs the folder to change under us, can still leave the
 /// first ones in place).
 pub fn all_or_nothing<T>(write: impl FnOnce() -> Result<T, RenderError>) -> Result<T, RenderError> {
-    let outer = STAGED.with(|s| s.borrow_mut().replace(Vec::new()));
+    /// Puts back the staging list of an enclosing call when dropped, also
+    /// when `write` panics (the files staged here are then removed).
+    struct Restore(Option<Vec<Staged>>);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            let outer = self.0.take();
+            STAGED.with(|s| *s.borrow_mut() = outer);
+        }
+    }
+    let restore = Restore(STAGED.with(|s| s.borrow_mut().replace(Vec::new())));
     let result = write();
-    let staged = STAGED.with(|s| std::mem::replace(&mut *s.borrow_mut(), outer));
+    let staged = STAGED.with(|s| s.borrow_mut().take());
+    drop(restore);
     let value = result?;
-    for file in staged.unwrap_or_default() {
+    let mut files = staged.unwrap_or_default();
+    // Inside another such call, the files wait for that one.
+    STAGED.with(|s| {
+        if let Some(outer) = s.borrow_mut().as_mut() {
+            outer.append(&mut files);
+        }
+    });
+    for file in files {
         file.commit()?;
     }
     Ok(value)
@@ -276,6 +293,33 @@ mod tests {
         .unwrap();
         assert_eq!(std::fs::read_to_string(&a).unwrap(), "1\n");
         assert_eq!(std::fs::read_to_string(&b).unwrap(), "2\n");
+    }
+
+    #[test]
+    fn nested_sets_wait_for_the_outer_one_and_a_panic_stages_nothing_after() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.json"), dir.path().join("b.json"));
+        let e = all_or_nothing(|| {
+            all_or_nothing(|| write_json(&a, &1))?;
+            Err::<(), _>(io_error(&b, "failed on purpose"))
+        });
+        assert!(e.is_err());
+        assert!(
+            !a.exists(),
+            "the inner set was committed before the outer one failed"
+        );
+        let panicked = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            all_or_nothing(|| -> Result<(), RenderError> {
+                write_json(&a, &1)?;
+                panic!("on purpose")
+            })
+        }));
+        assert!(panicked.is_err());
+        assert!(!a.exists());
+        // Writes on this thread land at once again.
+        write_json(&b, &2).unwrap();
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "2\n");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 
     #[cfg(unix)]
