@@ -418,4 +418,32 @@ fn one_sided_surfaces_are_reported_or_refused() {
     assert_eq!(report.unorientable_edges, 1, "{report}");
     assert!(report.boundary_edges > 0, "{report}");
     assert!(!report.is_watertight());
+
+    // The six-vertex projective plane: closed (every edge shared by two of
+    // its ten triangles) and one-sided, so it has no inside to give a sign.
+    let p: Vec<Vec3> = (0..6)
+        .map(|i| {
+            let a = i as f32;
+            Vec3::new(a.cos(), (1.7 * a).sin(), 0.3 * a - 0.7)
+        })
+        .collect();
+    let t = vec![
+        [0, 1, 2],
+        [0, 2, 3],
+        [0, 3, 4],
+        [0, 4, 5],
+        [0, 5, 1],
+        [1, 2, 4],
+        [2, 3, 5],
+        [3, 4, 1],
+        [4, 5, 2],
+        [5, 1, 3],
+    ];
+    match Mesh::new(p, t) {
+        Err(GridError::BadMesh(m)) => {
+            assert!(m.contains("cannot be oriented consistently"), "{m}");
+            assert!(m.contains("0 open"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
 }
