@@ -5,7 +5,6 @@ use crate::build::{MAX_DEPTH, UNNAMED};
 use crate::desc::SceneFile;
 use crate::error::SceneError;
 use crate::stack::with_stack_for;
-use std::fs::File;
 use std::io::Read;
 use std::path::Path;
 
@@ -182,7 +181,7 @@ fn shorten_floats(value: &mut toml::Value) {
 
 /// Reads a UTF-8 text file of at most [`MAX_FILE_SIZE`] bytes.
 pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
-    read_text_of(path, false)
+    read_text_of(path)
 }
 
 /// The text of a `.vm` file, as scene files read it: a regular file (not a
@@ -196,10 +195,11 @@ pub(crate) fn read_text(path: &Path) -> Result<String, SceneError> {
 /// [`SceneError::TooLarge`] above the size limit, [`SceneError::Parse`] for
 /// text that is not UTF-8.
 pub fn read_vm_text(path: &Path) -> Result<String, SceneError> {
-    read_text_of(path, true)
+    read_text_of(path)
 }
 
-fn read_text_of(path: &Path, regular_only: bool) -> Result<String, SceneError> {
+/// Every file a scene reads is a regular one ([`sdfray_shape::files::open_regular`]).
+fn read_text_of(path: &Path) -> Result<String, SceneError> {
     let io = |e: std::io::Error| SceneError::Io {
         path: path.to_path_buf(),
         message: format!("cannot read the file: {e}"),
@@ -210,29 +210,8 @@ fn read_text_of(path: &Path, regular_only: bool) -> Result<String, SceneError> {
         size,
         limit: MAX_FILE_SIZE,
     };
-    let not_regular = || SceneError::Io {
-        path: path.to_path_buf(),
-        message: "cannot read the file: it is not a regular file (a FIFO, a device or a socket)"
-            .into(),
-    };
-    // Looked at before opening, too: opening a FIFO waits for a writer.
-    if regular_only {
-        let meta = std::fs::metadata(path).map_err(io)?;
-        if !meta.is_file() && !meta.is_dir() {
-            return Err(not_regular());
-        }
-    }
-    let file = File::open(path).map_err(io)?;
+    let file = sdfray_shape::files::open_regular(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
-    if meta.is_dir() {
-        return Err(SceneError::Io {
-            path: path.to_path_buf(),
-            message: "cannot read the file: it is a directory".into(),
-        });
-    }
-    if regular_only && !meta.is_file() {
-        return Err(not_regular());
-    }
     if meta.len() > MAX_FILE_SIZE {
         return Err(too_large(meta.len()));
     }

@@ -557,6 +557,41 @@ fn missing_and_unreadable_files_are_io_errors() {
     std::fs::create_dir_all(&sub).unwrap();
     assert!(matches!(load(&sub), Err(SceneError::Io { .. })));
 
+    // A FIFO as the scene or as a `.vm` file is refused, not opened (opening
+    // one would wait for a writer forever).
+    #[cfg(unix)]
+    {
+        let fifo = dir.join("pipe.json");
+        let vm_fifo = dir.join("pipe.vm");
+        for f in [&fifo, &vm_fifo] {
+            let made = std::process::Command::new("mkfifo")
+                .arg(f)
+                .status()
+                .unwrap();
+            assert!(made.success());
+        }
+        let vm_scene = dir.join("vm-fifo.json");
+        std::fs::write(&vm_scene, r#"{"shape": {"type": "vm", "path": "pipe.vm"}}"#).unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (a, b) = (fifo.clone(), vm_scene.clone());
+        std::thread::spawn(move || tx.send((load(&a), load(&b))).unwrap());
+        let (scene, vm) = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("loading a FIFO blocked");
+        for (result, path) in [(scene, &fifo), (vm, &vm_fifo)] {
+            match result.unwrap_err() {
+                SceneError::Io { path: p, message } => {
+                    assert_eq!(&p, path);
+                    assert!(
+                        message.contains("a FIFO (named pipe), not a regular file"),
+                        "{message}"
+                    );
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+
     // An extension that names no format.
     let e = load(dir.join("scene.yaml")).unwrap_err();
     assert!(matches!(e, SceneError::UnknownFormat { .. }), "{e:?}");
@@ -860,4 +895,48 @@ fn hostile_text_never_panics() {
     ] {
         assert!(load_str(text, Format::Toml, Path::new(".")).is_err(), "{text}");
     }
+}
+
+/// Serde reads derived structs from sequences of their fields too; a scene
+/// file never means that, so lists where tables belong are refused, with
+/// the place and what belongs there.
+#[test]
+fn structs_written_as_lists_are_refused() {
+    let sphere = r#"{"type": "sphere", "radius": 1}"#;
+    let json_cases = [
+        (
+            format!("[null, null, {{}}, {sphere}]"),
+            "a scene: a table/object",
+        ),
+        (
+            format!(r#"{{"camera": [[0, 0, 5], [0, 0, 0], [0, 1, 0], 45], "shape": {sphere}}}"#),
+            "a camera: a table/object",
+        ),
+        (
+            format!(r#"{{"lights": [[[0, -1, 0], null, [1, 1, 1], 1]], "shape": {sphere}}}"#),
+            "a light: a table/object",
+        ),
+        (
+            format!(r#"{{"render": [64, 64], "shape": {sphere}}}"#),
+            "render settings: a table/object",
+        ),
+    ];
+    for (text, expected) in &json_cases {
+        let e = SceneFile::parse_named(text, Format::Json, "list.json").unwrap_err();
+        let message = e.to_string();
+        assert!(matches!(e, SceneError::Parse { .. }), "{message}");
+        assert!(message.starts_with("list.json:1:"), "{message}");
+        assert!(message.contains("invalid type: sequence"), "{message}");
+        assert!(message.contains(expected), "{message}");
+    }
+    let toml = "camera = [[0, 0, 5], [0, 0, 0], [0, 1, 0], 45]\n\n\
+                [shape]\ntype = \"sphere\"\nradius = 1\n";
+    let e = SceneFile::parse_named(toml, Format::Toml, "list.toml").unwrap_err();
+    let message = e.to_string();
+    assert!(message.starts_with("list.toml:1:"), "{message}");
+    assert!(message.contains("a camera: a table/object"), "{message}");
+    // Tables are still tables.
+    let ok = format!(r#"{{"camera": {{"fov": 30}}, "render": {{"width": 8}}, "shape": {sphere}}}"#);
+    let scene = SceneFile::parse(&ok, Format::Json).unwrap();
+    assert_eq!(scene.camera.unwrap().fov, 30.0);
 }
