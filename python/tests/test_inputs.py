@@ -237,7 +237,7 @@ def test_load_vm_refuses_what_is_no_regular_file(tmp_path: Path) -> None:
         # Refused at once: opening a FIFO would wait for a writer.
         with pytest.raises(sr.SdfIOError, match="not a regular file"):
             sr.load_vm(fifo)
-    with pytest.raises(sr.SdfIOError, match="directory"):
+    with pytest.raises(sr.SdfIOError, match="folder"):
         sr.load_vm(tmp_path)
     (tmp_path / "s.vm").write_text(SPHERE_VM)
     assert sr.load_vm(tmp_path / "s.vm").eval([[3, 0, 0]]).tolist() == [2.0]
