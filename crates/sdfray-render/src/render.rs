@@ -6,7 +6,7 @@ use crate::{check_size, ColorParts, NoProgress, Progress, RenderError, RenderOpt
 use rayon::prelude::*;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
-use sdfray_trace::{trace_image, Camera};
+use sdfray_trace::{trace_image_with_progress, Camera};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
@@ -47,11 +47,12 @@ pub fn render_with_progress(
     let tape = Tape::new(shape)?;
     let parts = ColorParts::new(shape)?;
 
-    progress.stage("tracing", 1);
+    progress.stage("tracing", u64::from(width) * u64::from(height));
     let trace_start = Instant::now();
-    let rays = trace_image(&tape, &frame, &opts.settings, opts.cone_tile)?;
+    let rays = trace_image_with_progress(&tape, &frame, &opts.settings, opts.cone_tile, &|n| {
+        progress.advance(n)
+    })?;
     let trace_ms = trace_start.elapsed().as_secs_f64() * 1e3;
-    progress.advance(1);
 
     let shade_start = Instant::now();
     let (lipschitz, _) = opts.settings.effective_lipschitz(&tape);
@@ -210,6 +211,31 @@ mod tests {
         assert_eq!(s.hits + s.misses + s.exhausted + s.invalid, 1200);
         assert!(s.evals.mean <= s.evals.max as f64);
         assert_eq!(s.normal_evals, s.hits);
+    }
+
+    #[test]
+    fn tracing_reports_progress_per_group_of_rays() {
+        use std::sync::Mutex;
+        #[derive(Default)]
+        struct Log(Mutex<Vec<(&'static str, u64, u64)>>);
+        impl Progress for Log {
+            fn stage(&self, name: &'static str, total: u64) {
+                self.0.lock().unwrap().push((name, total, 0));
+            }
+            fn advance(&self, amount: u64) {
+                if let Some(last) = self.0.lock().unwrap().last_mut() {
+                    last.2 += amount;
+                }
+            }
+        }
+        let log = Log::default();
+        let mut opts = RenderOptions::new(100, 90);
+        opts.settings.packet = 64; // groups of 1,024 rays: several updates
+        render_with_progress(&scene(), &camera(), &opts, &log).unwrap();
+        let log = log.0.into_inner().unwrap();
+        assert_eq!(log[0], ("tracing", 9000, 9000), "{log:?}");
+        assert_eq!(log[1].0, "shading");
+        assert_eq!(log[1].1, log[1].2);
     }
 
     #[test]

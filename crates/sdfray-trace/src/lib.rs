@@ -419,6 +419,18 @@ pub fn trace_image(
     settings: &Settings,
     cone_tile: Option<u32>,
 ) -> Result<Vec<RayResult>, TraceError> {
+    trace_image_with_progress(tape, frame, settings, cone_tile, &|_| {})
+}
+
+/// [`trace_image`], telling `done` how many rays have ended as each group of
+/// rays (a few thousand) ends, from the worker threads.
+pub fn trace_image_with_progress(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    cone_tile: Option<u32>,
+    done: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<RayResult>, TraceError> {
     let mut s = settings.clone();
     if s.pixel_eps {
         s.eps_rel = frame.pixel_radius();
@@ -431,11 +443,11 @@ pub fn trace_image(
     };
     let n = width * frame.height as usize;
     match cone_tile {
-        None => march::trace_with(tape, n, ray, &[], &s),
+        None => march::trace_with(tape, n, ray, &[], &s, done),
         Some(tile) => {
             let tiles = cone_pass(tape, frame, &s, tile)?;
             let (starts, extra) = cone::pixel_starts(frame, &tiles, tile);
-            let mut out = march::trace_with(tape, n, ray, &starts, &s)?;
+            let mut out = march::trace_with(tape, n, ray, &starts, &s, done)?;
             for (r, e) in out.iter_mut().zip(extra) {
                 r.evals += e;
             }

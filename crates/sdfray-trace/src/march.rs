@@ -94,6 +94,11 @@ pub(crate) struct Ray {
     pub segment: f32,
     /// Far end of the bracket being refined after a sign change; NaN before.
     pub bracket_hi: f32,
+    /// The last sample whose overlap test failed (`accelerated`,
+    /// `auto-relaxed`) and its distance bound: its ball still holds, so once
+    /// an accepted ball reaches it the ray moves on from it. NaN when none.
+    pub kept_t: f32,
+    pub kept_r: f32,
     /// Segment tracing: the local bound that certifies the gap between
     /// `t_acc` and the pending sample (a step shorter than the certified one
     /// was not possible), or of the bracket being refined; 0 when none.
@@ -124,6 +129,8 @@ impl Ray {
             slope: -1.0,
             segment: t_max - t_min,
             bracket_hi: f32::NAN,
+            kept_t: f32::NAN,
+            kept_r: 0.0,
             verify: 0.0,
             best_t: t_min,
             best_err: f32::INFINITY,
@@ -221,18 +228,21 @@ pub fn trace_rays_with_starts(
         |i| (origins[i], dirs[i]),
         starts,
         settings,
+        &|_| {},
     )
 }
 
 /// The packet tracer over `n` rays, ray `i` being `ray(i)` (a unit
 /// direction): rays are made inside the parallel jobs, so camera images need
-/// no arrays of origins and directions. `settings` must be valid.
+/// no arrays of origins and directions. `settings` must be valid. `done`
+/// is told the number of rays of each job as the job ends.
 pub(crate) fn trace_with(
     tape: &Tape,
     n: usize,
     ray: impl Fn(usize) -> (Vec3, Vec3) + Sync,
     starts: &[f32],
     settings: &Settings,
+    done: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<RayResult>, TraceError> {
     if !starts.is_empty() && starts.len() != n {
         return Err(TraceError::InvalidParameter(
@@ -301,6 +311,7 @@ pub(crate) fn trace_with(
             for (ray, k) in rays.iter().zip(slots) {
                 results[k] = ray.result;
             }
+            done(results.len() as u64);
         },
     );
     Ok(out)
@@ -900,7 +911,33 @@ fn accept(p: &Params, ctx: &mut Ctx, ray: &mut Ray, r: f32) -> Option<bool> {
         hit(p, ctx, ray, t);
         return Some(true);
     }
+    // A failed sample ahead whose ball meets this one: everything up to it is
+    // covered by the two balls, so it is accepted in turn, for free.
+    if ray.kept_t > t && t + r >= ray.kept_t - ray.kept_r {
+        let (tk, rk) = (ray.kept_t, ray.kept_r);
+        ray.kept_t = f32::NAN;
+        ray.d_prev = tk - t;
+        ray.r_prev = r;
+        ray.t_acc = tk;
+        ray.r_acc = rk;
+        ray.t = tk;
+        if rk < p.eps_at(tk) {
+            hit(p, ctx, ray, tk);
+            return Some(true);
+        }
+    } else if !(ray.kept_t > t) {
+        ray.kept_t = f32::NAN;
+    }
     None
+}
+
+/// Keeps a sample that failed its overlap test, when it lies outside.
+#[inline]
+fn keep_failed(ray: &mut Ray, r: f32) {
+    if r > 0.0 {
+        ray.kept_t = ray.t;
+        ray.kept_r = r;
+    }
 }
 
 /// Keinert et al. 2014: steps of `ω·r`, accepted when the unbounding spheres overlap.
@@ -935,6 +972,7 @@ fn relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
 fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let r = f * p.inv_lipschitz;
     if !ray.plain && (r < 0.0 || ray.step > ray.r_acc + r) {
+        keep_failed(ray, r);
         ray.plain = true;
         ray.step = ray.r_acc;
         return go(p, ctx, ray, ray.t_acc + ray.r_acc);
@@ -960,6 +998,7 @@ fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
 fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let r = f * p.inv_lipschitz;
     if !ray.plain && (r < 0.0 || ray.step > ray.r_acc + r) {
+        keep_failed(ray, r);
         ray.slope = -1.0;
         ray.plain = true;
         ray.step = ray.r_acc;
@@ -972,13 +1011,19 @@ fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
             ray.slope += (secant - ray.slope) * p.beta_auto;
         }
     }
+    let t = ray.t;
     if let Some(done) = accept(p, ctx, ray, r) {
         return done;
+    }
+    if ray.t_acc != t && ray.d_prev > 0.0 {
+        // Moved on to a kept sample: its secant counts like any other.
+        let secant = (ray.r_acc - r) / ray.d_prev;
+        ray.slope += (secant - ray.slope) * p.beta_auto;
     }
     ray.first = false;
     let m = ray.slope.min(1.0 - 1e-4);
     let factor = (2.0 / (1.0 - m)).clamp(1.0, 1e4);
-    let step = (r * factor).max(p.eps_at(ray.t_acc));
+    let step = (ray.r_acc * factor).max(p.eps_at(ray.t_acc));
     ray.plain = factor == 1.0 && step == r;
     propose(p, ctx, ray, step)
 }
