@@ -25,6 +25,7 @@ from . import _native
 from ._errors import (
     Error,
     InvalidParameterError,
+    NonConservativeWarning,
     ParameterTypeError,
     ParseError,
     SceneError,
@@ -95,6 +96,7 @@ __all__ = [
     "Hits",
     "Image",
     "InvalidParameterError",
+    "NonConservativeWarning",
     "ParameterTypeError",
     "ParseError",
     "Scene",

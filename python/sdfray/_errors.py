@@ -91,3 +91,9 @@ class SdfIOError(Error, OSError):
     """A file that could not be read or written; ``path`` names it."""
 
     path: str | None = None
+
+
+class NonConservativeWarning(UserWarning):
+    """The tracer asked for cannot be conservative on this field: the sphere
+    family divides by a Lipschitz bound of 1 where the shape has none (give
+    ``lipschitz=`` or use ``method="segment"``). Issued once per call site."""

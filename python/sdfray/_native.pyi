@@ -34,6 +34,7 @@ __all__ = [
     "gradient",
     "_scalar_eval",
     "trace",
+    "conservative_warning",
     "camera_rays",
     "render",
     "write_png",
@@ -124,6 +125,9 @@ def trace(
     npt.NDArray[np.uint8],
     npt.NDArray[np.bool_],
 ]: ...
+def conservative_warning(
+    shape: NativeShape, method: str | None = None, lipschitz: float | None = None
+) -> str | None: ...
 def camera_rays(
     position: _Vec3, look_at: _Vec3, up: _Vec3, fov: float, width: int, height: int
 ) -> tuple[_F32, _F32]: ...

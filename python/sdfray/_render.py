@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from typing import Any
 
 import numpy as np
@@ -12,7 +13,7 @@ import numpy.typing as npt
 
 from . import _native
 from ._args import Points, Vector, array3, integer, number, type_error, vec3
-from ._errors import InvalidParameterError
+from ._errors import InvalidParameterError, NonConservativeWarning
 from ._shapes import Shape, _native_of
 
 #: Outcome of a ray that met the surface.
@@ -355,9 +356,19 @@ def render(
     kwargs = dict(params)
     kwargs.update(method=method, cone_tile=cone_tile, refine=refine, normals=normals, eps=eps, max_steps=max_steps)
     _check_integers(kwargs)
-    return Image(
+    image = Image(
         _native.render(native, pos, look, up, fov, integer(width, "width"), integer(height, "height"), **kwargs)
     )
+    _warn_if_not_conservative(native, method, params.get("lipschitz"))
+    return image
+
+
+def _warn_if_not_conservative(native: Any, method: str | None, lipschitz: Any) -> None:
+    """Warns (:class:`NonConservativeWarning`) when ``method`` cannot be
+    conservative on the shape's field; the reason comes from the library."""
+    note = _native.conservative_warning(native, method, lipschitz)
+    if note is not None:
+        warnings.warn(note, NonConservativeWarning, stacklevel=3)
 
 
 def trace(
@@ -383,6 +394,8 @@ def trace(
     o = array3(origins, "origins")
     d = array3(directions, "directions")
     _check_integers(params)
-    return Hits(*_native.trace(native, o, d, method=method, **params))
+    hits = Hits(*_native.trace(native, o, d, method=method, **params))
+    _warn_if_not_conservative(native, method, params.get("lipschitz"))
+    return hits
 
 

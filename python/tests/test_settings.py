@@ -52,3 +52,20 @@ def test_invalid_rays_are_counted_not_hit() -> None:
     assert hits.certified.tolist() == [True, True]
     img = sr.render(shape, sr.Camera(position=(0, 0, 3)), 8, 8)
     assert img.stats["invalid"] == 64 and img.stats["hits"] == 0
+
+
+def test_the_sphere_family_warns_on_fields_without_a_bound() -> None:
+    unbounded = sr.expr("(x*x + y*y + z*z - 1) / (3 + x)")
+    o, d = [[0, 0, 4]], [[0, 0, -1]]
+    with pytest.warns(sr.NonConservativeWarning, match="no known Lipschitz bound"):
+        sr.trace(unbounded, o, d, method="sphere")
+    with pytest.warns(sr.NonConservativeWarning, match="auto-relaxed"):
+        sr.render(unbounded, sr.Camera(position=(0, 0, 4)), 4, 4, method="auto-relaxed")
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        # The default method, a given bound, a bounded shape: no warning.
+        sr.trace(unbounded, o, d)
+        sr.trace(unbounded, o, d, method="sphere", lipschitz=4.0)
+        sr.trace(sr.sphere(1), o, d, method="sphere")

@@ -43,6 +43,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(arrays::gradient, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::scalar_eval, m)?)?;
     m.add_function(wrap_pyfunction!(trace::trace, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::conservative_warning, m)?)?;
     m.add_function(wrap_pyfunction!(trace::camera_rays, m)?)?;
     m.add_function(wrap_pyfunction!(trace::render, m)?)?;
     m.add_function(wrap_pyfunction!(trace::write_png, m)?)?;

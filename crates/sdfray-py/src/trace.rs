@@ -9,7 +9,7 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyList, PyString};
 use sdfray_render::{Canvas, ColorMap, Quantity, Rendered};
-use sdfray_trace::{Camera, RayResult};
+use sdfray_trace::{Camera, Method, RayResult, Settings};
 
 /// A Python value as an option [`Value`].
 fn value(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Value> {
@@ -348,3 +348,26 @@ pub fn write_steps_map(
 }
 
 use numpy::PyUntypedArrayMethods;
+
+/// Why `method` (the default when `None`) cannot be conservative on the
+/// shape's field with the user's `lipschitz`, or `None` when it can
+/// (`sdfray_trace::Settings::conservative_warning`).
+#[pyfunction]
+#[pyo3(signature = (shape, method=None, lipschitz=None))]
+pub fn conservative_warning(
+    shape: &NativeShape,
+    method: Option<&str>,
+    lipschitz: Option<f32>,
+) -> PyResult<Option<String>> {
+    let own = shape.shape.lipschitz();
+    let method = match method {
+        Some(name) => Method::from_name(name).map_err(|e| invalid(e.to_string()))?,
+        None => Method::default_for(own, lipschitz),
+    };
+    let settings = Settings {
+        method,
+        lipschitz,
+        ..Settings::default()
+    };
+    Ok(settings.conservative_warning(own))
+}
