@@ -1,0 +1,308 @@
+//! Structured fuzzing of every text input, bounded so that it runs with the
+//! tests (`PROPTEST_CASES` cases per generator, 48 by default;
+//! `scripts/fuzz.sh` runs many more). Generators build expressions from the
+//! documented grammar with hostile numbers and names, `.vm` clause lists
+//! with bad opcodes and references, and scene trees in TOML and JSON with
+//! wrong types and values. Whatever they make must give a value or an error,
+//! never a panic or a hang; what parses is compiled, evaluated and traced by
+//! every tracer, and every hit must be a surface (the value test, or a zero
+//! of a continuous field within the tolerance, as docs/tracers.md states:
+//! checked by dense samples and by interval containment).
+
+use glam::Vec3;
+use proptest::prelude::*;
+use sdfray_eval::{IntervalEvaluator, ScalarEvaluator};
+use sdfray_shape::{expr, vm, Shape};
+use sdfray_tape::Tape;
+use sdfray_trace::{trace_rays, Method, Outcome, Settings};
+
+fn config() -> ProptestConfig {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(48);
+    ProptestConfig {
+        cases,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// Numbers as text, ordinary and hostile.
+fn number() -> impl Strategy<Value = String> {
+    prop_oneof![
+        12 => (-4.0f32..4.0).prop_map(|v| format!("{v}")),
+        1 => Just("0".to_string()),
+        1 => Just("1e38".to_string()),
+        1 => Just("1e-38".to_string()),
+        1 => Just("1e39".to_string()),
+        1 => Just("-0".to_string()),
+        1 => Just(".5".to_string()),
+        1 => Just("1.".to_string()),
+        1 => Just("nan".to_string()),
+        1 => Just("inf".to_string()),
+    ]
+}
+
+/// Expressions from the grammar, with unknown names and bad arities mixed in.
+fn expression() -> impl Strategy<Value = String> {
+    let leaf = prop_oneof![
+        4 => Just("x".to_string()),
+        4 => Just("y".to_string()),
+        4 => Just("z".to_string()),
+        4 => number(),
+        1 => Just("w".to_string()),
+        1 => Just("pi".to_string()),
+    ];
+    leaf.prop_recursive(6, 48, 3, |inner| {
+        let unary = proptest::sample::select(vec![
+            "sin", "cos", "tan", "asin", "acos", "atan", "sqrt", "square", "exp", "ln", "abs",
+            "floor",
+        ]);
+        let binary = proptest::sample::select(vec!["atan2", "min", "max", "pow", "mod"]);
+        let names = prop_oneof![
+            proptest::sample::select(sdfray_shape::expr::FUNCTIONS.to_vec()).prop_map(str::to_string),
+            Just("frobnicate".to_string()),
+            Just("neg".to_string()),
+        ];
+        prop_oneof![
+            8 => (inner.clone(), proptest::sample::select(vec!["+", "-", "*", "/", "^"]), inner.clone())
+                .prop_map(|(a, op, b)| format!("({a} {op} {b})")),
+            4 => (unary, inner.clone()).prop_map(|(f, a)| format!("{f}({a})")),
+            3 => (binary, inner.clone(), inner.clone()).prop_map(|(f, a, b)| format!("{f}({a}, {b})")),
+            1 => (names, proptest::collection::vec(inner.clone(), 0..4))
+                .prop_map(|(f, args)| format!("{f}({})", args.join(", "))),
+            2 => inner.clone().prop_map(|a| format!("-{a}")),
+            1 => inner.prop_map(|a| format!("({a}")),
+        ]
+    })
+}
+
+/// `.vm` clause lists: opcodes good and bad, references back, forward and to nothing.
+fn vm_text() -> impl Strategy<Value = String> {
+    let opcode = proptest::sample::select(vec![
+        "var-x",
+        "var-y",
+        "var-z",
+        "const",
+        "const",
+        "const",
+        "add",
+        "sub",
+        "mul",
+        "min",
+        "max",
+        "var-x",
+        "var-y",
+        "var-z",
+        "const",
+        "add",
+        "sub",
+        "mul",
+        "div",
+        "min",
+        "max",
+        "neg",
+        "abs",
+        "sqrt",
+        "square",
+        "exp",
+        "ln",
+        "recip",
+        "copy",
+        "compare",
+        "sin",
+        "cos",
+        "mod",
+        "frobnicate",
+    ]);
+    // Arguments as fractions of the clause's index: mostly earlier clauses,
+    // now and then itself or a later one (forward references).
+    let clause = (
+        opcode,
+        proptest::collection::vec(0.0f32..1.05, 0..3),
+        number(),
+    );
+    proptest::collection::vec(clause, 1..24).prop_map(|clauses| {
+        let mut text = String::new();
+        for (i, (op, args, n)) in clauses.into_iter().enumerate() {
+            text += &format!("_{i:x} {op}");
+            if op == "const" {
+                text += &format!(" {n}");
+            } else {
+                for a in args {
+                    text += &format!(" _{:x}", (a * i as f32) as usize);
+                }
+            }
+            text.push('\n');
+        }
+        text
+    })
+}
+
+/// Scene node trees as TOML inline tables, with wrong types and values.
+fn node() -> impl Strategy<Value = String> {
+    let leaf = prop_oneof![
+        number().prop_map(|r| format!("{{ type = \"sphere\", radius = {} }}", toml_num(&r))),
+        number().prop_map(|s| format!("{{ type = \"box\", size = {} }}", toml_num(&s))),
+        expression().prop_map(|e| format!("{{ type = \"expr\", expr = {e:?} }}")),
+        Just("{ type = \"torus\", major = 1, minor = \"a\" }".to_string()),
+        Just("{ type = \"plane\", normal = [0, 0, 0], offset = 0 }".to_string()),
+        Just("{ type = \"nothing\" }".to_string()),
+        Just("[1, 2, 3]".to_string()),
+    ];
+    leaf.prop_recursive(5, 32, 3, |inner| {
+        prop_oneof![
+            (
+                proptest::sample::select(vec!["union", "intersection", "difference"]),
+                proptest::collection::vec(inner.clone(), 0..4),
+                number()
+            )
+                .prop_map(|(t, c, k)| format!(
+                    "{{ type = \"{t}\", k = {}, children = [{}] }}",
+                    toml_num(&k),
+                    c.join(", ")
+                )),
+            (inner.clone(), number()).prop_map(|(s, a)| format!(
+                "{{ type = \"twist\", rate = {}, shape = {s} }}",
+                toml_num(&a)
+            )),
+            (inner.clone(), number()).prop_map(|(s, d)| format!(
+                "{{ type = \"translate\", offset = [{0}, 0, {0}], shape = {s} }}",
+                toml_num(&d)
+            )),
+            (inner, number()).prop_map(|(s, r)| format!(
+                "{{ type = \"round\", radius = {}, shape = {s} }}",
+                toml_num(&r)
+            )),
+        ]
+    })
+}
+
+/// A number as TOML accepts it (TOML spells them `nan`, `inf`, `1.0`).
+fn toml_num(text: &str) -> String {
+    match text.parse::<f32>() {
+        Ok(v) if v.is_nan() => "nan".into(),
+        Ok(v) if v.is_infinite() => if v > 0.0 { "inf" } else { "-inf" }.into(),
+        Ok(v) => format!("{v:?}"),
+        Err(_) => "0.5".into(),
+    }
+}
+
+/// Compiles, evaluates and traces a shape that built: never a panic, and
+/// every hit a surface.
+fn exercise(shape: &Shape) -> Result<(), TestCaseError> {
+    let Ok(tape) = Tape::new(shape) else {
+        return Ok(());
+    };
+    let mut scalar = ScalarEvaluator::new(&tape);
+    let mut interval = IntervalEvaluator::new(&tape);
+    for p in [Vec3::ZERO, Vec3::new(0.3, -0.7, 1.1), Vec3::splat(1e20)] {
+        let _ = scalar.eval(p.x, p.y, p.z);
+    }
+    let origins = vec![Vec3::new(0.2, 0.1, 3.0); 3];
+    let dirs = vec![
+        Vec3::new(0.0, 0.0, -1.0),
+        Vec3::new(0.3, 0.1, -1.0).normalize(),
+        Vec3::new(-0.2, 0.4, -1.0).normalize(),
+    ];
+    let l = {
+        let l = tape.lipschitz();
+        if l.is_finite() && l > 0.0 {
+            l
+        } else {
+            1.0
+        }
+    };
+    for method in Method::ALL {
+        let settings = Settings {
+            method,
+            max_steps: 200,
+            t_max: 10.0,
+            ..Settings::default()
+        };
+        let results = trace_rays(&tape, &origins, &dirs, &settings)
+            .map_err(|e| TestCaseError::fail(format!("{e}")))?;
+        if method == Method::SpherePlanar {
+            continue; // extrapolates past its last sample on purpose
+        }
+        for (k, r) in results.iter().enumerate() {
+            if r.outcome != Outcome::Hit {
+                continue;
+            }
+            let at = |t: f32| origins[k] + dirs[k] * t;
+            let p = at(r.t);
+            let f = scalar.eval(p.x, p.y, p.z);
+            let value_test = f.is_finite() && f.abs() <= settings.eps * l * 1.001;
+            let h = (settings.eps * 0.1).max(r.t * 4.0 * f32::EPSILON) + 8.0 * r.t * f32::EPSILON;
+            // A sign change within ±h of the hit, over which the field is
+            // continuous (a finite bound); sampled densely, since generated
+            // fields can oscillate faster than h.
+            let samples: Vec<f32> = (0..=32)
+                .map(|i| {
+                    let q = at(r.t - h + 2.0 * h * i as f32 / 32.0);
+                    scalar.eval(q.x, q.y, q.z)
+                })
+                .collect();
+            let changes = samples
+                .windows(2)
+                .any(|w| w[0].is_finite() && w[1].is_finite() && (w[0] <= 0.0) != (w[1] <= 0.0));
+            // Or a zero the samples step over (a field that touches 0 with a
+            // slope of 1e38): the window's interval range holds 0.
+            let window = interval.eval_segment(at(r.t - h), at(r.t + h));
+            let holds_zero = !window.v.nan && window.v.lo <= 0.0 && window.v.hi >= 0.0;
+            let crossing = (changes || holds_zero)
+                && interval.segment_bound(at(r.t - h), at(r.t + h)).is_finite();
+            prop_assert!(
+                value_test || crossing,
+                "{}: ray {k} hit at {} where f = {f}, f on t ± {h}: {samples:?}",
+                method.name(),
+                r.t
+            );
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn expressions_parse_or_err_and_what_parses_traces_to_surfaces(text in expression()) {
+        if let Ok(shape) = expr::parse(&text) {
+            exercise(&shape)?;
+        }
+    }
+
+    #[test]
+    fn vm_clause_lists_parse_or_err_and_what_parses_traces_to_surfaces(text in vm_text()) {
+        if let Ok(shape) = vm::parse(&text, "fuzz.vm") {
+            exercise(&shape)?;
+        }
+    }
+
+    #[test]
+    fn scene_trees_load_or_err_in_toml_and_json(tree in node(), json in any::<bool>()) {
+        let text = format!("[camera]\nposition = [0, 0, 4]\n[render]\nwidth = 8\nheight = 8\nmax_steps = 64\n[shape]\ntype = \"union\"\nchildren = [{tree}]\n");
+        let dir = std::env::temp_dir();
+        let loaded = if json {
+            // The same tree through JSON: TOML → value → JSON text.
+            match text.parse::<toml::Table>() {
+                Ok(table) => {
+                    let json_text = serde_json::to_string(&table).unwrap_or_default();
+                    sdfray_scene::load_str(&json_text, sdfray_scene::Format::Json, &dir)
+                }
+                Err(_) => return Ok(()),
+            }
+        } else {
+            sdfray_scene::load_str(&text, sdfray_scene::Format::Toml, &dir)
+        };
+        if let Ok(scene) = loaded {
+            exercise(&scene.shape)?;
+            let camera = sdfray_trace::Camera::default();
+            let mut options = sdfray_render::RenderOptions::new(6, 6);
+            options.settings.max_steps = 64;
+            let _ = sdfray_render::render(&scene.shape, &camera, &options);
+        }
+    }
+}
