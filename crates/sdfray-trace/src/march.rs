@@ -88,6 +88,7 @@ pub(crate) struct Ray {
     /// The pending sample is a plain (always safe) step: no overlap test.
     pub plain: bool,
     pub first: bool,
+    /// ω of `relaxed`; the current β of `accelerated`.
     pub omega: f32,
     pub slope: f32,
     /// Segment length (segment tracing).
@@ -967,15 +968,32 @@ fn relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     propose(p, ctx, ray, ray.omega * r)
 }
 
+/// `accelerated`'s β adapts per ray: it starts at the setting, moves a
+/// fraction [`BETA_UP`] of the way to [`BETA_TOP`] after each accepted long
+/// step and is multiplied by [`BETA_DOWN`] (down to half the setting) after
+/// each failed overlap test. On the suite this takes fewer evaluations than
+/// any fixed β on every scene (docs/benchmarks.md).
+const BETA_UP: f32 = 0.3;
+const BETA_TOP: f32 = 0.99;
+const BETA_DOWN: f32 = 0.8;
+
 /// Bálint & Valasek 2018: the step whose next sphere just touches the current one,
-/// relaxed by β; first step and the step after a failure are plain.
+/// relaxed by β (adapted per ray, see [`BETA_UP`]); first step and the step after a
+/// failure are plain.
 fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     let r = f * p.inv_lipschitz;
+    if ray.first {
+        ray.omega = p.beta_accelerated;
+    }
     if !ray.plain && (r < 0.0 || ray.step > ray.r_acc + r) {
         keep_failed(ray, r);
+        ray.omega = (ray.omega * BETA_DOWN).max(0.5 * p.beta_accelerated);
         ray.plain = true;
         ray.step = ray.r_acc;
         return go(p, ctx, ray, ray.t_acc + ray.r_acc);
+    }
+    if !ray.plain && !ray.first {
+        ray.omega += (BETA_TOP.max(p.beta_accelerated) - ray.omega) * BETA_UP;
     }
     let was_plain = ray.plain || ray.first;
     if let Some(done) = accept(p, ctx, ray, r) {
@@ -988,7 +1006,7 @@ fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         ri
     } else {
         let denom = (d + rp - ri).max(1e-12);
-        ri + p.beta_accelerated * ri * (d - rp + ri) / denom
+        ri + ray.omega * ri * (d - rp + ri) / denom
     };
     ray.plain = step <= ri;
     propose(p, ctx, ray, step)

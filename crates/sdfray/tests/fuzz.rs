@@ -1,6 +1,6 @@
 //! Structured fuzzing of every text input, bounded so that it runs with the
-//! tests (`PROPTEST_CASES` cases per generator, 48 by default;
-//! `scripts/fuzz.sh` runs many more). Generators build expressions from the
+//! tests (48 cases per generator from a fixed seed; `scripts/fuzz.sh` runs
+//! many more from random seeds). Generators build expressions from the
 //! documented grammar with hostile numbers and names, `.vm` clause lists
 //! with bad opcodes and references, and scene trees in TOML and JSON with
 //! wrong types and values. Whatever they make must give a value or an error,
@@ -16,13 +16,24 @@ use sdfray_shape::{expr, vm, Shape};
 use sdfray_tape::Tape;
 use sdfray_trace::{trace_rays, Method, Outcome, Settings};
 
+/// 48 cases from a fixed seed in the test suite (the same cases on every
+/// run); `PROPTEST_CASES` asks for more, from a random seed
+/// (`scripts/fuzz.sh`), and `PROPTEST_RNG_SEED` repeats a run.
 fn config() -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
+    let cases: Option<u32> = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let seed = std::env::var("PROPTEST_RNG_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(48);
+        .map(proptest::test_runner::RngSeed::Fixed);
     ProptestConfig {
-        cases,
+        cases: cases.unwrap_or(48),
+        rng_seed: seed.unwrap_or(if cases.is_some() {
+            proptest::test_runner::RngSeed::Random
+        } else {
+            proptest::test_runner::RngSeed::Fixed(0x5df_5a7)
+        }),
         failure_persistence: None,
         ..ProptestConfig::default()
     }
@@ -234,7 +245,10 @@ fn exercise(shape: &Shape) -> Result<(), TestCaseError> {
             let p = at(r.t);
             let f = scalar.eval(p.x, p.y, p.z);
             let value_test = f.is_finite() && f.abs() <= settings.eps * l * 1.001;
-            let h = (settings.eps * 0.1).max(r.t * 4.0 * f32::EPSILON) + 8.0 * r.t * f32::EPSILON;
+            // The tracer's bracket (width ≤ the tolerance) holds t: its half
+            // width, and a few ulps for rounding.
+            let h =
+                0.5 * (settings.eps * 0.1).max(r.t * 4.0 * f32::EPSILON) + 4.0 * r.t * f32::EPSILON;
             // A sign change within ±h of the hit, over which the field is
             // continuous (a finite bound); sampled densely, since generated
             // fields can oscillate faster than h.
@@ -244,6 +258,12 @@ fn exercise(shape: &Shape) -> Result<(), TestCaseError> {
                     scalar.eval(q.x, q.y, q.z)
                 })
                 .collect();
+            // Where the field overflows f32 beside the hit (`y ^ 1e38`), a
+            // jump to ±inf can be a root of the real function that no f32
+            // sample shows: there is no independent answer to check against.
+            if samples.iter().any(|v| v.is_infinite()) {
+                continue;
+            }
             let changes = samples
                 .windows(2)
                 .any(|w| w[0].is_finite() && w[1].is_finite() && (w[0] <= 0.0) != (w[1] <= 0.0));
