@@ -88,3 +88,38 @@ pub(crate) fn check_non_negative(
         })
     }
 }
+
+/// Most characters of a token quoted in an error message (see [`excerpt`]).
+pub const EXCERPT_CHARS: usize = 16;
+
+/// A token of an input, as error messages quote it: at most
+/// [`EXCERPT_CHARS`] characters, escaped with [`char::escape_debug`] (so
+/// control characters and quotes cannot garble the message), followed by `…`
+/// when cut. A file that is not what it was read as (a key file, say) is
+/// then never echoed beyond a short excerpt.
+#[must_use]
+pub fn excerpt(token: &str) -> String {
+    let mut out: String = token
+        .chars()
+        .take(EXCERPT_CHARS)
+        .flat_map(char::escape_debug)
+        .collect();
+    if token.chars().nth(EXCERPT_CHARS).is_some() {
+        out.push('…');
+    }
+    out
+}
+
+#[cfg(test)]
+mod excerpt_tests {
+    use super::*;
+
+    #[test]
+    fn excerpts_are_short_and_escaped() {
+        assert_eq!(excerpt("frob"), "frob");
+        assert_eq!(excerpt("0123456789abcdef"), "0123456789abcdef");
+        assert_eq!(excerpt("0123456789abcdefg"), "0123456789abcdef…");
+        assert_eq!(excerpt("a`b\u{1b}"), "a`b\\u{1b}");
+        assert_eq!(excerpt("é\n"), "é\\n");
+    }
+}

@@ -52,7 +52,7 @@ pub fn parse_named(text: &str, source: &str) -> Result<Shape> {
     if p.pos != text.len() {
         return Err(p.error(format!(
             "unexpected `{}`: expected an operator or the end",
-            p.rest().chars().next().unwrap_or(' ')
+            p.rest().chars().next().unwrap_or(' ').escape_debug()
         )));
     }
     Ok(e)
@@ -207,11 +207,14 @@ impl Parser<'_> {
             let token = &rest[..len];
             let value: f32 = token
                 .parse()
-                .map_err(|_| self.error(format!("`{token}` is not a number")))?;
+                .map_err(|_| self.error(format!("`{}` is not a number", crate::excerpt(token))))?;
             self.pos += len;
             return Shape::constant(value).map_err(|_| {
                 self.pos = start;
-                self.error(format!("`{token}` is not a finite number"))
+                self.error(format!(
+                    "`{}` is not a finite number",
+                    crate::excerpt(token)
+                ))
             });
         }
         if c.is_ascii_alphabetic() || c == '_' {
@@ -230,7 +233,8 @@ impl Parser<'_> {
             if !self.eat("(") {
                 self.pos = start;
                 return Err(self.error(format!(
-                    "unknown name `{name}`: expected x, y, z, pi or a function call"
+                    "unknown name `{}`: expected x, y, z, pi or a function call",
+                    crate::excerpt(name)
                 )));
             }
             self.enter()?;
@@ -250,9 +254,11 @@ impl Parser<'_> {
             if let Some(op) = UnaryOp::from_name(op_name) {
                 if args.len() != 1 {
                     self.pos = start;
-                    return Err(
-                        self.error(format!("`{name}` takes 1 argument, got {}", args.len()))
-                    );
+                    return Err(self.error(format!(
+                        "`{}` takes 1 argument, got {}",
+                        crate::excerpt(name),
+                        args.len()
+                    )));
                 }
                 return Ok(Shape::unary(op, &args[0]));
             }
@@ -269,16 +275,22 @@ impl Parser<'_> {
                     return Ok(Shape::binary(op, &args[0], &args[1]));
                 }
                 self.pos = start;
-                return Err(self.error(format!("`{name}` takes 2 arguments, got {}", args.len())));
+                return Err(self.error(format!(
+                    "`{}` takes 2 arguments, got {}",
+                    crate::excerpt(name),
+                    args.len()
+                )));
             }
             self.pos = start;
             return Err(self.error(format!(
-                "unknown function `{name}`: expected one of {}",
+                "unknown function `{}`: expected one of {}",
+                crate::excerpt(name),
                 FUNCTIONS.join(", ")
             )));
         }
         Err(self.error(format!(
-            "unexpected `{c}`: expected a number, x, y, z, `(` or a function call"
+            "unexpected `{}`: expected a number, x, y, z, `(` or a function call",
+            c.escape_debug()
         )))
     }
 }

@@ -23,7 +23,7 @@ pub mod vm;
 
 pub use aabb::Aabb;
 pub use blobs::{BlobSet, BvhNode, Falloff, Skeleton};
-pub use error::{Location, Result, ShapeError};
+pub use error::{excerpt, Location, Result, ShapeError, EXCERPT_CHARS};
 pub use grid::GridField;
 pub use ops::{BinaryOp, UnaryOp};
 

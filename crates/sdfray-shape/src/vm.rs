@@ -2,7 +2,7 @@
 //! one clause a line, `_<hex id> <opcode> <args...>`, `#` comments, the last
 //! clause is the output. Arguments are earlier ids, or a number for `const`.
 
-use crate::{BinaryOp, Location, Result, Shape, ShapeError, UnaryOp};
+use crate::{excerpt, BinaryOp, Location, Result, Shape, ShapeError, UnaryOp};
 use std::collections::HashMap;
 
 /// Most clauses accepted in one file.
@@ -45,14 +45,20 @@ pub fn parse(text: &str, source: &str) -> Result<Shape> {
         }
         let (id, opcode, args) = (tokens[0], tokens[1], &tokens[2..]);
         if values.contains_key(id) {
-            return Err(err(col_of(id), format!("id `{id}` is defined twice")));
+            return Err(err(
+                col_of(id),
+                format!("id `{}` is defined twice", excerpt(id)),
+            ));
         }
         let arg = |i: usize| -> Result<Shape> {
             let token = args[i];
             values.get(token).cloned().ok_or_else(|| {
                 err(
                     col_of(token),
-                    format!("`{token}` is not an earlier clause (forward or unknown reference)"),
+                    format!(
+                        "`{}` is not an earlier clause (forward or unknown reference)",
+                        excerpt(token)
+                    ),
                 )
             })
         };
@@ -62,7 +68,11 @@ pub fn parse(text: &str, source: &str) -> Result<Shape> {
             } else {
                 Err(err(
                     col_of(opcode),
-                    format!("`{opcode}` takes {n} arguments, got {}", args.len()),
+                    format!(
+                        "`{}` takes {n} arguments, got {}",
+                        excerpt(opcode),
+                        args.len()
+                    ),
                 ))
             }
         };
@@ -77,11 +87,18 @@ pub fn parse(text: &str, source: &str) -> Result<Shape> {
             }
             "const" => {
                 arity(1)?;
-                let v: f32 = args[0]
-                    .parse()
-                    .map_err(|_| err(col_of(args[0]), format!("`{}` is not a number", args[0])))?;
-                Shape::constant(v)
-                    .map_err(|_| err(col_of(args[0]), format!("`{}` is not finite", args[0])))?
+                let v: f32 = args[0].parse().map_err(|_| {
+                    err(
+                        col_of(args[0]),
+                        format!("`{}` is not a number", excerpt(args[0])),
+                    )
+                })?;
+                Shape::constant(v).map_err(|_| {
+                    err(
+                        col_of(args[0]),
+                        format!("`{}` is not finite", excerpt(args[0])),
+                    )
+                })?
             }
             _ => {
                 let name = match opcode {
@@ -112,7 +129,10 @@ pub fn parse(text: &str, source: &str) -> Result<Shape> {
                     arity(2)?;
                     Shape::binary(op, &arg(0)?, &arg(1)?)
                 } else {
-                    return Err(err(col_of(opcode), format!("unknown opcode `{opcode}`")));
+                    return Err(err(
+                        col_of(opcode),
+                        format!("unknown opcode `{}`", excerpt(opcode)),
+                    ));
                 }
             }
         };

@@ -119,3 +119,41 @@ fn huge_but_finite_directions_are_directions() {
     );
     assert!(message(Shape::plane(Vec3::ZERO, 0.0)).contains("zero vector"));
 }
+
+#[test]
+fn vm_errors_quote_at_most_a_short_escaped_excerpt_of_a_token() {
+    // A file that is not a `.vm` model (a token file, say) is never echoed
+    // beyond 16 characters of a token.
+    let secret = "ghp_0123456789abcdefghijklmnopqrstuvwxyz";
+    assert_eq!(secret.len(), 40);
+    let cases = [
+        format!("_0 {secret}\n"),
+        format!("{secret} var-x\n{secret} var-y\n"),
+        format!("_0 var-x\n_1 add _0 {secret}\n"),
+        format!("_0 const {secret}\n"),
+        format!("_0 {secret} a b c\n"),
+    ];
+    for text in &cases {
+        let msg = message(vm::parse(text, "token.vm"));
+        assert!(msg.contains(&secret[..16]), "{msg}");
+        assert!(!msg.contains(&secret[..17]), "{msg}");
+        assert!(msg.contains('…'), "{msg}");
+    }
+    // Control characters are escaped, not written to the terminal.
+    let msg = message(vm::parse("_0 fr\u{1b}[2Job\n", "esc.vm"));
+    assert!(msg.contains("unknown opcode `fr\\u{1b}[2Job`"), "{msg}");
+}
+
+#[test]
+fn expression_errors_quote_at_most_a_short_excerpt_of_a_name() {
+    let secret = "ghp_0123456789abcdefghijklmnopqrstuvwxyz";
+    for text in [
+        secret.to_string(),
+        format!("{secret}(x)"),
+        format!("x + {secret}"),
+    ] {
+        let msg = message(expr::parse(&text));
+        assert!(msg.contains(&secret[..16]), "{msg}");
+        assert!(!msg.contains(&secret[..17]), "{msg}");
+    }
+}
