@@ -79,12 +79,15 @@ class SceneError(Error, ValueError):
     """A scene that parses but makes no sense (a light without a direction or
     a position, an unknown file extension, a file above the size limit), or a
     scene that cannot be written (a shape with a node that scene files cannot
-    hold, such as a voxel grid). ``file`` names the scene file, ``node_path``
-    the entry and ``node`` the kind of node, when known."""
+    hold, such as a voxel grid), or a scene that refers to a file outside its
+    folder and every folder allowed (``allow_paths=`` of :func:`load`).
+    ``file`` names the scene file, ``node_path`` the entry and ``node`` the
+    kind of node, when known; ``path`` the refused file, resolved."""
 
     file: str | None = None
     node_path: str | None = None
     node: str | None = None
+    path: str | None = None
 
 
 class SdfIOError(Error, OSError):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -100,8 +101,11 @@ class Scene:
         old one. Shapes built in Python are written as their tree of nodes
         (a part shared by several parents once per use; expressions as
         formula text); a shape read by :func:`load` and not replaced keeps
-        its own description (``vm`` file references included). Camera,
-        settings and lights are written as they are now.
+        its own description (``vm`` file references included, rewritten to
+        name the same files from the new folder: saved elsewhere, they may lie
+        outside it, and :func:`load` then needs their folder in
+        ``allow_paths``). Camera, settings and lights are written as they are
+        now.
 
         Raises :class:`SceneError`, naming the node (``node``, ``node_path``),
         for shapes a scene file cannot hold, such as voxel grids.
@@ -206,10 +210,19 @@ def _rebase_files(node: Any, src_dir: str, dst_dir: str) -> None:
             _rebase_files(value, src_dir, dst_dir)
 
 
-def load(path: str | os.PathLike[str]) -> Scene:
+def load(
+    path: str | os.PathLike[str],
+    *,
+    allow_paths: Sequence[str | os.PathLike[str]] = (),
+) -> Scene:
     """Reads a ``.toml`` or ``.json`` scene file: a :class:`Scene` with the
     built shape, camera, settings and lights. Errors name the file, line and
     column (:class:`SceneParseError`) or the node (:class:`InvalidParameterError`).
+
+    The files the scene refers to (``vm`` nodes) must lie under its folder,
+    once ``..`` and symbolic links are resolved; ``allow_paths`` is a list of
+    further folders they may lie under. Any other is refused before it is
+    opened, with a :class:`SceneError` naming the scene, the node and the file.
 
     >>> import sdfray as sr, tempfile, os
     >>> with tempfile.TemporaryDirectory() as d:
@@ -219,7 +232,14 @@ def load(path: str | os.PathLike[str]) -> Scene:
     >>> scene.shape.kind, scene.settings["method"], scene.camera.fov
     ('sphere', 'segment', 45.0)
     """
-    raw = _native.load_scene(os.fspath(path))
+    if isinstance(allow_paths, (str, bytes, os.PathLike)):
+        raise type_error("allow_paths", "a list of folders", allow_paths)
+    allowed: list[str] = []
+    for folder in allow_paths:
+        if not isinstance(folder, (str, os.PathLike)):
+            raise type_error("allow_paths", "a list of folders", allow_paths)
+        allowed.append(os.fspath(folder))
+    raw = _native.load_scene(os.fspath(path), allowed)
     cam = raw["camera"]
     scene = Scene(
         Shape(raw["shape"]),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -220,9 +221,37 @@ def test_saving_a_loaded_scene_elsewhere_keeps_its_vm_files(tmp_path: Path, data
     out.mkdir(parents=True)
     for name in ("moved.toml", "moved.json"):
         scene.save(out / name)
-        back = sr.load(out / name)
+        # The file now lies outside the scene's folder: allowed explicitly.
+        with pytest.raises(sr.SceneError, match="lies outside the scene's folder"):
+            sr.load(out / name)
+        back = sr.load(out / name, allow_paths=[src])
         assert back.shape.eval([[0, 0, 2]]).tolist() == [1.0]
         assert back.camera.position == (0.0, 0.0, 7.0)
     # Saved next to the original, the reference stays as it was.
     scene.save(src / "again.json")
     assert '"s.vm"' in (src / "again.json").read_text()
+
+
+def test_files_outside_the_scene_folder_are_refused_unless_allowed(tmp_path: Path, data: Path) -> None:
+    scenes, models = tmp_path / "scenes", tmp_path / "models"
+    scenes.mkdir()
+    models.mkdir()
+    (models / "s.vm").write_text((data / "sphere.vm").read_text())
+    outside = (models / "s.vm").resolve()
+    (scenes / "dir").symlink_to(models)
+    for i, ref in enumerate(["../models/s.vm", str(outside), "dir/s.vm"]):
+        scene = scenes / f"scene{i}.json"
+        scene.write_text(json.dumps({"shape": {"type": "vm", "path": ref}}))
+        with pytest.raises(sr.SceneError) as info:
+            sr.load(scene)
+        assert info.value.file == str(scene)
+        assert info.value.node_path == "shape"
+        assert info.value.node == "vm"
+        assert info.value.path == str(outside)
+        assert "allow_paths=" in str(info.value)
+        for allowed in ([models], [str(tmp_path)]):
+            back = sr.load(scene, allow_paths=allowed)
+            assert back.shape.eval([[0, 0, 2]]).tolist() == [1.0]
+    # A folder, not a list of them, is a type error, not a list of letters.
+    with pytest.raises(sr.ParameterTypeError, match="allow_paths"):
+        sr.load(scenes / "scene0.json", allow_paths=str(models))

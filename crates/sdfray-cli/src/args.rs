@@ -224,6 +224,10 @@ pub struct TraceArgs {
 pub struct RenderArgs {
     /// Scene file (`.toml` or `.json`).
     pub scene: PathBuf,
+    /// Also let the scene refer to files under DIR (repeatable); by default a
+    /// scene may only read files under its own folder.
+    #[arg(long = "allow-path", value_name = "DIR")]
+    pub allow_path: Vec<PathBuf>,
     /// Shaded image (PNG); default: the scene's name with `.png`, in the current folder.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
@@ -256,6 +260,10 @@ pub struct RenderArgs {
 pub struct CompareArgs {
     /// Scene file (`.toml` or `.json`).
     pub scene: PathBuf,
+    /// Also let the scene refer to files under DIR (repeatable); by default a
+    /// scene may only read files under its own folder.
+    #[arg(long = "allow-path", value_name = "DIR")]
+    pub allow_path: Vec<PathBuf>,
     /// Tracers to compare, comma-separated; the first is the reference of the ratio column.
     #[arg(
         long,
@@ -282,6 +290,10 @@ pub struct CompareArgs {
 pub struct InfoArgs {
     /// Scene file (`.toml` or `.json`).
     pub scene: PathBuf,
+    /// Also let the scene refer to files under DIR (repeatable); by default a
+    /// scene may only read files under its own folder.
+    #[arg(long = "allow-path", value_name = "DIR")]
+    pub allow_path: Vec<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -310,6 +322,10 @@ pub struct BenchArgs {
     /// `standard` (the `scenes/suite` folder of the project) or a folder of scene files.
     #[arg(long, value_name = "NAME|DIR", default_value = "standard")]
     pub suite: String,
+    /// Also let the scene refer to files under DIR (repeatable); by default a
+    /// scene may only read files under its own folder.
+    #[arg(long = "allow-path", value_name = "DIR")]
+    pub allow_path: Vec<PathBuf>,
     /// Print JSON instead of the table.
     #[arg(long)]
     pub json: bool,

@@ -98,7 +98,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     // Load and compile everything first, so a bad file fails before timing.
     let mut scenes = Vec::new();
     for f in &files {
-        let scene = job::load_scene(f)?;
+        let scene = job::load_scene(f, &args.allow_path)?;
         let tape = Tape::new(&scene.shape).with_context(|| format!("{}", f.display()))?;
         let c = &scene.camera;
         let camera = Camera {

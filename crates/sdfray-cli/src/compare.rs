@@ -23,7 +23,7 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     if args.methods.is_empty() {
         bail!("--methods needs at least one tracer");
     }
-    let scene = job::load_scene(&args.scene)?;
+    let scene = job::load_scene(&args.scene, &args.allow_path)?;
     let base = job::resolve(&scene, &args.trace, None)?;
     let methods = args
         .methods

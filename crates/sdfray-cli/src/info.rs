@@ -49,7 +49,7 @@ fn bounds(b: &Aabb) -> String {
 }
 
 pub fn run(args: &InfoArgs) -> Result<()> {
-    let scene = job::load_scene(&args.scene)?;
+    let scene = job::load_scene(&args.scene, &args.allow_path)?;
     let shape = &scene.shape;
     let tape = Tape::new(shape).with_context(|| scene.file.clone())?;
     let parts = ColorParts::new(shape).with_context(|| scene.file.clone())?;

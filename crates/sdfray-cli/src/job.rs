@@ -10,10 +10,11 @@ use sdfray_scene::{LoadedScene, RenderSettings};
 use sdfray_trace::{Camera, Method, NormalMethod, Refiner, Settings};
 use std::path::{Path, PathBuf};
 
-/// Loads a scene file; errors carry its file:line:column.
-pub fn load_scene(path: &Path) -> Result<LoadedScene> {
+/// Loads a scene file; errors carry its file:line:column. The files it
+/// refers to must lie under its folder or one of `allow` (`--allow-path`).
+pub fn load_scene(path: &Path, allow: &[PathBuf]) -> Result<LoadedScene> {
     // The scene error already starts with the file name.
-    sdfray_scene::load(path).map_err(anyhow::Error::new)
+    sdfray_scene::load_allowing(path, allow).map_err(anyhow::Error::new)
 }
 
 /// Applies the flags to the scene's render settings (each flag wins).

@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use std::path::Path;
 
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let scene = job::load_scene(&args.scene)?;
+    let scene = job::load_scene(&args.scene, &args.allow_path)?;
     let job = job::resolve(&scene, &args.trace, args.method.as_deref())?;
     let output = args
         .output

@@ -1185,3 +1185,178 @@ fn bake_orients_inconsistent_meshes_and_reports_them() {
         );
     }
 }
+
+const SPHERE_VM: &str = "_0 var-x\n_1 var-y\n_2 var-z\n_3 square _0\n_4 square _1\n_5 square _2\n_6 add _3 _4\n_7 add _6 _5\n_8 sqrt _7\n_9 const 1\n_a sub _8 _9\n";
+
+/// A folder with `models/ball.vm` and `scenes/`, each scene of `refs`
+/// (name, `vm` path) a sphere model seen from the front.
+fn vm_scenes(refs: &[(&str, String)]) -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().canonicalize().unwrap();
+    let (scenes, models) = (root.join("scenes"), root.join("models"));
+    std::fs::create_dir_all(&scenes).unwrap();
+    std::fs::create_dir_all(&models).unwrap();
+    std::fs::write(models.join("ball.vm"), SPHERE_VM).unwrap();
+    for (name, path) in refs {
+        let text = format!(
+            "[camera]\nposition = [0, 0, 4]\n[render]\nwidth = 8\nheight = 8\n\
+             [shape]\ntype = \"vm\"\npath = \"{path}\"\n"
+        );
+        std::fs::write(scenes.join(name), text).unwrap();
+    }
+    (dir, scenes, models)
+}
+
+#[test]
+fn scenes_may_not_read_files_outside_their_folder_unless_allowed() {
+    let (_dir, scenes, models) = vm_scenes(&[
+        ("climb.toml", "../models/ball.vm".into()),
+        ("absolute.toml", "ABSOLUTE".into()),
+    ]);
+    // The absolute path names the models' folder of this tree.
+    let model = models.join("ball.vm");
+    let abs_scene = scenes.join("absolute.toml");
+    let text = std::fs::read_to_string(&abs_scene).unwrap();
+    std::fs::write(&abs_scene, text.replace("ABSOLUTE", s(&model))).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&models, scenes.join("linked")).unwrap();
+    #[cfg(unix)]
+    std::fs::write(
+        scenes.join("link.toml"),
+        "[shape]\ntype = \"vm\"\npath = \"linked/ball.vm\"\n",
+    )
+    .unwrap();
+
+    let mut names = vec!["climb.toml", "absolute.toml"];
+    if cfg!(unix) {
+        names.push("link.toml");
+    }
+    let out = tempfile::tempdir().unwrap();
+    for name in names {
+        let scene = scenes.join(name);
+        let png = out.path().join("x.png");
+        let commands: [Vec<&str>; 3] = [
+            vec!["info", s(&scene)],
+            vec!["render", s(&scene), "-o", s(&png), "--size", "8"],
+            vec![
+                "compare",
+                s(&scene),
+                "-o",
+                s(&png),
+                "--size",
+                "8",
+                "--methods",
+                "sphere,segment",
+            ],
+        ];
+        for args in &commands {
+            let o = sdfray(args);
+            assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+            let err = stderr(&o);
+            assert!(
+                err.contains(&format!("{}: shape: the `vm` file", s(&scene))),
+                "{err}"
+            );
+            assert!(err.contains(s(&model)), "{err}");
+            assert!(err.contains("lies outside the scene's folder"), "{err}");
+            assert!(err.contains("--allow-path DIR"), "{err}");
+            assert!(!png.exists(), "{args:?} wrote an image");
+
+            let mut allowed = args.clone();
+            allowed.extend(["--allow-path", s(&models)]);
+            let o = sdfray(&allowed);
+            assert_ok(&o);
+            let _ = std::fs::remove_file(&png);
+        }
+        let o = sdfray(&["info", s(&scene), "--allow-path", s(&models)]);
+        assert!(stdout(&o).contains("nodes:      11"), "{}", stdout(&o));
+    }
+}
+
+#[test]
+fn allow_path_is_repeatable_and_inside_files_need_none() {
+    let (_dir, scenes, models) = vm_scenes(&[("climb.toml", "../models/ball.vm".into())]);
+    let other = tempfile::tempdir().unwrap();
+    // Several folders: any of them may hold the file.
+    let o = sdfray(&[
+        "info",
+        s(&scenes.join("climb.toml")),
+        "--allow-path",
+        s(other.path()),
+        "--allow-path",
+        s(&models),
+    ]);
+    assert_ok(&o);
+    // Only an unrelated folder: still refused.
+    let o = sdfray(&[
+        "info",
+        s(&scenes.join("climb.toml")),
+        "--allow-path",
+        s(other.path()),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("lies outside"), "{}", stderr(&o));
+
+    // A model next to the scene, or below it, needs no flag.
+    std::fs::create_dir_all(scenes.join("sub")).unwrap();
+    std::fs::write(scenes.join("sub/ball.vm"), SPHERE_VM).unwrap();
+    std::fs::write(
+        scenes.join("inside.toml"),
+        "[shape]\ntype = \"vm\"\npath = \"sub/../sub/ball.vm\"\n",
+    )
+    .unwrap();
+    let o = sdfray(&["info", s(&scenes.join("inside.toml"))]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("nodes:      11"), "{}", stdout(&o));
+}
+
+#[test]
+fn bench_refuses_suites_reading_outside_their_folder_unless_allowed() {
+    let (_dir, scenes, models) = vm_scenes(&[("climb.toml", "../models/ball.vm".into())]);
+    let o = sdfray(&["bench", "--suite", s(&scenes), "--size", "8"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("climb.toml: shape: the `vm` file"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sdfray(&[
+        "bench",
+        "--suite",
+        s(&scenes),
+        "--size",
+        "8",
+        "--methods",
+        "segment",
+        "--allow-path",
+        s(&models),
+    ]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("climb"), "{}", stdout(&o));
+}
+
+#[test]
+fn errors_quote_at_most_a_short_excerpt_of_a_token_file() {
+    let secret = "ghp_0123456789abcdefghijklmnopqrstuvwxyz";
+    let (dir, _scenes, _models) = vm_scenes(&[]);
+    let scenes = dir.path().join("scenes");
+    std::fs::write(scenes.join("token.vm"), format!("# a token\n_0 {secret}\n")).unwrap();
+    std::fs::write(
+        scenes.join("token.toml"),
+        "[shape]\ntype = \"vm\"\npath = \"token.vm\"\n",
+    )
+    .unwrap();
+    std::fs::write(
+        scenes.join("key.toml"),
+        format!("[shape]\ntype = \"{secret}\"\n"),
+    )
+    .unwrap();
+    for name in ["token.toml", "key.toml"] {
+        let o = sdfray(&["info", s(&scenes.join(name))]);
+        assert_eq!(o.status.code(), Some(1));
+        let err = stderr(&o);
+        assert!(err.contains(&secret[..16]), "{err}");
+        assert!(!err.contains(&secret[..17]), "{err}");
+        assert!(err.contains('…'), "{err}");
+    }
+}

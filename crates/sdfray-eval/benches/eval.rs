@@ -227,7 +227,8 @@ fn benches(c: &mut Criterion) {
     let region = scene.bounds().grown(0.25);
     bench_scene(c, "twenty-primitives", &scene, region);
 
-    let colonnade = sdfray_shape::vm::parse(&read_data("colonnade.vm"), "colonnade.vm").unwrap();
+    let colonnade =
+        sdfray_shape::vm::parse(&read_data("../suite/colonnade.vm"), "colonnade.vm").unwrap();
     bench_scene(c, "colonnade", &colonnade, Aabb::centered(Vec3::splat(1.0)));
 
     let blobs = blobs_1001();

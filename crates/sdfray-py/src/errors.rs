@@ -120,6 +120,22 @@ pub fn scene_error(e: SceneError) -> PyErr {
             message,
             vec![("file", Attr::Str(file)), ("node_path", Attr::Str(path))],
         ),
+        SceneError::Refused {
+            file,
+            node_path,
+            node,
+            resolved,
+            ..
+        } => raise(
+            "SceneError",
+            message,
+            vec![
+                ("file", Attr::Str(file)),
+                ("node_path", Attr::Str(node_path)),
+                ("node", Attr::Str(node.into())),
+                ("path", Attr::Str(resolved.display().to_string())),
+            ],
+        ),
         SceneError::UnknownFormat { path } => raise(
             "SceneError",
             message,

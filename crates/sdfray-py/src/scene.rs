@@ -34,10 +34,16 @@ fn to_py<'py>(py: Python<'py>, v: &Value) -> PyResult<Bound<'py, PyAny>> {
 
 /// Loads a `.json` or `.toml` scene: a dict with `shape`, `camera`,
 /// `lights`, `settings`, `description` (the file as JSON text) and `file`.
+/// The files it refers to must lie under its folder or one of `allow_paths`.
 #[pyfunction]
-pub fn load_scene(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyDict>> {
+#[pyo3(signature = (path, allow_paths = Vec::new()))]
+pub fn load_scene(
+    py: Python<'_>,
+    path: PathBuf,
+    allow_paths: Vec<PathBuf>,
+) -> PyResult<Bound<'_, PyDict>> {
     let scene = py
-        .detach(|| sdfray_scene::load(&path))
+        .detach(|| sdfray_scene::load_allowing(&path, &allow_paths))
         .map_err(scene_error)?;
     let out = PyDict::new(py);
     out.set_item("shape", NativeShape::new(scene.shape.clone()))?;

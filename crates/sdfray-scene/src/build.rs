@@ -7,7 +7,7 @@ use crate::read::read_vm_text;
 use crate::stack::with_stack_for;
 use glam::Vec3;
 use sdfray_shape::{Shape, ShapeError, Skeleton};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Deepest nesting of a scene file accepted (the top level is level 1; each
 /// table, object or list inside adds one), and deepest shape tree built.
@@ -21,19 +21,35 @@ pub(crate) const UNNAMED: &str = "<scene>";
 
 struct Ctx<'a> {
     base_dir: &'a Path,
+    allow: &'a [PathBuf],
     file: &'a str,
 }
 
 impl ShapeDesc {
-    /// Builds the shape; `.vm` paths are relative to `base_dir`. Errors name the
-    /// node's path from `shape` (e.g. `shape.children[1].shape`) and the file as
-    /// `<scene>`; use [`ShapeDesc::build_named`] to give the file's name.
+    /// Builds the shape; `.vm` paths are relative to `base_dir`, and the files
+    /// they name must lie under it (see [`ShapeDesc::build_allowing`]). Errors
+    /// name the node's path from `shape` (e.g. `shape.children[1].shape`) and
+    /// the file as `<scene>`; use [`ShapeDesc::build_named`] to give the file's
+    /// name.
     pub fn build(&self, base_dir: &Path) -> Result<Shape, SceneError> {
         self.build_named(base_dir, UNNAMED)
     }
 
     /// Like [`ShapeDesc::build`], naming the scene file `file` in errors.
     pub fn build_named(&self, base_dir: &Path, file: &str) -> Result<Shape, SceneError> {
+        self.build_allowing(base_dir, file, &[])
+    }
+
+    /// Like [`ShapeDesc::build_named`], also reading files under the folders
+    /// of `allow`. A file a node refers to (`vm`) must lie under `base_dir` or
+    /// one of `allow` once `..` and symbolic links are resolved; any other is
+    /// [`SceneError::Refused`], before it is opened.
+    pub fn build_allowing(
+        &self,
+        base_dir: &Path,
+        file: &str,
+        allow: &[PathBuf],
+    ) -> Result<Shape, SceneError> {
         let depth = self.depth();
         if depth > MAX_DEPTH {
             return Err(SceneError::Invalid {
@@ -44,13 +60,19 @@ impl ShapeDesc {
                 ),
             });
         }
-        with_stack_for(depth, || build_node(self, &Ctx { base_dir, file }, "shape")).map_err(
-            |message| SceneError::Invalid {
-                file: file.to_string(),
-                path: "shape".into(),
-                message,
-            },
-        )?
+        with_stack_for(depth, || {
+            let ctx = Ctx {
+                base_dir,
+                allow,
+                file,
+            };
+            build_node(self, &ctx, "shape")
+        })
+        .map_err(|message| SceneError::Invalid {
+            file: file.to_string(),
+            path: "shape".into(),
+            message,
+        })?
     }
 }
 
@@ -213,16 +235,37 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::Expr { expr, .. } => sdfray_shape::expr::parse_named(expr, "expr"),
         ShapeDesc::Vm { path: file, .. } => {
             let full = ctx.base_dir.join(file);
-            let text = read_vm_text(&full).map_err(|e| match e {
-                SceneError::Io {
-                    path: vm_path,
-                    message,
-                } => SceneError::Io {
-                    path: vm_path,
+            let at = crate::access::Reference {
+                file: ctx.file,
+                node_path: path,
+                node: "vm",
+                written: file,
+            };
+            let real = crate::access::check(&full, ctx.base_dir, ctx.allow, &at)?;
+            // Read where the check resolved it, named as the scene names it.
+            let text = read_vm_text(&real).map_err(|e| match e {
+                SceneError::Io { message, .. } => SceneError::Io {
+                    path: full.clone(),
                     message: format!(
                         "{message} (the `vm` file of {path} in {scene})",
                         scene = ctx.file
                     ),
+                },
+                SceneError::TooLarge { size, limit, .. } => SceneError::TooLarge {
+                    file: full.display().to_string(),
+                    size,
+                    limit,
+                },
+                SceneError::Parse {
+                    line,
+                    column,
+                    message,
+                    ..
+                } => SceneError::Parse {
+                    file: full.display().to_string(),
+                    line,
+                    column,
+                    message,
                 },
                 other => other,
             })?;

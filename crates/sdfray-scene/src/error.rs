@@ -52,6 +52,30 @@ pub enum SceneError {
         /// What is wrong and what is expected.
         message: String,
     },
+    /// A node refers to a file outside the scene's folder (an absolute path,
+    /// `..`, or a symbolic link leading out) and outside every allowed folder.
+    #[error(
+        "{file}: {node_path}: the `{node}` file `{}` ({}) lies outside the scene's folder {}: \
+         a scene may only refer to files under its own folder; to allow this one, allow its \
+         folder (`sdfray --allow-path DIR`, `sdfray.load(..., allow_paths=[DIR])`)",
+        reference.escape_debug(),
+        resolved.display(),
+        folder.display()
+    )]
+    Refused {
+        /// The scene file.
+        file: String,
+        /// Where the node sits in the tree, e.g. `shape.children[1]`.
+        node_path: String,
+        /// The node's type (`"vm"`).
+        node: &'static str,
+        /// The path as the scene writes it.
+        reference: String,
+        /// The file it names, `..` and symbolic links resolved.
+        resolved: PathBuf,
+        /// The scene's folder, resolved.
+        folder: PathBuf,
+    },
     /// The file name does not say which format the file is in.
     #[error("{}: unknown scene format: expected a `.json` or `.toml` file", path.display())]
     UnknownFormat {

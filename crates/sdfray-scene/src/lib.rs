@@ -73,7 +73,14 @@
 //! | `displace` | `shape`, `by` (a node), `amplitude`, `lipschitz` (`by`'s own) |
 //! | `blobs` | `points` ([[x, y, z], ...]) and/or `segments` ([[[ax, ay, az], [bx, by, bz]], ...]), `radius`, `energy` (1) (each one number, or a list of one per skeleton: points first, then segments), `threshold`, `falloff` (`"cubic"`, `"quartic"`, `"cauchy"`) |
 //! | `expr` | `expr`: a formula in x, y, z, e.g. `"sqrt(x*x + y*y + z*z) - 1"` |
-//! | `vm` | `path`: a `.vm` file, relative to the scene file's folder |
+//! | `vm` | `path`: a `.vm` file, relative to the scene file's folder and under it (below) |
+//!
+//! A file a node refers to (`vm`) must lie under the scene file's folder
+//! (for text, the `base_dir` given), once `..` and symbolic links are
+//! resolved: an absolute path, a `../` climb or a link leading out is
+//! [`SceneError::Refused`] before the file is opened, unless it lies under a
+//! folder the caller allows ([`load_allowing`], [`load_str_allowing`]; the
+//! command line's `--allow-path DIR`, Python's `allow_paths=`).
 //!
 //! Aliases are not accepted: each type has the one name above. Write `type`
 //! first in each node (as this crate does when it writes one): errors inside
@@ -91,6 +98,7 @@
 #![doc = concat!("```json\n", include_str!("../doc/example.json"), "```\n")]
 #![warn(missing_docs)]
 
+mod access;
 mod build;
 mod desc;
 mod describe;
@@ -106,7 +114,9 @@ pub use desc::{
 };
 pub use error::SceneError;
 pub use read::{read_vm_text, Format, MAX_FILE_SIZE};
-pub use resolve::{load, load_str, Light, LightKind, LoadedScene, RenderSettings};
+pub use resolve::{
+    load, load_allowing, load_str, load_str_allowing, Light, LightKind, LoadedScene, RenderSettings,
+};
 
 /// The example scene of the crate documentation, in TOML.
 pub const EXAMPLE_TOML: &str = include_str!("../doc/example.toml");

@@ -237,7 +237,7 @@ fn json_error(e: &serde_json::Error, file: &str) -> SceneError {
     let (line, column) = (e.line(), e.column());
     let full = e.to_string();
     let suffix = format!(" at line {line} column {column}");
-    let message = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
+    let message = short_quotes(full.strip_suffix(&suffix).unwrap_or(&full));
     SceneError::Parse {
         file: file.to_string(),
         line,
@@ -255,14 +255,65 @@ fn toml_error(e: &toml::de::Error, text: &str, file: &str) -> SceneError {
         file: file.to_string(),
         line,
         column,
-        message: e
-            .message()
-            .lines()
-            .map(str::trim)
-            .filter(|l| !l.is_empty())
-            .collect::<Vec<_>>()
-            .join(": "),
+        message: short_quotes(
+            &e.message()
+                .lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect::<Vec<_>>()
+                .join(": "),
+        ),
     }
+}
+
+/// A parser's message with every quoted piece of the input (`` `key` ``,
+/// `"value"`) cut to [`sdfray_shape::EXCERPT_CHARS`] characters, `…` marking a
+/// cut: a file that is not a scene (a key file named `.toml`, say) is never
+/// echoed beyond short excerpts. Backtick quotes hold raw text, escaped here;
+/// double quotes hold text the parser already escaped, kept as it is.
+pub(crate) fn short_quotes(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    let mut rest = message;
+    while let Some(open) = rest.find(['`', '"']) {
+        let quote = rest.as_bytes()[open] as char;
+        out.push_str(&rest[..=open]);
+        let inner = &rest[open + 1..];
+        // The closing quote; inside double quotes `\"` is an escaped quote.
+        let mut end = None;
+        let mut escaped = false;
+        for (i, c) in inner.char_indices() {
+            if quote == '"' && escaped {
+                escaped = false;
+            } else if quote == '"' && c == '\\' {
+                escaped = true;
+            } else if c == quote {
+                end = Some(i);
+                break;
+            }
+        }
+        // An unclosed quote runs to the end of the message.
+        let (quoted, after) = match end {
+            Some(i) => (&inner[..i], &inner[i..]),
+            None => (inner, ""),
+        };
+        if quote == '`' {
+            out.push_str(&sdfray_shape::excerpt(quoted));
+        } else {
+            out.extend(quoted.chars().take(sdfray_shape::EXCERPT_CHARS));
+            if quoted.chars().nth(sdfray_shape::EXCERPT_CHARS).is_some() {
+                out.push('…');
+            }
+        }
+        match after.chars().next() {
+            Some(close) => {
+                out.push(close);
+                rest = &after[close.len_utf8()..];
+            }
+            None => rest = "",
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 /// 1-based line and column (in characters) of byte `offset`.

@@ -265,10 +265,22 @@ pub struct LoadedScene {
 }
 
 impl SceneFile {
-    /// Builds the shape (`.vm` paths relative to `base_dir`), checks the lights and
-    /// fills in defaults; errors call the scene `file`.
+    /// Builds the shape (`.vm` paths relative to `base_dir`, naming files
+    /// under it), checks the lights and fills in defaults; errors call the
+    /// scene `file`.
     pub fn resolve(&self, base_dir: &Path, file: &str) -> Result<LoadedScene, SceneError> {
-        let shape = self.shape.build_named(base_dir, file)?;
+        self.resolve_allowing(base_dir, file, &[])
+    }
+
+    /// Like [`SceneFile::resolve`], also reading files under the folders of
+    /// `allow` (see [`ShapeDesc::build_allowing`](crate::ShapeDesc::build_allowing)).
+    pub fn resolve_allowing(
+        &self,
+        base_dir: &Path,
+        file: &str,
+        allow: &[PathBuf],
+    ) -> Result<LoadedScene, SceneError> {
+        let shape = self.shape.build_allowing(base_dir, file, allow)?;
         let lights = match &self.lights {
             None => vec![Light::default_key()],
             Some(list) => list
@@ -303,19 +315,39 @@ impl SceneFile {
 }
 
 /// Reads, parses and builds a `.json` or `.toml` scene file; `vm` paths are
-/// relative to the file's folder.
+/// relative to the file's folder and must name files under it, `..` and
+/// symbolic links resolved ([`SceneError::Refused`] otherwise; see
+/// [`load_allowing`] to allow other folders).
 pub fn load(path: impl AsRef<Path>) -> Result<LoadedScene, SceneError> {
+    load_allowing(path, &[])
+}
+
+/// Like [`load`], also reading the files a scene refers to under the folders
+/// of `allow`.
+pub fn load_allowing(path: impl AsRef<Path>, allow: &[PathBuf]) -> Result<LoadedScene, SceneError> {
     let path = path.as_ref();
     let description = SceneFile::read(path)?;
     let base_dir = match path.parent() {
         Some(dir) if !dir.as_os_str().is_empty() => dir,
         _ => Path::new("."),
     };
-    description.resolve(base_dir, &path.display().to_string())
+    description.resolve_allowing(base_dir, &path.display().to_string(), allow)
 }
 
-/// Parses and builds scene text; `vm` paths are relative to `base_dir`, and
-/// errors call the source `<scene>`.
+/// Parses and builds scene text; `vm` paths are relative to `base_dir` and
+/// must name files under it, as for [`load`]; errors call the source
+/// `<scene>`.
 pub fn load_str(text: &str, format: Format, base_dir: &Path) -> Result<LoadedScene, SceneError> {
-    SceneFile::parse(text, format)?.resolve(base_dir, UNNAMED)
+    load_str_allowing(text, format, base_dir, &[])
+}
+
+/// Like [`load_str`], also reading the files the scene refers to under the
+/// folders of `allow`.
+pub fn load_str_allowing(
+    text: &str,
+    format: Format,
+    base_dir: &Path,
+    allow: &[PathBuf],
+) -> Result<LoadedScene, SceneError> {
+    SceneFile::parse(text, format)?.resolve_allowing(base_dir, UNNAMED, allow)
 }

@@ -688,10 +688,13 @@ fn vm_files_must_be_regular_files_within_the_size_limit() {
                 other => panic!("FIFO: {other:?}"),
             }
         }
-        // A scene whose `vm` node names the device says which scene it is.
+        // A scene whose `vm` node names the device (outside its folder, so
+        // allowed explicitly) says which scene it is.
         let scene = dir.join("zero.toml");
         std::fs::write(&scene, "[shape]\ntype = \"vm\"\npath = \"/dev/zero\"\n").unwrap();
         let e = load(&scene).unwrap_err();
+        assert!(matches!(e, SceneError::Refused { .. }), "{e:?}");
+        let e = sdfray_scene::load_allowing(&scene, &["/dev".into()]).unwrap_err();
         assert!(e.to_string().contains("not a regular file"), "{e}");
         assert!(e.to_string().contains("zero.toml"), "{e}");
     }
