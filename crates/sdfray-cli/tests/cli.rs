@@ -1254,7 +1254,7 @@ fn scenes_may_not_read_files_outside_their_folder_unless_allowed() {
             assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
             let err = stderr(&o);
             assert!(
-                err.contains(&format!("{}: shape: the `vm` file", s(&scene))),
+                err.contains(&format!("{}: shape: the file `", s(&scene))),
                 "{err}"
             );
             assert!(err.contains(s(&model)), "{err}");
@@ -1316,7 +1316,7 @@ fn bench_refuses_suites_reading_outside_their_folder_unless_allowed() {
     let o = sdfray(&["bench", "--suite", s(&scenes), "--size", "8"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        stderr(&o).contains("climb.toml: shape: the `vm` file"),
+        stderr(&o).contains("climb.toml: shape: the file `../models/ball.vm`"),
         "{}",
         stderr(&o)
     );

@@ -123,7 +123,6 @@ pub fn scene_error(e: SceneError) -> PyErr {
         SceneError::Refused {
             file,
             node_path,
-            node,
             resolved,
             ..
         } => raise(
@@ -132,7 +131,7 @@ pub fn scene_error(e: SceneError) -> PyErr {
             vec![
                 ("file", Attr::Str(file)),
                 ("node_path", Attr::Str(node_path)),
-                ("node", Attr::Str(node.into())),
+                ("node", Attr::Str("vm".into())),
                 ("path", Attr::Str(resolved.display().to_string())),
             ],
         ),

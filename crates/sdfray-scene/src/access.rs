@@ -53,7 +53,6 @@ pub(crate) fn check(
         return Err(SceneError::Refused {
             file: at.file.to_string(),
             node_path: at.node_path.to_string(),
-            node: at.node,
             reference: at.written.to_string(),
             resolved,
             folder: base,

@@ -55,7 +55,7 @@ pub enum SceneError {
     /// A node refers to a file outside the scene's folder (an absolute path,
     /// `..`, or a symbolic link leading out) and outside every allowed folder.
     #[error(
-        "{file}: {node_path}: the `{node}` file `{}` ({}) lies outside the scene's folder {}: \
+        "{file}: {node_path}: the file `{}` ({}) lies outside the scene's folder {}: \
          a scene may only refer to files under its own folder; to allow this one, allow its \
          folder (`sdfray --allow-path DIR`, `sdfray.load(..., allow_paths=[DIR])`)",
         reference.escape_debug(),
@@ -67,8 +67,6 @@ pub enum SceneError {
         file: String,
         /// Where the node sits in the tree, e.g. `shape.children[1]`.
         node_path: String,
-        /// The node's type (`"vm"`).
-        node: &'static str,
         /// The path as the scene writes it.
         reference: String,
         /// The file it names, `..` and symbolic links resolved.

@@ -43,20 +43,18 @@ fn assert_refused(e: &SceneError, scene: &str, outside: &Path) {
         SceneError::Refused {
             file,
             node_path,
-            node,
             resolved,
             ..
         } => {
             assert_eq!(file, scene);
             assert_eq!(node_path, "shape.shape");
-            assert_eq!(*node, "vm");
             assert_eq!(resolved, outside);
         }
         other => panic!("expected a refusal, got {other:?}"),
     }
     let msg = e.to_string();
     assert!(
-        msg.starts_with(&format!("{scene}: shape.shape: the `vm` file")),
+        msg.starts_with(&format!("{scene}: shape.shape: the file `")),
         "{msg}"
     );
     assert!(msg.contains(&outside.display().to_string()), "{msg}");
@@ -148,11 +146,11 @@ fn text_scenes_follow_the_rule_relative_to_their_base_folder() {
         "<scene>",
         &root.join("ball.vm"),
     );
-    let loaded = load_str_allowing(text, Format::Json, &base, &[root.clone()]).unwrap();
+    let loaded = load_str_allowing(text, Format::Json, &base, std::slice::from_ref(&root)).unwrap();
     assert_eq!(loaded.shape.node_count(), 12);
     // An allowed folder that does not exist is an error naming it.
     let ghost = root.join("ghost");
-    match load_str_allowing(text, Format::Json, &base, &[ghost.clone()]).unwrap_err() {
+    match load_str_allowing(text, Format::Json, &base, std::slice::from_ref(&ghost)).unwrap_err() {
         SceneError::Io { path, .. } => assert_eq!(path, ghost),
         other => panic!("{other:?}"),
     }
@@ -175,7 +173,7 @@ fn symbolic_links_leading_out_are_refused() {
         let scene = vm_scene(&scenes, "s.json", path);
         let name = scene.display().to_string();
         assert_refused(&load(&scene).unwrap_err(), &name, &secrets.join("ball.vm"));
-        let loaded = load_allowing(&scene, &[secrets.clone()]).unwrap();
+        let loaded = load_allowing(&scene, std::slice::from_ref(&secrets)).unwrap();
         assert_eq!(loaded.shape.node_count(), 12, "{path}");
     }
     // A link inside the folder to a file inside is fine.
