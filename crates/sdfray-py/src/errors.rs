@@ -120,6 +120,21 @@ pub fn scene_error(e: SceneError) -> PyErr {
             message,
             vec![("file", Attr::Str(file)), ("node_path", Attr::Str(path))],
         ),
+        SceneError::Refused {
+            file,
+            node_path,
+            resolved,
+            ..
+        } => raise(
+            "SceneError",
+            message,
+            vec![
+                ("file", Attr::Str(file)),
+                ("node_path", Attr::Str(node_path)),
+                ("node", Attr::Str("vm".into())),
+                ("path", Attr::Str(resolved.display().to_string())),
+            ],
+        ),
         SceneError::UnknownFormat { path } => raise(
             "SceneError",
             message,
