@@ -252,9 +252,10 @@ fn exercise(shape: &Shape) -> Result<(), TestCaseError> {
             // A sign change within ±h of the hit, over which the field is
             // continuous (a finite bound); sampled densely, since generated
             // fields can oscillate faster than h.
+            let t_at = |i: usize| r.t - h + 2.0 * h * i as f32 / 32.0;
             let samples: Vec<f32> = (0..=32)
                 .map(|i| {
-                    let q = at(r.t - h + 2.0 * h * i as f32 / 32.0);
+                    let q = at(t_at(i));
                     scalar.eval(q.x, q.y, q.z)
                 })
                 .collect();
@@ -264,15 +265,25 @@ fn exercise(shape: &Shape) -> Result<(), TestCaseError> {
             if samples.iter().any(|v| v.is_infinite()) {
                 continue;
             }
-            let changes = samples
-                .windows(2)
-                .any(|w| w[0].is_finite() && w[1].is_finite() && (w[0] <= 0.0) != (w[1] <= 0.0));
+            // A sign change between two neighbouring samples over which the
+            // field has a finite bound (so a root lies between them).
+            let changes = (0..32).any(|i| {
+                let (a, b) = (samples[i], samples[i + 1]);
+                a.is_finite()
+                    && b.is_finite()
+                    && (a <= 0.0) != (b <= 0.0)
+                    && interval
+                        .segment_bound(at(t_at(i)), at(t_at(i + 1)))
+                        .is_finite()
+            });
             // Or a zero the samples step over (a field that touches 0 with a
             // slope of 1e38): the window's interval range holds 0.
             let window = interval.eval_segment(at(r.t - h), at(r.t + h));
-            let holds_zero = !window.v.nan && window.v.lo <= 0.0 && window.v.hi >= 0.0;
-            let crossing = (changes || holds_zero)
+            let holds_zero = !window.v.nan
+                && window.v.lo <= 0.0
+                && window.v.hi >= 0.0
                 && interval.segment_bound(at(r.t - h), at(r.t + h)).is_finite();
+            let crossing = changes || holds_zero;
             prop_assert!(
                 value_test || crossing,
                 "{}: ray {k} hit at {} where f = {f}, f on t ± {h}: {samples:?}",
@@ -323,6 +334,26 @@ proptest! {
             let mut options = sdfray_render::RenderOptions::new(6, 6);
             options.settings.max_steps = 64;
             let _ = sdfray_render::render(&scene.shape, &camera, &options);
+        }
+    }
+}
+
+/// Inputs the generators turned up where the surface check itself needed care:
+/// fields that oscillate faster than its samples, zeros touched with a slope
+/// of 1e38, overflow beside the hit, a pole of `tan` beside a true root.
+#[test]
+fn inputs_found_by_the_generators() {
+    for text in [
+        "cos(min(0, (y / x)))",
+        "abs(((1e38 + x) * z))",
+        "(((y ^ 1e38) - x) - (x / x))",
+        "((x * floor(z)) - (z ^ (x - 1e38)))",
+        "((1e38 * atan(z)) / cos(y))",
+        "tan((z ^ (z * z)))",
+    ] {
+        let shape = expr::parse(text).unwrap();
+        if let Err(e) = exercise(&shape) {
+            panic!("{text}: {e}");
         }
     }
 }
