@@ -93,13 +93,12 @@ pub fn run(args: &CompareArgs) -> Result<()> {
         .map(|r| r.outcome == sdfray_trace::Outcome::Hit)
         .collect();
     let agreement = |img: &Rendered| {
-        let same = img
+        let hit: Vec<bool> = img
             .outcome
             .iter()
-            .zip(&reference_hit)
-            .filter(|(&o, &h)| (o == sdfray_trace::Outcome::Hit as u8) == h)
-            .count();
-        100.0 * same as f64 / reference_hit.len().max(1) as f64
+            .map(|&o| o == sdfray_trace::Outcome::Hit as u8)
+            .collect();
+        100.0 * sdfray_trace::mask_agreement(&hit, &reference_hit)
     };
     let first = images[0].stats.evals.mean.max(f64::MIN_POSITIVE);
     let rows: Vec<Vec<String>> = methods

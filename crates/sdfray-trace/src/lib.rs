@@ -299,16 +299,16 @@ impl Settings {
     pub fn effective_lipschitz(&self, tape: &Tape) -> (f32, bool) {
         match self.lipschitz {
             Some(l) => (l, false),
-            None => {
-                let l = tape.lipschitz();
-                if l.is_finite() && l > 0.0 {
-                    (l, true)
-                } else {
-                    (1.0, false)
-                }
-            }
+            None => usable_bound(tape.lipschitz()).map_or((1.0, false), |l| (l, true)),
         }
     }
+}
+
+/// A global Lipschitz bound the tracers can divide by: finite and positive
+/// (shapes report `∞` when they have none).
+#[must_use]
+pub fn usable_bound(l: f32) -> Option<f32> {
+    (l.is_finite() && l > 0.0).then_some(l)
 }
 
 impl Method {
@@ -318,7 +318,7 @@ impl Method {
     /// the sphere family would divide by an assumed 1.
     #[must_use]
     pub fn default_for(own: f32, lipschitz: Option<f32>) -> Method {
-        if lipschitz.is_none() && !(own.is_finite() && own > 0.0) {
+        if lipschitz.is_none() && usable_bound(own).is_none() {
             Method::Segment
         } else {
             Method::AutoRelaxed
@@ -339,7 +339,7 @@ impl Settings {
             self.method,
             Method::Sphere | Method::Relaxed | Method::Accelerated | Method::AutoRelaxed
         );
-        let known = own.is_finite() && own > 0.0;
+        let known = usable_bound(own).is_some();
         (sphere_family && !known && self.lipschitz.is_none()).then(|| {
             format!(
                 "the field has no known Lipschitz bound: `{}` divides by 1, which may not bound it, \
@@ -482,10 +482,17 @@ pub fn reference_image(
 /// The fraction of rays whose hit or no-hit agrees between `a` and `b`.
 #[must_use]
 pub fn hit_agreement(a: &[RayResult], b: &[RayResult]) -> f64 {
-    let same = a
-        .iter()
-        .zip(b)
-        .filter(|(x, y)| (x.outcome == Outcome::Hit) == (y.outcome == Outcome::Hit))
-        .count();
+    let hits = |r: &[RayResult]| {
+        r.iter()
+            .map(|r| r.outcome == Outcome::Hit)
+            .collect::<Vec<_>>()
+    };
+    mask_agreement(&hits(a), &hits(b))
+}
+
+/// The fraction of places where two hit masks agree.
+#[must_use]
+pub fn mask_agreement(a: &[bool], b: &[bool]) -> f64 {
+    let same = a.iter().zip(b).filter(|(x, y)| x == y).count();
     same as f64 / a.len().max(1) as f64
 }

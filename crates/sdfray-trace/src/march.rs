@@ -258,14 +258,7 @@ pub(crate) fn trace_with(
         max_steps: settings.max_steps,
         lipschitz,
         inv_lipschitz: 1.0 / lipschitz,
-        global_lipschitz: {
-            let l = tape.lipschitz();
-            if l.is_finite() && l > 0.0 {
-                l
-            } else {
-                f32::INFINITY
-            }
-        },
+        global_lipschitz: crate::usable_bound(tape.lipschitz()).unwrap_or(f32::INFINITY),
         omega: settings.omega,
         keep_omega: settings.keep_omega,
         force_hit: settings.force_hit,
@@ -1091,21 +1084,20 @@ fn segment_step(
         return go(p, ctx, ray, end.max(t.next_up()));
     }
     let delta = safe.min(ray.segment);
+    ray.segment = (p.kappa * delta).max(p.min_step);
     if delta >= p.min_step {
         // Galin et al.'s step.
-        ray.segment = (p.kappa * delta).max(p.min_step);
         return go(p, ctx, ray, t + delta);
     }
     if lambda.is_finite() {
         // λ holds on [t, t + min_step]: the segment is at least that long,
         // or ends at the far end, where the ray misses anyway. The next
         // sample verifies the step.
-        ray.segment = (p.kappa * delta).max(p.min_step);
         ray.verify = lambda;
-        return go(p, ctx, ray, t + p.min_step);
+    } else {
+        // No bound at all (δ = 0, the segment is the minimum): uncertified.
+        ray.result.certified = false;
     }
-    ray.result.certified = false;
-    ray.segment = p.min_step;
     go(p, ctx, ray, t + p.min_step)
 }
 
