@@ -726,6 +726,18 @@ impl BatchEvaluator {
         self.backend
     }
 
+    /// Evaluates `tape` from now on (a simplified tape of a region, say),
+    /// keeping the backend and the scratch buffers' allocations where they suffice.
+    pub fn set_tape(&mut self, tape: &Tape) {
+        let (steps, buf, result) = plan(tape);
+        self.tape = tape.clone();
+        self.steps = steps;
+        self.buf = buf;
+        self.result = result;
+        self.slots
+            .resize(self.buf.len() + 4, SlotPtr(std::ptr::null_mut()));
+    }
+
     /// Writes `f(xs[i], ys[i], zs[i])` to `out[i]`. All slices must have one length.
     ///
     /// # Panics

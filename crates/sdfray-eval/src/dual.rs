@@ -200,6 +200,14 @@ impl GradientEvaluator {
         }
     }
 
+    /// Evaluates `tape` from now on, keeping the registers' allocation where it suffices.
+    pub fn set_tape(&mut self, tape: &Tape) {
+        self.tape = tape.clone();
+        if self.regs.len() < tape.reg_count() {
+            self.regs.resize(tape.reg_count(), Dual::konst(0.0));
+        }
+    }
+
     /// `(f(p), ∇f(p))`.
     #[inline]
     pub fn eval(&mut self, p: Vec3) -> (f32, Vec3) {

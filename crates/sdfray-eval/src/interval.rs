@@ -11,7 +11,7 @@
 use crate::run;
 use glam::Vec3;
 use sdfray_shape::{Aabb, BlobSet, GridField};
-use sdfray_tape::{trig, Op, Real, Tape};
+use sdfray_tape::{trig, Choice, Op, Real, Tape};
 use std::f32::consts::{FRAC_PI_2, PI, TAU};
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -764,6 +764,44 @@ impl Real for DirInterval {
     }
 }
 
+/// What the choice site `op` (with parameters `p`) takes everywhere the
+/// arguments lie in `a` and `b`, by the rules that make the replacement
+/// bit-exact, NaN included (the kernels are `a < b ? a : b` for `min`,
+/// `a > b ? a : b` for `max`, and Quilez's polynomial smooth forms):
+///
+/// - `min`: `b` where `b ≤ a` everywhere (also when either is NaN, since
+///   the test `a < b` is then false); `a` where `a < b` and neither is NaN.
+/// - `max`: `b` where `a ≤ b` everywhere; `a` where `a > b` and neither is NaN.
+/// - smooth `min`/`max` with blend width `k`: the smaller (larger) argument
+///   where the two are at least `k` apart and neither is NaN: the blend
+///   term is then exactly 0.
+/// - `abs`: the argument where it is > 0, its negation where it is < 0, and
+///   never NaN (so the sign of a zero and of a NaN cannot differ).
+#[must_use]
+pub fn choose(op: Op, a: Interval, b: Interval, p: &[f32]) -> Choice {
+    let nan = a.nan || b.nan;
+    match op {
+        Op::Min if b.hi <= a.lo => Choice::Right,
+        Op::Min if !nan && a.hi < b.lo => Choice::Left,
+        Op::Max if a.hi <= b.lo => Choice::Right,
+        Op::Max if !nan && a.lo > b.hi => Choice::Left,
+        Op::SmoothMin | Op::SmoothMax if !nan => {
+            let k = p[0];
+            // The smaller argument's side, at least `k` below the other.
+            let a_low = down(b.lo - a.hi) >= k;
+            let b_low = down(a.lo - b.hi) >= k;
+            match (op == Op::SmoothMin, a_low, b_low) {
+                (true, true, _) | (false, _, true) => Choice::Left,
+                (true, _, true) | (false, true, _) => Choice::Right,
+                _ => Choice::Both,
+            }
+        }
+        Op::Abs if !a.nan && a.lo > 0.0 => Choice::Left,
+        Op::Abs if !a.nan && a.hi < 0.0 => Choice::Right,
+        _ => Choice::Both,
+    }
+}
+
 /// Interval and segment-bound evaluation.
 #[derive(Debug, Clone)]
 pub struct IntervalEvaluator {
@@ -794,6 +832,48 @@ impl IntervalEvaluator {
             iv(b.min.y, b.max.y),
             iv(b.min.z, b.max.z),
         )
+    }
+
+    /// Like [`eval_box`](Self::eval_box) for any `tape` (given per call),
+    /// recording in `choices` what each of its choice sites takes over the
+    /// box ([`choose`]); [`Tape::simplify`] with them gives a tape whose
+    /// values in the box are the full tape's, bit for bit.
+    pub fn eval_box_choices(
+        &mut self,
+        tape: &Tape,
+        b: &Aabb,
+        choices: &mut Vec<Choice>,
+    ) -> Interval {
+        choices.clear();
+        if self.regs.len() < tape.reg_count() {
+            self.regs.resize(tape.reg_count(), Interval::point(0.0));
+        }
+        let iv = |lo: f32, hi: f32| Interval::new(lo, hi);
+        let (x, y, z) = (
+            iv(b.min.x, b.max.x),
+            iv(b.min.y, b.max.y),
+            iv(b.min.z, b.max.z),
+        );
+        let params = tape.params();
+        let tables = tape.tables();
+        let regs = &mut self.regs;
+        for ins in tape.instrs() {
+            let [ra, rb, rc] = ins.args.map(|r| r as usize);
+            let v = match ins.op {
+                Op::VarX => x,
+                Op::VarY => y,
+                Op::VarZ => z,
+                op => {
+                    let (a, b, c) = (regs[ra], regs[rb], regs[rc]);
+                    if op.is_choice() {
+                        choices.push(choose(op, a, b, &params[ins.imm as usize..]));
+                    }
+                    sdfray_tape::kernels::apply(op, a, b, c, params, tables, ins.imm)
+                }
+            };
+            regs[ins.out as usize] = v;
+        }
+        regs[tape.output() as usize]
     }
 
     /// For the segment from `a` to `b`: a range of `f` on it, and an interval

@@ -24,7 +24,7 @@ mod wide;
 
 pub use batch::{Backend, BatchEvaluator, Coord, NanPoint, CHUNK};
 pub use dual::{Dual, GradientBatchEvaluator, GradientEvaluator};
-pub use interval::{DirInterval, Interval, IntervalEvaluator};
+pub use interval::{choose, DirInterval, Interval, IntervalEvaluator};
 pub use wide::SegmentBatchEvaluator;
 
 use sdfray_tape::{kernels::apply, Op, Real, Tape};
@@ -80,5 +80,13 @@ impl ScalarEvaluator {
     #[must_use]
     pub fn tape(&self) -> &Tape {
         &self.tape
+    }
+
+    /// Evaluates `tape` from now on, keeping the registers' allocation where it suffices.
+    pub fn set_tape(&mut self, tape: &Tape) {
+        self.tape = tape.clone();
+        if self.regs.len() < tape.reg_count() {
+            self.regs.resize(tape.reg_count(), 0.0);
+        }
     }
 }

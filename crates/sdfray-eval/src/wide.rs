@@ -731,6 +731,16 @@ impl SegmentBatchEvaluator {
         self.backend
     }
 
+    /// Bounds segments of `tape` from now on, keeping the backend and allocations.
+    pub fn set_tape(&mut self, tape: &Tape) {
+        let zero = WDir::konst(0.0);
+        self.tape = tape.clone();
+        if self.regs.len() < tape.reg_count() {
+            self.regs.resize_with(tape.reg_count(), || Box::new(zero));
+            self.var_of.resize(tape.reg_count(), 0);
+        }
+    }
+
     /// `out[i] ≥ max |∇f·u|` on the segment from `a[i]` to `b[i]` (`u` its
     /// unit direction); `∞` where no finite bound was found.
     ///

@@ -567,12 +567,28 @@ fn compile_on_this_thread(shape: &Shape) -> Result<Tape, ShapeError> {
 
 /// Drops dead instructions and assigns registers.
 fn finish(b: Builder, out: Id, shape: &Shape) -> Tape {
-    let n = b.instrs.len();
+    let (instrs, reg_count, output) = lower(&b.instrs, out);
+    Tape::from_parts(
+        instrs,
+        b.params.into(),
+        Arc::new(b.tables),
+        reg_count,
+        output,
+        shape,
+    )
+}
+
+/// Lowers an SSA program (instruction `i` writes value `i`; arguments name
+/// values) to registers: instructions the value `out` does not depend on are
+/// dropped, and registers are reused by linear scan over last uses. Returns
+/// the instructions, the register count and the register of `out`.
+pub(crate) fn lower(ssa: &[Instr], out: Id) -> (Vec<Instr>, usize, u32) {
+    let n = ssa.len();
     let mut live = vec![false; n];
     live[out as usize] = true;
     for i in (0..n).rev() {
         if live[i] {
-            let ins = &b.instrs[i];
+            let ins = &ssa[i];
             for &a in &ins.args[..ins.op.arity()] {
                 live[a as usize] = true;
             }
@@ -580,33 +596,30 @@ fn finish(b: Builder, out: Id, shape: &Shape) -> Tape {
     }
     let mut last_use = vec![0usize; n];
     for (i, _) in live.iter().enumerate().filter(|(_, &l)| l) {
-        {
-            let ins = &b.instrs[i];
-            for &a in &ins.args[..ins.op.arity()] {
-                last_use[a as usize] = i;
-            }
+        let ins = &ssa[i];
+        for &a in &ins.args[..ins.op.arity()] {
+            last_use[a as usize] = i;
         }
     }
     last_use[out as usize] = usize::MAX;
     let mut reg_of = vec![u32::MAX; n];
     let mut free: Vec<u32> = Vec::new();
     let mut reg_count = 0u32;
-    let mut instrs = Vec::new();
+    let mut instrs = Vec::with_capacity(live.iter().filter(|&&l| l).count());
     for i in 0..n {
         if !live[i] {
             continue;
         }
-        let ins = b.instrs[i];
+        let ins = ssa[i];
         let mut args = [0u32; 3];
         for (k, &a) in ins.args[..ins.op.arity()].iter().enumerate() {
             args[k] = reg_of[a as usize];
         }
-        for &a in &ins.args[..ins.op.arity()] {
-            if last_use[a as usize] == i {
-                let r = reg_of[a as usize];
-                if !free.contains(&r) {
-                    free.push(r);
-                }
+        let used = &ins.args[..ins.op.arity()];
+        for (k, &a) in used.iter().enumerate() {
+            // An argument given twice is freed once.
+            if last_use[a as usize] == i && !used[..k].contains(&a) {
+                free.push(reg_of[a as usize]);
             }
         }
         let r = free.pop().unwrap_or_else(|| {
@@ -622,12 +635,5 @@ fn finish(b: Builder, out: Id, shape: &Shape) -> Tape {
         });
         // An instruction nobody reads (only possible for the output) keeps its register.
     }
-    Tape::from_parts(
-        instrs,
-        b.params,
-        b.tables,
-        reg_count.max(1) as usize,
-        reg_of[out as usize],
-        shape,
-    )
+    (instrs, reg_count.max(1) as usize, reg_of[out as usize])
 }

@@ -11,12 +11,12 @@ fn k<T: Real>(v: f32) -> T {
 
 #[inline(always)]
 fn length2<T: Real>(x: T, y: T) -> T {
-    (x * x + y * y).sqrt()
+    (x.square() + y.square()).sqrt()
 }
 
 #[inline(always)]
 fn length3<T: Real>(x: T, y: T, z: T) -> T {
-    (x * x + y * y + z * z).sqrt()
+    (x.square() + y.square() + z.square()).sqrt()
 }
 
 /// `sign(v)` as ±1 (1 at zero).
@@ -69,7 +69,7 @@ pub fn capped_torus<T: Real>(x: T, y: T, z: T, p: &[f32]) -> T {
         px * k(s) + z * k(c),
         length2(px, z),
     );
-    (x * x + y * y + z * z + k(ra * ra) - k::<T>(2.0 * ra) * kk)
+    (x.square() + y.square() + z.square() + k(ra * ra) - k::<T>(2.0 * ra) * kk)
         .max(k(0.0))
         .sqrt()
         - k(rb)
@@ -109,7 +109,10 @@ pub fn cone<T: Real>(x: T, y: T, z: T, p: &[f32]) -> T {
     let cbx = qx - k(r2) + k::<T>(k2x) * t;
     let cby = qy - k(h) + k::<T>(k2y) * t;
     let inside = T::select_lt(cbx, zero, T::select_lt(cay, zero, k(-1.0), k(1.0)), k(1.0));
-    inside * (cax * cax + cay * cay).min(cbx * cbx + cby * cby).sqrt()
+    inside
+        * (cax.square() + cay.square())
+            .min(cbx.square() + cby.square())
+            .sqrt()
 }
 
 /// Ellipsoid bound `(|p / r| − 1) · min(r)`: 1-Lipschitz, so a true distance
@@ -208,7 +211,7 @@ pub fn tri_prism<T: Real>(x: T, y: T, z: T, p: &[f32]) -> T {
 #[inline(always)]
 pub fn smooth_min<T: Real>(a: T, b: T, kk: f32) -> T {
     let h = (k::<T>(kk) - (a - b).abs()).max(k(0.0)) * k(1.0 / kk);
-    a.min(b) - h * h * k(kk * 0.25)
+    a.min(b) - h.square() * k(kk * 0.25)
 }
 
 /// Evaluates one instruction over any [`Real`]; `args` are the argument values.

@@ -18,10 +18,12 @@ mod compile;
 pub mod kernels;
 mod op;
 mod real;
+mod simplify;
 
 pub use compile::{compile, MAX_DEPTH, MAX_INSTRUCTIONS};
 pub use op::Op;
 pub use real::{trig, Real};
+pub use simplify::Choice;
 
 use sdfray_shape::{Aabb, BlobSet, Exactness, GridField, Shape};
 use std::sync::Arc;
@@ -47,9 +49,12 @@ pub struct Tables {
 #[derive(Debug)]
 struct TapeData {
     instrs: Vec<Instr>,
-    params: Vec<f32>,
-    tables: Tables,
+    /// Shared with the tapes simplified from this one.
+    params: Arc<[f32]>,
+    tables: Arc<Tables>,
     reg_count: usize,
+    /// Instructions with a choice ([`Op::is_choice`]), in program order.
+    choice_count: usize,
     output: u32,
     exactness: Exactness,
     lipschitz: f32,
@@ -63,13 +68,14 @@ pub struct Tape(Arc<TapeData>);
 impl Tape {
     fn from_parts(
         instrs: Vec<Instr>,
-        params: Vec<f32>,
-        tables: Tables,
+        params: Arc<[f32]>,
+        tables: Arc<Tables>,
         reg_count: usize,
         output: u32,
         shape: &Shape,
     ) -> Tape {
         Tape(Arc::new(TapeData {
+            choice_count: instrs.iter().filter(|i| i.op.is_choice()).count(),
             instrs,
             params,
             tables,
@@ -79,6 +85,31 @@ impl Tape {
             lipschitz: shape.lipschitz(),
             bounds: shape.bounds(),
         }))
+    }
+
+    /// A tape with this one's parameters, tables and properties and another
+    /// program (a simplification of this one's).
+    fn with_program(&self, instrs: Vec<Instr>, reg_count: usize, output: u32) -> Tape {
+        let d = &self.0;
+        Tape(Arc::new(TapeData {
+            choice_count: instrs.iter().filter(|i| i.op.is_choice()).count(),
+            instrs,
+            params: d.params.clone(),
+            tables: d.tables.clone(),
+            reg_count,
+            output,
+            exactness: d.exactness,
+            lipschitz: d.lipschitz,
+            bounds: d.bounds,
+        }))
+    }
+
+    /// Number of choice sites: the instructions for which [`Op::is_choice`]
+    /// holds, numbered in program order. [`Tape::simplify`] takes one
+    /// [`Choice`] per site.
+    #[must_use]
+    pub fn choice_count(&self) -> usize {
+        self.0.choice_count
     }
 
     /// Compiles a shape (same as [`compile`]).

@@ -224,6 +224,20 @@ impl Op {
         matches!(self, Op::Blobs | Op::Grid)
     }
 
+    /// Whether the op is a choice site: over a region where one argument
+    /// provably decides it, [`Tape::simplify`](crate::Tape::simplify) can
+    /// replace it by that argument (`min`, `max`, their smooth forms where
+    /// the arguments are a blend width apart) or, for `abs`, by the
+    /// argument or its negation. Clamps and n-ary unions and intersections
+    /// compile to these.
+    #[must_use]
+    pub fn is_choice(self) -> bool {
+        matches!(
+            self,
+            Op::Min | Op::Max | Op::SmoothMin | Op::SmoothMax | Op::Abs
+        )
+    }
+
     /// Whether the op is 1-Lipschitz in its point (the exact primitives and the
     /// ellipsoid bound): `|d f/d t| ≤ |d p/d t|`.
     #[must_use]

@@ -1,0 +1,192 @@
+//! Tapes simplified over a box against the full tape: over every shape of
+//! `common::all_shapes` and the `.vm` models, random boxes of several sizes
+//! and random points in them, every point evaluator gives the same bits.
+
+mod common;
+
+use common::{all_shapes, vm_models, Rng};
+use glam::Vec3;
+use sdfray_eval::{
+    choose, BatchEvaluator, GradientEvaluator, Interval, IntervalEvaluator, ScalarEvaluator,
+};
+use sdfray_shape::{Aabb, Shape};
+use sdfray_tape::{Choice, Op, Tape};
+
+fn same(a: f32, b: f32) -> bool {
+    a.to_bits() == b.to_bits()
+}
+
+fn points_in(rng: &mut Rng, b: &Aabb, n: usize) -> Vec<Vec3> {
+    (0..n)
+        .map(|_| {
+            let mut p = Vec3::ZERO;
+            for axis in 0..3 {
+                let u = match rng.next_u64() % 4 {
+                    0 => 0.0,
+                    1 => 1.0,
+                    _ => rng.unit(),
+                };
+                p[axis] = b.min[axis] + (b.max[axis] - b.min[axis]) * u;
+            }
+            p.clamp(b.min, b.max)
+        })
+        .collect()
+}
+
+fn shapes() -> Vec<(&'static str, Shape)> {
+    let mut s = all_shapes();
+    s.extend(vm_models());
+    s
+}
+
+#[test]
+fn simplified_tapes_give_the_full_tapes_bits_inside_their_box() {
+    let mut rng = Rng::new(12);
+    let (mut pruned, mut sites) = (0usize, 0usize);
+    for (name, s) in shapes() {
+        let full = Tape::new(&s).expect("compiles");
+        let mut interval = IntervalEvaluator::new(&full);
+        let mut scalar = ScalarEvaluator::new(&full);
+        let mut gradient = GradientEvaluator::new(&full);
+        let mut batch = BatchEvaluator::new(&full);
+        let mut batch_simple = BatchEvaluator::new(&full);
+        let mut choices = Vec::new();
+        for size in [1e-3f32, 0.05, 0.3, 1.5] {
+            for _ in 0..30 {
+                let c = rng.point(2.0);
+                let half = Vec3::new(rng.unit(), rng.unit(), rng.unit()) * size;
+                let b = Aabb::new(c - half, c + half);
+                let whole = interval.eval_box_choices(&full, &b, &mut choices);
+                assert_eq!(choices.len(), full.choice_count(), "{name}");
+                assert_eq!(
+                    whole,
+                    interval.eval_box(&b),
+                    "{name}: per-call tape differs"
+                );
+                let simple = full.simplify(&choices);
+                sites += choices.len();
+                pruned += choices.iter().filter(|&&c| c != Choice::Both).count();
+                assert!(simple.len() <= full.len(), "{name}: simplified tape grew");
+                let mut s_scalar = ScalarEvaluator::new(&simple);
+                let mut s_gradient = GradientEvaluator::new(&simple);
+                let pts = points_in(&mut rng, &b, 32);
+                for &p in &pts {
+                    let (v, w) = (scalar.eval(p.x, p.y, p.z), s_scalar.eval(p.x, p.y, p.z));
+                    assert!(
+                        same(v, w),
+                        "{name}: f({p}) = {v}, simplified {w}, box {b:?}"
+                    );
+                    let ((gv, g), (hv, h)) = (gradient.eval(p), s_gradient.eval(p));
+                    assert!(
+                        same(gv, hv) && same(g.x, h.x) && same(g.y, h.y) && same(g.z, h.z),
+                        "{name}: ∇f({p}) = {g}, simplified {h}"
+                    );
+                }
+                // The batch evaluator, retargeted to the simplified tape.
+                let xs: Vec<f32> = pts.iter().map(|p| p.x).collect();
+                let ys: Vec<f32> = pts.iter().map(|p| p.y).collect();
+                let zs: Vec<f32> = pts.iter().map(|p| p.z).collect();
+                let (mut a, mut o) = (vec![0.0; pts.len()], vec![0.0; pts.len()]);
+                batch.eval(&xs, &ys, &zs, &mut a);
+                batch_simple.set_tape(&simple);
+                batch_simple.eval(&xs, &ys, &zs, &mut o);
+                for k in 0..pts.len() {
+                    assert!(same(a[k], o[k]), "{name}: batch {} vs {}", a[k], o[k]);
+                }
+                // A simplified tape simplifies again, and its interval still contains.
+                let again = interval.eval_box_choices(&simple, &b, &mut choices);
+                assert!(again.lo >= whole.lo || whole.nan, "{name}");
+                let twice = simple.simplify(&choices);
+                let mut t_scalar = ScalarEvaluator::new(&twice);
+                for &p in &pts {
+                    let (v, w) = (scalar.eval(p.x, p.y, p.z), t_scalar.eval(p.x, p.y, p.z));
+                    assert!(same(v, w), "{name}: twice simplified f({p}) = {w}, not {v}");
+                }
+            }
+        }
+    }
+    // The test means something only if boxes did decide choices.
+    assert!(
+        pruned * 4 > sites,
+        "only {pruned} of {sites} choice sites were decided"
+    );
+}
+
+#[test]
+fn the_choice_rules_hold_at_their_edges() {
+    let i = Interval::new;
+    let nan = Interval {
+        lo: 0.0,
+        hi: 1.0,
+        nan: true,
+    };
+    // min takes b wherever b ≤ a, NaN or not; a only where a < b without NaN.
+    assert_eq!(
+        choose(Op::Min, i(1.0, 2.0), i(0.0, 1.0), &[]),
+        Choice::Right
+    );
+    assert_eq!(choose(Op::Min, nan, i(-1.0, 0.0), &[]), Choice::Right);
+    assert_eq!(choose(Op::Min, i(0.0, 1.0), i(1.0, 2.0), &[]), Choice::Both);
+    assert_eq!(choose(Op::Min, i(0.0, 0.5), i(1.0, 2.0), &[]), Choice::Left);
+    assert_eq!(choose(Op::Min, i(0.0, 0.5), nan, &[]), Choice::Both);
+    assert_eq!(
+        choose(Op::Max, i(0.0, 1.0), i(1.0, 2.0), &[]),
+        Choice::Right
+    );
+    assert_eq!(choose(Op::Max, i(2.0, 3.0), i(0.0, 1.0), &[]), Choice::Left);
+    // Smooth forms only where the arguments are a blend width apart.
+    assert_eq!(
+        choose(Op::SmoothMin, i(0.0, 1.0), i(1.6, 2.0), &[0.5]),
+        Choice::Left
+    );
+    assert_eq!(
+        choose(Op::SmoothMin, i(0.0, 1.0), i(1.4, 2.0), &[0.5]),
+        Choice::Both
+    );
+    assert_eq!(
+        choose(Op::SmoothMax, i(0.0, 1.0), i(1.6, 2.0), &[0.5]),
+        Choice::Right
+    );
+    assert_eq!(
+        choose(Op::SmoothMin, nan, i(5.0, 6.0), &[0.5]),
+        Choice::Both
+    );
+    // abs never decides at zero, where the sign of the result could differ.
+    assert_eq!(choose(Op::Abs, i(0.0, 1.0), i(0.0, 0.0), &[]), Choice::Both);
+    assert_eq!(
+        choose(Op::Abs, i(-2.0, -1.0), i(0.0, 0.0), &[]),
+        Choice::Right
+    );
+    assert_eq!(choose(Op::Abs, i(1.0, 2.0), i(0.0, 0.0), &[]), Choice::Left);
+}
+
+#[test]
+fn a_union_of_far_apart_spheres_simplifies_to_one_sphere() {
+    let parts: Vec<Shape> = (0..8)
+        .map(|k| {
+            Shape::sphere(0.4)
+                .unwrap()
+                .translate(Vec3::new(2.0 * k as f32, 0.0, 0.0))
+                .unwrap()
+        })
+        .collect();
+    let s = Shape::union_all(parts, 0.0).unwrap();
+    let full = Tape::new(&s).unwrap();
+    let mut interval = IntervalEvaluator::new(&full);
+    let mut choices = Vec::new();
+    let b = Aabb::new(Vec3::new(5.8, -0.5, -0.5), Vec3::new(6.2, 0.5, 0.5));
+    interval.eval_box_choices(&full, &b, &mut choices);
+    let simple = full.simplify(&choices);
+    let spheres = simple
+        .instrs()
+        .iter()
+        .filter(|i| i.op == Op::Sphere)
+        .count();
+    assert_eq!(spheres, 1, "{}", simple.listing());
+    assert!(
+        simple.len() * 4 < full.len(),
+        "{} of {}",
+        simple.len(),
+        full.len()
+    );
+}
