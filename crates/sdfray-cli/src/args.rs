@@ -152,6 +152,17 @@ pub struct TraceArgs {
     /// Turn the cone pre-pass off, whatever the scene says.
     #[arg(long, conflicts_with = "cone_tile")]
     pub no_cone: bool,
+    /// Turn spatial pruning off (for comparison), whatever the scene says.
+    #[arg(long)]
+    pub no_prune: bool,
+    /// Tile sizes of the pruning hierarchy in pixels, coarsest first, e.g. `64,16,4`.
+    #[arg(
+        long,
+        value_name = "N,N,..",
+        value_delimiter = ',',
+        conflicts_with = "no_prune"
+    )]
+    pub prune_tiles: Option<Vec<u32>>,
     /// Absolute hit tolerance ε.
     #[arg(long, value_name = "EPS", value_parser = parse_positive, conflicts_with = "pixel_eps", allow_negative_numbers = true)]
     pub eps: Option<f32>,

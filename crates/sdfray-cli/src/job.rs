@@ -32,6 +32,13 @@ fn apply_flags(render: &mut RenderSettings, args: &TraceArgs, method: Option<&st
     if args.no_cone {
         render.cone_tile = None;
     }
+    if args.no_prune {
+        render.prune = false;
+    }
+    if let Some(t) = &args.prune_tiles {
+        render.prune = true;
+        render.prune_tiles.clone_from(t);
+    }
     if let Some(e) = args.eps {
         render.eps = e;
         render.pixel_eps = false;
@@ -95,6 +102,11 @@ pub fn tracer_settings(render: &RenderSettings, lipschitz: Option<f32>) -> Resul
             .map(Refiner::from_name)
             .transpose()?,
         lipschitz,
+        prune: if render.prune {
+            render.prune_tiles.clone()
+        } else {
+            Vec::new()
+        },
         ..Settings::default()
     };
     if let Some(w) = render.omega {

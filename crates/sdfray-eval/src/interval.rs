@@ -822,6 +822,17 @@ impl IntervalEvaluator {
         }
     }
 
+    /// Evaluates `tape` from now on, keeping the registers' allocations where they suffice.
+    pub fn set_tape(&mut self, tape: &Tape) {
+        self.tape = tape.clone();
+        let n = tape.reg_count();
+        if self.regs.len() < n {
+            self.regs.resize(n, Interval::point(0.0));
+            self.dregs.resize(n, DirInterval::konst(0.0));
+            self.var_of.resize(n, 0);
+        }
+    }
+
     /// A range holding `f(p)` for every `p` in the box.
     pub fn eval_box(&mut self, b: &Aabb) -> Interval {
         let iv = |lo: f32, hi: f32| Interval::new(lo, hi);

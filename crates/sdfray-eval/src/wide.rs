@@ -13,7 +13,7 @@
 
 #[cfg(test)]
 use crate::interval::down;
-use crate::interval::{blob_segment_slope, up, DirInterval, Interval};
+use crate::interval::{blob_segment_slope, up, DirInterval, Interval, IntervalEvaluator};
 use crate::Backend;
 use glam::Vec3;
 use sdfray_shape::{BlobSet, GridField};
@@ -698,7 +698,13 @@ pub struct SegmentBatchEvaluator {
     cos: Box<WInterval>,
     var_of: Vec<u8>,
     backend: Backend,
+    /// Groups of at most [`SCALAR_GROUP`] segments go through this one
+    /// segment at a time (the same bits, for less work than 16 lanes).
+    single: IntervalEvaluator,
 }
+
+/// Largest group bounded one segment at a time.
+const SCALAR_GROUP: usize = 3;
 
 impl SegmentBatchEvaluator {
     #[must_use]
@@ -718,6 +724,7 @@ impl SegmentBatchEvaluator {
             sin: Box::new(zero.v),
             cos: Box::new(zero.v),
             var_of: vec![0; tape.reg_count()],
+            single: IntervalEvaluator::new(tape),
             backend: if backend.available() {
                 backend
             } else {
@@ -735,6 +742,7 @@ impl SegmentBatchEvaluator {
     pub fn set_tape(&mut self, tape: &Tape) {
         let zero = WDir::konst(0.0);
         self.tape = tape.clone();
+        self.single.set_tape(tape);
         if self.regs.len() < tape.reg_count() {
             self.regs.resize_with(tape.reg_count(), || Box::new(zero));
             self.var_of.resize(tape.reg_count(), 0);
@@ -780,6 +788,20 @@ impl SegmentBatchEvaluator {
             .zip(out.chunks_mut(LANES))
             .enumerate()
         {
+            if a.len() <= SCALAR_GROUP {
+                for (k, (o, (&a, &b))) in out.iter_mut().zip(a.iter().zip(b)).enumerate() {
+                    let r = self.single.eval_segment(a, b);
+                    *o = if r.d.nan {
+                        f32::INFINITY
+                    } else {
+                        r.d.magnitude()
+                    };
+                    if let Some(range) = range.as_deref_mut() {
+                        range[g * LANES + k] = r.v;
+                    }
+                }
+                continue;
+            }
             // A partial group repeats its first segment in the spare lanes.
             let mut ga = [a[0]; LANES];
             let mut gb = [b[0]; LANES];

@@ -411,6 +411,17 @@ fn check_segment_batch_equals_scalar(backend: Backend) {
         }
         let mut out = vec![0.0; a.len()];
         wide.bounds(&a, &b, &mut out);
+        // Small groups (bounded one segment at a time) and full ones agree.
+        for n in 1..=4 {
+            let mut few = vec![0.0; n];
+            let mut ranges = vec![Interval::point(0.0); n];
+            wide.bounds_and_ranges(&a[..n], &b[..n], &mut few, &mut ranges);
+            for i in 0..n {
+                assert_eq!(few[i].to_bits(), out[i].to_bits(), "{name}: {n} segments");
+                let v = interval.eval_segment(a[i], b[i]).v;
+                assert_eq!(ranges[i], v, "{name}: range of {n} segments");
+            }
+        }
         for i in 0..a.len() {
             let want = interval.segment_bound(a[i], b[i]);
             assert_eq!(

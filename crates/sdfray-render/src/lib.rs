@@ -49,7 +49,7 @@ pub use canvas::Canvas;
 pub use colormap::ColorMap;
 pub use materials::{ColorParts, MAX_COLOR_PARTS};
 pub use render::{render, render_with_progress};
-pub use stats::{Counter, SettingsUsed, Stats};
+pub use stats::{Counter, PruneReport, SettingsUsed, Stats};
 
 use glam::Vec3;
 use rayon::prelude::*;

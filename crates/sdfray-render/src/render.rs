@@ -6,7 +6,7 @@ use crate::{check_size, ColorParts, NoProgress, Progress, RenderError, RenderOpt
 use rayon::prelude::*;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
-use sdfray_trace::{trace_image_with_progress, Camera};
+use sdfray_trace::{trace_image_pruned, Camera};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
@@ -49,7 +49,7 @@ pub fn render_with_progress(
 
     progress.stage("tracing", u64::from(width) * u64::from(height));
     let trace_start = Instant::now();
-    let rays = trace_image_with_progress(&tape, &frame, &opts.settings, opts.cone_tile, &|n| {
+    let (rays, pruned) = trace_image_pruned(&tape, &frame, &opts.settings, opts.cone_tile, &|n| {
         progress.advance(n)
     })?;
     let trace_ms = trace_start.elapsed().as_secs_f64() * 1e3;
@@ -97,6 +97,7 @@ pub fn render_with_progress(
         opts.shading.ambient_occlusion,
     );
     let mut stats = Stats::from_rays(width, height, &rays, &tape, settings);
+    stats.prune = pruned.as_ref().map(crate::stats::PruneReport::from);
     stats.normal_evals = counts.normal.load(Ordering::Relaxed);
     stats.shadow_evals = counts.shadow.load(Ordering::Relaxed);
     stats.ao_evals = counts.ao.load(Ordering::Relaxed);

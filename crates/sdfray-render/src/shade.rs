@@ -29,7 +29,7 @@
 use crate::materials::{ColorParts, LookupScratch};
 use crate::{Background, LightKind, Shading};
 use glam::Vec3;
-use sdfray_eval::{BatchEvaluator, GradientEvaluator};
+use sdfray_eval::{BatchEvaluator, GradientBatchEvaluator};
 use sdfray_shape::{Aabb, Exactness};
 use sdfray_tape::Tape;
 use sdfray_trace::{CameraFrame, NormalMethod, Outcome, RayResult};
@@ -123,7 +123,7 @@ pub(crate) struct Scene<'a> {
 /// Per-thread scratch space.
 pub(crate) struct Scratch {
     batch: BatchEvaluator,
-    gradient: GradientEvaluator,
+    gradient: GradientBatchEvaluator,
     lookup: LookupScratch,
     xs: Vec<f32>,
     ys: Vec<f32>,
@@ -135,7 +135,7 @@ impl Scratch {
     pub fn new(tape: &Tape, parts: &ColorParts) -> Scratch {
         Scratch {
             batch: BatchEvaluator::new(tape),
-            gradient: GradientEvaluator::new(tape),
+            gradient: GradientBatchEvaluator::new(tape),
             lookup: LookupScratch::new(parts),
             xs: Vec::new(),
             ys: Vec::new(),
@@ -329,8 +329,22 @@ impl<'a> Scene<'a> {
             return;
         }
 
-        // 1. Normals; shading uses them turned towards the viewer.
-        let mut normals = sdfray_trace::normals(self.tape, self.normals, &points, &steps);
+        // 1. Normals; shading uses them turned towards the viewer. Exact
+        // gradients (dual numbers, batched) serve the normals and the local
+        // scale of general fields below; they are computed once.
+        let gradients = if self.normals == NormalMethod::Dual || self.local_scale {
+            let mut values = vec![0.0; n];
+            let mut grads = vec![Vec3::ZERO; n];
+            scratch.gradient.eval(&points, &mut values, &mut grads);
+            grads
+        } else {
+            Vec::new()
+        };
+        let mut normals = if self.normals == NormalMethod::Dual {
+            gradients.iter().map(|g| g.normalize_or_zero()).collect()
+        } else {
+            sdfray_trace::normals(self.tape, self.normals, &points, &steps)
+        };
         counts
             .normal
             .fetch_add(n as u64 * self.normals.evals() as u64, Ordering::Relaxed);
@@ -370,11 +384,13 @@ impl<'a> Scene<'a> {
         // first-order distance estimate: right for shading, which need not
         // be conservative, and far better than a loose global bound).
         let inv_lipschitz: Vec<f32> = if self.local_scale {
-            counts.gradient.fetch_add(n as u64, Ordering::Relaxed);
-            points
+            if self.normals != NormalMethod::Dual {
+                counts.gradient.fetch_add(n as u64, Ordering::Relaxed);
+            }
+            gradients
                 .iter()
-                .map(|&p| {
-                    let g = scratch.gradient.eval(p).1.length();
+                .map(|g| {
+                    let g = g.length();
                     if g.is_finite() && g > 1e-6 {
                         self.inv_lipschitz.max(1.0 / g)
                     } else {

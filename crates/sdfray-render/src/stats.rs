@@ -2,7 +2,7 @@
 //! settings that produced the image, serializable to JSON.
 
 use sdfray_tape::Tape;
-use sdfray_trace::{Method, NormalMethod, RayResult, Settings, Summary};
+use sdfray_trace::{Method, NormalMethod, PruneStats, RayResult, Settings, Summary};
 use serde::Serialize;
 
 /// Sum, mean and maximum of a per-ray count.
@@ -52,6 +52,9 @@ pub struct SettingsUsed {
     pub lipschitz_is_shapes: bool,
     pub packet: usize,
     pub cone_tile: Option<u32>,
+    /// Tile sizes of the spatial pruning, coarsest first; empty when off
+    /// (also with the cone pre-pass, which replaces it).
+    pub prune_tiles: Vec<u32>,
     pub normals: &'static str,
     pub shadows: bool,
     /// Ambient occlusion; written `ao`, the name of the scene file's key, the
@@ -104,9 +107,54 @@ impl SettingsUsed {
             lipschitz_is_shapes,
             packet: settings.packet,
             cone_tile,
+            prune_tiles: if cone_tile.is_some() {
+                Vec::new()
+            } else {
+                settings.prune.clone()
+            },
             normals: normals.name(),
             shadows,
             ambient_occlusion,
+        }
+    }
+}
+
+/// What spatial pruning did over an image.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PruneReport {
+    /// Tiles examined at each level (coarsest first), and those proved empty.
+    pub tiles: Vec<u64>,
+    pub tiles_empty: Vec<u64>,
+    /// The fraction of all tiles proved empty.
+    pub tiles_empty_fraction: f64,
+    /// Depth slabs bounded, those proved empty, and their fraction.
+    pub slabs: u64,
+    pub slabs_empty: u64,
+    pub slabs_empty_fraction: f64,
+    /// Interval evaluations of a tape over a box.
+    pub interval_evals: u64,
+    /// Finest tiles that traced rays, and the instructions of their tapes
+    /// (the full tape has `tape_len`).
+    pub traced_tiles: u64,
+    pub tile_tape_len_mean: f64,
+    pub tile_tape_len_min: u32,
+    pub tile_tape_len_max: u32,
+}
+
+impl From<&PruneStats> for PruneReport {
+    fn from(p: &PruneStats) -> PruneReport {
+        PruneReport {
+            tiles: p.tiles.clone(),
+            tiles_empty: p.tiles_empty.clone(),
+            tiles_empty_fraction: p.empty_tile_fraction(),
+            slabs: p.slabs,
+            slabs_empty: p.slabs_empty,
+            slabs_empty_fraction: p.empty_slab_fraction(),
+            interval_evals: p.interval_evals,
+            traced_tiles: p.traced_tiles,
+            tile_tape_len_mean: p.mean_tape_len(),
+            tile_tape_len_min: p.tape_len_min,
+            tile_tape_len_max: p.tape_len_max,
         }
     }
 }
@@ -146,6 +194,8 @@ pub struct Stats {
     pub color_parts_dropped: usize,
     pub tape_len: usize,
     pub tape_registers: usize,
+    /// What spatial pruning did; `None` when it was off.
+    pub prune: Option<PruneReport>,
     pub threads: usize,
     /// Wall time of the whole render (compiling, tracing, shading), in ms.
     pub time_ms: f64,
@@ -187,6 +237,7 @@ impl Stats {
             color_parts_dropped: 0,
             tape_len: tape.len(),
             tape_registers: tape.reg_count(),
+            prune: None,
             threads: rayon::current_num_threads(),
             time_ms: 0.0,
             trace_ms: 0.0,

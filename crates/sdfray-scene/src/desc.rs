@@ -206,6 +206,12 @@ pub struct RenderDesc {
     /// Tile size of the cone pre-pass; no pre-pass when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cone_tile: Option<u32>,
+    /// Spatial pruning of camera images (interval bounds over a tile hierarchy).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prune: Option<bool>,
+    /// Tile sizes of the pruning hierarchy, coarsest first.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prune_tiles: Option<Vec<u32>>,
     /// Bracket refiner (`"bisection"`, `"illinois"`, `"itp"`, `"newton"`, `"fixed-point"`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refine: Option<String>,

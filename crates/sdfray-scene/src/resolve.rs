@@ -30,6 +30,10 @@ pub struct RenderSettings {
     pub normals: String,
     /// Cone pre-pass tile size; default none.
     pub cone_tile: Option<u32>,
+    /// Spatial pruning of camera images; default true (off with the cone pre-pass).
+    pub prune: bool,
+    /// Tile sizes of the pruning hierarchy, coarsest first; default `[64, 16, 8]`.
+    pub prune_tiles: Vec<u32>,
     /// Bracket refiner; default none (the method's own).
     pub refine: Option<String>,
     /// Smallest ray parameter; default 0.
@@ -67,6 +71,12 @@ impl Default for RenderSettings {
             max_steps: trace.max_steps,
             normals: size.normals.name().into(),
             cone_tile: size.cone_tile,
+            prune: !trace.prune.is_empty(),
+            prune_tiles: if trace.prune.is_empty() {
+                sdfray_trace::DEFAULT_PRUNE_TILES.to_vec()
+            } else {
+                trace.prune.clone()
+            },
             refine: trace.refine.map(|r| r.name().into()),
             t_min: trace.t_min,
             t_max: trace.t_max,
@@ -101,6 +111,8 @@ impl RenderSettings {
         set(&mut self.max_steps, &desc.max_steps);
         set(&mut self.normals, &desc.normals);
         set_opt(&mut self.cone_tile, &desc.cone_tile);
+        set(&mut self.prune, &desc.prune);
+        set(&mut self.prune_tiles, &desc.prune_tiles);
         set_opt(&mut self.refine, &desc.refine);
         set(&mut self.t_min, &desc.t_min);
         set(&mut self.t_max, &desc.t_max);

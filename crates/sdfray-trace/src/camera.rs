@@ -95,6 +95,18 @@ impl CameraFrame {
         self.tan_half / self.height as f32
     }
 
+    /// Image-plane coordinates `(s_x, s_y)` of the point `(px, py)`, in
+    /// pixels: the ray through it has direction `forward + right·s_x + up·s_y`
+    /// before normalization (so its point at depth `z` along `forward` is
+    /// `position + z·(forward + right·s_x + up·s_y)`).
+    #[must_use]
+    pub fn plane_at(&self, px: f32, py: f32) -> (f32, f32) {
+        (
+            (px - self.half_w) * self.scale,
+            (self.half_h - py) * self.scale,
+        )
+    }
+
     /// Unit direction through the point `(px, py)` of the image plane, in pixels
     /// (pixel centres are at `+0.5`).
     #[must_use]

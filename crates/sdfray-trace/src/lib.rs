@@ -28,12 +28,14 @@ mod camera;
 mod cone;
 mod march;
 mod normals;
+mod prune;
 mod refine;
 
 pub use camera::{Camera, CameraError, CameraFrame};
 pub use cone::{cone_pass, pixel_starts as cone_pixel_starts, ConeTile};
 pub use march::{trace_rays, trace_rays_with_starts};
 pub use normals::{normals, NormalMethod};
+pub use prune::{prune_starts, validate_tiles, PruneStats, DEFAULT_TILES as DEFAULT_PRUNE_TILES};
 pub use refine::Refiner;
 
 use sdfray_tape::Tape;
@@ -201,6 +203,9 @@ pub struct Settings {
     pub lipschitz: Option<f32>,
     /// Rays per packet.
     pub packet: usize,
+    /// Tile sizes of the spatial pruning of camera images, coarsest first
+    /// (`prune.rs`); empty turns pruning off. Not used with the cone pre-pass.
+    pub prune: Vec<u32>,
 }
 
 impl Default for Settings {
@@ -224,6 +229,7 @@ impl Default for Settings {
             refine: None,
             lipschitz: None,
             packet: 256,
+            prune: prune::DEFAULT_TILES.to_vec(),
         }
     }
 }
@@ -289,6 +295,9 @@ impl Settings {
         }
         if self.packet == 0 || self.packet > 1 << 20 {
             return bad("packet must be in 1..=1048576");
+        }
+        if !self.prune.is_empty() {
+            validate_tiles(&self.prune)?;
         }
         Ok(())
     }
@@ -431,6 +440,18 @@ pub fn trace_image_with_progress(
     cone_tile: Option<u32>,
     done: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<RayResult>, TraceError> {
+    Ok(trace_image_pruned(tape, frame, settings, cone_tile, done)?.0)
+}
+
+/// [`trace_image_with_progress`], also returning what spatial pruning did
+/// (`None` when it was off: `settings.prune` empty, or the cone pre-pass on).
+pub fn trace_image_pruned(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    cone_tile: Option<u32>,
+    done: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<RayResult>, Option<PruneStats>), TraceError> {
     let mut s = settings.clone();
     if s.pixel_eps {
         s.eps_rel = frame.pixel_radius();
@@ -443,7 +464,11 @@ pub fn trace_image_with_progress(
     };
     let n = width * frame.height as usize;
     match cone_tile {
-        None => march::trace_with(tape, n, ray, &[], &s, done),
+        None if !s.prune.is_empty() => {
+            let (out, stats) = prune::trace_image_pruned(tape, frame, &s, &s.prune, done)?;
+            Ok((out, Some(stats)))
+        }
+        None => Ok((march::trace_with(tape, n, ray, &[], &s, done)?, None)),
         Some(tile) => {
             let tiles = cone_pass(tape, frame, &s, tile)?;
             let (starts, extra) = cone::pixel_starts(frame, &tiles, tile);
@@ -451,7 +476,7 @@ pub fn trace_image_with_progress(
             for (r, e) in out.iter_mut().zip(extra) {
                 r.evals += e;
             }
-            Ok(out)
+            Ok((out, None))
         }
     }
 }
@@ -474,6 +499,7 @@ pub fn reference_image(
         max_steps: REFERENCE_STEPS,
         march_step: 0.0,
         refine: None,
+        prune: Vec::new(),
         ..settings.clone()
     };
     trace_image(tape, frame, &s, None)

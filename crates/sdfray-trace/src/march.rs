@@ -32,6 +32,15 @@ impl Ctx {
             gradient: GradientEvaluator::new(tape),
         }
     }
+
+    /// Evaluates `tape` from now on (a tape simplified over the region the
+    /// next rays stay in).
+    pub fn set_tape(&mut self, tape: &Tape) {
+        self.batch.set_tape(tape);
+        self.scalar.set_tape(tape);
+        self.segment.set_tape(tape);
+        self.gradient.set_tape(tape);
+    }
 }
 
 /// The parts of the settings every step needs, resolved once.
@@ -64,6 +73,44 @@ impl Params {
     pub fn eps_at(&self, t: f32) -> f32 {
         self.eps + self.eps_rel * t
     }
+}
+
+impl Params {
+    /// The step parameters of valid `settings` for `tape`.
+    pub fn new(tape: &Tape, settings: &Settings) -> Params {
+        let (lipschitz, _) = settings.effective_lipschitz(tape);
+        Params {
+            method: settings.method,
+            eps: settings.eps,
+            eps_rel: settings.eps_rel,
+            max_steps: settings.max_steps,
+            lipschitz,
+            inv_lipschitz: 1.0 / lipschitz,
+            global_lipschitz: crate::usable_bound(tape.lipschitz()).unwrap_or(f32::INFINITY),
+            omega: settings.omega,
+            keep_omega: settings.keep_omega,
+            force_hit: settings.force_hit,
+            beta_accelerated: settings.beta_accelerated,
+            beta_auto: settings.beta_auto,
+            kappa: settings.kappa,
+            min_step: settings.min_step,
+            march_step: settings.march_step,
+            refine: settings.refine,
+        }
+    }
+}
+
+/// The box rays are clipped to: the shape's bounds, grown a little.
+pub(crate) fn trace_bounds(tape: &Tape, settings: &Settings) -> Aabb {
+    // Bounds of primitives touch their surfaces; start a little outside so the
+    // first sample's sign (inside or outside) is not decided by rounding.
+    let bounds = tape.bounds();
+    let margin = if bounds.is_finite() {
+        1e-4 * (bounds.max - bounds.min).length() + 10.0 * settings.eps
+    } else {
+        0.0
+    };
+    bounds.grown(margin)
 }
 
 /// State of one ray. Fields are shared by the methods; each uses its own subset.
@@ -111,7 +158,7 @@ pub(crate) struct Ray {
 }
 
 impl Ray {
-    fn new(origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Ray {
+    pub(crate) fn new(origin: Vec3, dir: Vec3, t_min: f32, t_max: f32) -> Ray {
         Ray {
             origin,
             dir,
@@ -250,34 +297,8 @@ pub(crate) fn trace_with(
             "one start per ray is needed".into(),
         ));
     }
-    let (lipschitz, _) = settings.effective_lipschitz(tape);
-    let params = Params {
-        method: settings.method,
-        eps: settings.eps,
-        eps_rel: settings.eps_rel,
-        max_steps: settings.max_steps,
-        lipschitz,
-        inv_lipschitz: 1.0 / lipschitz,
-        global_lipschitz: crate::usable_bound(tape.lipschitz()).unwrap_or(f32::INFINITY),
-        omega: settings.omega,
-        keep_omega: settings.keep_omega,
-        force_hit: settings.force_hit,
-        beta_accelerated: settings.beta_accelerated,
-        beta_auto: settings.beta_auto,
-        kappa: settings.kappa,
-        min_step: settings.min_step,
-        march_step: settings.march_step,
-        refine: settings.refine,
-    };
-    // Bounds of primitives touch their surfaces; start a little outside so the
-    // first sample's sign (inside or outside) is not decided by rounding.
-    let bounds = tape.bounds();
-    let margin = if bounds.is_finite() {
-        1e-4 * (bounds.max - bounds.min).length() + 10.0 * settings.eps
-    } else {
-        0.0
-    };
-    let bounds = bounds.grown(margin);
+    let params = Params::new(tape, settings);
+    let bounds = trace_bounds(tape, settings);
     let mut out = vec![RayResult::MISS; n];
     // Each job streams its rays through a packet of `settings.packet` active
     // rays, refilling as rays finish so that batches stay full.

@@ -1,0 +1,479 @@
+//! Spatial pruning in front of every tracer, for camera images: a hierarchy
+//! of screen tiles (MPR, Keeter 2020, over a perspective frustum instead of
+//! a voxel grid), each bounding the field over its frustum with interval
+//! arithmetic.
+//!
+//! At each level a tile (coarsest first; 64, 16 and 8 pixels by default)
+//! does three things with the tape its parent handed it:
+//!
+//! 1. It evaluates the tape over the box around its frustum, from the depth
+//!    its parent proved empty up to the far end of the shape's bounds,
+//!    recording which side each choice site takes. A range above 0 proves
+//!    every ray of the tile a miss; otherwise the tape is simplified with
+//!    those choices ([`Tape::simplify`]): its values in the box are the full
+//!    tape's, bit for bit.
+//! 2. It marches its frustum front to back in depth slabs about as deep as
+//!    the tile is wide there, with the simplified tape: slabs whose range is
+//!    above 0 are empty, and the first slab that is not is where its
+//!    children (or its pixels) start.
+//! 3. It hands both to its children; the finest tiles re-simplify over the
+//!    rest of their frustum and trace their pixel rays with that tape and
+//!    start depth, by any tracer.
+//!
+//! Boxes are grown by a margin that covers the rounding of ray points, so a
+//! ray's samples always lie in the box its tape was simplified over. Depth
+//! is measured along the camera's forward axis: the pixel ray with unit
+//! direction `d` reaches depth `z` at `t = z / (d·forward)`.
+
+use crate::march::{clip, run_packet, trace_bounds, Ctx, Params, Ray};
+use crate::{CameraFrame, RayResult, Settings, TraceError};
+use glam::Vec3;
+use rayon::prelude::*;
+use sdfray_eval::{Interval, IntervalEvaluator};
+use sdfray_shape::Aabb;
+use sdfray_tape::{Choice, Tape};
+
+/// Tile sizes of the pruning hierarchy, coarsest first.
+pub const DEFAULT_TILES: [u32; 3] = [64, 16, 8];
+
+/// Largest tile accepted.
+pub const MAX_TILE: u32 = 1024;
+
+/// Deepest hierarchy accepted.
+pub const MAX_LEVELS: usize = 8;
+
+/// Slabs per tile column at most (a floor on the slab depth).
+const MAX_SLABS: f32 = 4096.0;
+
+/// What pruning did over one image.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PruneStats {
+    /// Tiles examined at each level, coarsest first.
+    pub tiles: Vec<u64>,
+    /// Of those, the tiles proved empty (all their rays miss).
+    pub tiles_empty: Vec<u64>,
+    /// Depth slabs bounded, and those proved empty.
+    pub slabs: u64,
+    pub slabs_empty: u64,
+    /// Interval evaluations of a tape over a box (tiles, slabs and the
+    /// finest tiles' last simplification).
+    pub interval_evals: u64,
+    /// Finest tiles that traced rays, and the lengths of their tapes.
+    pub traced_tiles: u64,
+    pub tape_len_sum: u64,
+    pub tape_len_min: u32,
+    pub tape_len_max: u32,
+    /// Length of the full tape.
+    pub full_len: u32,
+}
+
+impl PruneStats {
+    fn new(levels: usize, full_len: usize) -> PruneStats {
+        PruneStats {
+            tiles: vec![0; levels],
+            tiles_empty: vec![0; levels],
+            tape_len_min: u32::MAX,
+            full_len: full_len as u32,
+            ..PruneStats::default()
+        }
+    }
+
+    fn merge(&mut self, o: &PruneStats) {
+        for (a, b) in self.tiles.iter_mut().zip(&o.tiles) {
+            *a += b;
+        }
+        for (a, b) in self.tiles_empty.iter_mut().zip(&o.tiles_empty) {
+            *a += b;
+        }
+        self.slabs += o.slabs;
+        self.slabs_empty += o.slabs_empty;
+        self.interval_evals += o.interval_evals;
+        self.traced_tiles += o.traced_tiles;
+        self.tape_len_sum += o.tape_len_sum;
+        self.tape_len_min = self.tape_len_min.min(o.tape_len_min);
+        self.tape_len_max = self.tape_len_max.max(o.tape_len_max);
+    }
+
+    /// Mean instructions per traced finest tile (0 when none traced).
+    #[must_use]
+    pub fn mean_tape_len(&self) -> f64 {
+        self.tape_len_sum as f64 / self.traced_tiles.max(1) as f64
+    }
+
+    /// The fraction of slabs proved empty.
+    #[must_use]
+    pub fn empty_slab_fraction(&self) -> f64 {
+        self.slabs_empty as f64 / self.slabs.max(1) as f64
+    }
+
+    /// The fraction of tiles (all levels) proved empty.
+    #[must_use]
+    pub fn empty_tile_fraction(&self) -> f64 {
+        let all: u64 = self.tiles.iter().sum();
+        let empty: u64 = self.tiles_empty.iter().sum();
+        empty as f64 / all.max(1) as f64
+    }
+}
+
+/// Checks a hierarchy of tile sizes: 1 to [`MAX_LEVELS`] sizes in
+/// `1..=`[`MAX_TILE`], strictly decreasing.
+pub fn validate_tiles(tiles: &[u32]) -> Result<(), TraceError> {
+    let bad = |what: String| Err(TraceError::InvalidParameter(what));
+    if tiles.is_empty() || tiles.len() > MAX_LEVELS {
+        return bad(format!(
+            "prune tiles: 1 to {MAX_LEVELS} sizes are needed (got {})",
+            tiles.len()
+        ));
+    }
+    if let Some(t) = tiles.iter().find(|&&t| t == 0 || t > MAX_TILE) {
+        return bad(format!("prune tiles: {t} is not in 1..={MAX_TILE} pixels"));
+    }
+    if tiles.windows(2).any(|w| w[1] >= w[0]) {
+        return bad(format!(
+            "prune tiles must shrink from level to level (got {tiles:?})"
+        ));
+    }
+    Ok(())
+}
+
+/// A rectangle of pixels `[x0, x1) × [y0, y1)`.
+#[derive(Debug, Clone, Copy)]
+struct Rect {
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
+}
+
+/// What every tile of one image shares.
+struct Job<'a> {
+    frame: &'a CameraFrame,
+    settings: &'a Settings,
+    params: Params,
+    bounds: Aabb,
+    tiles: &'a [u32],
+    /// Depth range of the shape's bounds in front of the camera.
+    z0: f32,
+    z1: f32,
+    /// Image-plane size of one pixel.
+    pixel: f32,
+    /// Margin every box is grown by, beyond the relative rounding margin.
+    margin: f32,
+    /// Trace the pixels (else only record where they would start).
+    trace: bool,
+}
+
+/// One thread's evaluators and scratch.
+struct Worker {
+    ctx: Ctx,
+    interval: IntervalEvaluator,
+    choices: Vec<Choice>,
+    rays: Vec<Ray>,
+    slots: Vec<usize>,
+    stats: PruneStats,
+    /// Start distances of the pixels of the top tile (`+inf`: proved to miss).
+    starts: Vec<f32>,
+    /// The top tile being done: `out` and `starts` are row-major over it.
+    top: Rect,
+}
+
+impl Job<'_> {
+    /// The box around the frustum of `r` between depths `za` and `zb`.
+    fn frustum(&self, r: Rect, za: f32, zb: f32) -> Aabb {
+        let f = self.frame;
+        let (sx0, sy1) = f.plane_at(r.x0 as f32, r.y0 as f32);
+        let (sx1, sy0) = f.plane_at(r.x1 as f32, r.y1 as f32);
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for z in [za, zb] {
+            for (sx, sy) in [(sx0, sy0), (sx1, sy0), (sx0, sy1), (sx1, sy1)] {
+                let p = f.position + (f.forward + f.right * sx + f.up * sy) * z;
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        // Ray points are rounded: a relative margin of many ulps, and the
+        // absolute one (the tracers' tolerance and the bounds' own margin).
+        let scale = lo.abs().max(hi.abs()).max_element();
+        let m = self.margin + 1e-5 * scale;
+        Aabb::new(lo - Vec3::splat(m), hi + Vec3::splat(m))
+    }
+
+    /// Depth of a slab of a tile `size` pixels wide that starts at depth `z`.
+    fn slab_depth(&self, size: u32, z: f32) -> f32 {
+        (size as f32 * self.pixel * z).max((self.z1 - self.z0) / MAX_SLABS)
+    }
+}
+
+fn proves_empty(i: Interval) -> bool {
+    !i.nan && i.lo > 0.0
+}
+
+impl Worker {
+    fn bound(&mut self, tape: &Tape, b: &Aabb) -> Interval {
+        self.stats.interval_evals += 1;
+        self.interval.eval_box_choices(tape, b, &mut self.choices)
+    }
+
+    /// The depth of the first slab of `r`'s frustum from `z` on that is not
+    /// proved empty, or `None` when all are.
+    fn first_slab(
+        &mut self,
+        job: &Job,
+        tape: &Tape,
+        r: Rect,
+        size: u32,
+        mut z: f32,
+    ) -> Option<f32> {
+        while z < job.z1 {
+            let zb = (z + job.slab_depth(size, z)).min(job.z1);
+            let b = job.frustum(r, z, zb);
+            self.stats.slabs += 1;
+            if !proves_empty(self.bound(tape, &b)) {
+                return Some(z);
+            }
+            self.stats.slabs_empty += 1;
+            z = zb;
+        }
+        None
+    }
+
+    /// Prunes tile `r` of `level` with its parent's `tape`, from depth `z`
+    /// on, and traces its pixels into `out` (row-major over the top tile).
+    fn descend(
+        &mut self,
+        job: &Job,
+        level: usize,
+        r: Rect,
+        tape: &Tape,
+        z: f32,
+        out: &mut [RayResult],
+    ) {
+        self.stats.tiles[level] += 1;
+        let b = job.frustum(r, z, job.z1);
+        if proves_empty(self.bound(tape, &b)) {
+            self.stats.tiles_empty[level] += 1;
+            return;
+        }
+        let column = tape.simplify(&self.choices);
+        let size = job.tiles[level];
+        let Some(start) = self.first_slab(job, &column, r, size, z) else {
+            self.stats.tiles_empty[level] += 1;
+            return;
+        };
+        if level + 1 < job.tiles.len() {
+            let child = job.tiles[level + 1];
+            for y in (r.y0..r.y1).step_by(child as usize) {
+                for x in (r.x0..r.x1).step_by(child as usize) {
+                    let c = Rect {
+                        x0: x,
+                        y0: y,
+                        x1: (x + child).min(r.x1),
+                        y1: (y + child).min(r.y1),
+                    };
+                    self.descend(job, level + 1, c, &column, start, out);
+                }
+            }
+            return;
+        }
+        let tape = if start > z {
+            let b = job.frustum(r, start, job.z1);
+            self.bound(&column, &b);
+            column.simplify(&self.choices)
+        } else {
+            column
+        };
+        self.trace(job, r, &tape, start, out);
+    }
+
+    /// Traces the pixels of `r` with `tape` (valid from depth `start` on,
+    /// where they start: the frustum before it is proved empty, or lies
+    /// outside the shape's bounds).
+    fn trace(&mut self, job: &Job, r: Rect, tape: &Tape, start: f32, out: &mut [RayResult]) {
+        let top = self.top;
+        let st = &mut self.stats;
+        st.traced_tiles += 1;
+        st.tape_len_sum += tape.len() as u64;
+        st.tape_len_min = st.tape_len_min.min(tape.len() as u32);
+        st.tape_len_max = st.tape_len_max.max(tape.len() as u32);
+        let (f, s) = (job.frame, job.settings);
+        self.rays.clear();
+        self.slots.clear();
+        for y in r.y0..r.y1 {
+            for x in r.x0..r.x1 {
+                let d = f.pixel_direction(x, y);
+                let t0 = (start / d.dot(f.forward)).max(s.t_min);
+                if let Some((a, b)) = clip(&job.bounds, f.position, d, t0, s.t_max) {
+                    let w = (top.x1 - top.x0) as usize;
+                    let k = (y - top.y0) as usize * w + (x - top.x0) as usize;
+                    self.starts[k] = a;
+                    self.rays.push(Ray::new(f.position, d, a, b));
+                    self.slots.push(k);
+                }
+            }
+        }
+        if self.rays.is_empty() || !job.trace {
+            return;
+        }
+        self.ctx.set_tape(tape);
+        run_packet(&job.params, &mut self.ctx, &mut self.rays, s.packet);
+        for (ray, &k) in self.rays.iter().zip(&self.slots) {
+            out[k] = ray.result;
+        }
+    }
+}
+
+/// Traces a camera image through the tile hierarchy `tiles` (coarsest
+/// first), with `settings` valid and their pixel ε resolved. Row-major
+/// results and what pruning did. `done` is told the pixels of each top
+/// tile as it ends.
+pub(crate) fn trace_image_pruned(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    tiles: &[u32],
+    done: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<RayResult>, PruneStats), TraceError> {
+    let (out, _, stats) = run(tape, frame, settings, tiles, true, done)?;
+    Ok((out, stats))
+}
+
+/// Where pruning through the hierarchy `tiles` starts each pixel ray of a
+/// camera image (row-major; `+inf` where it proved the ray a miss): every
+/// point of the ray before its start is proved outside the shape (or lies
+/// outside the shape's bounds). `settings` must be valid.
+pub fn prune_starts(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    tiles: &[u32],
+) -> Result<Vec<f32>, TraceError> {
+    settings.validate()?;
+    Ok(run(tape, frame, settings, tiles, false, &|_| {})?.1)
+}
+
+#[allow(clippy::type_complexity)]
+fn run(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    tiles: &[u32],
+    trace: bool,
+    done: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<RayResult>, Vec<f32>, PruneStats), TraceError> {
+    validate_tiles(tiles)?;
+    let (w, h) = (frame.width, frame.height);
+    let bounds = trace_bounds(tape, settings);
+    // Depth range of the bounds in front of the camera.
+    let (mut z0, mut z1) = (0.0f32, settings.t_max);
+    if bounds.is_finite() {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for k in 0..8 {
+            let c = Vec3::new(
+                if k & 1 == 0 {
+                    bounds.min.x
+                } else {
+                    bounds.max.x
+                },
+                if k & 2 == 0 {
+                    bounds.min.y
+                } else {
+                    bounds.max.y
+                },
+                if k & 4 == 0 {
+                    bounds.min.z
+                } else {
+                    bounds.max.z
+                },
+            );
+            let depth = (c - frame.position).dot(frame.forward);
+            lo = lo.min(depth);
+            hi = hi.max(depth);
+        }
+        z0 = lo.max(0.0);
+        z1 = hi.min(settings.t_max);
+    }
+    let n = w as usize * h as usize;
+    let mut stats = PruneStats::new(tiles.len(), tape.len());
+    let mut out = vec![RayResult::MISS; n];
+    let mut starts = vec![f32::INFINITY; n];
+    if !(z1 > z0) {
+        done(n as u64);
+        stats.tape_len_min = 0;
+        return Ok((out, starts, stats));
+    }
+    let job = Job {
+        frame,
+        settings,
+        params: Params::new(tape, settings),
+        bounds,
+        tiles,
+        z0,
+        z1,
+        pixel: frame.plane_at(1.0, 0.0).0 - frame.plane_at(0.0, 0.0).0,
+        margin: 10.0 * settings.eps,
+        trace,
+    };
+    let top = tiles[0];
+    let tops: Vec<Rect> = (0..h.div_ceil(top))
+        .flat_map(|ty| {
+            (0..w.div_ceil(top)).map(move |tx| Rect {
+                x0: tx * top,
+                y0: ty * top,
+                x1: ((tx + 1) * top).min(w),
+                y1: ((ty + 1) * top).min(h),
+            })
+        })
+        .collect();
+    #[allow(clippy::type_complexity)]
+    let parts: Vec<(Vec<RayResult>, Vec<f32>, PruneStats)> = tops
+        .par_iter()
+        .map_init(
+            || Worker {
+                ctx: Ctx::new(tape),
+                interval: IntervalEvaluator::new(tape),
+                choices: Vec::new(),
+                rays: Vec::new(),
+                slots: Vec::new(),
+                stats: PruneStats::new(tiles.len(), tape.len()),
+                starts: Vec::new(),
+                top: Rect {
+                    x0: 0,
+                    y0: 0,
+                    x1: 0,
+                    y1: 0,
+                },
+            },
+            |worker, &r| {
+                let pixels = (r.x1 - r.x0) as usize * (r.y1 - r.y0) as usize;
+                let mut part = vec![RayResult::MISS; if trace { pixels } else { 0 }];
+                worker.starts = vec![f32::INFINITY; pixels];
+                worker.stats = PruneStats::new(tiles.len(), tape.len());
+                worker.top = r;
+                worker.descend(&job, 0, r, tape, z0, &mut part);
+                done(pixels as u64);
+                (
+                    part,
+                    std::mem::take(&mut worker.starts),
+                    std::mem::take(&mut worker.stats),
+                )
+            },
+        )
+        .collect();
+    for (r, (part, start, st)) in tops.iter().zip(&parts) {
+        stats.merge(st);
+        let tw = (r.x1 - r.x0) as usize;
+        for y in r.y0..r.y1 {
+            let row = (y - r.y0) as usize * tw;
+            let at = y as usize * w as usize + r.x0 as usize;
+            if trace {
+                out[at..at + tw].copy_from_slice(&part[row..row + tw]);
+            }
+            starts[at..at + tw].copy_from_slice(&start[row..row + tw]);
+        }
+    }
+    if stats.traced_tiles == 0 {
+        stats.tape_len_min = 0;
+    }
+    Ok((out, starts, stats))
+}
