@@ -1,25 +1,49 @@
 #!/usr/bin/env bash
-# Renders the two shapes with Fidget (src/main.rs) and with `sdfray render`,
-# back to back on this machine, and prints the fastest and median times.
+# Renders the shapes of this folder with Fidget (src/main.rs) and with
+# `sdfray render` (with spatial pruning, and with `--no-prune`), back to back
+# on this machine, and prints the fastest and median times of each, the peak
+# memory of sdfray's process, and how far sdfray's hit mask agrees with
+# Fidget's. Usage: run.sh [RUNS] (default 10 sdfray runs per shape and mode).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$here/../.."
+runs="${1:-10}"
 (cd "$root" && cargo build --release -q -p sdfray-cli)
 (cd "$here" && cargo build --release -q)
 out="$(mktemp -d)"
-"$here/target/release/fidget-side-by-side"
-for shape in sphere gyroid; do
-  for _ in $(seq 10); do
-    "$root/target/release/sdfray" render "$here/$shape.toml" -o "$out/$shape.png" \
-      --depth "$out/$shape.npy" --normal-map "$out/${shape}_normals.png" \
-      --stats "$out/$shape.json" >/dev/null
-    python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d['trace_ms'], d['shade_ms'], d['time_ms'], d['hits'])" "$out/$shape.json"
-  done | python3 -c "
+trap 'rm -rf "$out"' EXIT
+"$here/target/release/fidget-side-by-side" "$out"
+for shape in sphere gyroid colonnade tanglecube; do
+  for mode in prune no-prune; do
+    flag=""
+    [ "$mode" = no-prune ] && flag="--no-prune"
+    for _ in $(seq "$runs"); do
+      /usr/bin/time -f "%M" -o "$out/rss" \
+        "$root/target/release/sdfray" render "$here/$shape.toml" --allow-path "$root/scenes/suite" \
+        -o "$out/$shape.png" --depth "$out/$shape.npy" --normal-map "$out/${shape}_normals.png" \
+        --stats "$out/$shape.json" $flag >/dev/null
+      python3 -c "import json,sys; d=json.load(open(sys.argv[1])); print(d['trace_ms'], d['shade_ms'], d['time_ms'], d['hits'], open(sys.argv[2]).read().strip())" "$out/$shape.json" "$out/rss"
+    done | python3 -c "
 import sys
 rows = [list(map(float, l.split())) for l in sys.stdin]
 def mm(k):
     v = sorted(r[k] for r in rows)
     return 'min %.1f ms, median %.1f ms' % (v[0], v[len(v) // 2])
-print('sdfray $shape: render %s (trace %s; normals and shading %s), %d pixels hit' % (mm(2), mm(0), mm(1), rows[0][3]))"
+print('sdfray $shape ($mode): render %s (trace %s; normals and shading %s), %d pixels hit, peak RSS %.0f MiB' % (mm(2), mm(0), mm(1), rows[0][3], max(r[4] for r in rows) / 1024))"
+    python3 - "$out/$shape.npy" "$out/$shape.mask" <<'EOF'
+import struct, sys
+# sdfray's depth (.npy float32, row 0 at the top) against Fidget's mask.
+raw = open(sys.argv[1], "rb").read()
+header = struct.unpack("<H", raw[8:10])[0]
+n = (len(raw) - 10 - header) // 4
+depth = struct.unpack("<%df" % n, raw[10 + header:])
+ours = [d != float("inf") and d == d for d in depth]
+theirs = [b != 0 for b in open(sys.argv[2], "rb").read()]
+side = int(len(theirs) ** 0.5)
+flipped = [theirs[(side - 1 - i // side) * side + i % side] for i in range(len(theirs))]
+for name, mask in (("as stored", theirs), ("rows flipped", flipped)):
+    same = sum(a == b for a, b in zip(ours, mask)) / len(mask)
+    print("  hit mask = Fidget's (%s): %.4f %%" % (name, 100 * same))
+EOF
+  done
 done
-rm -rf "$out"

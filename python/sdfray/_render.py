@@ -334,8 +334,12 @@ def render(
     ``method`` is one of :data:`METHODS` (by default ``auto-relaxed``, or
     ``segment`` where the shape has no known Lipschitz bound and no
     ``lipschitz`` is given); ``eps`` (1e-4) and ``max_steps`` (256) default
-    as everywhere else; ``cone_tile`` puts the cone pre-pass
-    (tiles of that many pixels) in front of it; ``refine`` (one of
+    as everywhere else; spatial pruning (interval bounds over a hierarchy of
+    screen tiles, ``prune_tiles`` pixels wide, coarsest first; default
+    ``(64, 16, 8)``) starts every ray where it proved the space before it
+    empty and hands it a simplified tape, unless ``prune=False``;
+    ``cone_tile`` puts the cone pre-pass (tiles of that many pixels) in
+    front of the tracer instead; ``refine`` (one of
     :data:`REFINERS`) polishes hits; ``normals`` is one of :data:`NORMALS`.
     Other keyword parameters: ``pixel_eps``, ``t_min``, ``t_max``,
     ``lipschitz``, ``packet``, the method's own (``omega``, ``keep_omega``,

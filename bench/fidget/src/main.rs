@@ -1,8 +1,12 @@
 //! Fidget 0.5.1's 3D render (JIT evaluator, 1024³ voxels over [−1, 1]³, depth
-//! and normals, 2 threads) of the two shapes that `sphere.toml` and
-//! `gyroid.toml` next to this file describe to `sdfray render`. Prints the
+//! and normals, 2 threads) of the shapes that `sphere.toml`, `gyroid.toml`,
+//! `colonnade.toml` and `tanglecube.toml` next to this file describe to
+//! `sdfray render` (the last two read the same `.vm` files). Prints the
 //! fastest and median wall time of 10 renders after one warm-up, and the
 //! number of pixels with a depth, as a check that the render did its work.
+//! With a folder as its argument it also writes each image's hit mask there
+//! (`<name>.mask`, one byte per pixel, rows as Fidget stores them) so that
+//! `run.sh` can compare it with sdfray's.
 
 use fidget::{
     context::Tree,
@@ -11,6 +15,7 @@ use fidget::{
     render::{CancelToken, ThreadPool},
     shape::ShapeVars,
 };
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 const SIZE: u32 = 1024;
@@ -35,8 +40,15 @@ fn covered(img: &Image) -> usize {
     img.iter().filter(|p| p.depth > 0).count()
 }
 
-fn bench(name: &str, tree: Tree, pool: &ThreadPool) {
-    let shape = JitShape::from(tree);
+/// A `.vm` model of the project (path relative to the repository root).
+fn model(path: &str) -> JitShape {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let file = std::fs::File::open(root.join(path)).expect("model file");
+    let (ctx, node) = fidget::Context::from_text(file).expect("parses");
+    JitShape::new(&ctx, node).expect("compiles")
+}
+
+fn bench(name: &str, shape: JitShape, pool: &ThreadPool, masks: Option<&PathBuf>) {
     let vars = ShapeVars::new();
     // The identity view maps the 1024³ voxels onto [−1, 1]³.
     let cfg = RenderConfig::from_size(SIZE.into());
@@ -48,7 +60,12 @@ fn bench(name: &str, tree: Tree, pool: &ThreadPool) {
         };
         render(shape.bind(&vars).expect("binds"), &cfg, &eval).expect("renders")
     };
-    let pixels = covered(&run());
+    let first = run();
+    let pixels = covered(&first);
+    if let Some(dir) = masks {
+        let mask: Vec<u8> = first.iter().map(|p| u8::from(p.depth > 0)).collect();
+        std::fs::write(dir.join(format!("{name}.mask")), mask).expect("writes the mask");
+    }
     let mut times: Vec<f64> = (0..RUNS)
         .map(|_| {
             let t = Instant::now();
@@ -71,6 +88,10 @@ fn main() {
             .build()
             .expect("thread pool"),
     );
-    bench("sphere", sphere(), &pool);
-    bench("gyroid-sphere", gyroid_sphere(), &pool);
+    let masks = std::env::args().nth(1).map(PathBuf::from);
+    let masks = masks.as_ref();
+    bench("sphere", JitShape::from(sphere()), &pool, masks);
+    bench("gyroid", JitShape::from(gyroid_sphere()), &pool, masks);
+    bench("colonnade", model("scenes/suite/colonnade.vm"), &pool, masks);
+    bench("tanglecube", model("bench/fidget/tanglecube.vm"), &pool, masks);
 }

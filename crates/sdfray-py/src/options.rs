@@ -49,10 +49,12 @@ pub const TRACE_PARAMS: [&str; 16] = [
 ];
 
 /// Parameters only `render` accepts.
-pub const RENDER_PARAMS: [&str; 10] = [
+pub const RENDER_PARAMS: [&str; 12] = [
     "width",
     "height",
     "cone_tile",
+    "prune",
+    "prune_tiles",
     "normals",
     "shadows",
     "ao",
@@ -266,11 +268,29 @@ pub fn render_options(
     let mut opts = RenderOptions::new(width, height);
     opts.settings = settings;
     let mut shading = Shading::default();
+    let mut prune = true;
     for (name, v) in params {
         if *v == Value::Unset {
             continue;
         }
         match name.as_str() {
+            "prune" => prune = flag(name, v)?,
+            "prune_tiles" => {
+                opts.settings.prune = match v {
+                    Value::Numbers(xs) => xs
+                        .iter()
+                        .map(|&x| count(name, &Value::Number(x)))
+                        .collect::<Result<_, _>>()?,
+                    Value::Number(x) => vec![count(name, &Value::Number(*x))?],
+                    other => {
+                        return Err(format!(
+                            "`prune_tiles` must be a list of tile sizes in pixels, coarsest first, not {}",
+                            describe(other)
+                        ))
+                    }
+                };
+                sdfray_trace::validate_tiles(&opts.settings.prune).map_err(|e| e.to_string())?;
+            }
             "width" | "height" => {
                 return Err(format!(
                     "`{name}` is given twice (as an argument and a parameter)"
@@ -313,6 +333,9 @@ pub fn render_options(
             _ => {}
         }
     }
+    if !prune {
+        opts.settings.prune = Vec::new();
+    }
     shading.validate().map_err(|e| e.to_string())?;
     opts.shading = shading;
     Ok(opts)
@@ -339,6 +362,11 @@ pub fn scene_params(render: &RenderSettings) -> Vec<(String, Value)> {
             render
                 .cone_tile
                 .map_or(Value::Unset, |t| Value::Number(t as f64)),
+        ),
+        ("prune".into(), Value::Bool(render.prune)),
+        (
+            "prune_tiles".into(),
+            Value::Numbers(render.prune_tiles.iter().map(|&t| t as f64).collect()),
         ),
         (
             "refine".into(),
