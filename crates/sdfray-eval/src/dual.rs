@@ -298,6 +298,14 @@ impl GradientBatchEvaluator {
         self.backend
     }
 
+    /// Evaluates `tape` from now on, keeping the registers' allocation where it suffices.
+    pub fn set_tape(&mut self, tape: &Tape) {
+        self.tape = tape.clone();
+        if self.regs.len() < tape.reg_count() {
+            self.regs.resize(tape.reg_count(), DualChunk::ZERO);
+        }
+    }
+
     /// Writes `f(points[i])` to `values[i]` and `∇f(points[i])` to `grads[i]`,
     /// as [`GradientEvaluator::eval`] gives them.
     ///

@@ -24,7 +24,7 @@ use crate::mips::{surface_distance_bounds, GridMips, MipOptions};
 use crate::storage::{check_clamp, Storage};
 use glam::Vec3;
 use rayon::prelude::*;
-use sdfray_eval::BatchEvaluator;
+use sdfray_eval::{BatchEvaluator, IntervalEvaluator};
 use sdfray_shape::{Aabb, Exactness, Shape};
 use sdfray_tape::Tape;
 use std::path::Path;
@@ -175,9 +175,14 @@ fn layout(region: &Aabb, resolution: u32) -> Result<(Vec3, f32, [u64; 3])> {
     Ok((origin, voxel, cells.map(|c| c + 1)))
 }
 
+/// Nodes per side of the bricks a shape bake evaluates with one simplified tape.
+const BRICK: usize = 16;
+
 /// Bakes any shape over `region`, `resolution` cells on the longest axis,
-/// by evaluating it at every node with the batch evaluator. Fields that are
-/// not distance bounds are divided by their Lipschitz bound.
+/// by evaluating it at every node with the batch evaluator, brick by brick
+/// with the tape simplified over each brick (the same values as the full
+/// tape's). Fields that are not distance bounds are divided by their
+/// Lipschitz bound.
 pub fn bake_shape(
     shape: &Shape,
     region: &Aabb,
@@ -204,30 +209,58 @@ pub fn bake_shape(
     let [nx, ny, nz] = dims;
     let slab = nx * ny;
     let mut values = vec![0f32; slab * nz];
-    values.par_chunks_mut(slab).enumerate().for_each_init(
-        || {
-            (
-                BatchEvaluator::new(&tape),
-                vec![0f32; slab],
-                vec![0f32; slab],
-                vec![0f32; slab],
-            )
-        },
-        |(eval, xs, ys, zs), (k, out)| {
-            let z = origin.z + k as f32 * voxel;
-            for j in 0..ny {
-                for i in 0..nx {
-                    xs[i + nx * j] = origin.x + i as f32 * voxel;
-                    ys[i + nx * j] = origin.y + j as f32 * voxel;
-                    zs[i + nx * j] = z;
+    // Bricks of BRICK³ nodes: each is evaluated with the tape simplified
+    // over its box (the node coordinates are its corners), whose values
+    // there are the full tape's bit for bit.
+    let node = |axis: usize, i: usize| origin[axis] + i as f32 * voxel;
+    values
+        .par_chunks_mut(slab * BRICK)
+        .enumerate()
+        .for_each_init(
+            || {
+                (
+                    BatchEvaluator::new(&tape),
+                    IntervalEvaluator::new(&tape),
+                    Vec::new(),
+                    [(); 4].map(|_| Vec::with_capacity(BRICK * BRICK)),
+                )
+            },
+            |(eval, interval, choices, [xs, ys, zs, out]), (kb, chunk)| {
+                let k0 = kb * BRICK;
+                let k1 = (k0 + BRICK).min(nz);
+                for j0 in (0..ny).step_by(BRICK) {
+                    let j1 = (j0 + BRICK).min(ny);
+                    for i0 in (0..nx).step_by(BRICK) {
+                        let i1 = (i0 + BRICK).min(nx);
+                        let lo = Vec3::new(node(0, i0), node(1, j0), node(2, k0));
+                        let hi = Vec3::new(node(0, i1 - 1), node(1, j1 - 1), node(2, k1 - 1));
+                        interval.eval_box_choices(&tape, &Aabb::new(lo, hi), choices);
+                        eval.set_tape(&tape.simplify(choices));
+                        for k in k0..k1 {
+                            xs.clear();
+                            ys.clear();
+                            zs.clear();
+                            for j in j0..j1 {
+                                for i in i0..i1 {
+                                    xs.push(node(0, i));
+                                    ys.push(node(1, j));
+                                    zs.push(node(2, k));
+                                }
+                            }
+                            out.resize(xs.len(), 0.0);
+                            eval.eval(xs, ys, zs, out);
+                            let mut at = out.iter();
+                            for j in j0..j1 {
+                                let row = (k - k0) * slab + j * nx;
+                                for v in &mut chunk[row + i0..row + i1] {
+                                    *v = *at.next().expect("one value per node") * scale;
+                                }
+                            }
+                        }
+                    }
                 }
-            }
-            eval.eval(xs, ys, zs, out);
-            for v in out.iter_mut() {
-                *v *= scale;
-            }
-        },
-    );
+            },
+        );
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         let p = [i % nx, (i / nx) % ny, i / slab];
         return Err(GridError::InvalidParameter(format!(

@@ -167,3 +167,56 @@ fn exact_transform_bounds_are_at_least_as_tight_as_fast_sweeping() {
         );
     }
 }
+
+/// Shape bakes evaluate brick by brick with tapes simplified over each
+/// brick: every node must still hold the full tape's value, bit for bit
+/// (float storage, no clamp), including the partial bricks at the far faces.
+#[test]
+fn shape_bakes_hold_the_full_tapes_value_at_every_node() {
+    let parts: Vec<Shape> = (0..6)
+        .map(|k| {
+            let a = k as f32 * 1.047;
+            Shape::sphere(0.25)
+                .unwrap()
+                .translate(Vec3::new(
+                    0.6 * a.cos(),
+                    0.6 * a.sin(),
+                    0.3 * (k % 2) as f32,
+                ))
+                .unwrap()
+        })
+        .collect();
+    let shape = Shape::union_all(parts, 0.0)
+        .unwrap()
+        .smooth_union(&Shape::cube(Vec3::splat(0.3)).unwrap(), 0.1)
+        .unwrap();
+    let options = BakeOptions {
+        storage: Storage::F32,
+        clamp_voxels: Some(f32::INFINITY),
+        mips: None,
+        ..BakeOptions::default()
+    };
+    let mips = bake_shape(&shape, &region(), 37, &options).unwrap();
+    let grid = mips.fine();
+    let tape = sdfray_tape::Tape::new(&shape).unwrap();
+    let mut eval = sdfray_eval::ScalarEvaluator::new(&tape);
+    let [nx, ny, nz] = grid.dims();
+    assert!(
+        nx > 32 && nx % 16 != 0,
+        "{nx}: partial bricks are part of the test"
+    );
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let p = grid.node_position([i, j, k]);
+                let want = eval.eval(p.x, p.y, p.z);
+                let got = grid.node([i, j, k]);
+                assert_eq!(
+                    got.to_bits(),
+                    want.to_bits(),
+                    "node {i} {j} {k}: {got} vs {want}"
+                );
+            }
+        }
+    }
+}

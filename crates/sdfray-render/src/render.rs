@@ -6,7 +6,7 @@ use crate::{check_size, ColorParts, NoProgress, Progress, RenderError, RenderOpt
 use rayon::prelude::*;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
-use sdfray_trace::{trace_image_pruned, Camera};
+use sdfray_trace::{trace_image_detailed, Camera, NormalMethod};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
@@ -49,9 +49,19 @@ pub fn render_with_progress(
 
     progress.stage("tracing", u64::from(width) * u64::from(height));
     let trace_start = Instant::now();
-    let (rays, pruned) = trace_image_pruned(&tape, &frame, &opts.settings, opts.cone_tile, &|n| {
-        progress.advance(n)
-    })?;
+    // Exact gradients at the hits serve dual-number normals and the local
+    // scale of general fields; pruning evaluates them with its short tapes.
+    let want_gradients =
+        opts.normals == NormalMethod::Dual || tape.exactness() == sdfray_shape::Exactness::Field;
+    let traced = trace_image_detailed(
+        &tape,
+        &frame,
+        &opts.settings,
+        opts.cone_tile,
+        want_gradients,
+        &|n| progress.advance(n),
+    )?;
+    let (rays, pruned, gradients) = (traced.rays, traced.prune, traced.gradients);
     let trace_ms = trace_start.elapsed().as_secs_f64() * 1e3;
 
     let shade_start = Instant::now();
@@ -79,6 +89,7 @@ pub fn render_with_progress(
                 scratch,
                 first,
                 &rays[first..first + out.len()],
+                gradients.as_ref().map(|g| &g[first..first + out.len()]),
                 out,
                 &counts,
             );

@@ -293,6 +293,7 @@ impl<'a> Scene<'a> {
         scratch: &mut Scratch,
         first: usize,
         rays: &[RayResult],
+        known_gradients: Option<&[Vec3]>,
         out: &mut [Pixel],
         counts: &Counts,
     ) {
@@ -333,10 +334,16 @@ impl<'a> Scene<'a> {
         // gradients (dual numbers, batched) serve the normals and the local
         // scale of general fields below; they are computed once.
         let gradients = if self.normals == NormalMethod::Dual || self.local_scale {
-            let mut values = vec![0.0; n];
-            let mut grads = vec![Vec3::ZERO; n];
-            scratch.gradient.eval(&points, &mut values, &mut grads);
-            grads
+            match known_gradients {
+                // The tracer's, with the same bits (its tile's simplified tape).
+                Some(known) => hit_slot.iter().map(|&k| known[k]).collect(),
+                None => {
+                    let mut values = vec![0.0; n];
+                    let mut grads = vec![Vec3::ZERO; n];
+                    scratch.gradient.eval(&points, &mut values, &mut grads);
+                    grads
+                }
+            }
         } else {
             Vec::new()
         };

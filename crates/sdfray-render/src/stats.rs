@@ -133,8 +133,11 @@ pub struct PruneReport {
     pub slabs_empty_fraction: f64,
     /// Interval evaluations of a tape over a box.
     pub interval_evals: u64,
-    /// Finest tiles that traced rays, and the instructions of their tapes
-    /// (the full tape has `tape_len`).
+    /// Depth chunks of the finest tiles bounded, and those proved empty.
+    pub chunks: u64,
+    pub chunks_empty: u64,
+    /// Chunks that traced rays, and the instructions of their tapes (the
+    /// full tape has `tape_len`).
     pub traced_tiles: u64,
     pub tile_tape_len_mean: f64,
     pub tile_tape_len_min: u32,
@@ -151,6 +154,8 @@ impl From<&PruneStats> for PruneReport {
             slabs_empty: p.slabs_empty,
             slabs_empty_fraction: p.empty_slab_fraction(),
             interval_evals: p.interval_evals,
+            chunks: p.chunks,
+            chunks_empty: p.chunks_empty,
             traced_tiles: p.traced_tiles,
             tile_tape_len_mean: p.mean_tape_len(),
             tile_tape_len_min: p.tape_len_min,

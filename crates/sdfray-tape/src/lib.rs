@@ -104,6 +104,12 @@ impl Tape {
         }))
     }
 
+    /// Whether `other` is this very tape (a clone of it), not merely an equal one.
+    #[must_use]
+    pub fn is(&self, other: &Tape) -> bool {
+        Arc::ptr_eq(&self.0, &other.0)
+    }
+
     /// Number of choice sites: the instructions for which [`Op::is_choice`]
     /// holds, numbered in program order. [`Tape::simplify`] takes one
     /// [`Choice`] per site.

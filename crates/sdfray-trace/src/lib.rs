@@ -440,18 +440,33 @@ pub fn trace_image_with_progress(
     cone_tile: Option<u32>,
     done: &(dyn Fn(u64) + Sync),
 ) -> Result<Vec<RayResult>, TraceError> {
-    Ok(trace_image_pruned(tape, frame, settings, cone_tile, done)?.0)
+    Ok(trace_image_detailed(tape, frame, settings, cone_tile, false, done)?.rays)
+}
+
+/// A traced camera image with what the tracer learnt on the way.
+#[derive(Debug, Clone)]
+pub struct ImageTrace {
+    /// One result per pixel, row-major.
+    pub rays: Vec<RayResult>,
+    /// What spatial pruning did (`None` when it was off).
+    pub prune: Option<PruneStats>,
+    /// The exact gradient of the field at each hit (zero elsewhere), when
+    /// asked for and pruning was on: evaluated with the simplified tape of
+    /// the hit's tile, so the same bits as the full tape's for much less.
+    pub gradients: Option<Vec<glam::Vec3>>,
 }
 
 /// [`trace_image_with_progress`], also returning what spatial pruning did
-/// (`None` when it was off: `settings.prune` empty, or the cone pre-pass on).
-pub fn trace_image_pruned(
+/// (off when `settings.prune` is empty or the cone pre-pass is on) and,
+/// with `gradients` and pruning on, the gradient at each hit.
+pub fn trace_image_detailed(
     tape: &Tape,
     frame: &CameraFrame,
     settings: &Settings,
     cone_tile: Option<u32>,
+    gradients: bool,
     done: &(dyn Fn(u64) + Sync),
-) -> Result<(Vec<RayResult>, Option<PruneStats>), TraceError> {
+) -> Result<ImageTrace, TraceError> {
     let mut s = settings.clone();
     if s.pixel_eps {
         s.eps_rel = frame.pixel_radius();
@@ -463,12 +478,21 @@ pub fn trace_image_pruned(
         (frame.position, d)
     };
     let n = width * frame.height as usize;
+    let plain = |rays| ImageTrace {
+        rays,
+        prune: None,
+        gradients: None,
+    };
     match cone_tile {
         None if !s.prune.is_empty() => {
-            let (out, stats) = prune::trace_image_pruned(tape, frame, &s, &s.prune, done)?;
-            Ok((out, Some(stats)))
+            let o = prune::trace_image_pruned(tape, frame, &s, &s.prune, gradients, done)?;
+            Ok(ImageTrace {
+                rays: o.rays,
+                prune: Some(o.stats),
+                gradients: gradients.then_some(o.gradients),
+            })
         }
-        None => Ok((march::trace_with(tape, n, ray, &[], &s, done)?, None)),
+        None => Ok(plain(march::trace_with(tape, n, ray, &[], &s, done)?)),
         Some(tile) => {
             let tiles = cone_pass(tape, frame, &s, tile)?;
             let (starts, extra) = cone::pixel_starts(frame, &tiles, tile);
@@ -476,7 +500,7 @@ pub fn trace_image_pruned(
             for (r, e) in out.iter_mut().zip(extra) {
                 r.evals += e;
             }
-            Ok((out, None))
+            Ok(plain(out))
         }
     }
 }

@@ -17,6 +17,8 @@ use sdfray_tape::Tape;
 
 /// Per-thread evaluators.
 pub(crate) struct Ctx {
+    /// The tape the evaluators run.
+    pub tape: Tape,
     pub batch: BatchEvaluator,
     pub scalar: ScalarEvaluator,
     pub segment: SegmentBatchEvaluator,
@@ -26,6 +28,7 @@ pub(crate) struct Ctx {
 impl Ctx {
     pub fn new(tape: &Tape) -> Self {
         Ctx {
+            tape: tape.clone(),
             batch: BatchEvaluator::new(tape),
             scalar: ScalarEvaluator::new(tape),
             segment: SegmentBatchEvaluator::new(tape),
@@ -36,6 +39,7 @@ impl Ctx {
     /// Evaluates `tape` from now on (a tape simplified over the region the
     /// next rays stay in).
     pub fn set_tape(&mut self, tape: &Tape) {
+        self.tape = tape.clone();
         self.batch.set_tape(tape);
         self.scalar.set_tape(tape);
         self.segment.set_tape(tape);
@@ -1111,15 +1115,26 @@ fn segment_step(
         return go(p, ctx, ray, t + delta);
     }
     if lambda.is_finite() {
-        // λ holds on [t, t + min_step]: the segment is at least that long,
-        // or ends at the far end, where the ray misses anyway. The next
-        // sample verifies the step.
+        // λ holds on [t, t + min_step] (the segment is at least that long,
+        // or ends at the far end): the next sample verifies the step.
         ray.verify = lambda;
     } else {
         // No bound at all (δ = 0, the segment is the minimum): uncertified.
         ray.result.certified = false;
     }
-    go(p, ctx, ray, t + p.min_step)
+    let next = t + p.min_step;
+    if next >= ray.t_max && lambda.is_finite() && t < ray.t_max {
+        // The far end is within the minimum step: sample it, so that the
+        // step to it is verified too (a ray range may end anywhere: at the
+        // bounds, or where spatial pruning hands the ray on).
+        if ray.result.iterations >= p.max_steps {
+            exhausted(p, ctx, ray);
+            return true;
+        }
+        ray.t = ray.t_max;
+        return false;
+    }
+    go(p, ctx, ray, next)
 }
 
 /// Fixed steps until the sign changes, then a bracket refiner (heuristic:

@@ -29,7 +29,7 @@ use crate::march::{clip, run_packet, trace_bounds, Ctx, Params, Ray};
 use crate::{CameraFrame, RayResult, Settings, TraceError};
 use glam::Vec3;
 use rayon::prelude::*;
-use sdfray_eval::{Interval, IntervalEvaluator};
+use sdfray_eval::{GradientBatchEvaluator, Interval, IntervalEvaluator};
 use sdfray_shape::Aabb;
 use sdfray_tape::{Choice, Tape};
 
@@ -45,6 +45,9 @@ pub const MAX_LEVELS: usize = 8;
 /// Slabs per tile column at most (a floor on the slab depth).
 const MAX_SLABS: f32 = 4096.0;
 
+/// Slabs per depth chunk of the finest tiles' tracing.
+const CHUNK_SLABS: usize = 4;
+
 /// What pruning did over one image.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PruneStats {
@@ -58,7 +61,10 @@ pub struct PruneStats {
     /// Interval evaluations of a tape over a box (tiles, slabs and the
     /// finest tiles' last simplification).
     pub interval_evals: u64,
-    /// Finest tiles that traced rays, and the lengths of their tapes.
+    /// Depth chunks the finest tiles bounded, and those proved empty.
+    pub chunks: u64,
+    pub chunks_empty: u64,
+    /// Chunks that traced rays, and the lengths of their tapes.
     pub traced_tiles: u64,
     pub tape_len_sum: u64,
     pub tape_len_min: u32,
@@ -88,6 +94,8 @@ impl PruneStats {
         self.slabs += o.slabs;
         self.slabs_empty += o.slabs_empty;
         self.interval_evals += o.interval_evals;
+        self.chunks += o.chunks;
+        self.chunks_empty += o.chunks_empty;
         self.traced_tiles += o.traced_tiles;
         self.tape_len_sum += o.tape_len_sum;
         self.tape_len_min = self.tape_len_min.min(o.tape_len_min);
@@ -161,6 +169,8 @@ struct Job<'a> {
     margin: f32,
     /// Trace the pixels (else only record where they would start).
     trace: bool,
+    /// Record the exact gradient at each hit, with the tape of its chunk.
+    gradients: bool,
 }
 
 /// One thread's evaluators and scratch.
@@ -170,11 +180,23 @@ struct Worker {
     choices: Vec<Choice>,
     rays: Vec<Ray>,
     slots: Vec<usize>,
+    /// Far end of each ray's whole range.
+    ends: Vec<f32>,
+    /// The rays of one depth chunk, and their places in `rays`.
+    batch: Vec<Ray>,
+    batch_of: Vec<usize>,
     stats: PruneStats,
     /// Start distances of the pixels of the top tile (`+inf`: proved to miss).
     starts: Vec<f32>,
     /// The top tile being done: `out` and `starts` are row-major over it.
     top: Rect,
+    /// Gradients at the hits of the top tile (when asked for).
+    grads: Vec<Vec3>,
+    gradient: GradientBatchEvaluator,
+    points: Vec<Vec3>,
+    hit_slots: Vec<usize>,
+    values: Vec<f32>,
+    found: Vec<Vec3>,
 }
 
 impl Job<'_> {
@@ -210,6 +232,32 @@ fn proves_empty(i: Interval) -> bool {
 }
 
 impl Worker {
+    /// The gradients at the hits of the rays just traced with `tape` (their
+    /// points lie in the box it holds in, so they are the full tape's).
+    fn hit_gradients(&mut self, tape: &Tape) {
+        self.points.clear();
+        self.hit_slots.clear();
+        for (ray, &i) in self.batch.iter().zip(&self.batch_of) {
+            let k = self.slots[i];
+            if ray.result.outcome == crate::Outcome::Hit && ray.result.t.is_finite() {
+                self.points.push(ray.origin + ray.dir * ray.result.t);
+                self.hit_slots.push(k);
+            }
+        }
+        if self.points.is_empty() {
+            return;
+        }
+        let n = self.points.len();
+        self.values.resize(n, 0.0);
+        self.found.resize(n, Vec3::ZERO);
+        self.gradient.set_tape(tape);
+        self.gradient
+            .eval(&self.points, &mut self.values, &mut self.found);
+        for (&k, &g) in self.hit_slots.iter().zip(&self.found) {
+            self.grads[k] = g;
+        }
+    }
+
     fn bound(&mut self, tape: &Tape, b: &Aabb) -> Interval {
         self.stats.interval_evals += 1;
         self.interval.eval_box_choices(tape, b, &mut self.choices)
@@ -276,29 +324,24 @@ impl Worker {
             }
             return;
         }
-        let tape = if start > z {
-            let b = job.frustum(r, start, job.z1);
-            self.bound(&column, &b);
-            column.simplify(&self.choices)
-        } else {
-            column
-        };
-        self.trace(job, r, &tape, start, out);
+        self.trace(job, r, &column, start, out);
     }
 
-    /// Traces the pixels of `r` with `tape` (valid from depth `start` on,
-    /// where they start: the frustum before it is proved empty, or lies
-    /// outside the shape's bounds).
-    fn trace(&mut self, job: &Job, r: Rect, tape: &Tape, start: f32, out: &mut [RayResult]) {
+    /// Traces the pixels of `r` (with `column`, valid from depth `start`
+    /// on, where they start: the frustum before it is proved empty, or lies
+    /// outside the shape's bounds), chunk by chunk in depth: each chunk of
+    /// [`CHUNK_SLABS`] slabs is bounded again, skipped when proved empty,
+    /// and otherwise traced with the tape simplified over it. A ray that
+    /// leaves a chunk by its far end (every tracer samples or certifies up to
+    /// its range's end) goes on in the next chunk from that end, keeping its
+    /// counts and its share of the step cap. `march-bisect` takes the rest of
+    /// the frustum as one chunk, since its fixed step follows from its range.
+    fn trace(&mut self, job: &Job, r: Rect, column: &Tape, start: f32, out: &mut [RayResult]) {
         let top = self.top;
-        let st = &mut self.stats;
-        st.traced_tiles += 1;
-        st.tape_len_sum += tape.len() as u64;
-        st.tape_len_min = st.tape_len_min.min(tape.len() as u32);
-        st.tape_len_max = st.tape_len_max.max(tape.len() as u32);
         let (f, s) = (job.frame, job.settings);
         self.rays.clear();
         self.slots.clear();
+        self.ends.clear();
         for y in r.y0..r.y1 {
             for x in r.x0..r.x1 {
                 let d = f.pixel_direction(x, y);
@@ -309,33 +352,136 @@ impl Worker {
                     self.starts[k] = a;
                     self.rays.push(Ray::new(f.position, d, a, b));
                     self.slots.push(k);
+                    self.ends.push(b);
                 }
             }
         }
         if self.rays.is_empty() || !job.trace {
             return;
         }
-        self.ctx.set_tape(tape);
-        run_packet(&job.params, &mut self.ctx, &mut self.rays, s.packet);
-        for (ray, &k) in self.rays.iter().zip(&self.slots) {
-            out[k] = ray.result;
+        let size = *job.tiles.last().expect("at least one level");
+        // Without choice sites there is nothing to simplify per chunk.
+        let whole = s.method == crate::Method::MarchBisect || column.choice_count() == 0;
+        let mut z = start;
+        while !self.rays.is_empty() {
+            let zb = if whole {
+                job.z1
+            } else {
+                let mut zb = z;
+                for _ in 0..CHUNK_SLABS {
+                    zb = (zb + job.slab_depth(size, zb)).min(job.z1);
+                }
+                zb
+            };
+            let last = zb >= job.z1;
+            let b = job.frustum(r, z, zb);
+            let iv = self.bound(column, &b);
+            let st = &mut self.stats;
+            st.chunks += 1;
+            if proves_empty(iv) {
+                st.chunks_empty += 1;
+                if last {
+                    for (ray, &k) in self.rays.iter().zip(&self.slots) {
+                        out[k] = ray.result;
+                    }
+                    break;
+                }
+                z = zb;
+                for ray in &mut self.rays {
+                    let t = zb / ray.dir.dot(f.forward);
+                    ray.t_min = ray.t_min.max(t);
+                }
+                continue;
+            }
+            let tape = column.simplify(&self.choices);
+            st.traced_tiles += 1;
+            st.tape_len_sum += tape.len() as u64;
+            st.tape_len_min = st.tape_len_min.min(tape.len() as u32);
+            st.tape_len_max = st.tape_len_max.max(tape.len() as u32);
+            // The rays with part of their range in this chunk, counts carried on.
+            self.batch.clear();
+            self.batch_of.clear();
+            let mut k = 0;
+            while k < self.rays.len() {
+                let old = self.rays[k];
+                if !(old.t_min < self.ends[k]) {
+                    // Nothing of the ray is left: it missed.
+                    out[self.slots[k]] = old.result;
+                    self.rays.swap_remove(k);
+                    self.slots.swap_remove(k);
+                    self.ends.swap_remove(k);
+                    continue;
+                }
+                let end = if last {
+                    self.ends[k]
+                } else {
+                    (zb / old.dir.dot(f.forward)).min(self.ends[k])
+                };
+                if old.t_min < end {
+                    let mut ray = Ray::new(old.origin, old.dir, old.t_min, end);
+                    ray.result = old.result;
+                    self.batch.push(ray);
+                    self.batch_of.push(k);
+                }
+                // Else its range starts in a later chunk.
+                k += 1;
+            }
+            if self.rays.is_empty() {
+                break;
+            }
+            if !self.batch.is_empty() {
+                if !self.ctx.tape.is(&tape) {
+                    self.ctx.set_tape(&tape);
+                }
+                run_packet(&job.params, &mut self.ctx, &mut self.batch, s.packet);
+                if job.gradients {
+                    self.hit_gradients(&tape);
+                }
+                // Back to the rays, latest first so that removals keep the
+                // indices still to come.
+                for (ray, &k) in self.batch.iter().zip(&self.batch_of).rev() {
+                    let through =
+                        ray.result.outcome == crate::Outcome::Miss && ray.t_max < self.ends[k];
+                    if through && !last {
+                        // Left this chunk by its far end: on to the next one.
+                        self.rays[k] = *ray;
+                        self.rays[k].t_min = ray.t_max;
+                        continue;
+                    }
+                    out[self.slots[k]] = ray.result;
+                    self.rays.swap_remove(k);
+                    self.slots.swap_remove(k);
+                    self.ends.swap_remove(k);
+                }
+            }
+            z = zb;
         }
     }
 }
 
+/// What [`run`] makes of one image (row-major per pixel).
+pub(crate) struct Output {
+    pub rays: Vec<RayResult>,
+    /// Where each ray started (`+inf`: proved a miss).
+    pub starts: Vec<f32>,
+    /// The exact gradient at each hit (zero elsewhere); empty unless asked for.
+    pub gradients: Vec<Vec3>,
+    pub stats: PruneStats,
+}
+
 /// Traces a camera image through the tile hierarchy `tiles` (coarsest
-/// first), with `settings` valid and their pixel ε resolved. Row-major
-/// results and what pruning did. `done` is told the pixels of each top
-/// tile as it ends.
+/// first), with `settings` valid and their pixel ε resolved; with
+/// `gradients`, also the gradient at each hit, evaluated with the tape of
+/// its tile. `done` is told the pixels of each top tile as it ends.
 pub(crate) fn trace_image_pruned(
     tape: &Tape,
     frame: &CameraFrame,
     settings: &Settings,
     tiles: &[u32],
+    gradients: bool,
     done: &(dyn Fn(u64) + Sync),
-) -> Result<(Vec<RayResult>, PruneStats), TraceError> {
-    let (out, _, stats) = run(tape, frame, settings, tiles, true, done)?;
-    Ok((out, stats))
+) -> Result<Output, TraceError> {
+    run(tape, frame, settings, tiles, (true, gradients), done)
 }
 
 /// Where pruning through the hierarchy `tiles` starts each pixel ray of a
@@ -349,58 +495,55 @@ pub fn prune_starts(
     tiles: &[u32],
 ) -> Result<Vec<f32>, TraceError> {
     settings.validate()?;
-    Ok(run(tape, frame, settings, tiles, false, &|_| {})?.1)
+    Ok(run(tape, frame, settings, tiles, (false, false), &|_| {})?.starts)
 }
 
-#[allow(clippy::type_complexity)]
+/// The depth range of `bounds` in front of the camera, up to `t_max`.
+fn depth_range(bounds: &Aabb, frame: &CameraFrame, t_max: f32) -> (f32, f32) {
+    if !bounds.is_finite() {
+        return (0.0, t_max);
+    }
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for k in 0..8 {
+        let pick = |bit: usize, axis: usize| {
+            if k & bit == 0 {
+                bounds.min[axis]
+            } else {
+                bounds.max[axis]
+            }
+        };
+        let c = Vec3::new(pick(1, 0), pick(2, 1), pick(4, 2));
+        let depth = (c - frame.position).dot(frame.forward);
+        lo = lo.min(depth);
+        hi = hi.max(depth);
+    }
+    (lo.max(0.0), hi.min(t_max))
+}
+
 fn run(
     tape: &Tape,
     frame: &CameraFrame,
     settings: &Settings,
     tiles: &[u32],
-    trace: bool,
+    (trace, gradients): (bool, bool),
     done: &(dyn Fn(u64) + Sync),
-) -> Result<(Vec<RayResult>, Vec<f32>, PruneStats), TraceError> {
+) -> Result<Output, TraceError> {
     validate_tiles(tiles)?;
     let (w, h) = (frame.width, frame.height);
     let bounds = trace_bounds(tape, settings);
-    // Depth range of the bounds in front of the camera.
-    let (mut z0, mut z1) = (0.0f32, settings.t_max);
-    if bounds.is_finite() {
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        for k in 0..8 {
-            let c = Vec3::new(
-                if k & 1 == 0 {
-                    bounds.min.x
-                } else {
-                    bounds.max.x
-                },
-                if k & 2 == 0 {
-                    bounds.min.y
-                } else {
-                    bounds.max.y
-                },
-                if k & 4 == 0 {
-                    bounds.min.z
-                } else {
-                    bounds.max.z
-                },
-            );
-            let depth = (c - frame.position).dot(frame.forward);
-            lo = lo.min(depth);
-            hi = hi.max(depth);
-        }
-        z0 = lo.max(0.0);
-        z1 = hi.min(settings.t_max);
-    }
+    let (z0, z1) = depth_range(&bounds, frame, settings.t_max);
     let n = w as usize * h as usize;
-    let mut stats = PruneStats::new(tiles.len(), tape.len());
-    let mut out = vec![RayResult::MISS; n];
-    let mut starts = vec![f32::INFINITY; n];
+    let gradients = trace && gradients;
+    let mut o = Output {
+        rays: vec![RayResult::MISS; if trace { n } else { 0 }],
+        starts: vec![f32::INFINITY; n],
+        gradients: vec![Vec3::ZERO; if gradients { n } else { 0 }],
+        stats: PruneStats::new(tiles.len(), tape.len()),
+    };
     if !(z1 > z0) {
         done(n as u64);
-        stats.tape_len_min = 0;
-        return Ok((out, starts, stats));
+        o.stats.tape_len_min = 0;
+        return Ok(o);
     }
     let job = Job {
         frame,
@@ -413,6 +556,7 @@ fn run(
         pixel: frame.plane_at(1.0, 0.0).0 - frame.plane_at(0.0, 0.0).0,
         margin: 10.0 * settings.eps,
         trace,
+        gradients,
     };
     let top = tiles[0];
     let tops: Vec<Rect> = (0..h.div_ceil(top))
@@ -425,55 +569,82 @@ fn run(
             })
         })
         .collect();
-    #[allow(clippy::type_complexity)]
-    let parts: Vec<(Vec<RayResult>, Vec<f32>, PruneStats)> = tops
+    let parts: Vec<Part> = tops
         .par_iter()
         .map_init(
-            || Worker {
-                ctx: Ctx::new(tape),
-                interval: IntervalEvaluator::new(tape),
-                choices: Vec::new(),
-                rays: Vec::new(),
-                slots: Vec::new(),
-                stats: PruneStats::new(tiles.len(), tape.len()),
-                starts: Vec::new(),
-                top: Rect {
-                    x0: 0,
-                    y0: 0,
-                    x1: 0,
-                    y1: 0,
-                },
-            },
+            || Worker::new(tape, tiles.len()),
             |worker, &r| {
                 let pixels = (r.x1 - r.x0) as usize * (r.y1 - r.y0) as usize;
                 let mut part = vec![RayResult::MISS; if trace { pixels } else { 0 }];
                 worker.starts = vec![f32::INFINITY; pixels];
+                worker.grads = vec![Vec3::ZERO; if gradients { pixels } else { 0 }];
                 worker.stats = PruneStats::new(tiles.len(), tape.len());
                 worker.top = r;
                 worker.descend(&job, 0, r, tape, z0, &mut part);
                 done(pixels as u64);
-                (
-                    part,
-                    std::mem::take(&mut worker.starts),
-                    std::mem::take(&mut worker.stats),
-                )
+                Part {
+                    rays: part,
+                    starts: std::mem::take(&mut worker.starts),
+                    grads: std::mem::take(&mut worker.grads),
+                    stats: std::mem::take(&mut worker.stats),
+                }
             },
         )
         .collect();
-    for (r, (part, start, st)) in tops.iter().zip(&parts) {
-        stats.merge(st);
+    for (r, part) in tops.iter().zip(&parts) {
+        o.stats.merge(&part.stats);
         let tw = (r.x1 - r.x0) as usize;
         for y in r.y0..r.y1 {
             let row = (y - r.y0) as usize * tw;
             let at = y as usize * w as usize + r.x0 as usize;
             if trace {
-                out[at..at + tw].copy_from_slice(&part[row..row + tw]);
+                o.rays[at..at + tw].copy_from_slice(&part.rays[row..row + tw]);
             }
-            starts[at..at + tw].copy_from_slice(&start[row..row + tw]);
+            if gradients {
+                o.gradients[at..at + tw].copy_from_slice(&part.grads[row..row + tw]);
+            }
+            o.starts[at..at + tw].copy_from_slice(&part.starts[row..row + tw]);
         }
     }
-    if stats.traced_tiles == 0 {
-        stats.tape_len_min = 0;
+    if o.stats.traced_tiles == 0 {
+        o.stats.tape_len_min = 0;
     }
-    Ok((out, starts, stats))
+    Ok(o)
+}
+
+/// What one top tile made.
+struct Part {
+    rays: Vec<RayResult>,
+    starts: Vec<f32>,
+    grads: Vec<Vec3>,
+    stats: PruneStats,
+}
+
+impl Worker {
+    fn new(tape: &Tape, levels: usize) -> Worker {
+        Worker {
+            ctx: Ctx::new(tape),
+            interval: IntervalEvaluator::new(tape),
+            choices: Vec::new(),
+            rays: Vec::new(),
+            slots: Vec::new(),
+            ends: Vec::new(),
+            batch: Vec::new(),
+            batch_of: Vec::new(),
+            stats: PruneStats::new(levels, tape.len()),
+            starts: Vec::new(),
+            top: Rect {
+                x0: 0,
+                y0: 0,
+                x1: 0,
+                y1: 0,
+            },
+            grads: Vec::new(),
+            gradient: GradientBatchEvaluator::new(tape),
+            points: Vec::new(),
+            hit_slots: Vec::new(),
+            values: Vec::new(),
+            found: Vec::new(),
+        }
+    }
 }

@@ -1,5 +1,6 @@
 //! Spatial pruning against tracing without it, and against brute force, on
-//! every scene of `scenes/suite` and on the colonnade and tanglecube models.
+//! every scene of `scenes/suite`, the CLI's golden scene (unbounded) and the
+//! colonnade and tanglecube models.
 //!
 //! - Soundness: no pixel whose first hit a dense march of the full tape
 //!   finds starts past that hit, and no pixel pruning proved empty has one.
@@ -48,6 +49,9 @@ fn cases() -> Vec<Case> {
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     files.sort();
+    // An unbounded scene (a ground plane): rays start where they enter the
+    // bounds, in any depth chunk.
+    files.push(root().join("crates/sdfray-cli/tests/golden/scene.toml"));
     for f in files {
         let scene = sdfray_scene::load(&f).expect("suite scene loads");
         let settings = Settings {
@@ -58,7 +62,12 @@ fn cases() -> Vec<Case> {
             ..Settings::default()
         };
         out.push(Case {
-            name: f.file_name().unwrap().to_string_lossy().into_owned(),
+            name: f
+                .to_string_lossy()
+                .rsplit('/')
+                .take(2)
+                .collect::<Vec<_>>()
+                .join(" in "),
             tape: Tape::new(&scene.shape).expect("compiles"),
             camera: camera_of(&scene),
             settings,
