@@ -213,6 +213,8 @@ pub fn bake_shape(
     // over its box (the node coordinates are its corners), whose values
     // there are the full tape's bit for bit.
     let node = |axis: usize, i: usize| origin[axis] + i as f32 * voxel;
+    // A tape without choice sites has nothing to simplify.
+    let prune = tape.choice_count() > 0;
     values
         .par_chunks_mut(slab * BRICK)
         .enumerate()
@@ -234,8 +236,10 @@ pub fn bake_shape(
                         let i1 = (i0 + BRICK).min(nx);
                         let lo = Vec3::new(node(0, i0), node(1, j0), node(2, k0));
                         let hi = Vec3::new(node(0, i1 - 1), node(1, j1 - 1), node(2, k1 - 1));
-                        interval.eval_box_choices(&tape, &Aabb::new(lo, hi), choices);
-                        eval.set_tape(&tape.simplify(choices));
+                        if prune {
+                            interval.eval_box_choices(&tape, &Aabb::new(lo, hi), choices);
+                            eval.set_tape(&tape.simplify(choices));
+                        }
                         for k in k0..k1 {
                             xs.clear();
                             ys.clear();

@@ -173,10 +173,10 @@ fn exact_transform_bounds_are_at_least_as_tight_as_fast_sweeping() {
 /// (float storage, no clamp), including the partial bricks at the far faces.
 #[test]
 fn shape_bakes_hold_the_full_tapes_value_at_every_node() {
-    let parts: Vec<Shape> = (0..6)
+    let parts: Vec<Shape> = (0..24)
         .map(|k| {
-            let a = k as f32 * 1.047;
-            Shape::sphere(0.25)
+            let a = k as f32 * 0.2618;
+            Shape::sphere(0.12)
                 .unwrap()
                 .translate(Vec3::new(
                     0.6 * a.cos(),
