@@ -128,6 +128,7 @@ pub enum QuantityName {
     Evals,
     Iterations,
     BoundEvals,
+    TapeLength,
 }
 
 impl QuantityName {
@@ -136,6 +137,7 @@ impl QuantityName {
             QuantityName::Evals => Quantity::Evals,
             QuantityName::Iterations => Quantity::Iterations,
             QuantityName::BoundEvals => Quantity::BoundEvals,
+            QuantityName::TapeLength => Quantity::TapeLength,
         }
     }
 }
@@ -259,6 +261,10 @@ pub struct RenderArgs {
     /// What the heatmap shows.
     #[arg(long, value_enum, default_value_t = QuantityName::Evals)]
     pub steps_quantity: QuantityName,
+    /// Heatmap of the tape length each ray ended with, with a colour bar (PNG):
+    /// where spatial pruning simplified the tape, and how far.
+    #[arg(long, value_name = "FILE")]
+    pub tape_map: Option<PathBuf>,
     /// Colour map of the heatmap.
     #[arg(long, value_enum, default_value_t = MapName::Viridis)]
     pub colormap: MapName,

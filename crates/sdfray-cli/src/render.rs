@@ -27,6 +27,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if let Some(p) = &args.steps_map {
         check_output(p, "steps map", &["png"])?;
     }
+    if let Some(p) = &args.tape_map {
+        check_output(p, "tape map", &["png"])?;
+    }
     if let Some(p) = &args.stats {
         check_output(p, "statistics", &["json"])?;
     }
@@ -35,6 +38,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         (args.depth.as_ref(), "depth"),
         (args.normal_map.as_ref(), "normal map"),
         (args.steps_map.as_ref(), "steps map"),
+        (args.tape_map.as_ref(), "tape map"),
         (args.stats.as_ref(), "statistics"),
     ];
     let outputs: Vec<(&Path, &str)> = named
@@ -68,6 +72,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         }
         if let Some(p) = &args.steps_map {
             image.write_steps_map(p, args.steps_quantity.quantity(), args.colormap.map())?;
+        }
+        if let Some(p) = &args.tape_map {
+            image.write_steps_map(p, sdfray_render::Quantity::TapeLength, args.colormap.map())?;
         }
         if let Some(p) = &args.stats {
             image.write_stats(p)?;

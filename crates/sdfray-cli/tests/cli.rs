@@ -254,6 +254,62 @@ fn normal_map_and_steps_map_are_pngs() {
     assert!(st.width() >= 64 && st.height() > 48);
 }
 
+/// `--tape-map`: where pruning simplified the tape. A union of two spheres far
+/// apart: pixels on one sphere run a tape of one sphere, shorter than the
+/// full tape, and pixels proved empty run none (the colour map's 0).
+#[test]
+fn the_tape_map_shows_shorter_tapes_where_pruning_simplified() {
+    let scene_text = "[camera]\nposition = [0, 0, 6]\n[render]\nshadows = false\n\
+        [shape]\ntype = \"union\"\nchildren = [\n\
+        { type = \"translate\", offset = [-1.2, 0, 0], shape = { type = \"sphere\", radius = 0.8 } },\n\
+        { type = \"translate\", offset = [1.2, 0, 0], shape = { type = \"sphere\", radius = 0.8 } },\n]\n";
+    let (dir, scene) = scene_file("two.toml", scene_text);
+    let map = dir.path().join("tape.png");
+    let stats = dir.path().join("stats.json");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("img.png")),
+        "--size",
+        "96x48",
+        "--tape-map",
+        s(&map),
+        "--stats",
+        s(&stats),
+    ]);
+    assert_ok(&o);
+    let st: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let full = st["tape_len"].as_u64().unwrap();
+    let prune = &st["prune"];
+    assert!(
+        prune["tile_tape_len_min"].as_u64().unwrap() < full,
+        "{prune}"
+    );
+    assert!(prune["tiles_empty"][2].as_u64().unwrap() > 0, "{prune}");
+    let img = image::open(&map).unwrap().to_rgb8();
+    assert!(
+        img.width() >= 96 && img.height() > 48,
+        "with its colour bar"
+    );
+    // A corner (proved empty) and a sphere's centre differ in colour.
+    assert_ne!(img.get_pixel(0, 0).0, img.get_pixel(24, 24).0);
+    // Without pruning the same flag maps the full tape everywhere it ran.
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("img.png")),
+        "--size",
+        "96x48",
+        "--no-prune",
+        "--tape-map",
+        s(&map),
+    ]);
+    assert_ok(&o);
+}
+
 #[test]
 fn malformed_scenes_report_file_line_and_column() {
     let (_dir, scene) = scene_file(

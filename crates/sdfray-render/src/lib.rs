@@ -122,11 +122,18 @@ pub enum Quantity {
     Evals,
     /// Interval / local-bound evaluations (segment tracing).
     BoundEvals,
+    /// Instructions of the tape the ray ended with (spatial pruning's map).
+    TapeLength,
 }
 
 impl Quantity {
     /// Every quantity.
-    pub const ALL: [Quantity; 3] = [Quantity::Iterations, Quantity::Evals, Quantity::BoundEvals];
+    pub const ALL: [Quantity; 4] = [
+        Quantity::Iterations,
+        Quantity::Evals,
+        Quantity::BoundEvals,
+        Quantity::TapeLength,
+    ];
 
     /// The name shown on colour bars and accepted on the command line.
     #[must_use]
@@ -135,6 +142,7 @@ impl Quantity {
             Quantity::Iterations => "iterations",
             Quantity::Evals => "evals",
             Quantity::BoundEvals => "bound-evals",
+            Quantity::TapeLength => "tape-length",
         }
     }
 
@@ -364,6 +372,10 @@ pub struct Rendered {
     pub bound_evals: Vec<u32>,
     /// [`sdfray_trace::Outcome`] as `u8`: 0 hit, 1 miss, 2 exhausted, 3 invalid.
     pub outcome: Vec<u8>,
+    /// Instructions of the tape each ray ended with: a tape simplified for
+    /// its tile with spatial pruning, the full tape without; 0 where no
+    /// tape ran.
+    pub tape_len: Vec<u32>,
     pub stats: Stats,
 }
 
@@ -375,6 +387,7 @@ impl Rendered {
             Quantity::Iterations => &self.iterations,
             Quantity::Evals => &self.evals,
             Quantity::BoundEvals => &self.bound_evals,
+            Quantity::TapeLength => &self.tape_len,
         }
     }
 

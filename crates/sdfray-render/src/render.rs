@@ -62,6 +62,12 @@ pub fn render_with_progress(
         &|n| progress.advance(n),
     )?;
     let (rays, pruned, gradients) = (traced.rays, traced.prune, traced.gradients);
+    // Without pruning every traced ray ran the full tape.
+    let tape_len = traced.tape_lengths.unwrap_or_else(|| {
+        rays.iter()
+            .map(|r| if r.evals > 0 { tape.len() as u32 } else { 0 })
+            .collect()
+    });
     let trace_ms = trace_start.elapsed().as_secs_f64() * 1e3;
 
     let shade_start = Instant::now();
@@ -130,6 +136,7 @@ pub fn render_with_progress(
         evals: rays.iter().map(|r| r.evals).collect(),
         bound_evals: rays.iter().map(|r| r.bound_evals).collect(),
         outcome: rays.iter().map(|r| r.outcome as u8).collect(),
+        tape_len,
         stats,
     })
 }

@@ -454,6 +454,9 @@ pub struct ImageTrace {
     /// asked for and pruning was on: evaluated with the simplified tape of
     /// the hit's tile, so the same bits as the full tape's for much less.
     pub gradients: Option<Vec<glam::Vec3>>,
+    /// Instructions of the tape each ray ended with, when pruning was on
+    /// (0 where pruning proved the ray a miss before any tape ran).
+    pub tape_lengths: Option<Vec<u32>>,
 }
 
 /// [`trace_image_with_progress`], also returning what spatial pruning did
@@ -482,6 +485,7 @@ pub fn trace_image_detailed(
         rays,
         prune: None,
         gradients: None,
+        tape_lengths: None,
     };
     match cone_tile {
         None if !s.prune.is_empty() => {
@@ -490,6 +494,7 @@ pub fn trace_image_detailed(
                 rays: o.rays,
                 prune: Some(o.stats),
                 gradients: gradients.then_some(o.gradients),
+                tape_lengths: Some(o.tape_lens),
             })
         }
         None => Ok(plain(march::trace_with(tape, n, ray, &[], &s, done)?)),

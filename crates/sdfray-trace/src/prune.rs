@@ -192,6 +192,8 @@ struct Worker {
     top: Rect,
     /// Gradients at the hits of the top tile (when asked for).
     grads: Vec<Vec3>,
+    /// Tape length each ray of the top tile last ran with.
+    lens: Vec<u32>,
     gradient: GradientBatchEvaluator,
     points: Vec<Vec3>,
     hit_slots: Vec<usize>,
@@ -437,6 +439,9 @@ impl Worker {
                 if job.gradients {
                     self.hit_gradients(&tape);
                 }
+                for &k in &self.batch_of {
+                    self.lens[self.slots[k]] = tape.len() as u32;
+                }
                 // Back to the rays, latest first so that removals keep the
                 // indices still to come.
                 for (ray, &k) in self.batch.iter().zip(&self.batch_of).rev() {
@@ -466,6 +471,9 @@ pub(crate) struct Output {
     pub starts: Vec<f32>,
     /// The exact gradient at each hit (zero elsewhere); empty unless asked for.
     pub gradients: Vec<Vec3>,
+    /// Instructions of the tape each ray ended with (0: no tape ran: pruning
+    /// proved the ray a miss); empty unless traced.
+    pub tape_lens: Vec<u32>,
     pub stats: PruneStats,
 }
 
@@ -538,6 +546,7 @@ fn run(
         rays: vec![RayResult::MISS; if trace { n } else { 0 }],
         starts: vec![f32::INFINITY; n],
         gradients: vec![Vec3::ZERO; if gradients { n } else { 0 }],
+        tape_lens: vec![0; if trace { n } else { 0 }],
         stats: PruneStats::new(tiles.len(), tape.len()),
     };
     if !(z1 > z0) {
@@ -578,6 +587,7 @@ fn run(
                 let mut part = vec![RayResult::MISS; if trace { pixels } else { 0 }];
                 worker.starts = vec![f32::INFINITY; pixels];
                 worker.grads = vec![Vec3::ZERO; if gradients { pixels } else { 0 }];
+                worker.lens = vec![0; if trace { pixels } else { 0 }];
                 worker.stats = PruneStats::new(tiles.len(), tape.len());
                 worker.top = r;
                 worker.descend(&job, 0, r, tape, z0, &mut part);
@@ -586,6 +596,7 @@ fn run(
                     rays: part,
                     starts: std::mem::take(&mut worker.starts),
                     grads: std::mem::take(&mut worker.grads),
+                    lens: std::mem::take(&mut worker.lens),
                     stats: std::mem::take(&mut worker.stats),
                 }
             },
@@ -599,6 +610,7 @@ fn run(
             let at = y as usize * w as usize + r.x0 as usize;
             if trace {
                 o.rays[at..at + tw].copy_from_slice(&part.rays[row..row + tw]);
+                o.tape_lens[at..at + tw].copy_from_slice(&part.lens[row..row + tw]);
             }
             if gradients {
                 o.gradients[at..at + tw].copy_from_slice(&part.grads[row..row + tw]);
@@ -617,6 +629,7 @@ struct Part {
     rays: Vec<RayResult>,
     starts: Vec<f32>,
     grads: Vec<Vec3>,
+    lens: Vec<u32>,
     stats: PruneStats,
 }
 
@@ -640,6 +653,7 @@ impl Worker {
                 y1: 0,
             },
             grads: Vec::new(),
+            lens: Vec::new(),
             gradient: GradientBatchEvaluator::new(tape),
             points: Vec::new(),
             hit_slots: Vec::new(),
