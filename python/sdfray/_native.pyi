@@ -129,7 +129,13 @@ def conservative_warning(
     shape: NativeShape, method: str | None = None, lipschitz: float | None = None
 ) -> str | None: ...
 def camera_rays(
-    position: _Vec3, look_at: _Vec3, up: _Vec3, fov: float, width: int, height: int
+    position: _Vec3,
+    look_at: _Vec3,
+    up: _Vec3,
+    fov: float,
+    width: int,
+    height: int,
+    orthographic: float | None = None,
 ) -> tuple[_F32, _F32]: ...
 def render(
     shape: NativeShape,
@@ -139,6 +145,7 @@ def render(
     fov: float,
     width: int,
     height: int,
+    orthographic: float | None = None,
     **kwargs: Any,
 ) -> dict[str, Any]: ...
 def write_png(path: str, rgb: npt.NDArray[np.uint8]) -> None: ...

@@ -35,17 +35,22 @@ NORMALS: tuple[str, ...] = tuple(_native.NORMALS)
 
 
 class Camera:
-    """A pinhole camera: ``position``, ``look_at``, ``up`` and ``fov``, the
-    vertical field of view in degrees. Pixel (0, 0) is the top-left one and
-    primary rays pass through pixel centres.
+    """A camera: ``position``, ``look_at``, ``up``, and either ``fov``, the
+    vertical field of view in degrees of a pinhole (``projection=
+    "perspective"``, the default), or ``height``, the height in world units
+    of an orthographic view (``projection="orthographic"``: parallel rays
+    along the view direction from the plane through ``position``). Pixel
+    (0, 0) is the top-left one and primary rays pass through pixel centres.
 
     >>> import sdfray as sr
     >>> cam = sr.Camera(position=(0, 0, 5), fov=30)
     >>> cam
     Camera(position=(0.0, 0.0, 5.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=30.0)
+    >>> sr.Camera(position=(0, 0, 5), projection="orthographic", height=2)
+    Camera(position=(0.0, 0.0, 5.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), projection='orthographic', height=2.0)
     """
 
-    __slots__ = ("fov", "look_at", "position", "up")
+    __slots__ = ("fov", "height", "look_at", "position", "projection", "up")
 
     def __init__(
         self,
@@ -53,11 +58,24 @@ class Camera:
         look_at: Vector = (0.0, 0.0, 0.0),
         up: Vector = (0.0, 1.0, 0.0),
         fov: float = 45.0,
+        projection: str = "perspective",
+        height: float | None = None,
     ) -> None:
         self.position = vec3(position, "position", scalar=False)
         self.look_at = vec3(look_at, "look_at", scalar=False)
         self.up = vec3(up, "up", scalar=False)
         self.fov = number(fov, "fov")
+        if projection not in ("perspective", "orthographic"):
+            raise InvalidParameterError(
+                f"projection must be 'perspective' or 'orthographic', not {projection!r}"
+            )
+        if (projection == "orthographic") != (height is not None):
+            raise InvalidParameterError(
+                "an orthographic camera needs height= (the view's height in world units), "
+                "and only an orthographic one takes it"
+            )
+        self.projection = projection
+        self.height = None if height is None else number(height, "height")
 
     def rays(self, width: int, height: int) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]:
         """The primary rays of a ``width × height`` image, row by row from the
@@ -70,11 +88,20 @@ class Camera:
         ((9, 3), [0.0, 0.0, -1.0])
         """
         return _native.camera_rays(
-            self.position, self.look_at, self.up, self.fov, integer(width, "width"), integer(height, "height")
+            self.position,
+            self.look_at,
+            self.up,
+            self.fov,
+            integer(width, "width"),
+            integer(height, "height"),
+            self.height,
         )
 
-    def _args(self) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float], float]:
-        return (self.position, self.look_at, self.up, self.fov)
+    def _args(
+        self,
+    ) -> tuple[tuple[float, float, float], tuple[float, float, float], tuple[float, float, float], float, float | None]:
+        """Position, look-at point, up, field of view and orthographic height (or None)."""
+        return (self.position, self.look_at, self.up, self.fov, self.height)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Camera):
@@ -84,7 +111,8 @@ class Camera:
     __hash__ = None  # type: ignore[assignment]
 
     def __repr__(self) -> str:
-        return f"Camera(position={self.position}, look_at={self.look_at}, up={self.up}, fov={self.fov})"
+        lens = f"fov={self.fov}" if self.height is None else f"projection='orthographic', height={self.height}"
+        return f"Camera(position={self.position}, look_at={self.look_at}, up={self.up}, {lens})"
 
 
 class Hits:
@@ -356,12 +384,14 @@ def render(
     (3.0, 'sphere')
     """
     native = _native_of(shape)
-    pos, look, up, fov = _camera_args(camera)
+    pos, look, up, fov, ortho = _camera_args(camera)
     kwargs = dict(params)
     kwargs.update(method=method, cone_tile=cone_tile, refine=refine, normals=normals, eps=eps, max_steps=max_steps)
     _check_integers(kwargs)
     image = Image(
-        _native.render(native, pos, look, up, fov, integer(width, "width"), integer(height, "height"), **kwargs)
+        _native.render(
+            native, pos, look, up, fov, integer(width, "width"), integer(height, "height"), ortho, **kwargs
+        )
     )
     _warn_if_not_conservative(native, method, params.get("lipschitz"))
     return image

@@ -15,7 +15,9 @@ from ._errors import SceneError
 from ._render import Camera, Image, render
 from ._shapes import Shape
 
-_CAMERA_KEYS = ("position", "look_at", "up", "fov")
+#: The camera keys of a scene file, in the order of ``Camera._args()``
+#: (``projection`` is written when ``height`` is).
+_CAMERA_KEYS = ("position", "look_at", "up", "fov", "height")
 #: The settings a scene file holds (its ``render`` entry), by the names
 #: :func:`render` takes.
 _RENDER_KEYS = (
@@ -161,7 +163,9 @@ class Scene:
             )
         if self.camera != camera:
             desc["camera"] = {k: list(v) if isinstance(v, tuple) else v for k, v in
-                              zip(_CAMERA_KEYS, self.camera._args())}
+                              zip(_CAMERA_KEYS, self.camera._args()) if v is not None}
+            if self.camera.height is not None:
+                desc["camera"]["projection"] = "orthographic"
         render_desc = desc.setdefault("render", {})
         for key in set(settings) | set(self.settings):
             new = self.settings.get(key)
@@ -243,7 +247,14 @@ def load(
     cam = raw["camera"]
     scene = Scene(
         Shape(raw["shape"]),
-        Camera(cam["position"], cam["look_at"], cam["up"], cam["fov"]),
+        Camera(
+            cam["position"],
+            cam["look_at"],
+            cam["up"],
+            cam["fov"],
+            "perspective" if cam["height"] is None else "orthographic",
+            cam["height"],
+        ),
         raw["settings"],
         raw["lights"],
     )
@@ -251,7 +262,9 @@ def load(
     scene._loaded = (
         raw["description"],
         scene.shape,
-        Camera(*scene.camera._args()),
+        Camera(
+            *scene.camera._args()[:4], scene.camera.projection, scene.camera.height
+        ),
         dict(scene.settings),
         [dict(light) for light in raw["lights"]],
     )

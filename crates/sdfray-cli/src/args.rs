@@ -207,9 +207,13 @@ pub struct TraceArgs {
     /// Camera up direction.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub up: Option<[f32; 3]>,
-    /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEG", value_parser = parse_positive, allow_negative_numbers = true)]
+    /// Vertical field of view in degrees (a perspective camera).
+    #[arg(long, value_name = "DEG", value_parser = parse_positive, allow_negative_numbers = true, conflicts_with = "orthographic")]
     pub fov: Option<f32>,
+    /// An orthographic camera whose view is HEIGHT world units tall (parallel
+    /// rays along the view direction, from the plane through the position).
+    #[arg(long, value_name = "HEIGHT", value_parser = parse_positive, allow_negative_numbers = true)]
+    pub orthographic: Option<f32>,
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_negative_numbers = true)]
     pub threads: Option<u32>,

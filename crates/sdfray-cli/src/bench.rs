@@ -6,9 +6,8 @@ use crate::job;
 use crate::progress::Bar;
 use crate::report::{self, markdown_table};
 use anyhow::{bail, Context, Result};
-use glam::Vec3;
 use sdfray_tape::Tape;
-use sdfray_trace::{hit_agreement, reference_image, trace_image, Camera, Method, Summary};
+use sdfray_trace::{hit_agreement, reference_image, trace_image, Method, Summary};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -100,13 +99,10 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     for f in &files {
         let scene = job::load_scene(f, &args.allow_path)?;
         let tape = Tape::new(&scene.shape).with_context(|| format!("{}", f.display()))?;
-        let c = &scene.camera;
-        let camera = Camera {
-            position: Vec3::from(c.position),
-            look_at: Vec3::from(c.look_at),
-            up: Vec3::from(c.up),
-            fov: c.fov,
-        };
+        let camera = scene
+            .camera
+            .to_trace()
+            .map_err(|e| anyhow::anyhow!("{}: camera: {e}", f.display()))?;
         let frame = camera
             .frame(width, height)
             .with_context(|| f.display().to_string())?;

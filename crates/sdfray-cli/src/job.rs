@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use glam::Vec3;
 use sdfray_render::{Background, Light, LightKind, RenderOptions};
 use sdfray_scene::{LoadedScene, RenderSettings};
-use sdfray_trace::{Camera, Method, NormalMethod, Refiner, Settings};
+use sdfray_trace::{Camera, Method, NormalMethod, Projection, Refiner, Settings};
 use std::path::{Path, PathBuf};
 
 /// Loads a scene file; errors carry its file:line:column. The files it
@@ -123,15 +123,25 @@ pub fn tracer_settings(render: &RenderSettings, lipschitz: Option<f32>) -> Resul
     Ok(s)
 }
 
-/// The camera of the scene with the flags applied.
-pub fn camera(scene: &LoadedScene, args: &TraceArgs) -> Camera {
+/// The camera of the scene with the flags applied (`--orthographic HEIGHT`
+/// makes it orthographic, `--fov` perspective).
+pub fn camera(scene: &LoadedScene, args: &TraceArgs) -> Result<Camera> {
     let c = &scene.camera;
-    Camera {
+    let mut projection = c
+        .projection()
+        .map_err(|e| anyhow::anyhow!("{}: camera: {e}", scene.file))?;
+    if let Some(height) = args.orthographic {
+        projection = Projection::Orthographic { height };
+    } else if args.fov.is_some() {
+        projection = Projection::Perspective;
+    }
+    Ok(Camera {
         position: Vec3::from(args.camera_pos.unwrap_or(c.position)),
         look_at: Vec3::from(args.look_at.unwrap_or(c.look_at)),
         up: Vec3::from(args.up.unwrap_or(c.up)),
         fov: args.fov.unwrap_or(c.fov),
-    }
+        projection,
+    })
 }
 
 /// A scene ready to render: camera and options, all checked.
@@ -157,7 +167,7 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
     sdfray_render::check_size(render.width, render.height).with_context(context)?;
     let settings = tracer_settings(&render, args.lipschitz).with_context(context)?;
     let normals = NormalMethod::from_name(&render.normals).with_context(context)?;
-    let camera = camera(scene, args);
+    let camera = camera(scene, args)?;
     camera
         .frame(render.width, render.height)
         .with_context(|| scene.file.clone())?;

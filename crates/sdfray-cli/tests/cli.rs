@@ -868,6 +868,7 @@ fn the_command_line_and_the_library_give_the_same_defaults() {
             look_at: glam::Vec3::ZERO,
             up: glam::Vec3::Y,
             fov: 40.0,
+            projection: sdfray_trace::Projection::Perspective,
         };
         let lib = sdfray_render::render(&shape, &camera, &options).unwrap();
         let lib_stats = dir.path().join("lib.json");

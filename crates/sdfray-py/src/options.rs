@@ -419,12 +419,14 @@ pub fn scene_lights(scene: &LoadedScene) -> Value {
 #[must_use]
 #[allow(dead_code)] // used by examples/bench_native.rs
 pub fn scene_camera(scene: &LoadedScene) -> sdfray_trace::Camera {
-    sdfray_trace::Camera {
+    // Loading checked the projection keys.
+    scene.camera.to_trace().unwrap_or(sdfray_trace::Camera {
         position: Vec3::from(scene.camera.position),
         look_at: Vec3::from(scene.camera.look_at),
         up: Vec3::from(scene.camera.up),
         fov: scene.camera.fov,
-    }
+        projection: sdfray_trace::Projection::Perspective,
+    })
 }
 
 /// What `sdfray.load(path).render(width=..., height=...)` renders with:

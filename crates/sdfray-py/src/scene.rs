@@ -53,6 +53,11 @@ pub fn load_scene(
     camera.set_item("look_at", v(scene.camera.look_at))?;
     camera.set_item("up", v(scene.camera.up))?;
     camera.set_item("fov", options::decimal(scene.camera.fov))?;
+    let orthographic = match scene.camera.projection() {
+        Ok(sdfray_trace::Projection::Orthographic { height }) => Some(options::decimal(height)),
+        _ => None,
+    };
+    camera.set_item("height", orthographic)?;
     out.set_item("camera", camera)?;
     out.set_item("lights", to_py(py, &options::scene_lights(&scene))?)?;
     let settings = PyDict::new(py);

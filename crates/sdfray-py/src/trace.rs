@@ -126,12 +126,23 @@ pub fn trace<'py>(
     Ok(columns(py, &result.map_err(trace_error)?))
 }
 
-fn camera(position: [f32; 3], look_at: [f32; 3], up: [f32; 3], fov: f32) -> Camera {
+/// A camera: perspective, or orthographic with a view `orthographic` world units tall.
+fn camera(
+    position: [f32; 3],
+    look_at: [f32; 3],
+    up: [f32; 3],
+    fov: f32,
+    orthographic: Option<f32>,
+) -> Camera {
     Camera {
         position: Vec3::from(position),
         look_at: Vec3::from(look_at),
         up: Vec3::from(up),
         fov,
+        projection: match orthographic {
+            Some(height) => sdfray_trace::Projection::Orthographic { height },
+            None => sdfray_trace::Projection::Perspective,
+        },
     }
 }
 
@@ -140,6 +151,8 @@ type Rays<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f32>>);
 
 /// The primary rays of a camera, row by row from the top-left pixel.
 #[pyfunction]
+#[pyo3(signature = (position, look_at, up, fov, width, height, orthographic=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn camera_rays<'py>(
     py: Python<'py>,
     position: [f32; 3],
@@ -148,9 +161,10 @@ pub fn camera_rays<'py>(
     fov: f32,
     width: u32,
     height: u32,
+    orthographic: Option<f32>,
 ) -> PyResult<Rays<'py>> {
     sdfray_render::check_size(width, height).map_err(render_error)?;
-    let frame = camera(position, look_at, up, fov)
+    let frame = camera(position, look_at, up, fov, orthographic)
         .frame(width, height)
         .map_err(|e| invalid(e.to_string()))?;
     let (origins, dirs) = py.detach(|| frame.rays());
@@ -198,7 +212,7 @@ fn grid2<'py, T: numpy::Element>(
 /// Renders `shape`; returns a dict of numpy arrays (`depth`, `normal`, `rgb`,
 /// `iterations`, `evals`, `bound_evals`, `outcome`) and `stats` (JSON text).
 #[pyfunction]
-#[pyo3(signature = (shape, position, look_at, up, fov, width, height, **kwargs))]
+#[pyo3(signature = (shape, position, look_at, up, fov, width, height, orthographic=None, **kwargs))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
     py: Python<'py>,
@@ -209,11 +223,12 @@ pub fn render<'py>(
     fov: f32,
     width: u32,
     height: u32,
+    orthographic: Option<f32>,
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let opts = options::render_options(width, height, shape.shape.lipschitz(), &params(kwargs)?)
         .map_err(invalid)?;
-    let cam = camera(position, look_at, up, fov);
+    let cam = camera(position, look_at, up, fov, orthographic);
     let rendered = py
         .detach(|| sdfray_render::render(&shape.shape, &cam, &opts))
         .map_err(render_error)?;

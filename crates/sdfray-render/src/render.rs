@@ -167,6 +167,7 @@ mod tests {
             look_at: Vec3::new(0.5, -0.2, 0.0),
             up: Vec3::Y,
             fov: 45.0,
+            projection: sdfray_trace::Projection::Perspective,
         }
     }
 
@@ -284,6 +285,7 @@ mod tests {
             look_at: Vec3::ZERO,
             up: Vec3::Y,
             fov: 60.0,
+            projection: sdfray_trace::Projection::Perspective,
         };
         let mut opts = RenderOptions::new(64, 64);
         opts.shading.ambient_occlusion = false;

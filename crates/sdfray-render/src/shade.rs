@@ -2,7 +2,8 @@
 //!
 //! For the hits of a chunk, in this order:
 //! 1. normals ([`sdfray_trace::normals`]) with a finite-difference step of
-//!    `max(2·pixel_radius·t, 1e-5)`: the pixel's footprint at the hit; where
+//!    `max(footprint, 1e-5)`, the pixel's footprint at the hit (`2·pixel_radius·t`,
+//!    or the pixel's size for orthographic cameras); where
 //!    the chosen method gives no direction (a degenerate gradient), central
 //!    differences are tried;
 //! 2. colours from the coloured parts ([`crate::materials`]);
@@ -298,8 +299,6 @@ impl<'a> Scene<'a> {
         counts: &Counts,
     ) {
         let width = self.frame.width as usize;
-        let pixel_radius = self.frame.pixel_radius();
-        let origin = self.frame.position;
 
         // Misses get the background; hits are gathered.
         let mut hit_slot = Vec::new();
@@ -309,15 +308,13 @@ impl<'a> Scene<'a> {
         let mut steps = Vec::new();
         for (k, (ray, px)) in rays.iter().zip(out.iter_mut()).enumerate() {
             let i = first + k;
-            let d = self
-                .frame
-                .pixel_direction((i % width) as u32, (i / width) as u32);
+            let (origin, d) = self.frame.pixel_ray((i % width) as u32, (i / width) as u32);
             if ray.outcome == Outcome::Hit && ray.t.is_finite() {
                 hit_slot.push(k);
                 dirs.push(d);
                 ts.push(ray.t);
                 points.push(origin + d * ray.t);
-                steps.push((2.0 * pixel_radius * ray.t).max(1e-5));
+                steps.push(self.frame.pixel_footprint(ray.t).max(1e-5));
             } else {
                 *px = Pixel {
                     rgb: self.background(d).to_array(),
@@ -423,7 +420,7 @@ impl<'a> Scene<'a> {
         // 3. Shadows, per light; 1 where lit.
         let offsets: Vec<f32> = ts
             .iter()
-            .map(|&t| 2.0 * pixel_radius * t + 4.0 * self.eps + 1e-5)
+            .map(|&t| self.frame.pixel_footprint(t) + 4.0 * self.eps + 1e-5)
             .collect();
         let mut shadow = vec![vec![1.0f32; n]; self.lights.len()];
         if self.shading.shadows {

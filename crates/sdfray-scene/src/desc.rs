@@ -109,14 +109,15 @@ impl SceneFile {
     }
 }
 
-/// A pinhole camera. Every field has a default, so `[camera]` with only
-/// `fov = 30` is fine.
+/// A camera: a pinhole (`fov`), or orthographic (`projection =
+/// "orthographic"` with the view's `height` in world units). Every field has
+/// a default, so `[camera]` with only `fov = 30` is fine.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(
     remote = "Self",
     default,
     deny_unknown_fields,
-    expecting = "a camera: a table/object with `position`, `look_at`, `up`, `fov`"
+    expecting = "a camera: a table/object with `position`, `look_at`, `up`, `fov`, `projection`, `height`"
 )]
 pub struct Camera {
     /// Eye position; default `[0, 0, 5]`.
@@ -125,8 +126,31 @@ pub struct Camera {
     pub look_at: [f32; 3],
     /// The up direction; default `[0, 1, 0]`.
     pub up: [f32; 3],
-    /// Vertical field of view in degrees; default 45.
+    /// Vertical field of view in degrees (perspective); default 45.
     pub fov: f32,
+    /// `"perspective"` (the default) or `"orthographic"`.
+    #[serde(skip_serializing_if = "ProjectionKind::is_perspective")]
+    pub projection: ProjectionKind,
+    /// Height of the view in world units; orthographic cameras need it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub height: Option<f32>,
+}
+
+/// The projection of a scene's camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProjectionKind {
+    /// A pinhole with a field of view (`fov`).
+    #[default]
+    Perspective,
+    /// Parallel rays; the view is `height` world units tall.
+    Orthographic,
+}
+
+impl ProjectionKind {
+    fn is_perspective(&self) -> bool {
+        *self == ProjectionKind::Perspective
+    }
 }
 
 impl Default for Camera {
@@ -136,7 +160,39 @@ impl Default for Camera {
             look_at: [0.0, 0.0, 0.0],
             up: [0.0, 1.0, 0.0],
             fov: 45.0,
+            projection: ProjectionKind::Perspective,
+            height: None,
         }
+    }
+}
+
+impl Camera {
+    /// The tracer's projection, or why the keys make none.
+    pub fn projection(&self) -> Result<sdfray_trace::Projection, String> {
+        match (self.projection, self.height) {
+            (ProjectionKind::Perspective, None) => Ok(sdfray_trace::Projection::Perspective),
+            (ProjectionKind::Perspective, Some(_)) => Err(
+                "`height` is the view of an orthographic camera: add `projection = \"orthographic\"` or drop it"
+                    .into(),
+            ),
+            (ProjectionKind::Orthographic, Some(height)) => {
+                Ok(sdfray_trace::Projection::Orthographic { height })
+            }
+            (ProjectionKind::Orthographic, None) => Err(
+                "an orthographic camera needs `height`, the view's height in world units".into(),
+            ),
+        }
+    }
+
+    /// The tracer's camera (not checked beyond its projection keys).
+    pub fn to_trace(&self) -> Result<sdfray_trace::Camera, String> {
+        Ok(sdfray_trace::Camera {
+            position: self.position.into(),
+            look_at: self.look_at.into(),
+            up: self.up.into(),
+            fov: self.fov,
+            projection: self.projection()?,
+        })
     }
 }
 

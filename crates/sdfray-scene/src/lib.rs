@@ -33,7 +33,7 @@
 //!
 //! | entry | fields (defaults) |
 //! |---|---|
-//! | `camera` | `position` (`[0, 0, 5]`), `look_at` (`[0, 0, 0]`), `up` (`[0, 1, 0]`), `fov` vertical degrees (45) |
+//! | `camera` | `position` (`[0, 0, 5]`), `look_at` (`[0, 0, 0]`), `up` (`[0, 1, 0]`), `fov` vertical degrees (45), `projection` (`"perspective"` or `"orthographic"`), `height` (the orthographic view's height in world units) |
 //! | `lights` | a list of `{ direction` *or* `position, color ([1, 1, 1]), intensity (1) }`; `direction` is the way the light travels. Absent: one key light; `[]`: none |
 //! | `render` | `width`, `height`, `method`, `eps`, `pixel_eps`, `max_steps`, `normals`, `cone_tile`, `prune`, `prune_tiles`, `refine`, `t_min`, `t_max`, `omega`, `beta`, `kappa`, `background`, `shadows`, `ao`: the README's settings table gives each one's meaning and default (the tracer's and shader's own, [`RenderSettings::default`]) |
 //! | `shape` | a node (below) |
@@ -109,8 +109,8 @@ mod stack;
 
 pub use build::MAX_DEPTH;
 pub use desc::{
-    BlobFalloff, Camera, LightDesc, MirrorAxes, RenderDesc, ScalarOrList, ScalarOrVec3, SceneFile,
-    ShapeDesc,
+    BlobFalloff, Camera, LightDesc, MirrorAxes, ProjectionKind, RenderDesc, ScalarOrList,
+    ScalarOrVec3, SceneFile, ShapeDesc,
 };
 pub use error::SceneError;
 pub use read::{read_vm_text, Format, MAX_FILE_SIZE};

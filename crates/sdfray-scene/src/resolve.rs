@@ -307,6 +307,12 @@ impl SceneFile {
                 })
                 .collect::<Result<_, _>>()?,
         };
+        let camera = self.camera.unwrap_or_default();
+        camera.projection().map_err(|message| SceneError::Invalid {
+            file: file.to_string(),
+            path: "camera".into(),
+            message,
+        })?;
         let mut render = self.render.resolve();
         if self.render.method.is_none() {
             // No method in the file: one that is conservative for this field.
@@ -316,7 +322,7 @@ impl SceneFile {
         }
         Ok(LoadedScene {
             shape,
-            camera: self.camera.unwrap_or_default(),
+            camera,
             lights,
             render,
             description: self.clone(),

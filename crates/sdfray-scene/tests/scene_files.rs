@@ -943,3 +943,40 @@ fn structs_written_as_lists_are_refused() {
     let scene = SceneFile::parse(&ok, Format::Json).unwrap();
     assert_eq!(scene.camera.unwrap().fov, 30.0);
 }
+
+#[test]
+fn orthographic_cameras_need_their_height_and_only_they_take_one() {
+    let scene = |camera: &str| {
+        load_str(
+            &format!("[camera]\n{camera}\n[shape]\ntype = \"sphere\"\nradius = 1\n"),
+            Format::Toml,
+            Path::new("."),
+        )
+    };
+    let ortho = scene("projection = \"orthographic\"\nheight = 2.5").unwrap();
+    assert_eq!(
+        ortho.camera.to_trace().unwrap().projection,
+        sdfray_trace::Projection::Orthographic { height: 2.5 }
+    );
+    // It is written back with its keys.
+    let text = ortho.description.to_json_string().unwrap();
+    assert!(
+        text.contains("\"projection\":\"orthographic\"")
+            || text.contains("\"projection\": \"orthographic\""),
+        "{text}"
+    );
+    let err = scene("projection = \"orthographic\"")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("camera") && err.contains("height"), "{err}");
+    let err = scene("height = 2").unwrap_err().to_string();
+    assert!(
+        err.contains("camera") && err.contains("orthographic"),
+        "{err}"
+    );
+    let err = scene("projection = \"fisheye\"").unwrap_err().to_string();
+    assert!(
+        err.contains("fisheye") || err.contains("projection"),
+        "{err}"
+    );
+}

@@ -47,6 +47,7 @@ fn main() {
         look_at: Vec3::ZERO,
         up: Vec3::Y,
         fov: 40.0,
+        projection: sdfray_trace::Projection::Perspective,
     };
     let frame = camera.frame(size, size).unwrap();
     let settings = Settings {

@@ -35,6 +35,7 @@ fn main() {
         look_at: Vec3::from(c.look_at),
         up: Vec3::from(c.up),
         fov: c.fov,
+        projection: sdfray_trace::Projection::Perspective,
     };
     // SIZE × SIZE, as `sdfray bench --size SIZE` traces.
     let height = size;

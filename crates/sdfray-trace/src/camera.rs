@@ -1,17 +1,43 @@
-//! Pinhole cameras: primary rays through pixel centres, pixel (0, 0) top-left,
-//! vertical field of view in degrees, right-handed with y up by default.
+//! Cameras: primary rays through pixel centres, pixel (0, 0) top-left,
+//! right-handed with y up by default. A perspective camera is a pinhole with
+//! a vertical field of view in degrees; an orthographic one casts parallel
+//! rays along the view direction from an image plane through its position,
+//! a given number of world units tall.
 
 use glam::Vec3;
 use sdfray_shape::unit_vector;
 
-/// A pinhole camera.
+/// A camera.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
     pub position: Vec3,
     pub look_at: Vec3,
     pub up: Vec3,
-    /// Vertical field of view, degrees.
+    /// Vertical field of view, degrees (perspective cameras).
     pub fov: f32,
+    pub projection: Projection,
+}
+
+/// How pixels map to rays.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Projection {
+    /// A pinhole at the position; the field of view is `fov`.
+    #[default]
+    Perspective,
+    /// Parallel rays along the view direction, starting on the plane through
+    /// the position; the image is `height` world units tall.
+    Orthographic { height: f32 },
+}
+
+impl Projection {
+    /// The name used in scene files (`projection = "..."`) and Python.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Projection::Perspective => "perspective",
+            Projection::Orthographic { .. } => "orthographic",
+        }
+    }
 }
 
 /// Why a camera is unusable.
@@ -26,6 +52,7 @@ impl Default for Camera {
             look_at: Vec3::ZERO,
             up: Vec3::Y,
             fov: 45.0,
+            projection: Projection::Perspective,
         }
     }
 }
@@ -37,8 +64,11 @@ pub struct CameraFrame {
     pub forward: Vec3,
     pub right: Vec3,
     pub up: Vec3,
-    /// `tan(fov / 2)`.
+    /// `tan(fov / 2)`; for orthographic cameras, half the image's height in
+    /// world units.
     pub tan_half: f32,
+    /// Parallel rays from the image plane (an orthographic camera).
+    pub orthographic: bool,
     pub width: u32,
     pub height: u32,
     /// Image-plane coordinates of pixel `(px, py)` are
@@ -55,9 +85,22 @@ impl Camera {
         if !(self.position.is_finite() && self.look_at.is_finite() && self.up.is_finite()) {
             return Err(CameraError("position, look_at and up must be finite"));
         }
-        if !(self.fov > 0.0 && self.fov < 179.0) {
-            return Err(CameraError("fov must be in (0, 179) degrees"));
-        }
+        let orthographic = match self.projection {
+            Projection::Perspective => {
+                if !(self.fov > 0.0 && self.fov < 179.0) {
+                    return Err(CameraError("fov must be in (0, 179) degrees"));
+                }
+                false
+            }
+            Projection::Orthographic { height } => {
+                if !(height.is_finite() && height > 0.0 && height <= 1e15) {
+                    return Err(CameraError(
+                        "the orthographic height must be a finite number > 0 (at most 1e15)",
+                    ));
+                }
+                true
+            }
+        };
         if width == 0 || height == 0 {
             return Err(CameraError("image size must be at least 1x1"));
         }
@@ -71,7 +114,10 @@ impl Camera {
         let up = unit_vector(self.up).ok_or(CameraError("up must not be the zero vector"))?;
         let right = unit_vector(forward.cross(up))
             .ok_or(CameraError("up must not be parallel to the view direction"))?;
-        let tan_half = (self.fov.to_radians() * 0.5).tan();
+        let tan_half = match self.projection {
+            Projection::Perspective => (self.fov.to_radians() * 0.5).tan(),
+            Projection::Orthographic { height } => 0.5 * height,
+        };
         let (w, h) = (width as f32, height as f32);
         Ok(CameraFrame {
             position: self.position,
@@ -79,6 +125,7 @@ impl Camera {
             right,
             up: right.cross(forward),
             tan_half,
+            orthographic,
             width,
             height,
             half_w: 0.5 * w,
@@ -89,16 +136,62 @@ impl Camera {
 }
 
 impl CameraFrame {
-    /// The half-pixel cone slope `tan(fov/2) / H` (techniques.md erratum E3).
+    /// The half-pixel cone slope `tan(fov/2) / H` (techniques.md erratum E3);
+    /// 0 for orthographic cameras, whose pixels do not grow with distance.
     #[must_use]
     pub fn pixel_radius(&self) -> f32 {
-        self.tan_half / self.height as f32
+        if self.orthographic {
+            0.0
+        } else {
+            self.tan_half / self.height as f32
+        }
+    }
+
+    /// The width of a pixel's footprint at distance `t`: `2·tan(fov/2)·t / H`,
+    /// or the pixel's world size for orthographic cameras.
+    #[must_use]
+    pub fn pixel_footprint(&self, t: f32) -> f32 {
+        if self.orthographic {
+            self.scale
+        } else {
+            2.0 * self.pixel_radius() * t
+        }
+    }
+
+    /// The primary ray through the point `(px, py)` of the image plane, in
+    /// pixels: origin and unit direction.
+    #[must_use]
+    pub fn ray_at(&self, px: f32, py: f32) -> (Vec3, Vec3) {
+        if self.orthographic {
+            let (sx, sy) = self.plane_at(px, py);
+            (self.position + self.right * sx + self.up * sy, self.forward)
+        } else {
+            (self.position, self.direction_at(px, py))
+        }
+    }
+
+    /// The primary ray of pixel `(x, y)`: origin and unit direction.
+    #[must_use]
+    pub fn pixel_ray(&self, x: u32, y: u32) -> (Vec3, Vec3) {
+        self.ray_at(x as f32 + 0.5, y as f32 + 0.5)
+    }
+
+    /// The point at depth `z` (along `forward`) of the ray through the
+    /// image-plane coordinates `(s_x, s_y)` ([`plane_at`](Self::plane_at)).
+    #[must_use]
+    pub fn point_at_depth(&self, sx: f32, sy: f32, z: f32) -> Vec3 {
+        if self.orthographic {
+            self.position + self.right * sx + self.up * sy + self.forward * z
+        } else {
+            self.position + (self.forward + self.right * sx + self.up * sy) * z
+        }
     }
 
     /// Image-plane coordinates `(s_x, s_y)` of the point `(px, py)`, in
-    /// pixels: the ray through it has direction `forward + right·s_x + up·s_y`
-    /// before normalization (so its point at depth `z` along `forward` is
-    /// `position + z·(forward + right·s_x + up·s_y)`).
+    /// pixels: for a perspective camera the ray through it has direction
+    /// `forward + right·s_x + up·s_y` before normalization; for an
+    /// orthographic one it starts at `position + right·s_x + up·s_y`
+    /// ([`point_at_depth`](Self::point_at_depth) covers both).
     #[must_use]
     pub fn plane_at(&self, px: f32, py: f32) -> (f32, f32) {
         (
@@ -107,7 +200,7 @@ impl CameraFrame {
         )
     }
 
-    /// Unit direction through the point `(px, py)` of the image plane, in pixels
+    /// Unit direction (of a perspective camera) through the point `(px, py)` of the image plane, in pixels
     /// (pixel centres are at `+0.5`).
     #[must_use]
     pub fn direction_at(&self, px: f32, py: f32) -> Vec3 {
@@ -119,18 +212,20 @@ impl CameraFrame {
     /// Unit direction of the primary ray of pixel `(x, y)`.
     #[must_use]
     pub fn pixel_direction(&self, x: u32, y: u32) -> Vec3 {
-        self.direction_at(x as f32 + 0.5, y as f32 + 0.5)
+        self.pixel_ray(x, y).1
     }
 
     /// All primary rays, row by row: `(origins, directions)`.
     #[must_use]
     pub fn rays(&self) -> (Vec<Vec3>, Vec<Vec3>) {
         let n = self.width as usize * self.height as usize;
-        let origins = vec![self.position; n];
+        let mut origins = Vec::with_capacity(n);
         let mut dirs = Vec::with_capacity(n);
         for y in 0..self.height {
             for x in 0..self.width {
-                dirs.push(self.pixel_direction(x, y));
+                let (o, d) = self.pixel_ray(x, y);
+                origins.push(o);
+                dirs.push(d);
             }
         }
         (origins, dirs)

@@ -70,6 +70,12 @@ pub fn cone_pass(
             "cone tile must be in 1..=256 pixels".into(),
         ));
     }
+    if frame.orthographic {
+        return Err(TraceError::InvalidParameter(
+            "the cone pre-pass needs a perspective camera (spatial pruning serves orthographic ones)"
+                .into(),
+        ));
+    }
     settings.validate()?;
     let (lipschitz, _) = settings.effective_lipschitz(tape);
     let inv_l = 1.0 / lipschitz;

@@ -31,7 +31,7 @@ mod normals;
 mod prune;
 mod refine;
 
-pub use camera::{Camera, CameraError, CameraFrame};
+pub use camera::{Camera, CameraError, CameraFrame, Projection};
 pub use cone::{cone_pass, pixel_starts as cone_pixel_starts, ConeTile};
 pub use march::{trace_rays, trace_rays_with_starts};
 pub use normals::{normals, NormalMethod};
@@ -472,14 +472,16 @@ pub fn trace_image_detailed(
 ) -> Result<ImageTrace, TraceError> {
     let mut s = settings.clone();
     if s.pixel_eps {
-        s.eps_rel = frame.pixel_radius();
+        if frame.orthographic {
+            // Pixels do not grow with distance: half a pixel, everywhere.
+            s.eps = s.eps.max(0.5 * frame.pixel_footprint(1.0));
+        } else {
+            s.eps_rel = frame.pixel_radius();
+        }
     }
     s.validate()?;
     let width = frame.width as usize;
-    let ray = |i: usize| {
-        let d = frame.pixel_direction((i % width) as u32, (i / width) as u32);
-        (frame.position, d)
-    };
+    let ray = |i: usize| frame.pixel_ray((i % width) as u32, (i / width) as u32);
     let n = width * frame.height as usize;
     let plain = |rays| ImageTrace {
         rays,

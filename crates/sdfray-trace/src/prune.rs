@@ -43,7 +43,7 @@ pub const MAX_TILE: u32 = 1024;
 pub const MAX_LEVELS: usize = 8;
 
 /// Slabs per tile column at most (a floor on the slab depth).
-const MAX_SLABS: f32 = 4096.0;
+const MAX_SLABS: f32 = 256.0;
 
 /// Slabs per depth chunk of the finest tiles' tracing.
 const CHUNK_SLABS: usize = 4;
@@ -163,8 +163,6 @@ struct Job<'a> {
     /// Depth range of the shape's bounds in front of the camera.
     z0: f32,
     z1: f32,
-    /// Image-plane size of one pixel.
-    pixel: f32,
     /// Margin every box is grown by, beyond the relative rounding margin.
     margin: f32,
     /// Trace the pixels (else only record where they would start).
@@ -211,7 +209,7 @@ impl Job<'_> {
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
         for z in [za, zb] {
             for (sx, sy) in [(sx0, sy0), (sx1, sy0), (sx0, sy1), (sx1, sy1)] {
-                let p = f.position + (f.forward + f.right * sx + f.up * sy) * z;
+                let p = f.point_at_depth(sx, sy, z);
                 lo = lo.min(p);
                 hi = hi.max(p);
             }
@@ -225,7 +223,7 @@ impl Job<'_> {
 
     /// Depth of a slab of a tile `size` pixels wide that starts at depth `z`.
     fn slab_depth(&self, size: u32, z: f32) -> f32 {
-        (size as f32 * self.pixel * z).max((self.z1 - self.z0) / MAX_SLABS)
+        (size as f32 * self.frame.pixel_footprint(z)).max((self.z1 - self.z0) / MAX_SLABS)
     }
 }
 
@@ -346,13 +344,13 @@ impl Worker {
         self.ends.clear();
         for y in r.y0..r.y1 {
             for x in r.x0..r.x1 {
-                let d = f.pixel_direction(x, y);
+                let (o, d) = f.pixel_ray(x, y);
                 let t0 = (start / d.dot(f.forward)).max(s.t_min);
-                if let Some((a, b)) = clip(&job.bounds, f.position, d, t0, s.t_max) {
+                if let Some((a, b)) = clip(&job.bounds, o, d, t0, s.t_max) {
                     let w = (top.x1 - top.x0) as usize;
                     let k = (y - top.y0) as usize * w + (x - top.x0) as usize;
                     self.starts[k] = a;
-                    self.rays.push(Ray::new(f.position, d, a, b));
+                    self.rays.push(Ray::new(o, d, a, b));
                     self.slots.push(k);
                     self.ends.push(b);
                 }
@@ -562,7 +560,6 @@ fn run(
         tiles,
         z0,
         z1,
-        pixel: frame.plane_at(1.0, 0.0).0 - frame.plane_at(0.0, 0.0).0,
         margin: 10.0 * settings.eps,
         trace,
         gradients,

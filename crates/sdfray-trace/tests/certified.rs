@@ -112,6 +112,7 @@ fn no_tracer_reports_a_hit_that_is_not_a_surface() {
         look_at: Vec3::ZERO,
         up: Vec3::Y,
         fov: 45.0,
+        projection: sdfray_trace::Projection::Perspective,
     };
     let (w, h) = (48u32, 48u32);
     let frame = camera.frame(w, h).unwrap();
@@ -321,6 +322,7 @@ fn the_brute_force_reference_matches_analytic_hits_and_never_runs_out_of_steps()
         look_at: Vec3::ZERO,
         up: Vec3::Y,
         fov: 50.0,
+        projection: sdfray_trace::Projection::Perspective,
     };
     let (w, h) = (40u32, 30u32);
     let frame = camera.frame(w, h).unwrap();

@@ -6,7 +6,9 @@ use glam::{DVec3, Vec3};
 use sdfray_eval::ScalarEvaluator;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
-use sdfray_trace::{cone_pass, trace_rays, Camera, Method, Outcome, Refiner, Settings};
+use sdfray_trace::{
+    cone_pass, trace_image, trace_rays, Camera, Method, Outcome, Refiner, Settings,
+};
 
 struct Rng(u64);
 impl Rng {
@@ -510,6 +512,7 @@ fn cone_pass_never_starts_a_pixel_beyond_its_first_hit() {
         look_at: v(0.0, -0.2, 0.0),
         up: Vec3::Y,
         fov: 50.0,
+        projection: sdfray_trace::Projection::Perspective,
     };
     let frame = camera.frame(96, 64).unwrap();
     let s = Settings {
@@ -591,4 +594,68 @@ fn far_ends_are_finite_and_bounded_and_every_ray_ends() {
             }
         }
     }
+}
+
+/// Orthographic cameras: parallel rays from the image plane. A unit sphere
+/// seen from z = 5 along −z: pixel centres inside the unit disc hit at
+/// `t = 5 − sqrt(1 − x² − y²)`, the others miss; every tracer, with and
+/// without spatial pruning. The cone pre-pass refuses such a camera.
+#[test]
+fn orthographic_cameras_cast_parallel_rays() {
+    let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
+    let camera = Camera {
+        position: Vec3::new(0.0, 0.0, 5.0),
+        look_at: Vec3::ZERO,
+        up: Vec3::Y,
+        fov: 45.0,
+        projection: sdfray_trace::Projection::Orthographic { height: 2.5 },
+    };
+    let (w, h) = (40u32, 30u32);
+    let frame = camera.frame(w, h).unwrap();
+    let (origins, dirs) = frame.rays();
+    assert!(dirs.iter().all(|d| *d == Vec3::NEG_Z));
+    assert!(origins.iter().all(|o| o.z == 5.0));
+    for method in Method::ALL {
+        for prune in [sdfray_trace::DEFAULT_PRUNE_TILES.to_vec(), vec![]] {
+            let s = Settings {
+                method,
+                prune: prune.clone(),
+                ..Settings::default()
+            };
+            let rays = trace_image(&tape, &frame, &s, None).unwrap();
+            for (i, r) in rays.iter().enumerate() {
+                let o = origins[i];
+                let r2: f32 = o.x * o.x + o.y * o.y;
+                if r2 < 0.98 {
+                    let want = 5.0 - (1.0 - r2).sqrt();
+                    assert_eq!(
+                        r.outcome,
+                        Outcome::Hit,
+                        "{} {prune:?} pixel {i}",
+                        method.name()
+                    );
+                    assert!(
+                        (r.t - want).abs() < 2e-3,
+                        "{} pixel {i}: {} vs {want}",
+                        method.name(),
+                        r.t
+                    );
+                } else if r2 > 1.02 {
+                    assert_ne!(
+                        r.outcome,
+                        Outcome::Hit,
+                        "{} {prune:?} pixel {i}",
+                        method.name()
+                    );
+                }
+            }
+        }
+    }
+    let err = trace_image(&tape, &frame, &Settings::default(), Some(8)).unwrap_err();
+    assert!(err.to_string().contains("perspective"), "{err}");
+    let bad = Camera {
+        projection: sdfray_trace::Projection::Orthographic { height: -1.0 },
+        ..camera
+    };
+    assert!(bad.frame(w, h).is_err());
 }

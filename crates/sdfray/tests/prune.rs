@@ -13,8 +13,8 @@ use sdfray_scene::LoadedScene;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
 use sdfray_trace::{
-    prune_starts, reference_image, trace_image, Camera, CameraFrame, Method, Outcome, RayResult,
-    Settings,
+    prune_starts, reference_image, trace_image, Camera, CameraFrame, Method, Outcome, Projection,
+    RayResult, Settings,
 };
 use std::path::{Path, PathBuf};
 
@@ -30,13 +30,10 @@ struct Case {
 }
 
 fn camera_of(scene: &LoadedScene) -> Camera {
-    let c = &scene.camera;
-    Camera {
-        position: Vec3::from(c.position),
-        look_at: Vec3::from(c.look_at),
-        up: Vec3::from(c.up),
-        fov: c.fov,
-    }
+    scene
+        .camera
+        .to_trace()
+        .expect("the suite's cameras are valid")
 }
 
 /// The suite's scenes with their cameras and limits, and two `.vm` models
@@ -81,6 +78,22 @@ fn cases() -> Vec<Case> {
             .expect("parses")
             .intersection(&Shape::cube(Vec3::splat(2.0)).unwrap(), 0.0)
             .unwrap();
+        // Fidget's view exactly: orthographic, from +z, over [-1, 1]².
+        out.push(Case {
+            name: format!("{model} (orthographic)"),
+            tape: Tape::new(&shape).expect("compiles"),
+            camera: Camera {
+                position: Vec3::new(0.0, 0.0, 3.0),
+                look_at: Vec3::ZERO,
+                up: Vec3::Y,
+                fov: 45.0,
+                projection: Projection::Orthographic { height: 2.0 },
+            },
+            settings: Settings {
+                t_max: 8.0,
+                ..Settings::default()
+            },
+        });
         out.push(Case {
             name: model.into(),
             tape: Tape::new(&shape).expect("compiles"),
@@ -89,6 +102,7 @@ fn cases() -> Vec<Case> {
                 look_at: Vec3::ZERO,
                 up: Vec3::Y,
                 fov: 30.0,
+                projection: Projection::Perspective,
             },
             settings: Settings {
                 t_max: 8.0,
