@@ -806,6 +806,9 @@ pub fn choose(op: Op, a: Interval, b: Interval, p: &[f32]) -> Choice {
 #[derive(Debug, Clone)]
 pub struct IntervalEvaluator {
     tape: Tape,
+    /// Argument boxes of the `blobs` instructions, from the last
+    /// [`eval_box_choices`](Self::eval_box_choices).
+    blob_regions: Vec<Aabb>,
     regs: Vec<Interval>,
     dregs: Vec<DirInterval>,
     var_of: Vec<u8>,
@@ -816,10 +819,19 @@ impl IntervalEvaluator {
     pub fn new(tape: &Tape) -> Self {
         Self {
             tape: tape.clone(),
+            blob_regions: Vec::new(),
             regs: vec![Interval::point(0.0); tape.reg_count()],
             dregs: vec![DirInterval::konst(0.0); tape.reg_count()],
             var_of: vec![0; tape.reg_count()],
         }
+    }
+
+    /// The boxes the arguments of each `blobs` instruction lay in during the
+    /// last [`eval_box_choices`](Self::eval_box_choices), for
+    /// [`Tape::simplify_in`].
+    #[must_use]
+    pub fn blob_regions(&self) -> &[Aabb] {
+        &self.blob_regions
     }
 
     /// Evaluates `tape` from now on, keeping the registers' allocations where they suffice.
@@ -856,6 +868,7 @@ impl IntervalEvaluator {
         choices: &mut Vec<Choice>,
     ) -> Interval {
         choices.clear();
+        self.blob_regions.clear();
         if self.regs.len() < tape.reg_count() {
             self.regs.resize(tape.reg_count(), Interval::point(0.0));
         }
@@ -868,6 +881,7 @@ impl IntervalEvaluator {
         let params = tape.params();
         let tables = tape.tables();
         let regs = &mut self.regs;
+        let regions = &mut self.blob_regions;
         for ins in tape.instrs() {
             let [ra, rb, rc] = ins.args.map(|r| r as usize);
             let v = match ins.op {
@@ -878,6 +892,13 @@ impl IntervalEvaluator {
                     let (a, b, c) = (regs[ra], regs[rb], regs[rc]);
                     if op.is_choice() {
                         choices.push(choose(op, a, b, &params[ins.imm as usize..]));
+                    } else if op == Op::Blobs {
+                        // The box the set's arguments lie in.
+                        regions.push(if a.nan || b.nan || c.nan {
+                            Aabb::INFINITE
+                        } else {
+                            Aabb::new(Vec3::new(a.lo, b.lo, c.lo), Vec3::new(a.hi, b.hi, c.hi))
+                        });
                     }
                     sdfray_tape::kernels::apply(op, a, b, c, params, tables, ins.imm)
                 }

@@ -1,6 +1,7 @@
 //! Tapes simplified over a box against the full tape: over every shape of
 //! `common::all_shapes` and the `.vm` models, random boxes of several sizes
-//! and random points in them, every point evaluator gives the same bits.
+//! and random points in them, every point evaluator gives the same bits
+//! (soft-object sets cut down to the skeletons that reach the box included).
 
 mod common;
 
@@ -42,7 +43,7 @@ fn shapes() -> Vec<(&'static str, Shape)> {
 #[test]
 fn simplified_tapes_give_the_full_tapes_bits_inside_their_box() {
     let mut rng = Rng::new(12);
-    let (mut pruned, mut sites) = (0usize, 0usize);
+    let (mut pruned, mut sites, mut cut) = (0usize, 0usize, 0usize);
     for (name, s) in shapes() {
         let full = Tape::new(&s).expect("compiles");
         let mut interval = IntervalEvaluator::new(&full);
@@ -63,10 +64,11 @@ fn simplified_tapes_give_the_full_tapes_bits_inside_their_box() {
                     interval.eval_box(&b),
                     "{name}: per-call tape differs"
                 );
-                let simple = full.simplify(&choices);
+                let simple = full.simplify_in(&choices, interval.blob_regions());
                 sites += choices.len();
                 pruned += choices.iter().filter(|&&c| c != Choice::Both).count();
                 assert!(simple.len() <= full.len(), "{name}: simplified tape grew");
+                cut += simple.blobs().len() - full.blobs().len();
                 let mut s_scalar = ScalarEvaluator::new(&simple);
                 let mut s_gradient = GradientEvaluator::new(&simple);
                 let pts = points_in(&mut rng, &b, 32);
@@ -96,7 +98,7 @@ fn simplified_tapes_give_the_full_tapes_bits_inside_their_box() {
                 // A simplified tape simplifies again, and its interval still contains.
                 let again = interval.eval_box_choices(&simple, &b, &mut choices);
                 assert!(again.lo >= whole.lo || whole.nan, "{name}");
-                let twice = simple.simplify(&choices);
+                let twice = simple.simplify_in(&choices, interval.blob_regions());
                 let mut t_scalar = ScalarEvaluator::new(&twice);
                 for &p in &pts {
                     let (v, w) = (scalar.eval(p.x, p.y, p.z), t_scalar.eval(p.x, p.y, p.z));
@@ -110,6 +112,7 @@ fn simplified_tapes_give_the_full_tapes_bits_inside_their_box() {
         pruned * 4 > sites,
         "only {pruned} of {sites} choice sites were decided"
     );
+    assert!(cut > 0, "no soft-object set was cut down");
 }
 
 #[test]

@@ -213,8 +213,8 @@ pub fn bake_shape(
     // over its box (the node coordinates are its corners), whose values
     // there are the full tape's bit for bit.
     let node = |axis: usize, i: usize| origin[axis] + i as f32 * voxel;
-    // A tape without choice sites has nothing to simplify.
-    let prune = tape.choice_count() > 0;
+    // A tape without choice sites or soft objects has nothing to simplify.
+    let prune = tape.choice_count() > 0 || !tape.blobs().is_empty();
     values
         .par_chunks_mut(slab * BRICK)
         .enumerate()
@@ -238,7 +238,7 @@ pub fn bake_shape(
                         let hi = Vec3::new(node(0, i1 - 1), node(1, j1 - 1), node(2, k1 - 1));
                         if prune {
                             interval.eval_box_choices(&tape, &Aabb::new(lo, hi), choices);
-                            eval.set_tape(&tape.simplify(choices));
+                            eval.set_tape(&tape.simplify_in(choices, interval.blob_regions()));
                         }
                         for k in k0..k1 {
                             xs.clear();

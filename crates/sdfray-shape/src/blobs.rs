@@ -197,6 +197,9 @@ pub struct BvhNode {
 /// Maximum skeletons per leaf of the hierarchy.
 const LEAF_SIZE: usize = 4;
 
+/// Most skeletons of a [`BlobSet::subset`] (one flat leaf).
+pub const MAX_SUBSET: usize = 8;
+
 /// A sum of soft objects with its hierarchy. Immutable once built.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BlobSet {
@@ -276,6 +279,51 @@ impl BlobSet {
         self.nodes[index as usize].start = left;
         self.nodes[index as usize].right = right;
         index
+    }
+
+    /// The set restricted to `region`: the skeletons whose support may overlap
+    /// it, as one flat leaf in this set's traversal order, so that at every
+    /// point of the region the sum adds the same non-zero terms in the same
+    /// order (the others are exactly 0 there). `None` when that would not be
+    /// smaller, for more than [`MAX_SUBSET`] skeletons, or for falloffs
+    /// without compact support.
+    #[must_use]
+    pub fn subset(&self, region: &Aabb) -> Option<BlobSet> {
+        if !self.falloff.compact() {
+            return None;
+        }
+        let mut skeletons = Vec::new();
+        let mut bounds = Aabb::EMPTY;
+        let mut too_many = false;
+        self.for_each_near(region, |s| {
+            if skeletons.len() < MAX_SUBSET {
+                skeletons.push(*s);
+            } else {
+                too_many = true;
+            }
+        });
+        if too_many || skeletons.len() >= self.skeletons.len() {
+            return None;
+        }
+        let mut set = BlobSet {
+            order: (0..skeletons.len() as u32).collect(),
+            skeletons,
+            falloff: self.falloff,
+            threshold: self.threshold,
+            nodes: Vec::new(),
+        };
+        for i in 0..set.skeletons.len() {
+            bounds = bounds.union(&set.support(i));
+        }
+        if !set.skeletons.is_empty() {
+            set.nodes.push(BvhNode {
+                bounds,
+                start: 0,
+                count: set.skeletons.len() as u32,
+                right: 0,
+            });
+        }
+        Some(set)
     }
 
     /// Calls `visit` with every skeleton whose support may overlap `region`.

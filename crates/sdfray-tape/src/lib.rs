@@ -89,13 +89,19 @@ impl Tape {
 
     /// A tape with this one's parameters, tables and properties and another
     /// program (a simplification of this one's).
-    fn with_program(&self, instrs: Vec<Instr>, reg_count: usize, output: u32) -> Tape {
+    fn with_program(
+        &self,
+        instrs: Vec<Instr>,
+        reg_count: usize,
+        output: u32,
+        tables: Option<Tables>,
+    ) -> Tape {
         let d = &self.0;
         Tape(Arc::new(TapeData {
             choice_count: instrs.iter().filter(|i| i.op.is_choice()).count(),
             instrs,
             params: d.params.clone(),
-            tables: d.tables.clone(),
+            tables: tables.map_or_else(|| d.tables.clone(), Arc::new),
             reg_count,
             output,
             exactness: d.exactness,

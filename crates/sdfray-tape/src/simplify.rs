@@ -35,12 +35,45 @@ impl Tape {
     /// When `choices.len() != self.choice_count()` (a programming error).
     #[must_use]
     pub fn simplify(&self, choices: &[Choice]) -> Tape {
+        self.simplify_in(choices, &[])
+    }
+
+    /// [`simplify`](Self::simplify), also cutting each soft-object set down to
+    /// the skeletons that reach its region: `blob_regions[k]` is the box its
+    /// `k`-th [`Op::Blobs`] instruction's arguments lie in (as
+    /// `IntervalEvaluator::eval_box_choices` records them; none: no cut).
+    /// The cut sets ([`BlobSet::subset`](sdfray_shape::BlobSet::subset)) add
+    /// the same terms in the same order at every point of the region.
+    ///
+    /// # Panics
+    /// When `choices.len() != self.choice_count()`.
+    #[must_use]
+    pub fn simplify_in(&self, choices: &[Choice], blob_regions: &[sdfray_shape::Aabb]) -> Tape {
         assert_eq!(
             choices.len(),
             self.choice_count(),
             "Tape::simplify: one choice per choice site"
         );
-        if choices.iter().all(|&c| c == Choice::Both) {
+        let mut tables: Option<crate::Tables> = None;
+        let mut blob_imm: Vec<u32> = Vec::new();
+        let mut k = 0;
+        for ins in self.instrs() {
+            if ins.op != Op::Blobs {
+                continue;
+            }
+            let set = &self.blobs()[ins.imm as usize];
+            let imm = match blob_regions.get(k).and_then(|r| set.subset(r)) {
+                Some(sub) => {
+                    let t = tables.get_or_insert_with(|| self.tables().clone());
+                    t.blobs.push(std::sync::Arc::new(sub));
+                    t.blobs.len() as u32 - 1
+                }
+                None => ins.imm,
+            };
+            blob_imm.push(imm);
+            k += 1;
+        }
+        if tables.is_none() && choices.iter().all(|&c| c == Choice::Both) {
             return self.clone();
         }
         // Back to SSA: `bind[r]` is the value register `r` holds.
@@ -57,6 +90,7 @@ impl Tape {
             });
             id
         };
+        let mut blob = 0;
         for ins in self.instrs() {
             let mut args = [0u32; 3];
             for (k, &a) in ins.args[..ins.op.arity()].iter().enumerate() {
@@ -71,6 +105,9 @@ impl Tape {
                     (Op::Abs, Choice::Right) => push(&mut ssa, Op::Neg, args, ins.imm),
                     (_, Choice::Right) => args[1],
                 }
+            } else if ins.op == Op::Blobs {
+                blob += 1;
+                push(&mut ssa, ins.op, args, blob_imm[blob - 1])
             } else {
                 push(&mut ssa, ins.op, args, ins.imm)
             };
@@ -78,6 +115,6 @@ impl Tape {
         }
         let out = bind[self.output() as usize];
         let (instrs, reg_count, output) = lower(&ssa, out);
-        self.with_program(instrs, reg_count, output)
+        self.with_program(instrs, reg_count, output, tables)
     }
 }

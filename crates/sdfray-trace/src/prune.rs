@@ -303,7 +303,7 @@ impl Worker {
             self.stats.tiles_empty[level] += 1;
             return;
         }
-        let column = tape.simplify(&self.choices);
+        let column = tape.simplify_in(&self.choices, self.interval.blob_regions());
         let size = job.tiles[level];
         let Some(start) = self.first_slab(job, &column, r, size, z) else {
             self.stats.tiles_empty[level] += 1;
@@ -361,7 +361,8 @@ impl Worker {
         }
         let size = *job.tiles.last().expect("at least one level");
         // Without choice sites there is nothing to simplify per chunk.
-        let whole = s.method == crate::Method::MarchBisect || column.choice_count() == 0;
+        let whole = s.method == crate::Method::MarchBisect
+            || (column.choice_count() == 0 && column.blobs().is_empty());
         let mut z = start;
         while !self.rays.is_empty() {
             let zb = if whole {
@@ -393,7 +394,7 @@ impl Worker {
                 }
                 continue;
             }
-            let tape = column.simplify(&self.choices);
+            let tape = column.simplify_in(&self.choices, self.interval.blob_regions());
             st.traced_tiles += 1;
             st.tape_len_sum += tape.len() as u64;
             st.tape_len_min = st.tape_len_min.min(tape.len() as u32);
