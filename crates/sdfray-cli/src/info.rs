@@ -78,15 +78,21 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             String::new()
         }
     );
+    let lens = match cam.height {
+        Some(h) if cam.projection == sdfray_scene::ProjectionKind::Orthographic => {
+            format!("orthographic, {h} units tall")
+        }
+        _ => format!("fov {}°", cam.fov),
+    };
     let _ = writeln!(
         s,
-        "camera:     position {:?}, look_at {:?}, up {:?}, fov {}°",
-        cam.position, cam.look_at, cam.up, cam.fov
+        "camera:     position {:?}, look_at {:?}, up {:?}, {lens}",
+        cam.position, cam.look_at, cam.up
     );
     let _ = writeln!(s, "lights:     {}", scene.lights.len());
     let _ = writeln!(
         s,
-        "render:     {}x{}, {}, eps {}{}, max_steps {}, normals {}{}",
+        "render:     {}x{}, {}, eps {}{}, max_steps {}, normals {}{}{}",
         r.width,
         r.height,
         r.method,
@@ -96,7 +102,12 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         r.normals,
         r.cone_tile
             .map(|t| format!(", cone tile {t}"))
-            .unwrap_or_default()
+            .unwrap_or_default(),
+        if r.prune && r.cone_tile.is_none() {
+            format!(", pruning tiles {:?}", r.prune_tiles)
+        } else {
+            String::new()
+        }
     );
     let _ = writeln!(s);
     let mut kinds: Vec<(&str, usize)> = kind_counts(shape).into_iter().collect();
