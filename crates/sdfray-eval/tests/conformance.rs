@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{all_shapes, primitives, vm_models, Rng};
+use common::{all_shapes, box_samples, primitives, vm_models, Rng};
 use glam::Vec3;
 use sdfray_eval::{
     Backend, BatchEvaluator, GradientBatchEvaluator, GradientEvaluator, Interval,
@@ -200,25 +200,6 @@ fn gradients_match_central_differences_away_from_kinks() {
             "{name}: only {compared}/{total} points were smooth enough to compare"
         );
     }
-}
-
-/// Points of the box biased toward its corners, edges and faces.
-fn box_samples(rng: &mut Rng, b: &Aabb, n: usize) -> Vec<Vec3> {
-    (0..n)
-        .map(|_| {
-            let mut p = Vec3::ZERO;
-            for axis in 0..3 {
-                let u = match rng.next_u64() % 4 {
-                    0 => 0.0,
-                    1 => 1.0,
-                    _ => rng.unit(),
-                };
-                p[axis] = b.min[axis] + (b.max[axis] - b.min[axis]) * u;
-            }
-            // Rounding of the lerp can step outside the box.
-            p.clamp(b.min, b.max)
-        })
-        .collect()
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{all_shapes, vm_models, Rng};
+use common::{all_shapes, box_samples, vm_models, Rng};
 use glam::Vec3;
 use sdfray_eval::{
     choose, BatchEvaluator, GradientEvaluator, Interval, IntervalEvaluator, ScalarEvaluator,
@@ -15,23 +15,6 @@ use sdfray_tape::{Choice, Op, Tape};
 
 fn same(a: f32, b: f32) -> bool {
     a.to_bits() == b.to_bits()
-}
-
-fn points_in(rng: &mut Rng, b: &Aabb, n: usize) -> Vec<Vec3> {
-    (0..n)
-        .map(|_| {
-            let mut p = Vec3::ZERO;
-            for axis in 0..3 {
-                let u = match rng.next_u64() % 4 {
-                    0 => 0.0,
-                    1 => 1.0,
-                    _ => rng.unit(),
-                };
-                p[axis] = b.min[axis] + (b.max[axis] - b.min[axis]) * u;
-            }
-            p.clamp(b.min, b.max)
-        })
-        .collect()
 }
 
 fn shapes() -> Vec<(&'static str, Shape)> {
@@ -71,7 +54,7 @@ fn simplified_tapes_give_the_full_tapes_bits_inside_their_box() {
                 cut += simple.blobs().len() - full.blobs().len();
                 let mut s_scalar = ScalarEvaluator::new(&simple);
                 let mut s_gradient = GradientEvaluator::new(&simple);
-                let pts = points_in(&mut rng, &b, 32);
+                let pts = box_samples(&mut rng, &b, 32);
                 for &p in &pts {
                     let (v, w) = (scalar.eval(p.x, p.y, p.z), s_scalar.eval(p.x, p.y, p.z));
                     assert!(

@@ -355,3 +355,22 @@ impl GridField for TinyGrid {
         format!("test grid {}³", self.n)
     }
 }
+
+/// Points of the box biased toward its corners, edges and faces.
+pub fn box_samples(rng: &mut Rng, b: &Aabb, n: usize) -> Vec<Vec3> {
+    (0..n)
+        .map(|_| {
+            let mut p = Vec3::ZERO;
+            for axis in 0..3 {
+                let u = match rng.next_u64() % 4 {
+                    0 => 0.0,
+                    1 => 1.0,
+                    _ => rng.unit(),
+                };
+                p[axis] = b.min[axis] + (b.max[axis] - b.min[axis]) * u;
+            }
+            // Rounding of the lerp can step outside the box.
+            p.clamp(b.min, b.max)
+        })
+        .collect()
+}
