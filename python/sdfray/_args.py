@@ -111,23 +111,22 @@ def numeric_array(value: object, name: str) -> npt.NDArray[Any]:
 
 
 def array3(value: object, name: str) -> npt.NDArray[np.float32] | npt.NDArray[np.float64]:
-    """An ``(N, 3)`` float32/float64 array, checked, shared with the caller
-    when it already is one (no copy; the native side copies an array that
-    numpy keeps at a misaligned address)."""
+    """An ``(N, 3)`` float32/float64 array, checked. A C- or Fortran-ordered
+    float32/float64 array in the machine's byte order is shared with the
+    caller (no copy; the native side copies one that numpy keeps at a
+    misaligned address). Any other array of numbers is converted: strided
+    views are made contiguous, the other byte order swapped, integers and
+    float16 widened (to float32 where that is exact, else float64).
+    Booleans, complex numbers, strings and objects are refused."""
+    if isinstance(value, (str, bytes)):
+        raise InvalidParameterError(f"{name} must be an array of shape (N, 3), not {value!r}")
     if isinstance(value, np.ndarray):
         arr = value
-        if arr.dtype.kind == "f" and arr.dtype.itemsize in (4, 8) and not arr.dtype.isnative:
+        if arr.dtype.kind not in "iuf":
             raise InvalidParameterError(
-                f"{name} must be in the machine's byte order (convert with {name}.astype(numpy.float32))"
-            )
-        if arr.dtype not in (np.float32, np.float64):
-            raise InvalidParameterError(
-                f"{name} must have dtype float32 or float64, not {arr.dtype} "
-                f"(convert with {name}.astype(numpy.float32))"
+                f"{name} must hold numbers (integers or floats), not {arr.dtype} values"
             )
     else:
-        if isinstance(value, (str, bytes)):
-            raise InvalidParameterError(f"{name} must be an array of shape (N, 3), not {value!r}")
         try:
             arr = numeric_array(value, name).astype(np.float64, copy=False)
         except InvalidParameterError:
@@ -137,8 +136,9 @@ def array3(value: object, name: str) -> npt.NDArray[np.float32] | npt.NDArray[np
             f"{name} must have shape (N, 3), not {arr.shape}"
             + (" (for one point write [[x, y, z]])" if arr.shape == (3,) else "")
         )
+    if arr.dtype not in (np.float32, np.float64) or not arr.dtype.isnative:
+        exact32 = arr.dtype.itemsize <= 2 or arr.dtype == np.float32
+        arr = arr.astype(np.float32 if exact32 else np.float64)
     if not (arr.flags.c_contiguous or arr.flags.f_contiguous):
-        raise InvalidParameterError(
-            f"{name} must be contiguous: pass numpy.ascontiguousarray({name})"
-        )
+        arr = np.ascontiguousarray(arr)
     return arr

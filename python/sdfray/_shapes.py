@@ -323,8 +323,9 @@ class Shape:
         parallel without the GIL; ``points`` is read in place (Fortran-ordered
         float32 is not even split into x, y, z), except an array numpy keeps
         at a misaligned address (a view at a byte offset into a buffer),
-        which is copied first. Non-contiguous arrays (``a[::2]``, ``a[::-1]``)
-        are refused: pass ``numpy.ascontiguousarray(a)``.
+        which is copied first. Other arrays of numbers (strided views such as
+        ``a[::2]``, integers, float16, the other byte order) are converted
+        first; NaN rows are refused, naming the first.
 
         >>> import numpy as np, sdfray as sr
         >>> sr.sphere(1).eval(np.array([[0, 0, 0], [0, 3, 0]], dtype=np.float32)).tolist()

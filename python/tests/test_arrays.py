@@ -115,18 +115,28 @@ def test_blobs_read_every_layout(name: str, points: npt.NDArray[Any]) -> None:
 
 
 @pytest.mark.parametrize(("name", "points"), list(refused_layouts(POINTS).items()))
-def test_non_contiguous_arrays_are_refused_by_name(name: str, points: npt.NDArray[Any]) -> None:
+def test_non_contiguous_arrays_are_copied_by_the_package(name: str, points: npt.NDArray[Any]) -> None:
+    plain = np.ascontiguousarray(points)
+    same: list[tuple[Callable[[npt.NDArray[Any]], object], str]] = [
+        (lambda p: SHAPE.eval(p), "eval"),
+        (lambda p: SHAPE.gradient(p), "gradient"),
+        (lambda p: sr.trace(SHAPE, p, DIRECTIONS).t, "trace origins"),
+        (lambda p: sr.trace(SHAPE, ORIGINS, p / np.linalg.norm(p, axis=1, keepdims=True)).t, "trace directions"),
+        (lambda p: sr.blobs(p[:20], radius=0.7).eval(POINTS), "blobs"),
+    ]
+    for call, what in same:
+        np.testing.assert_array_equal(call(points), call(plain), err_msg=f"{name}: {what}")
+
+
+@pytest.mark.parametrize(("name", "points"), list(refused_layouts(POINTS).items()))
+def test_non_contiguous_arrays_are_refused_by_name_natively(name: str, points: npt.NDArray[Any]) -> None:
+    """The native layer reads arrays in place: it names what it cannot read."""
     calls: list[tuple[str, Callable[[], object]]] = [
-        ("points", lambda: SHAPE.eval(points)),
-        ("points", lambda: SHAPE.gradient(points)),
         ("points", lambda: _native.eval(SHAPE._native, points)),
         ("points", lambda: _native.gradient(SHAPE._native, points)),
         ("points", lambda: _native._scalar_eval(SHAPE._native, points)),
-        ("origins", lambda: sr.trace(SHAPE, points, DIRECTIONS)),
-        ("directions", lambda: sr.trace(SHAPE, ORIGINS, points)),
         ("origins", lambda: _native.trace(SHAPE._native, points, DIRECTIONS)),
         ("directions", lambda: _native.trace(SHAPE._native, ORIGINS, points)),
-        ("points", lambda: sr.blobs(points)),
     ]
     for what, call in calls:
         with pytest.raises(sr.InvalidParameterError, match=f"{what} must be contiguous"):

@@ -67,10 +67,9 @@ def test_parse_errors_have_a_location() -> None:
     [
         (np.zeros((4, 2), np.float32), r"shape \(N, 3\), not \(4, 2\)"),
         (np.zeros(3, np.float32), r"for one point write \[\[x, y, z\]\]"),
-        (np.zeros((4, 3), np.int64), "dtype float32 or float64, not int64"),
-        (np.zeros((4, 3), np.float16), "float16"),
-        (np.zeros((4, 6), np.float32)[:, ::2], "contiguous"),
-        (np.zeros((4, 3), ">f4"), "byte order"),
+        (np.zeros((4, 3), np.bool_), r"numbers \(integers or floats\), not bool"),
+        (np.zeros((4, 3), np.complex64), "not complex64"),
+        (np.zeros((4, 3), object), "not object"),
         ("not points", r"shape \(N, 3\)"),
     ],
 )

@@ -243,6 +243,31 @@ def test_load_vm_refuses_what_is_no_regular_file(tmp_path: Path) -> None:
     assert sr.load_vm(tmp_path / "s.vm").eval([[3, 0, 0]]).tolist() == [2.0]
 
 
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="no FIFOs on this system")
+@pytest.mark.parametrize(
+    ("name", "read"),
+    [
+        ("pipe.sdfgrid", sr.load_grid),
+        ("pipe.toml", sr.load),
+        ("pipe.json", sr.load),
+        ("pipe.obj", lambda p: sr.bake(p, resolution=16)),
+        ("pipe.stl", lambda p: sr.bake(p, resolution=16)),
+    ],
+)
+def test_every_file_reader_refuses_a_fifo_at_once(
+    tmp_path: Path, name: str, read: Callable[[Path], object]
+) -> None:
+    fifo = tmp_path / name
+    os.mkfifo(fifo)
+    # Nothing writes to the FIFO: opening it for reading would block forever.
+    with pytest.raises(sr.Error, match="not a regular file"):
+        read(fifo)
+    folder = tmp_path / f"folder{fifo.suffix}"
+    folder.mkdir()
+    with pytest.raises(sr.Error, match="folder"):
+        read(folder)
+
+
 def test_load_vm_applies_the_limits_of_scene_files(tmp_path: Path) -> None:
     big = tmp_path / "big.vm"
     with open(big, "wb") as f:

@@ -28,6 +28,7 @@ use sdfray_eval::{BatchEvaluator, IntervalEvaluator};
 use sdfray_shape::{Aabb, Exactness, Shape};
 use sdfray_tape::Tape;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Default memory limit of a bake: 16 GiB.
@@ -178,6 +179,25 @@ fn layout(region: &Aabb, resolution: u32) -> Result<(Vec3, f32, [u64; 3])> {
 /// Nodes per side of the bricks a shape bake evaluates with one simplified tape.
 const BRICK: usize = 16;
 
+/// Watches a long bake: told the fraction done (0 to 1) between batches,
+/// asked between boxes of nodes whether to stop. A bake that stops returns
+/// [`GridError::Cancelled`]. Any `Fn(f32) + Sync` closure is a watch that
+/// never stops.
+pub trait BakeWatch: Sync {
+    /// The fraction of the bake that is done.
+    fn progress(&self, _fraction: f32) {}
+    /// Whether to stop now.
+    fn stop(&self) -> bool {
+        false
+    }
+}
+
+impl<F: Fn(f32) + Sync> BakeWatch for F {
+    fn progress(&self, fraction: f32) {
+        self(fraction);
+    }
+}
+
 /// Bakes any shape over `region`, `resolution` cells on the longest axis,
 /// by evaluating it at every node with the batch evaluator, brick by brick
 /// with the tape simplified over each brick (the same values as the full
@@ -188,6 +208,17 @@ pub fn bake_shape(
     region: &Aabb,
     resolution: u32,
     options: &BakeOptions,
+) -> Result<GridMips> {
+    bake_shape_watched(shape, region, resolution, options, &|_| {})
+}
+
+/// [`bake_shape`], watched by `watch` (asked between bricks whether to stop).
+pub fn bake_shape_watched(
+    shape: &Shape,
+    region: &Aabb,
+    resolution: u32,
+    options: &BakeOptions,
+    watch: &dyn BakeWatch,
 ) -> Result<GridMips> {
     options.validate()?;
     let (origin, voxel, dims) = layout(region, resolution)?;
@@ -215,6 +246,8 @@ pub fn bake_shape(
     let node = |axis: usize, i: usize| origin[axis] + i as f32 * voxel;
     // A tape without choice sites or soft objects has nothing to simplify.
     let prune = tape.choice_count() > 0 || !tape.blobs().is_empty();
+    let skipped = AtomicBool::new(false);
+    watch.progress(0.0);
     values
         .par_chunks_mut(slab * BRICK)
         .enumerate()
@@ -233,6 +266,10 @@ pub fn bake_shape(
                 for j0 in (0..ny).step_by(BRICK) {
                     let j1 = (j0 + BRICK).min(ny);
                     for i0 in (0..nx).step_by(BRICK) {
+                        if watch.stop() {
+                            skipped.store(true, Ordering::Relaxed);
+                            return;
+                        }
                         let i1 = (i0 + BRICK).min(nx);
                         let lo = Vec3::new(node(0, i0), node(1, j0), node(2, k0));
                         let hi = Vec3::new(node(0, i1 - 1), node(1, j1 - 1), node(2, k1 - 1));
@@ -265,6 +302,9 @@ pub fn bake_shape(
                 }
             },
         );
+    if skipped.into_inner() {
+        return Err(GridError::Cancelled);
+    }
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         let p = [i % nx, (i / nx) % ny, i / slab];
         return Err(GridError::InvalidParameter(format!(
@@ -281,10 +321,12 @@ pub fn bake_shape(
         options.clamp(),
     )?;
     drop(values);
-    match &options.mips {
-        Some(m) => GridMips::build(fine, m),
-        None => Ok(GridMips::single(fine)),
-    }
+    let grid = match &options.mips {
+        Some(m) => GridMips::build(fine, m)?,
+        None => GridMips::single(fine),
+    };
+    watch.progress(1.0);
+    Ok(grid)
 }
 
 /// Checks the memory a bake needs against [`BakeOptions::memory_limit`] and
@@ -329,7 +371,7 @@ pub fn bake_mesh_file(
     path: impl AsRef<Path>,
     resolution: u32,
     options: &BakeOptions,
-    progress: &dyn Fn(f32),
+    progress: &dyn BakeWatch,
 ) -> Result<(GridMips, MeshReport, BakeReport)> {
     let (mesh, mesh_report) = Mesh::load(path)?;
     let (grid, report) = bake_mesh(&mesh, resolution, options, progress)?;
@@ -552,12 +594,13 @@ impl MeshBaker<'_> {
 }
 
 /// Bakes a mesh: `resolution` cells on the longest axis of the padded box.
-/// `progress` receives the fraction done (0 to 1) between batches.
+/// `progress` receives the fraction done (0 to 1) between batches and is
+/// asked between boxes whether to stop.
 pub fn bake_mesh(
     mesh: &Mesh,
     resolution: u32,
     options: &BakeOptions,
-    progress: &dyn Fn(f32),
+    progress: &dyn BakeWatch,
 ) -> Result<(GridMips, BakeReport)> {
     let start = Instant::now();
     options.validate()?;
@@ -620,9 +663,15 @@ pub fn bake_mesh(
         ..BakeReport::default()
     };
     let batch = tops.len().div_ceil(32).max(1);
-    progress(0.0);
+    progress.progress(0.0);
     for (b, chunk) in tops.chunks(batch).enumerate() {
-        let results: Vec<BoxResult> = chunk.par_iter().map(|&t| baker.bake_box(t)).collect();
+        let results: Vec<Option<BoxResult>> = chunk
+            .par_iter()
+            .map(|&t| (!progress.stop()).then(|| baker.bake_box(t)))
+            .collect();
+        let Some(results) = results.into_iter().collect::<Option<Vec<BoxResult>>>() else {
+            return Err(GridError::Cancelled);
+        };
         for (t, r) in chunk.iter().zip(results) {
             let size = [0, 1, 2].map(|a| t.hi[a] - t.lo[a]);
             for k in 0..size[2] {
@@ -636,7 +685,7 @@ pub fn bake_mesh(
             report.far_boxes += r.far;
             report.winding_evals += r.winding_evals;
         }
-        progress(((b + 1) * batch).min(tops.len()) as f32 / tops.len() as f32 * 0.9);
+        progress.progress(((b + 1) * batch).min(tops.len()) as f32 / tops.len() as f32 * 0.9);
     }
 
     // 3. Beyond the band, for float levels that store it.
@@ -652,7 +701,7 @@ pub fn bake_mesh(
         Some(m) => GridMips::build(fine, m)?,
         None => GridMips::single(fine),
     };
-    progress(1.0);
+    progress.progress(1.0);
     report.seconds = start.elapsed().as_secs_f64();
     Ok((grid, report))
 }
@@ -692,6 +741,55 @@ fn propagate_beyond_band(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Stops once asked `after` times.
+    struct StopAfter {
+        after: u64,
+        asked: std::sync::atomic::AtomicU64,
+    }
+
+    impl BakeWatch for StopAfter {
+        fn stop(&self) -> bool {
+            self.asked.fetch_add(1, Ordering::Relaxed) >= self.after
+        }
+    }
+
+    #[test]
+    fn a_watch_that_stops_cancels_both_bakes() {
+        let watch = |after| StopAfter {
+            after,
+            asked: Default::default(),
+        };
+        let options = BakeOptions {
+            mips: None,
+            ..BakeOptions::default()
+        };
+        let shape = Shape::sphere(1.0).unwrap();
+        let region = Aabb::new(Vec3::splat(-1.5), Vec3::splat(1.5));
+        for after in [0, 5] {
+            let w = watch(after);
+            let got = bake_shape_watched(&shape, &region, 64, &options, &w);
+            assert!(matches!(got, Err(GridError::Cancelled)), "{after}");
+            // Asked once per brick until it said stop, then once per worker.
+            assert!(w.asked.into_inner() < 64, "{after}");
+        }
+        let w = watch(u64::MAX);
+        let full = bake_shape_watched(&shape, &region, 64, &options, &w).unwrap();
+        assert_eq!(
+            full.fine().values(),
+            bake_shape(&shape, &region, 64, &options)
+                .unwrap()
+                .fine()
+                .values()
+        );
+
+        let mesh = Mesh::torus(1.0, 0.3, 48, 24);
+        for after in [0, 5] {
+            let got = bake_mesh(&mesh, 48, &options, &watch(after));
+            assert!(matches!(got, Err(GridError::Cancelled)), "{after}");
+        }
+        assert!(bake_mesh(&mesh, 48, &options, &watch(u64::MAX)).is_ok());
+    }
 
     #[test]
     fn bakes_larger_than_the_memory_available_are_refused_with_the_figures() {

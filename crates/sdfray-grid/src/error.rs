@@ -45,6 +45,9 @@ pub enum GridError {
     /// Tracing settings or rays were rejected.
     #[error(transparent)]
     Trace(#[from] sdfray_trace::TraceError),
+    /// A [`BakeWatch`](crate::BakeWatch) asked the bake to stop.
+    #[error("cancelled")]
+    Cancelled,
 }
 
 impl GridError {

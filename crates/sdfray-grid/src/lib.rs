@@ -48,7 +48,8 @@ pub mod storage;
 pub mod trace;
 
 pub use bake::{
-    bake_mesh, bake_mesh_file, bake_shape, BakeOptions, BakeReport, DEFAULT_MEMORY_LIMIT,
+    bake_mesh, bake_mesh_file, bake_shape, bake_shape_watched, BakeOptions, BakeReport, BakeWatch,
+    DEFAULT_MEMORY_LIMIT,
 };
 pub use bvh::{Bvh, WindingApprox};
 pub use eikonal::{

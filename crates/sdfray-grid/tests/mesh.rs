@@ -6,7 +6,7 @@ mod common;
 use common::{cube_obj, cube_triangles, data, Rng};
 use glam::{DVec3, Vec3};
 use sdfray_grid::{bake_mesh, bake_mesh_file, BakeOptions, GridError, Mesh, Storage};
-use std::cell::RefCell;
+use std::sync::Mutex;
 
 /// Crossings of the ray `o + t·d` (t > 0) with the mesh, Möller–Trumbore in f64.
 fn crossings(mesh: &Mesh, o: DVec3, d: DVec3) -> usize {
@@ -49,16 +49,16 @@ fn parity_inside(mesh: &Mesh, p: Vec3) -> bool {
 
 #[test]
 fn bunny_signs_match_ray_parity() {
-    let progress = RefCell::new(Vec::new());
+    let progress = Mutex::new(Vec::new());
     let (grid, mesh_report, report) =
         bake_mesh_file(data("bunny.obj"), 64, &BakeOptions::default(), &|f| {
-            progress.borrow_mut().push(f)
+            progress.lock().unwrap().push(f)
         })
         .unwrap();
     let (mesh, _) = Mesh::load(data("bunny.obj")).unwrap();
     assert_eq!(mesh_report.triangles, 3674);
     assert!(mesh_report.is_watertight(), "{mesh_report}");
-    let progress = progress.into_inner();
+    let progress = progress.into_inner().unwrap();
     assert!(progress.windows(2).all(|w| w[0] <= w[1]));
     assert_eq!(progress.last().copied(), Some(1.0));
     assert!(report.exact_nodes > 0 && report.far_boxes > 0 && report.inside_nodes > 0);

@@ -12,6 +12,7 @@
 //! ([`aligned`]); non-contiguous arrays are refused, naming the argument.
 
 use crate::errors::invalid;
+use crate::interrupt::{interruptible, Stop};
 use crate::shape::NativeShape;
 use glam::Vec3;
 use numpy::{
@@ -183,13 +184,36 @@ fn nan_error(what: &str, row: usize) -> PyErr {
     invalid(format!("{what}[{row}] contains NaN"))
 }
 
+/// Runs `work` on `rows` points: so that Ctrl-C stops it when there are
+/// enough of them to take a while (the thread that makes this possible
+/// costs more than the work on small arrays).
+fn run<T: Send>(py: Python<'_>, rows: usize, work: impl FnOnce(&Stop) -> T + Send) -> PyResult<T> {
+    if rows >= INTERRUPTIBLE_ROWS {
+        interruptible(py, work)
+    } else {
+        Ok(py.detach(|| work(&Stop::default())))
+    }
+}
+
+/// Arrays from this many rows on can be interrupted.
+const INTERRUPTIBLE_ROWS: usize = 1 << 16;
+
 /// `f` at every point into `out`; `Err(row)` names the first row with NaN.
-fn eval_into<T: Coord>(tape: &Tape, pts: &PointsView<'_, T>, out: &mut [f32]) -> Result<(), usize> {
+/// Jobs not begun when `stop` is set are skipped (the caller raises).
+fn eval_into<T: Coord>(
+    tape: &Tape,
+    pts: &PointsView<'_, T>,
+    out: &mut [f32],
+    stop: &Stop,
+) -> Result<(), usize> {
     let first_nan = AtomicUsize::new(usize::MAX);
     let n = pts.n;
     out.par_chunks_mut(JOB).enumerate().for_each_init(
         || BatchEvaluator::new(tape),
         |ev, (job, out)| {
+            if stop.is_set() {
+                return;
+            }
             let rows = job * JOB..job * JOB + out.len();
             let d = pts.data;
             let checked = match pts.layout {
@@ -217,11 +241,15 @@ fn gradient_into<T: Coord>(
     tape: &Tape,
     pts: &PointsView<'_, T>,
     out: &mut [f32],
+    stop: &Stop,
 ) -> Result<(), usize> {
     let first_nan = AtomicUsize::new(usize::MAX);
     out.par_chunks_mut(3 * JOB).enumerate().for_each_init(
         || GradientBatchEvaluator::new(tape),
         |ev, (job, out)| {
+            if stop.is_set() {
+                return;
+            }
             let base = job * JOB;
             let points: Vec<Vec3> = (0..out.len() / 3).map(|k| pts.get(base + k)).collect();
             if let Some(k) = points.iter().position(|p| p.is_nan()) {
@@ -279,9 +307,11 @@ pub fn eval<'py>(
             slice.len()
         )));
     }
-    let result = with_view!(&points, |v| py.detach(|| eval_into(&tape, &v, slice)));
+    let result = with_view!(&points, |v| run(py, n, |stop| eval_into(
+        &tape, &v, slice, stop
+    )));
     drop(guard);
-    result.map_err(|row| nan_error("points", row))?;
+    result?.map_err(|row| nan_error("points", row))?;
     Ok(out)
 }
 
@@ -300,8 +330,10 @@ pub fn gradient<'py>(
     // SAFETY: as in `eval`; a new array is aligned and contiguous.
     let slice = unsafe { out.as_slice_mut() }
         .map_err(|e| invalid(format!("gradient: cannot write the result: {e}")))?;
-    let result = with_view!(&points, |v| py.detach(|| gradient_into(&tape, &v, slice)));
-    result.map_err(|row| nan_error("points", row))?;
+    let result = with_view!(&points, |v| {
+        run(py, n, |stop| gradient_into(&tape, &v, slice, stop))
+    });
+    result?.map_err(|row| nan_error("points", row))?;
     Ok(out)
 }
 

@@ -2,10 +2,11 @@
 //! files. A grid is also a shape (`Shape::grid`), so it combines with any node.
 
 use crate::errors::{invalid, raise, raise_io, Attr};
+use crate::interrupt::interruptible;
 use crate::shape::NativeShape;
 use pyo3::prelude::*;
 use sdfray_grid::{
-    bake_mesh_file, bake_shape, BakeOptions, GridError, GridMips, MipOptions, Storage,
+    bake_mesh_file, bake_shape_watched, BakeOptions, GridError, GridMips, MipOptions, Storage,
 };
 use sdfray_shape::{GridField, Shape};
 use std::path::PathBuf;
@@ -98,8 +99,7 @@ pub fn bake_mesh(
     mips: bool,
 ) -> PyResult<NativeGrid> {
     let options = options(storage, band, mips)?;
-    let (grid, _, _) = py
-        .detach(|| bake_mesh_file(&path, resolution, &options, &|_| {}))
+    let (grid, _, _) = interruptible(py, |stop| bake_mesh_file(&path, resolution, &options, stop))?
         .map_err(|e| grid_error(e, Some(&path)))?;
     Ok(NativeGrid {
         grid: Arc::new(grid),
@@ -123,9 +123,10 @@ pub fn bake_shape_grid(
     let options = options(storage, band, mips)?;
     let region = sdfray_shape::Aabb::new(lo.into(), hi.into());
     let s = shape.shape.clone();
-    let grid = py
-        .detach(|| bake_shape(&s, &region, resolution, &options))
-        .map_err(|e| grid_error(e, None))?;
+    let grid = interruptible(py, |stop| {
+        bake_shape_watched(&s, &region, resolution, &options, stop)
+    })?
+    .map_err(|e| grid_error(e, None))?;
     Ok(NativeGrid {
         grid: Arc::new(grid),
     })

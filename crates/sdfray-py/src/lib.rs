@@ -12,6 +12,7 @@ mod arrays;
 mod convert;
 mod errors;
 mod grid;
+mod interrupt;
 mod options;
 mod scene;
 mod shape;
@@ -22,6 +23,10 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     use shape::*;
+    // Load numpy's C API now: loaded on first use instead, inside a call that
+    // Ctrl-C interrupts, numpy's import would fail halfway.
+    m.py().import("numpy")?;
+    let _ = numpy::PyArray1::<f32>::zeros(m.py(), 0, false);
     m.add_class::<NativeShape>()?;
     m.add_function(wrap_pyfunction!(sphere, m)?)?;
     m.add_function(wrap_pyfunction!(box_, m)?)?;

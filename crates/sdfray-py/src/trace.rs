@@ -2,6 +2,7 @@
 
 use crate::arrays::{aligned, with_vectors, Points};
 use crate::errors::{invalid, render_error, trace_error};
+use crate::interrupt::interruptible;
 use crate::options::{self, Value};
 use crate::shape::NativeShape;
 use glam::Vec3;
@@ -120,9 +121,11 @@ pub fn trace<'py>(
     let tape = shape.tape_detached(py)?;
     let result = with_vectors(&origins, |o| {
         with_vectors(&directions, |d| {
-            py.detach(|| sdfray_trace::trace_rays(&tape, o, d, &settings))
+            interruptible(py, |stop| {
+                sdfray_trace::trace_rays_watched(&tape, o, d, &[], &settings, stop)
+            })
         })
-    })??;
+    })???;
     Ok(columns(py, &result.map_err(trace_error)?))
 }
 
@@ -229,9 +232,10 @@ pub fn render<'py>(
     let opts = options::render_options(width, height, shape.shape.lipschitz(), &params(kwargs)?)
         .map_err(invalid)?;
     let cam = camera(position, look_at, up, fov, orthographic);
-    let rendered = py
-        .detach(|| sdfray_render::render(&shape.shape, &cam, &opts))
-        .map_err(render_error)?;
+    let rendered = interruptible(py, |stop| {
+        sdfray_render::render_with_progress(&shape.shape, &cam, &opts, stop)
+    })?
+    .map_err(render_error)?;
     rendered_dict(py, rendered)
 }
 

@@ -590,6 +590,11 @@ pub trait Progress: Sync {
     fn stage(&self, _name: &'static str, _total: u64) {}
     /// `amount` units of the current stage are done.
     fn advance(&self, _amount: u64) {}
+    /// Whether to stop: asked between groups of rays and chunks of pixels; a
+    /// render that stops returns [`sdfray_trace::TraceError::Cancelled`].
+    fn stop(&self) -> bool {
+        false
+    }
 }
 
 /// Reports nothing.

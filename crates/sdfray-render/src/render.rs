@@ -6,12 +6,24 @@ use crate::{check_size, ColorParts, NoProgress, Progress, RenderError, RenderOpt
 use rayon::prelude::*;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
-use sdfray_trace::{trace_image_detailed, Camera, NormalMethod};
-use std::sync::atomic::Ordering;
+use sdfray_trace::{trace_image_detailed, Camera, NormalMethod, TraceError, Watch};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Pixels shaded together (one job of a worker thread).
 const CHUNK: usize = 1024;
+
+/// A render's progress as the tracer's watch.
+struct Watched<'a>(&'a dyn Progress);
+
+impl Watch for Watched<'_> {
+    fn done(&self, rays: u64) {
+        self.0.advance(rays);
+    }
+    fn stop(&self) -> bool {
+        self.0.stop()
+    }
+}
 
 /// Renders `shape` seen by `camera`.
 pub fn render(
@@ -59,7 +71,7 @@ pub fn render_with_progress(
         &opts.settings,
         opts.cone_tile,
         want_gradients,
-        &|n| progress.advance(n),
+        &Watched(progress),
     )?;
     let (rays, pruned, gradients) = (traced.rays, traced.prune, traced.gradients);
     // Without pruning every traced ray ran the full tape.
@@ -87,9 +99,14 @@ pub fn render_with_progress(
     let mut pixels = vec![Pixel::default(); rays.len()];
     let counts = Counts::default();
     progress.stage("shading", rays.len().div_ceil(CHUNK) as u64);
+    let skipped = AtomicBool::new(false);
     pixels.par_chunks_mut(CHUNK).enumerate().for_each_init(
         || Scratch::new(&tape, &parts),
         |scratch, (chunk, out)| {
+            if progress.stop() {
+                skipped.store(true, Ordering::Relaxed);
+                return;
+            }
             let first = chunk * CHUNK;
             scene.shade_chunk(
                 scratch,
@@ -102,6 +119,9 @@ pub fn render_with_progress(
             progress.advance(1);
         },
     );
+    if skipped.into_inner() {
+        return Err(TraceError::Cancelled.into());
+    }
     let shade_ms = shade_start.elapsed().as_secs_f64() * 1e3;
 
     let settings = SettingsUsed::new(
@@ -256,6 +276,51 @@ mod tests {
         assert_eq!(log[0], ("tracing", 9000, 9000), "{log:?}");
         assert_eq!(log[1].0, "shading");
         assert_eq!(log[1].1, log[1].2);
+    }
+
+    #[test]
+    fn a_progress_that_stops_cancels_every_path() {
+        use std::sync::atomic::AtomicU64;
+        /// Stops once `after` units of work are done.
+        struct StopAfter {
+            after: u64,
+            seen: AtomicU64,
+        }
+        impl Progress for StopAfter {
+            fn advance(&self, amount: u64) {
+                self.seen.fetch_add(amount, Ordering::Relaxed);
+            }
+            fn stop(&self) -> bool {
+                self.seen.load(Ordering::Relaxed) >= self.after
+            }
+        }
+        let mut opts = RenderOptions::new(200, 150);
+        opts.settings.packet = 64;
+        for (prune, cone) in [(true, None), (false, None), (false, Some(8))] {
+            if !prune {
+                opts.settings.prune.clear();
+            }
+            opts.cone_tile = cone;
+            // Stopping during tracing, during shading, and never.
+            for after in [1, 30_000, u64::MAX] {
+                let watch = StopAfter {
+                    after,
+                    seen: AtomicU64::new(0),
+                };
+                let got = render_with_progress(&scene(), &camera(), &opts, &watch);
+                if after == u64::MAX {
+                    assert!(got.is_ok(), "{prune} {cone:?}");
+                } else {
+                    assert!(
+                        matches!(got, Err(RenderError::Trace(TraceError::Cancelled))),
+                        "{prune} {cone:?} {after}: {:?}",
+                        got.map(|_| ())
+                    );
+                    // Work stopped early: far fewer units than the whole.
+                    assert!(watch.seen.into_inner() < 30_000 + 200 * 150 / 2);
+                }
+            }
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 //! through a `vm` node.
 
 use crate::error::SceneError;
+use std::fs::File;
 use std::path::{Component, Path, PathBuf};
 
 /// What a scene refers to a file from, for errors.
@@ -18,6 +19,55 @@ pub(crate) struct Reference<'a> {
     pub written: &'a str,
 }
 
+/// A file a scene may read: its path resolved and checked, and the folders
+/// it was checked against.
+pub(crate) struct Allowed {
+    /// The file, `..` and symbolic links resolved.
+    pub path: PathBuf,
+    roots: Vec<PathBuf>,
+    base: PathBuf,
+}
+
+impl Allowed {
+    /// Opens the file (a regular one) and checks again, on the opened file,
+    /// that it lies under an allowed folder: a folder on its path replaced by
+    /// a symbolic link between the check and the open is caught here. The
+    /// second check reads where the open really led (`/proc/self/fd`); where
+    /// the system has no such record, the first check stands alone.
+    pub(crate) fn open(&self, at: &Reference<'_>) -> Result<File, SceneError> {
+        let file = sdfray_shape::files::open_regular(&self.path).map_err(|e| SceneError::Io {
+            path: self.path.clone(),
+            message: format!("cannot read the file: {e}"),
+        })?;
+        if let Some(real) = opened_path(&file) {
+            if !self.roots.iter().any(|root| real.starts_with(root)) {
+                return Err(SceneError::Refused {
+                    file: at.file.to_string(),
+                    node_path: at.node_path.to_string(),
+                    reference: at.written.to_string(),
+                    resolved: real,
+                    folder: self.base.clone(),
+                });
+            }
+        }
+        Ok(file)
+    }
+}
+
+/// Where an open file really is, when the system keeps that record.
+fn opened_path(file: &File) -> Option<PathBuf> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        std::fs::read_link(format!("/proc/self/fd/{}", file.as_raw_fd())).ok()
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        let _ = file;
+        None
+    }
+}
+
 /// `full` (a file a scene refers to) resolved, `..` and symbolic links
 /// included, once checked to lie under `base_dir` or one of `allow`.
 ///
@@ -30,7 +80,7 @@ pub(crate) fn check(
     base_dir: &Path,
     allow: &[PathBuf],
     at: &Reference<'_>,
-) -> Result<PathBuf, SceneError> {
+) -> Result<Allowed, SceneError> {
     let folder = |dir: &Path, what: &str| {
         dir.canonicalize().map_err(|e| SceneError::Io {
             path: dir.to_path_buf(),
@@ -68,7 +118,11 @@ pub(crate) fn check(
                 at.node, at.node_path, at.file
             ),
         }),
-        None => Ok(resolved),
+        None => Ok(Allowed {
+            path: resolved,
+            roots,
+            base,
+        }),
     }
 }
 
@@ -110,6 +164,41 @@ fn lexical(path: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A folder on the checked path swapped for a link to a folder outside,
+    /// after the check and before the open: the open refuses it.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_folder_swapped_after_the_check_is_refused_at_the_open() {
+        let root = std::env::temp_dir().join(format!("sdfray-access-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let scene_dir = root.join("scene");
+        let outside = root.join("outside");
+        std::fs::create_dir_all(scene_dir.join("models")).unwrap();
+        std::fs::create_dir_all(&outside).unwrap();
+        std::fs::write(scene_dir.join("models/m.vm"), "_0 var-x\n").unwrap();
+        std::fs::write(outside.join("m.vm"), "secret\n").unwrap();
+        let at = Reference {
+            file: "scene.toml",
+            node_path: "shape",
+            node: "vm",
+            written: "models/m.vm",
+        };
+        let full = scene_dir.join("models/m.vm");
+        let allowed = check(&full, &scene_dir, &[], &at).unwrap();
+        assert!(allowed.open(&at).is_ok());
+        // The swap.
+        std::fs::rename(scene_dir.join("models"), root.join("models-old")).unwrap();
+        std::os::unix::fs::symlink(&outside, scene_dir.join("models")).unwrap();
+        let got = allowed.open(&at);
+        let _ = std::fs::remove_dir_all(&root);
+        match got {
+            Err(SceneError::Refused { resolved, .. }) => {
+                assert!(resolved.ends_with("outside/m.vm"), "{resolved:?}");
+            }
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+    }
 
     #[test]
     fn lexical_paths_drop_dots_and_climb() {

@@ -3,7 +3,6 @@
 
 use crate::desc::ShapeDesc;
 use crate::error::SceneError;
-use crate::read::read_vm_text;
 use crate::stack::with_stack_for;
 use glam::Vec3;
 use sdfray_shape::{Shape, ShapeError, Skeleton};
@@ -241,34 +240,37 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
                 node: "vm",
                 written: file,
             };
-            let real = crate::access::check(&full, ctx.base_dir, ctx.allow, &at)?;
+            let allowed = crate::access::check(&full, ctx.base_dir, ctx.allow, &at)?;
             // Read where the check resolved it, named as the scene names it.
-            let text = read_vm_text(&real).map_err(|e| match e {
-                SceneError::Io { message, .. } => SceneError::Io {
-                    path: full.clone(),
-                    message: format!(
-                        "{message} (the `vm` file of {path} in {scene})",
-                        scene = ctx.file
-                    ),
-                },
-                SceneError::TooLarge { size, limit, .. } => SceneError::TooLarge {
-                    file: full.display().to_string(),
-                    size,
-                    limit,
-                },
-                SceneError::Parse {
-                    line,
-                    column,
-                    message,
-                    ..
-                } => SceneError::Parse {
-                    file: full.display().to_string(),
-                    line,
-                    column,
-                    message,
-                },
-                other => other,
-            })?;
+            let text = allowed
+                .open(&at)
+                .and_then(|f| crate::read::read_text_from(f, &allowed.path))
+                .map_err(|e| match e {
+                    SceneError::Io { message, .. } => SceneError::Io {
+                        path: full.clone(),
+                        message: format!(
+                            "{message} (the `vm` file of {path} in {scene})",
+                            scene = ctx.file
+                        ),
+                    },
+                    SceneError::TooLarge { size, limit, .. } => SceneError::TooLarge {
+                        file: full.display().to_string(),
+                        size,
+                        limit,
+                    },
+                    SceneError::Parse {
+                        line,
+                        column,
+                        message,
+                        ..
+                    } => SceneError::Parse {
+                        file: full.display().to_string(),
+                        line,
+                        column,
+                        message,
+                    },
+                    other => other,
+                })?;
             sdfray_shape::vm::parse(&text, &full.display().to_string())
         }
     }

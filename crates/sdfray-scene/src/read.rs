@@ -204,13 +204,23 @@ fn read_text_of(path: &Path) -> Result<String, SceneError> {
         path: path.to_path_buf(),
         message: format!("cannot read the file: {e}"),
     };
+    let file = sdfray_shape::files::open_regular(path).map_err(io)?;
+    read_text_from(file, path)
+}
+
+/// The text of `file`, opened from `path` (named in errors), within the
+/// size limit.
+pub(crate) fn read_text_from(file: std::fs::File, path: &Path) -> Result<String, SceneError> {
+    let io = |e: std::io::Error| SceneError::Io {
+        path: path.to_path_buf(),
+        message: format!("cannot read the file: {e}"),
+    };
     let name = || path.display().to_string();
     let too_large = |size: u64| SceneError::TooLarge {
         file: name(),
         size,
         limit: MAX_FILE_SIZE,
     };
-    let file = sdfray_shape::files::open_regular(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
     if meta.len() > MAX_FILE_SIZE {
         return Err(too_large(meta.len()));

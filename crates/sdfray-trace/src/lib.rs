@@ -33,7 +33,7 @@ mod refine;
 
 pub use camera::{Camera, CameraError, CameraFrame, Projection};
 pub use cone::{cone_pass, pixel_starts as cone_pixel_starts, ConeTile};
-pub use march::{trace_rays, trace_rays_with_starts};
+pub use march::{trace_rays, trace_rays_watched, trace_rays_with_starts};
 pub use normals::{normals, NormalMethod};
 pub use prune::{prune_starts, validate_tiles, PruneStats, DEFAULT_TILES as DEFAULT_PRUNE_TILES};
 pub use refine::Refiner;
@@ -163,6 +163,29 @@ pub enum TraceError {
     InvalidParameter(String),
     #[error(transparent)]
     Camera(#[from] CameraError),
+    /// A [`Watch`] asked the trace to stop before every ray had ended.
+    #[error("cancelled")]
+    Cancelled,
+}
+
+/// Watches a long trace from its worker threads: told how many rays have
+/// ended as each group of rays (a few thousand) ends, and asked before each
+/// group whether to stop. A trace that skipped a group for it returns
+/// [`TraceError::Cancelled`], never a partial result. Any `Fn(u64) + Sync`
+/// closure is a watch that never stops.
+pub trait Watch: Sync {
+    /// `rays` more rays have ended.
+    fn done(&self, _rays: u64) {}
+    /// Whether to stop now.
+    fn stop(&self) -> bool {
+        false
+    }
+}
+
+impl<F: Fn(u64) + Sync> Watch for F {
+    fn done(&self, rays: u64) {
+        self(rays);
+    }
 }
 
 /// Every knob of every tracer; [`Settings::default`] gives the documented defaults.
@@ -431,14 +454,14 @@ pub fn trace_image(
     trace_image_with_progress(tape, frame, settings, cone_tile, &|_| {})
 }
 
-/// [`trace_image`], telling `done` how many rays have ended as each group of
-/// rays (a few thousand) ends, from the worker threads.
+/// [`trace_image`], watched by `done` (told how many rays have ended as each
+/// group of rays ends, asked whether to stop).
 pub fn trace_image_with_progress(
     tape: &Tape,
     frame: &CameraFrame,
     settings: &Settings,
     cone_tile: Option<u32>,
-    done: &(dyn Fn(u64) + Sync),
+    done: &dyn Watch,
 ) -> Result<Vec<RayResult>, TraceError> {
     Ok(trace_image_detailed(tape, frame, settings, cone_tile, false, done)?.rays)
 }
@@ -468,7 +491,7 @@ pub fn trace_image_detailed(
     settings: &Settings,
     cone_tile: Option<u32>,
     gradients: bool,
-    done: &(dyn Fn(u64) + Sync),
+    done: &dyn Watch,
 ) -> Result<ImageTrace, TraceError> {
     let mut s = settings.clone();
     if s.pixel_eps {

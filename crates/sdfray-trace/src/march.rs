@@ -6,7 +6,7 @@
 //! The first sample fixes the ray's sign (rays that start inside trace `−f`).
 
 use crate::refine::{self, Refiner};
-use crate::{Method, Outcome, RayResult, Settings, TraceError};
+use crate::{Method, Outcome, RayResult, Settings, TraceError, Watch};
 use glam::Vec3;
 use rayon::prelude::*;
 use sdfray_eval::{
@@ -14,6 +14,7 @@ use sdfray_eval::{
 };
 use sdfray_shape::Aabb;
 use sdfray_tape::Tape;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Per-thread evaluators.
 pub(crate) struct Ctx {
@@ -272,6 +273,19 @@ pub fn trace_rays_with_starts(
     starts: &[f32],
     settings: &Settings,
 ) -> Result<Vec<RayResult>, TraceError> {
+    trace_rays_watched(tape, origins, dirs, starts, settings, &|_| {})
+}
+
+/// [`trace_rays_with_starts`], watched by `watch` (told how many rays have
+/// ended as each group ends, asked whether to stop).
+pub fn trace_rays_watched(
+    tape: &Tape,
+    origins: &[Vec3],
+    dirs: &[Vec3],
+    starts: &[f32],
+    settings: &Settings,
+    watch: &dyn Watch,
+) -> Result<Vec<RayResult>, TraceError> {
     settings.validate()?;
     validate_rays(origins, dirs)?;
     trace_with(
@@ -280,21 +294,22 @@ pub fn trace_rays_with_starts(
         |i| (origins[i], dirs[i]),
         starts,
         settings,
-        &|_| {},
+        watch,
     )
 }
 
 /// The packet tracer over `n` rays, ray `i` being `ray(i)` (a unit
 /// direction): rays are made inside the parallel jobs, so camera images need
 /// no arrays of origins and directions. `settings` must be valid. `done`
-/// is told the number of rays of each job as the job ends.
+/// is told the number of rays of each job as the job ends, and asked before
+/// each job whether to stop.
 pub(crate) fn trace_with(
     tape: &Tape,
     n: usize,
     ray: impl Fn(usize) -> (Vec3, Vec3) + Sync,
     starts: &[f32],
     settings: &Settings,
-    done: &(dyn Fn(u64) + Sync),
+    done: &dyn Watch,
 ) -> Result<Vec<RayResult>, TraceError> {
     if !starts.is_empty() && starts.len() != n {
         return Err(TraceError::InvalidParameter(
@@ -307,9 +322,14 @@ pub(crate) fn trace_with(
     // Each job streams its rays through a packet of `settings.packet` active
     // rays, refilling as rays finish so that batches stay full.
     let job = settings.packet * 16;
+    let skipped = AtomicBool::new(false);
     out.par_chunks_mut(job).enumerate().for_each_init(
         || Ctx::new(tape),
         |ctx, (chunk, results)| {
+            if done.stop() {
+                skipped.store(true, Ordering::Relaxed);
+                return;
+            }
             let base = chunk * job;
             let mut rays = Vec::with_capacity(results.len());
             let mut slots = Vec::with_capacity(results.len());
@@ -330,9 +350,12 @@ pub(crate) fn trace_with(
             for (ray, k) in rays.iter().zip(slots) {
                 results[k] = ray.result;
             }
-            done(results.len() as u64);
+            done.done(results.len() as u64);
         },
     );
+    if skipped.into_inner() {
+        return Err(TraceError::Cancelled);
+    }
     Ok(out)
 }
 

@@ -26,12 +26,13 @@
 //! direction `d` reaches depth `z` at `t = z / (d·forward)`.
 
 use crate::march::{clip, run_packet, trace_bounds, Ctx, Params, Ray};
-use crate::{CameraFrame, RayResult, Settings, TraceError};
+use crate::{CameraFrame, RayResult, Settings, TraceError, Watch};
 use glam::Vec3;
 use rayon::prelude::*;
 use sdfray_eval::{GradientBatchEvaluator, Interval, IntervalEvaluator};
 use sdfray_shape::Aabb;
 use sdfray_tape::{Choice, Tape};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Tile sizes of the pruning hierarchy, coarsest first.
 pub const DEFAULT_TILES: [u32; 3] = [64, 16, 8];
@@ -486,7 +487,7 @@ pub(crate) fn trace_image_pruned(
     settings: &Settings,
     tiles: &[u32],
     gradients: bool,
-    done: &(dyn Fn(u64) + Sync),
+    done: &dyn Watch,
 ) -> Result<Output, TraceError> {
     run(tape, frame, settings, tiles, (true, gradients), done)
 }
@@ -533,7 +534,7 @@ fn run(
     settings: &Settings,
     tiles: &[u32],
     (trace, gradients): (bool, bool),
-    done: &(dyn Fn(u64) + Sync),
+    done: &dyn Watch,
 ) -> Result<Output, TraceError> {
     validate_tiles(tiles)?;
     let (w, h) = (frame.width, frame.height);
@@ -549,7 +550,7 @@ fn run(
         stats: PruneStats::new(tiles.len(), tape.len()),
     };
     if !(z1 > z0) {
-        done(n as u64);
+        done.done(n as u64);
         o.stats.tape_len_min = 0;
         return Ok(o);
     }
@@ -576,12 +577,17 @@ fn run(
             })
         })
         .collect();
+    let skipped = AtomicBool::new(false);
     let parts: Vec<Part> = tops
         .par_iter()
         .map_init(
             || Worker::new(tape, tiles.len()),
             |worker, &r| {
                 let pixels = (r.x1 - r.x0) as usize * (r.y1 - r.y0) as usize;
+                if done.stop() {
+                    skipped.store(true, Ordering::Relaxed);
+                    return Part::default();
+                }
                 let mut part = vec![RayResult::MISS; if trace { pixels } else { 0 }];
                 worker.starts = vec![f32::INFINITY; pixels];
                 worker.grads = vec![Vec3::ZERO; if gradients { pixels } else { 0 }];
@@ -589,7 +595,7 @@ fn run(
                 worker.stats = PruneStats::new(tiles.len(), tape.len());
                 worker.top = r;
                 worker.descend(&job, 0, r, tape, z0, &mut part);
-                done(pixels as u64);
+                done.done(pixels as u64);
                 Part {
                     rays: part,
                     starts: std::mem::take(&mut worker.starts),
@@ -600,6 +606,9 @@ fn run(
             },
         )
         .collect();
+    if skipped.into_inner() {
+        return Err(TraceError::Cancelled);
+    }
     for (r, part) in tops.iter().zip(&parts) {
         o.stats.merge(&part.stats);
         let tw = (r.x1 - r.x0) as usize;
@@ -623,6 +632,7 @@ fn run(
 }
 
 /// What one top tile made.
+#[derive(Default)]
 struct Part {
     rays: Vec<RayResult>,
     starts: Vec<f32>,
