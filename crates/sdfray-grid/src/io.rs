@@ -302,7 +302,8 @@ impl Grid {
             "<f8" => 8,
             d => {
                 return Err(corrupt(format!(
-                    "dtype {d} is not supported (expected little-endian f4 or f8)"
+                    "dtype `{}` is not supported (expected little-endian f4 or f8)",
+                    sdfray_shape::excerpt(d)
                 )))
             }
         };
@@ -326,10 +327,17 @@ impl Grid {
             .filter(|s| !s.is_empty())
             .map(|s| s.parse::<usize>())
             .collect::<std::result::Result<_, _>>()
-            .map_err(|_| corrupt(format!("bad shape {shape_text}")))?;
+            .map_err(|_| {
+                corrupt(format!(
+                    "bad shape `{}`",
+                    sdfray_shape::excerpt(shape_text.trim())
+                ))
+            })?;
         if shape.len() != 3 {
             return Err(corrupt(format!(
-                "expected a 3-D array, the shape is {shape:?}"
+                "expected a 3-D array, the shape `{}` has {} dimensions",
+                sdfray_shape::excerpt(shape_text.trim()),
+                shape.len()
             )));
         }
         let dims = [shape[0], shape[1], shape[2]];

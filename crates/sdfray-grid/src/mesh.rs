@@ -15,11 +15,11 @@
 //! other closed components). A closed component whose triangles cannot all
 //! agree (a one-sided surface) is refused. Polygons are fan-triangulated.
 
-use crate::error::{GridError, Result};
+use crate::error::{short_quotes, GridError, Result};
 use glam::Vec3;
-use sdfray_shape::Aabb;
+use sdfray_shape::{excerpt, Aabb};
 use std::collections::HashMap;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 /// A triangle mesh: positions and index triples.
@@ -297,12 +297,21 @@ fn read_obj(path: &Path) -> Result<Parts> {
         ignore_lines: true,
     };
     let file = sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
-    let mut reader = BufReader::new(file);
+    let mut bytes = Vec::new();
+    BufReader::new(file)
+        .read_to_end(&mut bytes)
+        .map_err(|e| GridError::io(path, e))?;
+    let mut reader = std::io::Cursor::new(without_texcoords_and_normals(&bytes));
     // Materials are irrelevant to distances: never open .mtl files.
     let (models, _) = tobj::load_obj_buf(&mut reader, &options, |_| {
         Err(tobj::LoadError::OpenFileFailed)
     })
-    .map_err(|e| GridError::corrupt(path, format!("not a readable OBJ file: {e}")))?;
+    .map_err(|e| {
+        GridError::corrupt(
+            path,
+            format!("not a readable OBJ file: {}", short_quotes(&e.to_string())),
+        )
+    })?;
     let mut positions = Vec::new();
     let mut triangles = Vec::new();
     for model in models {
@@ -322,10 +331,38 @@ fn read_obj(path: &Path) -> Result<Parts> {
     Ok((positions, triangles))
 }
 
+/// OBJ text without its `vt`, `vn` and `vp` statements (and their
+/// continuation lines), which distances do not use: `tobj` overflows on
+/// corner indices of texture coordinates and normals such as `f 1/0/1`.
+fn without_texcoords_and_normals(bytes: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut skipping = false;
+    for line in bytes.split_inclusive(|&b| b == b'\n') {
+        let content = line.strip_suffix(b"\n").unwrap_or(line);
+        let content = content.strip_suffix(b"\r").unwrap_or(content);
+        let continued = content.ends_with(b"\\");
+        if !skipping {
+            let mut words = content
+                .split(u8::is_ascii_whitespace)
+                .filter(|w| !w.is_empty());
+            skipping = matches!(words.next(), Some(b"vt" | b"vn" | b"vp"));
+        }
+        if !skipping {
+            out.extend_from_slice(line);
+        }
+        skipping &= continued;
+    }
+    out
+}
+
 fn read_stl(path: &Path) -> Result<Parts> {
     let mut file = sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
-    let mesh = stl_io::read_stl(&mut file)
-        .map_err(|e| GridError::corrupt(path, format!("not a readable STL file: {e}")))?;
+    let mesh = stl_io::read_stl(&mut file).map_err(|e| {
+        GridError::corrupt(
+            path,
+            format!("not a readable STL file: {}", short_quotes(&e.to_string())),
+        )
+    })?;
     let positions = mesh
         .vertices
         .iter()
@@ -345,7 +382,12 @@ fn read_ply(path: &Path) -> Result<Parts> {
     let mut file = sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
     let ply = Parser::<DefaultElement>::new()
         .read_ply(&mut file)
-        .map_err(|e| GridError::corrupt(path, format!("not a readable PLY file: {e}")))?;
+        .map_err(|e| {
+            GridError::corrupt(
+                path,
+                format!("not a readable PLY file: {}", short_quotes(&e.to_string())),
+            )
+        })?;
     let scalar = |p: &Property| -> Option<f32> {
         Some(match *p {
             Property::Char(v) => f32::from(v),
@@ -434,7 +476,13 @@ fn read_off(path: &Path) -> Result<Parts> {
         .ok_or_else(|| GridError::corrupt(path, "empty OFF file"))?;
     let mut tokens: Vec<&str> = header.split_whitespace().collect();
     if !tokens.first().is_some_and(|t| t.ends_with("OFF")) {
-        return Err(bad(first_line, "expected the `OFF` keyword"));
+        return Err(bad(
+            first_line,
+            &format!(
+                "expected the `OFF` keyword, found `{}`",
+                excerpt(tokens.first().copied().unwrap_or(""))
+            ),
+        ));
     }
     if tokens
         .first()
@@ -442,7 +490,10 @@ fn read_off(path: &Path) -> Result<Parts> {
     {
         return Err(bad(
             first_line,
-            "unsupported OFF variant (expected OFF, COFF, NOFF or CNOFF)",
+            &format!(
+                "unsupported OFF variant `{}` (expected OFF, COFF, NOFF or CNOFF)",
+                excerpt(tokens[0])
+            ),
         ));
     }
     tokens.remove(0);
@@ -461,9 +512,15 @@ fn read_off(path: &Path) -> Result<Parts> {
     let counts: Vec<usize> = counts_text
         .split_whitespace()
         .take(2)
-        .map(|t| t.parse::<usize>())
-        .collect::<std::result::Result<_, _>>()
-        .map_err(|_| bad(counts_line, "expected vertex and face counts"))?;
+        .map(|t| {
+            t.parse::<usize>().map_err(|_| {
+                bad(
+                    counts_line,
+                    &format!("expected vertex and face counts, found `{}`", excerpt(t)),
+                )
+            })
+        })
+        .collect::<Result<_>>()?;
     if counts.len() < 2 {
         return Err(bad(counts_line, "expected vertex and face counts"));
     }
@@ -477,9 +534,11 @@ fn read_off(path: &Path) -> Result<Parts> {
         let c: Vec<f32> = text
             .split_whitespace()
             .take(3)
-            .map(|t| t.parse::<f32>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| bad(l, "expected three vertex coordinates"))?;
+            .map(|t| {
+                t.parse::<f32>()
+                    .map_err(|_| bad(l, &format!("`{}` is not a vertex coordinate", excerpt(t))))
+            })
+            .collect::<Result<_>>()?;
         if c.len() < 3 {
             return Err(bad(l, "expected three vertex coordinates"));
         }
@@ -491,15 +550,20 @@ fn read_off(path: &Path) -> Result<Parts> {
             GridError::corrupt(path, format!("expected {nf} faces, the file ends early"))
         })?;
         let mut t = text.split_whitespace();
-        let n: usize = t
-            .next()
-            .and_then(|x| x.parse().ok())
-            .ok_or_else(|| bad(l, "expected a face's vertex count"))?;
+        let first = t.next().unwrap_or("");
+        let n: usize = first.parse().map_err(|_| {
+            bad(
+                l,
+                &format!("expected a face's vertex count, found `{}`", excerpt(first)),
+            )
+        })?;
         let poly: Vec<u32> = t
             .take(n)
-            .map(|x| x.parse::<u32>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| bad(l, "expected vertex indices"))?;
+            .map(|x| {
+                x.parse::<u32>()
+                    .map_err(|_| bad(l, &format!("`{}` is not a vertex index", excerpt(x))))
+            })
+            .collect::<Result<_>>()?;
         if poly.len() < n || n < 3 {
             return Err(bad(l, "a face needs at least 3 vertex indices"));
         }
