@@ -25,7 +25,7 @@
 
 use crate::error::{GridError, Result};
 use crate::memory::human_bytes;
-use crate::storage::{check_clamp, Quantizer, Samples, Storage};
+use crate::storage::{check_clamp, check_steps, Quantizer, Samples, Storage};
 use glam::Vec3;
 use rayon::prelude::*;
 use sdfray_shape::{Aabb, Exactness, GridField};
@@ -160,6 +160,7 @@ impl Grid {
     ) -> Result<Grid> {
         check_geometry(origin, voxel, dims)?;
         check_clamp(storage, clamp_voxels)?;
+        check_steps(storage, voxel, clamp_voxels)?;
         let n = dims[0] * dims[1] * dims[2];
         if values.len() != n {
             return Err(GridError::InvalidParameter(format!(
@@ -221,6 +222,7 @@ impl Grid {
     ) -> Result<Grid> {
         check_geometry(origin, voxel, dims)?;
         check_clamp(storage, clamp_voxels)?;
+        check_steps(storage, voxel, clamp_voxels)?;
         if samples.len() != dims[0] * dims[1] * dims[2] {
             return Err(GridError::InvalidParameter(
                 "sample count does not match the dimensions".into(),

@@ -127,6 +127,23 @@ pub(crate) fn check_clamp(storage: Storage, clamp_voxels: f32) -> Result<()> {
     }
 }
 
+/// Checks that a fixed-point level's clamp `k·h` and code step `k·h / max
+/// code` are positive finite numbers: a huge voxel size overflows them (every
+/// decoded value NaN or infinite), a tiny one underflows the step (every
+/// value 0).
+pub(crate) fn check_steps(storage: Storage, voxel: f32, clamp_voxels: f32) -> Result<()> {
+    let q = Quantizer::new(storage, voxel, clamp_voxels);
+    if !storage.is_fixed_point() || (q.limit.is_finite() && q.step.is_finite() && q.step > 0.0) {
+        Ok(())
+    } else {
+        Err(GridError::InvalidParameter(format!(
+            "a voxel size of {voxel} with k = {clamp_voxels} gives {storage} code steps of {}, \
+             not a positive finite number",
+            q.step
+        )))
+    }
+}
+
 /// The conversion between distances and stored values of one level.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quantizer {

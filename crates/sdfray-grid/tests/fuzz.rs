@@ -976,6 +976,7 @@ fn apply_grid_damage(mut bytes: Vec<u8>, damage: &GridDamage) -> Vec<u8> {
         GridDamage::U32(at, v) => put(&mut bytes, *at, &v.to_le_bytes()),
         GridDamage::F32(at, v) => put(&mut bytes, *at, &v.to_le_bytes()),
         GridDamage::U64(at, v) => put(&mut bytes, *at, &v.to_le_bytes()),
+        GridDamage::Flip(_, _) if bytes.is_empty() => {}
         GridDamage::Flip(f, v) => {
             // Half of the flips in the header and level table.
             let span = if f * 2.0 < 1.0 {
@@ -1056,6 +1057,7 @@ fn apply_npy_damage(mut bytes: Vec<u8>, damage: &NpyDamage) -> Vec<u8> {
         }
         NpyDamage::HeaderLength(n) => bytes[8..10].copy_from_slice(&n.to_le_bytes()),
         NpyDamage::Version(v) => bytes[6] = *v,
+        NpyDamage::Flip(_, _) if bytes.is_empty() => {}
         NpyDamage::Flip(f, v) => {
             let at = ((f * bytes.len() as f32) as usize).min(bytes.len() - 1);
             bytes[at] = if bytes[at] == *v { !v } else { *v };
@@ -1239,7 +1241,43 @@ fn errors_quote_at_most_a_short_excerpt_of_a_token() {
     }
 }
 
-/// Inputs the generators turned up, each once a panic: `tobj` multiplied a
+/// A `.npy` file read with a fixed-point storage and a voxel size whose clamp
+/// `k·h` overflows f32 (every decoded value NaN or infinite) or whose code
+/// step underflows to 0 (every value 0) is refused, as is such a grid built
+/// from values.
+#[test]
+fn fixed_point_steps_that_overflow_or_underflow_are_refused() {
+    let grid = Grid::from_fn(
+        Vec3::ZERO,
+        0.5,
+        [2, 2, 2],
+        Storage::F32,
+        f32::INFINITY,
+        |p| p.x - 0.25,
+    )
+    .unwrap();
+    let file = TempPath::new("npy");
+    grid.write_npy(&file.0).unwrap();
+    for storage in [Storage::U8, Storage::U16] {
+        for voxel in [1e38f32, 1e-44] {
+            let e = Grid::read_npy(&file.0, Vec3::ZERO, voxel, storage, 4.0).unwrap_err();
+            assert!(
+                e.to_string().contains("code steps"),
+                "{storage} {voxel}: {e}"
+            );
+            let values = [0.0f32; 8];
+            assert!(
+                Grid::from_values(Vec3::ZERO, voxel, [2, 2, 2], &values, storage, 4.0).is_err()
+            );
+        }
+        assert!(Grid::read_npy(&file.0, Vec3::ZERO, 1e30, storage, 4.0).is_ok());
+    }
+    // Floats keep the values as they are: a huge voxel size is no trouble.
+    let back = Grid::read_npy(&file.0, Vec3::ZERO, 1e38, Storage::F32, 4.0).unwrap();
+    assert!(back.values().iter().all(|v| v.is_finite()));
+}
+
+/// Inputs the generators turned up that were once a panic: `tobj` multiplied a
 /// texture coordinate's or normal's corner index without overflow checks
 /// (`f 1/0/1`: index 0 is −1, `usize::MAX`); the OBJ reader now drops the
 /// statements distances do not use (`vt`, `vn`, `vp`).
