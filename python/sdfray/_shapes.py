@@ -53,11 +53,12 @@ class Shape:
     [-1.0, 1.0]
     """
 
-    __slots__ = ("_native", "_op")
+    __slots__ = ("_native", "_op", "_k")
 
     def __init__(self, native: _native.NativeShape, op: tuple[str, tuple[Shape, ...]] | None = None) -> None:
         self._native = native
         self._op = op
+        self._k: float | None = None
 
     # ---- operators ----
     def __or__(self, other: Shape) -> Shape:
@@ -74,6 +75,24 @@ class Shape:
         if not isinstance(other, Shape):
             return NotImplemented
         return difference(self, other)
+
+    def k(self, radius: float) -> Shape:
+        """This shape, to be joined smoothly with radius ``radius`` wherever it
+        is the right-hand operand of ``|``, ``&`` or ``-`` (or a later argument
+        of ``union``, ``intersection``, ``difference`` without ``k=``), as
+        fogleman/sdf's ``.k()``. The shape itself is unchanged.
+
+        >>> import sdfray as sr
+        >>> a, b = sr.sphere(1), sr.sphere(1).translate((1.5, 0, 0))
+        >>> p = [[0.75, 0.8, 0]]
+        >>> (a | b.k(0.5)).eval(p).tolist() == sr.union(a, b, k=0.5).eval(p).tolist()
+        True
+        """
+        out = Shape(self._native, self._op)
+        out._k = number(radius, "radius")
+        if out._k < 0:
+            raise InvalidParameterError(f"k radius must be zero or greater, not {out._k}")
+        return out
 
     def union(self, *others: Shape, k: float = 0.0) -> Shape:
         """Union with ``others``, smooth with radius ``k`` when ``k > 0``.
@@ -148,7 +167,60 @@ class Shape:
         """
         return Shape(self._native.onion(number(thickness, "thickness")))
 
-    shell = onion
+    def shell(self, width: float | None = None, *, thickness: float | None = None) -> Shape:
+        """A hollow shell around the surface. ``shell(w)`` is ``onion(w)``
+        (``|f| − w``: a wall ``2 w`` thick); ``shell(thickness=t)`` is a wall
+        ``t`` thick in all (``|f| − t/2``), as fogleman/sdf's ``shell(t)``.
+
+        >>> import sdfray as sr
+        >>> round(float(sr.sphere(1).shell(thickness=0.2).eval([[1.2, 0, 0]])[0]), 4)
+        0.1
+        """
+        if (width is None) == (thickness is None):
+            raise InvalidParameterError("shell takes a width or thickness= (one of them)")
+        if thickness is not None:
+            return self.onion(number(thickness, "thickness") / 2)
+        return self.onion(number(width, "width"))
+
+    def erode(self, radius: float) -> Shape:
+        """The shape shrunk by ``radius`` (``f + radius``; a bound).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).erode(0.25).eval([[0.75, 0, 0]]).tolist()
+        [0.0]
+        """
+        return Shape(self._native.erode(number(radius, "radius")))
+
+    def dilate(self, radius: float) -> Shape:
+        """The shape grown by ``radius`` (``f − radius``; the same as :meth:`round`).
+
+        >>> import sdfray as sr
+        >>> sr.sphere(1).dilate(0.25).eval([[1.25, 0, 0]]).tolist()
+        [0.0]
+        """
+        return Shape(self._native.dilate(number(radius, "radius")))
+
+    def orient(self, axis: Vector) -> Shape:
+        """The shape turned so that its +z axis points along ``axis``
+        (fogleman/sdf's ``orient``; ``sr.X``, ``sr.Y``, ``sr.Z`` name the axes).
+
+        >>> import sdfray as sr
+        >>> round(float(sr.infinite_cylinder(1).orient(sr.X).eval([[5, 0, 0]])[0]), 4)
+        -1.0
+        """
+        return Shape(self._native.orient(vec3(axis, "axis", scalar=False)))
+
+    def circular_array(self, count: int, offset: float = 0.0) -> Shape:
+        """``count`` copies of the shape moved ``offset`` along +x, then turned
+        about z by multiples of 360°/``count`` (fogleman/sdf's
+        ``circular_array``): their union, reported as a bound.
+
+        >>> import sdfray as sr
+        >>> ring = sr.sphere(0.2).circular_array(4, 1)
+        >>> [round(float(v), 4) for v in ring.eval([[0, 1, 0], [0, 0, 0]])]
+        [-0.2, 0.8]
+        """
+        return Shape(self._native.circular_array(integer(count, "count"), number(offset, "offset")))
 
     def elongate(self, amount: Vector) -> Shape:
         """Stretches the shape by ``amount`` (full extents added per axis).
@@ -432,6 +504,14 @@ def union(*shapes: Shape, k: float = 0.0) -> Shape:
     """
     if not shapes:
         raise ShapeError("union needs at least one shape")
+    if not k and any(isinstance(s, Shape) and s._k for s in shapes[1:]):
+        # Radii given with .k(): joined one at a time, each with its own.
+        acc = shapes[0]
+        for s in shapes[1:]:
+            if not isinstance(s, Shape):
+                raise TypeError(f"union takes sdfray.Shape arguments, not {type(s).__name__}")
+            acc = union(acc, Shape(s._native, s._op), k=s._k or 0.0)
+        return acc
     children: list[Shape] = []
     for s in shapes:
         if not isinstance(s, Shape):
@@ -479,7 +559,7 @@ def _fold(kind: str, shapes: Sequence[Shape], k: float) -> Shape:
     acc = shapes[0]
     for s in shapes[1:]:
         op = getattr(acc._native, kind)
-        acc = Shape(op(s._native, kk), (kind, (acc, s)))
+        acc = Shape(op(s._native, kk or (s._k or 0.0)), (kind, (acc, s)))
     return acc
 
 
@@ -544,6 +624,43 @@ def capsule(a: Vector, b: Vector, radius: float) -> Shape:
     [0.5]
     """
     return Shape(_native.capsule(vec3(a, "a", scalar=False), vec3(b, "b", scalar=False), number(radius, "radius")))
+
+
+def infinite_cylinder(radius: float) -> Shape:
+    """An endless cylinder of ``radius`` along z (fogleman/sdf's ``cylinder``;
+    :func:`cylinder` is capped, along y). Exact.
+
+    >>> import sdfray as sr
+    >>> sr.infinite_cylinder(0.5).eval([[0, 2, 100]]).tolist()
+    [1.5]
+    """
+    return Shape(_native.infinite_cylinder(number(radius, "radius")))
+
+
+def _bound(value: float | None, name: str) -> float | None:
+    return None if value is None else number(value, name)
+
+
+def slab(
+    x0: float | None = None,
+    y0: float | None = None,
+    z0: float | None = None,
+    x1: float | None = None,
+    y1: float | None = None,
+    z1: float | None = None,
+    k: float | None = None,
+) -> Shape:
+    """The region ``x0 < x < x1``, ``y0 < y < y1``, ``z0 < z < z1`` for the
+    bounds given (fogleman/sdf's ``slab``), smooth with radius ``k`` where its
+    planes meet. Exact across one axis, a bound where several meet.
+
+    >>> import sdfray as sr
+    >>> sr.slab(z0=0, z1=1).eval([[5, 5, 0.25]]).tolist()
+    [-0.25]
+    """
+    lo = (_bound(x0, "x0"), _bound(y0, "y0"), _bound(z0, "z0"))
+    hi = (_bound(x1, "x1"), _bound(y1, "y1"), _bound(z1, "z1"))
+    return Shape(_native.slab(lo, hi, 0.0 if k is None else number(k, "k")))
 
 
 def cylinder(radius: float, height: float) -> Shape:

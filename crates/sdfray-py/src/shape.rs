@@ -106,6 +106,18 @@ impl NativeShape {
     fn round(&self, radius: f32) -> Made {
         made(self.shape.round(radius))
     }
+    fn erode(&self, radius: f32) -> Made {
+        made(self.shape.erode(radius))
+    }
+    fn dilate(&self, radius: f32) -> Made {
+        made(self.shape.dilate(radius))
+    }
+    fn orient(&self, axis: [f32; 3]) -> Made {
+        made(self.shape.orient(v(axis)))
+    }
+    fn circular_array(&self, count: u32, offset: f32) -> Made {
+        made(self.shape.circular_array(count, offset))
+    }
     fn onion(&self, thickness: f32) -> Made {
         made(self.shape.onion(thickness))
     }
@@ -176,6 +188,14 @@ pub fn capped_torus(major: f32, minor: f32, angle: f32) -> Made {
 #[pyfunction]
 pub fn capsule(a: [f32; 3], b: [f32; 3], radius: f32) -> Made {
     made(Shape::capsule(v(a), v(b), radius))
+}
+#[pyfunction]
+pub fn infinite_cylinder(radius: f32) -> Made {
+    made(Shape::infinite_cylinder(radius))
+}
+#[pyfunction]
+pub fn slab(lo: [Option<f32>; 3], hi: [Option<f32>; 3], k: f32) -> Made {
+    made(Shape::slab(lo, hi, k))
 }
 #[pyfunction]
 pub fn cylinder(radius: f32, height: f32) -> Made {

@@ -124,6 +124,17 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::Octahedron { size, .. } => Shape::octahedron(*size),
         ShapeDesc::HexPrism { radius, height, .. } => Shape::hex_prism(*radius, *height),
         ShapeDesc::TriPrism { radius, height, .. } => Shape::tri_prism(*radius, *height),
+        ShapeDesc::InfiniteCylinder { radius, .. } => Shape::infinite_cylinder(*radius),
+        ShapeDesc::Slab {
+            x0,
+            x1,
+            y0,
+            y1,
+            z0,
+            z1,
+            k,
+            ..
+        } => Shape::slab([*x0, *y0, *z0], [*x1, *y1, *z1], *k),
         ShapeDesc::Union { k, children, .. } => Shape::union_all(list(children)?, *k),
         ShapeDesc::Intersection { k, children, .. } => {
             at_least_two("intersection", children.len())?;
@@ -136,6 +147,15 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
             fold(&shapes, |a, b| a.difference(b, *k))
         }
         ShapeDesc::Round { radius, shape, .. } => sub(shape, "shape")?.round(*radius),
+        ShapeDesc::Dilate { radius, shape, .. } => sub(shape, "shape")?.dilate(*radius),
+        ShapeDesc::Erode { radius, shape, .. } => sub(shape, "shape")?.erode(*radius),
+        ShapeDesc::Orient { axis, shape, .. } => sub(shape, "shape")?.orient(v(*axis)),
+        ShapeDesc::CircularArray {
+            count,
+            offset,
+            shape,
+            ..
+        } => sub(shape, "shape")?.circular_array(*count, *offset),
         ShapeDesc::Onion {
             thickness, shape, ..
         } => sub(shape, "shape")?.onion(*thickness),

@@ -647,6 +647,13 @@ macro_rules! shape_desc {
             /// Every value of the `type` tag, in declaration order.
             pub const TYPE_NAMES: &'static [&'static str] = &[$($tag),*];
 
+            /// The types that build a graph of other nodes (a description of
+            /// that graph writes those nodes): `dilate` is a `round`, `slab`
+            /// an intersection of planes, `orient` a rotation,
+            /// `circular_array` a union of rotated copies.
+            pub const EXPANDED: &'static [&'static str] =
+                &["dilate", "slab", "orient", "circular_array"];
+
             /// The node's `type` tag (`"sphere"`, `"union"`, ...).
             #[must_use]
             pub fn type_name(&self) -> &'static str {
@@ -766,6 +773,36 @@ shape_desc! {
         /// Full height (> 0).
         height: f32,
     }
+    /// An endless cylinder along z (fogleman/sdf's `cylinder`).
+    InfiniteCylinder = "infinite_cylinder" {
+        /// Radius (> 0).
+        radius: f32,
+    }
+    /// The region between planes across the axes: `x0 < x < x1` and so on
+    /// for the bounds given (at least one), smooth by `k` where they meet.
+    Slab = "slab" {
+        /// Lower x bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        x0: Option<f32>,
+        /// Upper x bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        x1: Option<f32>,
+        /// Lower y bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        y0: Option<f32>,
+        /// Upper y bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        y1: Option<f32>,
+        /// Lower z bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        z0: Option<f32>,
+        /// Upper z bound.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        z1: Option<f32>,
+        /// Smoothing radius where planes meet (≥ 0).
+        #[serde(default)]
+        k: f32,
+    }
     /// A capped cone along y: radius `bottom` at y = −height/2, `top` at +height/2.
     Cone = "cone" {
         /// Full height (> 0).
@@ -836,6 +873,38 @@ shape_desc! {
         /// Rounding radius (≥ 0).
         radius: f32,
         /// The shape to round.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape grown by `radius` (`f − radius`; the same as `round`).
+    Dilate = "dilate" {
+        /// Radius (≥ 0).
+        radius: f32,
+        /// The shape to grow.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape shrunk by `radius` (`f + radius`).
+    Erode = "erode" {
+        /// Radius (≥ 0).
+        radius: f32,
+        /// The shape to shrink.
+        shape: Box<ShapeDesc>,
+    }
+    /// The shape turned so that its +z axis points along `axis`.
+    Orient = "orient" {
+        /// Where +z goes (not zero).
+        axis: [f32; 3],
+        /// The shape to turn.
+        shape: Box<ShapeDesc>,
+    }
+    /// `count` copies of the shape moved `offset` along +x and turned about
+    /// z by multiples of 360°/`count`.
+    CircularArray = "circular_array" {
+        /// Copies (1 to 4096).
+        count: u32,
+        /// Distance from the z axis.
+        #[serde(default)]
+        offset: f32,
+        /// The shape to copy.
         shape: Box<ShapeDesc>,
     }
     /// A shell of `thickness` around the surface.
@@ -974,6 +1043,10 @@ impl ShapeDesc {
             | ShapeDesc::Intersection { children, .. }
             | ShapeDesc::Difference { children, .. } => children.iter().collect(),
             ShapeDesc::Round { shape, .. }
+            | ShapeDesc::Dilate { shape, .. }
+            | ShapeDesc::Erode { shape, .. }
+            | ShapeDesc::Orient { shape, .. }
+            | ShapeDesc::CircularArray { shape, .. }
             | ShapeDesc::Onion { shape, .. }
             | ShapeDesc::Elongate { shape, .. }
             | ShapeDesc::Translate { shape, .. }
@@ -998,6 +1071,8 @@ impl ShapeDesc {
             | ShapeDesc::Octahedron { .. }
             | ShapeDesc::HexPrism { .. }
             | ShapeDesc::TriPrism { .. }
+            | ShapeDesc::InfiniteCylinder { .. }
+            | ShapeDesc::Slab { .. }
             | ShapeDesc::Blobs { .. }
             | ShapeDesc::Expr { .. }
             | ShapeDesc::Vm { .. } => vec![],

@@ -286,6 +286,10 @@ fn describe_node(
             height: *height,
             color,
         },
+        Node::InfiniteCylinder { radius } => ShapeDesc::InfiniteCylinder {
+            radius: *radius,
+            color,
+        },
         Node::Union { children, k } => {
             if children.is_empty() {
                 return Err(ctx.unwritable(
@@ -317,6 +321,11 @@ fn describe_node(
                 color,
             }
         }
+        Node::Round { shape, radius } if *radius < 0.0 => ShapeDesc::Erode {
+            radius: -*radius,
+            shape: sub(shape)?,
+            color,
+        },
         Node::Round { shape, radius } => ShapeDesc::Round {
             radius: *radius,
             shape: sub(shape)?,

@@ -341,6 +341,15 @@ fn every_node() -> Vec<(&'static str, Shape)> {
             )
             .unwrap()
         }),
+        ("infinite_cylinder", Shape::infinite_cylinder(0.4).unwrap()),
+        ("erode", b.erode(0.1).unwrap()),
+        ("dilate", b.dilate(0.1).unwrap()),
+        ("orient", b.orient(v(1.0, 1.0, 0.0)).unwrap()),
+        ("circular_array", b.circular_array(5, 1.5).unwrap()),
+        (
+            "slab",
+            Shape::slab([Some(-1.0), None, Some(0.0)], [Some(1.0), None, None], 0.1).unwrap(),
+        ),
     ]
 }
 
@@ -361,7 +370,7 @@ fn every_node_type_round_trips() {
     }
     for name in ShapeDesc::TYPE_NAMES {
         assert!(
-            *name == "vm" || seen.contains(name),
+            *name == "vm" || ShapeDesc::EXPANDED.contains(name) || seen.contains(name),
             "no `{name}` node was written"
         );
     }

@@ -121,6 +121,12 @@ fn every_node_json(vm_path: &str) -> String {
         r#"{"type": "blobs", "points": [[0, 0, 0], [1, 0, 0]], "segments": [[[0, 1, 0], [0, 2, 0]]],
             "radius": [1, 0.5, 0.75], "energy": [1, 2, 3], "threshold": 0.4}"#
             .into(),
+        r#"{"type": "infinite_cylinder", "radius": 0.5}"#.into(),
+        r#"{"type": "slab", "x0": -1, "x1": 1, "z1": 0.5, "k": 0.1}"#.into(),
+        format!(r#"{{"type": "dilate", "radius": 0.1, "shape": {s}}}"#),
+        format!(r#"{{"type": "erode", "radius": 0.1, "shape": {s}}}"#),
+        format!(r#"{{"type": "orient", "axis": [1, 0, 0], "shape": {s}}}"#),
+        format!(r#"{{"type": "circular_array", "count": 6, "offset": 1, "shape": {s}}}"#),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -169,6 +175,12 @@ const EVERY_KIND: &[&str] = &[
     "binary",
     "color",
     "blobs",
+    "infinite_cylinder",
+    "intersection",
+    "round",
+    "round",
+    "rotate",
+    "union",
 ];
 
 #[test]

@@ -60,6 +60,9 @@ macro_rules! children_of {
     };
 }
 
+/// Most copies [`Shape::circular_array`] makes.
+pub const MAX_ARRAY_COPIES: u32 = 4096;
+
 /// Largest number of distinct nodes a graph may have.
 pub const MAX_NODES: usize = 4_000_000;
 
@@ -164,6 +167,10 @@ pub enum Node {
     TriPrism {
         radius: f32,
         height: f32,
+    },
+    /// A cylinder along z without ends: `length(p.xy) − radius`.
+    InfiniteCylinder {
+        radius: f32,
     },
 
     // ---- operators ----
@@ -426,6 +433,12 @@ impl Shape {
         check_positive("hex_prism", "height", height)?;
         Ok(Self::from_node(Node::HexPrism { radius, height }))
     }
+    /// An endless cylinder of `radius` along z (fogleman/sdf's `cylinder`;
+    /// [`Shape::cylinder`] is capped, along y). Exact.
+    pub fn infinite_cylinder(radius: f32) -> Result<Shape> {
+        check_positive("infinite_cylinder", "radius", radius)?;
+        Ok(Self::from_node(Node::InfiniteCylinder { radius }))
+    }
     pub fn tri_prism(radius: f32, height: f32) -> Result<Shape> {
         check_positive("tri_prism", "radius", radius)?;
         check_positive("tri_prism", "height", height)?;
@@ -479,6 +492,22 @@ impl Shape {
             radius,
         }))
     }
+    /// The shape grown by `radius`: `f − radius` (the same node as
+    /// [`Shape::round`]). A bound.
+    pub fn dilate(&self, radius: f32) -> Result<Shape> {
+        check_non_negative("dilate", "radius", radius)?;
+        self.round(radius)
+    }
+    /// The shape shrunk by `radius`: `f + radius`. A bound: for a distance
+    /// bound `f`, the distance to the level set `f = −radius` is at least
+    /// `f + radius` (the field changes by at most 1 per unit).
+    pub fn erode(&self, radius: f32) -> Result<Shape> {
+        check_non_negative("erode", "radius", radius)?;
+        Ok(Self::from_node(Node::Round {
+            shape: self.clone(),
+            radius: -radius,
+        }))
+    }
     pub fn onion(&self, thickness: f32) -> Result<Shape> {
         check_positive("onion", "thickness", thickness)?;
         Ok(Self::from_node(Node::Onion {
@@ -525,6 +554,76 @@ impl Shape {
             shape: self.clone(),
             rotation: Quat::from_axis_angle(axis, degrees.to_radians()),
         }))
+    }
+    /// The shape turned so that its +z axis points along `axis`
+    /// (fogleman/sdf's `orient`): a rotation, so exactness is kept.
+    pub fn orient(&self, axis: Vec3) -> Result<Shape> {
+        v3("orient", "axis", axis)?;
+        let axis = unit_vector(axis).ok_or(ShapeError::InvalidParameter {
+            node: "orient",
+            param: "axis",
+            value: 0.0,
+            reason: "must not be the zero vector",
+        })?;
+        Ok(Self::from_node(Node::Rotate {
+            shape: self.clone(),
+            rotation: Quat::from_rotation_arc(Vec3::Z, axis),
+        }))
+    }
+    /// `count` copies of the shape moved `offset` along +x, then turned
+    /// about z by multiples of 360°/`count` (fogleman/sdf's
+    /// `circular_array`): their union, reported as a bound (as every union
+    /// is), whether or not the copies overlap.
+    pub fn circular_array(&self, count: u32, offset: f32) -> Result<Shape> {
+        if !(1..=MAX_ARRAY_COPIES).contains(&count) {
+            return Err(ShapeError::InvalidParameter {
+                node: "circular_array",
+                param: "count",
+                value: f64::from(count),
+                reason: "must be between 1 and 4096",
+            });
+        }
+        check_finite("circular_array", "offset", offset)?;
+        let moved = self.translate(Vec3::X * offset)?;
+        let copies = (0..count)
+            .map(|i| {
+                let turn = std::f32::consts::TAU * i as f32 / count as f32;
+                if i == 0 {
+                    moved.clone()
+                } else {
+                    Self::from_node(Node::Rotate {
+                        shape: moved.clone(),
+                        rotation: Quat::from_rotation_z(turn),
+                    })
+                }
+            })
+            .collect();
+        Self::union_all(copies, 0.0)
+    }
+    /// The region between planes across the axes (fogleman/sdf's `slab`):
+    /// `lo[i] < p[i]` where `lo[i]` is given and `p[i] < hi[i]` where
+    /// `hi[i]` is, smooth by `k` at the edges. Exact across one axis; a
+    /// bound where several meet.
+    pub fn slab(lo: [Option<f32>; 3], hi: [Option<f32>; 3], k: f32) -> Result<Shape> {
+        check_non_negative("slab", "k", k)?;
+        let mut planes = Vec::new();
+        for axis in 0..3 {
+            let n = Vec3::AXES[axis];
+            if let Some(v) = lo[axis] {
+                check_finite("slab", "low", v)?;
+                planes.push(Shape::plane(-n, -v)?);
+            }
+            if let Some(v) = hi[axis] {
+                check_finite("slab", "high", v)?;
+                planes.push(Shape::plane(n, v)?);
+            }
+        }
+        let mut planes = planes.into_iter();
+        let first = planes.next().ok_or(ShapeError::InvalidStructure {
+            node: "slab",
+            reason: "needs at least one bound (x0, x1, y0, y1, z0 or z1)".into(),
+        })?;
+        planes.try_fold(first, |acc, p| acc.intersection(&p, k))
     }
     /// Rotation by Euler angles in degrees, applied x, then y, then z.
     pub fn rotate_euler(&self, degrees: Vec3) -> Result<Shape> {
@@ -729,6 +828,7 @@ impl Shape {
             Node::CappedTorus { .. } => "capped_torus",
             Node::Capsule { .. } => "capsule",
             Node::Cylinder { .. } => "cylinder",
+            Node::InfiniteCylinder { .. } => "infinite_cylinder",
             Node::Cone { .. } => "cone",
             Node::Plane { .. } => "plane",
             Node::Ellipsoid { .. } => "ellipsoid",

@@ -137,6 +137,12 @@ fn primitive_bounds(node: &Node) -> Option<Aabb> {
             b
         }
         Node::Ellipsoid { radii } => Aabb::centered(*radii),
+        Node::InfiniteCylinder { radius } => {
+            let mut b = Aabb::centered(Vec3::splat(*radius));
+            b.min.z = f32::NEG_INFINITY;
+            b.max.z = f32::INFINITY;
+            b
+        }
         Node::Octahedron { size } => Aabb::centered(Vec3::splat(*size)),
         Node::HexPrism { radius, height } => {
             let c = radius * 2.0 / 3f32.sqrt();
@@ -198,7 +204,8 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 range: FULL,
                 exactness: at_most_bound(c.exactness),
                 lipschitz: c.lipschitz,
-                bounds: c.bounds.grown(*radius / c.lipschitz.max(1e-6)),
+                // Eroding (a negative radius) keeps the child's box.
+                bounds: c.bounds.grown(radius.max(0.0) / c.lipschitz.max(1e-6)),
             }
         }
         Node::Onion { thickness, .. } => {

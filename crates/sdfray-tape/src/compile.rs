@@ -477,6 +477,13 @@ impl Builder {
                 &[radii.x, radii.y, radii.z, radii.min_element()],
             )?,
             Node::Octahedron { size } => prim(self, Op::Octahedron, &[*size])?,
+            Node::InfiniteCylinder { radius } => {
+                let x2 = self.un(Op::Square, p[0])?;
+                let y2 = self.un(Op::Square, p[1])?;
+                let r2 = self.bin(Op::Add, x2, y2)?;
+                let r = self.un(Op::Sqrt, r2)?;
+                self.add_c(r, -radius)?
+            }
             Node::HexPrism { radius, height } => {
                 prim(self, Op::HexPrism, &[*radius, height * 0.5])?
             }

@@ -1,0 +1,171 @@
+//! The fogleman/sdf modelling vocabulary: each construct's values against an
+//! independent formula (in f64, written from its definition), its stated
+//! exactness, and its Lipschitz bound against sampled ratios.
+
+use glam::{DVec3, Vec3};
+use sdfray_eval::ScalarEvaluator;
+use sdfray_shape::{Exactness, Shape};
+use sdfray_tape::Tape;
+
+/// A small deterministic generator (xorshift), so the points are the same
+/// on every run.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn point(&mut self, r: f64) -> DVec3 {
+        DVec3::new(self.next(), self.next(), self.next()) * 2.0 * r - DVec3::splat(r)
+    }
+}
+
+fn eval(shape: &Shape) -> impl FnMut(DVec3) -> f64 {
+    let tape = Tape::new(shape).unwrap();
+    let mut ev = ScalarEvaluator::new(&tape);
+    move |p: DVec3| f64::from(ev.eval(p.x as f32, p.y as f32, p.z as f32))
+}
+
+/// `shape` equals `want` within `tol` at 2,000 points of `[-3, 3]³`, and
+/// no sampled ratio `|f(a) − f(b)| / |a − b|` exceeds its Lipschitz bound.
+fn check(name: &str, shape: &Shape, want: impl Fn(DVec3) -> f64, tol: f64) {
+    let mut f = eval(shape);
+    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    for _ in 0..2000 {
+        let p = rng.point(3.0);
+        let (got, w) = (f(p), want(p));
+        assert!(
+            (got - w).abs() <= tol * (1.0 + w.abs()),
+            "{name} at {p}: {got} vs {w}"
+        );
+    }
+    let l = f64::from(shape.lipschitz());
+    let mut worst = 0.0f64;
+    for _ in 0..4000 {
+        let a = rng.point(3.0);
+        let reach = 0.05 + rng.next();
+        let b = a + rng.point(reach);
+        let ratio = (f(a) - f(b)).abs() / (a - b).length();
+        worst = worst.max(ratio);
+    }
+    // f32 rounding of the field allows a little over the bound.
+    assert!(worst <= l * 1.001 + 1e-4, "{name}: ratio {worst} > {l}");
+    assert!(
+        worst > 0.5 * l.min(1.0),
+        "{name}: the samples never tested the bound ({worst})"
+    );
+}
+
+fn sphere(p: DVec3, c: DVec3, r: f64) -> f64 {
+    (p - c).length() - r
+}
+
+fn cube(p: DVec3, half: DVec3) -> f64 {
+    let q = p.abs() - half;
+    q.max(DVec3::ZERO).length() + q.max_element().min(0.0)
+}
+
+/// fogleman/sdf's smooth intersection of `a` and `b` with radius `k`.
+fn smooth_max(a: f64, b: f64, k: f64) -> f64 {
+    let h = (0.5 - 0.5 * (b - a) / k).clamp(0.0, 1.0);
+    b + (a - b) * h + k * h * (1.0 - h)
+}
+
+#[test]
+fn infinite_cylinder_is_the_distance_to_an_endless_cylinder_along_z() {
+    let s = Shape::infinite_cylinder(0.7).unwrap();
+    assert_eq!(s.exactness(), Exactness::Exact);
+    check("infinite_cylinder", &s, |p| p.x.hypot(p.y) - 0.7, 1e-6);
+    let b = s.bounds();
+    assert_eq!((b.min.x, b.max.y), (-0.7, 0.7));
+    assert!(b.min.z == f32::NEG_INFINITY && b.max.z == f32::INFINITY);
+    assert!(Shape::infinite_cylinder(0.0).is_err());
+}
+
+#[test]
+fn orient_turns_plus_z_onto_the_axis() {
+    let r = 0.5;
+    let ball = Shape::sphere(r).unwrap().translate(Vec3::Z * 2.0).unwrap();
+    for axis in [
+        DVec3::X,
+        DVec3::Y,
+        DVec3::Z,
+        -DVec3::Z,
+        DVec3::new(1.0, -2.0, 0.5),
+    ] {
+        let s = ball.orient(axis.as_vec3()).unwrap();
+        assert_eq!(s.exactness(), Exactness::Exact, "{axis}");
+        let c = axis.normalize() * 2.0;
+        check("orient", &s, |p| sphere(p, c, f64::from(r)), 1e-5);
+    }
+    let cyl = Shape::infinite_cylinder(1.0)
+        .unwrap()
+        .orient(Vec3::X)
+        .unwrap();
+    check("orient(cylinder)", &cyl, |p| p.y.hypot(p.z) - 1.0, 1e-5);
+    assert!(ball.orient(Vec3::ZERO).is_err());
+}
+
+#[test]
+fn erode_and_dilate_move_the_surface_by_the_radius() {
+    let half = DVec3::new(0.8, 0.5, 0.6);
+    let b = Shape::cube(half.as_vec3() * 2.0).unwrap();
+    let grown = b.dilate(0.2).unwrap();
+    let shrunk = b.erode(0.2).unwrap();
+    check("dilate", &grown, |p| cube(p, half) - 0.2, 1e-5);
+    check("erode", &shrunk, |p| cube(p, half) + 0.2, 1e-5);
+    for s in [&grown, &shrunk] {
+        assert_eq!(s.exactness(), Exactness::Bound);
+    }
+    // The eroded box keeps the child's box (a shrunk one would be as true).
+    assert_eq!(shrunk.bounds(), b.bounds());
+    assert!(b.erode(-1.0).is_err() && b.dilate(-1.0).is_err());
+}
+
+#[test]
+fn slabs_are_the_region_between_the_given_planes() {
+    let s = Shape::slab([Some(-1.0), None, Some(0.0)], [Some(1.0), None, None], 0.0).unwrap();
+    let hard = |p: DVec3| (-1.0 - p.x).max(p.x - 1.0).max(-p.z);
+    check("slab", &s, hard, 1e-6);
+    assert_eq!(s.exactness(), Exactness::Bound);
+    let one = Shape::slab([None, Some(-0.5), None], [None, Some(0.5), None], 0.0).unwrap();
+    check("slab y", &one, |p| p.y.abs() - 0.5, 1e-6);
+
+    let k = 0.3f32;
+    let kd = f64::from(k);
+    let smooth = Shape::slab([Some(-1.0), None, Some(0.0)], [Some(1.0), None, None], k).unwrap();
+    let want = |p: DVec3| smooth_max(smooth_max(-1.0 - p.x, p.x - 1.0, kd), -p.z, kd);
+    check("smooth slab", &smooth, want, 1e-5);
+    assert!(Shape::slab([None; 3], [None; 3], 0.0).is_err());
+    assert!(Shape::slab([Some(f32::NAN), None, None], [None; 3], 0.0).is_err());
+}
+
+#[test]
+fn circular_arrays_are_the_union_of_turned_copies() {
+    let half = DVec3::new(0.3, 0.2, 0.4);
+    let part = Shape::cube(half.as_vec3() * 2.0).unwrap();
+    for (count, offset) in [(1, 0.0), (3, 1.5), (8, 1.2), (40, 2.0)] {
+        let s = part.circular_array(count, offset).unwrap();
+        let want = |p: DVec3| {
+            (0..count)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * f64::from(i) / f64::from(count);
+                    // The copy turned by `a`: turn the point back by `a`.
+                    let q = DVec3::new(
+                        p.x * a.cos() + p.y * a.sin(),
+                        -p.x * a.sin() + p.y * a.cos(),
+                        p.z,
+                    );
+                    cube(q - DVec3::X * f64::from(offset), half)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        check("circular_array", &s, want, 1e-5);
+    }
+    assert!(part.circular_array(0, 1.0).is_err());
+    assert!(part.circular_array(5000, 1.0).is_err());
+    assert!(part.circular_array(4, f32::INFINITY).is_err());
+}
