@@ -314,9 +314,14 @@ class Shape:
             raise InvalidParameterError(f"mirror axes must be letters from 'xyz', not {axes!r}")
         return Shape(self._native.mirror("x" in letters, "y" in letters, "z" in letters))
 
-    def repeat(self, period: Vector, count: int | Sequence[int] | None = None) -> Shape:
+    def repeat(self, period: Vector, count: int | Sequence[int] | None = None, padding: int = 0) -> Shape:
         """Repeats the shape every ``period`` (0 leaves an axis alone), forever
-        or ``count`` copies on each side of the original.
+        or ``count`` copies on each side of the original. Each point also
+        evaluates the copies ``padding`` cells around its own (0 to 3), so a
+        shape reaching into neighbouring cells stays whole. The repeat is a
+        distance bound when the shape reaches less than ``padding + ½``
+        periods from its centre, and a general field without a Lipschitz
+        bound otherwise (it steps at the cell faces).
 
         >>> import sdfray as sr
         >>> row = sr.sphere(0.25).repeat((1, 0, 0), count=2)
@@ -334,7 +339,7 @@ class Shape:
                     )
             c = [integer(v, "repeat count") for v in raw]
             counts = (c[0], c[1], c[2])
-        return Shape(self._native.repeat(vec3(period, "period"), counts))
+        return Shape(self._native.repeat(vec3(period, "period"), counts, integer(padding, "padding")))
 
     # ---- deformations ----
     def twist(self, rate: float) -> Shape:

@@ -100,3 +100,21 @@ radius = 0.3
     np.testing.assert_array_equal(s.eval(P), (box | rods).eval(P))
     img = sr.render(s, sr.Camera(position=(0, -4, 4), look_at=(0, 0, 0)), width=48, height=48)
     assert img.stats["hits"] > 0
+
+
+def test_repeat_padding_from_python_and_scene_files(tmp_path: Path) -> None:
+    ball = sr.sphere(0.8)
+    bare = ball.repeat((1, 0, 0))
+    assert bare.exactness == "field" and bare.lipschitz() == float("inf")
+    padded = ball.repeat((1, 0, 0), padding=1)
+    assert padded.exactness == "bound"
+    # The true union of the copies, by brute force.
+    centres = np.stack([np.arange(-12, 13), np.zeros(25), np.zeros(25)], axis=1)
+    truth = np.min(np.linalg.norm(P[:, None, :] - centres[None], axis=2), axis=1) - 0.8
+    got = padded.eval(P)
+    assert np.all((got < 0) == (truth < 0)) and np.all(got <= truth + 1e-5)
+    scene = tmp_path / "r.toml"
+    scene.write_text('[shape]\ntype = "repeat"\nperiod = [1, 0, 0]\npadding = 1\nshape = { type = "sphere", radius = 0.8 }\n')
+    np.testing.assert_array_equal(sr.load(scene).shape.eval(P), got)
+    with pytest.raises(sr.Error):
+        ball.repeat((1, 0, 0), padding=4)

@@ -139,9 +139,9 @@ impl NativeShape {
     fn mirror(&self, x: bool, y: bool, z: bool) -> NativeShape {
         NativeShape::new(self.shape.mirror(x, y, z))
     }
-    #[pyo3(signature = (period, count=None))]
-    fn repeat(&self, period: [f32; 3], count: Option<[u32; 3]>) -> Made {
-        made(self.shape.repeat(v(period), count))
+    #[pyo3(signature = (period, count=None, padding=0))]
+    fn repeat(&self, period: [f32; 3], count: Option<[u32; 3]>, padding: u32) -> Made {
+        made(self.shape.repeat_padded(v(period), count, padding))
     }
     fn twist(&self, rate: f32) -> Made {
         made(self.shape.twist(rate))

@@ -251,10 +251,16 @@ fn rewrap(node: &Node, inner: Shape) -> Shape {
             y: *y,
             z: *z,
         },
-        Node::Repeat { period, count, .. } => Node::Repeat {
+        Node::Repeat {
+            period,
+            count,
+            padding,
+            ..
+        } => Node::Repeat {
             shape: inner,
             period: *period,
             count: *count,
+            padding: *padding,
         },
         Node::Twist { rate, .. } => Node::Twist {
             shape: inner,

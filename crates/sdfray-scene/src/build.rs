@@ -194,9 +194,10 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::Repeat {
             period,
             count,
+            padding,
             shape,
             ..
-        } => sub(shape, "shape")?.repeat(period.to_vec3(), *count),
+        } => sub(shape, "shape")?.repeat_padded(period.to_vec3(), *count, *padding),
         ShapeDesc::Twist { rate, shape, .. } => sub(shape, "shape")?.twist(*rate),
         ShapeDesc::Bend { rate, shape, .. } => sub(shape, "shape")?.bend(*rate),
         ShapeDesc::Taper { rate, shape, .. } => sub(shape, "shape")?.taper(*rate),

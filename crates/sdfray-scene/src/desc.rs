@@ -965,6 +965,10 @@ shape_desc! {
         /// Copies on each side of the original, per axis; infinite when absent.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         count: Option<[u32; 3]>,
+        /// Cells around its own that each point also evaluates (0 to 3):
+        /// children reaching into neighbouring cells stay whole.
+        #[serde(default, skip_serializing_if = "is_no_padding")]
+        padding: u32,
         /// The shape to repeat.
         shape: Box<ShapeDesc>,
     }
@@ -1032,6 +1036,12 @@ shape_desc! {
         /// The `.vm` file, relative to the scene file's folder.
         path: String,
     }
+}
+
+/// For `skip_serializing_if`: a repeat without padding does not write it.
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_no_padding(v: &u32) -> bool {
+    *v == 0
 }
 
 impl ShapeDesc {

@@ -385,9 +385,11 @@ fn describe_node(
             shape,
             period,
             count,
+            padding,
         } => ShapeDesc::Repeat {
             period: scalar_or_vec3(*period),
             count: *count,
+            padding: *padding,
             shape: sub(shape)?,
             color,
         },

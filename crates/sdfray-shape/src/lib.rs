@@ -60,6 +60,25 @@ macro_rules! children_of {
     };
 }
 
+/// Most cells around its own that a point of a repeat evaluates.
+pub const MAX_REPEAT_PADDING: u32 = 3;
+
+/// How far a repeated child reaches from its cell's centre on each axis
+/// (the larger of `|min|` and `|max|` of its box), when that is less than
+/// `padding + ½` periods on every repeated axis; `None` otherwise. Then
+/// every copy that a point could be inside is among those it evaluates,
+/// and the copies it does not evaluate are at least a known distance away
+/// (the far-copy bound the compiler adds): the repeat of a distance bound
+/// is a distance bound. Otherwise the field steps at cell faces and has no
+/// Lipschitz bound.
+#[must_use]
+pub fn repeat_reach(child: &Aabb, period: Vec3, padding: u32) -> Option<Vec3> {
+    let reach = child.min.abs().max(child.max.abs());
+    (0..3)
+        .all(|a| period[a] <= 0.0 || reach[a] < (padding as f32 + 0.5) * period[a])
+        .then_some(reach)
+}
+
 /// Most copies [`Shape::circular_array`] makes.
 pub const MAX_ARRAY_COPIES: u32 = 4096;
 
@@ -228,11 +247,14 @@ pub enum Node {
         z: bool,
     },
     /// Repetition with `period` on each axis (0 = not repeated); `count` limits the
-    /// copies to `−count..=count` on each repeated axis when set.
+    /// copies to `−count..=count` on each repeated axis when set. Each point
+    /// evaluates the copies of its own cell and of `padding` cells around it
+    /// (see [`repeat_reach`] for when that is a bound).
     Repeat {
         shape: Shape,
         period: Vec3,
         count: Option<[u32; 3]>,
+        padding: u32,
     },
 
     // ---- deformations (fields with a global bound) ----
@@ -667,6 +689,26 @@ impl Shape {
     /// Repetition with `period` per axis (0 leaves an axis alone), infinite or
     /// limited to `−count..=count` copies.
     pub fn repeat(&self, period: Vec3, count: Option<[u32; 3]>) -> Result<Shape> {
+        self.repeat_padded(period, count, 0)
+    }
+    /// [`Shape::repeat`], each point evaluating the copies of `padding`
+    /// cells around its own too (at most [`MAX_REPEAT_PADDING`]): children
+    /// that reach into neighbouring cells stay whole when they reach no
+    /// further than `padding` cells (fogleman/sdf's `padding`).
+    pub fn repeat_padded(
+        &self,
+        period: Vec3,
+        count: Option<[u32; 3]>,
+        padding: u32,
+    ) -> Result<Shape> {
+        if padding > MAX_REPEAT_PADDING {
+            return Err(ShapeError::InvalidParameter {
+                node: "repeat",
+                param: "padding",
+                value: f64::from(padding),
+                reason: "must be at most 3",
+            });
+        }
         v3("repeat", "period", period)?;
         if period.min_element() < 0.0 || period.max_element() <= 0.0 {
             return Err(ShapeError::InvalidParameter {
@@ -680,6 +722,7 @@ impl Shape {
             shape: self.clone(),
             period,
             count,
+            padding,
         }))
     }
     pub fn twist(&self, rate: f32) -> Result<Shape> {

@@ -274,14 +274,17 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 bounds: b,
             }
         }
-        Node::Repeat { period, count, .. } => {
+        Node::Repeat {
+            period,
+            count,
+            padding,
+            ..
+        } => {
             let c = c0.expect("child");
             let mut b = c.bounds;
-            let mut contained = true;
             for axis in 0..3 {
                 let p = period[axis];
                 if p > 0.0 {
-                    contained &= c.bounds.min[axis] >= -p * 0.5 && c.bounds.max[axis] <= p * 0.5;
                     match count {
                         Some(n) => {
                             let ext = p * n[axis] as f32;
@@ -295,14 +298,22 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                     }
                 }
             }
+            let whole =
+                c.exactness != Field && crate::repeat_reach(&c.bounds, *period, *padding).is_some();
             Props {
                 range: FULL,
-                exactness: if contained {
+                exactness: if whole {
                     at_most_bound(c.exactness)
                 } else {
                     Field
                 },
-                lipschitz: c.lipschitz,
+                // With the far-copy bound (1-Lipschitz) when whole; otherwise
+                // the field steps at cell faces.
+                lipschitz: if whole {
+                    c.lipschitz.max(1.0)
+                } else {
+                    f32::INFINITY
+                },
                 bounds: b,
             }
         }

@@ -307,17 +307,8 @@ impl Builder {
                 shape,
                 period,
                 count,
-            } => self.outlined(|this| {
-                let mut q = p;
-                for axis in 0..3 {
-                    let period = period[axis];
-                    if period > 0.0 {
-                        let n = count.map_or(f32::INFINITY, |n| n[axis] as f32);
-                        q[axis] = this.emit(Op::Repeat, &[p[axis]], &[period, 1.0 / period, n])?;
-                    }
-                }
-                this.compile(shape, q)
-            }),
+                padding,
+            } => self.outlined(|this| this.repeat(shape, p, *period, *count, *padding)),
             Node::Twist { shape, rate } => self.outlined(|this| {
                 let rho = deform::twist_radius(&shape.bounds()).max(1e-6);
                 // Project onto the cylinder of radius ρ, twist, add the radial excess.
@@ -421,6 +412,138 @@ impl Builder {
             Node::Color { shape, .. } => self.compile(shape, p),
             // Leaves: no recursion, so their locals stay off the recursion path.
             _ => self.compile_leaf(shape, p),
+        }
+    }
+
+    /// A repeat: the child at the point's own cell (and at `padding` cells
+    /// around it), and, when the child reaches less than `padding + ½`
+    /// periods from its centre ([`sdfray_shape::repeat_reach`]) and is a
+    /// distance bound, a lower bound of the distance to the copies not
+    /// evaluated (below). That bound is 1-Lipschitz and takes the same value
+    /// on both sides of every cell face, where the copies one side
+    /// evaluates and the other does not are at least that far: the repeat
+    /// is a continuous distance bound.
+    fn repeat(
+        &mut self,
+        shape: &Shape,
+        p: [Id; 3],
+        period: Vec3,
+        count: Option<[u32; 3]>,
+        padding: u32,
+    ) -> Result<Id, ShapeError> {
+        let axes: Vec<usize> = (0..3).filter(|&a| period[a] > 0.0).collect();
+        let limit = |a: usize| count.map_or(f32::INFINITY, |n| n[a] as f32);
+        let mut q = p;
+        for &a in &axes {
+            q[a] = self.emit(Op::Repeat, &[p[a]], &[period[a], 1.0 / period[a], limit(a)])?;
+        }
+        let own = q;
+        let n = padding as i32;
+        // The own cell's index per repeated axis, when it is needed.
+        let mut cells = [None; 3];
+        if n > 0 {
+            for &a in &axes {
+                let d = self.bin(Op::Sub, p[a], own[a])?;
+                let t = self.mul_c(d, 1.0 / period[a])?;
+                let t = self.add_c(t, 0.5)?;
+                cells[a] = Some(self.un(Op::Floor, t)?);
+            }
+        }
+        let mut value = self.compile(shape, own)?;
+        if n > 0 {
+            // Every offset in [-n, n] on each repeated axis but (0, 0, 0).
+            let mut offsets = vec![[0i32; 3]];
+            for &a in &axes {
+                offsets = offsets
+                    .into_iter()
+                    .flat_map(|o| {
+                        (-n..=n).map(move |k| {
+                            let mut o = o;
+                            o[a] = k;
+                            o
+                        })
+                    })
+                    .collect();
+            }
+            for o in offsets.into_iter().filter(|o| *o != [0; 3]) {
+                let mut q = p;
+                for &a in &axes {
+                    let cell = cells[a].expect("cells of repeated axes");
+                    let mut j = self.add_c(cell, o[a] as f32)?;
+                    if count.is_some() {
+                        j = self.clamp(j, -limit(a), limit(a))?;
+                    }
+                    let shift = self.mul_c(j, -period[a])?;
+                    q[a] = self.bin(Op::Add, p[a], shift)?;
+                }
+                let v = self.compile(shape, q)?;
+                value = self.bin(Op::Min, value, v)?;
+            }
+        }
+        let child = shape.bounds();
+        let reach = match sdfray_shape::repeat_reach(&child, period, padding) {
+            Some(r) if shape.exactness() != sdfray_shape::Exactness::Field => r,
+            _ => return Ok(value),
+        };
+        // How far outside, on each axis, the point is from every copy: the
+        // child's box on axes not repeated, the whole array's box on limited
+        // ones, nothing on endless ones.
+        let mut outside = [None; 3];
+        for a in 0..3 {
+            let (lo, hi) = if axes.contains(&a) {
+                let n = limit(a);
+                (-n * period[a] - reach[a], n * period[a] + reach[a])
+            } else {
+                (child.min[a], child.max[a])
+            };
+            if !(lo.is_finite() && hi.is_finite()) {
+                continue;
+            }
+            let below = self.add_c(p[a], -lo)?;
+            let below = self.un(Op::Neg, below)?;
+            let above = self.add_c(p[a], -hi)?;
+            let o = self.bin(Op::Max, below, above)?;
+            let zero = self.konst(0.0)?;
+            let o = self.bin(Op::Max, o, zero)?;
+            outside[a] = Some(self.un(Op::Square, o)?);
+        }
+        let mut far: Option<Id> = None;
+        for &a in &axes {
+            // The copies beyond `padding` cells along `a` lie at least
+            // `(padding + ½)·period − reach + |t − period/2|` away along
+            // `a`, for `t = |q_a|` (`t > period/2` only past the end of a
+            // limited repeat), and within the box of every copy across.
+            let half = 0.5 * period[a];
+            let base = (padding as f32 + 0.5) * period[a] - reach[a];
+            let t = self.un(Op::Abs, own[a])?;
+            let t = self.add_c(t, -half)?;
+            let t = self.un(Op::Abs, t)?;
+            let gap = self.add_c(t, base)?;
+            let mut across = None;
+            for b in (0..3).filter(|&b| b != a) {
+                if let Some(o) = outside[b] {
+                    across = Some(match across {
+                        None => o,
+                        Some(s) => self.bin(Op::Add, s, o)?,
+                    });
+                }
+            }
+            let gap = match across {
+                Some(o2) => {
+                    let g2 = self.un(Op::Square, gap)?;
+                    let d2 = self.bin(Op::Add, g2, o2)?;
+                    self.un(Op::Sqrt, d2)?
+                }
+                None => gap,
+            };
+            far = Some(match far {
+                None => gap,
+                Some(f) => self.bin(Op::Min, f, gap)?,
+            });
+        }
+        match far {
+            Some(f) => self.bin(Op::Min, value, f),
+            None => Ok(value),
         }
     }
 

@@ -169,3 +169,132 @@ fn circular_arrays_are_the_union_of_turned_copies() {
     assert!(part.circular_array(5000, 1.0).is_err());
     assert!(part.circular_array(4, f32::INFINITY).is_err());
 }
+
+/// A repeat of a sphere of radius `r` centred at `centre`, every `period`
+/// on the axes where it is positive, `−count..=count` copies when limited:
+/// the brute-force union over every copy within 12 cells.
+fn sphere_lattice(p: DVec3, centre: DVec3, r: f64, period: DVec3, count: Option<i32>) -> f64 {
+    let range = |a: usize| -> Vec<i32> {
+        if period[a] == 0.0 {
+            vec![0]
+        } else {
+            let n = count.unwrap_or(12);
+            (-n..=n).collect()
+        }
+    };
+    let mut best = f64::INFINITY;
+    for i in range(0) {
+        for j in range(1) {
+            for k in range(2) {
+                let c = centre + DVec3::new(f64::from(i), f64::from(j), f64::from(k)) * period;
+                best = best.min((p - c).length() - r);
+            }
+        }
+    }
+    best
+}
+
+/// `shape` against the brute-force lattice: the same sign away from the
+/// surface, never above the true distance outside (a distance bound), equal
+/// to it at many points (below it near cell faces that the child's box
+/// nearly reaches: the far-copy bound uses boxes), and within its Lipschitz
+/// bound.
+fn check_lattice(name: &str, shape: &Shape, truth: impl Fn(DVec3) -> f64) {
+    assert_eq!(shape.exactness(), Exactness::Bound, "{name}");
+    let mut f = eval(shape);
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut equal = 0;
+    for _ in 0..4000 {
+        let p = rng.point(6.0);
+        let (got, want) = (f(p), truth(p));
+        if want.abs() > 1e-4 {
+            assert_eq!(got < 0.0, want < 0.0, "{name} at {p}: {got} vs {want}");
+        }
+        if want > 0.0 {
+            assert!(
+                got <= want + 1e-5,
+                "{name} at {p}: {got} above the distance {want}"
+            );
+        }
+        equal += usize::from((got - want).abs() < 1e-5);
+    }
+    assert!(
+        equal > 100,
+        "{name}: only {equal} of 4000 values are the distance"
+    );
+    let mut worst = 0.0f64;
+    for _ in 0..4000 {
+        let a = rng.point(6.0);
+        let reach = 0.02 + 0.3 * rng.next();
+        let b = a + rng.point(reach);
+        worst = worst.max((f(a) - f(b)).abs() / (a - b).length());
+    }
+    let l = f64::from(shape.lipschitz());
+    assert!(worst <= l * 1.001 + 1e-4, "{name}: ratio {worst} > {l}");
+}
+
+#[test]
+fn repeats_of_off_centre_children_are_distance_bounds() {
+    // The sphere sits off its cell's centre: near the far face its
+    // neighbour is nearer than its own copy.
+    let (r, c) = (0.4f32, Vec3::new(0.05, 0.0, 0.0));
+    let ball = Shape::sphere(r).unwrap().translate(c).unwrap();
+    let (rd, cd) = (f64::from(r), c.as_dvec3());
+    let row = ball.repeat(Vec3::new(1.0, 0.0, 0.0), None).unwrap();
+    check_lattice("row", &row, |p| sphere_lattice(p, cd, rd, DVec3::X, None));
+    let grid = ball.repeat(Vec3::new(1.0, 0.0, 1.25), None).unwrap();
+    check_lattice("grid", &grid, |p| {
+        sphere_lattice(p, cd, rd, DVec3::new(1.0, 0.0, 1.25), None)
+    });
+    let limited = ball
+        .repeat(Vec3::new(1.0, 0.0, 1.25), Some([2, 0, 1]))
+        .unwrap();
+    check_lattice("limited", &limited, |p| {
+        let period = DVec3::new(1.0, 0.0, 1.25);
+        let mut best = f64::INFINITY;
+        for i in -2..=2 {
+            for k in -1..=1 {
+                let centre = cd + DVec3::new(f64::from(i), 0.0, f64::from(k)) * period;
+                best = best.min((p - centre).length() - rd);
+            }
+        }
+        best
+    });
+}
+
+#[test]
+fn padding_keeps_children_that_reach_into_neighbouring_cells_whole() {
+    // Radius 0.8 in cells of 1: each ball reaches 0.3 into its neighbours.
+    let ball = Shape::sphere(0.8).unwrap();
+    let bare = ball.repeat(Vec3::new(1.0, 0.0, 0.0), None).unwrap();
+    assert_eq!(bare.exactness(), Exactness::Field);
+    assert_eq!(bare.lipschitz(), f32::INFINITY);
+    for padding in [1, 2] {
+        let row = ball
+            .repeat_padded(Vec3::new(1.0, 0.0, 0.0), None, padding)
+            .unwrap();
+        check_lattice("padded row", &row, |p| {
+            sphere_lattice(p, DVec3::ZERO, 0.8, DVec3::X, None)
+        });
+        let limited = ball
+            .repeat_padded(Vec3::new(1.0, 0.0, 1.0), Some([3, 0, 2]), padding)
+            .unwrap();
+        check_lattice("padded limited", &limited, |p| {
+            let mut best = f64::INFINITY;
+            for i in -3..=3 {
+                for k in -2..=2 {
+                    let centre = DVec3::new(f64::from(i), 0.0, f64::from(k));
+                    best = best.min((p - centre).length() - 0.8);
+                }
+            }
+            best
+        });
+    }
+    // Reaching past the padding: a field again.
+    let big = Shape::sphere(1.6).unwrap();
+    let over = big
+        .repeat_padded(Vec3::new(1.0, 0.0, 0.0), None, 1)
+        .unwrap();
+    assert_eq!(over.exactness(), Exactness::Field);
+    assert!(ball.repeat_padded(Vec3::X, None, 4).is_err());
+}
