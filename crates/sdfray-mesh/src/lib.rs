@@ -1,0 +1,67 @@
+//! Triangle meshes of sdfray shapes, and the files they go to.
+//!
+//! [`mesh_shape`] samples a shape's field on a grid of cubic cells over a
+//! region and extracts its zero set by **marching tetrahedra**: each cell is
+//! split into the six tetrahedra of the Freudenthal triangulation (sharing
+//! the cell's main diagonal, the same split in every cell), and each
+//! tetrahedron whose corners disagree in sign holds one triangle or one quad.
+//! Bricks of nodes whose sign an interval bound proves are never evaluated
+//! point by point; the others run the SIMD batch evaluator over a tape
+//! simplified for the brick. Vertices sit on grid edges, shared by the
+//! cells around them, and are refined along their edge by regula falsi.
+//!
+//! Guarantees, for any shape and region:
+//!
+//! - **watertight**: every edge is shared by exactly two triangles, which
+//!   traverse it in opposite directions ([`TriMesh::is_watertight`]);
+//!   where the region cuts the shape, the cut is closed by caps half a cell
+//!   inside the region; a node where the field is exactly 0 counts as
+//!   outside, so it cannot open a hole (it may make zero-area triangles);
+//! - **oriented**: triangle normals `(b − a) × (c − a)` point towards
+//!   positive field (out of the solid), so [`TriMesh::signed_volume`] is
+//!   the enclosed volume;
+//! - **accurate**: each vertex lies on a grid edge where the field changes
+//!   sign, so within one cell diagonal of the surface whatever the field.
+//!   For distance fields, linear interpolation alone (`refine_steps = 0`)
+//!   puts them within a tenth of a cell (measured: 0.013 cell on a sphere,
+//!   0.064 on a box, at 64 cells), and the default four steps of regula
+//!   falsi within 10⁻⁴ cell (measured: 1.0·10⁻⁵ and 8.6·10⁻⁶), about the
+//!   rounding of f32 coordinates.
+//!
+//! Features thinner than a cell can vanish or break into pieces; the
+//! result stays watertight. [`TriMesh::save`] writes binary STL, OBJ or
+//! binary PLY by extension, and ASCII STL through [`TriMesh::save_as`],
+//! atomically.
+//!
+//! ```
+//! use sdfray_mesh::{default_region, mesh_shape, MeshOptions};
+//! use sdfray_shape::Shape;
+//!
+//! let sphere = Shape::sphere(1.0)?;
+//! let region = default_region(&sphere, 32)?;
+//! let mesh = mesh_shape(&sphere, &region, 32, &MeshOptions::default())?;
+//! assert!(mesh.is_watertight());
+//! let volume = 4.0 / 3.0 * std::f64::consts::PI;
+//! assert!((mesh.signed_volume() - volume).abs() < 0.05 * volume);
+//! # let dir = tempfile::tempdir()?;
+//! mesh.save(dir.path().join("sphere.stl"))?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! | module | owns |
+//! |---|---|
+//! | [`march`] | the grid, brick evaluation, marching tetrahedra, welding, vertex refinement |
+//! | [`trimesh`] | [`TriMesh`]: topology, Euler characteristic, volume, bounds |
+//! | [`write`] | STL, OBJ and PLY files, atomic writes |
+
+pub mod error;
+pub mod march;
+pub mod trimesh;
+pub mod write;
+
+pub use error::{MeshError, Result};
+pub use march::{
+    default_region, mesh_shape, mesh_shape_watched, MeshOptions, MeshReport, DEFAULT_MEMORY_LIMIT,
+};
+pub use trimesh::{Topology, TriMesh};
+pub use write::MeshFormat;

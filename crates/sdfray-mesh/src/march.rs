@@ -1,0 +1,780 @@
+//! Marching tetrahedra over a grid of field values: [`mesh_shape`].
+//!
+//! Steps:
+//!
+//! 1. **Nodes.** The region is covered by a grid of cubic cells; the field
+//!    is evaluated at its nodes brick by brick ([`BRICK`]³ nodes). A brick
+//!    whose interval bound is entirely positive, or entirely negative and
+//!    away from the region's faces, gets that bound's sign without any
+//!    point evaluation; the others run the batch evaluator with the tape
+//!    simplified over the brick (the same values as the full tape's, bit for
+//!    bit). The field is clipped by the region: `max(f, box)`, the box being
+//!    the region shrunk by half a cell, so that the outermost nodes are
+//!    outside and the surface closes where the region cuts the shape.
+//! 2. **Signs.** A node is inside when its value is negative; 0 counts as
+//!    outside, the same everywhere, so a node on the surface cannot open a
+//!    hole.
+//! 3. **Tetrahedra.** Every cell is split into the six tetrahedra of the
+//!    Freudenthal (Kuhn) triangulation, one per order of the axes, walking
+//!    from the cell's lowest corner to its highest one. Neighbouring cells
+//!    split their shared faces along the same diagonal, so the tetrahedra
+//!    fill the region face to face. Within a tetrahedron the surface is one
+//!    triangle (one corner apart from the other three) or one quad (two and
+//!    two), its corners on the tetrahedron's crossed edges.
+//! 4. **Welding.** Corners are named by their grid edge (lower node × 7
+//!    directions), so neighbours share them; the names are sorted, and each
+//!    distinct one becomes one vertex.
+//! 5. **Vertices.** Each crossed edge's vertex is found from the field at
+//!    its two nodes by linear interpolation, then refined by a few steps of
+//!    regula falsi (Illinois) on the field along the edge, bracketing the
+//!    root. Positions never leave their edge, so refinement cannot change
+//!    the topology.
+//!
+//! The piecewise-linear surface of a sign assignment on a triangulation is
+//! a closed 2-manifold that separates inside nodes from outside ones; the
+//! triangles are oriented from the tetrahedron's own orientation, so the
+//! mesh is watertight and faces outwards by construction, whatever the
+//! field (thin parts, sharp edges, exact zeros).
+
+use crate::error::{human_bytes, MeshError, Result};
+use crate::trimesh::TriMesh;
+use glam::Vec3;
+use rayon::prelude::*;
+use sdfray_eval::{BatchEvaluator, IntervalEvaluator};
+use sdfray_shape::{Aabb, Shape};
+use sdfray_tape::Tape;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// Default memory limit of the node grid: 8 GiB.
+pub const DEFAULT_MEMORY_LIMIT: u64 = 8 << 30;
+
+/// Nodes per side of the bricks evaluated with one simplified tape.
+const BRICK: usize = 16;
+
+/// Bytes of the node grid per node (one f32), plus the triangle list's and
+/// vertex names' share, about a tenth more for surfaces of typical size.
+const BYTES_PER_NODE: u64 = 4;
+
+/// Crossed edges whose vertices are refined with one batch of evaluations.
+const VERTEX_BATCH: usize = 4096;
+
+/// Knobs of [`mesh_shape`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshOptions {
+    /// Steps of regula falsi on the field along each crossed edge; 0 keeps
+    /// the linear interpolation of the two node values.
+    pub refine_steps: u32,
+    /// Largest memory the node grid may take, in bytes.
+    pub memory_limit: u64,
+}
+
+impl Default for MeshOptions {
+    fn default() -> Self {
+        MeshOptions {
+            refine_steps: 4,
+            memory_limit: DEFAULT_MEMORY_LIMIT,
+        }
+    }
+}
+
+/// What meshing did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MeshReport {
+    /// Nodes per axis.
+    pub dims: [usize; 3],
+    /// Side of a cell.
+    pub cell: f32,
+    /// Bricks of nodes in all.
+    pub bricks: usize,
+    /// Bricks whose sign the interval bound decided without point evaluations.
+    pub bricks_skipped: usize,
+    /// Grid edges the surface crosses (the vertices).
+    pub crossed_edges: usize,
+    /// Seconds spent.
+    pub seconds: f64,
+}
+
+/// The grid over `region` with `resolution` cells on its longest axis,
+/// centred on the region (the other axes rounded up to whole cells):
+/// origin, cell side and nodes per axis.
+fn layout(region: &Aabb, resolution: u32) -> Result<(Vec3, f32, [u64; 3])> {
+    if !region.is_finite() || region.is_empty() {
+        return Err(MeshError::InvalidParameter(
+            "the region must be a finite, non-empty box".into(),
+        ));
+    }
+    if resolution < 1 {
+        return Err(MeshError::InvalidParameter("resolution must be ≥ 1".into()));
+    }
+    let extent = region.max - region.min;
+    let longest = extent.max_element();
+    if longest.is_nan() || longest <= 0.0 {
+        return Err(MeshError::InvalidParameter(
+            "the region has no extent".into(),
+        ));
+    }
+    let cell = longest / resolution as f32;
+    let cells = [0, 1, 2].map(|a| ((extent[a] / cell - 1e-4).ceil().max(1.0)) as u64);
+    let size = Vec3::new(cells[0] as f32, cells[1] as f32, cells[2] as f32) * cell;
+    let origin = (region.min + region.max) * 0.5 - size * 0.5;
+    Ok((origin, cell, cells.map(|c| c + 1)))
+}
+
+/// The region [`mesh_shape`] needs for a whole bounded shape at
+/// `resolution`: its bounds grown by three cells on every side.
+///
+/// # Errors
+/// [`MeshError::Unbounded`] when the bounds are infinite (a plane, a
+/// gyroid), [`MeshError::Empty`] when they are empty.
+pub fn default_region(shape: &Shape, resolution: u32) -> Result<Aabb> {
+    let bounds = shape.bounds();
+    if bounds.is_empty() {
+        return Err(MeshError::Empty);
+    }
+    if !bounds.is_finite() {
+        let v = |p: Vec3| format!("({}, {}, {})", p.x, p.y, p.z);
+        return Err(MeshError::Unbounded {
+            bounds: format!("{} .. {}", v(bounds.min), v(bounds.max)),
+        });
+    }
+    if resolution < 7 {
+        return Err(MeshError::InvalidParameter(
+            "resolution must be ≥ 7 to leave three cells around the shape".into(),
+        ));
+    }
+    // Three cells of the final grid on each side: the longest side L of the
+    // bounds plus 6 cells is `resolution` cells.
+    let longest = (bounds.max - bounds.min)
+        .max_element()
+        .max(f32::MIN_POSITIVE);
+    let cell = longest / (resolution - 6) as f32;
+    Ok(bounds.grown(3.0 * cell))
+}
+
+/// The triangle mesh of `shape`'s surface (its zero set) within `region`,
+/// with `resolution` cells on the region's longest axis, by marching
+/// tetrahedra (see the module documentation). Where the region cuts the
+/// shape, the mesh is closed by caps half a cell inside the region.
+///
+/// # Errors
+/// A region that is not a finite box, a grid over
+/// [`MeshOptions::memory_limit`], a shape that does not compile or is not
+/// finite at a node, more than `u32::MAX` vertices.
+pub fn mesh_shape(
+    shape: &Shape,
+    region: &Aabb,
+    resolution: u32,
+    options: &MeshOptions,
+) -> Result<TriMesh> {
+    mesh_shape_watched(shape, region, resolution, options, &|_| {}).map(|(mesh, _)| mesh)
+}
+
+/// [`mesh_shape`], telling `progress` the fraction done (0 to 1, from any
+/// thread), and saying what it did.
+pub fn mesh_shape_watched(
+    shape: &Shape,
+    region: &Aabb,
+    resolution: u32,
+    options: &MeshOptions,
+    progress: &(dyn Fn(f32) + Sync),
+) -> Result<(TriMesh, MeshReport)> {
+    let start = Instant::now();
+    let (origin, cell, dims) = layout(region, resolution)?;
+    check_memory(dims, options.memory_limit)?;
+    let tape = Tape::new(shape)?;
+    let dims = dims.map(|d| d as usize);
+    let last = dims.map(|d| (d - 1) as f32);
+    let far = origin + Vec3::from_array(last) * cell;
+    let grid = NodeGrid {
+        origin,
+        cell,
+        dims,
+        clip: Aabb::new(origin, far).grown(-0.5 * cell),
+    };
+    progress(0.0);
+    let (values, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
+    progress(0.6);
+    let corners = grid.triangles(&values);
+    progress(0.8);
+    let mesh = grid.weld(&tape, &values, corners, options.refine_steps)?;
+    progress(1.0);
+    let report = MeshReport {
+        dims: grid.dims,
+        cell,
+        bricks,
+        bricks_skipped,
+        crossed_edges: mesh.vertices.len(),
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    Ok((mesh, report))
+}
+
+/// Refuses a grid whose node values would exceed `limit` bytes.
+fn check_memory(dims: [u64; 3], limit: u64) -> Result<()> {
+    let needed = dims[0]
+        .checked_mul(dims[1])
+        .and_then(|n| n.checked_mul(dims[2]))
+        .and_then(|n| n.checked_mul(BYTES_PER_NODE))
+        .unwrap_or(u64::MAX);
+    if needed <= limit && usize::try_from(needed).is_ok() {
+        return Ok(());
+    }
+    Err(MeshError::TooLarge {
+        nx: dims[0],
+        ny: dims[1],
+        nz: dims[2],
+        needed_bytes: needed,
+        needed: human_bytes(needed),
+        limit: human_bytes(limit),
+    })
+}
+
+/// The exact signed distance to the box `b`, negative inside.
+fn box_distance(b: &Aabb, p: Vec3) -> f32 {
+    let q = (p - b.center()).abs() - (b.max - b.min) * 0.5;
+    q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
+}
+
+/// The grid of nodes and the region clip.
+struct NodeGrid {
+    origin: Vec3,
+    cell: f32,
+    dims: [usize; 3],
+    clip: Aabb,
+}
+
+/// Corners of the six Freudenthal tetrahedra of a cell, as corner numbers
+/// (bit 0: +x, bit 1: +y, bit 2: +z), and whether each is positively
+/// oriented (`det(v1 − v0, v2 − v0, v3 − v0) > 0`): one per order of the
+/// axes, the sign of that permutation.
+const TETRAHEDRA: [([u8; 4], bool); 6] = {
+    const ORDERS: [([u8; 3], bool); 6] = [
+        ([0, 1, 2], true),
+        ([1, 2, 0], true),
+        ([2, 0, 1], true),
+        ([0, 2, 1], false),
+        ([2, 1, 0], false),
+        ([1, 0, 2], false),
+    ];
+    let mut out = [([0u8; 4], true); 6];
+    let mut i = 0;
+    while i < 6 {
+        let ([a, b, _], positive) = ORDERS[i];
+        let v1 = 1u8 << a;
+        let v2 = v1 | (1u8 << b);
+        out[i] = ([0, v1, v2, 7], positive);
+        i += 1;
+    }
+    out
+};
+
+impl NodeGrid {
+    fn node(&self, [i, j, k]: [usize; 3]) -> Vec3 {
+        self.origin + Vec3::new(i as f32, j as f32, k as f32) * self.cell
+    }
+
+    fn index(&self, [i, j, k]: [usize; 3]) -> usize {
+        i + self.dims[0] * (j + self.dims[1] * k)
+    }
+
+    fn unindex(&self, n: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.dims;
+        [n % nx, (n / nx) % ny, n / (nx * ny)]
+    }
+
+    /// The field at every node (step 1); and the bricks, and those skipped.
+    fn evaluate(
+        &self,
+        tape: &Tape,
+        progress: &(dyn Fn(f32) + Sync),
+    ) -> Result<(Vec<f32>, usize, usize)> {
+        let [nx, ny, nz] = self.dims;
+        let slab = nx * ny;
+        let mut values = vec![0f32; slab * nz];
+        let prune = tape.choice_count() > 0 || !tape.blobs().is_empty();
+        let per_axis = self.dims.map(|d| d.div_ceil(BRICK));
+        let bricks = per_axis[0] * per_axis[1] * per_axis[2];
+        let done = AtomicUsize::new(0);
+        let skipped = AtomicUsize::new(0);
+        values
+            .par_chunks_mut(slab * BRICK)
+            .enumerate()
+            .for_each_init(
+                || {
+                    (
+                        BatchEvaluator::new(tape),
+                        IntervalEvaluator::new(tape),
+                        Vec::new(),
+                        [(); 4].map(|_| Vec::with_capacity(BRICK * BRICK)),
+                    )
+                },
+                |(eval, interval, choices, [xs, ys, zs, out]), (kb, chunk)| {
+                    let k0 = kb * BRICK;
+                    let k1 = (k0 + BRICK).min(nz);
+                    for j0 in (0..ny).step_by(BRICK) {
+                        let j1 = (j0 + BRICK).min(ny);
+                        for i0 in (0..nx).step_by(BRICK) {
+                            let i1 = (i0 + BRICK).min(nx);
+                            let lo = self.node([i0, j0, k0]);
+                            let hi = self.node([i1 - 1, j1 - 1, k1 - 1]);
+                            let brick = Aabb::new(lo, hi);
+                            let range = interval.eval_box_choices(tape, &brick, choices);
+                            // A sign proven over the whole brick needs no
+                            // values: the bound stands for them (inside only
+                            // where the clip cannot turn a node outside).
+                            let proven = if range.nan {
+                                None
+                            } else if range.lo > 0.0 {
+                                Some(range.lo)
+                            } else if range.hi < 0.0
+                                && self.clip.min.cmplt(lo).all()
+                                && hi.cmplt(self.clip.max).all()
+                            {
+                                Some(range.hi)
+                            } else {
+                                None
+                            };
+                            if let Some(v) = proven {
+                                for k in k0..k1 {
+                                    for j in j0..j1 {
+                                        let row = (k - k0) * slab + j * nx;
+                                        chunk[row + i0..row + i1].fill(v);
+                                    }
+                                }
+                                skipped.fetch_add(1, Ordering::Relaxed);
+                            } else {
+                                if prune {
+                                    eval.set_tape(
+                                        &tape.simplify_in(choices, interval.blob_regions()),
+                                    );
+                                }
+                                for k in k0..k1 {
+                                    xs.clear();
+                                    ys.clear();
+                                    zs.clear();
+                                    for j in j0..j1 {
+                                        for i in i0..i1 {
+                                            let p = self.node([i, j, k]);
+                                            xs.push(p.x);
+                                            ys.push(p.y);
+                                            zs.push(p.z);
+                                        }
+                                    }
+                                    out.resize(xs.len(), 0.0);
+                                    eval.eval(xs, ys, zs, out);
+                                    let mut at = 0;
+                                    for j in j0..j1 {
+                                        let row = (k - k0) * slab + j * nx;
+                                        for v in &mut chunk[row + i0..row + i1] {
+                                            let p = Vec3::new(xs[at], ys[at], zs[at]);
+                                            *v = clipped(out[at], &self.clip, p);
+                                            at += 1;
+                                        }
+                                    }
+                                }
+                            }
+                            let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                            progress(0.6 * n as f32 / bricks as f32);
+                        }
+                    }
+                },
+            );
+        if let Some(n) = values.iter().position(|v| !v.is_finite()) {
+            let p = self.node(self.unindex(n));
+            return Err(MeshError::NotFinite {
+                x: p.x,
+                y: p.y,
+                z: p.z,
+                value: values[n],
+            });
+        }
+        Ok((values, bricks, skipped.into_inner()))
+    }
+
+    /// The triangles of every cell (step 3), their corners named by grid edge.
+    fn triangles(&self, values: &[f32]) -> Vec<[u64; 3]> {
+        let [nx, ny, nz] = self.dims;
+        let layers: Vec<Vec<[u64; 3]>> = (0..nz - 1)
+            .into_par_iter()
+            .map(|k| {
+                let mut out = Vec::new();
+                for j in 0..ny - 1 {
+                    for i in 0..nx - 1 {
+                        let base = self.index([i, j, k]);
+                        let corner_node = |c: u8| {
+                            base + (c & 1) as usize
+                                + ((c >> 1) & 1) as usize * nx
+                                + ((c >> 2) & 1) as usize * nx * ny
+                        };
+                        let mut inside = 0u8;
+                        for c in 0..8u8 {
+                            if values[corner_node(c)] < 0.0 {
+                                inside |= 1 << c;
+                            }
+                        }
+                        if inside == 0 || inside == 0xff {
+                            continue;
+                        }
+                        // The grid edge between two corners of one
+                        // tetrahedron: one's bits hold the other's.
+                        let edge = |a: u8, b: u8| -> u64 {
+                            let low = a & b;
+                            let direction = (a ^ b) - 1;
+                            corner_node(low) as u64 * 7 + u64::from(direction)
+                        };
+                        for (corners, positive) in TETRAHEDRA {
+                            let flags = corners.map(|c| inside & (1 << c) != 0);
+                            tetrahedron(corners, positive, flags, &edge, &mut out);
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        layers.concat()
+    }
+
+    /// The two nodes of a grid edge name, lower first.
+    fn edge_nodes(&self, name: u64) -> (usize, usize) {
+        let node = (name / 7) as usize;
+        let direction = (name % 7) as u8 + 1;
+        let [i, j, k] = self.unindex(node);
+        let other = [
+            i + (direction & 1) as usize,
+            j + ((direction >> 1) & 1) as usize,
+            k + ((direction >> 2) & 1) as usize,
+        ];
+        (node, self.index(other))
+    }
+
+    /// One vertex per distinct edge name (step 4), placed on its edge (step 5).
+    fn weld(
+        &self,
+        tape: &Tape,
+        values: &[f32],
+        corners: Vec<[u64; 3]>,
+        refine_steps: u32,
+    ) -> Result<TriMesh> {
+        let mut names: Vec<u64> = corners.iter().flatten().copied().collect();
+        names.par_sort_unstable();
+        names.dedup();
+        if names.len() > u32::MAX as usize {
+            return Err(MeshError::TooManyVertices(names.len() as u64));
+        }
+        let triangles: Vec<[u32; 3]> = corners
+            .par_iter()
+            .map(|t| {
+                t.map(|name| {
+                    names
+                        .binary_search(&name)
+                        .expect("every corner's edge is among the names") as u32
+                })
+            })
+            .collect();
+        drop(corners);
+        let mut vertices = vec![Vec3::ZERO; names.len()];
+        vertices
+            .par_chunks_mut(VERTEX_BATCH)
+            .zip(names.par_chunks(VERTEX_BATCH))
+            .for_each_init(
+                || (BatchEvaluator::new(tape), EdgeBatch::default()),
+                |(eval, batch), (out, names)| {
+                    batch.place(self, eval, values, names, refine_steps, out);
+                },
+            );
+        Ok(TriMesh {
+            vertices,
+            triangles,
+        })
+    }
+}
+
+/// The field clipped by the region's box; NaN stays NaN (`f32::max` would
+/// drop it), for the check that refuses it.
+fn clipped(value: f32, clip: &Aabb, p: Vec3) -> f32 {
+    if value.is_nan() {
+        value
+    } else {
+        value.max(box_distance(clip, p))
+    }
+}
+
+/// The triangles of one tetrahedron (`corners`, positively oriented or
+/// not, `inside` per corner), pushed as triples of edge names.
+///
+/// For a positively oriented tetrahedron (a, b, c, d), the face (b, c, d)
+/// read in that order faces away from a. So with a alone inside, the
+/// triangle (ab, ac, ad) — that face moved towards a — faces outwards;
+/// with a alone outside, (ab, ad, ac) does. With a and b inside, the quad
+/// (ac, ad, bd, bc) faces from the edge ab towards cd. Any order of the
+/// corners is brought to one of these by an even permutation (keeping the
+/// orientation) with the lone or inside corners first.
+fn tetrahedron(
+    corners: [u8; 4],
+    positive: bool,
+    inside: [bool; 4],
+    edge: &impl Fn(u8, u8) -> u64,
+    out: &mut Vec<[u64; 3]>,
+) {
+    let count = inside.iter().filter(|&&x| x).count();
+    if count == 0 || count == 4 {
+        return;
+    }
+    // Positions 0..4 with the lone corner (or the two inside ones) first.
+    let lone_is_inside = count == 1;
+    let first = |p: usize| {
+        if count == 2 {
+            inside[p]
+        } else {
+            inside[p] == lone_is_inside
+        }
+    };
+    let mut order = [0usize; 4];
+    let mut n = 0;
+    for p in (0..4).filter(|&p| first(p)) {
+        order[n] = p;
+        n += 1;
+    }
+    for p in (0..4).filter(|&p| !first(p)) {
+        order[n] = p;
+        n += 1;
+    }
+    let mut inversions = 0;
+    for x in 0..4 {
+        for y in x + 1..4 {
+            if order[x] > order[y] {
+                inversions += 1;
+            }
+        }
+    }
+    // Odd permutation or negative tetrahedron (not both): swap the last two,
+    // which lie in the same group in every case.
+    if (inversions % 2 == 1) == positive {
+        order.swap(2, 3);
+    }
+    let [a, b, c, d] = order.map(|p| corners[p]);
+    match count {
+        1 => out.push([edge(a, b), edge(a, c), edge(a, d)]),
+        3 => out.push([edge(a, b), edge(a, d), edge(a, c)]),
+        _ => {
+            let (ac, ad, bd, bc) = (edge(a, c), edge(a, d), edge(b, d), edge(b, c));
+            out.push([ac, ad, bd]);
+            out.push([ac, bd, bc]);
+        }
+    }
+}
+
+/// Scratch space to place a batch of vertices on their edges.
+#[derive(Default)]
+struct EdgeBatch {
+    /// Inside end (negative value) and outside end of each edge.
+    inner: Vec<Vec3>,
+    outer: Vec<Vec3>,
+    /// The bracket: parameters from inner to outer, the field there, and
+    /// the weights (the field, halved by Illinois' rule) that choose the
+    /// next point.
+    t_in: Vec<f32>,
+    t_out: Vec<f32>,
+    f_in: Vec<f32>,
+    f_out: Vec<f32>,
+    w_in: Vec<f32>,
+    w_out: Vec<f32>,
+    /// The evaluated point closest to the surface so far (smallest |f|).
+    best_t: Vec<f32>,
+    best_f: Vec<f32>,
+    /// Which end the last step replaced (for Illinois' halving).
+    last_side: Vec<i8>,
+    t: Vec<f32>,
+    xs: Vec<f32>,
+    ys: Vec<f32>,
+    zs: Vec<f32>,
+    values: Vec<f32>,
+}
+
+impl EdgeBatch {
+    /// Evaluates the clipped field at `points(i)` for every edge into `values`.
+    fn eval_at(
+        &mut self,
+        grid: &NodeGrid,
+        eval: &mut BatchEvaluator,
+        point: impl Fn(&Self, usize) -> Vec3,
+    ) {
+        let n = self.inner.len();
+        self.xs.clear();
+        self.ys.clear();
+        self.zs.clear();
+        for i in 0..n {
+            let p = point(self, i);
+            self.xs.push(p.x);
+            self.ys.push(p.y);
+            self.zs.push(p.z);
+        }
+        self.values.resize(n, 0.0);
+        eval.eval(&self.xs, &self.ys, &self.zs, &mut self.values);
+        for i in 0..n {
+            let p = Vec3::new(self.xs[i], self.ys[i], self.zs[i]);
+            self.values[i] = clipped(self.values[i], &grid.clip, p);
+        }
+    }
+
+    /// Places the vertices of the edges `names` into `out` (step 5).
+    // The loops index several arrays of the batch by the edge number.
+    #[allow(clippy::needless_range_loop)]
+    fn place(
+        &mut self,
+        grid: &NodeGrid,
+        eval: &mut BatchEvaluator,
+        values: &[f32],
+        names: &[u64],
+        refine_steps: u32,
+        out: &mut [Vec3],
+    ) {
+        let n = names.len();
+        self.inner.clear();
+        self.outer.clear();
+        let mut stored = Vec::with_capacity(n);
+        for &name in names {
+            let (a, b) = grid.edge_nodes(name);
+            let (va, vb) = (values[a], values[b]);
+            let (pa, pb) = (grid.node(grid.unindex(a)), grid.node(grid.unindex(b)));
+            if va < 0.0 {
+                self.inner.push(pa);
+                self.outer.push(pb);
+                stored.push((va, vb));
+            } else {
+                self.inner.push(pb);
+                self.outer.push(pa);
+                stored.push((vb, va));
+            }
+        }
+        // The nodes' values again: those of skipped bricks are only bounds.
+        self.eval_at(grid, eval, |s, i| s.inner[i]);
+        self.f_in.clone_from(&self.values);
+        self.eval_at(grid, eval, |s, i| s.outer[i]);
+        self.f_out.clone_from(&self.values);
+        for i in 0..n {
+            // Should the evaluation disagree with the proven sign (rounding
+            // at an exact zero), the stored values still bracket the root.
+            if !(self.f_in[i] < 0.0 && self.f_out[i] >= 0.0) {
+                (self.f_in[i], self.f_out[i]) = stored[i];
+            }
+        }
+        self.t_in.clear();
+        self.t_in.resize(n, 0.0);
+        self.t_out.clear();
+        self.t_out.resize(n, 1.0);
+        self.last_side.clear();
+        self.last_side.resize(n, 0);
+        self.t.resize(n, 0.0);
+        self.w_in.clone_from(&self.f_in);
+        self.w_out.clone_from(&self.f_out);
+        // The root of the line through (t0, f0) and (t1, f1), in [t0, t1].
+        let secant = |t0: f32, f0: f32, t1: f32, f1: f32| {
+            let w = f0 / (f0 - f1);
+            let t = t0 + (t1 - t0) * if w.is_finite() { w } else { 0.5 };
+            t.clamp(t0, t1)
+        };
+        for i in 0..n {
+            self.t[i] = secant(0.0, self.f_in[i], 1.0, self.f_out[i]);
+        }
+        // Without refinement, the linear interpolation is the answer.
+        self.best_t.clone_from(&self.t);
+        self.best_f.clear();
+        self.best_f.resize(n, f32::INFINITY);
+        for _ in 0..refine_steps {
+            self.eval_at(grid, eval, |s, i| s.inner[i].lerp(s.outer[i], s.t[i]));
+            for i in 0..n {
+                let (t, f) = (self.t[i], self.values[i]);
+                if f.abs() < self.best_f[i] {
+                    self.best_t[i] = t;
+                    self.best_f[i] = f.abs();
+                }
+                if f == 0.0 {
+                    self.t_in[i] = t;
+                    self.t_out[i] = t;
+                    continue;
+                }
+                let side = if f < 0.0 { -1 } else { 1 };
+                if side < 0 {
+                    self.t_in[i] = t;
+                    self.f_in[i] = f;
+                    self.w_in[i] = f;
+                    if self.last_side[i] < 0 {
+                        self.w_out[i] *= 0.5;
+                    }
+                } else {
+                    self.t_out[i] = t;
+                    self.f_out[i] = f;
+                    self.w_out[i] = f;
+                    if self.last_side[i] > 0 {
+                        self.w_in[i] *= 0.5;
+                    }
+                }
+                self.last_side[i] = side;
+                self.t[i] = if self.t_in[i] == self.t_out[i] {
+                    self.t_in[i]
+                } else {
+                    secant(self.t_in[i], self.w_in[i], self.t_out[i], self.w_out[i])
+                };
+            }
+        }
+        for i in 0..n {
+            out[i] = self.inner[i].lerp(self.outer[i], self.best_t[i]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tetrahedra_fill_the_cube_with_their_orientation() {
+        let corner = |c: u8| Vec3::new((c & 1) as f32, ((c >> 1) & 1) as f32, (c >> 2) as f32);
+        let mut volume = 0.0;
+        for (v, positive) in TETRAHEDRA {
+            let [a, b, c, d] = v.map(corner);
+            let det = (b - a).dot((c - a).cross(d - a));
+            assert_eq!(det > 0.0, positive, "{v:?}");
+            volume += det.abs() / 6.0;
+        }
+        assert!((volume - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn every_case_of_a_tetrahedron_faces_from_inside_to_outside() {
+        let corner = |c: u8| Vec3::new((c & 1) as f32, ((c >> 1) & 1) as f32, (c >> 2) as f32);
+        for (corners, positive) in TETRAHEDRA {
+            for mask in 1..15u8 {
+                let inside = [0, 1, 2, 3].map(|p| mask & (1 << p) != 0);
+                // Edge names: the midpoint, as a code of the two corners.
+                let edge = |a: u8, b: u8| u64::from(a.min(b)) * 8 + u64::from(a.max(b));
+                let mut out = Vec::new();
+                tetrahedron(corners, positive, inside, &edge, &mut out);
+                let mid = |e: u64| (corner((e / 8) as u8) + corner((e % 8) as u8)) * 0.5;
+                let centre = |want: bool| {
+                    let ps: Vec<Vec3> = (0..4)
+                        .filter(|&p| inside[p] == want)
+                        .map(|p| corner(corners[p]))
+                        .collect();
+                    ps.iter().copied().sum::<Vec3>() / ps.len() as f32
+                };
+                let outward = centre(false) - centre(true);
+                assert_eq!(out.len(), if mask.count_ones() == 2 { 2 } else { 1 });
+                for t in out {
+                    let [a, b, c] = t.map(mid);
+                    let normal = (b - a).cross(c - a);
+                    assert!(normal.dot(outward) > 0.0, "{corners:?} {mask:#b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn oversized_grids_are_refused_with_the_figure() {
+        let e = check_memory([1001, 1001, 1001], 1 << 30).unwrap_err();
+        assert!(e.to_string().contains("3.7 GiB"), "{e}");
+        assert!(check_memory([u64::MAX, 2, 2], 1 << 30).is_err());
+    }
+}

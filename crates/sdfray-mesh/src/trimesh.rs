@@ -1,0 +1,165 @@
+//! [`TriMesh`]: an indexed triangle mesh, and what can be said of it without
+//! its shape: topology (open, non-manifold and misoriented edges, the Euler
+//! characteristic), signed volume and bounds. Files are [`crate::write`]'s.
+
+use glam::{DVec3, Vec3};
+use sdfray_shape::Aabb;
+
+/// An indexed triangle mesh. Triangles are counter-clockwise seen from
+/// outside: their normals `(b − a) × (c − a)` point out of the solid.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TriMesh {
+    pub vertices: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// How the triangles of a [`TriMesh`] meet along their edges.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Topology {
+    /// Distinct undirected edges.
+    pub edges: usize,
+    /// Edges used by one triangle only (holes, open borders).
+    pub boundary_edges: usize,
+    /// Edges used by more than two triangles.
+    pub non_manifold_edges: usize,
+    /// Edges of two triangles that traverse them in the same direction.
+    pub misoriented_edges: usize,
+}
+
+impl Topology {
+    /// Whether every edge is shared by exactly two triangles that traverse
+    /// it in opposite directions: the mesh is closed, edge-manifold and
+    /// consistently oriented.
+    #[must_use]
+    pub fn is_watertight(&self) -> bool {
+        self.boundary_edges == 0 && self.non_manifold_edges == 0 && self.misoriented_edges == 0
+    }
+}
+
+impl TriMesh {
+    /// Whether the mesh has no triangle.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty()
+    }
+
+    /// The edges and how triangles share them. Indices must be in range
+    /// (those of [`crate::mesh_shape`] are); out-of-range ones still count
+    /// as edges here.
+    #[must_use]
+    pub fn topology(&self) -> Topology {
+        // Each directed edge as (undirected key, whether it runs low → high).
+        let mut edges: Vec<(u64, bool)> = Vec::with_capacity(self.triangles.len() * 3);
+        for t in &self.triangles {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                edges.push(((u64::from(lo) << 32) | u64::from(hi), a < b));
+            }
+        }
+        edges.sort_unstable();
+        let mut topology = Topology::default();
+        for group in edges.chunk_by(|x, y| x.0 == y.0) {
+            topology.edges += 1;
+            match group {
+                [_] => topology.boundary_edges += 1,
+                [a, b] if a.1 == b.1 => topology.misoriented_edges += 1,
+                [_, _] => {}
+                _ => topology.non_manifold_edges += 1,
+            }
+        }
+        topology
+    }
+
+    /// Whether the mesh is closed, edge-manifold and consistently oriented
+    /// (see [`Topology::is_watertight`]).
+    #[must_use]
+    pub fn is_watertight(&self) -> bool {
+        self.topology().is_watertight()
+    }
+
+    /// `V − E + F`: 2 for a closed surface of genus 0 (a sphere), 0 for a
+    /// torus, `2 − 2g` for a connected closed surface of genus g.
+    #[must_use]
+    pub fn euler_characteristic(&self) -> i64 {
+        self.vertices.len() as i64 - self.topology().edges as i64 + self.triangles.len() as i64
+    }
+
+    /// The volume enclosed, positive when the triangles face outwards:
+    /// `Σ a · (b × c) / 6` in f64. Exact for a closed mesh.
+    #[must_use]
+    pub fn signed_volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.vertices[i as usize].as_dvec3());
+                a.dot(b.cross(c))
+            })
+            .sum::<f64>()
+            / 6.0
+    }
+
+    /// The total area of the triangles.
+    #[must_use]
+    pub fn area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.vertices[i as usize].as_dvec3());
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    /// The box of the vertices ([`Aabb::EMPTY`] without any).
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        self.vertices
+            .iter()
+            .fold(Aabb::EMPTY, |b, &p| Aabb::new(b.min.min(p), b.max.max(p)))
+    }
+
+    /// The unit normal of triangle `t` (zero for a degenerate triangle).
+    #[must_use]
+    pub fn normal(&self, t: [u32; 3]) -> Vec3 {
+        let [a, b, c] = t.map(|i| self.vertices[i as usize].as_dvec3());
+        let n: DVec3 = (b - a).cross(c - a);
+        n.try_normalize().unwrap_or(DVec3::ZERO).as_vec3()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit tetrahedron, facing out.
+    fn tetrahedron() -> TriMesh {
+        TriMesh {
+            vertices: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::Z],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        }
+    }
+
+    #[test]
+    fn a_tetrahedron_is_watertight_with_positive_volume() {
+        let m = tetrahedron();
+        assert!(m.is_watertight(), "{:?}", m.topology());
+        assert_eq!(m.euler_characteristic(), 2);
+        assert!((m.signed_volume() - 1.0 / 6.0).abs() < 1e-12);
+        assert_eq!(m.bounds(), Aabb::new(Vec3::ZERO, Vec3::ONE));
+    }
+
+    #[test]
+    fn holes_flips_and_fins_are_found() {
+        let mut open = tetrahedron();
+        open.triangles.pop();
+        assert_eq!(open.topology().boundary_edges, 3);
+        let mut flipped = tetrahedron();
+        flipped.triangles[3] = [1, 3, 2];
+        assert_eq!(flipped.topology().misoriented_edges, 3);
+        let mut fin = tetrahedron();
+        fin.vertices.push(Vec3::NEG_Z);
+        fin.triangles.push([0, 1, 4]);
+        assert_eq!(fin.topology().non_manifold_edges, 1);
+        assert!(!fin.is_watertight());
+    }
+}

@@ -1,0 +1,236 @@
+//! Meshes of shapes against what is known of them: topology (watertight,
+//! oriented, Euler characteristic), vertex distance to the analytic surface,
+//! enclosed volume, regions that cut the shape, and refusals.
+
+use glam::Vec3;
+use sdfray_mesh::{
+    default_region, mesh_shape, mesh_shape_watched, MeshError, MeshOptions, TriMesh,
+};
+use sdfray_shape::{Aabb, Shape};
+use std::f64::consts::PI;
+
+fn mesh(shape: &Shape, resolution: u32) -> TriMesh {
+    mesh_with(shape, resolution, &MeshOptions::default())
+}
+
+fn mesh_with(shape: &Shape, resolution: u32, options: &MeshOptions) -> TriMesh {
+    let region = default_region(shape, resolution).unwrap();
+    mesh_shape(shape, &region, resolution, options).unwrap()
+}
+
+/// The cell side of a default region at `resolution`.
+fn cell(shape: &Shape, resolution: u32) -> f32 {
+    let r = default_region(shape, resolution).unwrap();
+    (r.max - r.min).max_element() / resolution as f32
+}
+
+fn assert_watertight(name: &str, m: &TriMesh) {
+    let t = m.topology();
+    assert!(!m.is_empty(), "{name}: no triangles");
+    assert!(t.is_watertight(), "{name}: {t:?}");
+    assert!(m.signed_volume() > 0.0, "{name}: faces inwards");
+    for t in &m.triangles {
+        assert!(t.iter().all(|&i| (i as usize) < m.vertices.len()));
+    }
+}
+
+fn sphere() -> Shape {
+    // Off the grid's symmetry so that no node lands exactly on the surface.
+    Shape::sphere(1.0)
+        .unwrap()
+        .translate(Vec3::new(0.013, -0.021, 0.007))
+        .unwrap()
+}
+
+const SPHERE_CENTRE: Vec3 = Vec3::new(0.013, -0.021, 0.007);
+
+fn sphere_distance(p: Vec3) -> f32 {
+    ((p - SPHERE_CENTRE).length() - 1.0).abs()
+}
+
+const BOX_SIZE: Vec3 = Vec3::new(1.6, 1.0, 0.7);
+
+fn cuboid() -> Shape {
+    Shape::cube(BOX_SIZE).unwrap()
+}
+
+fn box_distance(p: Vec3) -> f32 {
+    let q = p.abs() - BOX_SIZE * 0.5;
+    (q.max(Vec3::ZERO).length() + q.max_element().min(0.0)).abs()
+}
+
+#[test]
+fn sphere_box_and_torus_are_watertight_with_their_euler_characteristic() {
+    let torus = Shape::torus(1.0, 0.35).unwrap();
+    for (name, shape, euler) in [
+        ("sphere", sphere(), 2),
+        ("box", cuboid(), 2),
+        ("torus", torus, 0),
+    ] {
+        for resolution in [16, 48] {
+            let m = mesh(&shape, resolution);
+            assert_watertight(name, &m);
+            assert_eq!(m.euler_characteristic(), euler, "{name} at {resolution}");
+        }
+    }
+}
+
+#[test]
+fn csg_blends_and_thin_parts_are_watertight() {
+    let sphere = Shape::sphere(0.8).unwrap();
+    let boxed = Shape::cube(Vec3::splat(1.2)).unwrap();
+    let drill = Shape::cylinder(0.3, 3.0).unwrap();
+    let csg = boxed.union(&sphere).difference(&drill, 0.0).unwrap();
+    let blend = sphere
+        .smooth_union(&sphere.translate(Vec3::new(1.1, 0.2, 0.0)).unwrap(), 0.3)
+        .unwrap();
+    // A plate a third of a cell thick and a needle, on a ball: parts the
+    // grid resolves only in places.
+    let plate = Shape::cube(Vec3::new(2.5, 0.02, 2.5)).unwrap();
+    let needle = Shape::capsule(Vec3::ZERO, Vec3::new(0.0, 1.6, 0.3), 0.015).unwrap();
+    let thin = Shape::union_all(vec![sphere.clone(), plate, needle], 0.0).unwrap();
+    let soft_cut = boxed.difference(&sphere, 0.1).unwrap();
+    for (name, shape) in [
+        ("union and difference", csg),
+        ("smooth union", blend),
+        ("thin parts", thin),
+        ("smooth difference", soft_cut),
+    ] {
+        for resolution in [24, 41] {
+            assert_watertight(name, &mesh(&shape, resolution));
+        }
+    }
+}
+
+/// Largest distance of a vertex to the surface, in cells.
+fn max_error(m: &TriMesh, distance: impl Fn(Vec3) -> f32, cell: f32) -> f32 {
+    m.vertices
+        .iter()
+        .map(|&p| distance(p) / cell)
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn vertices_lie_on_the_surface() {
+    let resolution = 64;
+    for (name, shape, distance) in [
+        ("sphere", sphere(), sphere_distance as fn(Vec3) -> f32),
+        ("box", cuboid(), box_distance),
+    ] {
+        let h = cell(&shape, resolution);
+        let linear = mesh_with(
+            &shape,
+            resolution,
+            &MeshOptions {
+                refine_steps: 0,
+                ..MeshOptions::default()
+            },
+        );
+        let refined = mesh(&shape, resolution);
+        let (e0, e4) = (
+            max_error(&linear, distance, h),
+            max_error(&refined, distance, h),
+        );
+        eprintln!("{name}: max vertex error {e0:.2e} cells linear, {e4:.2e} cells refined");
+        assert!(e0 <= 0.5, "{name}: {e0} cells by linear interpolation");
+        assert!(e4 <= 1e-4, "{name}: {e4} cells after refinement");
+    }
+}
+
+#[test]
+fn a_sphere_encloses_its_volume() {
+    let resolution = 128;
+    let start = std::time::Instant::now();
+    let m = mesh(&sphere(), resolution);
+    let seconds = start.elapsed().as_secs_f64();
+    let exact = 4.0 / 3.0 * PI;
+    let error = (m.signed_volume() - exact) / exact;
+    eprintln!(
+        "sphere at {resolution}: {} vertices, {} triangles, volume error {:.3}%, {seconds:.2} s",
+        m.vertices.len(),
+        m.triangles.len(),
+        error * 100.0
+    );
+    assert!(error.abs() < 0.01, "volume off by {:.3}%", error * 100.0);
+    let area = (m.area() - 4.0 * PI) / (4.0 * PI);
+    assert!(area.abs() < 0.01, "area off by {:.3}%", area * 100.0);
+}
+
+#[test]
+fn a_region_that_cuts_the_shape_is_capped_inside_it() {
+    // The upper half of a sphere: the cut is closed half a cell above z = 0.
+    let region = Aabb::new(Vec3::new(-1.2, -1.2, 0.0), Vec3::new(1.2, 1.2, 1.2));
+    let m = mesh_shape(&sphere(), &region, 48, &MeshOptions::default()).unwrap();
+    assert_watertight("half sphere", &m);
+    assert_eq!(m.euler_characteristic(), 2);
+    let b = m.bounds();
+    assert!(
+        b.min.z > region.min.z && b.min.z < region.min.z + 2.4 / 48.0,
+        "{b:?}"
+    );
+    let half = 2.0 / 3.0 * PI;
+    assert!(m.signed_volume() < half && m.signed_volume() > 0.9 * half);
+    // A plane needs a region: then it is a slab.
+    let ground = Shape::plane(Vec3::Y, 0.0).unwrap();
+    let e = default_region(&ground, 32).unwrap_err();
+    assert!(matches!(e, MeshError::Unbounded { .. }), "{e}");
+    assert!(e.to_string().contains("unbounded"), "{e}");
+    let slab = mesh_shape(
+        &ground,
+        &Aabb::centered(Vec3::ONE),
+        16,
+        &MeshOptions::default(),
+    )
+    .unwrap();
+    assert_watertight("slab", &slab);
+}
+
+#[test]
+fn exact_zeros_at_nodes_keep_the_mesh_watertight() {
+    // A box whose faces pass through grid nodes: many values are exactly 0.
+    let shape = Shape::cube(Vec3::splat(1.0)).unwrap();
+    let region = Aabb::centered(Vec3::splat(1.0));
+    let m = mesh_shape(&shape, &region, 16, &MeshOptions::default()).unwrap();
+    assert_watertight("box on nodes", &m);
+    assert_eq!(m.euler_characteristic(), 2);
+}
+
+#[test]
+fn bricks_proven_by_intervals_are_skipped() {
+    let shape = sphere();
+    let region = default_region(&shape, 96).unwrap();
+    let (m, report) =
+        mesh_shape_watched(&shape, &region, 96, &MeshOptions::default(), &|_| {}).unwrap();
+    assert!(
+        report.bricks_skipped > 0 && report.bricks_skipped < report.bricks,
+        "{report:?}"
+    );
+    assert_eq!(report.crossed_edges, m.vertices.len());
+    assert_watertight("sphere", &m);
+}
+
+#[test]
+fn bad_regions_and_oversized_grids_are_refused() {
+    let s = sphere();
+    let o = MeshOptions::default();
+    assert!(mesh_shape(&s, &Aabb::INFINITE, 32, &o).is_err());
+    assert!(mesh_shape(&s, &Aabb::EMPTY, 32, &o).is_err());
+    assert!(mesh_shape(&s, &Aabb::centered(Vec3::ONE), 0, &o).is_err());
+    let small = MeshOptions {
+        memory_limit: 1 << 20,
+        ..o
+    };
+    let e = mesh_shape(&s, &Aabb::centered(Vec3::ONE), 200, &small).unwrap_err();
+    assert!(matches!(e, MeshError::TooLarge { .. }), "{e}");
+    assert!(e.to_string().contains("1.0 MiB"), "{e}");
+    // Far beyond any memory: refused before allocating anything.
+    let e = mesh_shape(&s, &Aabb::centered(Vec3::ONE), u32::MAX, &o).unwrap_err();
+    assert!(matches!(e, MeshError::TooLarge { .. }), "{e}");
+}
+
+#[test]
+fn fields_that_are_not_finite_are_refused_with_the_place() {
+    let nan = sdfray_shape::expr::parse("sqrt(x) - 0.5").unwrap();
+    let e = mesh_shape(&nan, &Aabb::centered(Vec3::ONE), 8, &MeshOptions::default()).unwrap_err();
+    assert!(matches!(e, MeshError::NotFinite { .. }), "{e}");
+}
