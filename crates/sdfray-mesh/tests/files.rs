@@ -1,0 +1,116 @@
+//! Every writer's file read back by an independent reader (sdfray-grid's
+//! mesh loader, over tobj, stl_io and ply-rs-bw): the same vertices, the
+//! same triangles in the same order and orientation; and the refusals.
+
+use glam::Vec3;
+use sdfray_grid::Mesh;
+use sdfray_mesh::{default_region, mesh_shape, MeshError, MeshFormat, MeshOptions, TriMesh};
+use sdfray_shape::Shape;
+
+/// A torus, off the grid's symmetry (no node exactly on the surface, so no
+/// zero-area triangle that a reader would drop).
+fn torus() -> TriMesh {
+    let shape = Shape::torus(0.8, 0.3)
+        .unwrap()
+        .rotate(Vec3::new(1.0, 0.3, 0.0), 25.0)
+        .unwrap()
+        .translate(Vec3::new(0.011, 0.017, -0.005))
+        .unwrap();
+    let region = default_region(&shape, 24).unwrap();
+    let mesh = mesh_shape(&shape, &region, 24, &MeshOptions::default()).unwrap();
+    assert!(mesh.is_watertight());
+    mesh
+}
+
+/// The triangles as corner positions, as read and as written.
+fn corners(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<[[u32; 3]; 3]> {
+    triangles
+        .iter()
+        .map(|t| t.map(|i| positions[i as usize].to_array().map(f32::to_bits)))
+        .collect()
+}
+
+#[test]
+fn every_format_reads_back_the_same_mesh() {
+    let mesh = torus();
+    let dir = tempfile::tempdir().unwrap();
+    for format in MeshFormat::ALL {
+        let path = dir
+            .path()
+            .join(format!("torus-{format:?}.{}", format.extension()));
+        mesh.save_as(&path, format).unwrap();
+        let (read, report) = Mesh::load(&path).unwrap();
+        assert!(report.is_watertight(), "{format:?}: {report}");
+        assert_eq!(report.reoriented_triangles, 0, "{format:?}: {report}");
+        assert_eq!(
+            report.triangles,
+            mesh.triangles.len(),
+            "{format:?}: {report}"
+        );
+        assert_eq!(read.positions().len(), mesh.vertices.len(), "{format:?}");
+        // Positions bit for bit, triangles corner by corner (the STL and OBJ
+        // readers number the vertices their own way).
+        assert!(
+            corners(read.positions(), read.triangles()) == corners(&mesh.vertices, &mesh.triangles),
+            "{format:?}: the triangles read differ"
+        );
+        if format == MeshFormat::Ply {
+            assert!(
+                read.positions() == &mesh.vertices[..],
+                "PLY: positions differ"
+            );
+            assert!(
+                read.triangles() == &mesh.triangles[..],
+                "PLY: triangles differ"
+            );
+        }
+    }
+}
+
+#[test]
+fn binary_stl_has_its_exact_size_and_outward_normals() {
+    let mesh = torus();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("torus.stl");
+    mesh.save(&path).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(bytes.len(), 84 + 50 * mesh.triangles.len());
+    let count = u32::from_le_bytes(bytes[80..84].try_into().unwrap());
+    assert_eq!(count as usize, mesh.triangles.len());
+    let f = |at: usize| f32::from_le_bytes(bytes[at..at + 4].try_into().unwrap());
+    let record = 84;
+    let normal = Vec3::new(f(record), f(record + 4), f(record + 8));
+    assert!((normal.length() - 1.0).abs() < 1e-5);
+    assert_eq!(normal, mesh.normal(mesh.triangles[0]));
+}
+
+#[test]
+fn extensions_choose_the_format_and_unknown_ones_write_nothing() {
+    use std::path::Path;
+    assert_eq!(
+        MeshFormat::from_path(Path::new("a.STL")).unwrap(),
+        MeshFormat::StlBinary
+    );
+    assert_eq!(
+        MeshFormat::from_path(Path::new("a.obj")).unwrap(),
+        MeshFormat::Obj
+    );
+    assert_eq!(
+        MeshFormat::from_path(Path::new("a.Ply")).unwrap(),
+        MeshFormat::Ply
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = torus();
+    for name in ["part.off", "part", "part.stl.tmp"] {
+        let path = dir.path().join(name);
+        let e = mesh.save(&path).unwrap_err();
+        assert!(matches!(e, MeshError::UnknownFormat { .. }), "{e}");
+        assert!(e.to_string().contains(".stl, .obj or .ply"), "{e}");
+        assert!(!path.exists());
+    }
+    // A missing folder: an error naming the file, and nothing left behind.
+    let path = dir.path().join("no-such-folder/part.stl");
+    let e = mesh.save(&path).unwrap_err();
+    assert!(e.to_string().contains("part.stl"), "{e}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
