@@ -28,7 +28,9 @@
 //!    its two nodes by linear interpolation, then refined by a few steps of
 //!    regula falsi (Illinois) on the field along the edge, bracketing the
 //!    root. Positions never leave their edge, so refinement cannot change
-//!    the topology.
+//!    the topology, and keep [`KEEP_ULPS`] roundings away from its nodes,
+//!    so that no two vertices coincide even where the surface passes
+//!    through a node.
 //!
 //! The piecewise-linear surface of a sign assignment on a triangulation is
 //! a closed 2-manifold that separates inside nodes from outside ones; the
@@ -55,6 +57,10 @@ const BRICK: usize = 16;
 /// Bytes of the node grid per node (one f32), plus the triangle list's and
 /// vertex names' share, about a tenth more for surfaces of typical size.
 const BYTES_PER_NODE: u64 = 4;
+
+/// How far a vertex stays from the nodes of its edge, in units of f32
+/// rounding of the coordinates.
+const KEEP_ULPS: f32 = 16.0;
 
 /// Crossed edges whose vertices are refined with one batch of evaluations.
 const VERTEX_BATCH: usize = 4096;
@@ -719,8 +725,16 @@ impl EdgeBatch {
                 };
             }
         }
+        // A vertex keeps a few units of f32 rounding away from both nodes of
+        // its edge: the edges of a node on (or within rounding of) the
+        // surface then give distinct vertices, not copies of the node
+        // (which readers of STL merge, making the mesh non-manifold).
         for i in 0..n {
-            out[i] = self.inner[i].lerp(self.outer[i], self.best_t[i]);
+            let (a, b) = (self.inner[i], self.outer[i]);
+            let length = (b - a).length();
+            let scale = a.abs().max(b.abs()).max_element().max(length);
+            let keep = (KEEP_ULPS * f32::EPSILON * scale / length).min(0.25);
+            out[i] = a.lerp(b, self.best_t[i].clamp(keep, 1.0 - keep));
         }
     }
 }

@@ -193,6 +193,30 @@ fn exact_zeros_at_nodes_keep_the_mesh_watertight() {
     let m = mesh_shape(&shape, &region, 16, &MeshOptions::default()).unwrap();
     assert_watertight("box on nodes", &m);
     assert_eq!(m.euler_characteristic(), 2);
+    // No two vertices in one place and no triangle of zero area, so that
+    // readers that weld by position (STL) or drop degenerate triangles see
+    // the same closed surface.
+    let mut places: Vec<[u32; 3]> = m
+        .vertices
+        .iter()
+        .map(|p| p.to_array().map(f32::to_bits))
+        .collect();
+    places.sort_unstable();
+    places.dedup();
+    assert_eq!(places.len(), m.vertices.len());
+    for t in &m.triangles {
+        let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+        assert!((b - a).cross(c - a).length_squared() > 0.0, "{t:?}");
+    }
+    let max_error = m
+        .vertices
+        .iter()
+        .map(|&p| {
+            let q = p.abs() - Vec3::splat(0.5);
+            (q.max(Vec3::ZERO).length() + q.max_element().min(0.0)).abs()
+        })
+        .fold(0.0, f32::max);
+    assert!(max_error < 1e-5, "{max_error}");
 }
 
 #[test]
