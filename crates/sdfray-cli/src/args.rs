@@ -35,6 +35,8 @@ pub enum Command {
     Bench(BenchArgs),
     /// Bake a triangle mesh (OBJ, STL, PLY, OFF) into a distance grid.
     Bake(BakeArgs),
+    /// Export a scene's shape as a watertight triangle mesh (STL, OBJ, PLY).
+    Mesh(MeshArgs),
 }
 
 fn method_names() -> PossibleValuesParser {
@@ -338,6 +340,57 @@ pub struct BakeArgs {
     pub mips: bool,
 }
 
+/// Parses `X0,Y0,Z0,X1,Y1,Z1`: a box with `X0 < X1`, `Y0 < Y1`, `Z0 < Z1`.
+pub fn parse_region(s: &str) -> Result<[f32; 6], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 6 {
+        return Err(format!(
+            "expected six numbers X0,Y0,Z0,X1,Y1,Z1 (two corners), got `{s}`"
+        ));
+    }
+    let mut v = [0.0; 6];
+    for (slot, p) in v.iter_mut().zip(parts) {
+        *slot =
+            parse_finite(p.trim()).map_err(|_| format!("`{}` is not a finite number", p.trim()))?;
+    }
+    if !(v[0] < v[3] && v[1] < v[4] && v[2] < v[5]) {
+        return Err(format!(
+            "the first corner must be below the second on every axis, got `{s}`"
+        ));
+    }
+    Ok(v)
+}
+
+#[derive(Debug, Args)]
+pub struct MeshArgs {
+    /// Scene file (`.toml` or `.json`).
+    pub scene: PathBuf,
+    /// Also let the scene refer to files under DIR (repeatable); by default a
+    /// scene may only read files under its own folder.
+    #[arg(long = "allow-path", value_name = "DIR")]
+    pub allow_path: Vec<PathBuf>,
+    /// Mesh file to write: `.stl` (binary), `.obj` or `.ply` (binary).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Cells along the longest side of the region.
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(8..=4096), allow_negative_numbers = true)]
+    pub resolution: u32,
+    /// The box to mesh, two corners; default: the shape's bounds grown by
+    /// three cells (required for unbounded shapes). Where it cuts the shape,
+    /// the mesh is closed half a cell inside it.
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", value_parser = parse_region, allow_hyphen_values = true)]
+    pub region: Option<[f32; 6]>,
+    /// Write ASCII STL instead of binary (`.stl` files only).
+    #[arg(long)]
+    pub ascii: bool,
+    /// Steps of root refinement along each crossed edge (0: linear interpolation).
+    #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64), allow_negative_numbers = true)]
+    pub refine: u32,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_negative_numbers = true)]
+    pub threads: Option<u32>,
+}
+
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// `standard` (the `scenes/suite` folder of the project) or a folder of scene files.
@@ -381,5 +434,11 @@ mod tests {
         assert_eq!(parse_vec3("1,-2, 3.5"), Ok([1.0, -2.0, 3.5]));
         assert!(parse_vec3("1,2").is_err());
         assert!(parse_vec3("1,2,inf").is_err());
+        assert_eq!(
+            parse_region("-1,-2,-3,1,2,3"),
+            Ok([-1.0, -2.0, -3.0, 1.0, 2.0, 3.0])
+        );
+        assert!(parse_region("1,2,3").unwrap_err().contains("six numbers"));
+        assert!(parse_region("1,0,0,0,1,1").unwrap_err().contains("below"));
     }
 }

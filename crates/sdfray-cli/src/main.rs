@@ -11,6 +11,7 @@ mod bench;
 mod compare;
 mod info;
 mod job;
+mod mesh;
 mod progress;
 mod render;
 mod report;
@@ -27,6 +28,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Info(a) => info::run(a),
         Command::Bench(a) => bench::run(a),
         Command::Bake(a) => bake::run(a),
+        Command::Mesh(a) => mesh::run(a),
     }
 }
 

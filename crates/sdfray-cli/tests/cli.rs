@@ -1417,3 +1417,98 @@ fn errors_quote_at_most_a_short_excerpt_of_a_token_file() {
         assert!(err.contains('…'), "{err}");
     }
 }
+
+#[test]
+fn mesh_writes_a_watertight_mesh_that_reads_back() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let out = dir.path().join("sphere.stl");
+    let o = sdfray(&["mesh", s(&scene), "-o", s(&out), "--resolution", "32"]);
+    assert_ok(&o);
+    let line = stdout(&o);
+    assert!(line.contains("watertight yes"), "{line}");
+    assert!(
+        line.contains(" vertices, ") && line.contains(" triangles, "),
+        "{line}"
+    );
+    let (mesh, report) = sdfray_grid::Mesh::load(&out).unwrap();
+    assert!(report.is_watertight(), "{report}");
+    assert!(
+        line.contains(&format!("{} triangles", report.triangles)),
+        "{line}"
+    );
+    let b = mesh.bounds();
+    assert!(
+        (b.max.x - 1.0).abs() < 0.01 && (b.min.y + 1.0).abs() < 0.01,
+        "{b:?}"
+    );
+    // ASCII STL and the other formats.
+    for (name, extra) in [
+        ("sphere-ascii.stl", "--ascii"),
+        ("sphere.obj", ""),
+        ("sphere.ply", ""),
+    ] {
+        let path = dir.path().join(name);
+        let mut args = vec!["mesh", s(&scene), "-o", s(&path), "--resolution", "16"];
+        if !extra.is_empty() {
+            args.push(extra);
+        }
+        assert_ok(&sdfray(&args));
+        assert!(
+            sdfray_grid::Mesh::load(&path).unwrap().1.is_watertight(),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn mesh_of_the_showcase_needs_a_region_and_cuts_it_closed() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scenes().join("showcase.toml");
+    let out = dir.path().join("showcase.ply");
+    // The ground plane makes the shape unbounded.
+    let o = sdfray(&["mesh", s(&scene), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("unbounded"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--region"), "{}", stderr(&o));
+    assert!(!out.exists());
+    let o = sdfray(&[
+        "mesh",
+        s(&scene),
+        "-o",
+        s(&out),
+        "--resolution",
+        "48",
+        "--region",
+        "-3,-0.5,-2,3,2.5,2",
+    ]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("watertight yes"), "{}", stdout(&o));
+    assert!(sdfray_grid::Mesh::load(&out).unwrap().1.is_watertight());
+}
+
+#[test]
+fn mesh_refuses_unknown_extensions_and_bad_regions_before_any_work() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    for name in ["part.off", "part", "part.obj.gz"] {
+        let out = dir.path().join(name);
+        let o = sdfray(&["mesh", s(&scene), "-o", s(&out)]);
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(".stl or .obj or .ply"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!out.exists(), "{name}");
+    }
+    let out = dir.path().join("part.obj");
+    let o = sdfray(&["mesh", s(&scene), "-o", s(&out), "--ascii"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--ascii"), "{}", stderr(&o));
+    let o = sdfray(&["mesh", s(&scene), "-o", s(&out), "--region", "1,1,1,0,0,0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = sdfray(&["mesh", "/no/such/scene.toml", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("/no/such/scene.toml"));
+    // Only the scene file is left.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
