@@ -1512,3 +1512,29 @@ fn mesh_refuses_unknown_extensions_and_bad_regions_before_any_work() {
     // Only the scene file is left.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
+
+#[test]
+fn mesh_the_readme_command_works_as_typed() {
+    let readme = include_str!("../../../README.md");
+    let line = readme
+        .lines()
+        .find(|l| l.starts_with("sdfray mesh "))
+        .expect("the README shows a mesh command");
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    // Run from the repository root, as typed, writing into a fresh folder.
+    let words: Vec<String> = line.split_whitespace().skip(1).map(String::from).collect();
+    let at = words.iter().position(|w| w == "-o").unwrap() + 1;
+    let out = dir.path().join(&words[at]);
+    let mut args = words.clone();
+    args[at] = out.to_str().unwrap().to_string();
+    let o = Command::new(BIN)
+        .args(&args)
+        .current_dir(&root)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert_ok(&o);
+    assert!(stdout(&o).contains("watertight yes"), "{}", stdout(&o));
+    assert!(sdfray_grid::Mesh::load(&out).unwrap().1.is_watertight());
+}
