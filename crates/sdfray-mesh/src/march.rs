@@ -54,9 +54,10 @@ pub const DEFAULT_MEMORY_LIMIT: u64 = 8 << 30;
 /// Nodes per side of the bricks evaluated with one simplified tape.
 const BRICK: usize = 16;
 
-/// Bytes of the node grid per node (one f32). The surface's triangles and
-/// vertices come on top: a small part of that for typical shapes (a sphere
-/// at 256 cells: 67 MB of nodes, 21 MB of mesh).
+/// Bytes of the node grid per node (one f32). The surface comes on top,
+/// growing with the square of the resolution rather than its cube: for a
+/// sphere at 256 cells, 67 MB of nodes, 85 MB of edge names while welding
+/// and a mesh of 32 MB.
 const BYTES_PER_NODE: u64 = 4;
 
 /// How far a vertex stays from the nodes of its edge, in units of f32
