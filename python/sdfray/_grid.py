@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from . import _native
-from ._args import flag, integer, number, type_error
+from ._args import Vector, flag, integer, number, type_error
 from ._errors import InvalidParameterError
 from ._shapes import Shape
 
@@ -71,10 +71,19 @@ class Grid(Shape):
         """
         return self._grid.memory_bytes()
 
-    def save(self, path: str | os.PathLike[str]) -> None:
+    def save(
+        self,
+        path: str | os.PathLike[str],
+        resolution: int = 128,
+        *,
+        region: tuple[Vector, Vector] | None = None,
+        ascii: bool = False,
+    ) -> None:
         """Writes ``.sdfgrid`` (every level, checked header) or ``.npy`` (the
-        finest level as float32), by the extension; any other extension
-        raises :class:`InvalidParameterError` and writes nothing.
+        finest level as float32), by the extension; ``.stl``, ``.obj`` and
+        ``.ply`` write the grid's surface as a mesh, as :meth:`Shape.save`
+        does. Any other extension raises
+        :class:`InvalidParameterError` and writes nothing.
 
         >>> import sdfray as sr, tempfile, os
         >>> g = sr.bake(sr.sphere(1), resolution=16)
@@ -83,7 +92,10 @@ class Grid(Shape):
         ...     sr.load_grid(os.path.join(d, "s.sdfgrid")).dims
         (17, 17, 17)
         """
-        self._grid.save(os.fspath(path))
+        if os.fspath(path).lower().endswith((".stl", ".obj", ".ply")):
+            super().save(path, resolution, region=region, ascii=ascii)
+        else:
+            self._grid.save(os.fspath(path))
 
 
 def bake(

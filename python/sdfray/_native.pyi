@@ -14,6 +14,8 @@ __all__ = [
     "bake_mesh",
     "bake_shape_grid",
     "load_grid",
+    "mesh",
+    "save_mesh",
     "sphere",
     "box",
     "round_box",
@@ -191,3 +193,17 @@ def bake_shape_grid(
     mips: bool,
 ) -> NativeGrid: ...
 def load_grid(path: str) -> NativeGrid: ...
+def mesh(
+    shape: NativeShape,
+    resolution: int,
+    region: tuple[_Vec3, _Vec3] | None = None,
+    refine_steps: int = 4,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint32]]: ...
+def save_mesh(
+    shape: NativeShape,
+    path: str,
+    resolution: int,
+    region: tuple[_Vec3, _Vec3] | None = None,
+    ascii: bool = False,
+    refine_steps: int = 4,
+) -> tuple[int, int]: ...

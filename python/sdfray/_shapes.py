@@ -438,6 +438,36 @@ class Shape:
         """
         return _native.gradient(self._native, array3(points, "points"))
 
+    def save(
+        self,
+        path: str | os.PathLike[str],
+        resolution: int = 128,
+        *,
+        region: tuple[Vector, Vector] | None = None,
+        ascii: bool = False,
+    ) -> None:
+        """Writes the shape as a triangle mesh (fogleman/sdf's ``f.save``):
+        binary STL, OBJ or binary PLY by the extension of ``path`` (ASCII
+        STL with ``ascii=True``), atomically. ``resolution`` cells along the
+        longest side of ``region`` (``(low corner, high corner)``; the
+        shape's bounds grown by three cells when absent: unbounded shapes
+        need it). Watertight and oriented outwards (see :func:`mesh`).
+
+        >>> import os, tempfile, sdfray as sr
+        >>> path = os.path.join(tempfile.mkdtemp(), "ball.stl")
+        >>> sr.sphere(1).save(path, resolution=16)
+        >>> _, t = sr.mesh(sr.sphere(1), resolution=16)
+        >>> os.path.getsize(path) == 84 + 50 * len(t)
+        True
+        """
+        _native.save_mesh(
+            self._native,
+            os.fspath(path),
+            integer(resolution, "resolution"),
+            _region(region),
+            bool(ascii),
+        )
+
     def lipschitz(self) -> float:
         """A global Lipschitz bound of the field (``inf`` when unknown).
 
@@ -496,6 +526,40 @@ class Shape:
             f"<sdfray.Shape {self.kind}: {self.node_count} nodes, {self.exactness}, "
             f"lipschitz {self.lipschitz():g}>"
         )
+
+
+def _region(region: tuple[Vector, Vector] | None) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
+    if region is None:
+        return None
+    try:
+        lo, hi = region
+    except (TypeError, ValueError):
+        raise InvalidParameterError(f"region must be (low corner, high corner), not {region!r}") from None
+    return (vec3(lo, "region", scalar=False), vec3(hi, "region", scalar=False))
+
+
+def mesh(
+    shape: Shape,
+    resolution: int = 128,
+    *,
+    region: tuple[Vector, Vector] | None = None,
+) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint32]]:
+    """A triangle mesh of ``shape``: ``(vertices (V, 3) float32, triangles
+    (T, 3) uint32)``, counter-clockwise seen from outside. Marching
+    tetrahedra over ``resolution`` cells along the longest side of
+    ``region`` (the shape's bounds grown by three cells when absent); the
+    mesh is watertight and oriented, and vertices are refined along the grid
+    edges to within 10⁻⁴ cell of a distance field's surface. Runs without
+    the GIL (not interruptible yet).
+
+    >>> import sdfray as sr
+    >>> v, t = sr.mesh(sr.box(1), resolution=8)
+    >>> v.shape[1], t.dtype.name, bool(abs(v).max() <= 0.5 + 1e-4)
+    (3, 'uint32', True)
+    """
+    if not isinstance(shape, Shape):
+        raise TypeError(f"mesh takes an sdfray.Shape, not {type(shape).__name__}")
+    return _native.mesh(shape._native, integer(resolution, "resolution"), _region(region))
 
 
 def union(*shapes: Shape, k: float = 0.0) -> Shape:

@@ -13,6 +13,7 @@ mod convert;
 mod errors;
 mod grid;
 mod interrupt;
+mod mesh;
 mod options;
 mod scene;
 mod shape;
@@ -61,6 +62,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(grid::bake_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(grid::bake_shape_grid, m)?)?;
     m.add_function(wrap_pyfunction!(grid::load_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh::save_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(scene::load_scene, m)?)?;
     m.add_function(wrap_pyfunction!(scene::write_scene, m)?)?;
     m.add_function(wrap_pyfunction!(scene::write_text, m)?)?;
