@@ -182,6 +182,40 @@ class Shape:
             return self.onion(number(thickness, "thickness") / 2)
         return self.onion(number(width, "width"))
 
+    @property
+    def planar(self) -> bool:
+        """Whether this is a 2D shape (its field does not depend on z): the
+        2D primitives and their unions, offsets, moves and turns about z.
+
+        >>> import sdfray as sr
+        >>> sr.circle(1).planar, sr.sphere(1).planar
+        (True, False)
+        """
+        return self._native.planar
+
+    def extrude(self, height: float) -> Shape:
+        """The cross-section at z = 0 extruded to full ``height`` along z
+        (fogleman/sdf's ``extrude``): exact for an exact 2D shape, a bound for
+        the section of a 3D one.
+
+        >>> import sdfray as sr
+        >>> round(float(sr.rectangle((2, 1)).extrude(0.5).eval([[0, 0, 1]])[0]), 4)
+        0.75
+        """
+        return Shape(self._native.extrude(number(height, "height")))
+
+    def revolve(self, offset: float = 0.0) -> Shape:
+        """The cross-section at z = 0 turned about the z axis, its x
+        ``offset`` from the axis (fogleman/sdf's ``revolve``): exact for an
+        exact 2D shape.
+
+        >>> import sdfray as sr
+        >>> ring = sr.circle(0.25).revolve(1)
+        >>> round(float(ring.eval([[0, 1, 0]])[0]), 4)
+        -0.25
+        """
+        return Shape(self._native.revolve(number(offset, "offset")))
+
     def erode(self, radius: float) -> Shape:
         """The shape shrunk by ``radius`` (``f + radius``; a bound).
 
@@ -704,6 +738,84 @@ def infinite_cylinder(radius: float) -> Shape:
     [1.5]
     """
     return Shape(_native.infinite_cylinder(number(radius, "radius")))
+
+
+def circle(radius: float = 1.0) -> Shape:
+    """A circle in the xy plane (a 2D shape: endless along z; the same node
+    as :func:`infinite_cylinder`). Exact.
+
+    >>> import sdfray as sr
+    >>> sr.circle(1).eval([[2, 0, 5]]).tolist()
+    [1.0]
+    """
+    return infinite_cylinder(radius)
+
+
+def rectangle(size: float | Sequence[float] = 1.0) -> Shape:
+    """A rectangle of full ``size`` (one number: a square) in the xy plane,
+    centred (a 2D shape). Exact.
+
+    >>> import sdfray as sr
+    >>> sr.rectangle((2, 1)).eval([[0, 1.5, 0]]).tolist()
+    [1.0]
+    """
+    w, h = _size2(size, "size")
+    return Shape(_native.rectangle((w, h)))
+
+
+def rounded_rectangle(size: float | Sequence[float], radius: float) -> Shape:
+    """A rectangle of full ``size`` with corners rounded by ``radius`` (a 2D
+    shape; a distance bound).
+
+    >>> import sdfray as sr
+    >>> round(float(sr.rounded_rectangle((2, 2), 0.5).eval([[1, 1, 0]])[0]), 4)
+    0.2071
+    """
+    w, h = _size2(size, "size")
+    r = number(radius, "radius")
+    if not 0 <= 2 * r < min(w, h):
+        raise InvalidParameterError(f"radius must be in [0, {min(w, h) / 2}), not {r}")
+    return rectangle((w - 2 * r, h - 2 * r)).dilate(r)
+
+
+def polygon(points: Sequence[Sequence[float]]) -> Shape:
+    """A closed polygon through ``points`` (``[x, y]`` pairs, in order either
+    way round) in the xy plane (a 2D shape; inside is where its edges wind
+    an odd number of times). Exact.
+
+    >>> import sdfray as sr
+    >>> tri = sr.polygon([(0, 0), (2, 0), (0, 2)])
+    >>> [round(float(v), 4) for v in tri.eval([[0.5, 0.5, 0], [-1, 0, 0]])]
+    [-0.5, 1.0]
+    """
+    pts = np.asarray(numeric_array(points, "points"), dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise InvalidParameterError(f"points must be [x, y] pairs, not an array of shape {pts.shape}")
+    return Shape(_native.polygon([(float(x), float(y)) for x, y in pts]))
+
+
+def hexagon(radius: float) -> Shape:
+    """A regular hexagon of inradius ``radius`` (centre to the middle of a
+    side, as fogleman/sdf's ``hexagon``) in the xy plane, flat sides up and
+    down (a 2D shape). Exact.
+
+    >>> import sdfray as sr
+    >>> round(float(sr.hexagon(1).eval([[0, 2, 0]])[0]), 4)
+    1.0
+    """
+    r = number(radius, "radius")
+    big = r / np.cos(np.pi / 6)
+    return polygon([(big * np.cos(a), big * np.sin(a)) for a in np.arange(6) * np.pi / 3])
+
+
+def _size2(size: float | Sequence[float], name: str) -> tuple[float, float]:
+    if is_number(size):
+        v = number(size, name)  # type: ignore[arg-type]
+        return (v, v)
+    items = list(size)  # type: ignore[arg-type]
+    if len(items) != 2:
+        raise InvalidParameterError(f"{name} must be a number or two numbers, not {size!r}")
+    return (number(items[0], name), number(items[1], name))
 
 
 def _bound(value: float | None, name: str) -> float | None:

@@ -118,3 +118,33 @@ def test_repeat_padding_from_python_and_scene_files(tmp_path: Path) -> None:
     np.testing.assert_array_equal(sr.load(scene).shape.eval(P), got)
     with pytest.raises(sr.Error):
         ball.repeat((1, 0, 0), padding=4)
+
+
+def test_2d_shapes_extrude_and_revolve() -> None:
+    x, y, z = P.T
+    np.testing.assert_allclose(sr.circle(0.5).eval(P), np.hypot(x, y) - 0.5, atol=1e-6)
+    qx, qy = np.abs(x) - 1, np.abs(y) - 0.5
+    rect = np.hypot(np.maximum(qx, 0), np.maximum(qy, 0)) + np.minimum(np.maximum(qx, qy), 0)
+    np.testing.assert_allclose(sr.rectangle((2, 1)).eval(P), rect, atol=1e-5)
+    np.testing.assert_allclose(
+        sr.rounded_rectangle((2, 1), 0.2).eval(P),
+        sr.rectangle((1.6, 0.6)).eval(P) - 0.2,
+        atol=1e-5,
+    )
+    # A hexagon of inradius 1: 1 from the centre to the middle of each side.
+    hexa = sr.hexagon(1)
+    sides = np.array([[np.cos(a), np.sin(a), 0] for a in np.pi / 6 + np.arange(6) * np.pi / 3])
+    np.testing.assert_allclose(hexa.eval(sides), 0, atol=1e-5)
+    np.testing.assert_allclose(hexa.eval(2 * sides), 1, atol=1e-5)
+    assert hexa.planar and hexa.exactness == "exact"
+    # Extruded and turned.
+    block = sr.rectangle((2, 1)).extrude(0.6)
+    np.testing.assert_allclose(block.eval(P), sr.box((2, 1, 0.6)).eval(P), atol=1e-5)
+    ring = sr.circle(0.3).revolve(1.2)
+    want = np.hypot(np.hypot(x, y) - 1.2, z) - 0.3
+    np.testing.assert_allclose(ring.eval(P), want, atol=1e-5)
+    assert ring.exactness == "exact" and sr.sphere(1).extrude(1).exactness == "bound"
+    with pytest.raises(sr.Error):
+        sr.polygon([(0, 0), (1, 1)])
+    with pytest.raises(sr.Error):
+        sr.rounded_rectangle((1, 1), 0.6)

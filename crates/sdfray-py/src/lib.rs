@@ -38,6 +38,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(cylinder, m)?)?;
     m.add_function(wrap_pyfunction!(infinite_cylinder, m)?)?;
     m.add_function(wrap_pyfunction!(slab, m)?)?;
+    m.add_function(wrap_pyfunction!(rectangle, m)?)?;
+    m.add_function(wrap_pyfunction!(polygon, m)?)?;
     m.add_function(wrap_pyfunction!(cone, m)?)?;
     m.add_function(wrap_pyfunction!(plane, m)?)?;
     m.add_function(wrap_pyfunction!(ellipsoid, m)?)?;

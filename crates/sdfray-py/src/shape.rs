@@ -106,6 +106,16 @@ impl NativeShape {
     fn round(&self, radius: f32) -> Made {
         made(self.shape.round(radius))
     }
+    fn extrude(&self, height: f32) -> Made {
+        made(self.shape.extrude(height))
+    }
+    fn revolve(&self, offset: f32) -> Made {
+        made(self.shape.revolve(offset))
+    }
+    #[getter]
+    fn planar(&self) -> bool {
+        self.shape.is_planar()
+    }
     fn erode(&self, radius: f32) -> Made {
         made(self.shape.erode(radius))
     }
@@ -192,6 +202,14 @@ pub fn capsule(a: [f32; 3], b: [f32; 3], radius: f32) -> Made {
 #[pyfunction]
 pub fn infinite_cylinder(radius: f32) -> Made {
     made(Shape::infinite_cylinder(radius))
+}
+#[pyfunction]
+pub fn rectangle(size: [f32; 2]) -> Made {
+    made(Shape::rectangle(size.into()))
+}
+#[pyfunction]
+pub fn polygon(points: Vec<[f32; 2]>) -> Made {
+    made(Shape::polygon(points.into_iter().map(Into::into).collect()))
 }
 #[pyfunction]
 pub fn slab(lo: [Option<f32>; 3], hi: [Option<f32>; 3], k: f32) -> Made {

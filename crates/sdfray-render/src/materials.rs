@@ -222,6 +222,8 @@ fn is_wrapper(node: &Node) -> bool {
             | Node::Round { .. }
             | Node::Onion { .. }
             | Node::Elongate { .. }
+            | Node::Extrude { .. }
+            | Node::Revolve { .. }
             | Node::Displace { .. }
     )
 }
@@ -286,6 +288,14 @@ fn rewrap(node: &Node, inner: Shape) -> Shape {
             shape: inner,
             half: *half,
         },
+        Node::Extrude { height, .. } => Node::Extrude {
+            shape: inner,
+            height: *height,
+        },
+        Node::Revolve { offset, .. } => Node::Revolve {
+            shape: inner,
+            offset: *offset,
+        },
         Node::Displace {
             by,
             amplitude,
@@ -317,6 +327,8 @@ fn wrapped(node: &Node) -> Option<&Shape> {
         | Node::Round { shape, .. }
         | Node::Onion { shape, .. }
         | Node::Elongate { shape, .. }
+        | Node::Extrude { shape, .. }
+        | Node::Revolve { shape, .. }
         | Node::Displace { shape, .. }
         | Node::Color { shape, .. } => Some(shape),
         _ => None,

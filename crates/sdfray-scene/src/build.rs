@@ -125,6 +125,10 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::HexPrism { radius, height, .. } => Shape::hex_prism(*radius, *height),
         ShapeDesc::TriPrism { radius, height, .. } => Shape::tri_prism(*radius, *height),
         ShapeDesc::InfiniteCylinder { radius, .. } => Shape::infinite_cylinder(*radius),
+        ShapeDesc::Rectangle { size, .. } => Shape::rectangle(glam::Vec2::from(*size)),
+        ShapeDesc::Polygon { points, .. } => {
+            Shape::polygon(points.iter().map(|p| glam::Vec2::from(*p)).collect())
+        }
         ShapeDesc::Slab {
             x0,
             x1,
@@ -148,6 +152,8 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         }
         ShapeDesc::Round { radius, shape, .. } => sub(shape, "shape")?.round(*radius),
         ShapeDesc::Dilate { radius, shape, .. } => sub(shape, "shape")?.dilate(*radius),
+        ShapeDesc::Extrude { height, shape, .. } => sub(shape, "shape")?.extrude(*height),
+        ShapeDesc::Revolve { offset, shape, .. } => sub(shape, "shape")?.revolve(*offset),
         ShapeDesc::Erode { radius, shape, .. } => sub(shape, "shape")?.erode(*radius),
         ShapeDesc::Orient { axis, shape, .. } => sub(shape, "shape")?.orient(v(*axis)),
         ShapeDesc::CircularArray {

@@ -778,6 +778,16 @@ shape_desc! {
         /// Radius (> 0).
         radius: f32,
     }
+    /// A rectangle of full `size` in the xy plane (2D: endless along z).
+    Rectangle = "rectangle" {
+        /// Full width and height (> 0).
+        size: [f32; 2],
+    }
+    /// A closed polygon through `points` in the xy plane (2D: endless along z).
+    Polygon = "polygon" {
+        /// The vertices `[x, y]`, in order (3 or more).
+        points: Vec<[f32; 2]>,
+    }
     /// The region between planes across the axes: `x0 < x < x1` and so on
     /// for the bounds given (at least one), smooth by `k` where they meet.
     Slab = "slab" {
@@ -873,6 +883,21 @@ shape_desc! {
         /// Rounding radius (≥ 0).
         radius: f32,
         /// The shape to round.
+        shape: Box<ShapeDesc>,
+    }
+    /// The cross-section of `shape` at z = 0 extruded to full `height` along z.
+    Extrude = "extrude" {
+        /// Full height (> 0).
+        height: f32,
+        /// The 2D shape (or the shape whose section is taken).
+        shape: Box<ShapeDesc>,
+    }
+    /// The cross-section of `shape` at z = 0 turned about the z axis.
+    Revolve = "revolve" {
+        /// Distance of the section's x = 0 from the axis.
+        #[serde(default)]
+        offset: f32,
+        /// The 2D shape (or the shape whose section is taken).
         shape: Box<ShapeDesc>,
     }
     /// The shape grown by `radius` (`f − radius`; the same as `round`).
@@ -1054,6 +1079,8 @@ impl ShapeDesc {
             | ShapeDesc::Difference { children, .. } => children.iter().collect(),
             ShapeDesc::Round { shape, .. }
             | ShapeDesc::Dilate { shape, .. }
+            | ShapeDesc::Extrude { shape, .. }
+            | ShapeDesc::Revolve { shape, .. }
             | ShapeDesc::Erode { shape, .. }
             | ShapeDesc::Orient { shape, .. }
             | ShapeDesc::CircularArray { shape, .. }
@@ -1082,6 +1109,8 @@ impl ShapeDesc {
             | ShapeDesc::HexPrism { .. }
             | ShapeDesc::TriPrism { .. }
             | ShapeDesc::InfiniteCylinder { .. }
+            | ShapeDesc::Rectangle { .. }
+            | ShapeDesc::Polygon { .. }
             | ShapeDesc::Slab { .. }
             | ShapeDesc::Blobs { .. }
             | ShapeDesc::Expr { .. }

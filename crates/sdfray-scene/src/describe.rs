@@ -290,6 +290,24 @@ fn describe_node(
             radius: *radius,
             color,
         },
+        Node::Rectangle { size } => ShapeDesc::Rectangle {
+            size: size.to_array(),
+            color,
+        },
+        Node::Polygon { points } => ShapeDesc::Polygon {
+            points: points.iter().map(|p| p.to_array()).collect(),
+            color,
+        },
+        Node::Extrude { shape, height } => ShapeDesc::Extrude {
+            height: *height,
+            shape: sub(shape)?,
+            color,
+        },
+        Node::Revolve { shape, offset } => ShapeDesc::Revolve {
+            offset: *offset,
+            shape: sub(shape)?,
+            color,
+        },
         Node::Union { children, k } => {
             if children.is_empty() {
                 return Err(ctx.unwritable(

@@ -347,6 +347,24 @@ fn every_node() -> Vec<(&'static str, Shape)> {
         ("orient", b.orient(v(1.0, 1.0, 0.0)).unwrap()),
         ("circular_array", b.circular_array(5, 1.5).unwrap()),
         (
+            "extrude of a polygon",
+            Shape::polygon(vec![
+                glam::Vec2::new(0.0, 0.0),
+                glam::Vec2::new(1.0, 0.2),
+                glam::Vec2::new(0.3, 0.9),
+            ])
+            .unwrap()
+            .extrude(0.4)
+            .unwrap(),
+        ),
+        (
+            "revolve of a rectangle",
+            Shape::rectangle(glam::Vec2::new(0.2, 0.5))
+                .unwrap()
+                .revolve(1.0)
+                .unwrap(),
+        ),
+        (
             "slab",
             Shape::slab([Some(-1.0), None, Some(0.0)], [Some(1.0), None, None], 0.1).unwrap(),
         ),

@@ -127,6 +127,12 @@ fn every_node_json(vm_path: &str) -> String {
         format!(r#"{{"type": "erode", "radius": 0.1, "shape": {s}}}"#),
         format!(r#"{{"type": "orient", "axis": [1, 0, 0], "shape": {s}}}"#),
         format!(r#"{{"type": "circular_array", "count": 6, "offset": 1, "shape": {s}}}"#),
+        r#"{"type": "rectangle", "size": [1, 2]}"#.into(),
+        r#"{"type": "polygon", "points": [[0, 0], [1, 0], [0, 1]]}"#.into(),
+        r#"{"type": "extrude", "height": 0.5, "shape": {"type": "rectangle", "size": [1, 2]}}"#
+            .into(),
+        r#"{"type": "revolve", "offset": 1, "shape": {"type": "rectangle", "size": [0.2, 0.4]}}"#
+            .into(),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -181,6 +187,10 @@ const EVERY_KIND: &[&str] = &[
     "round",
     "rotate",
     "union",
+    "rectangle",
+    "polygon",
+    "extrude",
+    "revolve",
 ];
 
 #[test]

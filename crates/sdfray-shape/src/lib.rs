@@ -28,7 +28,7 @@ pub use grid::GridField;
 pub use ops::{BinaryOp, UnaryOp};
 
 use error::{check_finite, check_non_negative, check_positive};
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec2, Vec3};
 use std::sync::Arc;
 
 /// The one list of which fields of a node are its children, for shared and
@@ -44,6 +44,8 @@ macro_rules! children_of {
             Node::Round { shape, .. }
             | Node::Onion { shape, .. }
             | Node::Elongate { shape, .. }
+            | Node::Extrude { shape, .. }
+            | Node::Revolve { shape, .. }
             | Node::Translate { shape, .. }
             | Node::Rotate { shape, .. }
             | Node::Scale { shape, .. }
@@ -78,6 +80,9 @@ pub fn repeat_reach(child: &Aabb, period: Vec3, padding: u32) -> Option<Vec3> {
         .all(|a| period[a] <= 0.0 || reach[a] < (padding as f32 + 0.5) * period[a])
         .then_some(reach)
 }
+
+/// Most points of a [`Shape::polygon`].
+pub const MAX_POLYGON_POINTS: usize = 65_536;
 
 /// Most copies [`Shape::circular_array`] makes.
 pub const MAX_ARRAY_COPIES: u32 = 4096;
@@ -187,9 +192,20 @@ pub enum Node {
         radius: f32,
         height: f32,
     },
-    /// A cylinder along z without ends: `length(p.xy) − radius`.
+    /// A cylinder along z without ends: `length(p.xy) − radius` (also the
+    /// 2D circle).
     InfiniteCylinder {
         radius: f32,
+    },
+    /// A rectangle of full `size` in the xy plane, endless along z (a 2D
+    /// shape: its field does not depend on z).
+    Rectangle {
+        size: Vec2,
+    },
+    /// A closed polygon in the xy plane (vertices in order, either way
+    /// round), endless along z (a 2D shape).
+    Polygon {
+        points: Vec<Vec2>,
     },
 
     // ---- operators ----
@@ -215,6 +231,18 @@ pub enum Node {
     Onion {
         shape: Shape,
         thickness: f32,
+    },
+    /// The cross-section of `shape` at z = 0, extruded to full `height`
+    /// along z.
+    Extrude {
+        shape: Shape,
+        height: f32,
+    },
+    /// The cross-section of `shape` at z = 0 turned about the z axis: its x
+    /// is the distance from the axis less `offset`, its y is z.
+    Revolve {
+        shape: Shape,
+        offset: f32,
     },
     Elongate {
         shape: Shape,
@@ -460,6 +488,88 @@ impl Shape {
     pub fn infinite_cylinder(radius: f32) -> Result<Shape> {
         check_positive("infinite_cylinder", "radius", radius)?;
         Ok(Self::from_node(Node::InfiniteCylinder { radius }))
+    }
+    /// A rectangle of full `size` in the xy plane (a 2D shape, endless
+    /// along z). Exact.
+    pub fn rectangle(size: Vec2) -> Result<Shape> {
+        check_positive("rectangle", "size", size.x)?;
+        check_positive("rectangle", "size", size.y)?;
+        Ok(Self::from_node(Node::Rectangle { size }))
+    }
+    /// A closed polygon through `points` in the xy plane (a 2D shape,
+    /// endless along z; at least 3 and at most [`MAX_POLYGON_POINTS`]
+    /// points, in order either way round, edges may cross: inside is where
+    /// the edges wind an odd number of times). Exact.
+    pub fn polygon(points: Vec<Vec2>) -> Result<Shape> {
+        if !(3..=MAX_POLYGON_POINTS).contains(&points.len()) {
+            return Err(ShapeError::InvalidStructure {
+                node: "polygon",
+                reason: format!(
+                    "needs 3 to {MAX_POLYGON_POINTS} points, not {}",
+                    points.len()
+                ),
+            });
+        }
+        for p in &points {
+            check_finite("polygon", "points", p.x)?;
+            check_finite("polygon", "points", p.y)?;
+        }
+        let area: f32 = (0..points.len())
+            .map(|i| points[i].perp_dot(points[(i + 1) % points.len()]))
+            .sum();
+        if area == 0.0 {
+            return Err(ShapeError::InvalidStructure {
+                node: "polygon",
+                reason: "its points enclose no area".into(),
+            });
+        }
+        Ok(Self::from_node(Node::Polygon { points }))
+    }
+    /// The cross-section at z = 0 extruded to full `height` along z
+    /// (fogleman/sdf's `extrude`). Exact for an exact 2D shape
+    /// ([`Shape::is_planar`]); a bound for the cross-section of a 3D one.
+    pub fn extrude(&self, height: f32) -> Result<Shape> {
+        check_positive("extrude", "height", height)?;
+        Ok(Self::from_node(Node::Extrude {
+            shape: self.clone(),
+            height,
+        }))
+    }
+    /// The cross-section at z = 0 turned about the z axis, `offset` from
+    /// it (fogleman/sdf's `revolve`). Exact for an exact 2D shape; a bound
+    /// for the cross-section of a 3D one.
+    pub fn revolve(&self, offset: f32) -> Result<Shape> {
+        check_finite("revolve", "offset", offset)?;
+        Ok(Self::from_node(Node::Revolve {
+            shape: self.clone(),
+            offset,
+        }))
+    }
+    /// Whether the field does not depend on z (a 2D shape): 2D primitives,
+    /// and unions, intersections, differences, offsets, shells, colours,
+    /// translations, rotations about z and uniform scales of them.
+    #[must_use]
+    pub fn is_planar(&self) -> bool {
+        self.fold(|s, kids: &[bool]| {
+            let all = !kids.is_empty() && kids.iter().all(|&k| k);
+            match s.node() {
+                Node::Rectangle { .. } | Node::Polygon { .. } | Node::InfiniteCylinder { .. } => {
+                    true
+                }
+                Node::Union { .. }
+                | Node::Intersection { .. }
+                | Node::Difference { .. }
+                | Node::Round { .. }
+                | Node::Onion { .. }
+                | Node::Translate { .. }
+                | Node::Scale { .. }
+                | Node::Color { .. } => all,
+                Node::Rotate { rotation, .. } => {
+                    all && (*rotation * Vec3::Z).abs_diff_eq(Vec3::Z, 1e-6)
+                }
+                _ => false,
+            }
+        })
     }
     pub fn tri_prism(radius: f32, height: f32) -> Result<Shape> {
         check_positive("tri_prism", "radius", radius)?;
@@ -872,6 +982,10 @@ impl Shape {
             Node::Capsule { .. } => "capsule",
             Node::Cylinder { .. } => "cylinder",
             Node::InfiniteCylinder { .. } => "infinite_cylinder",
+            Node::Rectangle { .. } => "rectangle",
+            Node::Polygon { .. } => "polygon",
+            Node::Extrude { .. } => "extrude",
+            Node::Revolve { .. } => "revolve",
             Node::Cone { .. } => "cone",
             Node::Plane { .. } => "plane",
             Node::Ellipsoid { .. } => "ellipsoid",

@@ -137,6 +137,24 @@ fn primitive_bounds(node: &Node) -> Option<Aabb> {
             b
         }
         Node::Ellipsoid { radii } => Aabb::centered(*radii),
+        Node::Rectangle { size } => {
+            let mut b = Aabb::centered(Vec3::new(size.x * 0.5, size.y * 0.5, 0.0));
+            b.min.z = f32::NEG_INFINITY;
+            b.max.z = f32::INFINITY;
+            b
+        }
+        Node::Polygon { points } => {
+            let lo = points
+                .iter()
+                .fold(glam::Vec2::splat(f32::INFINITY), |a, p| a.min(*p));
+            let hi = points
+                .iter()
+                .fold(glam::Vec2::splat(f32::NEG_INFINITY), |a, p| a.max(*p));
+            Aabb::new(
+                Vec3::new(lo.x, lo.y, f32::NEG_INFINITY),
+                Vec3::new(hi.x, hi.y, f32::INFINITY),
+            )
+        }
         Node::InfiniteCylinder { radius } => {
             let mut b = Aabb::centered(Vec3::splat(*radius));
             b.min.z = f32::NEG_INFINITY;
@@ -215,6 +233,42 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 exactness: at_most_bound(c.exactness),
                 lipschitz: c.lipschitz,
                 bounds: c.bounds.grown(*thickness / c.lipschitz.max(1e-6)),
+            }
+        }
+        Node::Extrude { shape, height } => {
+            let c = c0.expect("child");
+            let mut b = c.bounds;
+            b.min.z = -height * 0.5;
+            b.max.z = height * 0.5;
+            Props {
+                range: FULL,
+                exactness: extruded(c.exactness, shape.is_planar()),
+                lipschitz: c.lipschitz.max(1.0),
+                bounds: b,
+            }
+        }
+        Node::Revolve { shape, offset } => {
+            let c = c0.expect("child");
+            // The section's x is the distance from the axis less `offset`.
+            let r = (c.bounds.min.x + offset)
+                .abs()
+                .max((c.bounds.max.x + offset).abs());
+            let b = if c.bounds.min.x.is_finite() && c.bounds.max.x.is_finite() {
+                Aabb::new(
+                    Vec3::new(-r, -r, c.bounds.min.y),
+                    Vec3::new(r, r, c.bounds.max.y),
+                )
+            } else {
+                let mut b = Aabb::INFINITE;
+                b.min.z = c.bounds.min.y;
+                b.max.z = c.bounds.max.y;
+                b
+            };
+            Props {
+                range: FULL,
+                exactness: extruded(c.exactness, shape.is_planar()),
+                lipschitz: c.lipschitz,
+                bounds: b,
             }
         }
         Node::Elongate { half, .. } => {
@@ -487,6 +541,17 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
         }
     } else {
         p
+    }
+}
+
+/// What extruding or revolving a cross-section gives: exact for an exact
+/// 2D shape; for a 3D shape's cross-section, whose value at z = 0 is at most
+/// the distance within the plane, a bound (the formulas grow with it).
+fn extruded(child: Exactness, planar: bool) -> Exactness {
+    match child {
+        Exactness::Exact if planar => Exactness::Exact,
+        Exactness::Field => Exactness::Field,
+        _ => Exactness::Bound,
     }
 }
 

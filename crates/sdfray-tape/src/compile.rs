@@ -309,6 +309,22 @@ impl Builder {
                 count,
                 padding,
             } => self.outlined(|this| this.repeat(shape, p, *period, *count, *padding)),
+            Node::Extrude { shape, height } => self.outlined(|this| {
+                let zero = this.konst(0.0)?;
+                let d = this.compile(shape, [p[0], p[1], zero])?;
+                let az = this.un(Op::Abs, p[2])?;
+                let w = this.add_c(az, -height * 0.5)?;
+                this.corner(d, w)
+            }),
+            Node::Revolve { shape, offset } => self.outlined(|this| {
+                let xx = this.un(Op::Square, p[0])?;
+                let yy = this.un(Op::Square, p[1])?;
+                let r2 = this.bin(Op::Add, xx, yy)?;
+                let r = this.un(Op::Sqrt, r2)?;
+                let r = this.add_c(r, -offset)?;
+                let zero = this.konst(0.0)?;
+                this.compile(shape, [r, p[2], zero])
+            }),
             Node::Twist { shape, rate } => self.outlined(|this| {
                 let rho = deform::twist_radius(&shape.bounds()).max(1e-6);
                 // Project onto the cylinder of radius ρ, twist, add the radial excess.
@@ -547,6 +563,93 @@ impl Builder {
         }
     }
 
+    /// The distance from `(a, b)` to the negative quadrant, signed:
+    /// `min(max(a, b), 0) + length(max((a, b), 0))` (a box's corner in 2D;
+    /// extrusions and rectangles).
+    fn corner(&mut self, a: Id, b: Id) -> Result<Id, ShapeError> {
+        let zero = self.konst(0.0)?;
+        let m = self.bin(Op::Max, a, b)?;
+        let inside = self.bin(Op::Min, m, zero)?;
+        let a0 = self.bin(Op::Max, a, zero)?;
+        let b0 = self.bin(Op::Max, b, zero)?;
+        let a2 = self.un(Op::Square, a0)?;
+        let b2 = self.un(Op::Square, b0)?;
+        let s = self.bin(Op::Add, a2, b2)?;
+        let outside = self.un(Op::Sqrt, s)?;
+        self.bin(Op::Add, inside, outside)
+    }
+
+    /// A rectangle of half-size `h` in the xy plane.
+    fn rectangle(&mut self, p: [Id; 3], h: glam::Vec2) -> Result<Id, ShapeError> {
+        let ax = self.un(Op::Abs, p[0])?;
+        let qx = self.add_c(ax, -h.x)?;
+        let ay = self.un(Op::Abs, p[1])?;
+        let qy = self.add_c(ay, -h.y)?;
+        self.corner(qx, qy)
+    }
+
+    /// A polygon in the xy plane: the distance to the nearest edge, negative
+    /// where the edges wind an odd number of times (each edge the point's
+    /// horizontal ray crosses flips the sign).
+    fn polygon(&mut self, p: [Id; 3], points: &[glam::Vec2]) -> Result<Id, ShapeError> {
+        let (x, y) = (p[0], p[1]);
+        let mut best: Option<Id> = None;
+        let mut sign: Option<Id> = None;
+        let n = points.len();
+        for i in 0..n {
+            let (vi, vj) = (points[i], points[(i + n - 1) % n]);
+            let e = vj - vi;
+            // w = p − vi; the nearest point of the edge: vi + e·clamp(w·e/e·e).
+            let wx = self.add_c(x, -vi.x)?;
+            let wy = self.add_c(y, -vi.y)?;
+            let ee = e.length_squared();
+            let d = if ee > 0.0 {
+                let ex = self.mul_c(wx, e.x / ee)?;
+                let ey = self.mul_c(wy, e.y / ee)?;
+                let t = self.bin(Op::Add, ex, ey)?;
+                let t = self.clamp(t, 0.0, 1.0)?;
+                let tx = self.mul_c(t, -e.x)?;
+                let ty = self.mul_c(t, -e.y)?;
+                let bx = self.bin(Op::Add, wx, tx)?;
+                let by = self.bin(Op::Add, wy, ty)?;
+                let bx2 = self.un(Op::Square, bx)?;
+                let by2 = self.un(Op::Square, by)?;
+                self.bin(Op::Add, bx2, by2)?
+            } else {
+                let wx2 = self.un(Op::Square, wx)?;
+                let wy2 = self.un(Op::Square, wy)?;
+                self.bin(Op::Add, wx2, wy2)?
+            };
+            best = Some(match best {
+                None => d,
+                Some(b) => self.bin(Op::Min, b, d)?,
+            });
+            // The edge flips the sign when y lies in [vi.y, vj.y) or
+            // [vj.y, vi.y) and the point is on the side where the crossing
+            // is to its right: c1 = y ≥ vi.y, c2 = y < vj.y,
+            // c3 = e.x·w.y > e.y·w.x; a flip when all three agree.
+            let vy = self.konst(vi.y)?;
+            let c1 = self.bin(Op::Ge, y, vy)?;
+            let wy_ = self.konst(vj.y)?;
+            let c2 = self.bin(Op::Lt, y, wy_)?;
+            let l = self.mul_c(wy, e.x)?;
+            let r = self.mul_c(wx, e.y)?;
+            let c3 = self.bin(Op::Gt, l, r)?;
+            let a = self.bin(Op::Eq, c1, c2)?;
+            let b = self.bin(Op::Eq, c2, c3)?;
+            let flip = self.bin(Op::Mul, a, b)?;
+            // 1 − 2·flip: −1 where it flips.
+            let f = self.mul_c(flip, -2.0)?;
+            let f = self.add_c(f, 1.0)?;
+            sign = Some(match sign {
+                None => f,
+                Some(s) => self.bin(Op::Mul, s, f)?,
+            });
+        }
+        let d = self.un(Op::Sqrt, best.expect("three points or more"))?;
+        self.bin(Op::Mul, d, sign.expect("three points or more"))
+    }
+
     /// The nodes without children (see [`Builder::outlined`] for why they
     /// are apart).
     #[inline(never)]
@@ -600,6 +703,8 @@ impl Builder {
                 &[radii.x, radii.y, radii.z, radii.min_element()],
             )?,
             Node::Octahedron { size } => prim(self, Op::Octahedron, &[*size])?,
+            Node::Rectangle { size } => self.rectangle(p, *size * 0.5)?,
+            Node::Polygon { points } => self.polygon(p, points)?,
             Node::InfiniteCylinder { radius } => {
                 let x2 = self.un(Op::Square, p[0])?;
                 let y2 = self.un(Op::Square, p[1])?;

@@ -298,3 +298,99 @@ fn padding_keeps_children_that_reach_into_neighbouring_cells_whole() {
     assert_eq!(over.exactness(), Exactness::Field);
     assert!(ball.repeat_padded(Vec3::X, None, 4).is_err());
 }
+
+/// The signed distance to a closed polygon, by brute force: the nearest
+/// edge, negative inside by counting crossings of a ray along +x.
+fn polygon_distance(p: DVec3, points: &[[f64; 2]]) -> f64 {
+    let n = points.len();
+    let (x, y) = (p.x, p.y);
+    let mut best = f64::INFINITY;
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (points[i], points[(i + 1) % n]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let t = (((x - a[0]) * ex + (y - a[1]) * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0);
+        best = best.min((x - a[0] - t * ex).hypot(y - a[1] - t * ey));
+        if (a[1] > y) != (b[1] > y) && x < a[0] + (y - a[1]) / (b[1] - a[1]) * ex {
+            inside = !inside;
+        }
+    }
+    if inside {
+        -best
+    } else {
+        best
+    }
+}
+
+#[test]
+fn rectangles_and_polygons_are_exact_2d_distances() {
+    let r = Shape::rectangle(glam::Vec2::new(1.2, 0.6)).unwrap();
+    assert!(r.is_planar() && r.exactness() == Exactness::Exact);
+    check(
+        "rectangle",
+        &r,
+        |p| {
+            let q = DVec3::new(p.x.abs() - 0.6, p.y.abs() - 0.3, 0.0);
+            q.max(DVec3::ZERO).length() + q.x.max(q.y).min(0.0)
+        },
+        1e-5,
+    );
+    // A star: not convex, both ways round.
+    let star: Vec<[f64; 2]> = (0..10)
+        .map(|i| {
+            let a = std::f64::consts::TAU * f64::from(i) / 10.0;
+            let r = if i % 2 == 0 { 2.0 } else { 0.8 };
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect();
+    for points in [star.clone(), star.iter().rev().copied().collect()] {
+        let s = Shape::polygon(
+            points
+                .iter()
+                .map(|p| glam::Vec2::new(p[0] as f32, p[1] as f32))
+                .collect(),
+        )
+        .unwrap();
+        assert!(s.is_planar() && s.exactness() == Exactness::Exact);
+        check("polygon", &s, |p| polygon_distance(p, &points), 1e-5);
+    }
+    assert!(Shape::polygon(vec![glam::Vec2::ZERO, glam::Vec2::X]).is_err());
+    assert!(Shape::polygon(vec![glam::Vec2::ZERO, glam::Vec2::X, glam::Vec2::X * 2.0]).is_err());
+}
+
+#[test]
+fn extrusions_and_revolutions_of_2d_shapes_are_exact() {
+    let half = DVec3::new(0.6, 0.3, 0.4);
+    let slab = Shape::rectangle(glam::Vec2::new(1.2, 0.6))
+        .unwrap()
+        .extrude(0.8)
+        .unwrap();
+    assert_eq!(slab.exactness(), Exactness::Exact);
+    check("extrude", &slab, |p| cube(p, half), 1e-5);
+    let b = slab.bounds();
+    assert_eq!((b.min.z, b.max.z), (-0.4, 0.4));
+    // A circle turned about z at a distance: a torus around z.
+    let ring = Shape::infinite_cylinder(0.3).unwrap().revolve(1.0).unwrap();
+    assert_eq!(ring.exactness(), Exactness::Exact);
+    check(
+        "revolve",
+        &ring,
+        |p| (p.x.hypot(p.y) - 1.0).hypot(p.z) - 0.3,
+        1e-5,
+    );
+    // The section of a 3D shape gives a bound.
+    let section = Shape::sphere(1.0).unwrap().extrude(1.0).unwrap();
+    assert!(!Shape::sphere(1.0).unwrap().is_planar());
+    assert_eq!(section.exactness(), Exactness::Bound);
+    check(
+        "extruded section",
+        &section,
+        |p| {
+            let d = p.x.hypot(p.y) - 1.0;
+            let w = p.z.abs() - 0.5;
+            d.max(w).min(0.0) + d.max(0.0).hypot(w.max(0.0))
+        },
+        1e-5,
+    );
+    assert!(slab.extrude(0.0).is_err() && slab.revolve(f32::NAN).is_err());
+}
