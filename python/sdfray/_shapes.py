@@ -810,7 +810,7 @@ def hexagon(radius: float) -> Shape:
 
 def _size2(size: float | Sequence[float], name: str) -> tuple[float, float]:
     if is_number(size):
-        v = number(size, name)  # type: ignore[arg-type]
+        v = number(size, name)
         return (v, v)
     items = list(size)  # type: ignore[arg-type]
     if len(items) != 2:
