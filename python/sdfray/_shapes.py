@@ -584,7 +584,7 @@ def mesh(
     ``region`` (the shape's bounds grown by three cells when absent); the
     mesh is watertight and oriented, and vertices are refined along the grid
     edges to within 10⁻⁴ cell of a distance field's surface. Runs without
-    the GIL (not interruptible yet).
+    the GIL; Ctrl-C stops it.
 
     >>> import sdfray as sr
     >>> v, t = sr.mesh(sr.box(1), resolution=8)

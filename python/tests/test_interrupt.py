@@ -35,6 +35,7 @@ CALLS: dict[str, Callable[[], object]] = {
     "eval": lambda: gyroids(200).eval(np.zeros((8_000_000, 3), np.float32)),
     "gradient": lambda: gyroids(200).gradient(np.zeros((2_000_000, 3), np.float32)),
     "bake": lambda: sr.bake(gyroids(12), resolution=256, mips=False),
+    "mesh": lambda: sr.mesh(gyroids(12), resolution=320),
 }
 
 # When the interrupt arrives, and how soon after it the call must have ended.

@@ -179,24 +179,9 @@ fn layout(region: &Aabb, resolution: u32) -> Result<(Vec3, f32, [u64; 3])> {
 /// Nodes per side of the bricks a shape bake evaluates with one simplified tape.
 const BRICK: usize = 16;
 
-/// Watches a long bake: told the fraction done (0 to 1) between batches,
-/// asked between boxes of nodes whether to stop. A bake that stops returns
-/// [`GridError::Cancelled`]. Any `Fn(f32) + Sync` closure is a watch that
-/// never stops.
-pub trait BakeWatch: Sync {
-    /// The fraction of the bake that is done.
-    fn progress(&self, _fraction: f32) {}
-    /// Whether to stop now.
-    fn stop(&self) -> bool {
-        false
-    }
-}
-
-impl<F: Fn(f32) + Sync> BakeWatch for F {
-    fn progress(&self, fraction: f32) {
-        self(fraction);
-    }
-}
+/// Watches a long bake (the fraction done between batches; asked between
+/// boxes of nodes whether to stop, giving [`GridError::Cancelled`]).
+pub use sdfray_shape::watch::Watch as BakeWatch;
 
 /// Bakes any shape over `region`, `resolution` cells on the longest axis,
 /// by evaluating it at every node with the batch evaluator, brick by brick

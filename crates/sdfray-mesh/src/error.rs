@@ -47,6 +47,9 @@ pub enum MeshError {
     #[error("mesh: {0}")]
     Shape(#[from] sdfray_shape::ShapeError),
     /// A file name whose extension names no format this crate writes.
+    /// A [`Watch`](sdfray_shape::watch::Watch) asked the mesher to stop.
+    #[error("mesh: cancelled")]
+    Cancelled,
     #[error("{path}: unknown mesh format (expected .stl, .obj or .ply)")]
     UnknownFormat { path: PathBuf },
     /// A file could not be written.

@@ -43,9 +43,10 @@ use crate::trimesh::TriMesh;
 use glam::Vec3;
 use rayon::prelude::*;
 use sdfray_eval::{BatchEvaluator, IntervalEvaluator};
+use sdfray_shape::watch::Watch;
 use sdfray_shape::{Aabb, Shape};
 use sdfray_tape::Tape;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Default memory limit of the node grid: 8 GiB.
@@ -179,13 +180,14 @@ pub fn mesh_shape(
 }
 
 /// [`mesh_shape`], telling `progress` the fraction done (0 to 1, from any
-/// thread), and saying what it did.
+/// thread) and asking it between bricks and stages whether to stop
+/// ([`MeshError::Cancelled`]), and saying what it did.
 pub fn mesh_shape_watched(
     shape: &Shape,
     region: &Aabb,
     resolution: u32,
     options: &MeshOptions,
-    progress: &(dyn Fn(f32) + Sync),
+    progress: &dyn Watch,
 ) -> Result<(TriMesh, MeshReport)> {
     let start = Instant::now();
     let (origin, cell, dims) = layout(region, resolution)?;
@@ -200,13 +202,23 @@ pub fn mesh_shape_watched(
         dims,
         clip: Aabb::new(origin, far).grown(-0.5 * cell),
     };
-    progress(0.0);
+    let check = || {
+        if progress.stop() {
+            Err(MeshError::Cancelled)
+        } else {
+            Ok(())
+        }
+    };
+    progress.progress(0.0);
     let (values, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
-    progress(0.6);
+    check()?;
+    progress.progress(0.6);
     let corners = grid.triangles(&values);
-    progress(0.8);
+    check()?;
+    progress.progress(0.8);
     let mesh = grid.weld(&tape, &values, corners, options.refine_steps)?;
-    progress(1.0);
+    check()?;
+    progress.progress(1.0);
     let report = MeshReport {
         dims: grid.dims,
         cell,
@@ -292,11 +304,7 @@ impl NodeGrid {
     }
 
     /// The field at every node (step 1); and the bricks, and those skipped.
-    fn evaluate(
-        &self,
-        tape: &Tape,
-        progress: &(dyn Fn(f32) + Sync),
-    ) -> Result<(Vec<f32>, usize, usize)> {
+    fn evaluate(&self, tape: &Tape, progress: &dyn Watch) -> Result<(Vec<f32>, usize, usize)> {
         let [nx, ny, nz] = self.dims;
         let slab = nx * ny;
         let mut values = vec![0f32; slab * nz];
@@ -305,6 +313,7 @@ impl NodeGrid {
         let bricks = per_axis[0] * per_axis[1] * per_axis[2];
         let done = AtomicUsize::new(0);
         let skipped = AtomicUsize::new(0);
+        let stopped = AtomicBool::new(false);
         values
             .par_chunks_mut(slab * BRICK)
             .enumerate()
@@ -323,6 +332,10 @@ impl NodeGrid {
                     for j0 in (0..ny).step_by(BRICK) {
                         let j1 = (j0 + BRICK).min(ny);
                         for i0 in (0..nx).step_by(BRICK) {
+                            if progress.stop() {
+                                stopped.store(true, Ordering::Relaxed);
+                                return;
+                            }
                             let i1 = (i0 + BRICK).min(nx);
                             let lo = self.node([i0, j0, k0]);
                             let hi = self.node([i1 - 1, j1 - 1, k1 - 1]);
@@ -383,11 +396,14 @@ impl NodeGrid {
                                 }
                             }
                             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                            progress(0.6 * n as f32 / bricks as f32);
+                            progress.progress(0.6 * n as f32 / bricks as f32);
                         }
                     }
                 },
             );
+        if stopped.into_inner() {
+            return Err(MeshError::Cancelled);
+        }
         if let Some(n) = values.iter().position(|v| !v.is_finite()) {
             let p = self.node(self.unindex(n));
             return Err(MeshError::NotFinite {

@@ -258,3 +258,42 @@ fn fields_that_are_not_finite_are_refused_with_the_place() {
     let e = mesh_shape(&nan, &Aabb::centered(Vec3::ONE), 8, &MeshOptions::default()).unwrap_err();
     assert!(matches!(e, MeshError::NotFinite { .. }), "{e}");
 }
+
+/// Stops once asked `after` times.
+struct StopAfter {
+    after: u64,
+    asked: std::sync::atomic::AtomicU64,
+}
+
+impl sdfray_shape::watch::Watch for StopAfter {
+    fn stop(&self) -> bool {
+        self.asked
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            >= self.after
+    }
+}
+
+#[test]
+fn a_watch_that_stops_cancels_the_mesh() {
+    let s = sphere();
+    let region = sdfray_mesh::default_region(&s, 64).unwrap();
+    for after in [0, 3, 40] {
+        let watch = StopAfter {
+            after,
+            asked: Default::default(),
+        };
+        let got = sdfray_mesh::mesh_shape_watched(&s, &region, 64, &MeshOptions::default(), &watch);
+        assert!(
+            matches!(got, Err(sdfray_mesh::MeshError::Cancelled)),
+            "{after}: {:?}",
+            got.map(|_| ())
+        );
+    }
+    let never = StopAfter {
+        after: u64::MAX,
+        asked: Default::default(),
+    };
+    let (m, _) =
+        sdfray_mesh::mesh_shape_watched(&s, &region, 64, &MeshOptions::default(), &never).unwrap();
+    assert_eq!(m.triangles, mesh(&s, 64).triangles);
+}

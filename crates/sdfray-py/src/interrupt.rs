@@ -36,7 +36,7 @@ impl sdfray_render::Progress for Stop {
     }
 }
 
-impl sdfray_grid::BakeWatch for Stop {
+impl sdfray_shape::watch::Watch for Stop {
     fn stop(&self) -> bool {
         self.is_set()
     }

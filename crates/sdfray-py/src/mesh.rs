@@ -2,10 +2,13 @@
 //! through `sdfray-mesh`, with the GIL released.
 
 use crate::errors::{invalid, raise, raise_io, shape_error, Attr};
+use crate::interrupt::interruptible;
 use crate::shape::NativeShape;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
-use sdfray_mesh::{default_region, mesh_shape, MeshError, MeshFormat, MeshOptions, TriMesh};
+use sdfray_mesh::{
+    default_region, mesh_shape_watched, MeshError, MeshFormat, MeshOptions, TriMesh,
+};
 use sdfray_shape::Aabb;
 use std::path::PathBuf;
 
@@ -17,7 +20,8 @@ fn mesh_error(e: MeshError) -> PyErr {
         }
         MeshError::InvalidParameter(_)
         | MeshError::TooLarge { .. }
-        | MeshError::TooManyVertices(_) => invalid(e.to_string()),
+        | MeshError::TooManyVertices(_)
+        | MeshError::Cancelled => invalid(e.to_string()),
         MeshError::Unbounded { .. } | MeshError::Empty | MeshError::NotFinite { .. } => raise(
             "ShapeError",
             e.to_string(),
@@ -36,7 +40,7 @@ fn make(
     refine_steps: u32,
 ) -> PyResult<TriMesh> {
     let s = shape.shape.clone();
-    py.detach(|| {
+    interruptible(py, |stop| {
         let region = match region {
             Some((lo, hi)) => Aabb::new(lo.into(), hi.into()),
             None => default_region(&s, resolution)?,
@@ -45,8 +49,8 @@ fn make(
             refine_steps,
             ..MeshOptions::default()
         };
-        mesh_shape(&s, &region, resolution, &options)
-    })
+        mesh_shape_watched(&s, &region, resolution, &options, stop).map(|(m, _)| m)
+    })?
     .map_err(mesh_error)
 }
 

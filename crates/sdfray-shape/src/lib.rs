@@ -20,6 +20,7 @@ pub mod files;
 mod grid;
 mod ops;
 pub mod vm;
+pub mod watch;
 
 pub use aabb::Aabb;
 pub use blobs::{BlobSet, BvhNode, Falloff, Skeleton};
