@@ -47,6 +47,16 @@ def extend(children: st.SearchStrategy[sr.Shape]) -> st.SearchStrategy[sr.Shape]
         st.builds(lambda a, m: a.mirror(m), children, st.sampled_from(["x", "y", "z", "xz"])),
         st.builds(lambda a, r: a.twist(r), children, st.floats(-60, 60)),
         st.builds(lambda a, c: a.color(c), children, st.tuples(st.floats(0, 1), st.floats(0, 1), st.floats(0, 1))),
+        # The fogleman/sdf vocabulary.
+        st.builds(lambda a, r: a.erode(r), children, st.floats(0, 0.3)),
+        st.builds(lambda a, r: a.dilate(r), children, st.floats(0, 0.3)),
+        st.builds(lambda a, v: a.orient(v), children, st.sampled_from([sr.X, sr.Y, sr.Z, (1, 1, 0), (0, -1, 2)])),
+        st.builds(lambda a, n, o: a.circular_array(n, o), children, st.integers(1, 6), st.floats(0, 2)),
+        st.builds(
+            lambda a, p, n: a.repeat((p, 0, p), count=1, padding=n), children, st.floats(0.5, 3), st.integers(0, 2)
+        ),
+        st.builds(lambda a, h: a.extrude(h), children, size),
+        st.builds(lambda a, o: a.revolve(o), children, st.floats(0, 1.5)),
     )
 
 
