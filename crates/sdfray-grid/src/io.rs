@@ -40,29 +40,12 @@ const HEADER_BYTES: usize = 64;
 const LEVEL_BYTES: usize = 24;
 
 /// Writes `bytes` produced by `write` to `path` atomically, keeping the
-/// permissions of a file it replaces.
+/// permissions of a file it replaces ([`sdfray_shape::files::write_atomic`]).
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| GridError::io(path, e))?;
-    {
-        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
-        write(&mut w).map_err(|e| GridError::io(path, e))?;
-        w.flush().map_err(|e| GridError::io(path, e))?;
-    }
-    tmp.as_file()
-        .sync_all()
-        .map_err(|e| GridError::io(path, e))?;
-    sdfray_shape::files::set_replacement_permissions(tmp.path(), path)
-        .map_err(|e| GridError::io(path, e))?;
-    tmp.persist(path)
-        .map_err(|e| GridError::io(path, e.error))?;
-    Ok(())
+    sdfray_shape::files::write_atomic(path, write).map_err(|e| GridError::io(path, e))
 }
 
 fn u32_at(b: &[u8], at: usize) -> u32 {

@@ -106,25 +106,7 @@ fn cgroup_v1_room() -> Option<u64> {
     )
 }
 
-/// A byte count for people: `512 bytes`, `3.2 KiB`, `11.3 GiB`; sizes
-/// beyond any real memory (`u64::MAX` and the like) read `more than 16 EiB`.
-#[must_use]
-pub fn human_bytes(bytes: u64) -> String {
-    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
-    if bytes == u64::MAX {
-        return "more than 16 EiB".into();
-    }
-    if bytes < 1024 {
-        return format!("{bytes} bytes");
-    }
-    let mut value = bytes as f64 / 1024.0;
-    let mut unit = 0;
-    while value >= 1024.0 && unit + 1 < UNITS.len() {
-        value /= 1024.0;
-        unit += 1;
-    }
-    format!("{value:.1} {}", UNITS[unit])
-}
+pub use sdfray_shape::files::human_bytes;
 
 #[cfg(test)]
 mod tests {

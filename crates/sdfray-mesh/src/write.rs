@@ -69,24 +69,7 @@ fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| MeshError::io(path, e))?;
-    {
-        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
-        write(&mut w).map_err(|e| MeshError::io(path, e))?;
-        w.flush().map_err(|e| MeshError::io(path, e))?;
-    }
-    tmp.as_file()
-        .sync_all()
-        .map_err(|e| MeshError::io(path, e))?;
-    sdfray_shape::files::set_replacement_permissions(tmp.path(), path)
-        .map_err(|e| MeshError::io(path, e))?;
-    tmp.persist(path)
-        .map_err(|e| MeshError::io(path, e.error))?;
-    Ok(())
+    sdfray_shape::files::write_atomic(path, write).map_err(|e| MeshError::io(path, e))
 }
 
 impl TriMesh {

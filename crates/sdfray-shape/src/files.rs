@@ -26,6 +26,50 @@ pub fn read_regular(path: &Path) -> io::Result<Vec<u8>> {
     Ok(bytes)
 }
 
+/// Writes what `write` produces to `path` atomically: into a temporary
+/// file in the same folder, synced, given the permissions of the file it
+/// replaces ([`set_replacement_permissions`]), then renamed into place.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn io::Write) -> io::Result<()>,
+) -> io::Result<()> {
+    use std::io::Write as _;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    {
+        let mut w = io::BufWriter::new(tmp.as_file_mut());
+        write(&mut w)?;
+        w.flush()?;
+    }
+    tmp.as_file().sync_all()?;
+    set_replacement_permissions(tmp.path(), path)?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// A byte count for people: `512 bytes`, `3.2 KiB`, `11.3 GiB`; sizes
+/// beyond any real memory (`u64::MAX` and the like) read `more than 16 EiB`.
+#[must_use]
+pub fn human_bytes(bytes: u64) -> String {
+    const UNITS: [&str; 6] = ["KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    if bytes == u64::MAX {
+        return "more than 16 EiB".into();
+    }
+    if bytes < 1024 {
+        return format!("{bytes} bytes");
+    }
+    let mut value = bytes as f64 / 1024.0;
+    let mut unit = 0;
+    while value >= 1024.0 && unit + 1 < UNITS.len() {
+        value /= 1024.0;
+        unit += 1;
+    }
+    format!("{value:.1} {}", UNITS[unit])
+}
+
 /// Gives `tmp`, a new file about to be renamed over `target`, the
 /// permissions `target` has now, or `rw-r--r--` (0644) when there is no file
 /// there yet: temporary files are created private (0600), and replacing a
