@@ -192,11 +192,18 @@ class Image:
     - ``normal``: ``(H, W, 3)`` float32 unit normals, zero on a miss
     - ``steps`` (tracer iterations), ``evals``, ``bound_evals``: ``(H, W)`` uint32
     - ``outcome``: ``(H, W)`` uint8 (:data:`HIT`, :data:`MISS`, :data:`EXHAUSTED`, :data:`INVALID`)
+    - ``coverage``: ``(H, W)`` float32, the fraction of the pixel's samples
+      that hit (0 or 1 with one sample per pixel): an alpha channel
     - ``stats``: a dict of sums, means, maxima (``stats["evals"]["mean"]``, with
       the shortcuts ``mean_iterations``, ``mean_evals``, ``mean_bound_evals``),
       times (``time_ms``, ``trace_ms``, ``shade_ms``) and the settings used
       (``stats["settings"]``, by the names :func:`render` and scene files
       give them: ``method``, ``max_steps``, ``beta``, ``shadows``, ``ao``, ...)
+
+    With ``spp`` samples per pixel, ``rgb`` is their mean colour, ``depth``
+    and ``normal`` those of the nearest hit among them, the counts are summed
+    over them, ``outcome`` is a hit where any sample hit, and the counts in
+    ``stats`` are per ray (``stats["samples"]`` rays in all).
 
     In Jupyter an image shows itself (``_repr_png_``).
 
@@ -206,7 +213,7 @@ class Image:
     (32, 24, (24, 32, 3), dtype('uint32'))
     """
 
-    __slots__ = ("bound_evals", "depth", "evals", "normal", "outcome", "rgb", "stats", "steps")
+    __slots__ = ("bound_evals", "coverage", "depth", "evals", "normal", "outcome", "rgb", "stats", "steps")
 
     def __init__(self, arrays: dict[str, Any]) -> None:
         self.rgb: npt.NDArray[np.uint8] = arrays["rgb"]
@@ -216,6 +223,7 @@ class Image:
         self.evals: npt.NDArray[np.uint32] = arrays["evals"]
         self.bound_evals: npt.NDArray[np.uint32] = arrays["bound_evals"]
         self.outcome: npt.NDArray[np.uint8] = arrays["outcome"]
+        self.coverage: npt.NDArray[np.float32] = arrays["coverage"]
         self.stats: dict[str, Any] = json.loads(arrays["stats"])
         for name in ("iterations", "evals", "bound_evals"):
             self.stats[f"mean_{name}"] = self.stats[name]["mean"]
@@ -323,7 +331,7 @@ class Image:
 
 #: The tracer and render parameters that take a count (the rest are checked
 #: by the native side, which reads every number as a float).
-_INTEGER_PARAMS = ("max_steps", "cone_tile", "packet")
+_INTEGER_PARAMS = ("max_steps", "cone_tile", "packet", "spp")
 
 
 def _check_integers(params: dict[str, Any]) -> None:
@@ -367,7 +375,10 @@ def render(
     ``(64, 16, 8)``) starts every ray where it proved the space before it
     empty and hands it a simplified tape, unless ``prune=False``;
     ``cone_tile`` puts the cone pre-pass (tiles of that many pixels) in
-    front of the tracer instead; ``refine`` (one of
+    front of the tracer instead; ``spp`` (1, 4, 9, …, 64) takes that many
+    samples per pixel on an ``n × n`` grid of sub-pixel centres and averages
+    them (anti-aliasing; pruning and the cone pass run on the samples);
+    ``refine`` (one of
     :data:`REFINERS`) polishes hits; ``normals`` is one of :data:`NORMALS`.
     Other keyword parameters: ``pixel_eps``, ``t_min``, ``t_max``,
     ``lipschitz``, ``packet``, the method's own (``omega``, ``keep_omega``,
@@ -382,6 +393,9 @@ def render(
     ...                 cone_tile=8, refine="itp", normals="dual")
     >>> round(float(img.depth[16, 16]), 3), img.stats["settings"]["method"]
     (3.0, 'sphere')
+    >>> aa = sr.render(sr.sphere(1), sr.Camera(position=(0, 0, 4)), 33, 33, spp=4)
+    >>> aa.stats["samples"], bool(((aa.coverage > 0) & (aa.coverage < 1)).any())
+    (4356, True)
     """
     native = _native_of(shape)
     pos, look, up, fov, ortho = _camera_args(camera)

@@ -21,14 +21,14 @@ _CAMERA_KEYS = ("position", "look_at", "up", "fov", "height")
 #: The settings a scene file holds (its ``render`` entry), by the names
 #: :func:`render` takes.
 _RENDER_KEYS = (
-    "width", "height", "method", "eps", "pixel_eps", "max_steps", "normals", "cone_tile", "prune",
+    "width", "height", "method", "eps", "pixel_eps", "max_steps", "normals", "cone_tile", "spp", "prune",
     "prune_tiles", "refine", "t_min", "t_max", "omega", "beta", "kappa", "background", "shadows", "ao",
 )
 
 
 #: The type of each setting a scene file holds (``background`` is checked
 #: when the file is written).
-_INTEGER_KEYS = ("width", "height", "max_steps", "cone_tile")
+_INTEGER_KEYS = ("width", "height", "max_steps", "cone_tile", "spp")
 _FLAG_KEYS = ("pixel_eps", "prune", "shadows", "ao")
 _NUMBER_KEYS = ("eps", "t_min", "t_max", "omega", "beta", "kappa")
 _TEXT_KEYS = ("method", "normals", "refine")

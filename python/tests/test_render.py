@@ -93,3 +93,31 @@ def test_render_eval_and_load_vm_release_the_gil(tmp_path: Path) -> None:
             pytest.skip("too fast on this machine to tell")
         # Holding the GIL would stop this thread for the whole call.
         assert pause < 0.5 * duration, (pause, duration)
+
+
+def test_samples_per_pixel_are_the_finer_grid_of_rays() -> None:
+    """With spp = n², a pixel's coverage is the share of hits among the rays of
+    the n-times-finer image that fall in it, traced here by ``trace``."""
+    shape = sr.sphere(1) | sr.box((0.6, 0.6, 0.6)).rotate_z(30).translate((1.1, 0.4, 0))
+    cam = sr.Camera(position=(0.3, 0.2, 4.5), look_at=(0.3, 0.2, 0), fov=40)
+    w, h = 24, 18
+    one = sr.render(shape, cam, w, h, shadows=False)
+    assert set(np.unique(one.coverage)) <= {0.0, 1.0}
+    assert ((one.coverage == 1.0) == (one.outcome == sr.HIT)).all()
+    for side in (2, 3):
+        img = sr.render(shape, cam, w, h, spp=side * side, shadows=False)
+        assert img.stats["samples"] == w * h * side * side
+        assert img.stats["pixels"] == w * h
+        o, d = cam.rays(w * side, h * side)
+        hits = sr.trace(shape, o, d, method=img.stats["settings"]["method"]).outcome == sr.HIT
+        share = hits.reshape(h, side, w, side).mean(axis=(1, 3))
+        np.testing.assert_allclose(img.coverage, share, atol=1e-6)
+        assert ((share > 0) & (share < 1)).sum() > 20
+        assert ((img.outcome == sr.HIT) == (share > 0)).all()
+        # Depth is the nearest hit among a pixel's samples.
+        assert np.isfinite(img.depth[share > 0]).all() and np.isinf(img.depth[share == 0]).all()
+    for bad in (2, 0, 65):
+        with pytest.raises(sr.InvalidParameterError, match="spp"):
+            sr.render(shape, cam, w, h, spp=bad)
+    with pytest.raises(sr.ParameterTypeError):
+        sr.render(shape, cam, w, h, spp=4.0)

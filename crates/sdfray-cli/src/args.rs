@@ -153,6 +153,10 @@ pub struct TraceArgs {
     /// Side of the cone pre-pass tiles in pixels (1 to 256).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256), allow_negative_numbers = true)]
     pub cone_tile: Option<u32>,
+    /// Samples per pixel for anti-aliasing: 1, 4, 9, 16, 25, 36, 49 or 64
+    /// (an n × n grid of sub-pixel centres).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub spp: Option<u32>,
     /// Turn the cone pre-pass off, whatever the scene says.
     #[arg(long, conflicts_with = "cone_tile")]
     pub no_cone: bool,

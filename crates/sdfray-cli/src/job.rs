@@ -32,6 +32,9 @@ fn apply_flags(render: &mut RenderSettings, args: &TraceArgs, method: Option<&st
     if args.no_cone {
         render.cone_tile = None;
     }
+    if let Some(n) = args.spp {
+        render.spp = n;
+    }
     if args.no_prune {
         render.prune = false;
     }
@@ -165,6 +168,7 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
     apply_flags(&mut render, args, method);
     let context = || format!("{}: render settings", scene.file);
     sdfray_render::check_size(render.width, render.height).with_context(context)?;
+    sdfray_render::check_spp(render.width, render.height, render.spp).with_context(context)?;
     let settings = tracer_settings(&render, args.lipschitz).with_context(context)?;
     let normals = NormalMethod::from_name(&render.normals).with_context(context)?;
     let camera = camera(scene, args)?;
@@ -175,6 +179,7 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
     let mut options = RenderOptions::new(render.width, render.height);
     options.settings = settings;
     options.cone_tile = render.cone_tile;
+    options.spp = render.spp;
     options.normals = normals;
     options.shading.shadows = render.shadows;
     options.shading.ambient_occlusion = render.ao;

@@ -83,11 +83,16 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     })?;
     let s = &image.stats;
     report::print(&format!(
-        "{}: {}x{} with {} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted{}; {:.2} evals per ray (max {})\n",
+        "{}: {}x{} with {}{} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted{}; {:.2} evals per ray (max {})\n",
         output.display(),
         s.width,
         s.height,
         s.settings.method,
+        if s.settings.spp > 1 {
+            format!(" at {} samples per pixel ({} rays)", s.settings.spp, s.samples)
+        } else {
+            String::new()
+        },
         s.time_ms,
         s.trace_ms,
         s.hits,

@@ -1538,3 +1538,69 @@ fn mesh_the_readme_command_works_as_typed() {
     assert!(stdout(&o).contains("watertight yes"), "{}", stdout(&o));
     assert!(sdfray_grid::Mesh::load(&out).unwrap().1.is_watertight());
 }
+
+#[test]
+fn samples_per_pixel_from_the_flag_and_the_scene() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let stats = dir.path().join("stats.json");
+    let img = dir.path().join("img.png");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&img),
+        "--size",
+        "40x30",
+        "--spp",
+        "4",
+        "--stats",
+        s(&stats),
+    ]);
+    assert_ok(&o);
+    assert!(
+        stderr(&o).contains("at 4 samples per pixel (4800 rays)")
+            || stdout(&o).contains("at 4 samples per pixel (4800 rays)"),
+        "{}{}",
+        stdout(&o),
+        stderr(&o)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    assert_eq!(v["pixels"], 1200);
+    assert_eq!(v["samples"], 4800);
+    assert_eq!(v["settings"]["spp"], 4);
+    let n = |k: &str| v[k].as_u64().unwrap();
+    assert_eq!(
+        n("hits") + n("misses") + n("exhausted") + n("invalid"),
+        4800
+    );
+
+    // The scene's key, overridden by the flag; a refused count names itself
+    // and writes nothing.
+    let (dir, scene) = scene_file(
+        "aa.toml",
+        &SPHERE.replace("eps = 1e-5", "eps = 1e-5\nspp = 9"),
+    );
+    let stats = dir.path().join("stats.json");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "-o",
+        s(&dir.path().join("a.png")),
+        "--size",
+        "20",
+        "--stats",
+        s(&stats),
+    ]);
+    assert_ok(&o);
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+    assert_eq!(v["samples"], 3600);
+    let bad = dir.path().join("bad.png");
+    let o = sdfray(&["render", s(&scene), "-o", s(&bad), "--spp", "8"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("render settings") && stderr(&o).contains("not 8"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!bad.exists());
+}

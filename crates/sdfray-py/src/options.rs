@@ -49,10 +49,11 @@ pub const TRACE_PARAMS: [&str; 16] = [
 ];
 
 /// Parameters only `render` accepts.
-pub const RENDER_PARAMS: [&str; 12] = [
+pub const RENDER_PARAMS: [&str; 13] = [
     "width",
     "height",
     "cone_tile",
+    "spp",
     "prune",
     "prune_tiles",
     "normals",
@@ -297,6 +298,10 @@ pub fn render_options(
                 ))
             }
             "cone_tile" => opts.cone_tile = Some(count(name, v)?),
+            "spp" => {
+                opts.spp = count(name, v)?;
+                sdfray_render::check_spp(width, height, opts.spp).map_err(|e| e.to_string())?;
+            }
             "normals" => {
                 opts.normals = NormalMethod::from_name(text(name, v)?).map_err(|e| e.to_string())?
             }
@@ -363,6 +368,7 @@ pub fn scene_params(render: &RenderSettings) -> Vec<(String, Value)> {
                 .cone_tile
                 .map_or(Value::Unset, |t| Value::Number(t as f64)),
         ),
+        ("spp".into(), Value::Number(render.spp as f64)),
         ("prune".into(), Value::Bool(render.prune)),
         (
             "prune_tiles".into(),

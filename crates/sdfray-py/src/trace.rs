@@ -255,6 +255,7 @@ pub fn rendered_dict(py: Python<'_>, r: Rendered) -> PyResult<Bound<'_, PyDict>>
     out.set_item("evals", grid2(py, r.evals, h, w)?)?;
     out.set_item("bound_evals", grid2(py, r.bound_evals, h, w)?)?;
     out.set_item("outcome", grid2(py, r.outcome, h, w)?)?;
+    out.set_item("coverage", grid2(py, r.coverage, h, w)?)?;
     Ok(out)
 }
 

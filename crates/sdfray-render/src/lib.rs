@@ -327,6 +327,32 @@ pub struct RenderOptions {
     pub cone_tile: Option<u32>,
     pub normals: NormalMethod,
     pub shading: Shading,
+    /// Samples per pixel: 1, or the square `n²` of an `n × n` grid of
+    /// sub-pixel centres (at most [`MAX_SPP`]); see [`check_spp`].
+    pub spp: u32,
+}
+
+/// Largest number of samples per pixel accepted (an 8 × 8 grid).
+pub const MAX_SPP: u32 = 64;
+
+/// The side `n` of the `n × n` sample grid of `spp` samples per pixel, or
+/// why `spp` is refused: it must be a square (1, 4, 9, …, 64), and the
+/// image's samples must number at most [`MAX_PIXELS`].
+pub fn check_spp(width: u32, height: u32, spp: u32) -> Result<u32, RenderError> {
+    let side = (1..=8u32).find(|n| n * n == spp).ok_or_else(|| {
+        RenderError::InvalidOption(format!(
+            "spp (samples per pixel) must be a square from 1 to {MAX_SPP} \
+             (1, 4, 9, 16, 25, 36, 49 or 64: an n × n grid in each pixel), not {spp}"
+        ))
+    })?;
+    let samples = u64::from(width) * u64::from(height) * u64::from(spp);
+    if samples > MAX_PIXELS {
+        return Err(RenderError::InvalidOption(format!(
+            "{width}x{height} at {spp} samples per pixel is {samples} samples; \
+             at most 64 Mi (67,108,864) are traced at once"
+        )));
+    }
+    Ok(side)
 }
 
 /// Default image size, pixels a side.
@@ -352,29 +378,41 @@ impl RenderOptions {
             cone_tile: None,
             normals: NormalMethod::Dual,
             shading: Shading::default(),
+            spp: 1,
         }
     }
 }
 
 /// What a render produced: per-pixel arrays, row-major, `width × height`.
+///
+/// With several samples per pixel ([`RenderOptions::spp`]) each pixel
+/// gathers its samples: the mean colour, the nearest hit's depth and
+/// normal, the summed counts, and the fraction of samples that hit.
 #[derive(Debug, Clone)]
 pub struct Rendered {
     pub width: u32,
     pub height: u32,
     /// Ray parameter t of the hit (distance along the unit ray); `+inf` elsewhere.
+    /// With several samples, the nearest of the pixel's hits.
     pub depth: Vec<f32>,
-    /// Unit outward normal at the hit; zero elsewhere.
+    /// Unit outward normal at the hit (the nearest one); zero elsewhere.
     pub normal: Vec<[f32; 3]>,
-    /// Shaded colour, linear RGB in `[0, 1]`.
+    /// Shaded colour, linear RGB in `[0, 1]`: the mean of the pixel's samples.
     pub rgb: Vec<[f32; 3]>,
+    /// Tracer counts, summed over the pixel's samples.
     pub iterations: Vec<u32>,
     pub evals: Vec<u32>,
     pub bound_evals: Vec<u32>,
     /// [`sdfray_trace::Outcome`] as `u8`: 0 hit, 1 miss, 2 exhausted, 3 invalid.
+    /// With several samples: hit if any sample hit, else invalid, exhausted
+    /// or miss, the first of these that some sample had.
     pub outcome: Vec<u8>,
+    /// The fraction of the pixel's samples that hit (0 or 1 with one sample):
+    /// the pixel's coverage, an alpha channel.
+    pub coverage: Vec<f32>,
     /// Instructions of the tape each ray ended with: a tape simplified for
     /// its tile with spatial pruning, the full tape without; 0 where no
-    /// tape ran.
+    /// tape ran. With several samples, the longest.
     pub tape_len: Vec<u32>,
     pub stats: Stats,
 }

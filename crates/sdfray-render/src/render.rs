@@ -2,11 +2,15 @@
 
 use crate::shade::{Counts, Pixel, Scene, Scratch};
 use crate::stats::{SettingsUsed, Stats};
-use crate::{check_size, ColorParts, NoProgress, Progress, RenderError, RenderOptions, Rendered};
+use crate::{
+    check_size, check_spp, ColorParts, NoProgress, Progress, RenderError, RenderOptions, Rendered,
+};
 use rayon::prelude::*;
 use sdfray_shape::Shape;
 use sdfray_tape::Tape;
-use sdfray_trace::{trace_image_detailed, Camera, NormalMethod, TraceError, Watch};
+use sdfray_trace::{
+    trace_image_detailed, Camera, NormalMethod, Outcome, RayResult, TraceError, Watch,
+};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -46,6 +50,9 @@ pub fn render_with_progress(
     // Check everything before allocating anything image-sized.
     let (width, height) = (opts.width, opts.height);
     check_size(width, height)?;
+    // Several samples per pixel: an `side × side` grid of sub-pixel centres,
+    // which are the pixel centres of a frame `side` times as fine.
+    let side = check_spp(width, height, opts.spp)?;
     opts.settings.validate()?;
     opts.shading.validate()?;
     if let Some(tile) = opts.cone_tile {
@@ -55,11 +62,11 @@ pub fn render_with_progress(
             )));
         }
     }
-    let frame = camera.frame(width, height)?;
+    let frame = camera.frame(width * side, height * side)?;
     let tape = Tape::new(shape)?;
     let parts = ColorParts::new(shape)?;
 
-    progress.stage("tracing", u64::from(width) * u64::from(height));
+    progress.stage("tracing", u64::from(frame.width) * u64::from(frame.height));
     let trace_start = Instant::now();
     // Exact gradients at the hits serve dual-number normals and the local
     // scale of general fields; pruning evaluates them with its short tapes.
@@ -134,6 +141,7 @@ pub fn render_with_progress(
         opts.shading.ambient_occlusion,
     );
     let mut stats = Stats::from_rays(width, height, &rays, &tape, settings);
+    stats.settings.spp = opts.spp;
     stats.prune = pruned.as_ref().map(crate::stats::PruneReport::from);
     stats.normal_evals = counts.normal.load(Ordering::Relaxed);
     stats.shadow_evals = counts.shadow.load(Ordering::Relaxed);
@@ -146,19 +154,124 @@ pub fn render_with_progress(
     stats.shade_ms = shade_ms;
     stats.time_ms = start.elapsed().as_secs_f64() * 1e3;
 
-    Ok(Rendered {
+    if side == 1 {
+        return Ok(Rendered {
+            width,
+            height,
+            depth: pixels.iter().map(|p| p.depth).collect(),
+            normal: pixels.iter().map(|p| p.normal).collect(),
+            rgb: pixels.iter().map(|p| p.rgb).collect(),
+            iterations: rays.iter().map(|r| r.iterations).collect(),
+            evals: rays.iter().map(|r| r.evals).collect(),
+            bound_evals: rays.iter().map(|r| r.bound_evals).collect(),
+            outcome: rays.iter().map(|r| r.outcome as u8).collect(),
+            coverage: rays
+                .iter()
+                .map(|r| if r.outcome == Outcome::Hit { 1.0 } else { 0.0 })
+                .collect(),
+            tape_len,
+            stats,
+        });
+    }
+    Ok(gather(
+        width, height, side, &pixels, &rays, &tape_len, stats,
+    ))
+}
+
+/// Outcomes in the order a pixel of several samples takes them: the first
+/// that one of its samples had.
+const OUTCOME_RANK: [Outcome; 4] = [
+    Outcome::Hit,
+    Outcome::Invalid,
+    Outcome::Exhausted,
+    Outcome::Miss,
+];
+
+/// One pixel gathered from its samples.
+#[derive(Clone, Copy)]
+struct Gathered {
+    depth: f32,
+    normal: [f32; 3],
+    rgb: [f32; 3],
+    iterations: u32,
+    evals: u32,
+    bound_evals: u32,
+    outcome: u8,
+    coverage: f32,
+    tape_len: u32,
+}
+
+/// Gathers the `side × side` samples of each pixel (row-major in a frame
+/// `side` times as wide and high) into the pixel.
+fn gather(
+    width: u32,
+    height: u32,
+    side: u32,
+    samples: &[Pixel],
+    rays: &[RayResult],
+    tape_len: &[u32],
+    stats: crate::Stats,
+) -> Rendered {
+    let (w, side) = (width as usize, side as usize);
+    let sw = w * side;
+    let weight = 1.0 / (side * side) as f32;
+    let one = |i: usize| {
+        let (px, py) = (i % w, i / w);
+        let mut g = Gathered {
+            depth: f32::INFINITY,
+            normal: [0.0; 3],
+            rgb: [0.0; 3],
+            iterations: 0,
+            evals: 0,
+            bound_evals: 0,
+            outcome: 0,
+            coverage: 0.0,
+            tape_len: 0,
+        };
+        let (mut hits, mut rank) = (0u32, OUTCOME_RANK.len() - 1);
+        for sy in 0..side {
+            let row = (py * side + sy) * sw + px * side;
+            for j in row..row + side {
+                let (s, r) = (&samples[j], &rays[j]);
+                for (c, v) in g.rgb.iter_mut().zip(s.rgb) {
+                    *c += v;
+                }
+                if r.outcome == Outcome::Hit {
+                    hits += 1;
+                    if s.depth < g.depth {
+                        g.depth = s.depth;
+                        g.normal = s.normal;
+                    }
+                }
+                if let Some(k) = OUTCOME_RANK.iter().position(|&o| o == r.outcome) {
+                    rank = rank.min(k);
+                }
+                g.iterations = g.iterations.saturating_add(r.iterations);
+                g.evals = g.evals.saturating_add(r.evals);
+                g.bound_evals = g.bound_evals.saturating_add(r.bound_evals);
+                g.tape_len = g.tape_len.max(tape_len[j]);
+            }
+        }
+        g.rgb = g.rgb.map(|c| (c * weight).min(1.0));
+        g.coverage = hits as f32 * weight;
+        g.outcome = OUTCOME_RANK[rank] as u8;
+        g
+    };
+    let pixels: Vec<Gathered> = (0..w * height as usize).into_par_iter().map(one).collect();
+    Rendered {
         width,
         height,
         depth: pixels.iter().map(|p| p.depth).collect(),
         normal: pixels.iter().map(|p| p.normal).collect(),
         rgb: pixels.iter().map(|p| p.rgb).collect(),
-        iterations: rays.iter().map(|r| r.iterations).collect(),
-        evals: rays.iter().map(|r| r.evals).collect(),
-        bound_evals: rays.iter().map(|r| r.bound_evals).collect(),
-        outcome: rays.iter().map(|r| r.outcome as u8).collect(),
-        tape_len,
+        iterations: pixels.iter().map(|p| p.iterations).collect(),
+        evals: pixels.iter().map(|p| p.evals).collect(),
+        bound_evals: pixels.iter().map(|p| p.bound_evals).collect(),
+        outcome: pixels.iter().map(|p| p.outcome).collect(),
+        coverage: pixels.iter().map(|p| p.coverage).collect(),
+        tape_len: pixels.iter().map(|p| p.tape_len).collect(),
         stats,
-    })
+    }
 }
 
 #[cfg(test)]
@@ -381,6 +494,100 @@ mod tests {
         let shadowed = brightness_at(Vec3::new(1.0, -1.0, 0.0));
         let lit = brightness_at(Vec3::new(-1.2, -1.0, 1.2));
         assert!(shadowed < 0.6 * lit, "shadowed {shadowed}, lit {lit}");
+    }
+
+    /// A slab seen face-on through an orthographic camera, cut by a slanted
+    /// edge: flat, unshadowed, in front of a flat background.
+    fn edge_scene(theta: f32, offset: f32) -> (Shape, Camera, RenderOptions) {
+        let edge = Shape::plane(Vec3::new(theta.cos(), theta.sin(), 0.0), offset).unwrap();
+        let slab = Shape::cube(Vec3::new(8.0, 8.0, 1.0)).unwrap();
+        let cam = Camera {
+            position: Vec3::new(0.0, 0.0, 5.0),
+            look_at: Vec3::ZERO,
+            up: Vec3::Y,
+            fov: 45.0,
+            projection: sdfray_trace::Projection::Orthographic { height: 2.0 },
+        };
+        let mut opts = RenderOptions::new(24, 16);
+        opts.shading.shadows = false;
+        opts.shading.specular = 0.0;
+        opts.shading.background = crate::Background::Solid(Vec3::new(0.1, 0.2, 0.9));
+        (slab.intersection(&edge, 0.0).unwrap(), cam, opts)
+    }
+
+    #[test]
+    fn samples_per_pixel_cover_the_pixel_grid() {
+        let (theta, offset) = (0.7f32, 0.13f32);
+        let (shape, cam, mut opts) = edge_scene(theta, offset);
+        let one = render(&shape, &cam, &opts).unwrap();
+        assert!(one.coverage.iter().all(|&c| c == 0.0 || c == 1.0));
+        let frame = cam.frame(24, 16).unwrap();
+        let n = Vec3::new(theta.cos(), theta.sin(), 0.0);
+        let (face, sky) = (
+            one.rgb[one.coverage.iter().position(|&c| c == 1.0).unwrap()],
+            [0.1f32, 0.2, 0.9],
+        );
+        let mut partial = 0;
+        for side in [2u32, 3, 4] {
+            opts.spp = side * side;
+            let img = render(&shape, &cam, &opts).unwrap();
+            assert_eq!((img.width, img.height), (24, 16));
+            assert_eq!(img.stats.samples, 24 * 16 * u64::from(opts.spp));
+            assert_eq!(img.stats.pixels, 24 * 16);
+            assert_eq!(img.stats.settings.spp, opts.spp);
+            for py in 0..16u32 {
+                for px in 0..24u32 {
+                    // The sub-pixel centres, from the image's own frame, and
+                    // which of them lie inside the edge (x·n < offset).
+                    let (mut inside, mut near) = (0u32, false);
+                    for sy in 0..side {
+                        for sx in 0..side {
+                            let (o, _) = frame.ray_at(
+                                px as f32 + (sx as f32 + 0.5) / side as f32,
+                                py as f32 + (sy as f32 + 0.5) / side as f32,
+                            );
+                            let d = o.dot(n) - offset;
+                            near |= d.abs() < 1e-3;
+                            inside += u32::from(d < 0.0);
+                        }
+                    }
+                    if near {
+                        continue;
+                    }
+                    let i = (py * 24 + px) as usize;
+                    let want = inside as f32 / opts.spp as f32;
+                    assert_eq!(img.coverage[i], want, "pixel {px},{py} at {side}²");
+                    // Linear colour is the coverage-weighted blend.
+                    for c in 0..3 {
+                        let blend = want * face[c] + (1.0 - want) * sky[c];
+                        assert!((img.rgb[i][c] - blend).abs() < 1e-5, "{px},{py}");
+                    }
+                    assert_eq!(img.outcome[i] == 0, inside > 0);
+                    assert_eq!(img.depth[i].is_finite(), inside > 0);
+                    partial += usize::from(inside > 0 && inside < opts.spp);
+                }
+            }
+            // Counts are summed over each pixel's samples.
+            let total: u64 = img.evals.iter().map(|&e| u64::from(e)).sum();
+            assert_eq!(total, img.stats.evals.sum);
+            let total: u64 = img.iterations.iter().map(|&e| u64::from(e)).sum();
+            assert_eq!(total, img.stats.iterations.sum);
+        }
+        assert!(partial > 20, "the edge crosses pixels: {partial}");
+    }
+
+    #[test]
+    fn samples_per_pixel_must_be_a_square_and_fit() {
+        let mut opts = RenderOptions::new(16, 16);
+        for bad in [0, 2, 3, 5, 8, 65, 81, 100] {
+            opts.spp = bad;
+            let e = render(&scene(), &camera(), &opts).unwrap_err().to_string();
+            assert!(e.contains("spp") && e.contains(&bad.to_string()), "{e}");
+        }
+        let mut opts = RenderOptions::new(8192, 8192);
+        opts.spp = 4;
+        let e = render(&scene(), &camera(), &opts).unwrap_err().to_string();
+        assert!(e.contains("268435456 samples"), "{e}");
     }
 
     #[test]

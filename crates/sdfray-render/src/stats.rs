@@ -61,6 +61,8 @@ pub struct SettingsUsed {
     /// command line's flag and the Python keyword.
     #[serde(rename = "ao")]
     pub ambient_occlusion: bool,
+    /// Samples per pixel (an `n × n` grid; 1 without anti-aliasing).
+    pub spp: u32,
 }
 
 impl SettingsUsed {
@@ -115,6 +117,7 @@ impl SettingsUsed {
             normals: normals.name(),
             shadows,
             ambient_occlusion,
+            spp: 1,
         }
     }
 }
@@ -170,6 +173,8 @@ pub struct Stats {
     pub width: u32,
     pub height: u32,
     pub pixels: u64,
+    /// Rays traced: `pixels × spp`. The counts below are per ray (sample).
+    pub samples: u64,
     pub hits: u64,
     pub misses: u64,
     pub exhausted: u64,
@@ -223,7 +228,8 @@ impl Stats {
         Stats {
             width,
             height,
-            pixels: s.rays,
+            pixels: u64::from(width) * u64::from(height),
+            samples: s.rays,
             hits: s.hits,
             misses: s.misses,
             exhausted: s.exhausted,

@@ -262,6 +262,9 @@ pub struct RenderDesc {
     /// Tile size of the cone pre-pass; no pre-pass when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cone_tile: Option<u32>,
+    /// Samples per pixel (anti-aliasing): 1, 4, 9, …, 64.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spp: Option<u32>,
     /// Spatial pruning of camera images (interval bounds over a tile hierarchy).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prune: Option<bool>,

@@ -35,7 +35,7 @@
 //! |---|---|
 //! | `camera` | `position` (`[0, 0, 5]`), `look_at` (`[0, 0, 0]`), `up` (`[0, 1, 0]`), `fov` vertical degrees (45), `projection` (`"perspective"` or `"orthographic"`), `height` (the orthographic view's height in world units) |
 //! | `lights` | a list of `{ direction` *or* `position, color ([1, 1, 1]), intensity (1) }`; `direction` is the way the light travels. Absent: one key light; `[]`: none |
-//! | `render` | `width`, `height`, `method`, `eps`, `pixel_eps`, `max_steps`, `normals`, `cone_tile`, `prune`, `prune_tiles`, `refine`, `t_min`, `t_max`, `omega`, `beta`, `kappa`, `background`, `shadows`, `ao`: the README's settings table gives each one's meaning and default (the tracer's and shader's own, [`RenderSettings::default`]) |
+//! | `render` | `width`, `height`, `method`, `eps`, `pixel_eps`, `max_steps`, `normals`, `cone_tile`, `spp`, `prune`, `prune_tiles`, `refine`, `t_min`, `t_max`, `omega`, `beta`, `kappa`, `background`, `shadows`, `ao`: the README's settings table gives each one's meaning and default (the tracer's and shader's own, [`RenderSettings::default`]) |
 //! | `shape` | a node (below) |
 //!
 //! Every node is a table/object with a `type` and, optionally, `color` (which

@@ -30,6 +30,8 @@ pub struct RenderSettings {
     pub normals: String,
     /// Cone pre-pass tile size; default none.
     pub cone_tile: Option<u32>,
+    /// Samples per pixel (an `n × n` grid); default 1.
+    pub spp: u32,
     /// Spatial pruning of camera images; default true (off with the cone pre-pass).
     pub prune: bool,
     /// Tile sizes of the pruning hierarchy, coarsest first; default `[64, 16, 8]`.
@@ -71,6 +73,7 @@ impl Default for RenderSettings {
             max_steps: trace.max_steps,
             normals: size.normals.name().into(),
             cone_tile: size.cone_tile,
+            spp: size.spp,
             prune: !trace.prune.is_empty(),
             prune_tiles: if trace.prune.is_empty() {
                 sdfray_trace::DEFAULT_PRUNE_TILES.to_vec()
@@ -111,6 +114,7 @@ impl RenderSettings {
         set(&mut self.max_steps, &desc.max_steps);
         set(&mut self.normals, &desc.normals);
         set_opt(&mut self.cone_tile, &desc.cone_tile);
+        set(&mut self.spp, &desc.spp);
         set(&mut self.prune, &desc.prune);
         set(&mut self.prune_tiles, &desc.prune_tiles);
         set_opt(&mut self.refine, &desc.refine);
