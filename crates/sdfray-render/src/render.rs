@@ -12,6 +12,7 @@ use sdfray_trace::{
     trace_image_detailed, Camera, NormalMethod, Outcome, RayResult, TraceError, Watch,
 };
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// Pixels shaded together (one job of a worker thread).
@@ -107,13 +108,22 @@ pub fn render_with_progress(
     let counts = Counts::default();
     progress.stage("shading", rays.len().div_ceil(CHUNK) as u64);
     let skipped = AtomicBool::new(false);
-    pixels.par_chunks_mut(CHUNK).enumerate().for_each_init(
-        || Scratch::new(&tape, &parts),
-        |scratch, (chunk, out)| {
+    // One scratch per worker thread, made on its first chunk and kept: the
+    // chunks then allocate nothing.
+    let scratches: Vec<Mutex<Option<Scratch>>> = (0..rayon::current_num_threads().max(1))
+        .map(|_| Mutex::new(None))
+        .collect();
+    pixels
+        .par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(chunk, out)| {
             if progress.stop() {
                 skipped.store(true, Ordering::Relaxed);
                 return;
             }
+            let slot = rayon::current_thread_index().unwrap_or(0) % scratches.len();
+            let mut guard = scratches[slot].lock().unwrap_or_else(|e| e.into_inner());
+            let scratch = guard.get_or_insert_with(|| Scratch::new(&tape, &parts));
             let first = chunk * CHUNK;
             scene.shade_chunk(
                 scratch,
@@ -124,8 +134,7 @@ pub fn render_with_progress(
                 &counts,
             );
             progress.advance(1);
-        },
-    );
+        });
     if skipped.into_inner() {
         return Err(TraceError::Cancelled.into());
     }

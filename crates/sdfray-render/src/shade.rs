@@ -1,7 +1,8 @@
 //! Shading of hit points, one chunk of pixels at a time.
 //!
 //! For the hits of a chunk, in this order:
-//! 1. normals ([`sdfray_trace::normals`]) with a finite-difference step of
+//! 1. normals (the methods of [`sdfray_trace::normals`], batched, with the
+//!    same bits) with a finite-difference step of
 //!    `max(footprint, 1e-5)`, the pixel's footprint at the hit (`2·pixel_radius·t`,
 //!    or the pixel's size for orthographic cameras); where
 //!    the chosen method gives no direction (a degenerate gradient), central
@@ -100,7 +101,6 @@ impl ShadeLight {
 
 /// Everything shading needs, shared by all threads.
 pub(crate) struct Scene<'a> {
-    pub tape: &'a Tape,
     pub frame: &'a CameraFrame,
     pub parts: &'a ColorParts,
     pub shading: &'a Shading,
@@ -121,7 +121,9 @@ pub(crate) struct Scene<'a> {
     lights: Vec<ShadeLight>,
 }
 
-/// Per-thread scratch space.
+/// Per-thread scratch space: the evaluators and every buffer a chunk needs,
+/// kept between chunks so that shading allocates nothing once a thread's
+/// buffers have grown to a chunk's size.
 pub(crate) struct Scratch {
     batch: BatchEvaluator,
     gradient: GradientBatchEvaluator,
@@ -130,6 +132,54 @@ pub(crate) struct Scratch {
     ys: Vec<f32>,
     zs: Vec<f32>,
     out: Vec<f32>,
+    hits: Hits,
+}
+
+/// The hits of a chunk and what shading computes for them, one entry per hit.
+#[derive(Default)]
+struct Hits {
+    slot: Vec<usize>,
+    dirs: Vec<Vec3>,
+    ts: Vec<f32>,
+    points: Vec<Vec3>,
+    steps: Vec<f32>,
+    values: Vec<f32>,
+    gradients: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    /// Hits whose normal is retried by central differences, their points,
+    /// steps and new normals.
+    retry: Vec<usize>,
+    retry_points: Vec<Vec3>,
+    retry_steps: Vec<f32>,
+    retry_normals: Vec<Vec3>,
+    facing: Vec<Vec3>,
+    inv_lipschitz: Vec<f32>,
+    colors: Vec<Vec3>,
+    offsets: Vec<f32>,
+    /// Light fraction per light and hit, light-major.
+    shadow: Vec<f32>,
+    shadow_rays: Vec<ShadowRay>,
+    march_t: Vec<f32>,
+    march_res: Vec<f32>,
+    march_active: Vec<usize>,
+    ao: Vec<f32>,
+    plus: Vec<f32>,
+}
+
+impl Hits {
+    fn clear(&mut self) {
+        self.slot.clear();
+        self.dirs.clear();
+        self.ts.clear();
+        self.points.clear();
+        self.steps.clear();
+    }
+}
+
+/// `v` holding `n` copies of `x`, reusing its storage.
+fn refill<T: Copy>(v: &mut Vec<T>, n: usize, x: T) {
+    v.clear();
+    v.resize(n, x);
 }
 
 impl Scratch {
@@ -142,23 +192,96 @@ impl Scratch {
             ys: Vec::new(),
             zs: Vec::new(),
             out: Vec::new(),
+            hits: Hits::default(),
         }
     }
 
     /// Evaluates the field at `points`.
     fn eval(&mut self, points: impl Iterator<Item = Vec3>) -> &[f32] {
-        self.xs.clear();
-        self.ys.clear();
-        self.zs.clear();
-        for p in points {
-            self.xs.push(p.x);
-            self.ys.push(p.y);
-            self.zs.push(p.z);
+        eval_into(
+            &mut self.batch,
+            [&mut self.xs, &mut self.ys, &mut self.zs],
+            &mut self.out,
+            points,
+        )
+    }
+}
+
+/// Evaluates the field at `points` with `batch`, through the coordinate
+/// buffers `xyz`, into `out`.
+fn eval_into<'o>(
+    batch: &mut BatchEvaluator,
+    [xs, ys, zs]: [&mut Vec<f32>; 3],
+    out: &'o mut Vec<f32>,
+    points: impl Iterator<Item = Vec3>,
+) -> &'o [f32] {
+    xs.clear();
+    ys.clear();
+    zs.clear();
+    for p in points {
+        xs.push(p.x);
+        ys.push(p.y);
+        zs.push(p.z);
+    }
+    refill(out, xs.len(), 0.0);
+    batch.eval(xs, ys, zs, out);
+    out
+}
+
+/// Finite-difference unit normals at `points` (steps `steps`) into `out`,
+/// with the batch evaluator: the same bits as [`sdfray_trace::normals`],
+/// whose scalar evaluator the batch one equals bit for bit.
+fn difference_normals(
+    scratch: &mut Scratch,
+    method: NormalMethod,
+    points: &[Vec3],
+    steps: &[f32],
+    plus: &mut Vec<f32>,
+    out: &mut Vec<Vec3>,
+) {
+    let n = points.len();
+    refill(out, n, Vec3::ZERO);
+    let axes = [Vec3::X, Vec3::Y, Vec3::Z];
+    match method {
+        NormalMethod::Central => {
+            for (a, &e) in axes.iter().enumerate() {
+                let f = scratch.eval(points.iter().zip(steps).map(|(&p, &h)| p + e * h));
+                plus.clear();
+                plus.extend_from_slice(f);
+                let f = scratch.eval(points.iter().zip(steps).map(|(&p, &h)| p - e * h));
+                for ((g, &fp), &fm) in out.iter_mut().zip(plus.iter()).zip(f) {
+                    g[a] = fp - fm;
+                }
+            }
         }
-        self.out.clear();
-        self.out.resize(self.xs.len(), 0.0);
-        self.batch.eval(&self.xs, &self.ys, &self.zs, &mut self.out);
-        &self.out
+        NormalMethod::Forward => {
+            let f0 = scratch.eval(points.iter().copied());
+            plus.clear();
+            plus.extend_from_slice(f0);
+            for (a, &e) in axes.iter().enumerate() {
+                let f = scratch.eval(points.iter().zip(steps).map(|(&p, &h)| p + e * h));
+                for ((g, &fa), &f0) in out.iter_mut().zip(f).zip(plus.iter()) {
+                    g[a] = fa - f0;
+                }
+            }
+        }
+        NormalMethod::Tetra => {
+            for k in [
+                Vec3::new(1.0, -1.0, -1.0),
+                Vec3::new(-1.0, -1.0, 1.0),
+                Vec3::new(-1.0, 1.0, -1.0),
+                Vec3::ONE,
+            ] {
+                let f = scratch.eval(points.iter().zip(steps).map(|(&p, &h)| p + k * h));
+                for (g, &v) in out.iter_mut().zip(f) {
+                    *g += k * v;
+                }
+            }
+        }
+        NormalMethod::Dual => unreachable!("dual normals come from the gradients"),
+    }
+    for g in out.iter_mut() {
+        *g = g.normalize_or_zero();
     }
 }
 
@@ -242,7 +365,6 @@ impl<'a> Scene<'a> {
             bounds
         };
         Scene {
-            tape,
             frame,
             parts,
             shading,
@@ -299,22 +421,21 @@ impl<'a> Scene<'a> {
         counts: &Counts,
     ) {
         let width = self.frame.width as usize;
+        // The buffers leave the scratch for the chunk, so the evaluators in
+        // it stay usable beside them.
+        let mut h = std::mem::take(&mut scratch.hits);
+        h.clear();
 
         // Misses get the background; hits are gathered.
-        let mut hit_slot = Vec::new();
-        let mut dirs = Vec::new();
-        let mut ts = Vec::new();
-        let mut points = Vec::new();
-        let mut steps = Vec::new();
         for (k, (ray, px)) in rays.iter().zip(out.iter_mut()).enumerate() {
             let i = first + k;
             let (origin, d) = self.frame.pixel_ray((i % width) as u32, (i / width) as u32);
             if ray.outcome == Outcome::Hit && ray.t.is_finite() {
-                hit_slot.push(k);
-                dirs.push(d);
-                ts.push(ray.t);
-                points.push(origin + d * ray.t);
-                steps.push(self.frame.pixel_footprint(ray.t).max(1e-5));
+                h.slot.push(k);
+                h.dirs.push(d);
+                h.ts.push(ray.t);
+                h.points.push(origin + d * ray.t);
+                h.steps.push(self.frame.pixel_footprint(ray.t).max(1e-5));
             } else {
                 *px = Pixel {
                     rgb: self.background(d).to_array(),
@@ -322,33 +443,55 @@ impl<'a> Scene<'a> {
                 };
             }
         }
-        let n = hit_slot.len();
-        if n == 0 {
-            return;
+        let n = h.slot.len();
+        if n > 0 {
+            self.shade_hits(scratch, &mut h, known_gradients, out, counts);
         }
+        scratch.hits = h;
+    }
 
+    /// Shades the gathered hits `h` of a chunk into `out`.
+    fn shade_hits(
+        &self,
+        scratch: &mut Scratch,
+        h: &mut Hits,
+        known_gradients: Option<&[Vec3]>,
+        out: &mut [Pixel],
+        counts: &Counts,
+    ) {
+        let n = h.slot.len();
         // 1. Normals; shading uses them turned towards the viewer. Exact
         // gradients (dual numbers, batched) serve the normals and the local
         // scale of general fields below; they are computed once.
-        let gradients = if self.normals == NormalMethod::Dual || self.local_scale {
+        let want_gradients = self.normals == NormalMethod::Dual || self.local_scale;
+        h.gradients.clear();
+        if want_gradients {
             match known_gradients {
                 // The tracer's, with the same bits (its tile's simplified tape).
-                Some(known) => hit_slot.iter().map(|&k| known[k]).collect(),
+                Some(known) => h.gradients.extend(h.slot.iter().map(|&k| known[k])),
                 None => {
-                    let mut values = vec![0.0; n];
-                    let mut grads = vec![Vec3::ZERO; n];
-                    scratch.gradient.eval(&points, &mut values, &mut grads);
-                    grads
+                    refill(&mut h.values, n, 0.0);
+                    refill(&mut h.gradients, n, Vec3::ZERO);
+                    scratch
+                        .gradient
+                        .eval(&h.points, &mut h.values, &mut h.gradients);
                 }
             }
+        }
+        if self.normals == NormalMethod::Dual {
+            h.normals.clear();
+            h.normals
+                .extend(h.gradients.iter().map(|g| g.normalize_or_zero()));
         } else {
-            Vec::new()
-        };
-        let mut normals = if self.normals == NormalMethod::Dual {
-            gradients.iter().map(|g| g.normalize_or_zero()).collect()
-        } else {
-            sdfray_trace::normals(self.tape, self.normals, &points, &steps)
-        };
+            difference_normals(
+                scratch,
+                self.normals,
+                &h.points,
+                &h.steps,
+                &mut h.plus,
+                &mut h.normals,
+            );
+        }
         counts
             .normal
             .fetch_add(n as u64 * self.normals.evals() as u64, Ordering::Relaxed);
@@ -356,126 +499,135 @@ impl<'a> Scene<'a> {
         // derivative there), central differences over the pixel's footprint
         // usually still see the surface's orientation.
         if self.normals != NormalMethod::Central {
-            let retry: Vec<usize> = (0..n).filter(|&j| normals[j] == Vec3::ZERO).collect();
-            if !retry.is_empty() {
-                let p: Vec<Vec3> = retry.iter().map(|&j| points[j]).collect();
-                let h: Vec<f32> = retry.iter().map(|&j| steps[j]).collect();
-                let again = sdfray_trace::normals(self.tape, NormalMethod::Central, &p, &h);
-                for (&j, nr) in retry.iter().zip(again) {
-                    normals[j] = nr;
+            h.retry.clear();
+            h.retry
+                .extend((0..n).filter(|&j| h.normals[j] == Vec3::ZERO));
+            if !h.retry.is_empty() {
+                h.retry_points.clear();
+                h.retry_points.extend(h.retry.iter().map(|&j| h.points[j]));
+                h.retry_steps.clear();
+                h.retry_steps.extend(h.retry.iter().map(|&j| h.steps[j]));
+                difference_normals(
+                    scratch,
+                    NormalMethod::Central,
+                    &h.retry_points,
+                    &h.retry_steps,
+                    &mut h.plus,
+                    &mut h.retry_normals,
+                );
+                for (&j, &nr) in h.retry.iter().zip(&h.retry_normals) {
+                    h.normals[j] = nr;
                 }
                 counts.normal.fetch_add(
-                    retry.len() as u64 * NormalMethod::Central.evals() as u64,
+                    h.retry.len() as u64 * NormalMethod::Central.evals() as u64,
                     Ordering::Relaxed,
                 );
             }
         }
-        let facing: Vec<Vec3> = normals
-            .iter()
-            .zip(&dirs)
-            .map(|(&nr, &d)| {
+        h.facing.clear();
+        h.facing
+            .extend(h.normals.iter().zip(&h.dirs).map(|(&nr, &d)| {
                 let nr = if nr == Vec3::ZERO { -d } else { nr };
                 if nr.dot(d) > 0.0 {
                     -nr
                 } else {
                     nr
                 }
-            })
-            .collect();
+            }));
 
         // Field to distance at each hit: the global bound, or for general
         // fields the local gradient's length when that is smaller (a
         // first-order distance estimate: right for shading, which need not
         // be conservative, and far better than a loose global bound).
-        let inv_lipschitz: Vec<f32> = if self.local_scale {
+        if self.local_scale {
             if self.normals != NormalMethod::Dual {
                 counts.gradient.fetch_add(n as u64, Ordering::Relaxed);
             }
-            gradients
-                .iter()
-                .map(|g| {
-                    let g = g.length();
-                    if g.is_finite() && g > 1e-6 {
-                        self.inv_lipschitz.max(1.0 / g)
-                    } else {
-                        self.inv_lipschitz
-                    }
-                })
-                .collect()
+            h.inv_lipschitz.clear();
+            h.inv_lipschitz.extend(h.gradients.iter().map(|g| {
+                let g = g.length();
+                if g.is_finite() && g > 1e-6 {
+                    self.inv_lipschitz.max(1.0 / g)
+                } else {
+                    self.inv_lipschitz
+                }
+            }));
         } else {
-            vec![self.inv_lipschitz; n]
-        };
+            refill(&mut h.inv_lipschitz, n, self.inv_lipschitz);
+        }
 
         // 2. Colours.
-        let mut colors = vec![Vec3::ZERO; n];
+        refill(&mut h.colors, n, Vec3::ZERO);
         let evals = self.parts.lookup(
             &mut scratch.lookup,
-            &points,
+            &h.points,
             self.color_reach,
             self.shading.default_color,
-            &mut colors,
+            &mut h.colors,
         );
         counts.color.fetch_add(evals, Ordering::Relaxed);
 
         // 3. Shadows, per light; 1 where lit.
-        let offsets: Vec<f32> = ts
-            .iter()
-            .map(|&t| self.frame.pixel_footprint(t) + 4.0 * self.eps + 1e-5)
-            .collect();
-        let mut shadow = vec![vec![1.0f32; n]; self.lights.len()];
+        h.offsets.clear();
+        h.offsets.extend(
+            h.ts.iter()
+                .map(|&t| self.frame.pixel_footprint(t) + 4.0 * self.eps + 1e-5),
+        );
+        refill(&mut h.shadow, n * self.lights.len(), 1.0);
         if self.shading.shadows {
             for (li, light) in self.lights.iter().enumerate() {
-                let mut shadow_rays = Vec::with_capacity(n);
+                h.shadow_rays.clear();
                 for j in 0..n {
-                    let (l, dist) = light.towards(points[j]);
-                    if facing[j].dot(l) <= 0.0 {
+                    let (l, dist) = light.towards(h.points[j]);
+                    if h.facing[j].dot(l) <= 0.0 {
                         continue;
                     }
-                    let o = points[j] + facing[j] * offsets[j];
+                    let o = h.points[j] + h.facing[j] * h.offsets[j];
                     let t_end =
-                        exit_distance(&self.bounds, o, l, self.t_max).min(dist - offsets[j]);
-                    shadow_rays.push(ShadowRay {
+                        exit_distance(&self.bounds, o, l, self.t_max).min(dist - h.offsets[j]);
+                    h.shadow_rays.push(ShadowRay {
                         origin: o,
                         dir: l,
                         t_end,
-                        min_step: 0.5 * offsets[j],
-                        inv_lipschitz: inv_lipschitz[j],
+                        min_step: 0.5 * h.offsets[j],
+                        inv_lipschitz: h.inv_lipschitz[j],
                         slot: j,
                     });
                 }
-                let evals = self.soft_shadows(scratch, &shadow_rays, &mut shadow[li]);
+                let evals = self.soft_shadows(scratch, h, li * n..(li + 1) * n);
                 counts.shadow.fetch_add(evals, Ordering::Relaxed);
             }
         }
 
         // 4. Ambient occlusion; 1 where open.
-        let mut ao = vec![1.0f32; n];
+        refill(&mut h.ao, n, 1.0);
         if self.shading.ambient_occlusion {
             let scale = self.ao_distance / 0.13;
-            let mut occlusion = vec![0.0f32; n];
+            // `plus` holds the occlusion.
+            refill(&mut h.plus, n, 0.0);
             let mut weight = 1.0;
             for i in 0..AO_SAMPLES {
-                let h = scale * (0.01 + 0.12 * i as f32 / (AO_SAMPLES - 1) as f32);
-                let f = scratch.eval(points.iter().zip(&facing).map(|(&p, &nr)| p + nr * h));
-                for ((occ, &v), &inv_l) in occlusion.iter_mut().zip(f).zip(&inv_lipschitz) {
-                    *occ += (h - v * inv_l) * weight;
+                let s = scale * (0.01 + 0.12 * i as f32 / (AO_SAMPLES - 1) as f32);
+                let f = scratch.eval(h.points.iter().zip(&h.facing).map(|(&p, &nr)| p + nr * s));
+                for ((occ, &v), &inv_l) in h.plus.iter_mut().zip(f).zip(&h.inv_lipschitz) {
+                    *occ += (s - v * inv_l) * weight;
                 }
                 weight *= 0.95;
             }
             counts
                 .ao
                 .fetch_add((n * AO_SAMPLES) as u64, Ordering::Relaxed);
-            for (a, occ) in ao.iter_mut().zip(occlusion) {
+            for (a, &occ) in h.ao.iter_mut().zip(&h.plus) {
                 *a = (1.0 - 3.0 * occ / scale).clamp(0.0, 1.0);
             }
         }
 
         // 5. Light.
         for j in 0..n {
-            let (p, d, nr, base) = (points[j], dirs[j], facing[j], colors[j]);
+            let (p, d, nr, base) = (h.points[j], h.dirs[j], h.facing[j], h.colors[j]);
             let hemisphere = 0.5 + 0.5 * nr.dot(self.up);
             let ambient =
-                lerp(GROUND_AMBIENT, SKY_AMBIENT, hemisphere) * (self.shading.ambient * ao[j]);
+                lerp(GROUND_AMBIENT, SKY_AMBIENT, hemisphere) * (self.shading.ambient * h.ao[j]);
             let mut c = base * ambient;
             for (li, light) in self.lights.iter().enumerate() {
                 let (l, _) = light.towards(p);
@@ -483,31 +635,41 @@ impl<'a> Scene<'a> {
                 if ndl <= 0.0 {
                     continue;
                 }
-                let lit = light.radiance * shadow[li][j];
+                let lit = light.radiance * h.shadow[li * n + j];
                 c += base * lit * ndl;
                 let half = (l - d).normalize_or_zero();
                 let spec = nr.dot(half).max(0.0).powf(SHININESS) * self.shading.specular;
                 c += lit * (spec * ndl.min(1.0));
             }
             if self.shading.horizon_fade && self.fade_start < self.t_max {
-                let fade = smoothstep(self.fade_start, self.t_max, ts[j]);
+                let fade = smoothstep(self.fade_start, self.t_max, h.ts[j]);
                 c = lerp(c, self.background(d), fade);
             }
-            out[hit_slot[j]] = Pixel {
-                depth: ts[j],
-                normal: normals[j].to_array(),
+            out[h.slot[j]] = Pixel {
+                depth: h.ts[j],
+                normal: h.normals[j].to_array(),
                 rgb: c.clamp(Vec3::ZERO, Vec3::ONE).to_array(),
             };
         }
     }
 
-    /// Marches all `rays` together; writes the light fraction (0 blocked to
-    /// 1 lit, smoothed) to `out[ray.slot]` and returns the evaluations spent.
-    fn soft_shadows(&self, scratch: &mut Scratch, rays: &[ShadowRay], out: &mut [f32]) -> u64 {
+    /// Marches the chunk's shadow rays (`h.shadow_rays`) together; writes the
+    /// light fraction (0 blocked to 1 lit, smoothed) of each to
+    /// `h.shadow[lane][ray.slot]` and returns the evaluations spent.
+    fn soft_shadows(
+        &self,
+        scratch: &mut Scratch,
+        h: &mut Hits,
+        lane: std::ops::Range<usize>,
+    ) -> u64 {
         let k = self.shading.shadow_softness;
-        let mut t: Vec<f32> = rays.iter().map(|r| r.min_step * 2.0).collect();
-        let mut res = vec![1.0f32; rays.len()];
-        let mut active: Vec<usize> = (0..rays.len()).filter(|&i| t[i] < rays[i].t_end).collect();
+        let rays = &h.shadow_rays;
+        let (t, res, active) = (&mut h.march_t, &mut h.march_res, &mut h.march_active);
+        t.clear();
+        t.extend(rays.iter().map(|r| r.min_step * 2.0));
+        refill(res, rays.len(), 1.0);
+        active.clear();
+        active.extend((0..rays.len()).filter(|&i| t[i] < rays[i].t_end));
         let mut evals = 0u64;
         for _ in 0..self.shading.shadow_steps {
             if active.is_empty() {
@@ -519,17 +681,17 @@ impl<'a> Scene<'a> {
             for a in 0..active.len() {
                 let i = active[a];
                 let ray = &rays[i];
-                let h = f[a] * ray.inv_lipschitz;
-                if h < 0.5 * ray.min_step {
+                let d = f[a] * ray.inv_lipschitz;
+                if d < 0.5 * ray.min_step {
                     res[i] = 0.0;
                     continue;
                 }
-                res[i] = res[i].min(k * h / t[i]);
+                res[i] = res[i].min(k * d / t[i]);
                 if res[i] < 1e-3 {
                     res[i] = 0.0;
                     continue;
                 }
-                t[i] += h.max(ray.min_step);
+                t[i] += d.max(ray.min_step);
                 if t[i] < ray.t_end {
                     active[still] = i;
                     still += 1;
@@ -537,7 +699,8 @@ impl<'a> Scene<'a> {
             }
             active.truncate(still);
         }
-        for (ray, r) in rays.iter().zip(res) {
+        let out = &mut h.shadow[lane];
+        for (ray, &r) in rays.iter().zip(res.iter()) {
             let r = r.clamp(0.0, 1.0);
             out[ray.slot] = r * r * (3.0 - 2.0 * r);
         }
