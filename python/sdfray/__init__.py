@@ -23,6 +23,7 @@ angles are degrees; ``depth`` is the ray parameter t (``inf`` on a miss).
 # ``_native``. Only the names of ``__all__`` are the API.
 from . import _native
 from ._errors import (
+    DistributedError,
     Error,
     InvalidParameterError,
     NonConservativeWarning,
@@ -99,6 +100,7 @@ __all__ = [
     "Y",
     "Z",
     "Camera",
+    "DistributedError",
     "Error",
     "Grid",
     "Hits",

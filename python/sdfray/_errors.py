@@ -96,6 +96,12 @@ class SdfIOError(Error, OSError):
     path: str | None = None
 
 
+class DistributedError(Error):
+    """Work that could not be sent to a Dask cluster (:mod:`sdfray.distributed`):
+    a scheduler that cannot be reached within the timeout (the message names
+    its address), or dask and distributed not installed."""
+
+
 class NonConservativeWarning(UserWarning):
     """The tracer asked for cannot be conservative on this field: the sphere
     family divides by a Lipschitz bound of 1 where the shape has none (give

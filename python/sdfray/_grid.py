@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import tempfile
+from typing import Any
 
 import numpy as np
 
@@ -29,6 +31,23 @@ class Grid(Shape):
     def __init__(self, grid: _native.NativeGrid) -> None:
         super().__init__(grid.shape())
         self._grid = grid
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles the grid as the bytes of its ``.sdfgrid`` file (every
+        level, as :meth:`save` writes them).
+
+        >>> import pickle, sdfray as sr
+        >>> g = sr.bake(sr.sphere(1), resolution=16)
+        >>> back = pickle.loads(pickle.dumps(g))
+        >>> back.dims, bool((back.eval([[0.3, 0, 0]]) == g.eval([[0.3, 0, 0]])).all())
+        ((17, 17, 17), True)
+        """
+        with tempfile.TemporaryDirectory() as folder:
+            path = os.path.join(folder, "grid.sdfgrid")
+            self._grid.save(path)
+            with open(path, "rb") as f:
+                data = f.read()
+        return (_unpickle_grid, (data,))
 
     @property
     def dims(self) -> tuple[int, int, int]:
@@ -96,6 +115,15 @@ class Grid(Shape):
             super().save(path, resolution, region=region, ascii=ascii)
         else:
             self._grid.save(os.fspath(path))
+
+
+def _unpickle_grid(data: bytes) -> Grid:
+    """The grid that :meth:`Grid.__reduce__` pickled."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "grid.sdfgrid")
+        with open(path, "wb") as f:
+            f.write(data)
+        return load_grid(path)
 
 
 def bake(

@@ -354,6 +354,7 @@ def render(
     normals: str = "dual",
     eps: float | None = None,
     max_steps: int | None = None,
+    window: tuple[int, int, int, int] | None = None,
     **params: Any,
 ) -> Image:
     """Renders ``shape`` seen by ``camera`` (default :class:`Camera`) into a
@@ -377,7 +378,17 @@ def render(
     ``lights`` (dicts with ``direction`` or ``position``, ``color``,
     ``intensity``), ``ambient``, ``specular``.
 
+    ``window=(x, y, w, h)`` renders only the ``w × h`` pixels of the image
+    from pixel ``(x, y)``, exactly as the whole image has them: ``x``, ``y``
+    (and ``w``, ``h`` unless they reach the image's edge) must be multiples
+    of the tracer's tiles, ``prune_tiles[0]`` (64) or ``cone_tile``
+    (:func:`sdfray.distributed.render_tiles` is built on it).
+
     >>> import sdfray as sr
+    >>> whole = sr.render(sr.sphere(1), sr.Camera(), 100, 80)
+    >>> part = sr.render(sr.sphere(1), sr.Camera(), 100, 80, window=(64, 64, 36, 16))
+    >>> bool((part.rgb == whole.rgb[64:, 64:]).all())
+    True
     >>> img = sr.render(sr.sphere(1), sr.Camera(position=(0, 0, 4)), 33, 33, method="sphere",
     ...                 cone_tile=8, refine="itp", normals="dual")
     >>> round(float(img.depth[16, 16]), 3), img.stats["settings"]["method"]
@@ -388,9 +399,15 @@ def render(
     kwargs = dict(params)
     kwargs.update(method=method, cone_tile=cone_tile, refine=refine, normals=normals, eps=eps, max_steps=max_steps)
     _check_integers(kwargs)
+    area = None
+    if window is not None:
+        if not (isinstance(window, (tuple, list)) and len(window) == 4):
+            raise type_error("window", "a tuple (x, y, width, height)", window)
+        x, y, w, h = (integer(v, "window") for v in window)
+        area = (x, y, w, h)
     image = Image(
         _native.render(
-            native, pos, look, up, fov, integer(width, "width"), integer(height, "height"), ortho, **kwargs
+            native, pos, look, up, fov, integer(width, "width"), integer(height, "height"), ortho, area, **kwargs
         )
     )
     _warn_if_not_conservative(native, method, params.get("lipschitz"))

@@ -28,6 +28,18 @@ Z = _axis((0.0, 0.0, 1.0))
 ORIGIN = _axis((0.0, 0.0, 0.0))
 
 
+def _unpickle(data: bytes, links: list[tuple[tuple[str, tuple[int, ...]] | None, float | None]]) -> Shape:
+    """The shape that :meth:`Shape.__reduce__` pickled."""
+    shapes = [Shape(native) for native in _native.decode_shapes(data)]
+    if len(shapes) != len(links):
+        raise ShapeError(f"a pickled shape of {len(shapes)} graphs and {len(links)} links")
+    for shape, (op, k) in zip(shapes, links):
+        if op is not None:
+            shape._op = (op[0], tuple(shapes[i] for i in op[1]))
+        shape._k = k
+    return shapes[0]
+
+
 def _native_of(shape: Any, name: str = "shape") -> _native.NativeShape:
     if isinstance(shape, Shape):
         return shape._native
@@ -59,6 +71,35 @@ class Shape:
         self._native = native
         self._op = op
         self._k: float | None = None
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickles the shape as the bytes of its graph (every float by its
+        bits, each shared node once) with the operands that :meth:`smooth`
+        and :meth:`k` need: the shape read back renders the same pixels.
+        Shapes holding a voxel grid other than a whole :class:`Grid` raise
+        :class:`ShapeError` (not done yet).
+
+        >>> import pickle, sdfray as sr
+        >>> s = (sr.sphere(1) | sr.box(0.8).rotate_x(30)).translate((0.1, 0, 0))
+        >>> back = pickle.loads(pickle.dumps(s))
+        >>> bool((back.eval([[0.5, 0.2, 0.1]]) == s.eval([[0.5, 0.2, 0.1]])).all()), back.node_count
+        (True, 5)
+        """
+        # The shape and every operand it keeps, each once, without recursion.
+        shapes: list[Shape] = [self]
+        index = {id(self): 0}
+        at = 0
+        while at < len(shapes):
+            op = shapes[at]._op
+            for operand in op[1] if op is not None else ():
+                if id(operand) not in index:
+                    index[id(operand)] = len(shapes)
+                    shapes.append(operand)
+            at += 1
+        links = [
+            (None if s._op is None else (s._op[0], tuple(index[id(o)] for o in s._op[1])), s._k) for s in shapes
+        ]
+        return (_unpickle, (_native.encode_shapes([s._native for s in shapes]), links))
 
     # ---- operators ----
     def __or__(self, other: Shape) -> Shape:

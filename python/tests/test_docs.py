@@ -16,6 +16,14 @@ import sdfray._shapes
 # The package and the modules its API comes from (a doctest finder looks only
 # at what a module defines itself).
 MODULES = [sdfray, sdfray._errors, sdfray._shapes, sdfray._render, sdfray._scene, sdfray._grid]
+try:  # sdfray.distributed's examples start an in-process Dask cluster
+    import distributed  # noqa: F401
+
+    import sdfray.distributed
+
+    MODULES.append(sdfray.distributed)
+except ImportError:
+    pass
 FINDER = doctest.DocTestFinder()
 TESTS = [t for m in MODULES for t in FINDER.find(m) if t.examples]
 
@@ -25,7 +33,7 @@ def test_every_public_function_has_an_example() -> None:
     public = set(sdfray.__all__) - {
         "HIT", "MISS", "EXHAUSTED", "INVALID", "METHODS", "REFINERS", "NORMALS", "X", "Y", "Z", "ORIGIN",
         # The exception classes are shown together in sdfray._errors' docstring.
-        "Error", "InvalidParameterError", "NonConservativeWarning", "ParameterTypeError", "ParseError", "SceneError", "SceneParseError", "SdfIOError", "ShapeError",
+        "DistributedError", "Error", "InvalidParameterError", "NonConservativeWarning", "ParameterTypeError", "ParseError", "SceneError", "SceneParseError", "SdfIOError", "ShapeError",
     }
     assert public <= documented, sorted(public - documented)
     # Every module of the API has its examples found.

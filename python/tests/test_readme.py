@@ -7,6 +7,8 @@ import os
 import re
 from pathlib import Path
 
+import pytest
+
 README = Path(__file__).resolve().parents[2] / "README.md"
 
 
@@ -17,6 +19,17 @@ def test_the_python_block_of_the_readme_runs(tmp_path: Path) -> None:
     assert block is not None, "README.md's section Python has no ```python block"
     os.chdir(tmp_path)
     exec(compile(block.group(1), "README.md", "exec"), {"__name__": "readme"})
+
+
+def test_the_dask_block_of_the_readme_runs(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    text = README.read_text(encoding="utf-8")
+    section = text.split("\n## On a Dask cluster", 1)[1].split("\n## ", 1)[0]
+    block = re.search(r"```python\n(.*?)```", section, re.S)
+    assert block is not None, "README.md's section On a Dask cluster has no ```python block"
+    os.chdir(tmp_path)
+    exec(compile(block.group(1), "README.md", "exec"), {"__name__": "readme"})
+    assert sorted(os.listdir(tmp_path)) == [f"turn_{i:04d}.png" for i in range(8)]
 
 
 def test_longer_readme_example(tmp_path: Path) -> None:

@@ -49,6 +49,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(expr, m)?)?;
     m.add_function(wrap_pyfunction!(load_vm, m)?)?;
     m.add_function(wrap_pyfunction!(blobs, m)?)?;
+    m.add_function(wrap_pyfunction!(encode_shapes, m)?)?;
+    m.add_function(wrap_pyfunction!(decode_shapes, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::eval, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::gradient, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::scalar_eval, m)?)?;
@@ -56,6 +58,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trace::conservative_warning, m)?)?;
     m.add_function(wrap_pyfunction!(trace::camera_rays, m)?)?;
     m.add_function(wrap_pyfunction!(trace::render, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::check_window, m)?)?;
     m.add_function(wrap_pyfunction!(trace::write_png, m)?)?;
     m.add_function(wrap_pyfunction!(trace::encode_png, m)?)?;
     m.add_function(wrap_pyfunction!(trace::write_depth, m)?)?;

@@ -307,3 +307,26 @@ pub fn blobs(
         .collect();
     made(py.detach(|| Shape::blobs(skeletons, falloff, threshold)))
 }
+
+/// The graphs of `shapes` as bytes, each shared node once (what a shape is
+/// pickled as); [`decode_shapes`] reads them back, bit for bit.
+#[pyfunction]
+pub fn encode_shapes<'py>(
+    py: Python<'py>,
+    shapes: Vec<PyRef<'py, NativeShape>>,
+) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
+    let roots: Vec<Shape> = shapes.iter().map(|s| s.shape.clone()).collect();
+    let bytes = py
+        .detach(|| sdfray_shape::wire::encode_all(&roots))
+        .map_err(|e| shape_error(e, None))?;
+    Ok(pyo3::types::PyBytes::new(py, &bytes))
+}
+
+/// The graphs that [`encode_shapes`] wrote, in order.
+#[pyfunction]
+pub fn decode_shapes(py: Python<'_>, data: &[u8]) -> PyResult<Vec<NativeShape>> {
+    let roots = py
+        .detach(|| sdfray_shape::wire::decode_all(data))
+        .map_err(|e| shape_error(e, None))?;
+    Ok(roots.into_iter().map(NativeShape::new).collect())
+}

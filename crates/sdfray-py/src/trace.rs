@@ -214,8 +214,9 @@ fn grid2<'py, T: numpy::Element>(
 
 /// Renders `shape`; returns a dict of numpy arrays (`depth`, `normal`, `rgb`,
 /// `iterations`, `evals`, `bound_evals`, `outcome`) and `stats` (JSON text).
+/// `window` (x, y, width, height) renders only those pixels of the image.
 #[pyfunction]
-#[pyo3(signature = (shape, position, look_at, up, fov, width, height, orthographic=None, **kwargs))]
+#[pyo3(signature = (shape, position, look_at, up, fov, width, height, orthographic=None, window=None, **kwargs))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
     py: Python<'py>,
@@ -227,16 +228,49 @@ pub fn render<'py>(
     width: u32,
     height: u32,
     orthographic: Option<f32>,
+    window: Option<[u32; 4]>,
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let opts = options::render_options(width, height, shape.shape.lipschitz(), &params(kwargs)?)
-        .map_err(invalid)?;
+    let mut opts =
+        options::render_options(width, height, shape.shape.lipschitz(), &params(kwargs)?)
+            .map_err(invalid)?;
+    opts.window = window.map(|[x, y, width, height]| sdfray_render::Window {
+        x,
+        y,
+        width,
+        height,
+    });
     let cam = camera(position, look_at, up, fov, orthographic);
     let rendered = interruptible(py, |stop| {
         sdfray_render::render_with_progress(&shape.shape, &cam, &opts, stop)
     })?
     .map_err(render_error)?;
     rendered_dict(py, rendered)
+}
+
+/// Checks that `window` (x, y, width, height) of a `width × height` render
+/// of `shape` with these parameters is one the renderer accepts (inside the
+/// image, aligned to the tracer's tiles), without rendering anything.
+#[pyfunction]
+#[pyo3(signature = (shape, width, height, window, **kwargs))]
+pub fn check_window(
+    shape: &NativeShape,
+    width: u32,
+    height: u32,
+    window: [u32; 4],
+    kwargs: Option<&Bound<'_, PyDict>>,
+) -> PyResult<()> {
+    let opts = options::render_options(width, height, shape.shape.lipschitz(), &params(kwargs)?)
+        .map_err(invalid)?;
+    let [x, y, w, h] = window;
+    sdfray_render::Window {
+        x,
+        y,
+        width: w,
+        height: h,
+    }
+    .check(width, height, opts.tile())
+    .map_err(render_error)
 }
 
 /// The arrays of a render, moved into numpy.

@@ -327,6 +327,63 @@ pub struct RenderOptions {
     pub cone_tile: Option<u32>,
     pub normals: NormalMethod,
     pub shading: Shading,
+    /// Render only these pixels of the `width × height` image (`None`: all
+    /// of them); the result is `window.width × window.height`.
+    pub window: Option<Window>,
+}
+
+/// A rectangle of an image's pixels, `width × height` from the top-left
+/// pixel `(x, y)`: a tile of a larger render.
+///
+/// A window renders the very pixels, bit for bit, that the whole image has
+/// there when its edges fall on the edges of the tiles the tracer works in:
+/// its `x` and `y` must be multiples of the coarsest spatial-pruning tile
+/// (`settings.prune[0]`, 64 pixels by default) or of the cone pre-pass tile,
+/// and its width and height too unless it reaches the image's right or
+/// bottom edge. [`render`] refuses other windows, so that a tiled render is
+/// never silently different from the whole one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    pub x: u32,
+    pub y: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Window {
+    /// Checks that the window lies inside a `width × height` image and is
+    /// aligned to tiles of `tile` pixels (`None`: no tiles to align to).
+    ///
+    /// # Errors
+    /// [`RenderError::InvalidOption`], saying which edge is wrong.
+    pub fn check(&self, width: u32, height: u32, tile: Option<u32>) -> Result<(), RenderError> {
+        let bad = |m: String| Err(RenderError::InvalidOption(m));
+        let (x1, y1) = (
+            u64::from(self.x) + u64::from(self.width),
+            u64::from(self.y) + u64::from(self.height),
+        );
+        if self.width == 0 || self.height == 0 || x1 > u64::from(width) || y1 > u64::from(height) {
+            return bad(format!(
+                "window {}x{} at ({}, {}) must be at least 1x1 and lie inside the {width}x{height} image",
+                self.width, self.height, self.x, self.y
+            ));
+        }
+        if let Some(tile) = tile {
+            let aligned = |start: u32, size: u32, end: u64, full: u32| {
+                start.is_multiple_of(tile) && (size.is_multiple_of(tile) || end == u64::from(full))
+            };
+            if !(aligned(self.x, self.width, x1, width) && aligned(self.y, self.height, y1, height))
+            {
+                return bad(format!(
+                    "window {}x{} at ({}, {}) is not aligned to the tracer's {tile}-pixel tiles: \
+                     its corner and size must be multiples of {tile} (the size may instead reach \
+                     the image's edge), or its pixels would differ from the whole image's",
+                    self.width, self.height, self.x, self.y
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Default image size, pixels a side.
@@ -342,6 +399,14 @@ impl Default for RenderOptions {
 }
 
 impl RenderOptions {
+    /// The tiles that decide a pixel's result, in pixels a side: the cone
+    /// pre-pass's, or else the coarsest spatial-pruning level's (`None`
+    /// when neither is on). A [`Window`] must be aligned to them.
+    #[must_use]
+    pub fn tile(&self) -> Option<u32> {
+        self.cone_tile.or(self.settings.prune.first().copied())
+    }
+
     /// The defaults for a `width × height` image.
     #[must_use]
     pub fn new(width: u32, height: u32) -> RenderOptions {
@@ -352,6 +417,7 @@ impl RenderOptions {
             cone_tile: None,
             normals: NormalMethod::Dual,
             shading: Shading::default(),
+            window: None,
         }
     }
 }

@@ -55,7 +55,15 @@ pub fn render_with_progress(
             )));
         }
     }
-    let frame = camera.frame(width, height)?;
+    let mut frame = camera.frame(width, height)?;
+    let (width, height) = match opts.window {
+        None => (width, height),
+        Some(window) => {
+            window.check(width, height, opts.tile())?;
+            frame = frame.window(window.x, window.y, window.width, window.height)?;
+            (window.width, window.height)
+        }
+    };
     let tape = Tape::new(shape)?;
     let parts = ColorParts::new(shape)?;
 
@@ -211,6 +219,88 @@ mod tests {
             b.depth.iter().map(|d| d.to_bits()).collect::<Vec<_>>()
         );
         assert_eq!(a.stats.shadow_evals, b.stats.shadow_evals);
+    }
+
+    /// Renders the windows of `tile` pixels that cover a `w × h` image and
+    /// checks that each holds the whole render's pixels, bit for bit.
+    fn windows_match_the_whole(mut opts: RenderOptions, tile: u32) {
+        let whole = render(&scene(), &camera(), &opts).unwrap();
+        let (w, h) = (opts.width, opts.height);
+        for y in (0..h).step_by(tile as usize) {
+            for x in (0..w).step_by(tile as usize) {
+                opts.window = Some(crate::Window {
+                    x,
+                    y,
+                    width: tile.min(w - x),
+                    height: tile.min(h - y),
+                });
+                let part = render(&scene(), &camera(), &opts).unwrap();
+                for row in 0..part.height {
+                    let at = |r: &Rendered, i: usize| {
+                        (
+                            r.rgb[i],
+                            r.normal[i],
+                            r.depth[i].to_bits(),
+                            r.evals[i],
+                            r.iterations[i],
+                        )
+                    };
+                    for col in 0..part.width {
+                        let i = ((y + row) * w + x + col) as usize;
+                        let j = (row * part.width + col) as usize;
+                        assert_eq!(
+                            at(&whole, i),
+                            at(&part, j),
+                            "pixel ({}, {})",
+                            x + col,
+                            y + row
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn windows_aligned_to_the_tiles_render_the_whole_images_pixels() {
+        // Pruned (64-pixel top tiles), with shadows: windows of 64 and 128.
+        let opts = RenderOptions::new(150, 100);
+        windows_match_the_whole(opts.clone(), 64);
+        windows_match_the_whole(opts.clone(), 128);
+        // The cone pre-pass, 8-pixel tiles.
+        let mut cone = RenderOptions::new(50, 30);
+        cone.cone_tile = Some(8);
+        windows_match_the_whole(cone, 16);
+    }
+
+    #[test]
+    fn windows_off_the_tiles_or_outside_the_image_are_refused() {
+        let mut opts = RenderOptions::new(150, 100);
+        let window = |x, y, width, height| crate::Window {
+            x,
+            y,
+            width,
+            height,
+        };
+        for (w, needle) in [
+            (
+                window(32, 0, 64, 64),
+                "not aligned to the tracer's 64-pixel tiles",
+            ),
+            (window(0, 0, 100, 64), "not aligned"),
+            (window(128, 64, 23, 36), "lie inside the 150x100 image"),
+            (window(0, 0, 0, 64), "at least 1x1"),
+        ] {
+            opts.window = Some(w);
+            let e = render(&scene(), &camera(), &opts).unwrap_err().to_string();
+            assert!(e.contains(needle), "{w:?}: {e}");
+        }
+        // Reaching the right and bottom edges is fine.
+        opts.window = Some(window(128, 64, 22, 36));
+        assert_eq!(
+            render(&scene(), &camera(), &opts).unwrap().rgb.len(),
+            22 * 36
+        );
     }
 
     #[test]

@@ -21,6 +21,7 @@ mod grid;
 mod ops;
 pub mod vm;
 pub mod watch;
+pub mod wire;
 
 pub use aabb::Aabb;
 pub use blobs::{BlobSet, BvhNode, Falloff, Skeleton};

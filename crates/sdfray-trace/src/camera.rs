@@ -77,9 +77,59 @@ pub struct CameraFrame {
     half_w: f32,
     half_h: f32,
     scale: f32,
+    /// The height of the whole image, of which this frame may be a window
+    /// ([`CameraFrame::window`]): the pixel cone's slope depends on it.
+    image_height: u32,
 }
 
 impl Camera {
+    /// The `frames` cameras of a turntable: this one turned about its
+    /// `look_at` point and its `up` axis by `degrees` in all, the first
+    /// frame being this camera. A full turn (±360°) stops one step short of
+    /// the start so that the frames loop; any other angle ends on it. The
+    /// rotation is computed in f64 as `sdfray.distributed.orbit` computes it
+    /// (Rodrigues' formula).
+    #[must_use]
+    pub fn turntable(&self, frames: u32, degrees: f32) -> Vec<Camera> {
+        let f64s = |v: Vec3| [f64::from(v.x), f64::from(v.y), f64::from(v.z)];
+        let (centre, pos, up) = (f64s(self.look_at), f64s(self.position), f64s(self.up));
+        let norm = up.iter().map(|u| u * u).sum::<f64>().sqrt();
+        let k = up.map(|u| if norm > 0.0 { u / norm } else { 0.0 });
+        let arm = [pos[0] - centre[0], pos[1] - centre[1], pos[2] - centre[2]];
+        let total = f64::from(degrees);
+        let n = f64::from(frames);
+        let step = if total.abs() == 360.0 {
+            total / n
+        } else if frames > 1 {
+            total / (n - 1.0)
+        } else {
+            0.0
+        };
+        let cross = [
+            k[1] * arm[2] - k[2] * arm[1],
+            k[2] * arm[0] - k[0] * arm[2],
+            k[0] * arm[1] - k[1] * arm[0],
+        ];
+        let along = k[0] * arm[0] + k[1] * arm[1] + k[2] * arm[2];
+        (0..frames)
+            .map(|i| {
+                if i == 0 {
+                    return *self;
+                }
+                let a = (step * f64::from(i)).to_radians();
+                let (sin, cos) = a.sin_cos();
+                let at = |j: usize| {
+                    (centre[j] + (arm[j] * cos + cross[j] * sin + k[j] * along * (1.0 - cos)))
+                        as f32
+                };
+                Camera {
+                    position: Vec3::new(at(0), at(1), at(2)),
+                    ..*self
+                }
+            })
+            .collect()
+    }
+
     /// Checks the camera and builds its frame for an image of `width × height`.
     pub fn frame(&self, width: u32, height: u32) -> Result<CameraFrame, CameraError> {
         if !(self.position.is_finite() && self.look_at.is_finite() && self.up.is_finite()) {
@@ -131,19 +181,56 @@ impl Camera {
             half_w: 0.5 * w,
             half_h: 0.5 * h,
             scale: 2.0 * tan_half / h,
+            image_height: height,
         })
     }
 }
 
 impl CameraFrame {
-    /// The half-pixel cone slope `tan(fov/2) / H` (techniques.md erratum E3);
-    /// 0 for orthographic cameras, whose pixels do not grow with distance.
+    /// The `width × height` pixels of this frame's image whose top-left one
+    /// is `(x, y)`, as a frame of their own: its pixel `(0, 0)` casts the ray
+    /// of pixel `(x, y)` here, bit for bit (every pixel coordinate the frame
+    /// computes with is a multiple of ½ below 2²⁴, so the shifted centre is
+    /// exact), and its pixel cone is that of the whole image. Rendering
+    /// windows that cover an image gives the image's rays; tracers that work
+    /// on tiles give the same results where the windows are aligned to their
+    /// tiles (see `sdfray_render::Window`).
+    ///
+    /// # Errors
+    /// When the window is empty or reaches past the image.
+    pub fn window(
+        &self,
+        x: u32,
+        y: u32,
+        width: u32,
+        height: u32,
+    ) -> Result<CameraFrame, CameraError> {
+        if width == 0 || height == 0 {
+            return Err(CameraError("a window must be at least 1x1 pixels"));
+        }
+        if u64::from(x) + u64::from(width) > u64::from(self.width)
+            || u64::from(y) + u64::from(height) > u64::from(self.height)
+        {
+            return Err(CameraError("a window must lie inside the image"));
+        }
+        Ok(CameraFrame {
+            width,
+            height,
+            half_w: self.half_w - x as f32,
+            half_h: self.half_h - y as f32,
+            ..*self
+        })
+    }
+
+    /// The half-pixel cone slope `tan(fov/2) / H` (techniques.md erratum E3),
+    /// `H` the height of the whole image (not of a window of it); 0 for
+    /// orthographic cameras, whose pixels do not grow with distance.
     #[must_use]
     pub fn pixel_radius(&self) -> f32 {
         if self.orthographic {
             0.0
         } else {
-            self.tan_half / self.height as f32
+            self.tan_half / self.image_height as f32
         }
     }
 
@@ -241,6 +328,57 @@ mod tests {
             position,
             look_at,
             ..Camera::default()
+        }
+    }
+
+    #[test]
+    fn a_turntable_circles_the_look_at_point() {
+        let cam = camera(Vec3::new(0.0, 1.0, 4.0), Vec3::new(0.0, 1.0, 0.0));
+        let frames = cam.turntable(4, 360.0);
+        assert_eq!(frames[0], cam);
+        let expected = [(4.0, 0.0), (0.0, -4.0)];
+        for (f, (x, z)) in frames[1..3].iter().zip(expected) {
+            assert!((f.position - Vec3::new(x, 1.0, z)).length() < 1e-5, "{f:?}");
+            assert_eq!(f.look_at, cam.look_at);
+        }
+        // Not a full turn: the last frame ends on the angle.
+        let half = cam.turntable(3, 180.0);
+        assert!((half[2].position - Vec3::new(0.0, 1.0, -4.0)).length() < 1e-5);
+        assert_eq!(cam.turntable(1, 90.0), vec![cam]);
+    }
+
+    #[test]
+    fn a_window_casts_the_rays_of_its_pixels_in_the_whole_image() {
+        for projection in [
+            Projection::Perspective,
+            Projection::Orthographic { height: 3.0 },
+        ] {
+            let cam = Camera {
+                projection,
+                ..camera(Vec3::new(0.3, 1.0, 4.0), Vec3::new(0.1, -0.2, 0.0))
+            };
+            let whole = cam.frame(37, 23).unwrap();
+            let part = whole.window(16, 8, 21, 15).unwrap();
+            assert_eq!((part.width, part.height), (21, 15));
+            assert_eq!(
+                part.pixel_radius().to_bits(),
+                whole.pixel_radius().to_bits()
+            );
+            for y in 0..15 {
+                for x in 0..21 {
+                    let (a, b) = (part.pixel_ray(x, y), whole.pixel_ray(x + 16, y + 8));
+                    assert_eq!(
+                        a.0.to_array().map(f32::to_bits),
+                        b.0.to_array().map(f32::to_bits)
+                    );
+                    assert_eq!(
+                        a.1.to_array().map(f32::to_bits),
+                        b.1.to_array().map(f32::to_bits)
+                    );
+                }
+            }
+            assert!(whole.window(16, 8, 22, 15).is_err());
+            assert!(whole.window(0, 0, 0, 1).is_err());
         }
     }
 

@@ -1,0 +1,774 @@
+//! Shape graphs as bytes and back, bit for bit: what a shape is pickled as
+//! to travel to another process (Python's `pickle`, Dask workers).
+//!
+//! Unlike a scene file's description (`sdfray-scene`), which rewrites some
+//! nodes (a rotation's quaternion as an axis and an angle, expressions as
+//! formula text) and writes a shared part at each use, these bytes hold every
+//! node's own fields, each float by its bits, and each shared node once: the
+//! graph read back compiles to the same tape and renders the same pixels.
+//! They are no file format: the layout may change between versions, and
+//! [`decode`] refuses bytes of another version.
+//!
+//! Layout (little endian): the magic `SDFSHAPE`, the version (u32), the
+//! number of nodes (u32), then the nodes children first, each a tag byte (its
+//! position in [`TAGS`]) and its fields; a child is the index of a node
+//! before it (u32); then the number of roots (u32) and their indices (u32
+//! each): several graphs that share parts are written together, each shared
+//! node once ([`encode_all`]). Voxel grids (a
+//! [`GridField`](crate::GridField) behind a trait object) are not written:
+//! [`encode`] refuses them.
+
+use crate::{Axis, BinaryOp, BlobSet, Falloff, Node, Shape, ShapeError, Skeleton, UnaryOp};
+use crate::{MAX_NODES, MAX_POLYGON_POINTS};
+use glam::{Quat, Vec2, Vec3};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+const MAGIC: &[u8; 8] = b"SDFSHAPE";
+const VERSION: u32 = 1;
+
+/// The node kinds in tag order ([`Shape::kind`] names).
+pub const TAGS: [&str; 41] = [
+    "sphere",
+    "box",
+    "round_box",
+    "torus",
+    "capped_torus",
+    "capsule",
+    "cylinder",
+    "infinite_cylinder",
+    "rectangle",
+    "polygon",
+    "extrude",
+    "revolve",
+    "cone",
+    "plane",
+    "ellipsoid",
+    "octahedron",
+    "hex_prism",
+    "tri_prism",
+    "union",
+    "intersection",
+    "difference",
+    "round",
+    "onion",
+    "elongate",
+    "translate",
+    "rotate",
+    "scale",
+    "scale_xyz",
+    "mirror",
+    "repeat",
+    "twist",
+    "bend",
+    "taper",
+    "displace",
+    "blobs",
+    "grid",
+    "var",
+    "const",
+    "unary",
+    "binary",
+    "color",
+];
+
+fn refused(reason: String) -> ShapeError {
+    ShapeError::InvalidStructure {
+        node: "shape bytes",
+        reason,
+    }
+}
+
+/// The graph under `shape` as bytes ([`decode`] reads them back).
+///
+/// # Errors
+/// [`ShapeError::InvalidStructure`] when the graph holds a voxel grid.
+pub fn encode(shape: &Shape) -> Result<Vec<u8>, ShapeError> {
+    encode_all(std::slice::from_ref(shape))
+}
+
+/// The graphs under `roots` as bytes, each node they share once
+/// ([`decode_all`] reads them back, in order).
+///
+/// # Errors
+/// [`ShapeError::InvalidStructure`] when a graph holds a voxel grid.
+pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
+    // Children before parents, each node once, without recursion (graphs
+    // may be deep).
+    let mut index: HashMap<usize, u32> = HashMap::new();
+    let mut order: Vec<&Shape> = Vec::new();
+    let mut stack: Vec<(&Shape, bool)> = roots.iter().rev().map(|r| (r, false)).collect();
+    while let Some((s, children_done)) = stack.pop() {
+        if index.contains_key(&s.id()) {
+            continue;
+        }
+        if children_done {
+            index.insert(s.id(), order.len() as u32);
+            order.push(s);
+        } else {
+            stack.push((s, true));
+            for c in s.children().into_iter().rev() {
+                if !index.contains_key(&c.id()) {
+                    stack.push((c, false));
+                }
+            }
+        }
+    }
+    let mut w = Writer(Vec::with_capacity(16 + 16 * order.len()));
+    w.0.extend_from_slice(MAGIC);
+    w.u32(VERSION);
+    w.u32(order.len() as u32);
+    let child = |s: &Shape| index[&s.id()];
+    for s in order {
+        let tag = TAGS
+            .iter()
+            .position(|&t| t == s.kind())
+            .expect("every kind has a tag");
+        w.0.push(tag as u8);
+        match s.node() {
+            Node::Sphere { radius } => w.f32(*radius),
+            Node::Box { size } => w.vec3(*size),
+            Node::RoundBox { size, radius } => {
+                w.vec3(*size);
+                w.f32(*radius);
+            }
+            Node::Torus { major, minor } => w.f32s(&[*major, *minor]),
+            Node::CappedTorus {
+                major,
+                minor,
+                angle,
+            } => w.f32s(&[*major, *minor, *angle]),
+            Node::Capsule { a, b, radius } => {
+                w.vec3(*a);
+                w.vec3(*b);
+                w.f32(*radius);
+            }
+            Node::Cylinder { radius, height }
+            | Node::HexPrism { radius, height }
+            | Node::TriPrism { radius, height } => w.f32s(&[*radius, *height]),
+            Node::InfiniteCylinder { radius } => w.f32(*radius),
+            Node::Rectangle { size } => w.f32s(&[size.x, size.y]),
+            Node::Polygon { points } => {
+                w.u32(points.len() as u32);
+                for p in points {
+                    w.f32s(&[p.x, p.y]);
+                }
+            }
+            Node::Extrude { shape, height } => {
+                w.u32(child(shape));
+                w.f32(*height);
+            }
+            Node::Revolve { shape, offset } => {
+                w.u32(child(shape));
+                w.f32(*offset);
+            }
+            Node::Cone {
+                height,
+                bottom,
+                top,
+            } => w.f32s(&[*height, *bottom, *top]),
+            Node::Plane { normal, offset } => {
+                w.vec3(*normal);
+                w.f32(*offset);
+            }
+            Node::Ellipsoid { radii } => w.vec3(*radii),
+            Node::Octahedron { size } => w.f32(*size),
+            Node::Union { children, k } => {
+                w.u32(children.len() as u32);
+                for c in children {
+                    w.u32(child(c));
+                }
+                w.f32(*k);
+            }
+            Node::Intersection { a, b, k } | Node::Difference { a, b, k } => {
+                w.u32(child(a));
+                w.u32(child(b));
+                w.f32(*k);
+            }
+            Node::Round { shape, radius: x }
+            | Node::Onion {
+                shape,
+                thickness: x,
+            }
+            | Node::Scale { shape, factor: x }
+            | Node::Twist { shape, rate: x }
+            | Node::Bend { shape, rate: x }
+            | Node::Taper { shape, rate: x } => {
+                w.u32(child(shape));
+                w.f32(*x);
+            }
+            Node::Elongate { shape, half: v }
+            | Node::Translate { shape, offset: v }
+            | Node::ScaleXyz { shape, factor: v }
+            | Node::Color { shape, rgb: v } => {
+                w.u32(child(shape));
+                w.vec3(*v);
+            }
+            Node::Rotate { shape, rotation } => {
+                w.u32(child(shape));
+                w.f32s(&rotation.to_array());
+            }
+            Node::Mirror { shape, x, y, z } => {
+                w.u32(child(shape));
+                w.0.push(u8::from(*x) | u8::from(*y) << 1 | u8::from(*z) << 2);
+            }
+            Node::Repeat {
+                shape,
+                period,
+                count,
+                padding,
+            } => {
+                w.u32(child(shape));
+                w.vec3(*period);
+                match count {
+                    None => w.0.push(0),
+                    Some(c) => {
+                        w.0.push(1);
+                        c.iter().for_each(|&n| w.u32(n));
+                    }
+                }
+                w.u32(*padding);
+            }
+            Node::Displace {
+                shape,
+                by,
+                amplitude,
+                lipschitz,
+            } => {
+                w.u32(child(shape));
+                w.u32(child(by));
+                w.f32s(&[*amplitude, *lipschitz]);
+            }
+            Node::Blobs(set) => {
+                // The hierarchy is rebuilt from the skeletons (deterministic).
+                w.0.push(Falloff::ALL.iter().position(|&f| f == set.falloff).unwrap() as u8);
+                w.f32(set.threshold);
+                w.u32(set.skeletons.len() as u32);
+                for s in &set.skeletons {
+                    w.vec3(s.a);
+                    w.vec3(s.b);
+                    w.f32s(&[s.radius, s.energy]);
+                }
+            }
+            Node::Grid(field) => {
+                return Err(refused(format!(
+                    "a shape holding a voxel grid ({}) cannot be turned into bytes yet: save \
+                     the grid (.sdfgrid) where the other process can read it, and load it there",
+                    field.describe()
+                )))
+            }
+            Node::Var(axis) => w.0.push(match axis {
+                Axis::X => 0,
+                Axis::Y => 1,
+                Axis::Z => 2,
+            }),
+            Node::Const(c) => w.f32(*c),
+            Node::Unary(op, a) => {
+                w.0.push(UnaryOp::ALL.iter().position(|o| o == op).unwrap() as u8);
+                w.u32(child(a));
+            }
+            Node::Binary(op, a, b) => {
+                w.0.push(BinaryOp::ALL.iter().position(|o| o == op).unwrap() as u8);
+                w.u32(child(a));
+                w.u32(child(b));
+            }
+        }
+    }
+    w.u32(roots.len() as u32);
+    for r in roots {
+        w.u32(child(r));
+    }
+    Ok(w.0)
+}
+
+/// The graph that [`encode`] turned into `bytes`, node for node.
+///
+/// # Errors
+/// [`ShapeError::InvalidStructure`] for bytes that [`encode`] of this
+/// version did not write (another version, cut short, a child that is not
+/// an earlier node, an unknown tag) or that hold several graphs.
+pub fn decode(bytes: &[u8]) -> Result<Shape, ShapeError> {
+    let mut roots = decode_all(bytes)?;
+    if roots.len() != 1 {
+        return Err(refused(format!(
+            "{} graphs where one was expected",
+            roots.len()
+        )));
+    }
+    Ok(roots.pop().expect("one root"))
+}
+
+/// The graphs that [`encode_all`] turned into `bytes`, in order.
+///
+/// # Errors
+/// As [`decode`], but any number of graphs is fine.
+pub fn decode_all(bytes: &[u8]) -> Result<Vec<Shape>, ShapeError> {
+    let mut r = Reader { bytes, at: 0 };
+    if r.take(8)? != MAGIC {
+        return Err(refused("not sdfray shape bytes (wrong magic)".into()));
+    }
+    let version = r.u32()?;
+    if version != VERSION {
+        return Err(refused(format!(
+            "shape bytes of version {version}; this sdfray reads version {VERSION} (the same \
+             sdfray must write and read them)"
+        )));
+    }
+    let count = r.u32()? as usize;
+    if count == 0 || count > MAX_NODES {
+        return Err(refused(format!("{count} nodes is not in 1..={MAX_NODES}")));
+    }
+    let mut nodes: Vec<Shape> = Vec::with_capacity(count.min(bytes.len()));
+    for _ in 0..count {
+        let tag = r.u8()?;
+        let kind = *TAGS
+            .get(tag as usize)
+            .ok_or_else(|| refused(format!("unknown node tag {tag}")))?;
+        let node = read_node(kind, &mut r, &nodes)?;
+        nodes.push(Shape::from_node(node));
+    }
+    let count = r.u32()? as usize;
+    if count > bytes.len() {
+        return Err(refused(format!("{count} graphs")));
+    }
+    let mut roots = Vec::with_capacity(count);
+    for _ in 0..count {
+        let i = r.u32()? as usize;
+        roots.push(nodes.get(i).cloned().ok_or_else(|| {
+            refused(format!(
+                "graph {} is node {i} of {}",
+                roots.len(),
+                nodes.len()
+            ))
+        })?);
+    }
+    if r.at != bytes.len() {
+        return Err(refused(format!(
+            "{} bytes left over after the last graph",
+            bytes.len() - r.at
+        )));
+    }
+    Ok(roots)
+}
+
+fn read_node(kind: &str, r: &mut Reader<'_>, nodes: &[Shape]) -> Result<Node, ShapeError> {
+    let child = |r: &mut Reader<'_>| -> Result<Shape, ShapeError> {
+        let i = r.u32()? as usize;
+        nodes.get(i).cloned().ok_or_else(|| {
+            refused(format!(
+                "node {} refers to node {i}, not before it",
+                nodes.len()
+            ))
+        })
+    };
+    Ok(match kind {
+        "sphere" => Node::Sphere { radius: r.f32()? },
+        "box" => Node::Box { size: r.vec3()? },
+        "round_box" => Node::RoundBox {
+            size: r.vec3()?,
+            radius: r.f32()?,
+        },
+        "torus" => Node::Torus {
+            major: r.f32()?,
+            minor: r.f32()?,
+        },
+        "capped_torus" => Node::CappedTorus {
+            major: r.f32()?,
+            minor: r.f32()?,
+            angle: r.f32()?,
+        },
+        "capsule" => Node::Capsule {
+            a: r.vec3()?,
+            b: r.vec3()?,
+            radius: r.f32()?,
+        },
+        "cylinder" => Node::Cylinder {
+            radius: r.f32()?,
+            height: r.f32()?,
+        },
+        "hex_prism" => Node::HexPrism {
+            radius: r.f32()?,
+            height: r.f32()?,
+        },
+        "tri_prism" => Node::TriPrism {
+            radius: r.f32()?,
+            height: r.f32()?,
+        },
+        "infinite_cylinder" => Node::InfiniteCylinder { radius: r.f32()? },
+        "rectangle" => Node::Rectangle {
+            size: Vec2::new(r.f32()?, r.f32()?),
+        },
+        "polygon" => {
+            let n = r.u32()? as usize;
+            if n > MAX_POLYGON_POINTS {
+                return Err(refused(format!("a polygon of {n} points")));
+            }
+            let points = (0..n)
+                .map(|_| Ok(Vec2::new(r.f32()?, r.f32()?)))
+                .collect::<Result<_, ShapeError>>()?;
+            Node::Polygon { points }
+        }
+        "extrude" => Node::Extrude {
+            shape: child(r)?,
+            height: r.f32()?,
+        },
+        "revolve" => Node::Revolve {
+            shape: child(r)?,
+            offset: r.f32()?,
+        },
+        "cone" => Node::Cone {
+            height: r.f32()?,
+            bottom: r.f32()?,
+            top: r.f32()?,
+        },
+        "plane" => Node::Plane {
+            normal: r.vec3()?,
+            offset: r.f32()?,
+        },
+        "ellipsoid" => Node::Ellipsoid { radii: r.vec3()? },
+        "octahedron" => Node::Octahedron { size: r.f32()? },
+        "union" => {
+            let n = r.u32()? as usize;
+            if n > nodes.len() {
+                return Err(refused(format!("a union of {n} children")));
+            }
+            let children = (0..n).map(|_| child(r)).collect::<Result<_, _>>()?;
+            Node::Union {
+                children,
+                k: r.f32()?,
+            }
+        }
+        "intersection" => Node::Intersection {
+            a: child(r)?,
+            b: child(r)?,
+            k: r.f32()?,
+        },
+        "difference" => Node::Difference {
+            a: child(r)?,
+            b: child(r)?,
+            k: r.f32()?,
+        },
+        "round" => Node::Round {
+            shape: child(r)?,
+            radius: r.f32()?,
+        },
+        "onion" => Node::Onion {
+            shape: child(r)?,
+            thickness: r.f32()?,
+        },
+        "scale" => Node::Scale {
+            shape: child(r)?,
+            factor: r.f32()?,
+        },
+        "twist" => Node::Twist {
+            shape: child(r)?,
+            rate: r.f32()?,
+        },
+        "bend" => Node::Bend {
+            shape: child(r)?,
+            rate: r.f32()?,
+        },
+        "taper" => Node::Taper {
+            shape: child(r)?,
+            rate: r.f32()?,
+        },
+        "elongate" => Node::Elongate {
+            shape: child(r)?,
+            half: r.vec3()?,
+        },
+        "translate" => Node::Translate {
+            shape: child(r)?,
+            offset: r.vec3()?,
+        },
+        "scale_xyz" => Node::ScaleXyz {
+            shape: child(r)?,
+            factor: r.vec3()?,
+        },
+        "color" => Node::Color {
+            shape: child(r)?,
+            rgb: r.vec3()?,
+        },
+        "rotate" => Node::Rotate {
+            shape: child(r)?,
+            rotation: Quat::from_array([r.f32()?, r.f32()?, r.f32()?, r.f32()?]),
+        },
+        "mirror" => {
+            let shape = child(r)?;
+            let axes = r.u8()?;
+            Node::Mirror {
+                shape,
+                x: axes & 1 != 0,
+                y: axes & 2 != 0,
+                z: axes & 4 != 0,
+            }
+        }
+        "repeat" => {
+            let shape = child(r)?;
+            let period = r.vec3()?;
+            let count = match r.u8()? {
+                0 => None,
+                _ => Some([r.u32()?, r.u32()?, r.u32()?]),
+            };
+            Node::Repeat {
+                shape,
+                period,
+                count,
+                padding: r.u32()?,
+            }
+        }
+        "displace" => Node::Displace {
+            shape: child(r)?,
+            by: child(r)?,
+            amplitude: r.f32()?,
+            lipschitz: r.f32()?,
+        },
+        "blobs" => {
+            let falloff = *Falloff::ALL
+                .get(r.u8()? as usize)
+                .ok_or_else(|| refused("unknown blob falloff".into()))?;
+            let threshold = r.f32()?;
+            let n = r.u32()? as usize;
+            if n == 0 || n > MAX_NODES || n > r.bytes.len() {
+                return Err(refused(format!("blobs of {n} skeletons")));
+            }
+            let skeletons = (0..n)
+                .map(|_| {
+                    Ok(Skeleton {
+                        a: r.vec3()?,
+                        b: r.vec3()?,
+                        radius: r.f32()?,
+                        energy: r.f32()?,
+                    })
+                })
+                .collect::<Result<_, ShapeError>>()?;
+            Node::Blobs(Arc::new(BlobSet::new(skeletons, falloff, threshold)))
+        }
+        "var" => Node::Var(match r.u8()? {
+            0 => Axis::X,
+            1 => Axis::Y,
+            2 => Axis::Z,
+            a => return Err(refused(format!("unknown axis {a}"))),
+        }),
+        "const" => Node::Const(r.f32()?),
+        "unary" => {
+            let op = *UnaryOp::ALL
+                .get(r.u8()? as usize)
+                .ok_or_else(|| refused("unknown unary operator".into()))?;
+            Node::Unary(op, child(r)?)
+        }
+        "binary" => {
+            let op = *BinaryOp::ALL
+                .get(r.u8()? as usize)
+                .ok_or_else(|| refused("unknown binary operator".into()))?;
+            Node::Binary(op, child(r)?, child(r)?)
+        }
+        other => {
+            return Err(refused(format!(
+                "a `{other}` node cannot be read from bytes"
+            )))
+        }
+    })
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f32(&mut self, v: f32) {
+        self.u32(v.to_bits());
+    }
+    fn f32s(&mut self, vs: &[f32]) {
+        vs.iter().for_each(|&v| self.f32(v));
+    }
+    fn vec3(&mut self, v: Vec3) {
+        self.f32s(&v.to_array());
+    }
+}
+
+struct Reader<'a> {
+    bytes: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], ShapeError> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.bytes.len());
+        let end = end.ok_or_else(|| refused("the bytes end in the middle of a node".into()))?;
+        let out = &self.bytes[self.at..end];
+        self.at = end;
+        Ok(out)
+    }
+    fn u8(&mut self) -> Result<u8, ShapeError> {
+        Ok(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Result<u32, ShapeError> {
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
+    }
+    fn f32(&mut self) -> Result<f32, ShapeError> {
+        Ok(f32::from_bits(self.u32()?))
+    }
+    fn vec3(&mut self) -> Result<Vec3, ShapeError> {
+        Ok(Vec3::new(self.f32()?, self.f32()?, self.f32()?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr;
+
+    /// A graph with every kind of node but grids, a shared part among them.
+    fn every_kind() -> Shape {
+        let v = Vec3::new;
+        let shared = Shape::sphere(0.5).unwrap();
+        let planar = Shape::rectangle(Vec2::new(1.0, 0.5))
+            .unwrap()
+            .union(&Shape::polygon(vec![Vec2::ZERO, Vec2::X, Vec2::Y]).unwrap())
+            .union(&Shape::infinite_cylinder(0.2).unwrap());
+        let parts = vec![
+            shared.clone(),
+            Shape::cube(v(1.0, 2.0, 3.0)).unwrap(),
+            Shape::round_box(v(1.0, 1.0, 1.0), 0.1).unwrap(),
+            Shape::torus(1.0, 0.25).unwrap(),
+            Shape::capped_torus(1.0, 0.2, 120.0).unwrap(),
+            Shape::capsule(v(0.0, 0.0, 0.0), v(1.0, 1.0, 0.0), 0.3).unwrap(),
+            Shape::cylinder(0.5, 2.0).unwrap(),
+            Shape::cone(1.0, 0.5, 0.1).unwrap(),
+            Shape::plane(v(0.0, 1.0, 0.2), -1.0).unwrap(),
+            Shape::ellipsoid(v(1.0, 0.5, 0.3)).unwrap(),
+            Shape::octahedron(0.7).unwrap(),
+            Shape::hex_prism(0.3, 1.0).unwrap(),
+            Shape::tri_prism(0.3, 1.0).unwrap(),
+            planar.extrude(0.5).unwrap(),
+            planar.revolve(1.0).unwrap(),
+            shared.round(0.1).unwrap().onion(0.05).unwrap(),
+            shared.elongate(v(0.2, 0.0, 0.1)).unwrap(),
+            shared.translate(v(1.0, 0.5, 0.0)).unwrap(),
+            shared.rotate(v(1.0, 2.0, 3.0), 33.0).unwrap(),
+            shared
+                .scale(1.5)
+                .unwrap()
+                .scale_xyz(v(1.0, 2.0, 1.0))
+                .unwrap(),
+            shared.mirror(true, false, true),
+            shared
+                .repeat_padded(v(3.0, 0.0, 3.0), Some([2, 0, 1]), 1)
+                .unwrap(),
+            shared.repeat(v(4.0, 0.0, 0.0), None).unwrap(),
+            shared
+                .twist(10.0)
+                .unwrap()
+                .bend(5.0)
+                .unwrap()
+                .taper(0.1)
+                .unwrap(),
+            shared
+                .displace(&expr::parse("sin(3*x)*cos(2*y)").unwrap(), 0.05, Some(3.0))
+                .unwrap(),
+            Shape::blobs(
+                vec![Skeleton {
+                    a: v(0.0, 0.0, 0.0),
+                    b: v(1.0, 0.0, 0.0),
+                    radius: 1.0,
+                    energy: 1.0,
+                }],
+                Falloff::Quartic,
+                0.5,
+            )
+            .unwrap(),
+            expr::parse("max(abs(x) - 1, y*y + z - 2) + atan2(y, x) * 0.001").unwrap(),
+            shared.color(v(0.8, 0.1, 0.2)).unwrap(),
+        ];
+        let u = Shape::union_all(parts, 0.1).unwrap();
+        u.intersection(&Shape::sphere(5.0).unwrap(), 0.0)
+            .unwrap()
+            .difference(&shared, 0.05)
+            .unwrap()
+    }
+
+    /// Two graphs of the same form with the same fields, bit for bit.
+    fn same_graph(a: &Shape, b: &Shape) {
+        let (mut sa, mut sb) = (vec![a], vec![b]);
+        while let (Some(x), Some(y)) = (sa.pop(), sb.pop()) {
+            assert_eq!(x.kind(), y.kind());
+            sa.extend(x.children());
+            sb.extend(y.children());
+        }
+        assert!(sa.is_empty() && sb.is_empty());
+        assert_eq!(a.node_count(), b.node_count());
+    }
+
+    #[test]
+    fn every_kind_reads_back_bit_for_bit_with_its_sharing() {
+        let shape = every_kind();
+        let used: std::collections::HashSet<&str> = {
+            let mut seen = std::collections::HashSet::new();
+            let mut stack = vec![&shape];
+            while let Some(s) = stack.pop() {
+                seen.insert(s.kind());
+                stack.extend(s.children());
+            }
+            seen
+        };
+        // Every tag but the grid's is exercised.
+        for tag in TAGS {
+            assert!(tag == "grid" || used.contains(tag), "{tag} untested");
+        }
+        let bytes = encode(&shape).unwrap();
+        let back = decode(&bytes).unwrap();
+        same_graph(&shape, &back);
+        // The Debug form prints every field (floats to the last bit).
+        assert_eq!(format!("{:?}", shape.node()), format!("{:?}", back.node()));
+        assert_eq!(encode(&back).unwrap(), bytes);
+    }
+
+    #[test]
+    fn graphs_written_together_share_their_nodes() {
+        let a = Shape::sphere(1.0).unwrap();
+        let b = a.translate(Vec3::X).unwrap();
+        let c = a.union(&b);
+        let back = decode_all(&encode_all(&[c.clone(), a.clone(), b.clone()]).unwrap()).unwrap();
+        assert_eq!(back.len(), 3);
+        // c's children are the very nodes a and b read back.
+        assert!(back[0].children()[0] == &back[1] && back[0].children()[1] == &back[2]);
+        assert!(back[2].children()[0] == &back[1]);
+        assert!(decode(&encode_all(&[a.clone(), b]).unwrap())
+            .unwrap_err()
+            .to_string()
+            .contains("2 graphs"));
+    }
+
+    #[test]
+    fn deep_graphs_do_not_recurse() {
+        let mut s = Shape::sphere(1.0).unwrap();
+        for _ in 0..200_000 {
+            s = s.translate(Vec3::new(1e-6, 0.0, 0.0)).unwrap();
+        }
+        let back = decode(&encode(&s).unwrap()).unwrap();
+        assert_eq!(back.node_count(), 200_001);
+    }
+
+    #[test]
+    fn bad_bytes_are_refused_with_a_reason() {
+        let bytes = encode(&every_kind()).unwrap();
+        let err = |b: &[u8]| decode(b).unwrap_err().to_string();
+        assert!(err(b"short").contains("end in the middle"));
+        assert!(err(b"NOTSHAPE\x01\0\0\0").contains("wrong magic"));
+        let mut other = bytes.clone();
+        other[8] = 9;
+        assert!(err(&other).contains("version 9"));
+        for cut in [13, bytes.len() / 2, bytes.len() - 1] {
+            assert!(err(&bytes[..cut]).contains("end in the middle"), "{cut}");
+        }
+        let mut extra = bytes.clone();
+        extra.push(0);
+        assert!(err(&extra).contains("left over"));
+        // A child that comes after its parent.
+        let mut forward = encode(&Shape::sphere(1.0).unwrap().round(0.1).unwrap()).unwrap();
+        let at = forward.len() - 16;
+        forward[at..at + 4].copy_from_slice(&7u32.to_le_bytes());
+        assert!(err(&forward).contains("not before it"));
+    }
+}
