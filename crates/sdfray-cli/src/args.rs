@@ -277,6 +277,23 @@ pub struct RenderArgs {
     /// Statistics (JSON).
     #[arg(long, value_name = "FILE")]
     pub stats: Option<PathBuf>,
+    /// Render a turntable of N frames instead of one image: the camera turns
+    /// about its look-at point and its up vector (see --orbit). Every output
+    /// is named with the frame's number (`out.png` → `out_0000.png`, ...),
+    /// and all of them appear together once the last frame is done.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub frames: Option<u32>,
+    /// Degrees the turntable turns in all: 360 (the default) makes a loop
+    /// whose last frame stops one step short of the first.
+    #[arg(long, value_name = "DEG", value_parser = parse_finite, allow_negative_numbers = true, requires = "frames")]
+    pub orbit: Option<f32>,
+    /// Render the frames on the Dask cluster whose scheduler is at ADDRESS
+    /// (`tcp://host:8786`) by running `python3 -m sdfray.distributed`: the
+    /// Python package with its `dask` extra must be installed there
+    /// (SDFRAY_PYTHON names another interpreter). Only --size, --method and
+    /// --allow-path travel with it; put other settings in the scene file.
+    #[arg(long, value_name = "ADDRESS", requires = "frames")]
+    pub dask: Option<String>,
 }
 
 #[derive(Debug, Args)]

@@ -1538,3 +1538,122 @@ fn mesh_the_readme_command_works_as_typed() {
     assert!(stdout(&o).contains("watertight yes"), "{}", stdout(&o));
     assert!(sdfray_grid::Mesh::load(&out).unwrap().1.is_watertight());
 }
+
+#[test]
+fn a_turntable_writes_numbered_frames_together() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let out = dir.path().join("turn.png");
+    let depth = dir.path().join("d.npy");
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "--size",
+        "24x16",
+        "--frames",
+        "3",
+        "--orbit",
+        "90",
+        "-o",
+        s(&out),
+        "--depth",
+        s(&depth),
+    ]);
+    assert_ok(&o);
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "d_0000.npy",
+            "d_0001.npy",
+            "d_0002.npy",
+            "sphere.toml",
+            "turn_0000.png",
+            "turn_0001.png",
+            "turn_0002.png"
+        ]
+    );
+    // The first frame is the scene's own camera.
+    let single = dir.path().join("single.png");
+    assert_ok(&sdfray(&[
+        "render",
+        s(&scene),
+        "--size",
+        "24x16",
+        "-o",
+        s(&single),
+    ]));
+    let pixels = |p: &Path| image::open(p).unwrap().to_rgb8().into_raw();
+    assert_eq!(pixels(&dir.path().join("turn_0000.png")), pixels(&single));
+    assert!(stdout(&o).contains("turn_0002.png"), "{}", stdout(&o));
+}
+
+#[test]
+fn a_turntable_that_cannot_be_written_leaves_no_frame() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let out = dir.path().join("turn.png");
+    // The last frame's depth file cannot be written: a folder stands there.
+    std::fs::create_dir(dir.path().join("d_0001.npy")).unwrap();
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "--size",
+        "16",
+        "--frames",
+        "2",
+        "-o",
+        s(&out),
+        "--depth",
+        s(&dir.path().join("d.npy")),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["d_0001.npy", "sphere.toml"]);
+}
+
+#[test]
+fn dask_without_python_says_what_to_install() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let out = dir.path().join("turn.png");
+    let o = Command::new(BIN)
+        .args(["render", s(&scene), "--frames", "2", "-o", s(&out)])
+        .args(["--dask", "tcp://127.0.0.1:9"])
+        .env("SDFRAY_PYTHON", dir.path().join("no-such-python"))
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(
+        e.contains("could not be started") && e.contains("sdfray[dask]"),
+        "{e}"
+    );
+    // Flags that would not travel to the workers are refused, not dropped.
+    let o = sdfray(&[
+        "render",
+        s(&scene),
+        "--frames",
+        "2",
+        "--eps",
+        "1e-3",
+        "--dask",
+        "tcp://127.0.0.1:9",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("--eps/--pixel-eps cannot be used with --dask"),
+        "{}",
+        stderr(&o)
+    );
+    // --dask and --orbit need --frames.
+    let o = sdfray(&["render", s(&scene), "--dask", "tcp://127.0.0.1:9"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.exists());
+}
