@@ -224,6 +224,9 @@ fn is_wrapper(node: &Node) -> bool {
             | Node::Elongate { .. }
             | Node::Extrude { .. }
             | Node::Revolve { .. }
+            | Node::BendLinear { .. }
+            | Node::BendRadial { .. }
+            | Node::WrapAround { .. }
             | Node::Displace { .. }
     )
 }
@@ -296,6 +299,37 @@ fn rewrap(node: &Node, inner: Shape) -> Shape {
             shape: inner,
             offset: *offset,
         },
+        Node::BendLinear {
+            p0, p1, v, ease, ..
+        } => Node::BendLinear {
+            shape: inner,
+            p0: *p0,
+            p1: *p1,
+            v: *v,
+            ease: *ease,
+        },
+        Node::BendRadial {
+            r0, r1, dz, ease, ..
+        } => Node::BendRadial {
+            shape: inner,
+            r0: *r0,
+            r1: *r1,
+            dz: *dz,
+            ease: *ease,
+        },
+        Node::WrapAround {
+            x0,
+            x1,
+            radius,
+            ease,
+            ..
+        } => Node::WrapAround {
+            shape: inner,
+            x0: *x0,
+            x1: *x1,
+            radius: *radius,
+            ease: *ease,
+        },
         Node::Displace {
             by,
             amplitude,
@@ -329,6 +363,9 @@ fn wrapped(node: &Node) -> Option<&Shape> {
         | Node::Elongate { shape, .. }
         | Node::Extrude { shape, .. }
         | Node::Revolve { shape, .. }
+        | Node::BendLinear { shape, .. }
+        | Node::BendRadial { shape, .. }
+        | Node::WrapAround { shape, .. }
         | Node::Displace { shape, .. }
         | Node::Color { shape, .. } => Some(shape),
         _ => None,

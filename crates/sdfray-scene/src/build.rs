@@ -75,6 +75,34 @@ impl ShapeDesc {
     }
 }
 
+/// The easing curve of a name, or an error listing the names.
+fn ease(node: &'static str, name: &str) -> Result<sdfray_shape::Ease, ShapeError> {
+    sdfray_shape::Ease::from_name(name).ok_or_else(|| ShapeError::InvalidStructure {
+        node,
+        reason: format!(
+            "unknown ease `{}`: one of {}",
+            sdfray_shape::excerpt(name),
+            sdfray_shape::Ease::all()
+                .iter()
+                .map(|e| e.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    })
+}
+
+/// Exactly two children (the transitions).
+fn two(node: &'static str, n: usize) -> Result<(), ShapeError> {
+    if n == 2 {
+        Ok(())
+    } else {
+        Err(ShapeError::InvalidStructure {
+            node,
+            reason: format!("needs exactly two children (from, to), got {n}"),
+        })
+    }
+}
+
 fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneError> {
     let err = |source: ShapeError| SceneError::Shape {
         file: ctx.file.to_string(),
@@ -207,6 +235,63 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::Twist { rate, shape, .. } => sub(shape, "shape")?.twist(*rate),
         ShapeDesc::Bend { rate, shape, .. } => sub(shape, "shape")?.bend(*rate),
         ShapeDesc::Taper { rate, shape, .. } => sub(shape, "shape")?.taper(*rate),
+        ShapeDesc::BendLinear {
+            p0,
+            p1,
+            v: by,
+            ease: e,
+            shape,
+            ..
+        } => {
+            let e = ease("bend_linear", e).map_err(err)?;
+            sub(shape, "shape")?.bend_linear(v(*p0), v(*p1), v(*by), e)
+        }
+        ShapeDesc::BendRadial {
+            r0,
+            r1,
+            dz,
+            ease: e,
+            shape,
+            ..
+        } => {
+            let e = ease("bend_radial", e).map_err(err)?;
+            sub(shape, "shape")?.bend_radial(*r0, *r1, *dz, e)
+        }
+        ShapeDesc::WrapAround {
+            x0,
+            x1,
+            r,
+            ease: e,
+            shape,
+            ..
+        } => {
+            let e = ease("wrap_around", e).map_err(err)?;
+            sub(shape, "shape")?.wrap_around(*x0, *x1, *r, e)
+        }
+        ShapeDesc::TransitionLinear {
+            p0,
+            p1,
+            ease: e,
+            children,
+            ..
+        } => {
+            let e = ease("transition_linear", e).map_err(err)?;
+            two("transition_linear", children.len()).map_err(err)?;
+            let s = list(children)?;
+            Shape::transition_linear(&s[0], &s[1], v(*p0), v(*p1), e)
+        }
+        ShapeDesc::TransitionRadial {
+            r0,
+            r1,
+            ease: e,
+            children,
+            ..
+        } => {
+            let e = ease("transition_radial", e).map_err(err)?;
+            two("transition_radial", children.len()).map_err(err)?;
+            let s = list(children)?;
+            Shape::transition_radial(&s[0], &s[1], *r0, *r1, e)
+        }
         ShapeDesc::Displace {
             amplitude,
             lipschitz,

@@ -200,10 +200,6 @@ fn white() -> [f32; 3] {
     [1.0, 1.0, 1.0]
 }
 
-fn one() -> f32 {
-    1.0
-}
-
 /// A light as written: give exactly one of `direction` (a directional light)
 /// or `position` (a point light).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -595,6 +591,27 @@ impl From<BlobFalloff> for sdfray_shape::Falloff {
 
 fn is_zero(v: &f32) -> bool {
     *v == 0.0
+}
+
+fn linear() -> String {
+    "linear".into()
+}
+
+#[allow(clippy::ptr_arg)]
+fn is_linear(v: &String) -> bool {
+    v == "linear"
+}
+
+fn minus_z() -> [f32; 3] {
+    [0.0, 0.0, -1.0]
+}
+
+fn plus_z() -> [f32; 3] {
+    [0.0, 0.0, 1.0]
+}
+
+fn one() -> f32 {
+    1.0
 }
 
 fn one_each() -> ScalarOrList {
@@ -1057,6 +1074,83 @@ shape_desc! {
         expr: String,
     }
     /// A model in Matt Keeter's `.vm` clause format.
+    /// fogleman/sdf's `bend_linear`: points along `p0 → p1` moved by
+    /// `v·e(t)` (none before `p0`, all of `v` past `p1`).
+    BendLinear = "bend_linear" {
+        /// Where the bend starts.
+        p0: [f32; 3],
+        /// Where it ends (not `p0`).
+        p1: [f32; 3],
+        /// The full displacement.
+        v: [f32; 3],
+        /// Easing curve name (`linear`, `in_quad`, ... `in_out_square`).
+        #[serde(default = "linear", skip_serializing_if = "is_linear")]
+        ease: String,
+        /// The shape to bend.
+        shape: Box<ShapeDesc>,
+    }
+    /// fogleman/sdf's `bend_radial`: points raised by `dz·e(t)`, `t` from 0
+    /// at distance `r0` from the z axis to 1 at `r1`.
+    BendRadial = "bend_radial" {
+        /// Where the bend starts (distance from the z axis).
+        r0: f32,
+        /// Where it ends (not `r0`).
+        r1: f32,
+        /// The full rise along z.
+        dz: f32,
+        /// Easing curve name.
+        #[serde(default = "linear", skip_serializing_if = "is_linear")]
+        ease: String,
+        /// The shape to bend.
+        shape: Box<ShapeDesc>,
+    }
+    /// fogleman/sdf's `wrap_around`: the band `x0 ≤ x ≤ x1` wrapped once
+    /// around the z axis (a field without a Lipschitz bound).
+    WrapAround = "wrap_around" {
+        /// Where the band starts.
+        x0: f32,
+        /// Where it ends (not `x0`).
+        x1: f32,
+        /// Radius of the wrap; default `|x1 − x0|/2π` (lengths kept there).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        r: Option<f32>,
+        /// Easing curve name.
+        #[serde(default = "linear", skip_serializing_if = "is_linear")]
+        ease: String,
+        /// The shape to wrap.
+        shape: Box<ShapeDesc>,
+    }
+    /// fogleman/sdf's `transition_linear`: the first child before `p0`, the
+    /// second past `p1`, blended by `e(t)` between.
+    TransitionLinear = "transition_linear" {
+        /// Where the first child ends; default `[0, 0, -1]`.
+        #[serde(default = "minus_z")]
+        p0: [f32; 3],
+        /// Where the second begins; default `[0, 0, 1]`.
+        #[serde(default = "plus_z")]
+        p1: [f32; 3],
+        /// Easing curve name.
+        #[serde(default = "linear", skip_serializing_if = "is_linear")]
+        ease: String,
+        /// Two shapes: from, to.
+        children: Vec<ShapeDesc>,
+    }
+    /// fogleman/sdf's `transition_radial`: the first child within `r0` of
+    /// the z axis, the second beyond `r1`, blended by `e(t)` between.
+    TransitionRadial = "transition_radial" {
+        /// Where the first child ends; default 0.
+        #[serde(default)]
+        r0: f32,
+        /// Where the second begins; default 1.
+        #[serde(default = "one")]
+        r1: f32,
+        /// Easing curve name.
+        #[serde(default = "linear", skip_serializing_if = "is_linear")]
+        ease: String,
+        /// Two shapes: from, to.
+        children: Vec<ShapeDesc>,
+    }
+    /// A model in Matt Keeter's `.vm` clause format.
     Vm = "vm" {
         /// The `.vm` file, relative to the scene file's folder.
         path: String,
@@ -1076,7 +1170,9 @@ impl ShapeDesc {
         match self {
             ShapeDesc::Union { children, .. }
             | ShapeDesc::Intersection { children, .. }
-            | ShapeDesc::Difference { children, .. } => children.iter().collect(),
+            | ShapeDesc::Difference { children, .. }
+            | ShapeDesc::TransitionLinear { children, .. }
+            | ShapeDesc::TransitionRadial { children, .. } => children.iter().collect(),
             ShapeDesc::Round { shape, .. }
             | ShapeDesc::Dilate { shape, .. }
             | ShapeDesc::Extrude { shape, .. }
@@ -1093,6 +1189,9 @@ impl ShapeDesc {
             | ShapeDesc::Repeat { shape, .. }
             | ShapeDesc::Twist { shape, .. }
             | ShapeDesc::Bend { shape, .. }
+            | ShapeDesc::BendLinear { shape, .. }
+            | ShapeDesc::BendRadial { shape, .. }
+            | ShapeDesc::WrapAround { shape, .. }
             | ShapeDesc::Taper { shape, .. } => vec![shape],
             ShapeDesc::Displace { shape, by, .. } => vec![shape, by],
             ShapeDesc::Sphere { .. }

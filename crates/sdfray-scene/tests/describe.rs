@@ -347,6 +347,48 @@ fn every_node() -> Vec<(&'static str, Shape)> {
         ("orient", b.orient(v(1.0, 1.0, 0.0)).unwrap()),
         ("circular_array", b.circular_array(5, 1.5).unwrap()),
         (
+            "bend_linear",
+            b.bend_linear(
+                v(-1.0, 0.0, 0.0),
+                v(1.0, 0.0, 0.0),
+                v(0.0, 0.5, 0.0),
+                sdfray_shape::Ease::from_name("in_out_quad").unwrap(),
+            )
+            .unwrap(),
+        ),
+        (
+            "bend_radial",
+            b.bend_radial(0.5, 1.5, 0.3, sdfray_shape::Ease::LINEAR)
+                .unwrap(),
+        ),
+        (
+            "wrap_around",
+            b.wrap_around(-2.0, 2.0, Some(1.5), sdfray_shape::Ease::LINEAR)
+                .unwrap(),
+        ),
+        (
+            "transition_linear",
+            Shape::transition_linear(
+                &b,
+                &Shape::sphere(1.0).unwrap(),
+                v(0.0, 0.0, -1.0),
+                v(0.0, 0.0, 1.0),
+                sdfray_shape::Ease::from_name("out_bounce").unwrap(),
+            )
+            .unwrap(),
+        ),
+        (
+            "transition_radial",
+            Shape::transition_radial(
+                &b,
+                &Shape::sphere(1.0).unwrap(),
+                0.0,
+                1.0,
+                sdfray_shape::Ease::LINEAR,
+            )
+            .unwrap(),
+        ),
+        (
             "extrude of a polygon",
             Shape::polygon(vec![
                 glam::Vec2::new(0.0, 0.0),

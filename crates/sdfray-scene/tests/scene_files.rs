@@ -133,6 +133,13 @@ fn every_node_json(vm_path: &str) -> String {
             .into(),
         r#"{"type": "revolve", "offset": 1, "shape": {"type": "rectangle", "size": [0.2, 0.4]}}"#
             .into(),
+        format!(
+            r#"{{"type": "bend_linear", "p0": [0, 0, 0], "p1": [1, 0, 0], "v": [0, 1, 0], "ease": "in_quad", "shape": {s}}}"#
+        ),
+        format!(r#"{{"type": "bend_radial", "r0": 0, "r1": 1, "dz": 0.5, "shape": {s}}}"#),
+        format!(r#"{{"type": "wrap_around", "x0": -1, "x1": 1, "shape": {s}}}"#),
+        format!(r#"{{"type": "transition_linear", "ease": "out_sine", "children": [{s}, {s}]}}"#),
+        format!(r#"{{"type": "transition_radial", "r1": 2, "children": [{s}, {s}]}}"#),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -191,6 +198,11 @@ const EVERY_KIND: &[&str] = &[
     "polygon",
     "extrude",
     "revolve",
+    "bend_linear",
+    "bend_radial",
+    "wrap_around",
+    "transition_linear",
+    "transition_radial",
 ];
 
 #[test]
@@ -1001,4 +1013,29 @@ fn orthographic_cameras_need_their_height_and_only_they_take_one() {
         err.contains("fisheye") || err.contains("projection"),
         "{err}"
     );
+}
+
+#[test]
+fn eases_and_transitions_refuse_bad_input_by_name_and_place() {
+    let bad = [
+        (
+            r#"{"shape": {"type": "bend_radial", "r0": 0, "r1": 1, "dz": 1, "ease": "in_bogus", "shape": {"type": "sphere", "radius": 1}}}"#,
+            "unknown ease `in_bogus`",
+        ),
+        (
+            r#"{"shape": {"type": "transition_linear", "children": [{"type": "sphere", "radius": 1}]}}"#,
+            "exactly two children",
+        ),
+        (
+            r#"{"shape": {"type": "bend_linear", "p0": [1, 0, 0], "p1": [1, 0, 0], "v": [0, 1, 0], "shape": {"type": "sphere", "radius": 1}}}"#,
+            "p0 and p1 must differ",
+        ),
+    ];
+    for (text, want) in bad {
+        let e = load_str(text, Format::Json, Path::new("."))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want) && e.contains("shape"), "{e}");
+    }
 }

@@ -14,6 +14,7 @@
 
 mod aabb;
 mod blobs;
+pub mod ease;
 mod error;
 pub mod expr;
 pub mod files;
@@ -24,6 +25,7 @@ pub mod watch;
 
 pub use aabb::Aabb;
 pub use blobs::{BlobSet, BvhNode, Falloff, Skeleton};
+pub use ease::Ease;
 pub use error::{excerpt, Location, Result, ShapeError, EXCERPT_CHARS};
 pub use grid::GridField;
 pub use ops::{BinaryOp, UnaryOp};
@@ -40,6 +42,8 @@ macro_rules! children_of {
             Node::Union { children, .. } => children.$iter().collect(),
             Node::Intersection { a, b, .. }
             | Node::Difference { a, b, .. }
+            | Node::TransitionLinear { a, b, .. }
+            | Node::TransitionRadial { a, b, .. }
             | Node::Binary(_, a, b) => vec![a, b],
             Node::Displace { shape, by, .. } => vec![shape, by],
             Node::Round { shape, .. }
@@ -56,6 +60,9 @@ macro_rules! children_of {
             | Node::Twist { shape, .. }
             | Node::Bend { shape, .. }
             | Node::Taper { shape, .. }
+            | Node::BendLinear { shape, .. }
+            | Node::BendRadial { shape, .. }
+            | Node::WrapAround { shape, .. }
             | Node::Color { shape, .. }
             | Node::Unary(_, shape) => vec![shape],
             _ => vec![],
@@ -301,6 +308,52 @@ pub enum Node {
     Taper {
         shape: Shape,
         rate: f32,
+    },
+    /// fogleman/sdf's `bend_linear`: the shape evaluated at `p − v·e(t)`,
+    /// `t` the position of `p` along `p0 → p1` clamped to `[0, 1]`.
+    BendLinear {
+        shape: Shape,
+        p0: Vec3,
+        p1: Vec3,
+        v: Vec3,
+        ease: Ease,
+    },
+    /// fogleman/sdf's `bend_radial`: the shape evaluated at
+    /// `(x, y, z − dz·e(t))`, `t = clamp((ρ − r0)/(r1 − r0), 0, 1)`, `ρ` the
+    /// distance from the z axis.
+    BendRadial {
+        shape: Shape,
+        r0: f32,
+        r1: f32,
+        dz: f32,
+        ease: Ease,
+    },
+    /// fogleman/sdf's `wrap_around`: the band `x0 ≤ x ≤ x1` of the shape
+    /// wrapped around the z axis at `radius` (its −y side outward).
+    WrapAround {
+        shape: Shape,
+        x0: f32,
+        x1: f32,
+        radius: f32,
+        ease: Ease,
+    },
+    /// `(1 − e(t))·a + e(t)·b`, `t` the position along `p0 → p1` clamped to
+    /// `[0, 1]` (fogleman/sdf's `transition_linear`).
+    TransitionLinear {
+        a: Shape,
+        b: Shape,
+        p0: Vec3,
+        p1: Vec3,
+        ease: Ease,
+    },
+    /// `(1 − e(t))·a + e(t)·b`, `t = clamp((ρ − r0)/(r1 − r0), 0, 1)`
+    /// (fogleman/sdf's `transition_radial`).
+    TransitionRadial {
+        a: Shape,
+        b: Shape,
+        r0: f32,
+        r1: f32,
+        ease: Ease,
     },
     /// `f + clamp(g, −amplitude, amplitude)` with `g` any shape/expression whose
     /// Lipschitz bound is `lipschitz` (declared by the caller, or `g`'s own).
@@ -852,6 +905,125 @@ impl Shape {
             rate,
         }))
     }
+    /// fogleman/sdf's `bend_linear(p0, p1, v, e)`: points along `p0 → p1`
+    /// are moved by `v·e(t)` (none before `p0`, all of `v` past `p1`). A
+    /// field whose Lipschitz bound is the child's times `‖I − v ⊗ e′∇t‖`
+    /// at the extremes of `e′` (see `docs/modelling.md`).
+    pub fn bend_linear(&self, p0: Vec3, p1: Vec3, v: Vec3, ease: Ease) -> Result<Shape> {
+        v3("bend_linear", "p0", p0)?;
+        v3("bend_linear", "p1", p1)?;
+        v3("bend_linear", "v", v)?;
+        if (p1 - p0).length_squared() == 0.0 {
+            return Err(ShapeError::InvalidStructure {
+                node: "bend_linear",
+                reason: "p0 and p1 must differ".into(),
+            });
+        }
+        Ok(Self::from_node(Node::BendLinear {
+            shape: self.clone(),
+            p0,
+            p1,
+            v,
+            ease,
+        }))
+    }
+    /// fogleman/sdf's `bend_radial(r0, r1, dz, e)`: points at distance `ρ`
+    /// from the z axis are raised by `dz·e(t)`, `t` going from 0 at `r0` to
+    /// 1 at `r1`. A field (Lipschitz bound in `docs/modelling.md`).
+    pub fn bend_radial(&self, r0: f32, r1: f32, dz: f32, ease: Ease) -> Result<Shape> {
+        check_finite("bend_radial", "r0", r0)?;
+        check_finite("bend_radial", "r1", r1)?;
+        check_finite("bend_radial", "dz", dz)?;
+        if r0 == r1 {
+            return Err(ShapeError::InvalidStructure {
+                node: "bend_radial",
+                reason: "r0 and r1 must differ".into(),
+            });
+        }
+        Ok(Self::from_node(Node::BendRadial {
+            shape: self.clone(),
+            r0,
+            r1,
+            dz,
+            ease,
+        }))
+    }
+    /// fogleman/sdf's `wrap_around(x0, x1, r, e)`: the band `x0 ≤ x ≤ x1`
+    /// wrapped once around the z axis at `radius` (`None`: the radius at
+    /// which the band's length is the circumference), the angle from −x
+    /// (t = 0) round through −y to −x again (t = 1). A general field without
+    /// a Lipschitz bound: it jumps where the band's ends meet unless the
+    /// shape matches there, and its slope grows as `1/ρ` towards the axis.
+    pub fn wrap_around(&self, x0: f32, x1: f32, radius: Option<f32>, ease: Ease) -> Result<Shape> {
+        check_finite("wrap_around", "x0", x0)?;
+        check_finite("wrap_around", "x1", x1)?;
+        if x0 == x1 {
+            return Err(ShapeError::InvalidStructure {
+                node: "wrap_around",
+                reason: "x0 and x1 must differ".into(),
+            });
+        }
+        let radius = match radius {
+            Some(r) => {
+                check_positive("wrap_around", "r", r)?;
+                r
+            }
+            None => (x1 - x0).abs() / std::f32::consts::TAU,
+        };
+        Ok(Self::from_node(Node::WrapAround {
+            shape: self.clone(),
+            x0,
+            x1,
+            radius,
+            ease,
+        }))
+    }
+    /// fogleman/sdf's `transition_linear(a, b, p0, p1, e)`: `a` before
+    /// `p0`, `b` past `p1`, blended by `e(t)` between. A field (Lipschitz
+    /// bound in `docs/modelling.md`; finite when both are exact with finite
+    /// boxes, or unions of such).
+    pub fn transition_linear(
+        a: &Shape,
+        b: &Shape,
+        p0: Vec3,
+        p1: Vec3,
+        ease: Ease,
+    ) -> Result<Shape> {
+        v3("transition_linear", "p0", p0)?;
+        v3("transition_linear", "p1", p1)?;
+        if (p1 - p0).length_squared() == 0.0 {
+            return Err(ShapeError::InvalidStructure {
+                node: "transition_linear",
+                reason: "p0 and p1 must differ".into(),
+            });
+        }
+        Ok(Self::from_node(Node::TransitionLinear {
+            a: a.clone(),
+            b: b.clone(),
+            p0,
+            p1,
+            ease,
+        }))
+    }
+    /// fogleman/sdf's `transition_radial(a, b, r0, r1, e)`: `a` within `r0`
+    /// of the z axis, `b` beyond `r1`, blended by `e(t)` between.
+    pub fn transition_radial(a: &Shape, b: &Shape, r0: f32, r1: f32, ease: Ease) -> Result<Shape> {
+        check_finite("transition_radial", "r0", r0)?;
+        check_finite("transition_radial", "r1", r1)?;
+        if r0 == r1 {
+            return Err(ShapeError::InvalidStructure {
+                node: "transition_radial",
+                reason: "r0 and r1 must differ".into(),
+            });
+        }
+        Ok(Self::from_node(Node::TransitionRadial {
+            a: a.clone(),
+            b: b.clone(),
+            r0,
+            r1,
+            ease,
+        }))
+    }
     pub fn taper(&self, rate: f32) -> Result<Shape> {
         check_finite("taper", "rate", rate)?;
         let b = self.require_finite_bounds("taper")?;
@@ -1006,6 +1178,11 @@ impl Shape {
             Node::Mirror { .. } => "mirror",
             Node::Repeat { .. } => "repeat",
             Node::Twist { .. } => "twist",
+            Node::BendLinear { .. } => "bend_linear",
+            Node::BendRadial { .. } => "bend_radial",
+            Node::WrapAround { .. } => "wrap_around",
+            Node::TransitionLinear { .. } => "transition_linear",
+            Node::TransitionRadial { .. } => "transition_radial",
             Node::Bend { .. } => "bend",
             Node::Taper { .. } => "taper",
             Node::Displace { .. } => "displace",

@@ -63,6 +63,71 @@ pub fn taper_jacobian_bound(k: f32, radius_xz: f32, s_min: f32) -> f32 {
     (2.0 / (s_min * s_min) + 1.0 + slope * slope).sqrt()
 }
 
+/// `‖I + c·a bᵀ‖` (spectral norm) maximised over `c` in `slopes`: the
+/// Jacobian of a map `p ↦ p + a·e(t(p))` with `∇t = b` is `I + e′·a bᵀ`,
+/// whose singular values off the plane of `a` and `b` are 1 and whose two
+/// others have the sum of squares `s = 2 + 2c(a·b) + c²|a|²|b|²` and the
+/// product `|1 + c(a·b)|`, so the larger is `√((s + √(s² − 4(1 + c a·b)²))/2)`.
+/// The norm is convex in `c`, so the ends of the range give its maximum.
+#[must_use]
+pub fn rank_one_jacobian_bound(a: Vec3, b: Vec3, slopes: (f32, f32)) -> f32 {
+    if !(slopes.0.is_finite() && slopes.1.is_finite()) {
+        return f32::INFINITY;
+    }
+    let (ab, aa, bb) = (
+        f64::from(a.dot(b)),
+        f64::from(a.length_squared()),
+        f64::from(b.length_squared()),
+    );
+    let at = |c: f64| {
+        let s = 2.0 + 2.0 * c * ab + c * c * aa * bb;
+        let d = 1.0 + c * ab;
+        ((s + (s * s - 4.0 * d * d).max(0.0).sqrt()) * 0.5).sqrt()
+    };
+    let sigma = at(f64::from(slopes.0)).max(at(f64::from(slopes.1)));
+    (sigma * (1.0 + 1e-6)) as f32
+}
+
+/// Whether `shape`'s value is within the distance bounds that the
+/// transitions' blend bound relies on: exact, or a sharp union of such
+/// (exact outside, and inside no deeper than its children's boxes allow).
+fn distance_like(shape: &Shape) -> bool {
+    match shape.node() {
+        Node::Union { children, k } => *k == 0.0 && children.iter().all(distance_like),
+        _ => shape.exactness() == Exactness::Exact,
+    }
+}
+
+/// A bound `Δ` of `|f_a − f_b|` over all space, for the transitions'
+/// Lipschitz bound, when both are [`distance_like`] with finite boxes.
+/// With `D` the diagonal of the boxes' union `U` and `r` the larger of
+/// their half smallest sides: outside `U` both values are distances to
+/// surfaces within `U`, between `dist(p, U)` and `dist(p, U) + D`, so they
+/// differ by at most `D`; inside `U` each is at most `D` and at least `−r`
+/// (no point is deeper inside than half its box's smallest side), so they
+/// differ by at most `D + r`.
+fn blend_gap(a: &Shape, b: &Shape, ba: &Aabb, bb: &Aabb) -> f32 {
+    let finite = |x: &Aabb| x.min.is_finite() && x.max.is_finite();
+    if !(distance_like(a) && distance_like(b) && finite(ba) && finite(bb)) {
+        return f32::INFINITY;
+    }
+    let u = ba.union(bb);
+    let d = (u.max - u.min).length();
+    let r = |x: &Aabb| (x.max - x.min).min_element() * 0.5;
+    (d + r(ba).max(r(bb))) * (1.0 + 1e-6)
+}
+
+/// The Lipschitz bound of a blend `(1 − e)·f_a + e·f_b` with `e = e(t)`:
+/// `|1 − e|·L_a + |e|·L_b` at the extremes of `e` (convex in `e`), plus
+/// `max|e′|·|∇t|·Δ` for the term `e′ ∇t (f_b − f_a)`.
+fn blend_lipschitz(ease: crate::Ease, grad_t: f32, la: f32, lb: f32, gap: f32) -> f32 {
+    let (e0, e1) = ease.value_range();
+    let mix = |e: f32| (1.0 - e).abs() * la + e.abs() * lb;
+    let slope = ease.max_slope() * grad_t;
+    let turn = if slope == 0.0 { 0.0 } else { slope * gap };
+    mix(e0).max(mix(e1)) + turn
+}
+
 /// Derived quantities of deformations that both this crate and the compiler need.
 pub mod deform {
     use crate::Aabb;
@@ -412,6 +477,85 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 bounds: b,
             }
         }
+        Node::BendLinear {
+            p0, p1, v, ease, ..
+        } => {
+            let c = c0.expect("child");
+            let ab = *p1 - *p0;
+            let grad_t = ab / ab.length_squared();
+            let j = rank_one_jacobian_bound(-*v, grad_t, ease.slope_range());
+            // p = q + v·e with q in the child's box.
+            let (e0, e1) = ease.value_range();
+            let bounds = c
+                .bounds
+                .translated(*v * e0)
+                .union(&c.bounds.translated(*v * e1));
+            Props {
+                range: FULL,
+                exactness: Field,
+                lipschitz: scaled(c.lipschitz, j),
+                bounds,
+            }
+        }
+        Node::BendRadial {
+            r0, r1, dz, ease, ..
+        } => {
+            let c = c0.expect("child");
+            // J = I − dz·e′/(r1 − r0)·ẑ ρ̂ᵀ, ẑ ⟂ ρ̂: singular values 1 and
+            // (m ± √(m² + 4))/2 with m = |dz·e′/(r1 − r0)|.
+            let m = (dz / (r1 - r0)).abs() * ease.max_slope();
+            let j = if m.is_finite() {
+                (m + (m * m + 4.0).sqrt()) * 0.5 * (1.0 + 1e-6)
+            } else {
+                f32::INFINITY
+            };
+            let (e0, e1) = ease.value_range();
+            let mut bounds = c.bounds;
+            bounds.min.z += (dz * e0).min(dz * e1);
+            bounds.max.z += (dz * e0).max(dz * e1);
+            Props {
+                range: FULL,
+                exactness: Field,
+                lipschitz: scaled(c.lipschitz, j),
+                bounds,
+            }
+        }
+        Node::WrapAround { radius, .. } => {
+            let c = c0.expect("child");
+            // The child's y is radius − ρ, so ρ ≤ radius − min y.
+            let reach = (radius - c.bounds.min.y).max(0.0);
+            let mut bounds = Aabb::new(
+                Vec3::new(-reach, -reach, c.bounds.min.z),
+                Vec3::new(reach, reach, c.bounds.max.z),
+            );
+            if !reach.is_finite() {
+                bounds.min.x = f32::NEG_INFINITY;
+                bounds.min.y = f32::NEG_INFINITY;
+                bounds.max.x = f32::INFINITY;
+                bounds.max.y = f32::INFINITY;
+            }
+            Props {
+                range: FULL,
+                exactness: Field,
+                lipschitz: f32::INFINITY,
+                bounds,
+            }
+        }
+        Node::TransitionLinear {
+            a, b, p0, p1, ease, ..
+        } => {
+            let (ca, cb) = (child[0], child[1]);
+            let gap = blend_gap(a, b, &ca.bounds, &cb.bounds);
+            let grad_t = 1.0 / (*p1 - *p0).length();
+            blended(ca, cb, *ease, grad_t, gap)
+        }
+        Node::TransitionRadial {
+            a, b, r0, r1, ease, ..
+        } => {
+            let (ca, cb) = (child[0], child[1]);
+            let gap = blend_gap(a, b, &ca.bounds, &cb.bounds);
+            blended(ca, cb, *ease, 1.0 / (r1 - r0).abs(), gap)
+        }
         Node::Displace {
             amplitude,
             lipschitz,
@@ -552,6 +696,37 @@ fn extruded(child: Exactness, planar: bool) -> Exactness {
         Exactness::Exact if planar => Exactness::Exact,
         Exactness::Field => Exactness::Field,
         _ => Exactness::Bound,
+    }
+}
+
+/// `l·j`, infinite when either is (0 · ∞ included: no bound is known).
+fn scaled(l: f32, j: f32) -> f32 {
+    if l.is_finite() && j.is_finite() {
+        l * j
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// A transition's summary: a field with [`blend_lipschitz`]'s bound, inside
+/// the union of the children's boxes when `e` stays in `[0, 1]` (a convex
+/// combination is negative only where one of them is).
+fn blended(ca: Props, cb: Props, ease: crate::Ease, grad_t: f32, gap: f32) -> Props {
+    let (e0, e1) = ease.value_range();
+    let lipschitz = blend_lipschitz(ease, grad_t, ca.lipschitz, cb.lipschitz, gap);
+    Props {
+        range: FULL,
+        exactness: Exactness::Field,
+        lipschitz: if lipschitz.is_nan() {
+            f32::INFINITY
+        } else {
+            lipschitz
+        },
+        bounds: if e0 >= 0.0 && e1 <= 1.0 {
+            ca.bounds.union(&cb.bounds)
+        } else {
+            Aabb::INFINITE
+        },
     }
 }
 

@@ -4,8 +4,9 @@
 use crate::kernels::apply;
 use crate::{Instr, Op, Tables, Tape};
 use glam::{Mat3, Vec3};
+use sdfray_shape::ease::{Family, Mode};
 use sdfray_shape::props_deform as deform;
-use sdfray_shape::{Aabb, Axis, BinaryOp, Node, Shape, ShapeError, UnaryOp};
+use sdfray_shape::{Aabb, Axis, BinaryOp, Ease, Node, Shape, ShapeError, UnaryOp};
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -325,6 +326,62 @@ impl Builder {
                 let zero = this.konst(0.0)?;
                 this.compile(shape, [r, p[2], zero])
             }),
+            Node::BendLinear {
+                shape,
+                p0,
+                p1,
+                v,
+                ease,
+            } => self.outlined(|this| {
+                let e = this.along(p, *p0, *p1, *ease)?;
+                let mut q = p;
+                for axis in 0..3 {
+                    if v[axis] != 0.0 {
+                        let m = this.mul_c(e, -v[axis])?;
+                        q[axis] = this.bin(Op::Add, p[axis], m)?;
+                    }
+                }
+                this.compile(shape, q)
+            }),
+            Node::BendRadial {
+                shape,
+                r0,
+                r1,
+                dz,
+                ease,
+            } => self.outlined(|this| {
+                let e = this.radial(p, *r0, *r1, *ease)?;
+                let m = this.mul_c(e, -dz)?;
+                let z = this.bin(Op::Add, p[2], m)?;
+                this.compile(shape, [p[0], p[1], z])
+            }),
+            Node::WrapAround {
+                shape,
+                x0,
+                x1,
+                radius,
+                ease,
+            } => self.outlined(|this| {
+                let rho = this.rho(p)?;
+                let d = this.add_c(rho, -radius)?;
+                let y = this.un(Op::Neg, d)?;
+                let a = this.bin(Op::Atan2, p[1], p[0])?;
+                let t = this.mul_c(a, 1.0 / std::f32::consts::TAU)?;
+                let t = this.add_c(t, 0.5)?;
+                let t = this.clamp(t, 0.0, 1.0)?;
+                let e = this.ease(*ease, t)?;
+                let x = this.mul_c(e, x1 - x0)?;
+                let x = this.add_c(x, *x0)?;
+                this.compile(shape, [x, y, p[2]])
+            }),
+            Node::TransitionLinear { a, b, p0, p1, ease } => self.outlined(|this| {
+                let e = this.along(p, *p0, *p1, *ease)?;
+                this.blend(a, b, p, e)
+            }),
+            Node::TransitionRadial { a, b, r0, r1, ease } => self.outlined(|this| {
+                let e = this.radial(p, *r0, *r1, *ease)?;
+                this.blend(a, b, p, e)
+            }),
             Node::Twist { shape, rate } => self.outlined(|this| {
                 let rho = deform::twist_radius(&shape.bounds()).max(1e-6);
                 // Project onto the cylinder of radius ρ, twist, add the radial excess.
@@ -561,6 +618,180 @@ impl Builder {
             Some(f) => self.bin(Op::Min, value, f),
             None => Ok(value),
         }
+    }
+
+    /// `length(p.xy)`.
+    fn rho(&mut self, p: [Id; 3]) -> Result<Id, ShapeError> {
+        let xx = self.un(Op::Square, p[0])?;
+        let yy = self.un(Op::Square, p[1])?;
+        let r2 = self.bin(Op::Add, xx, yy)?;
+        self.un(Op::Sqrt, r2)
+    }
+
+    /// `e(t)`, `t` the position of `p` along `p0 → p1` clamped to `[0, 1]`.
+    fn along(&mut self, p: [Id; 3], p0: Vec3, p1: Vec3, ease: Ease) -> Result<Id, ShapeError> {
+        let ab = p1 - p0;
+        let row = ab / ab.length_squared();
+        let t = self.affine(p, row, -p0.dot(row))?;
+        let t = self.clamp(t, 0.0, 1.0)?;
+        self.ease(ease, t)
+    }
+
+    /// `e(t)`, `t = clamp((ρ − r0)/(r1 − r0), 0, 1)`.
+    fn radial(&mut self, p: [Id; 3], r0: f32, r1: f32, ease: Ease) -> Result<Id, ShapeError> {
+        let rho = self.rho(p)?;
+        let t = self.add_c(rho, -r0)?;
+        let t = self.mul_c(t, 1.0 / (r1 - r0))?;
+        let t = self.clamp(t, 0.0, 1.0)?;
+        self.ease(ease, t)
+    }
+
+    /// `a + e·(b − a)`.
+    fn blend(&mut self, a: &Shape, b: &Shape, p: [Id; 3], e: Id) -> Result<Id, ShapeError> {
+        let va = self.compile(a, p)?;
+        let vb = self.compile(b, p)?;
+        let d = self.bin(Op::Sub, vb, va)?;
+        let m = self.bin(Op::Mul, e, d)?;
+        self.bin(Op::Add, va, m)
+    }
+
+    /// `if c then a else b` for `c` in {0, 1}: `b + c·(a − b)`.
+    fn select(&mut self, c: Id, a: Id, b: Id) -> Result<Id, ShapeError> {
+        let d = self.bin(Op::Sub, a, b)?;
+        let m = self.bin(Op::Mul, c, d)?;
+        self.bin(Op::Add, b, m)
+    }
+
+    /// `1 − x`.
+    fn one_minus(&mut self, x: Id) -> Result<Id, ShapeError> {
+        let n = self.un(Op::Neg, x)?;
+        self.add_c(n, 1.0)
+    }
+
+    /// The easing curve at `t` (in `[0, 1]`), as `sdfray_shape::ease` defines it.
+    fn ease(&mut self, ease: Ease, t: Id) -> Result<Id, ShapeError> {
+        if ease.family == Family::Square {
+            let at = match ease.mode {
+                Mode::In => 1.0,
+                Mode::Out => 0.0,
+                Mode::InOut => 0.5,
+            };
+            let k = self.konst(at)?;
+            let op = if ease.mode == Mode::Out {
+                Op::Gt
+            } else {
+                Op::Ge
+            };
+            return self.bin(op, t, k);
+        }
+        match ease.mode {
+            Mode::In => self.ease_in(ease, t),
+            Mode::Out => {
+                let u = self.one_minus(t)?;
+                let g = self.ease_in(ease, u)?;
+                self.one_minus(g)
+            }
+            Mode::InOut => {
+                let t2 = self.mul_c(t, 2.0)?;
+                let lo = self.ease_in(ease, t2)?;
+                let lo = self.mul_c(lo, 0.5)?;
+                let u = self.one_minus(t)?;
+                let u2 = self.mul_c(u, 2.0)?;
+                let hi = self.ease_in(ease, u2)?;
+                let hi = self.mul_c(hi, -0.5)?;
+                let hi = self.add_c(hi, 1.0)?;
+                let half = self.konst(0.5)?;
+                let c = self.bin(Op::Lt, t, half)?;
+                self.select(c, lo, hi)
+            }
+        }
+    }
+
+    /// The family's "in" curve `g(t)`.
+    fn ease_in(&mut self, ease: Ease, t: Id) -> Result<Id, ShapeError> {
+        use std::f32::consts::{LN_2, PI};
+        let pow = |this: &mut Self, n: u32| -> Result<Id, ShapeError> {
+            let mut acc = t;
+            for _ in 1..n {
+                acc = this.bin(Op::Mul, acc, t)?;
+            }
+            Ok(acc)
+        };
+        // 2^(10(t − 1)) = exp(10·ln 2·t − 10·ln 2).
+        let expo = |this: &mut Self| -> Result<Id, ShapeError> {
+            let a = this.mul_c(t, 10.0 * LN_2)?;
+            let a = this.add_c(a, -10.0 * LN_2)?;
+            this.un(Op::Exp, a)
+        };
+        match ease.family {
+            Family::Linear => Ok(t),
+            Family::Quad => self.un(Op::Square, t),
+            Family::Cubic => pow(self, 3),
+            Family::Quart => {
+                let s = self.un(Op::Square, t)?;
+                self.un(Op::Square, s)
+            }
+            Family::Quint => pow(self, 5),
+            Family::Sine => {
+                let a = self.mul_c(t, PI / 2.0)?;
+                let c = self.un(Op::Cos, a)?;
+                self.one_minus(c)
+            }
+            Family::Expo => expo(self),
+            Family::Circ => {
+                let s = self.un(Op::Square, t)?;
+                let s = self.one_minus(s)?;
+                let zero = self.konst(0.0)?;
+                let s = self.bin(Op::Max, s, zero)?;
+                let r = self.un(Op::Sqrt, s)?;
+                self.one_minus(r)
+            }
+            Family::Elastic => {
+                let x = expo(self)?;
+                let a = self.add_c(t, -1.125)?;
+                let a = self.mul_c(a, 4.0 * PI)?;
+                let sn = self.un(Op::Sin, a)?;
+                let m = self.bin(Op::Mul, x, sn)?;
+                self.un(Op::Neg, m)
+            }
+            Family::Back => {
+                let k = ease.back_k() as f32;
+                let s = self.un(Op::Square, t)?;
+                let l = self.mul_c(t, k + 1.0)?;
+                let l = self.add_c(l, -k)?;
+                self.bin(Op::Mul, s, l)
+            }
+            Family::Bounce => {
+                let u = self.one_minus(t)?;
+                let b = self.out_bounce(u)?;
+                self.one_minus(b)
+            }
+            Family::Square => unreachable!("steps are handled by Builder::ease"),
+        }
+    }
+
+    /// Penner's bounce (see `sdfray_shape::ease::out_bounce`).
+    fn out_bounce(&mut self, t: Id) -> Result<Id, ShapeError> {
+        let parabola = |this: &mut Self, a: f32, b: f32, c: f32| -> Result<Id, ShapeError> {
+            let s = this.un(Op::Square, t)?;
+            let s = this.mul_c(s, a)?;
+            let l = this.mul_c(t, b)?;
+            let v = this.bin(Op::Add, s, l)?;
+            this.add_c(v, c)
+        };
+        let p0 = parabola(self, 121.0 / 16.0, 0.0, 0.0)?;
+        let p1 = parabola(self, 363.0 / 40.0, -99.0 / 10.0, 17.0 / 5.0)?;
+        let p2 = parabola(self, 4356.0 / 361.0, -35442.0 / 1805.0, 16061.0 / 1805.0)?;
+        let p3 = parabola(self, 54.0 / 5.0, -513.0 / 25.0, 268.0 / 25.0)?;
+        let k2 = self.konst(9.0 / 10.0)?;
+        let c2 = self.bin(Op::Lt, t, k2)?;
+        let v = self.select(c2, p2, p3)?;
+        let k1 = self.konst(8.0 / 11.0)?;
+        let c1 = self.bin(Op::Lt, t, k1)?;
+        let v = self.select(c1, p1, v)?;
+        let k0 = self.konst(4.0 / 11.0)?;
+        let c0 = self.bin(Op::Lt, t, k0)?;
+        self.select(c0, p0, v)
     }
 
     /// The distance from `(a, b)` to the negative quadrant, signed:

@@ -4,7 +4,7 @@
 
 use glam::{DVec3, Vec3};
 use sdfray_eval::ScalarEvaluator;
-use sdfray_shape::{Exactness, Shape};
+use sdfray_shape::{Ease, Exactness, Shape};
 use sdfray_tape::Tape;
 
 /// A small deterministic generator (xorshift), so the points are the same
@@ -393,4 +393,247 @@ fn extrusions_and_revolutions_of_2d_shapes_are_exact() {
         1e-5,
     );
     assert!(slab.extrude(0.0).is_err() && slab.revolve(f32::NAN).is_err());
+}
+
+/// fogleman/sdf's easing curves, each written out from its definition (not
+/// through the in/out symmetry sdfray builds them with).
+fn ease_formula(name: &str, t: f64) -> f64 {
+    use std::f64::consts::PI;
+    let bounce = |t: f64| {
+        if t < 4.0 / 11.0 {
+            121.0 * t * t / 16.0
+        } else if t < 8.0 / 11.0 {
+            363.0 / 40.0 * t * t - 99.0 / 10.0 * t + 17.0 / 5.0
+        } else if t < 9.0 / 10.0 {
+            4356.0 / 361.0 * t * t - 35442.0 / 1805.0 * t + 16061.0 / 1805.0
+        } else {
+            54.0 / 5.0 * t * t - 513.0 / 25.0 * t + 268.0 / 25.0
+        }
+    };
+    let (u, v) = (2.0 * t, 2.0 * t - 2.0);
+    let k = 1.70158;
+    let k2 = k * 1.525;
+    let el = |u: f64| 2f64.powf(10.0 * u) * ((u - 0.125) * 4.0 * PI).sin();
+    match name {
+        "linear" => t,
+        "in_quad" => t * t,
+        "out_quad" => -t * (t - 2.0),
+        "in_out_quad" if t < 0.5 => 2.0 * t * t,
+        "in_out_quad" => -0.5 * ((u - 1.0) * (u - 3.0) - 1.0),
+        "in_cubic" => t.powi(3),
+        "out_cubic" => (t - 1.0).powi(3) + 1.0,
+        "in_out_cubic" if u < 1.0 => 0.5 * u.powi(3),
+        "in_out_cubic" => 0.5 * (v.powi(3) + 2.0),
+        "in_quart" => t.powi(4),
+        "out_quart" => 1.0 - (t - 1.0).powi(4),
+        "in_out_quart" if u < 1.0 => 0.5 * u.powi(4),
+        "in_out_quart" => -0.5 * (v.powi(4) - 2.0),
+        "in_quint" => t.powi(5),
+        "out_quint" => (t - 1.0).powi(5) + 1.0,
+        "in_out_quint" if u < 1.0 => 0.5 * u.powi(5),
+        "in_out_quint" => 0.5 * (v.powi(5) + 2.0),
+        "in_sine" => 1.0 - (t * PI / 2.0).cos(),
+        "out_sine" => (t * PI / 2.0).sin(),
+        "in_out_sine" => -0.5 * ((PI * t).cos() - 1.0),
+        "in_expo" => 2f64.powf(10.0 * (t - 1.0)),
+        "out_expo" => 1.0 - 2f64.powf(-10.0 * t),
+        "in_out_expo" if t < 0.5 => 0.5 * 2f64.powf(20.0 * t - 10.0),
+        "in_out_expo" => 1.0 - 0.5 * 2f64.powf(10.0 - 20.0 * t),
+        "in_circ" => 1.0 - (1.0 - t * t).sqrt(),
+        "out_circ" => (1.0 - (t - 1.0).powi(2)).sqrt(),
+        "in_out_circ" if u < 1.0 => -0.5 * ((1.0 - u * u).sqrt() - 1.0),
+        "in_out_circ" => 0.5 * ((1.0 - v * v).max(0.0).sqrt() + 1.0),
+        "in_elastic" => -el(t - 1.0),
+        "out_elastic" => 2f64.powf(-10.0 * t) * ((t - 0.125) * 4.0 * PI).sin() + 1.0,
+        "in_out_elastic" if u < 1.0 => -0.5 * el(u - 1.0),
+        "in_out_elastic" => {
+            let w = u - 1.0;
+            2f64.powf(-10.0 * w) * ((w - 0.125) * 4.0 * PI).sin() * 0.5 + 1.0
+        }
+        "in_back" => t * t * ((k + 1.0) * t - k),
+        "out_back" => (t - 1.0).powi(2) * ((k + 1.0) * (t - 1.0) + k) + 1.0,
+        "in_out_back" if u < 1.0 => 0.5 * (u * u * ((k2 + 1.0) * u - k2)),
+        "in_out_back" => 0.5 * (v * v * ((k2 + 1.0) * v + k2) + 2.0),
+        "in_bounce" => 1.0 - bounce(1.0 - t),
+        "out_bounce" => bounce(t),
+        "in_out_bounce" if t < 0.5 => (1.0 - bounce(1.0 - 2.0 * t)) * 0.5,
+        "in_out_bounce" => bounce(2.0 * t - 1.0) * 0.5 + 0.5,
+        "in_square" => f64::from(u8::from(t >= 1.0)),
+        "out_square" => f64::from(u8::from(t > 0.0)),
+        "in_out_square" => f64::from(u8::from(t >= 0.5)),
+        _ => panic!("no formula for {name}"),
+    }
+}
+
+/// `−e(x)` on `0 ≤ x ≤ 1` (at y = z = 0): the plane `y = 0` bent by `v = +y`
+/// along x.
+fn ease_probe(ease: Ease) -> Shape {
+    Shape::plane(Vec3::Y, 0.0)
+        .unwrap()
+        .bend_linear(Vec3::ZERO, Vec3::X, Vec3::Y, ease)
+        .unwrap()
+}
+
+#[test]
+fn easing_curves_follow_their_definitions_and_stated_slopes() {
+    let all = Ease::all();
+    assert_eq!(all.len(), 34);
+    for ease in all {
+        let name = ease.name();
+        assert_eq!(Ease::from_name(&name), Some(ease));
+        let mut f = eval(&ease_probe(ease));
+        let (s0, s1) = ease.slope_range();
+        let (e0, e1) = ease.value_range();
+        let n = 4000;
+        let mut prev = None;
+        for i in 0..=n {
+            let t = f64::from(i) / f64::from(n);
+            let got = -f(DVec3::new(t, 0.0, 0.0));
+            let want = ease_formula(&name, t);
+            assert!(
+                (got - want).abs() < 2e-5 * (1.0 + want.abs()),
+                "{name}({t}) = {got}, not {want}"
+            );
+            assert!(
+                (f64::from(e0) - 1e-6..=f64::from(e1) + 1e-6).contains(&want),
+                "{name}({t}) = {want} outside {e0}..{e1}"
+            );
+            // Slopes between neighbouring samples (of the formula, in f64).
+            if let Some((tp, wp)) = prev {
+                let slope = (want - wp) / (t - tp);
+                assert!(
+                    slope >= f64::from(s0) - 1e-9 && slope <= f64::from(s1) + 1e-9,
+                    "{name}: slope {slope} at {t} outside {s0}..{s1}"
+                );
+            }
+            prev = Some((t, want));
+        }
+    }
+    assert_eq!(Ease::from_name("in_out_nothing"), None);
+}
+
+#[test]
+fn linear_bends_move_points_by_the_eased_displacement() {
+    let ball = Shape::sphere(0.8).unwrap();
+    let (p0, p1, v) = (
+        DVec3::new(-1.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 0.6, 0.3),
+    );
+    for name in ["linear", "in_out_quad", "out_back", "in_bounce"] {
+        let ease = Ease::from_name(name).unwrap();
+        let s = ball
+            .bend_linear(p0.as_vec3(), p1.as_vec3(), v.as_vec3(), ease)
+            .unwrap();
+        assert_eq!(s.exactness(), Exactness::Field, "{name}");
+        let want = |p: DVec3| {
+            let ab = p1 - p0;
+            let t = ((p - p0).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+            sphere(p - v * ease_formula(name, t), DVec3::ZERO, 0.8)
+        };
+        check(name, &s, want, 2e-5);
+        let b = s.bounds();
+        assert!(b.max.y >= 1.39 && b.min.y <= -0.8, "{name}: {b:?}");
+    }
+    let bad = ball.bend_linear(Vec3::X, Vec3::X, Vec3::Y, Ease::LINEAR);
+    assert!(bad.unwrap_err().to_string().contains("bend_linear"));
+    assert!(ball
+        .bend_linear(
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::new(f32::NAN, 0.0, 0.0),
+            Ease::LINEAR
+        )
+        .is_err());
+    // The circular and square curves have unbounded slopes: no bound.
+    let step = ball
+        .bend_linear(
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::Y,
+            Ease::from_name("in_square").unwrap(),
+        )
+        .unwrap();
+    assert!(step.lipschitz().is_infinite());
+}
+
+#[test]
+fn radial_bends_raise_points_by_distance_from_the_axis() {
+    let plate = Shape::cube(Vec3::new(3.0, 3.0, 0.3)).unwrap();
+    for name in ["linear", "in_out_sine", "out_elastic"] {
+        let ease = Ease::from_name(name).unwrap();
+        let s = plate.bend_radial(0.5, 1.5, 0.7, ease).unwrap();
+        let want = |p: DVec3| {
+            let t = ((p.x.hypot(p.y) - 0.5) / 1.0).clamp(0.0, 1.0);
+            cube(
+                DVec3::new(p.x, p.y, p.z - 0.7 * ease_formula(name, t)),
+                DVec3::new(1.5, 1.5, 0.15),
+            )
+        };
+        check(name, &s, want, 2e-5);
+    }
+    assert!(plate.bend_radial(1.0, 1.0, 0.5, Ease::LINEAR).is_err());
+    assert!(plate
+        .bend_radial(0.0, 1.0, f32::INFINITY, Ease::LINEAR)
+        .is_err());
+}
+
+#[test]
+fn transitions_blend_two_shapes_by_the_eased_position() {
+    let ball = Shape::sphere(1.0).unwrap();
+    let cube_ = Shape::cube(Vec3::splat(1.6)).unwrap();
+    for name in ["linear", "in_out_cubic", "in_back"] {
+        let ease = Ease::from_name(name).unwrap();
+        let s = Shape::transition_linear(&ball, &cube_, -Vec3::Z, Vec3::Z, ease).unwrap();
+        assert!(s.lipschitz().is_finite(), "{name}");
+        let want = |p: DVec3| {
+            let t = ((p.z + 1.0) / 2.0).clamp(0.0, 1.0);
+            let e = ease_formula(name, t);
+            (1.0 - e) * sphere(p, DVec3::ZERO, 1.0) + e * cube(p, DVec3::splat(0.8))
+        };
+        check(name, &s, want, 2e-5);
+        let r = Shape::transition_radial(&ball, &cube_, 0.2, 1.2, ease).unwrap();
+        let want = |p: DVec3| {
+            let t = ((p.x.hypot(p.y) - 0.2) / 1.0).clamp(0.0, 1.0);
+            let e = ease_formula(name, t);
+            (1.0 - e) * sphere(p, DVec3::ZERO, 1.0) + e * cube(p, DVec3::splat(0.8))
+        };
+        check(name, &r, want, 2e-5);
+    }
+    // Without distance-like children there is no bound of |a − b|.
+    let plane = Shape::plane(Vec3::Y, 0.0).unwrap();
+    let open = Shape::transition_linear(&ball, &plane, -Vec3::Z, Vec3::Z, Ease::LINEAR).unwrap();
+    assert!(open.lipschitz().is_infinite());
+    assert!(Shape::transition_linear(&ball, &plane, Vec3::Z, Vec3::Z, Ease::LINEAR).is_err());
+    assert!(Shape::transition_radial(&ball, &plane, 1.0, 1.0, Ease::LINEAR).is_err());
+}
+
+#[test]
+fn wrap_around_rolls_a_band_around_the_z_axis() {
+    // A bar along x, wrapped at the radius where its length is kept.
+    let bar = Shape::cube(Vec3::new(6.0, 0.2, 0.4)).unwrap();
+    let s = bar.wrap_around(-3.0, 3.0, None, Ease::LINEAR).unwrap();
+    assert_eq!(s.exactness(), Exactness::Field);
+    assert!(s.lipschitz().is_infinite());
+    let r = 6.0 / std::f64::consts::TAU;
+    let want = |p: DVec3| {
+        let t = (p.y.atan2(p.x) + std::f64::consts::PI) / std::f64::consts::TAU;
+        let q = DVec3::new(-3.0 + 6.0 * t, r - p.x.hypot(p.y), p.z);
+        cube(q, DVec3::new(3.0, 0.1, 0.2))
+    };
+    let mut f = eval(&s);
+    let mut rng = Rng(7);
+    for _ in 0..2000 {
+        let p = rng.point(2.0);
+        assert!(
+            (f(p) - want(p)).abs() < 1e-4,
+            "{p}: {} vs {}",
+            f(p),
+            want(p)
+        );
+    }
+    let b = s.bounds();
+    assert!((f64::from(b.max.x) - (r + 0.1)).abs() < 1e-5, "{b:?}");
+    assert!(bar.wrap_around(1.0, 1.0, None, Ease::LINEAR).is_err());
+    assert!(bar.wrap_around(0.0, 1.0, Some(-1.0), Ease::LINEAR).is_err());
 }
