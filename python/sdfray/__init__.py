@@ -48,6 +48,7 @@ from ._render import (
     render,
     trace,
 )
+from . import ease
 from ._scene import Scene, load
 from ._shapes import (
     ORIGIN,
@@ -64,6 +65,7 @@ from ._shapes import (
     cylinder,
     difference,
     ellipsoid,
+    equilateral_triangle,
     expr,
     hex_prism,
     hexagon,
@@ -76,12 +78,18 @@ from ._shapes import (
     polygon,
     rectangle,
     round_box,
+    rounded_x,
     rounded_rectangle,
     slab,
+    transition_linear,
+    transition_radial,
     sphere,
     torus,
+    trapezoid,
+    triangle,
     tri_prism,
     union,
+    vesica,
 )
 
 __version__: str = _native.__version__
@@ -121,8 +129,10 @@ __all__ = [
     "circle",
     "cone",
     "cylinder",
+    "ease",
     "difference",
     "ellipsoid",
+    "equilateral_triangle",
     "expr",
     "hex_prism",
     "hexagon",
@@ -138,13 +148,19 @@ __all__ = [
     "rectangle",
     "render",
     "round_box",
+    "rounded_x",
     "rounded_rectangle",
     "slab",
+    "transition_linear",
+    "transition_radial",
     "sphere",
     "torus",
+    "trapezoid",
+    "triangle",
     "trace",
     "tri_prism",
     "union",
+    "vesica",
 ]
 
 

@@ -36,6 +36,12 @@ def _native_of(shape: Any, name: str = "shape") -> _native.NativeShape:
     raise TypeError(f"{name} must be an sdfray.Shape (or an expression string), not {type(shape).__name__}")
 
 
+def _ease(e: Any) -> str:
+    from . import ease
+
+    return "linear" if e is None else ease._name(e)
+
+
 # ---------------------------------------------------------------------------
 # Shapes
 
@@ -404,6 +410,97 @@ class Shape:
         """
         return Shape(self._native.taper(number(rate, "rate")))
 
+    def bend_linear(self, p0: Vector, p1: Vector, v: Vector, e: Any = None) -> Shape:
+        """fogleman/sdf's ``bend_linear``: points along ``p0 → p1`` move by
+        ``v·e(t)`` (none before ``p0``, all of ``v`` past ``p1``); ``e`` is an
+        :mod:`sdfray.ease` curve (default linear). A field whose Lipschitz
+        bound comes from the map's Jacobian (``docs/modelling.md``).
+
+        >>> import sdfray as sr
+        >>> bar = sr.box((4, 0.4, 0.4)).bend_linear(-sr.X, sr.X, (0, 1, 0), sr.ease.in_out_quad)
+        >>> bar.eval([[2, 1, 0], [-2, 0, 0]]).round(4).tolist()
+        [0.0, 0.0]
+        >>> bar.exactness, round(bar.lipschitz(), 3)
+        ('field', 1.618)
+        """
+        return Shape(
+            self._native.bend_linear(vec3(p0, "p0", scalar=False), vec3(p1, "p1", scalar=False), vec3(v, "v", scalar=False), _ease(e))
+        )
+
+    def bend_radial(self, r0: float, r1: float, dz: float, e: Any = None) -> Shape:
+        """fogleman/sdf's ``bend_radial``: points at distance ``ρ`` from the z
+        axis rise by ``dz·e(t)``, ``t`` going from 0 at ``r0`` to 1 at ``r1``.
+
+        >>> import sdfray as sr
+        >>> dish = sr.box((4, 4, 0.2)).bend_radial(0.5, 1.5, 0.5)
+        >>> dish.eval([[0, 0, 0.1], [1.5, 0, 0.6]]).round(4).tolist()
+        [0.0, 0.0]
+        """
+        return Shape(self._native.bend_radial(number(r0, "r0"), number(r1, "r1"), number(dz, "dz"), _ease(e)))
+
+    def wrap_around(self, x0: float, x1: float, r: float | None = None, e: Any = None) -> Shape:
+        """fogleman/sdf's ``wrap_around``: the band ``x0 ≤ x ≤ x1`` rolled once
+        around the z axis at radius ``r`` (default ``|x1 − x0|/2π``, where
+        lengths along the band are kept), its ``−y`` side outward. A general
+        field with no Lipschitz bound: it jumps where the band's ends meet
+        unless the shape matches there, and its slope grows towards the axis
+        (``docs/modelling.md`` gives the bound away from both).
+
+        >>> import sdfray as sr
+        >>> import math
+        >>> ring = sr.box((2 * math.pi, 0.2, 0.5)).wrap_around(-math.pi, math.pi)
+        >>> ring.eval([[1.1, 0, 0]]).round(4).tolist(), ring.lipschitz()
+        ([0.0], inf)
+        """
+        radius = None if r is None else number(r, "r")
+        return Shape(self._native.wrap_around(number(x0, "x0"), number(x1, "x1"), radius, _ease(e)))
+
+    def transition_linear(self, other: Shape, p0: Vector = (0.0, 0.0, -1.0), p1: Vector = (0.0, 0.0, 1.0), e: Any = None) -> Shape:
+        """fogleman/sdf's ``transition_linear``: this shape before ``p0``,
+        ``other`` past ``p1``, ``(1 − e)·self + e·other`` between. A field; its
+        Lipschitz bound is finite when both are exact with finite boxes (or
+        sharp unions of such).
+
+        >>> import sdfray as sr
+        >>> t = sr.sphere(1).transition_linear(sr.box(1.5), e=sr.ease.in_out_sine)
+        >>> t.eval([[0, 0, -2], [0, 0, 2]]).round(4).tolist()
+        [1.0, 1.25]
+        """
+        return Shape(
+            self._native.transition_linear(
+                _native_of(other, "other"), vec3(p0, "p0", scalar=False), vec3(p1, "p1", scalar=False), _ease(e)
+            )
+        )
+
+    def transition_radial(self, other: Shape, r0: float = 0.0, r1: float = 1.0, e: Any = None) -> Shape:
+        """fogleman/sdf's ``transition_radial``: this shape within ``r0`` of
+        the z axis, ``other`` beyond ``r1``, blended by ``e`` between.
+
+        >>> import sdfray as sr
+        >>> t = sr.sphere(1).transition_radial(sr.box(1.6), 0.2, 1.2)
+        >>> t.eval([[0, 0, 2]]).round(4).tolist()
+        [1.0]
+        """
+        return Shape(self._native.transition_radial(_native_of(other, "other"), number(r0, "r0"), number(r1, "r1"), _ease(e)))
+
+    def extrude_to(self, other: Shape, height: float, e: Any = None) -> Shape:
+        """fogleman/sdf's ``extrude_to``: a solid of full ``height`` along z
+        whose section turns from this 2D shape at the bottom into ``other`` at
+        the top (a transition along z cut by the slab ``|z| ≤ height/2``;
+        where fogleman/sdf rounds the distance past the rims, this takes the
+        larger of the two, so it is a bound or field like the transition).
+
+        >>> import sdfray as sr
+        >>> s = sr.circle(1).extrude_to(sr.rectangle(1), 2)
+        >>> s.eval([[0, 0, -1], [0.5, 0, 0.5]]).round(3).tolist()
+        [0.0, -0.125]
+        """
+        h = number(height, "height")
+        if not h > 0:
+            raise InvalidParameterError(f"extrude_to height must be > 0, not {h}")
+        t = self.transition_linear(other, (0.0, 0.0, -h / 2), (0.0, 0.0, h / 2), e)
+        return t & slab(z0=-h / 2, z1=h / 2)
+
     def displace(self, by: Shape | str, amplitude: float, lipschitz: float | None = None) -> Shape:
         """Adds ``clamp(by, −amplitude, amplitude)``; ``by`` is a shape or an
         expression string; ``lipschitz`` declares its Lipschitz bound when its
@@ -652,6 +749,34 @@ def difference(*shapes: Shape, k: float = 0.0) -> Shape:
     return _fold("difference", shapes, k)
 
 
+def transition_linear(a: Shape, b: Shape, p0: Vector = (0.0, 0.0, -1.0), p1: Vector = (0.0, 0.0, 1.0), e: Any = None) -> Shape:
+    """``a`` before ``p0``, ``b`` past ``p1``, blended by the curve ``e``
+    between (see :meth:`Shape.transition_linear`).
+
+    >>> import sdfray as sr
+    >>> sr.transition_linear(sr.sphere(1), sr.box(2)).eval([[0, 0, 3]]).tolist()
+    [2.0]
+    """
+    return _shape(a, "a").transition_linear(b, p0, p1, e)
+
+
+def transition_radial(a: Shape, b: Shape, r0: float = 0.0, r1: float = 1.0, e: Any = None) -> Shape:
+    """``a`` within ``r0`` of the z axis, ``b`` beyond ``r1`` (see
+    :meth:`Shape.transition_radial`).
+
+    >>> import sdfray as sr
+    >>> sr.transition_radial(sr.sphere(1), sr.box(2), 0, 1).eval([[0, 0, 3]]).tolist()
+    [2.0]
+    """
+    return _shape(a, "a").transition_radial(b, r0, r1, e)
+
+
+def _shape(s: Any, name: str) -> Shape:
+    if not isinstance(s, Shape):
+        raise type_error(name, "an sdfray.Shape", s)
+    return s
+
+
 def _fold(kind: str, shapes: Sequence[Shape], k: float) -> Shape:
     if len(shapes) < 2:
         raise ShapeError(f"{kind} needs at least two shapes")
@@ -806,6 +931,87 @@ def hexagon(radius: float) -> Shape:
     r = number(radius, "radius")
     big = r / np.cos(np.pi / 6)
     return polygon([(big * np.cos(a), big * np.sin(a)) for a in np.arange(6) * np.pi / 3])
+
+
+def equilateral_triangle(radius: float = 1.0) -> Shape:
+    """An equilateral triangle of side ``2·radius``, centred on the origin,
+    one side down (fogleman/sdf's ``equilateral_triangle`` is ``radius=1``;
+    a 2D shape). Exact (a polygon).
+
+    >>> import sdfray as sr
+    >>> round(float(sr.equilateral_triangle().eval([[0, 0, 0]])[0]), 4)
+    -0.5774
+    """
+    r = number(radius, "radius")
+    if not r > 0:
+        raise InvalidParameterError(f"equilateral_triangle radius must be > 0, not {r}")
+    k = r / np.sqrt(3.0)
+    return polygon([(-r, -k), (r, -k), (0.0, 2 * k)])
+
+
+def triangle(a: Sequence[float], b: Sequence[float], c: Sequence[float]) -> Shape:
+    """The triangle with corners ``a``, ``b``, ``c`` (``[x, y]``; a 2D
+    shape). Exact (a polygon).
+
+    >>> import sdfray as sr
+    >>> round(float(sr.triangle((0, 0), (2, 0), (0, 2)).eval([[-1, 0, 0]])[0]), 4)
+    1.0
+    """
+    return polygon([a, b, c])
+
+
+def trapezoid(bottom: float, top: float, height: float) -> Shape:
+    """An isosceles trapezoid of full ``height`` centred on the origin,
+    ``bottom`` and ``top`` its half-widths at ``y = ∓height/2`` (Quilez's
+    ``sdTrapezoid(p, r1, r2, he)`` with ``he = height/2``; a 2D shape).
+    Exact (a polygon).
+
+    >>> import sdfray as sr
+    >>> round(float(sr.trapezoid(1, 0.5, 1).eval([[0, 1.5, 0]])[0]), 4)
+    1.0
+    """
+    b, t, h = number(bottom, "bottom"), number(top, "top"), number(height, "height")
+    if not (b >= 0 and t >= 0 and b + t > 0 and h > 0):
+        raise InvalidParameterError(
+            f"trapezoid needs half-widths ≥ 0 (not both 0) and height > 0, not {b}, {t}, {h}"
+        )
+    if t == 0:
+        return polygon([(-b, -h / 2), (b, -h / 2), (0.0, h / 2)])
+    if b == 0:
+        return polygon([(0.0, -h / 2), (t, h / 2), (-t, h / 2)])
+    return polygon([(-b, -h / 2), (b, -h / 2), (t, h / 2), (-t, h / 2)])
+
+
+def rounded_x(width: float, radius: float) -> Shape:
+    """fogleman/sdf's (Quilez's) rounded X: the two diagonals of the square
+    of full side ``width``, thickened by ``radius`` (a 2D shape). A union of
+    two stadiums: exact outside, a bound inside where the bars cross.
+
+    >>> import sdfray as sr
+    >>> round(float(sr.rounded_x(2, 0.2).eval([[0, 0, 0]])[0]), 4)
+    -0.2
+    """
+    w, r = number(width, "width"), number(radius, "radius")
+    if not (w > 0 and r > 0):
+        raise InvalidParameterError(f"rounded_x needs width > 0 and radius > 0, not {w}, {r}")
+    half = w / np.sqrt(2.0)
+    bar = infinite_cylinder(r).elongate((2 * half, 0.0, 0.0))
+    return bar.rotate(45, Z) | bar.rotate(-45, Z)
+
+
+def vesica(radius: float, distance: float) -> Shape:
+    """fogleman/sdf's (Quilez's) vesica: the lens where two circles of
+    ``radius`` centred at ``(±distance, 0)`` overlap, its tips on the y axis
+    (a 2D shape). An intersection: exact inside, a bound outside near the tips.
+
+    >>> import sdfray as sr
+    >>> round(float(sr.vesica(1, 0.5).eval([[0, 0, 0]])[0]), 4)
+    -0.5
+    """
+    r, d = number(radius, "radius"), number(distance, "distance")
+    if not (r > 0 and 0 <= d < r):
+        raise InvalidParameterError(f"vesica needs radius > 0 and 0 ≤ distance < radius, not {r}, {d}")
+    return circle(r).translate((-d, 0.0, 0.0)) & circle(r).translate((d, 0.0, 0.0))
 
 
 def _size2(size: float | Sequence[float], name: str) -> tuple[float, float]:

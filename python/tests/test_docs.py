@@ -12,10 +12,11 @@ import sdfray._grid
 import sdfray._render
 import sdfray._scene
 import sdfray._shapes
+import sdfray.ease
 
 # The package and the modules its API comes from (a doctest finder looks only
 # at what a module defines itself).
-MODULES = [sdfray, sdfray._errors, sdfray._shapes, sdfray._render, sdfray._scene, sdfray._grid]
+MODULES = [sdfray, sdfray._errors, sdfray._shapes, sdfray._render, sdfray._scene, sdfray._grid, sdfray.ease]
 FINDER = doctest.DocTestFinder()
 TESTS = [t for m in MODULES for t in FINDER.find(m) if t.examples]
 

@@ -14,6 +14,8 @@ offset = st.floats(-1.5, 1.5)
 vec = st.tuples(offset, offset, offset)
 sizes = st.tuples(size, size, size)
 
+eases = st.sampled_from([sr.ease.linear, sr.ease.in_out_quad, sr.ease.out_back, sr.ease.in_out_elastic, sr.ease.in_bounce])
+
 primitives = st.one_of(
     st.builds(sr.sphere, size),
     st.builds(sr.box, sizes),
@@ -57,6 +59,11 @@ def extend(children: st.SearchStrategy[sr.Shape]) -> st.SearchStrategy[sr.Shape]
         ),
         st.builds(lambda a, h: a.extrude(h), children, size),
         st.builds(lambda a, o: a.revolve(o), children, st.floats(0, 1.5)),
+        # Bends and transitions with eased curves.
+        st.builds(lambda a, p, v, e: a.bend_linear(p, (p[0] + 1.5, p[1], p[2]), v, e), children, vec, vec, eases),
+        st.builds(lambda a, r, dz, e: a.bend_radial(r, r + 1, dz, e), children, st.floats(0, 1), offset, eases),
+        st.builds(lambda a, b, e: a.transition_linear(b, e=e), children, children, eases),
+        st.builds(lambda a, b, r, e: a.transition_radial(b, r, r + 1, e), children, children, st.floats(0, 1), eases),
     )
 
 

@@ -148,3 +148,142 @@ def test_2d_shapes_extrude_and_revolve() -> None:
         sr.polygon([(0, 0), (1, 1)])
     with pytest.raises(sr.Error):
         sr.rounded_rectangle((1, 1), 0.6)
+
+
+def test_easing_curves_against_their_formulas() -> None:
+    t = np.linspace(0, 1, 101)
+    k = 1.70158
+    want = {
+        "linear": t,
+        "in_quad": t * t,
+        "out_cubic": (t - 1) ** 3 + 1,
+        "in_out_quart": np.where(t < 0.5, 8 * t**4, 1 - 8 * (1 - t) ** 4),
+        "out_sine": np.sin(t * np.pi / 2),
+        "in_back": t * t * ((k + 1) * t - k),
+        "in_out_square": (t >= 0.5).astype(float),
+    }
+    for name, values in want.items():
+        np.testing.assert_allclose(getattr(sr.ease, name)(t), values, atol=1e-12, err_msg=name)
+    assert len(sr.ease.ALL) == 34 and sr.ease.ALL[0] is not None
+    assert sr.ease.in_circ.slopes == (-np.inf, np.inf)
+    lo, hi = sr.ease.in_out_cubic.slopes
+    assert lo == 0 and 3 <= hi < 3.001
+    assert sr.ease.out_elastic.values[1] > 1.2
+    assert repr(sr.ease.in_out_quad) == "sdfray.ease.in_out_quad"
+
+
+def test_bends_and_transitions_against_their_formulas() -> None:
+    x, y, z = P.T
+    ball = sr.sphere(0.8)
+    # bend_linear: the ball at p − v·e(t), t along p0 → p1.
+    bent = ball.bend_linear((-1, 0, 0), (1, 0, 0), (0, 0.5, 0), sr.ease.in_out_quad)
+    t = np.clip((x + 1) / 2, 0, 1)
+    e = np.where(t < 0.5, 2 * t * t, 1 - 2 * (1 - t) ** 2)
+    want = np.sqrt(x**2 + (y - 0.5 * e) ** 2 + z**2) - 0.8
+    np.testing.assert_allclose(bent.eval(P), want, atol=1e-5)
+    # bend_radial: raised by dz·e(t), t by distance from the z axis.
+    dish = ball.bend_radial(0.5, 2.0, 0.4)
+    t = np.clip((np.hypot(x, y) - 0.5) / 1.5, 0, 1)
+    np.testing.assert_allclose(dish.eval(P), np.sqrt(x**2 + y**2 + (z - 0.4 * t) ** 2) - 0.8, atol=1e-5)
+    # Transitions blend the two values.
+    cube = sr.box(1.2)
+    tr = ball.transition_linear(cube, (0, 0, -1), (0, 0, 1), sr.ease.out_quad)
+    t = np.clip((z + 1) / 2, 0, 1)
+    e = -t * (t - 2)
+    np.testing.assert_allclose(tr.eval(P), (1 - e) * ball.eval(P) + e * cube.eval(P), atol=1e-5)
+    assert np.isfinite(tr.lipschitz()) and tr.exactness == "field"
+    rad = sr.transition_radial(ball, cube, 0.5, 1.5)
+    t = np.clip(np.hypot(x, y) - 0.5, 0, 1)
+    np.testing.assert_allclose(rad.eval(P), (1 - t) * ball.eval(P) + t * cube.eval(P), atol=1e-5)
+    # wrap_around: angle to x, distance from the circle to −y.
+    band = sr.box((6, 0.3, 0.5)).wrap_around(-3, 3)
+    r = 6 / (2 * np.pi)
+    qx = -3 + 6 * (np.arctan2(y, x) + np.pi) / (2 * np.pi)
+    q = np.stack([qx, r - np.hypot(x, y), z], axis=1)
+    np.testing.assert_allclose(band.eval(P), sr.box((6, 0.3, 0.5)).eval(q), atol=1e-4)
+    assert band.lipschitz() == np.inf
+    # extrude_to: the section goes from a circle at the bottom to a square at the top.
+    solid = sr.circle(1).extrude_to(sr.rectangle(1.2), 2, sr.ease.linear)
+    np.testing.assert_allclose(solid.eval([[1, 0, -1 + 1e-4], [0.6, 0.6, 1 - 1e-4]]), [0, 0], atol=1e-3)
+
+
+def test_bends_and_transitions_refuse_bad_input() -> None:
+    ball = sr.sphere(1)
+    with pytest.raises(sr.Error, match="bend_linear"):
+        ball.bend_linear((1, 0, 0), (1, 0, 0), (0, 1, 0))
+    with pytest.raises(sr.Error, match="unknown ease"):
+        ball.bend_radial(0, 1, 0.5, "in_out_nothing")
+    with pytest.raises(sr.Error, match="r0"):
+        ball.bend_radial(float("nan"), 1, 0.5)
+    with pytest.raises(TypeError):
+        ball.transition_linear(ball, e=3)
+    with pytest.raises(sr.Error, match="wrap_around"):
+        ball.wrap_around(0, 1, r=0)
+    with pytest.raises(sr.Error, match="height"):
+        sr.circle(1).extrude_to(sr.circle(2), 0)
+
+
+def test_bends_and_transitions_in_scene_files(tmp_path: Path) -> None:
+    scene = tmp_path / "s.json"
+    scene.write_text(
+        """{"shape": {"type": "transition_linear", "ease": "in_out_sine", "p0": [0, 0, -1], "p1": [0, 0, 1],
+           "children": [
+             {"type": "bend_linear", "p0": [-1, 0, 0], "p1": [1, 0, 0], "v": [0, 0.5, 0], "ease": "out_bounce",
+              "shape": {"type": "sphere", "radius": 0.8}},
+             {"type": "bend_radial", "r0": 0, "r1": 1, "dz": 0.3, "shape": {"type": "box", "size": 1.2}}]}}"""
+    )
+    s = sr.load(scene).shape
+    a = sr.sphere(0.8).bend_linear((-1, 0, 0), (1, 0, 0), (0, 0.5, 0), sr.ease.out_bounce)
+    b = sr.box(1.2).bend_radial(0, 1, 0.3)
+    np.testing.assert_array_equal(s.eval(P), a.transition_linear(b, e=sr.ease.in_out_sine).eval(P))
+
+
+def boundary_distance(points: np.ndarray, boundary: np.ndarray) -> np.ndarray:
+    """The distance from each point to the nearest of densely sampled boundary points."""
+    chunks = [points[i : i + 50, None, :2] - boundary[None, :, :] for i in range(0, len(points), 50)]
+    return np.concatenate([np.sqrt((c * c).sum(axis=2)).min(axis=1) for c in chunks])
+
+
+def outline(corners: list[tuple[float, float]], n: int = 60000) -> np.ndarray:
+    """``n`` points spread along a closed polygon's edges."""
+    c = np.array(corners + corners[:1], dtype=np.float64)
+    s = np.linspace(0, 1, n // len(corners), endpoint=False)[:, None]
+    return np.concatenate([a + s * (b - a) for a, b in zip(c[:-1], c[1:])])
+
+
+def test_more_2d_shapes_are_exact_against_brute_force() -> None:
+    q = np.random.default_rng(3).uniform(-2, 2, (300, 3))
+    k = 1 / np.sqrt(3)
+    cases = {
+        "equilateral_triangle": (sr.equilateral_triangle(1), [(-1, -k), (1, -k), (0, 2 * k)]),
+        "triangle": (sr.triangle((0, 0), (1.5, 0.2), (0.3, 1.1)), [(0, 0), (1.5, 0.2), (0.3, 1.1)]),
+        "trapezoid": (sr.trapezoid(1, 0.4, 1.2), [(-1, -0.6), (1, -0.6), (0.4, 0.6), (-0.4, 0.6)]),
+    }
+    for name, (shape, corners) in cases.items():
+        assert shape.exactness == "exact" and shape.planar, name
+        brute = boundary_distance(q, outline(corners))
+        # Samples under 1e-4 apart put the brute force within 5e-5 of the truth.
+        np.testing.assert_allclose(np.abs(shape.eval(q)), brute, atol=1e-4, err_msg=name)
+    # Quilez's rounded X and vesica formulas (exact), against the unions and
+    # intersections sdfray builds them from: equal where those are exact.
+    x, y = np.abs(q[:, 0]), np.abs(q[:, 1])
+    m = np.minimum(x + y, 2.0) * 0.5
+    rx = np.hypot(x - m, y - m) - 0.2
+    got = sr.rounded_x(2, 0.2).eval(q)
+    out = rx > 0
+    np.testing.assert_allclose(got[out], rx[out], atol=1e-5)
+    assert np.all(got[~out] >= rx[~out] - 1e-5) and np.all(got[~out] <= 1e-6)
+    r, d = 1.0, 0.5
+    b = np.sqrt(r * r - d * d)
+    tip = (y - b) * d > x * b
+    ves = np.where(tip, np.hypot(x, y - b), np.hypot(x + d, y) - r)
+    got = sr.vesica(r, d).eval(q)
+    inside = ves < 0
+    np.testing.assert_allclose(got[inside], ves[inside], atol=1e-5)
+    assert np.all(got[~inside] <= ves[~inside] + 1e-5) and np.all(got[~inside] >= -1e-6)
+    with pytest.raises(sr.Error):
+        sr.vesica(1, 1)
+    with pytest.raises(sr.Error):
+        sr.trapezoid(0, 0, 1)
+    with pytest.raises(sr.Error):
+        sr.equilateral_triangle(float("nan"))

@@ -49,6 +49,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(expr, m)?)?;
     m.add_function(wrap_pyfunction!(load_vm, m)?)?;
     m.add_function(wrap_pyfunction!(blobs, m)?)?;
+    m.add_function(wrap_pyfunction!(ease_names, m)?)?;
+    m.add_function(wrap_pyfunction!(ease_eval, m)?)?;
+    m.add_function(wrap_pyfunction!(ease_ranges, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::eval, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::gradient, m)?)?;
     m.add_function(wrap_pyfunction!(arrays::scalar_eval, m)?)?;

@@ -10,7 +10,7 @@ use crate::errors::{invalid, scene_error, shape_error};
 use glam::Vec3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use sdfray_shape::{Falloff, Shape, ShapeError, Skeleton};
+use sdfray_shape::{Ease, Falloff, Shape, ShapeError, Skeleton};
 use sdfray_tape::Tape;
 use std::sync::OnceLock;
 
@@ -48,6 +48,39 @@ fn made(r: Result<Shape, ShapeError>) -> Made {
 
 fn v(a: [f32; 3]) -> Vec3 {
     Vec3::from(a)
+}
+
+/// The easing curve of a name, or `InvalidParameterError` listing the names.
+fn ease_named(name: &str) -> PyResult<Ease> {
+    Ease::from_name(name).ok_or_else(|| {
+        invalid(format!(
+            "unknown ease {:?}: one of {}",
+            sdfray_shape::excerpt(name),
+            ease_names().join(", ")
+        ))
+    })
+}
+
+/// The names of the easing curves (fogleman/sdf's `ease` module's).
+#[pyfunction]
+pub fn ease_names() -> Vec<String> {
+    Ease::all().into_iter().map(Ease::name).collect()
+}
+
+/// `e(t)` at each `t` (clamped to `[0, 1]`).
+#[pyfunction]
+pub fn ease_eval(name: &str, t: Vec<f64>) -> PyResult<Vec<f64>> {
+    let e = ease_named(name)?;
+    Ok(t.into_iter().map(|t| e.eval(t.clamp(0.0, 1.0))).collect())
+}
+
+/// `(slope min, slope max, value min, value max)` over `[0, 1]`.
+#[pyfunction]
+pub fn ease_ranges(name: &str) -> PyResult<(f32, f32, f32, f32)> {
+    let e = ease_named(name)?;
+    let (a, b) = e.slope_range();
+    let (c, d) = e.value_range();
+    Ok((a, b, c, d))
 }
 
 #[pymethods]
@@ -165,6 +198,42 @@ impl NativeShape {
     #[pyo3(signature = (by, amplitude, lipschitz=None))]
     fn displace(&self, by: &NativeShape, amplitude: f32, lipschitz: Option<f32>) -> Made {
         made(self.shape.displace(&by.shape, amplitude, lipschitz))
+    }
+    fn bend_linear(&self, p0: [f32; 3], p1: [f32; 3], by: [f32; 3], ease: &str) -> Made {
+        made(
+            self.shape
+                .bend_linear(v(p0), v(p1), v(by), ease_named(ease)?),
+        )
+    }
+    fn bend_radial(&self, r0: f32, r1: f32, dz: f32, ease: &str) -> Made {
+        made(self.shape.bend_radial(r0, r1, dz, ease_named(ease)?))
+    }
+    fn wrap_around(&self, x0: f32, x1: f32, r: Option<f32>, ease: &str) -> Made {
+        made(self.shape.wrap_around(x0, x1, r, ease_named(ease)?))
+    }
+    fn transition_linear(
+        &self,
+        other: &NativeShape,
+        p0: [f32; 3],
+        p1: [f32; 3],
+        ease: &str,
+    ) -> Made {
+        made(Shape::transition_linear(
+            &self.shape,
+            &other.shape,
+            v(p0),
+            v(p1),
+            ease_named(ease)?,
+        ))
+    }
+    fn transition_radial(&self, other: &NativeShape, r0: f32, r1: f32, ease: &str) -> Made {
+        made(Shape::transition_radial(
+            &self.shape,
+            &other.shape,
+            r0,
+            r1,
+            ease_named(ease)?,
+        ))
     }
     fn color(&self, rgb: [f32; 3]) -> Made {
         made(self.shape.color(v(rgb)))
