@@ -18,6 +18,7 @@
 //! [`GridField`](crate::GridField) behind a trait object) are not written:
 //! [`encode`] refuses them.
 
+use crate::ease::Ease;
 use crate::{Axis, BinaryOp, BlobSet, Falloff, Node, Shape, ShapeError, Skeleton, UnaryOp};
 use crate::{MAX_NODES, MAX_POLYGON_POINTS};
 use glam::{Quat, Vec2, Vec3};
@@ -28,7 +29,7 @@ const MAGIC: &[u8; 8] = b"SDFSHAPE";
 const VERSION: u32 = 1;
 
 /// The node kinds in tag order ([`Shape::kind`] names).
-pub const TAGS: [&str; 41] = [
+pub const TAGS: [&str; 46] = [
     "sphere",
     "box",
     "round_box",
@@ -62,6 +63,11 @@ pub const TAGS: [&str; 41] = [
     "twist",
     "bend",
     "taper",
+    "bend_linear",
+    "bend_radial",
+    "wrap_around",
+    "transition_linear",
+    "transition_radial",
     "displace",
     "blobs",
     "grid",
@@ -196,6 +202,54 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
             | Node::Taper { shape, rate: x } => {
                 w.u32(child(shape));
                 w.f32(*x);
+            }
+            Node::BendLinear {
+                shape,
+                p0,
+                p1,
+                v,
+                ease,
+            } => {
+                w.u32(child(shape));
+                w.vec3(*p0);
+                w.vec3(*p1);
+                w.vec3(*v);
+                w.ease(*ease);
+            }
+            Node::BendRadial {
+                shape,
+                r0,
+                r1,
+                dz,
+                ease,
+            } => {
+                w.u32(child(shape));
+                w.f32s(&[*r0, *r1, *dz]);
+                w.ease(*ease);
+            }
+            Node::WrapAround {
+                shape,
+                x0,
+                x1,
+                radius,
+                ease,
+            } => {
+                w.u32(child(shape));
+                w.f32s(&[*x0, *x1, *radius]);
+                w.ease(*ease);
+            }
+            Node::TransitionLinear { a, b, p0, p1, ease } => {
+                w.u32(child(a));
+                w.u32(child(b));
+                w.vec3(*p0);
+                w.vec3(*p1);
+                w.ease(*ease);
+            }
+            Node::TransitionRadial { a, b, r0, r1, ease } => {
+                w.u32(child(a));
+                w.u32(child(b));
+                w.f32s(&[*r0, *r1]);
+                w.ease(*ease);
             }
             Node::Elongate { shape, half: v }
             | Node::Translate { shape, offset: v }
@@ -472,6 +526,41 @@ fn read_node(kind: &str, r: &mut Reader<'_>, nodes: &[Shape]) -> Result<Node, Sh
             shape: child(r)?,
             rate: r.f32()?,
         },
+        "bend_linear" => Node::BendLinear {
+            shape: child(r)?,
+            p0: r.vec3()?,
+            p1: r.vec3()?,
+            v: r.vec3()?,
+            ease: r.ease()?,
+        },
+        "bend_radial" => Node::BendRadial {
+            shape: child(r)?,
+            r0: r.f32()?,
+            r1: r.f32()?,
+            dz: r.f32()?,
+            ease: r.ease()?,
+        },
+        "wrap_around" => Node::WrapAround {
+            shape: child(r)?,
+            x0: r.f32()?,
+            x1: r.f32()?,
+            radius: r.f32()?,
+            ease: r.ease()?,
+        },
+        "transition_linear" => Node::TransitionLinear {
+            a: child(r)?,
+            b: child(r)?,
+            p0: r.vec3()?,
+            p1: r.vec3()?,
+            ease: r.ease()?,
+        },
+        "transition_radial" => Node::TransitionRadial {
+            a: child(r)?,
+            b: child(r)?,
+            r0: r.f32()?,
+            r1: r.f32()?,
+            ease: r.ease()?,
+        },
         "elongate" => Node::Elongate {
             shape: child(r)?,
             half: r.vec3()?,
@@ -573,6 +662,14 @@ fn read_node(kind: &str, r: &mut Reader<'_>, nodes: &[Shape]) -> Result<Node, Sh
 struct Writer(Vec<u8>);
 
 impl Writer {
+    /// An easing curve, by its place in [`Ease::all`].
+    fn ease(&mut self, e: Ease) {
+        let i = Ease::all()
+            .iter()
+            .position(|&x| x == e)
+            .expect("every curve is listed");
+        self.0.push(i as u8);
+    }
     fn u32(&mut self, v: u32) {
         self.0.extend_from_slice(&v.to_le_bytes());
     }
@@ -602,6 +699,13 @@ impl Reader<'_> {
     }
     fn u8(&mut self) -> Result<u8, ShapeError> {
         Ok(self.take(1)?[0])
+    }
+    fn ease(&mut self) -> Result<Ease, ShapeError> {
+        let i = self.u8()? as usize;
+        Ease::all()
+            .get(i)
+            .copied()
+            .ok_or_else(|| refused(format!("unknown easing curve {i}")))
     }
     fn u32(&mut self) -> Result<u32, ShapeError> {
         Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
@@ -680,6 +784,34 @@ mod tests {
             .unwrap(),
             expr::parse("max(abs(x) - 1, y*y + z - 2) + atan2(y, x) * 0.001").unwrap(),
             shared.color(v(0.8, 0.1, 0.2)).unwrap(),
+            shared
+                .bend_linear(
+                    v(0.0, 0.0, -1.0),
+                    v(0.0, 0.0, 1.0),
+                    v(1.0, 0.0, 0.0),
+                    Ease::from_name("in_out_quad").unwrap(),
+                )
+                .unwrap()
+                .bend_radial(0.5, 2.0, 0.3, Ease::from_name("out_sine").unwrap())
+                .unwrap()
+                .wrap_around(-1.0, 1.0, None, Ease::LINEAR)
+                .unwrap(),
+            Shape::transition_linear(
+                &shared,
+                &Shape::sphere(0.7).unwrap(),
+                v(-1.0, 0.0, 0.0),
+                v(1.0, 0.0, 0.0),
+                Ease::from_name("in_cubic").unwrap(),
+            )
+            .unwrap(),
+            Shape::transition_radial(
+                &shared,
+                &Shape::cube(v(1.0, 1.0, 1.0)).unwrap(),
+                0.2,
+                1.5,
+                Ease::LINEAR,
+            )
+            .unwrap(),
         ];
         let u = Shape::union_all(parts, 0.1).unwrap();
         u.intersection(&Shape::sphere(5.0).unwrap(), 0.0)
