@@ -206,6 +206,7 @@ def mesh(
     resolution: int,
     region: tuple[_Vec3, _Vec3] | None = None,
     refine_steps: int = 4,
+    algorithm: str = "dc",
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint32]]: ...
 def save_mesh(
     shape: NativeShape,
@@ -214,4 +215,5 @@ def save_mesh(
     region: tuple[_Vec3, _Vec3] | None = None,
     ascii: bool = False,
     refine_steps: int = 4,
+    algorithm: str = "dc",
 ) -> tuple[int, int]: ...

@@ -479,13 +479,15 @@ class Shape:
         *,
         region: tuple[Vector, Vector] | None = None,
         ascii: bool = False,
+        algorithm: str = "dc",
     ) -> None:
         """Writes the shape as a triangle mesh (fogleman/sdf's ``f.save``):
-        binary STL, OBJ or binary PLY by the extension of ``path`` (ASCII
-        STL with ``ascii=True``), atomically. ``resolution`` cells along the
-        longest side of ``region`` (``(low corner, high corner)``; the
-        shape's bounds grown by three cells when absent: unbounded shapes
-        need it). Watertight and oriented outwards (see :func:`mesh`).
+        binary STL, OBJ, binary PLY, glTF binary (``.glb``) or 3MF by the
+        extension of ``path`` (ASCII STL with ``ascii=True``), atomically.
+        ``resolution`` cells along the longest side of ``region`` (``(low
+        corner, high corner)``; the shape's bounds grown by three cells when
+        absent: unbounded shapes need it). Closed and oriented outwards;
+        ``algorithm`` as for :func:`mesh`.
 
         >>> import os, tempfile, sdfray as sr
         >>> path = os.path.join(tempfile.mkdtemp(), "ball.stl")
@@ -500,6 +502,8 @@ class Shape:
             integer(resolution, "resolution"),
             _region(region),
             bool(ascii),
+            4,
+            str(algorithm),
         )
 
     def lipschitz(self) -> float:
@@ -577,14 +581,19 @@ def mesh(
     resolution: int = 128,
     *,
     region: tuple[Vector, Vector] | None = None,
+    algorithm: str = "dc",
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint32]]:
     """A triangle mesh of ``shape``: ``(vertices (V, 3) float32, triangles
-    (T, 3) uint32)``, counter-clockwise seen from outside. Marching
-    tetrahedra over ``resolution`` cells along the longest side of
-    ``region`` (the shape's bounds grown by three cells when absent); the
-    mesh is watertight and oriented, and vertices are refined along the grid
-    edges to within 10⁻⁴ cell of a distance field's surface. Runs without
-    the GIL; Ctrl-C stops it.
+    (T, 3) uint32)``, counter-clockwise seen from outside, over
+    ``resolution`` cells along the longest side of ``region`` (the shape's
+    bounds grown by three cells when absent). ``algorithm="dc"`` (dual
+    contouring, the default) places one vertex per piece of surface in a
+    cell from the exact gradients, keeping edges and corners sharp: closed
+    and oriented, edge-manifold except where features thinner than a cell
+    meet across a cell face. ``"mt"`` (marching tetrahedra) puts vertices
+    on grid edges (within 10⁻⁴ cell of a distance field's surface), always
+    watertight and manifold, with about three times the triangles. Runs
+    without the GIL; Ctrl-C stops it.
 
     >>> import sdfray as sr
     >>> v, t = sr.mesh(sr.box(1), resolution=8)
@@ -593,7 +602,7 @@ def mesh(
     """
     if not isinstance(shape, Shape):
         raise TypeError(f"mesh takes an sdfray.Shape, not {type(shape).__name__}")
-    return _native.mesh(shape._native, integer(resolution, "resolution"), _region(region))
+    return _native.mesh(shape._native, integer(resolution, "resolution"), _region(region), 4, str(algorithm))
 
 
 def union(*shapes: Shape, k: float = 0.0) -> Shape:

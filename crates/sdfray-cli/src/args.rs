@@ -369,7 +369,7 @@ pub struct MeshArgs {
     /// scene may only read files under its own folder.
     #[arg(long = "allow-path", value_name = "DIR")]
     pub allow_path: Vec<PathBuf>,
-    /// Mesh file to write: `.stl` (binary), `.obj` or `.ply` (binary).
+    /// Mesh file to write: `.stl` (binary), `.obj`, `.ply` (binary), `.glb` or `.3mf`.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
     /// Cells along the longest side of the region.
@@ -383,6 +383,10 @@ pub struct MeshArgs {
     /// Write ASCII STL instead of binary (`.stl` files only).
     #[arg(long)]
     pub ascii: bool,
+    /// Surface extraction: `dc` (dual contouring: sharp edges and corners,
+    /// fewer triangles) or `mt` (marching tetrahedra: smooth, always manifold).
+    #[arg(long, value_name = "NAME", default_value = "dc", value_parser = PossibleValuesParser::new(["dc", "mt"]))]
+    pub algorithm: String,
     /// Steps of root refinement along each crossed edge (0: linear interpolation).
     #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64), allow_negative_numbers = true)]
     pub refine: u32,

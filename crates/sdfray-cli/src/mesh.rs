@@ -10,7 +10,7 @@ use sdfray_shape::Aabb;
 
 pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
     // The output first: a bad path costs no work.
-    job::check_output(&args.output, "mesh", &["stl", "obj", "ply"])?;
+    job::check_output(&args.output, "mesh", &["stl", "obj", "ply", "glb", "3mf"])?;
     let mut format = MeshFormat::from_path(&args.output)?;
     if args.ascii {
         if format != MeshFormat::StlBinary {
@@ -35,6 +35,7 @@ pub fn run(args: &MeshArgs) -> anyhow::Result<()> {
         },
     };
     let options = MeshOptions {
+        algorithm: args.algorithm.parse()?,
         refine_steps: args.refine,
         ..MeshOptions::default()
     };

@@ -1494,7 +1494,7 @@ fn mesh_refuses_unknown_extensions_and_bad_regions_before_any_work() {
         let o = sdfray(&["mesh", s(&scene), "-o", s(&out)]);
         assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
         assert!(
-            stderr(&o).contains(".stl or .obj or .ply"),
+            stderr(&o).contains(".stl or .obj or .ply or .glb or .3mf"),
             "{}",
             stderr(&o)
         );

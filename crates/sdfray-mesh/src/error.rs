@@ -50,7 +50,7 @@ pub enum MeshError {
     /// A [`Watch`](sdfray_shape::watch::Watch) asked the mesher to stop.
     #[error("mesh: cancelled")]
     Cancelled,
-    #[error("{path}: unknown mesh format (expected .stl, .obj or .ply)")]
+    #[error("{path}: unknown mesh format (expected .stl, .obj, .ply, .glb or .3mf)")]
     UnknownFormat { path: PathBuf },
     /// A file could not be written.
     #[error("{path}: {source}")]

@@ -55,6 +55,7 @@
 //! | [`trimesh`] | [`TriMesh`]: topology, Euler characteristic, volume, bounds |
 //! | [`write`] | STL, OBJ and PLY files, atomic writes |
 
+pub mod dual;
 pub mod error;
 pub mod march;
 pub mod trimesh;
@@ -62,7 +63,8 @@ pub mod write;
 
 pub use error::{MeshError, Result};
 pub use march::{
-    default_region, mesh_shape, mesh_shape_watched, MeshOptions, MeshReport, DEFAULT_MEMORY_LIMIT,
+    default_region, mesh_shape, mesh_shape_watched, Algorithm, MeshOptions, MeshReport,
+    DEFAULT_MEMORY_LIMIT,
 };
 pub use trimesh::{Topology, TriMesh};
 pub use write::MeshFormat;

@@ -66,11 +66,56 @@ const BYTES_PER_NODE: u64 = 4;
 const KEEP_ULPS: f32 = 16.0;
 
 /// Crossed edges whose vertices are refined with one batch of evaluations.
-const VERTEX_BATCH: usize = 4096;
+pub(crate) const VERTEX_BATCH: usize = 4096;
+
+/// How the surface is extracted from the node values.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum Algorithm {
+    /// Dual contouring ([`crate::dual`]): one vertex per piece of surface
+    /// in a cell, placed by a QEF from exact gradients, so that a shape's
+    /// edges and corners stay sharp; about half the triangles of marching
+    /// tetrahedra.
+    #[default]
+    DualContouring,
+    /// Marching tetrahedra (this module): vertices on grid edges, always
+    /// watertight and manifold, smooth (edges and corners are cut off).
+    MarchingTetrahedra,
+}
+
+impl Algorithm {
+    /// Every algorithm.
+    pub const ALL: [Algorithm; 2] = [Algorithm::DualContouring, Algorithm::MarchingTetrahedra];
+
+    /// The short name: `dc` or `mt`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::DualContouring => "dc",
+            Algorithm::MarchingTetrahedra => "mt",
+        }
+    }
+}
+
+impl std::str::FromStr for Algorithm {
+    type Err = MeshError;
+
+    /// `dc` (or `dual-contouring`) and `mt` (or `marching-tetrahedra`).
+    fn from_str(s: &str) -> Result<Algorithm> {
+        match s.to_ascii_lowercase().as_str() {
+            "dc" | "dual-contouring" => Ok(Algorithm::DualContouring),
+            "mt" | "marching-tetrahedra" => Ok(Algorithm::MarchingTetrahedra),
+            _ => Err(MeshError::InvalidParameter(format!(
+                "unknown algorithm {s:?} (expected dc or mt; marching cubes is not implemented)"
+            ))),
+        }
+    }
+}
 
 /// Knobs of [`mesh_shape`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshOptions {
+    /// The surface extraction.
+    pub algorithm: Algorithm,
     /// Steps of regula falsi on the field along each crossed edge; 0 keeps
     /// the linear interpolation of the two node values.
     pub refine_steps: u32,
@@ -81,6 +126,7 @@ pub struct MeshOptions {
 impl Default for MeshOptions {
     fn default() -> Self {
         MeshOptions {
+            algorithm: Algorithm::default(),
             refine_steps: 4,
             memory_limit: DEFAULT_MEMORY_LIMIT,
         }
@@ -98,8 +144,9 @@ pub struct MeshReport {
     pub bricks: usize,
     /// Bricks whose sign the interval bound decided without point evaluations.
     pub bricks_skipped: usize,
-    /// Grid edges the surface crosses (the vertices).
-    pub crossed_edges: usize,
+    /// Vertices of the mesh (grid edges the surface crosses for marching
+    /// tetrahedra, pieces of surface in cells for dual contouring).
+    pub vertices: usize,
     /// Seconds spent.
     pub seconds: f64,
 }
@@ -213,10 +260,17 @@ pub fn mesh_shape_watched(
     let (values, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
     check()?;
     progress.progress(0.6);
-    let corners = grid.triangles(&values);
-    check()?;
-    progress.progress(0.8);
-    let mesh = grid.weld(&tape, &values, corners, options.refine_steps)?;
+    let mesh = match options.algorithm {
+        Algorithm::MarchingTetrahedra => {
+            let corners = grid.triangles(&values);
+            check()?;
+            progress.progress(0.8);
+            grid.weld(&tape, &values, corners, options.refine_steps)?
+        }
+        Algorithm::DualContouring => {
+            crate::dual::contour(&grid, &tape, &values, options.refine_steps, progress)?
+        }
+    };
     check()?;
     progress.progress(1.0);
     let report = MeshReport {
@@ -224,7 +278,7 @@ pub fn mesh_shape_watched(
         cell,
         bricks,
         bricks_skipped,
-        crossed_edges: mesh.vertices.len(),
+        vertices: mesh.vertices.len(),
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((mesh, report))
@@ -256,12 +310,37 @@ fn box_distance(b: &Aabb, p: Vec3) -> f32 {
     q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
 }
 
+/// The gradient of the clipped field at `p`, from the shape's value `value`
+/// and gradient `gradient` there: the clip box's where it is the larger.
+fn clip_gradient(clip: &Aabb, value: f32, gradient: Vec3, p: Vec3) -> Vec3 {
+    if value.is_nan() || box_distance(clip, p) <= value {
+        return gradient;
+    }
+    let d = p - clip.center();
+    let q = d.abs() - (clip.max - clip.min) * 0.5;
+    let sign = Vec3::select(d.cmplt(Vec3::ZERO), Vec3::NEG_ONE, Vec3::ONE);
+    if q.max_element() > 0.0 {
+        (q.max(Vec3::ZERO) * sign).normalize_or_zero()
+    } else {
+        let axis = if q.x >= q.y && q.x >= q.z {
+            0
+        } else if q.y >= q.z {
+            1
+        } else {
+            2
+        };
+        let mut g = Vec3::ZERO;
+        g[axis] = sign[axis];
+        g
+    }
+}
+
 /// The grid of nodes and the region clip.
-struct NodeGrid {
-    origin: Vec3,
-    cell: f32,
-    dims: [usize; 3],
-    clip: Aabb,
+pub(crate) struct NodeGrid {
+    pub(crate) origin: Vec3,
+    pub(crate) cell: f32,
+    pub(crate) dims: [usize; 3],
+    pub(crate) clip: Aabb,
 }
 
 /// Corners of the six Freudenthal tetrahedra of a cell, as corner numbers
@@ -290,7 +369,7 @@ const TETRAHEDRA: [([u8; 4], bool); 6] = {
 };
 
 impl NodeGrid {
-    fn node(&self, [i, j, k]: [usize; 3]) -> Vec3 {
+    pub(crate) fn node(&self, [i, j, k]: [usize; 3]) -> Vec3 {
         self.origin + Vec3::new(i as f32, j as f32, k as f32) * self.cell
     }
 
@@ -298,7 +377,12 @@ impl NodeGrid {
         i + self.dims[0] * (j + self.dims[1] * k)
     }
 
-    fn unindex(&self, n: usize) -> [usize; 3] {
+    /// The gradient of the clipped field at `p` (see [`clip_gradient`]).
+    pub(crate) fn clipped_gradient(&self, value: f32, gradient: Vec3, p: Vec3) -> Vec3 {
+        clip_gradient(&self.clip, value, gradient, p)
+    }
+
+    pub(crate) fn unindex(&self, n: usize) -> [usize; 3] {
         let [nx, ny, _] = self.dims;
         [n % nx, (n / nx) % ny, n / (nx * ny)]
     }
@@ -591,7 +675,7 @@ fn tetrahedron(
 
 /// Scratch space to place a batch of vertices on their edges.
 #[derive(Default)]
-struct EdgeBatch {
+pub(crate) struct EdgeBatch {
     /// Inside end (negative value) and outside end of each edge.
     inner: Vec<Vec3>,
     outer: Vec<Vec3>,
@@ -645,7 +729,7 @@ impl EdgeBatch {
     /// Places the vertices of the edges `names` into `out` (step 5).
     // The loops index several arrays of the batch by the edge number.
     #[allow(clippy::needless_range_loop)]
-    fn place(
+    pub(crate) fn place(
         &mut self,
         grid: &NodeGrid,
         eval: &mut BatchEvaluator,

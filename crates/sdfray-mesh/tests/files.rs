@@ -34,7 +34,9 @@ fn corners(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<[[u32; 3]; 3]> {
 fn every_format_reads_back_the_same_mesh() {
     let mesh = torus();
     let dir = tempfile::tempdir().unwrap();
-    for format in MeshFormat::ALL {
+    // glTF and 3MF are read back by trimesh in the Python tests.
+    for format in &MeshFormat::ALL[..4] {
+        let format = *format;
         let path = dir
             .path()
             .join(format!("torus-{format:?}.{}", format.extension()));
@@ -113,4 +115,48 @@ fn extensions_choose_the_format_and_unknown_ones_write_nothing() {
     let e = mesh.save(&path).unwrap_err();
     assert!(e.to_string().contains("part.stl"), "{e}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn glb_files_have_their_chunks_and_32_bit_indices_past_65535_vertices() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = torus();
+    let shape = Shape::sphere(1.0).unwrap();
+    let region = default_region(&shape, 128).unwrap();
+    let large = mesh_shape(&shape, &region, 128, &MeshOptions::default()).unwrap();
+    assert!(large.vertices.len() > 65_535);
+    for (mesh, index_size, component) in [(&small, 2, "5123"), (&large, 4, "5125")] {
+        let path = dir.path().join("m.glb");
+        mesh.save(&path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+        assert_eq!(&bytes[..4], b"glTF");
+        assert_eq!(word(4), 2);
+        assert_eq!(word(8), bytes.len());
+        let json_len = word(12);
+        assert_eq!(&bytes[16..20], b"JSON");
+        let json = std::str::from_utf8(&bytes[20..20 + json_len]).unwrap();
+        assert!(
+            json.contains(&format!("\"componentType\":{component}")),
+            "{json}"
+        );
+        let bin = 20 + json_len;
+        assert_eq!(&bytes[bin + 4..bin + 8], b"BIN\0");
+        let want = mesh.vertices.len() * 12 + mesh.triangles.len() * 3 * index_size;
+        assert_eq!(word(bin), want.div_ceil(4) * 4);
+        // The last triangle's indices, at the end of the buffer.
+        let last = bin + 8 + want - 3 * index_size;
+        let index = |k: usize| {
+            let at = last + k * index_size;
+            if index_size == 2 {
+                u32::from(u16::from_le_bytes([bytes[at], bytes[at + 1]]))
+            } else {
+                word(at) as u32
+            }
+        };
+        assert_eq!(
+            [index(0), index(1), index(2)],
+            *mesh.triangles.last().unwrap()
+        );
+    }
 }

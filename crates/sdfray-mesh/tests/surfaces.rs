@@ -4,13 +4,25 @@
 
 use glam::Vec3;
 use sdfray_mesh::{
-    default_region, mesh_shape, mesh_shape_watched, MeshError, MeshOptions, TriMesh,
+    default_region, mesh_shape, mesh_shape_watched, Algorithm, MeshError, MeshOptions, TriMesh,
 };
 use sdfray_shape::{Aabb, Shape};
 use std::f64::consts::PI;
 
 fn mesh(shape: &Shape, resolution: u32) -> TriMesh {
-    mesh_with(shape, resolution, &MeshOptions::default())
+    mesh_with(shape, resolution, &mt())
+}
+
+/// Marching tetrahedra's options.
+fn mt() -> MeshOptions {
+    with(Algorithm::MarchingTetrahedra)
+}
+
+fn with(algorithm: Algorithm) -> MeshOptions {
+    MeshOptions {
+        algorithm,
+        ..MeshOptions::default()
+    }
 }
 
 fn mesh_with(shape: &Shape, resolution: u32, options: &MeshOptions) -> TriMesh {
@@ -67,10 +79,15 @@ fn sphere_box_and_torus_are_watertight_with_their_euler_characteristic() {
         ("box", cuboid(), 2),
         ("torus", torus, 0),
     ] {
-        for resolution in [16, 48] {
-            let m = mesh(&shape, resolution);
-            assert_watertight(name, &m);
-            assert_eq!(m.euler_characteristic(), euler, "{name} at {resolution}");
+        for (resolution, algorithm) in [16, 48]
+            .into_iter()
+            .zip(Algorithm::ALL)
+            .chain([16, 48].into_iter().zip(Algorithm::ALL.into_iter().rev()))
+        {
+            let m = mesh_with(&shape, resolution, &with(algorithm));
+            let name = format!("{name} by {} at {resolution}", algorithm.name());
+            assert_watertight(&name, &m);
+            assert_eq!(m.euler_characteristic(), euler, "{name}");
         }
     }
 }
@@ -97,7 +114,10 @@ fn csg_blends_and_thin_parts_are_watertight() {
         ("smooth difference", soft_cut),
     ] {
         for resolution in [24, 41] {
-            assert_watertight(name, &mesh(&shape, resolution));
+            for algorithm in Algorithm::ALL {
+                let m = mesh_with(&shape, resolution, &with(algorithm));
+                assert_watertight(&format!("{name} by {}", algorithm.name()), &m);
+            }
         }
     }
 }
@@ -123,7 +143,7 @@ fn vertices_lie_on_the_surface() {
             resolution,
             &MeshOptions {
                 refine_steps: 0,
-                ..MeshOptions::default()
+                ..mt()
             },
         );
         let refined = mesh(&shape, resolution);
@@ -160,29 +180,27 @@ fn a_sphere_encloses_its_volume() {
 fn a_region_that_cuts_the_shape_is_capped_inside_it() {
     // The upper half of a sphere: the cut is closed half a cell above z = 0.
     let region = Aabb::new(Vec3::new(-1.2, -1.2, 0.0), Vec3::new(1.2, 1.2, 1.2));
-    let m = mesh_shape(&sphere(), &region, 48, &MeshOptions::default()).unwrap();
-    assert_watertight("half sphere", &m);
-    assert_eq!(m.euler_characteristic(), 2);
-    let b = m.bounds();
-    assert!(
-        b.min.z > region.min.z && b.min.z < region.min.z + 2.4 / 48.0,
-        "{b:?}"
-    );
-    let half = 2.0 / 3.0 * PI;
-    assert!(m.signed_volume() < half && m.signed_volume() > 0.9 * half);
+    for algorithm in Algorithm::ALL {
+        let m = mesh_shape(&sphere(), &region, 48, &with(algorithm)).unwrap();
+        assert_watertight("half sphere", &m);
+        assert_eq!(m.euler_characteristic(), 2);
+        let b = m.bounds();
+        assert!(
+            b.min.z > region.min.z && b.min.z < region.min.z + 2.4 / 48.0,
+            "{b:?}"
+        );
+        let half = 2.0 / 3.0 * PI;
+        assert!(m.signed_volume() < half && m.signed_volume() > 0.9 * half);
+    }
     // A plane needs a region: then it is a slab.
     let ground = Shape::plane(Vec3::Y, 0.0).unwrap();
     let e = default_region(&ground, 32).unwrap_err();
     assert!(matches!(e, MeshError::Unbounded { .. }), "{e}");
     assert!(e.to_string().contains("unbounded"), "{e}");
-    let slab = mesh_shape(
-        &ground,
-        &Aabb::centered(Vec3::ONE),
-        16,
-        &MeshOptions::default(),
-    )
-    .unwrap();
-    assert_watertight("slab", &slab);
+    for algorithm in Algorithm::ALL {
+        let slab = mesh_shape(&ground, &Aabb::centered(Vec3::ONE), 16, &with(algorithm)).unwrap();
+        assert_watertight("slab", &slab);
+    }
 }
 
 #[test]
@@ -190,33 +208,38 @@ fn exact_zeros_at_nodes_keep_the_mesh_watertight() {
     // A box whose faces pass through grid nodes: many values are exactly 0.
     let shape = Shape::cube(Vec3::splat(1.0)).unwrap();
     let region = Aabb::centered(Vec3::splat(1.0));
-    let m = mesh_shape(&shape, &region, 16, &MeshOptions::default()).unwrap();
-    assert_watertight("box on nodes", &m);
-    assert_eq!(m.euler_characteristic(), 2);
-    // No two vertices in one place and no triangle of zero area, so that
-    // readers that weld by position (STL) or drop degenerate triangles see
-    // the same closed surface.
-    let mut places: Vec<[u32; 3]> = m
-        .vertices
-        .iter()
-        .map(|p| p.to_array().map(f32::to_bits))
-        .collect();
-    places.sort_unstable();
-    places.dedup();
-    assert_eq!(places.len(), m.vertices.len());
-    for t in &m.triangles {
-        let [a, b, c] = t.map(|i| m.vertices[i as usize]);
-        assert!((b - a).cross(c - a).length_squared() > 0.0, "{t:?}");
+    for (algorithm, tolerance) in [
+        (Algorithm::MarchingTetrahedra, 1e-5),
+        (Algorithm::DualContouring, 2e-4),
+    ] {
+        let m = mesh_shape(&shape, &region, 16, &with(algorithm)).unwrap();
+        assert_watertight("box on nodes", &m);
+        assert_eq!(m.euler_characteristic(), 2);
+        // No two vertices in one place and no triangle of zero area, so that
+        // readers that weld by position (STL) or drop degenerate triangles see
+        // the same closed surface.
+        let mut places: Vec<[u32; 3]> = m
+            .vertices
+            .iter()
+            .map(|p| p.to_array().map(f32::to_bits))
+            .collect();
+        places.sort_unstable();
+        places.dedup();
+        assert_eq!(places.len(), m.vertices.len());
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+            assert!((b - a).cross(c - a).length_squared() > 0.0, "{t:?}");
+        }
+        let max_error = m
+            .vertices
+            .iter()
+            .map(|&p| {
+                let q = p.abs() - Vec3::splat(0.5);
+                (q.max(Vec3::ZERO).length() + q.max_element().min(0.0)).abs()
+            })
+            .fold(0.0, f32::max);
+        assert!(max_error < tolerance, "{}: {max_error}", algorithm.name());
     }
-    let max_error = m
-        .vertices
-        .iter()
-        .map(|&p| {
-            let q = p.abs() - Vec3::splat(0.5);
-            (q.max(Vec3::ZERO).length() + q.max_element().min(0.0)).abs()
-        })
-        .fold(0.0, f32::max);
-    assert!(max_error < 1e-5, "{max_error}");
 }
 
 #[test]
@@ -229,7 +252,7 @@ fn bricks_proven_by_intervals_are_skipped() {
         report.bricks_skipped > 0 && report.bricks_skipped < report.bricks,
         "{report:?}"
     );
-    assert_eq!(report.crossed_edges, m.vertices.len());
+    assert_eq!(report.vertices, m.vertices.len());
     assert_watertight("sphere", &m);
 }
 
@@ -295,5 +318,83 @@ fn a_watch_that_stops_cancels_the_mesh() {
     };
     let (m, _) =
         sdfray_mesh::mesh_shape_watched(&s, &region, 64, &MeshOptions::default(), &never).unwrap();
-    assert_eq!(m.triangles, mesh(&s, 64).triangles);
+    assert_eq!(
+        m.triangles,
+        mesh_with(&s, 64, &MeshOptions::default()).triangles
+    );
+}
+
+/// The nearest vertex to `p`, in cells.
+fn nearest(m: &TriMesh, p: Vec3, cell: f32) -> f32 {
+    m.vertices
+        .iter()
+        .map(|v| v.distance(p) / cell)
+        .fold(f32::INFINITY, f32::min)
+}
+
+#[test]
+fn dual_contouring_keeps_a_boxs_corners_and_edges_sharp() {
+    let offset = Vec3::new(0.0123, -0.0071, 0.0049);
+    let shape = cuboid().translate(offset).unwrap();
+    let distance = |p: Vec3| box_distance(p - offset);
+    for resolution in [24, 64] {
+        let h = cell(&shape, resolution);
+        let m = mesh_with(&shape, resolution, &MeshOptions::default());
+        assert_watertight("box", &m);
+        assert_eq!(m.euler_characteristic(), 2);
+        let worst = (0..8)
+            .map(|c| {
+                let corner = Vec3::new(
+                    if c & 1 == 0 { -0.5 } else { 0.5 },
+                    if c & 2 == 0 { -0.5 } else { 0.5 },
+                    if c & 4 == 0 { -0.5 } else { 0.5 },
+                ) * BOX_SIZE
+                    + offset;
+                nearest(&m, corner, h)
+            })
+            .fold(0.0, f32::max);
+        let error = max_error(&m, distance, h);
+        eprintln!(
+            "box at {resolution}: corners within {worst:.2e} cells, vertices within {error:.2e}"
+        );
+        assert!(
+            worst <= 1e-3,
+            "a corner is {worst} cells from the nearest vertex"
+        );
+        // Flat faces and sharp edges: every vertex on the surface.
+        assert!(error <= 1e-3, "{error} cells");
+        // A box's faces need two triangles per crossed edge, fewer than
+        // marching tetrahedra's.
+        let mt = mesh_with(&shape, resolution, &mt());
+        assert!(m.triangles.len() < mt.triangles.len());
+    }
+}
+
+#[test]
+fn dual_contouring_vertices_lie_near_the_surface_and_enclose_the_volume() {
+    let torus = Shape::torus(1.0, 0.35).unwrap();
+    let torus_distance =
+        |p: Vec3| ((Vec3::new(p.x, 0.0, p.z).length() - 1.0).hypot(p.y) - 0.35).abs();
+    for (name, shape, distance) in [
+        ("sphere", sphere(), &sphere_distance as &dyn Fn(Vec3) -> f32),
+        ("torus", torus.clone(), &torus_distance),
+    ] {
+        let h = cell(&shape, 48);
+        let m = mesh_with(&shape, 48, &MeshOptions::default());
+        let error = max_error(&m, distance, h);
+        eprintln!("{name}: vertices within {error:.2e} cells");
+        assert!(error <= 0.1, "{name}: {error} cells");
+    }
+    let m = mesh_with(&sphere(), 128, &MeshOptions::default());
+    let exact = 4.0 / 3.0 * PI;
+    let error = (m.signed_volume() - exact) / exact;
+    let mt = mesh(&sphere(), 128);
+    eprintln!(
+        "sphere at 128: {} triangles (marching tetrahedra: {}), volume error {:.4}%",
+        m.triangles.len(),
+        mt.triangles.len(),
+        error * 100.0
+    );
+    assert!(error.abs() < 0.01, "volume off by {:.3}%", error * 100.0);
+    assert!(m.triangles.len() < mt.triangles.len());
 }

@@ -7,7 +7,7 @@ use crate::shape::NativeShape;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use sdfray_mesh::{
-    default_region, mesh_shape_watched, MeshError, MeshFormat, MeshOptions, TriMesh,
+    default_region, mesh_shape_watched, Algorithm, MeshError, MeshFormat, MeshOptions, TriMesh,
 };
 use sdfray_shape::Aabb;
 use std::path::PathBuf;
@@ -38,7 +38,11 @@ fn make(
     resolution: u32,
     region: Option<([f32; 3], [f32; 3])>,
     refine_steps: u32,
+    algorithm: &str,
 ) -> PyResult<TriMesh> {
+    let algorithm: Algorithm = algorithm
+        .parse()
+        .map_err(|e: MeshError| invalid(format!("algorithm: {e}")))?;
     let s = shape.shape.clone();
     interruptible(py, |stop| {
         let region = match region {
@@ -46,6 +50,7 @@ fn make(
             None => default_region(&s, resolution)?,
         };
         let options = MeshOptions {
+            algorithm,
             refine_steps,
             ..MeshOptions::default()
         };
@@ -57,15 +62,16 @@ fn make(
 /// Meshes `shape`: `(vertices (V, 3) float32, triangles (T, 3) uint32)`,
 /// triangles counter-clockwise seen from outside.
 #[pyfunction]
-#[pyo3(signature = (shape, resolution, region=None, refine_steps=4))]
+#[pyo3(signature = (shape, resolution, region=None, refine_steps=4, algorithm="dc"))]
 pub fn mesh<'py>(
     py: Python<'py>,
     shape: &NativeShape,
     resolution: u32,
     region: Option<([f32; 3], [f32; 3])>,
     refine_steps: u32,
+    algorithm: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    let m = make(py, shape, resolution, region, refine_steps)?;
+    let m = make(py, shape, resolution, region, refine_steps, algorithm)?;
     let (v, t) = (m.vertices.len(), m.triangles.len());
     let flat_v: Vec<f32> = m.vertices.iter().flat_map(|p| p.to_array()).collect();
     let flat_t: Vec<u32> = m.triangles.iter().flatten().copied().collect();
@@ -77,7 +83,9 @@ pub fn mesh<'py>(
 /// Meshes `shape` and writes it to `path` (`.stl`, `.obj`, `.ply`; ASCII
 /// STL with `ascii`), atomically; returns the vertex and triangle counts.
 #[pyfunction]
-#[pyo3(signature = (shape, path, resolution, region=None, ascii=false, refine_steps=4))]
+#[pyo3(signature = (shape, path, resolution, region=None, ascii=false, refine_steps=4, algorithm="dc"))]
+// The Python signature, one argument per keyword.
+#[allow(clippy::too_many_arguments)]
 pub fn save_mesh(
     py: Python<'_>,
     shape: &NativeShape,
@@ -86,6 +94,7 @@ pub fn save_mesh(
     region: Option<([f32; 3], [f32; 3])>,
     ascii: bool,
     refine_steps: u32,
+    algorithm: &str,
 ) -> PyResult<(usize, usize)> {
     // The file name is checked before any work.
     let format = match (MeshFormat::from_path(&path).map_err(mesh_error)?, ascii) {
@@ -98,7 +107,7 @@ pub fn save_mesh(
         }
         (f, false) => f,
     };
-    let m = make(py, shape, resolution, region, refine_steps)?;
+    let m = make(py, shape, resolution, region, refine_steps, algorithm)?;
     py.detach(|| m.save_as(&path, format)).map_err(mesh_error)?;
     Ok((m.vertices.len(), m.triangles.len()))
 }
