@@ -1,5 +1,7 @@
 """Meshes from Python: `sr.mesh` arrays and `Shape.save` files, checked for
-closure and orientation here and read back by numpy from the STL bytes."""
+closure and orientation here, read back by numpy from the STL bytes and by
+trimesh (an independent reader) from every format, and baked back into a
+field that agrees with the shape."""
 
 from __future__ import annotations
 
@@ -22,11 +24,12 @@ def _closed_and_outward(v: np.ndarray, t: np.ndarray) -> float:
 
 
 def test_mesh_arrays_are_closed_oriented_and_on_the_surface() -> None:
-    v, t = sr.mesh(sr.sphere(1), resolution=48)
-    assert v.dtype == np.float32 and t.dtype == np.uint32 and v.shape[1] == t.shape[1] == 3
-    volume = _closed_and_outward(v, t)
-    assert abs(volume - 4 / 3 * np.pi) / (4 / 3 * np.pi) < 0.02
-    assert np.abs(np.linalg.norm(v, axis=1) - 1).max() < 1e-3
+    for algorithm, tolerance in [("mt", 1e-3), ("dc", 5e-3)]:
+        v, t = sr.mesh(sr.sphere(1), resolution=48, algorithm=algorithm)
+        assert v.dtype == np.float32 and t.dtype == np.uint32 and v.shape[1] == t.shape[1] == 3
+        volume = _closed_and_outward(v, t)
+        assert abs(volume - 4 / 3 * np.pi) / (4 / 3 * np.pi) < 0.02
+        assert np.abs(np.linalg.norm(v, axis=1) - 1).max() < tolerance
     ring = sr.torus(1, 0.3) - sr.box((3, 0.2, 0.2))
     v, t = sr.mesh(ring, resolution=40)
     assert _closed_and_outward(v, t) > 0
@@ -66,3 +69,61 @@ def test_bad_mesh_requests_are_refused_before_any_file(tmp_path: Path) -> None:
     v, t = sr.mesh(sr.plane((0, 1, 0)), resolution=8, region=((-1, -1, -1), (1, 1, 1)))
     assert _closed_and_outward(v, t) > 0
     assert list(tmp_path.iterdir()) == []
+
+
+def test_dual_contouring_keeps_corners_with_fewer_triangles_than_tetrahedra() -> None:
+    box = sr.box((1.0, 0.6, 0.8)).translate((0.013, -0.007, 0.004))
+    v, t = sr.mesh(box, resolution=32)
+    _closed_and_outward(v, t)
+    corners = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.3, 0.3) for z in (-0.4, 0.4)])
+    corners += (0.013, -0.007, 0.004)
+    nearest = np.linalg.norm(v[None, :, :] - corners[:, None, :], axis=2).min(axis=1)
+    cell = (1.0 + 6 * 1.0 / 26) / 32
+    assert nearest.max() < 1e-3 * cell
+    _, t_mt = sr.mesh(box, resolution=32, algorithm="mt")
+    assert len(t) < len(t_mt)
+    with pytest.raises(sr.InvalidParameterError, match="algorithm"):
+        sr.mesh(box, resolution=8, algorithm="mc")
+
+
+@pytest.mark.parametrize("ext", ["stl", "obj", "ply", "glb", "3mf"])
+def test_trimesh_reads_every_format_back_closed_with_the_volume(tmp_path: Path, ext: str) -> None:
+    trimesh = pytest.importorskip("trimesh")
+    shape = sr.torus(0.8, 0.3).rotate((1, 0.3, 0), 25).translate((0.011, 0.017, -0.005))
+    v, t = sr.mesh(shape, resolution=32)
+    volume = _closed_and_outward(v, t)
+    path = tmp_path / f"torus.{ext}"
+    shape.save(path, resolution=32)
+    read = trimesh.load(path, force="mesh")
+    assert len(read.faces) == len(t)
+    assert len(read.vertices) == len(v)
+    assert read.is_watertight and read.is_winding_consistent
+    assert abs(read.volume - volume) < 1e-5 * volume
+    assert read.euler_number == 0
+
+
+def test_glb_past_65535_vertices_has_32_bit_indices_that_trimesh_reads(tmp_path: Path) -> None:
+    trimesh = pytest.importorskip("trimesh")
+    path = tmp_path / "ball.glb"
+    sr.sphere(1).save(path, resolution=128)
+    v, t = sr.mesh(sr.sphere(1), resolution=128)
+    assert len(v) > 65_535
+    read = trimesh.load(path, force="mesh")
+    assert len(read.vertices) == len(v) and len(read.faces) == len(t)
+    np.testing.assert_array_equal(np.asarray(read.faces), t.astype(np.int64))
+    assert read.is_watertight
+
+
+def test_a_mesh_baked_back_agrees_with_the_shape_within_a_voxel(tmp_path: Path) -> None:
+    shape = sr.box((1.2, 0.8, 0.6)) | sr.sphere(0.5).translate((0.6, 0, 0))
+    path = tmp_path / "part.stl"
+    shape.save(path, resolution=64)
+    grid = sr.bake(path, resolution=64, storage="f32")
+    voxel = grid.voxel
+    rng = np.random.default_rng(7)
+    points = rng.uniform(-1.0, 1.0, size=(4000, 3)).astype(np.float32)
+    truth = shape.eval(points)
+    near = np.abs(truth) < 4 * voxel
+    baked = grid.eval(points[near])
+    assert near.sum() > 100
+    assert np.abs(baked - truth[near]).max() < voxel

@@ -1,7 +1,15 @@
 //! Triangle meshes of sdfray shapes, and the files they go to.
 //!
 //! [`mesh_shape`] samples a shape's field on a grid of cubic cells over a
-//! region and extracts its zero set by **marching tetrahedra**: each cell is
+//! region and extracts its zero set by **dual contouring** (the default,
+//! [`Algorithm::DualContouring`], see [`dual`]: one vertex per piece of
+//! surface in a cell, placed by a QEF of the exact gradients at the cell's
+//! crossed edges, so that a box's edges and corners stay sharp; closed and
+//! oriented, edge-manifold except where features thinner than a cell meet
+//! across a cell face) or by **marching tetrahedra**
+//! ([`Algorithm::MarchingTetrahedra`], described here and in [`march`],
+//! always watertight and manifold, smooth). Marching cubes is not
+//! implemented. For marching tetrahedra, each cell is
 //! split into the six tetrahedra of the Freudenthal triangulation (sharing
 //! the cell's main diagonal, the same split in every cell), and each
 //! tetrahedron whose corners disagree in sign holds one triangle or one quad.
@@ -10,7 +18,7 @@
 //! simplified for the brick. Vertices sit on grid edges, shared by the
 //! cells around them, and are refined along their edge by regula falsi.
 //!
-//! Guarantees, for any shape and region:
+//! Guarantees of marching tetrahedra, for any shape and region:
 //!
 //! - **watertight**: every edge is shared by exactly two triangles, which
 //!   traverse it in opposite directions ([`TriMesh::is_watertight`]);
@@ -30,9 +38,10 @@
 //!
 //! Features thinner than a cell can vanish or break into pieces; the
 //! result stays watertight. Tetrahedra give about twice the triangles of
-//! marching cubes at the same resolution (a sphere at 128 cells: 419 340). [`TriMesh::save`] writes binary STL, OBJ or
-//! binary PLY by extension, and ASCII STL through [`TriMesh::save_as`],
-//! atomically.
+//! marching cubes at the same resolution (a sphere at 128 cells: 419 340;
+//! dual contouring: 140 092). [`TriMesh::save`] writes binary STL, OBJ,
+//! binary PLY, glTF binary (`.glb`) or 3MF by extension, and ASCII STL
+//! through [`TriMesh::save_as`], atomically.
 //!
 //! ```
 //! use sdfray_mesh::{default_region, mesh_shape, MeshOptions};
@@ -52,8 +61,9 @@
 //! | module | owns |
 //! |---|---|
 //! | [`march`] | the grid, brick evaluation, marching tetrahedra, welding, vertex refinement |
+//! | [`dual`] | dual contouring: pieces of surface per cell, QEFs, quads |
 //! | [`trimesh`] | [`TriMesh`]: topology, Euler characteristic, volume, bounds |
-//! | [`write`] | STL, OBJ and PLY files, atomic writes |
+//! | [`write`] | STL, OBJ, PLY, glTF binary and 3MF files, atomic writes |
 
 pub mod dual;
 pub mod error;
