@@ -78,11 +78,12 @@ class Grid(Shape):
         *,
         region: tuple[Vector, Vector] | None = None,
         ascii: bool = False,
+        algorithm: str = "dc",
     ) -> None:
         """Writes ``.sdfgrid`` (every level, checked header) or ``.npy`` (the
-        finest level as float32), by the extension; ``.stl``, ``.obj`` and
-        ``.ply`` write the grid's surface as a mesh, as :meth:`Shape.save`
-        does. Any other extension raises
+        finest level as float32), by the extension; ``.stl``, ``.obj``,
+        ``.ply``, ``.glb`` and ``.3mf`` write the grid's surface as a mesh,
+        as :meth:`Shape.save` does. Any other extension raises
         :class:`InvalidParameterError` and writes nothing.
 
         >>> import sdfray as sr, tempfile, os
@@ -92,8 +93,8 @@ class Grid(Shape):
         ...     sr.load_grid(os.path.join(d, "s.sdfgrid")).dims
         (17, 17, 17)
         """
-        if os.fspath(path).lower().endswith((".stl", ".obj", ".ply")):
-            super().save(path, resolution, region=region, ascii=ascii)
+        if os.fspath(path).lower().endswith((".stl", ".obj", ".ply", ".glb", ".3mf")):
+            super().save(path, resolution, region=region, ascii=ascii, algorithm=algorithm)
         else:
             self._grid.save(os.fspath(path))
 

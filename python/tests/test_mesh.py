@@ -89,7 +89,7 @@ def test_dual_contouring_keeps_corners_with_fewer_triangles_than_tetrahedra() ->
 @pytest.mark.parametrize("ext", ["stl", "obj", "ply", "glb", "3mf"])
 def test_trimesh_reads_every_format_back_closed_with_the_volume(tmp_path: Path, ext: str) -> None:
     trimesh = pytest.importorskip("trimesh")
-    shape = sr.torus(0.8, 0.3).rotate((1, 0.3, 0), 25).translate((0.011, 0.017, -0.005))
+    shape = sr.torus(0.8, 0.3).rotate(25, (1, 0.3, 0)).translate((0.011, 0.017, -0.005))
     v, t = sr.mesh(shape, resolution=32)
     volume = _closed_and_outward(v, t)
     path = tmp_path / f"torus.{ext}"
