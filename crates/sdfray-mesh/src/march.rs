@@ -73,7 +73,7 @@ pub(crate) const VERTEX_BATCH: usize = 4096;
 pub enum Algorithm {
     /// Dual contouring ([`crate::dual`]): one vertex per piece of surface
     /// in a cell, placed by a QEF from exact gradients, so that a shape's
-    /// edges and corners stay sharp; about half the triangles of marching
+    /// edges and corners stay sharp; about a third of the triangles of marching
     /// tetrahedra.
     #[default]
     DualContouring,
