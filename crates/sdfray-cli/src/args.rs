@@ -37,6 +37,8 @@ pub enum Command {
     Bake(BakeArgs),
     /// Export a scene's shape as a watertight triangle mesh (STL, OBJ, PLY).
     Mesh(MeshArgs),
+    /// Write a self-contained shader (field, gradient, tracer, shading): WGSL, GLSL or Shadertoy.
+    Shader(ShaderArgs),
 }
 
 fn method_names() -> PossibleValuesParser {
@@ -313,10 +315,44 @@ pub struct CompareArgs {
 pub struct InfoArgs {
     /// Scene file (`.toml` or `.json`).
     pub scene: PathBuf,
+    /// With `gpu`: also open the GPU, name its adapter and say whether the
+    /// scene's model can be traced there.
+    #[arg(long, value_enum, default_value_t = Device::Cpu)]
+    pub device: Device,
     /// Also let the scene refer to files under DIR (repeatable); by default a
     /// scene may only read files under its own folder.
     #[arg(long = "allow-path", value_name = "DIR")]
     pub allow_path: Vec<PathBuf>,
+}
+
+/// Languages of `sdfray shader`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ShaderLang {
+    Wgsl,
+    Glsl,
+    /// GLSL ES with `mainImage`, to paste into Shadertoy.
+    Shadertoy,
+}
+
+#[derive(Debug, Args)]
+pub struct ShaderArgs {
+    /// Scene file (`.toml` or `.json`).
+    pub scene: PathBuf,
+    /// Also let the scene refer to files under DIR (repeatable); by default a
+    /// scene may only read files under its own folder.
+    #[arg(long = "allow-path", value_name = "DIR")]
+    pub allow_path: Vec<PathBuf>,
+    /// The shader file; default: standard output.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Shading language.
+    #[arg(long, value_enum, default_value_t = ShaderLang::Wgsl)]
+    pub lang: ShaderLang,
+    /// Tracer (one the GPU runs: sphere, sphere-planar, relaxed, accelerated, auto-relaxed).
+    #[arg(long, value_name = "NAME", value_parser = method_names())]
+    pub method: Option<String>,
+    #[command(flatten)]
+    pub trace: TraceArgs,
 }
 
 #[derive(Debug, Args)]

@@ -23,6 +23,9 @@ pub fn run(args: &CompareArgs) -> Result<()> {
     if args.methods.is_empty() {
         bail!("--methods needs at least one tracer");
     }
+    if args.trace.device == crate::args::Device::Gpu {
+        bail!("compare runs on the CPU only for now: --device gpu is for render (and info)");
+    }
     let scene = job::load_scene(&args.scene, &args.allow_path)?;
     let base = job::resolve(&scene, &args.trace, None)?;
     let methods = args

@@ -1,7 +1,7 @@
 //! `sdfray info`: what a scene's shape is made of and what the tracers will
 //! know about it.
 
-use crate::args::InfoArgs;
+use crate::args::{Device, InfoArgs};
 use crate::job;
 use crate::report::{self, markdown_table};
 use anyhow::{Context, Result};
@@ -109,6 +109,30 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             String::new()
         }
     );
+    if args.device == Device::Gpu {
+        let gpu = sdfray_gpu::Gpu::new().context("--device gpu")?;
+        let a = gpu.adapter();
+        let _ = writeln!(
+            s,
+            "gpu:        {} ({}, {}{})",
+            a.name,
+            a.backend,
+            a.device_type,
+            if a.driver.is_empty() {
+                String::new()
+            } else {
+                format!(", {}", a.driver)
+            }
+        );
+        let _ = writeln!(
+            s,
+            "on the gpu: {}",
+            match sdfray_gpu::lower::check(&tape) {
+                Ok(()) => "the model lowers to WGSL".to_string(),
+                Err(e) => e.to_string(),
+            }
+        );
+    }
     let _ = writeln!(s);
     let mut kinds: Vec<(&str, usize)> = kind_counts(shape).into_iter().collect();
     kinds.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));

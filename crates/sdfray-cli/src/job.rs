@@ -148,13 +148,11 @@ pub fn camera(scene: &LoadedScene, args: &TraceArgs) -> Result<Camera> {
 pub struct Job {
     pub camera: Camera,
     pub options: RenderOptions,
+    pub device: Device,
 }
 
 /// Combines scene and flags; `method` overrides the tracer.
 pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> Result<Job> {
-    if args.device == Device::Gpu {
-        bail!("the GPU device is not available yet: use --device cpu");
-    }
     let mut render = scene.render.clone();
     if method.is_none() && scene.description.render.method.is_none() {
         // No method given anywhere: one that is conservative for this field.
@@ -164,6 +162,12 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
     }
     apply_flags(&mut render, args, method);
     let context = || format!("{}: render settings", scene.file);
+    if args.device == Device::Gpu && render.cone_tile.is_some() {
+        bail!(
+            "{}: the cone pre-pass (cone tile) is not on the GPU yet: use --no-cone or --device cpu",
+            scene.file
+        );
+    }
     sdfray_render::check_size(render.width, render.height).with_context(context)?;
     let settings = tracer_settings(&render, args.lipschitz).with_context(context)?;
     let normals = NormalMethod::from_name(&render.normals).with_context(context)?;
@@ -199,7 +203,11 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
         })
         .collect();
     options.shading.validate().with_context(context)?;
-    Ok(Job { camera, options })
+    Ok(Job {
+        camera,
+        options,
+        device: args.device,
+    })
 }
 
 /// Checks that an output path can be written: its folder exists, it is no

@@ -9,12 +9,14 @@ mod args;
 mod bake;
 mod bench;
 mod compare;
+mod gpu;
 mod info;
 mod job;
 mod mesh;
 mod progress;
 mod render;
 mod report;
+mod shader;
 
 use args::{Cli, Command};
 use clap::Parser;
@@ -29,6 +31,7 @@ fn run(cli: &Cli) -> anyhow::Result<()> {
         Command::Bench(a) => bench::run(a),
         Command::Bake(a) => bake::run(a),
         Command::Mesh(a) => mesh::run(a),
+        Command::Shader(a) => shader::run(a),
     }
 }
 

@@ -1,7 +1,8 @@
 //! `sdfray render`: one scene, one tracer, the shaded image and whatever
 //! per-pixel outputs were asked for.
 
-use crate::args::RenderArgs;
+use crate::args::{Device, RenderArgs};
+use crate::gpu::GpuTracer;
 use crate::job::{self, check_output};
 use crate::progress::Bar;
 use crate::report;
@@ -54,9 +55,31 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     {
         eprintln!("warning: {w}");
     }
+    let gpu = match job.device {
+        Device::Gpu => {
+            // What the GPU cannot do is said before looking for an adapter.
+            let tape = sdfray_tape::Tape::new(&scene.shape).with_context(|| scene.file.clone())?;
+            let mut settings = job.options.settings.clone();
+            settings.prune.clear();
+            sdfray_gpu::check_settings(&tape, &settings).with_context(|| scene.file.clone())?;
+            Some(GpuTracer::open()?)
+        }
+        Device::Cpu => None,
+    };
     let image = job::with_threads(args.trace.threads, || {
         let bar = Bar::new(1, "tracing");
-        sdfray_render::render_with_progress(&scene.shape, &job.camera, &job.options, &bar)
+        match &gpu {
+            Some(gpu) => sdfray_render::render_with_tracer(
+                &scene.shape,
+                &job.camera,
+                &job.options,
+                &bar,
+                gpu,
+            ),
+            None => {
+                sdfray_render::render_with_progress(&scene.shape, &job.camera, &job.options, &bar)
+            }
+        }
     })?
     .with_context(|| scene.file.clone())?;
 
@@ -83,11 +106,16 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     })?;
     let s = &image.stats;
     report::print(&format!(
-        "{}: {}x{} with {} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted{}; {:.2} evals per ray (max {})\n",
+        "{}: {}x{} with {}{} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted{}; {:.2} evals per ray (max {})\n",
         output.display(),
         s.width,
         s.height,
         s.settings.method,
+        if s.device == "cpu" {
+            String::new()
+        } else {
+            format!(" on {}", s.device)
+        },
         s.time_ms,
         s.trace_ms,
         s.hits,

@@ -430,12 +430,171 @@ fn unwritable_outputs_fail_and_leave_no_file() {
     assert_eq!(entries.len(), 1, "only the scene is left");
 }
 
+/// Whether a failed `--device gpu` run failed for want of an adapter: then
+/// it must have said so, and (unless `SDFRAY_REQUIRE_GPU=1`) the test skips.
+fn no_adapter(o: &Output) -> bool {
+    if o.status.code() == Some(1) && stderr(o).contains("no GPU adapter") {
+        assert_ne!(
+            std::env::var("SDFRAY_REQUIRE_GPU").as_deref(),
+            Ok("1"),
+            "SDFRAY_REQUIRE_GPU=1, but: {}",
+            stderr(o)
+        );
+        eprintln!("skipped: {}", stderr(o).trim());
+        return true;
+    }
+    false
+}
+
 #[test]
-fn gpu_is_not_available_yet() {
+fn gpu_renders_what_the_cpu_renders() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let run = |device: &str| {
+        let (out, stats) = (
+            dir.path().join(format!("{device}.png")),
+            dir.path().join(format!("{device}.json")),
+        );
+        let o = sdfray(&[
+            "render",
+            s(&scene),
+            "--device",
+            device,
+            "--method",
+            "relaxed",
+            "--no-prune",
+            "--size",
+            "40x30",
+            "-o",
+            s(&out),
+            "--stats",
+            s(&stats),
+        ]);
+        (o, out, stats)
+    };
+    let (o, out, stats) = run("gpu");
+    if no_adapter(&o) {
+        assert!(!out.exists() && !stats.exists(), "no output files");
+        return;
+    }
+    assert_ok(&o);
+    assert!(stdout(&o).contains(" on gpu: "), "{}", stdout(&o));
+    let gpu: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert!(
+        gpu["device"].as_str().unwrap().starts_with("gpu: "),
+        "{gpu}"
+    );
+    let (o, _, stats) = run("cpu");
+    assert_ok(&o);
+    let cpu: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(cpu["device"], "cpu");
+    assert_eq!(gpu["hits"], cpu["hits"]);
+    assert!(gpu["hits"].as_u64().unwrap() > 100);
+    let (g, c) = (
+        gpu["evals"]["sum"].as_f64().unwrap(),
+        cpu["evals"]["sum"].as_f64().unwrap(),
+    );
+    assert!((g - c).abs() <= 0.01 * c, "evaluations: gpu {g}, cpu {c}");
+}
+
+#[test]
+fn gpu_refusals_exit_1_and_write_nothing() {
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let out = dir.path().join("i.png");
+    for (flags, says) in [
+        (&["--method", "segment"][..], "`segment`"),
+        (&["--method", "sphere", "--refine", "itp"][..], "`itp`"),
+        (
+            &["--method", "sphere", "--cone-tile", "8"][..],
+            "cone pre-pass",
+        ),
+    ] {
+        let mut args = vec!["render", s(&scene), "--device", "gpu", "-o", s(&out)];
+        args.extend_from_slice(flags);
+        let o = sdfray(&args);
+        assert_eq!(o.status.code(), Some(1), "{flags:?}: {}", stderr(&o));
+        assert!(!out.exists(), "{flags:?}: no output");
+        // Refused before any adapter is looked for.
+        assert!(stderr(&o).contains(says), "{flags:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn info_names_the_gpu_adapter() {
     let (_dir, scene) = scene_file("sphere.toml", SPHERE);
-    let o = sdfray(&["render", s(&scene), "--device", "gpu"]);
+    let o = sdfray(&["info", s(&scene), "--device", "gpu"]);
+    if no_adapter(&o) {
+        return;
+    }
+    assert_ok(&o);
+    let out = stdout(&o);
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("gpu:"))
+        .unwrap_or_default();
+    assert!(line.len() > "gpu:".len() + 4, "{out}");
+    assert!(out.contains("the model lowers to WGSL"), "{out}");
+}
+
+fn validate_glsl(src: &str, stage: naga::ShaderStage) {
+    let module = naga::front::glsl::Frontend::default()
+        .parse(&naga::front::glsl::Options::from(stage), src)
+        .unwrap_or_else(|e| panic!("{}\n{src}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{}\n{src}", e.emit_to_string(src)));
+}
+
+#[test]
+fn shaders_of_every_flavour_validate() {
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/suite/primitives.toml");
+    let dir = tempfile::tempdir().unwrap();
+    for (lang, file) in [
+        ("wgsl", "p.wgsl"),
+        ("glsl", "p.glsl"),
+        ("shadertoy", "toy.glsl"),
+    ] {
+        let out = dir.path().join(file);
+        let o = sdfray(&[
+            "shader",
+            s(&scene),
+            "--method",
+            "relaxed",
+            "--lang",
+            lang,
+            "-o",
+            s(&out),
+        ]);
+        assert_ok(&o);
+        let text = std::fs::read_to_string(&out).unwrap();
+        match lang {
+            "wgsl" => {
+                let module = sdfray_gpu::validate_wgsl(&text).unwrap();
+                assert!(module.entry_points.iter().any(|e| e.name == "fs_main"));
+                assert!(text.contains("struct View"));
+            }
+            "glsl" => validate_glsl(&text, naga::ShaderStage::Fragment),
+            _ => {
+                assert!(text.contains("void mainImage(out vec4 fragColor, in vec2 fragCoord)"));
+                assert!(!text.contains("#version"), "Shadertoy adds its own header");
+                // What Shadertoy wraps around an image pass.
+                let wrapped = format!(
+                    "#version 450\nlayout(location = 0) uniform vec3 iResolution;\n\
+                     layout(location = 0) out vec4 shadertoy_out;\n{text}\n\
+                     void main() {{ mainImage(shadertoy_out, gl_FragCoord.xy); }}\n"
+                );
+                validate_glsl(&wrapped, naga::ShaderStage::Fragment);
+            }
+        }
+    }
+    // A tracer the GPU does not run is refused, naming it.
+    let o = sdfray(&["shader", s(&scene), "--method", "segment"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("not available yet"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("`segment`"), "{}", stderr(&o));
 }
 
 #[test]
@@ -1537,4 +1696,28 @@ fn mesh_the_readme_command_works_as_typed() {
     assert_ok(&o);
     assert!(stdout(&o).contains("watertight yes"), "{}", stdout(&o));
     assert!(sdfray_grid::Mesh::load(&out).unwrap().1.is_watertight());
+}
+
+#[test]
+fn shader_the_readme_command_works_as_typed() {
+    let readme = include_str!("../../../README.md");
+    let line = readme
+        .lines()
+        .find(|l| l.starts_with("sdfray shader "))
+        .expect("the README shows a shader command");
+    let dir = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let mut args: Vec<String> = line.split_whitespace().skip(1).map(String::from).collect();
+    let at = args.iter().position(|w| w == "-o").unwrap() + 1;
+    let out = dir.path().join(&args[at]);
+    args[at] = out.to_str().unwrap().to_string();
+    let o = Command::new(BIN)
+        .args(&args)
+        .current_dir(&root)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert_ok(&o);
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("void mainImage("), "{text}");
 }

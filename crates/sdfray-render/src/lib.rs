@@ -48,7 +48,7 @@ mod stats;
 pub use canvas::Canvas;
 pub use colormap::ColorMap;
 pub use materials::{ColorParts, MAX_COLOR_PARTS};
-pub use render::{render, render_with_progress};
+pub use render::{render, render_with_progress, render_with_tracer, ExternalTrace, ImageTracer};
 pub use stats::{Counter, PruneReport, SettingsUsed, Stats};
 
 use glam::Vec3;
@@ -104,6 +104,9 @@ pub enum RenderError {
     /// A file could not be written.
     #[error("{}: {message}", path.display())]
     Io { path: PathBuf, message: String },
+    /// A tracer outside this crate (the GPU's) failed or refused the work.
+    #[error("{0}")]
+    Device(String),
     /// The file name does not say which format to write.
     #[error("{}: unknown file type: expected {expected}", path.display())]
     UnknownFormat {

@@ -42,6 +42,53 @@ pub fn render_with_progress(
     opts: &RenderOptions,
     progress: &dyn Progress,
 ) -> Result<Rendered, RenderError> {
+    render_impl(shape, camera, opts, progress, None)
+}
+
+/// What a tracer outside this crate (the GPU's) found for a camera image:
+/// one result per pixel (row-major) and, when asked for, the field's exact
+/// gradient at each hit (zero elsewhere).
+#[derive(Debug, Clone)]
+pub struct ExternalTrace {
+    pub rays: Vec<sdfray_trace::RayResult>,
+    pub gradients: Option<Vec<glam::Vec3>>,
+}
+
+/// A tracer outside this crate: given the tape, the camera frame, the
+/// tracer settings and whether gradients are wanted, the traced image.
+pub trait ImageTracer {
+    /// Where it runs, for the statistics (`"cpu"`, `"gpu: <adapter>"`).
+    fn device(&self) -> String;
+    fn trace(
+        &self,
+        tape: &Tape,
+        frame: &sdfray_trace::CameraFrame,
+        settings: &sdfray_trace::Settings,
+        gradients: bool,
+    ) -> Result<ExternalTrace, RenderError>;
+}
+
+/// [`render_with_progress`] with the rays traced by `tracer` (the GPU's)
+/// instead of this crate's tracers; shading, statistics and files are the
+/// same. There is no spatial pruning nor cone pre-pass on this path: the
+/// statistics record the settings without them.
+pub fn render_with_tracer(
+    shape: &Shape,
+    camera: &Camera,
+    opts: &RenderOptions,
+    progress: &dyn Progress,
+    tracer: &dyn ImageTracer,
+) -> Result<Rendered, RenderError> {
+    render_impl(shape, camera, opts, progress, Some(tracer))
+}
+
+fn render_impl(
+    shape: &Shape,
+    camera: &Camera,
+    opts: &RenderOptions,
+    progress: &dyn Progress,
+    tracer: Option<&dyn ImageTracer>,
+) -> Result<Rendered, RenderError> {
     let start = Instant::now();
     // Check everything before allocating anything image-sized.
     let (width, height) = (opts.width, opts.height);
@@ -65,17 +112,38 @@ pub fn render_with_progress(
     // scale of general fields; pruning evaluates them with its short tapes.
     let want_gradients =
         opts.normals == NormalMethod::Dual || tape.exactness() == sdfray_shape::Exactness::Field;
-    let traced = trace_image_detailed(
-        &tape,
-        &frame,
-        &opts.settings,
-        opts.cone_tile,
-        want_gradients,
-        &Watched(progress),
-    )?;
-    let (rays, pruned, gradients) = (traced.rays, traced.prune, traced.gradients);
+    let mut used = opts.settings.clone();
+    let (rays, pruned, gradients, tape_lengths) = match tracer {
+        None => {
+            let traced = trace_image_detailed(
+                &tape,
+                &frame,
+                &opts.settings,
+                opts.cone_tile,
+                want_gradients,
+                &Watched(progress),
+            )?;
+            (
+                traced.rays,
+                traced.prune,
+                traced.gradients,
+                traced.tape_lengths,
+            )
+        }
+        Some(tracer) => {
+            if opts.cone_tile.is_some() {
+                return Err(RenderError::InvalidOption(
+                    "the cone pre-pass is not available on this device".into(),
+                ));
+            }
+            used.prune.clear();
+            let traced = tracer.trace(&tape, &frame, &used, want_gradients)?;
+            progress.advance(u64::from(width) * u64::from(height));
+            (traced.rays, None, traced.gradients, None)
+        }
+    };
     // Without pruning every traced ray ran the full tape.
-    let tape_len = traced.tape_lengths.unwrap_or_else(|| {
+    let tape_len = tape_lengths.unwrap_or_else(|| {
         rays.iter()
             .map(|r| if r.evals > 0 { tape.len() as u32 } else { 0 })
             .collect()
@@ -125,7 +193,7 @@ pub fn render_with_progress(
     let shade_ms = shade_start.elapsed().as_secs_f64() * 1e3;
 
     let settings = SettingsUsed::new(
-        &opts.settings,
+        &used,
         &tape,
         frame.pixel_radius(),
         opts.cone_tile,
@@ -135,6 +203,9 @@ pub fn render_with_progress(
     );
     let mut stats = Stats::from_rays(width, height, &rays, &tape, settings);
     stats.prune = pruned.as_ref().map(crate::stats::PruneReport::from);
+    if let Some(tracer) = tracer {
+        stats.device = tracer.device();
+    }
     stats.normal_evals = counts.normal.load(Ordering::Relaxed);
     stats.shadow_evals = counts.shadow.load(Ordering::Relaxed);
     stats.ao_evals = counts.ao.load(Ordering::Relaxed);

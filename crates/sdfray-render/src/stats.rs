@@ -202,6 +202,8 @@ pub struct Stats {
     /// What spatial pruning did; `None` when it was off.
     pub prune: Option<PruneReport>,
     pub threads: usize,
+    /// Where the rays were traced: `"cpu"`, or `"gpu: <adapter name>"`.
+    pub device: String,
     /// Wall time of the whole render (compiling, tracing, shading), in ms.
     pub time_ms: f64,
     pub trace_ms: f64,
@@ -244,6 +246,7 @@ impl Stats {
             tape_registers: tape.reg_count(),
             prune: None,
             threads: rayon::current_num_threads(),
+            device: "cpu".into(),
             time_ms: 0.0,
             trace_ms: 0.0,
             shade_ms: 0.0,

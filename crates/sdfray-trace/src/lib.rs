@@ -33,7 +33,7 @@ mod refine;
 
 pub use camera::{Camera, CameraError, CameraFrame, Projection};
 pub use cone::{cone_pass, pixel_starts as cone_pixel_starts, ConeTile};
-pub use march::{trace_rays, trace_rays_watched, trace_rays_with_starts};
+pub use march::{trace_rays, trace_rays_watched, trace_rays_with_starts, validate_rays};
 pub use normals::{normals, NormalMethod};
 pub use prune::{prune_starts, validate_tiles, PruneStats, DEFAULT_TILES as DEFAULT_PRUNE_TILES};
 pub use refine::Refiner;
@@ -466,6 +466,37 @@ pub fn trace_image_with_progress(
     Ok(trace_image_detailed(tape, frame, settings, cone_tile, false, done)?.rays)
 }
 
+/// The settings a camera image is traced with: `settings` with the pixel-cone
+/// ε resolved for `frame` (when `pixel_eps` is on), checked. Every image
+/// tracer (this crate's, the GPU's) starts from them.
+pub fn image_settings(settings: &Settings, frame: &CameraFrame) -> Result<Settings, TraceError> {
+    let mut s = settings.clone();
+    if s.pixel_eps {
+        if frame.orthographic {
+            // Pixels do not grow with distance: half a pixel, everywhere.
+            s.eps = s.eps.max(0.5 * frame.pixel_footprint(1.0));
+        } else {
+            s.eps_rel = frame.pixel_radius();
+        }
+    }
+    s.validate()?;
+    Ok(s)
+}
+
+/// The ranges `[t0, t1]` tracers sample of rays for `tape` with
+/// `settings`: `clipper(origin, dir, start)` is the ray's range from
+/// `start` (at least `t_min`) to `t_max`, clipped to the shape's bounds
+/// grown by a small margin, or `None` when the ray misses them. Every
+/// tracer (this crate's, the GPU's) clips its rays so.
+pub fn ray_clipper(
+    tape: &Tape,
+    settings: &Settings,
+) -> impl Fn(glam::Vec3, glam::Vec3, f32) -> Option<(f32, f32)> + Sync {
+    let bounds = march::trace_bounds(tape, settings);
+    let (t_min, t_max) = (settings.t_min, settings.t_max);
+    move |origin, dir, start| march::clip(&bounds, origin, dir, start.max(t_min), t_max)
+}
+
 /// A traced camera image with what the tracer learnt on the way.
 #[derive(Debug, Clone)]
 pub struct ImageTrace {
@@ -493,16 +524,7 @@ pub fn trace_image_detailed(
     gradients: bool,
     done: &dyn Watch,
 ) -> Result<ImageTrace, TraceError> {
-    let mut s = settings.clone();
-    if s.pixel_eps {
-        if frame.orthographic {
-            // Pixels do not grow with distance: half a pixel, everywhere.
-            s.eps = s.eps.max(0.5 * frame.pixel_footprint(1.0));
-        } else {
-            s.eps_rel = frame.pixel_radius();
-        }
-    }
-    s.validate()?;
+    let s = image_settings(settings, frame)?;
     let width = frame.width as usize;
     let ray = |i: usize| frame.pixel_ray((i % width) as u32, (i / width) as u32);
     let n = width * frame.height as usize;

@@ -226,7 +226,9 @@ pub(crate) fn clip(b: &Aabb, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option
     (t0 <= t1).then_some((t0, t1))
 }
 
-fn validate_rays(origins: &[Vec3], dirs: &[Vec3]) -> Result<(), TraceError> {
+/// Checks rays for the tracers: as many origins as directions, all finite,
+/// directions of unit length; the error names the first bad ray.
+pub fn validate_rays(origins: &[Vec3], dirs: &[Vec3]) -> Result<(), TraceError> {
     if origins.len() != dirs.len() {
         return Err(TraceError::InvalidParameter(format!(
             "{} origins but {} directions",

@@ -1,0 +1,573 @@
+//! The compute pass of the tracers: settings checked, the shader put
+//! together (constants, lowered field, `trace.wgsl`), rays made and clipped
+//! on the host exactly as the CPU tracers make them, traced in chunks that
+//! fit the device's buffers, and the results read back.
+
+use crate::device::{Gpu, GpuError};
+use crate::lower::{self, Lang};
+use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
+use sdfray_tape::Tape;
+use sdfray_trace::{CameraFrame, Method, Outcome, RayResult, Settings};
+use std::time::Instant;
+
+/// The tracers the GPU runs (the others are refused by [`check_settings`]).
+pub const GPU_METHODS: [Method; 5] = [
+    Method::Sphere,
+    Method::SpherePlanar,
+    Method::Relaxed,
+    Method::Accelerated,
+    Method::AutoRelaxed,
+];
+
+/// The method's number in `trace.wgsl`.
+pub(crate) fn method_code(m: Method) -> Option<u32> {
+    match m {
+        Method::Sphere => Some(0),
+        Method::SpherePlanar => Some(1),
+        Method::Relaxed => Some(2),
+        Method::Accelerated => Some(3),
+        Method::AutoRelaxed => Some(4),
+        Method::Segment | Method::MarchBisect => None,
+    }
+}
+
+/// Checks that the GPU tracers implement `settings` for `tape`, naming the
+/// first thing they do not.
+pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
+    settings.validate()?;
+    lower::check(tape)?;
+    if method_code(settings.method).is_none() {
+        return Err(GpuError::Unsupported(format!(
+            "the GPU does not run the `{}` tracer yet (it runs {}): use --device cpu",
+            settings.method.name(),
+            GPU_METHODS.map(Method::name).join(", ")
+        )));
+    }
+    if let Some(r) = settings.refine {
+        return Err(GpuError::Unsupported(format!(
+            "the GPU does not run the `{}` refiner yet (crossings are bisected): use --device cpu",
+            r.name()
+        )));
+    }
+    if sdfray_trace::usable_bound(tape.lipschitz()).is_none() {
+        return Err(GpuError::Unsupported(
+            "the field has no finite global Lipschitz bound: its crossings need interval \
+             bounds, which the GPU does not compute yet: use --device cpu"
+                .into(),
+        ));
+    }
+    Ok(())
+}
+
+/// A traced image or set of rays.
+#[derive(Debug, Clone)]
+pub struct GpuTrace {
+    /// One result per ray, in ray order, as the CPU tracers report them
+    /// (bound evaluations are 0: these tracers take none).
+    pub rays: Vec<RayResult>,
+    /// The field's exact gradient (dual numbers, on the GPU) at each hit,
+    /// zero elsewhere, when asked for.
+    pub gradients: Option<Vec<Vec3>>,
+    /// Wall time of shader compilation and pipeline creation, ms.
+    pub compile_ms: f64,
+    /// Wall time of the dispatches and readback, ms.
+    pub trace_ms: f64,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct Params {
+    count: u32,
+    row_stride: u32,
+    method: u32,
+    max_steps: u32,
+    flags: u32,
+    eps: f32,
+    eps_rel: f32,
+    lipschitz: f32,
+    inv_lipschitz: f32,
+    omega: f32,
+    beta_accelerated: f32,
+    beta_auto: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct RayIn {
+    origin_t0: [f32; 4],
+    dir_t1: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct RayOut {
+    t: f32,
+    iterations: u32,
+    evals: u32,
+    refine_evals: u32,
+    outcome: u32,
+    certified: u32,
+    pad: [u32; 2],
+    gradient: [f32; 4],
+}
+
+const WORKGROUP: u32 = 64;
+/// Rays per dispatch at most: a few hundred milliseconds of work on a
+/// current GPU, so no dispatch nears a driver's watchdog.
+const MAX_CHUNK: usize = 1 << 20;
+
+/// The whole tracing shader for `tape` (WGSL): constants, [`lower::prelude`],
+/// the lowered field, `trace.wgsl` and `trace_main.wgsl`.
+pub fn tracer_shader(tape: &Tape) -> Result<String, GpuError> {
+    let mut src = String::new();
+    src.push_str(&format!(
+        "const FLT_EPSILON: f32 = {};\nconst FLT_MIN_POSITIVE: f32 = {};\n\
+         const SLOPE_CAP: f32 = {};\n\n",
+        lower::float_literal(Lang::Wgsl, f32::EPSILON),
+        lower::float_literal(Lang::Wgsl, f32::MIN_POSITIVE),
+        // `1.0 - 1e-4` as the CPU rounds it (f32 arithmetic, not exact decimals).
+        lower::float_literal(Lang::Wgsl, 1.0f32 - 1e-4f32),
+    ));
+    src.push_str(lower::prelude(Lang::Wgsl));
+    src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
+    src.push_str(include_str!("trace.wgsl"));
+    src.push_str(include_str!("trace_main.wgsl"));
+    Ok(src)
+}
+
+/// Parses and validates WGSL with naga, as the device will.
+pub fn validate_wgsl(src: &str) -> Result<naga::Module, String> {
+    let module = naga::front::wgsl::parse_str(src).map_err(|e| e.emit_to_string(src))?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| e.emit_to_string(src))?;
+    Ok(module)
+}
+
+impl Gpu {
+    /// Traces a camera image (row-major results, pixel (0, 0) top-left),
+    /// with the same rays, ranges and settings as `sdfray_trace::trace_image`
+    /// without pruning and without the cone pre-pass; with `gradients`, also
+    /// the gradient at each hit.
+    pub fn trace_image(
+        &self,
+        tape: &Tape,
+        frame: &CameraFrame,
+        settings: &Settings,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        let s = sdfray_trace::image_settings(settings, frame)?;
+        let width = frame.width as usize;
+        let n = width * frame.height as usize;
+        self.run(
+            tape,
+            &s,
+            n,
+            |i| frame.pixel_ray((i % width) as u32, (i / width) as u32),
+            gradients,
+        )
+    }
+
+    /// Traces arbitrary rays (unit directions), as `sdfray_trace::trace_rays`.
+    pub fn trace_rays(
+        &self,
+        tape: &Tape,
+        origins: &[Vec3],
+        dirs: &[Vec3],
+        settings: &Settings,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        settings.validate()?;
+        sdfray_trace::validate_rays(origins, dirs)?;
+        self.run(
+            tape,
+            settings,
+            origins.len(),
+            |i| (origins[i], dirs[i]),
+            gradients,
+        )
+    }
+
+    fn run(
+        &self,
+        tape: &Tape,
+        settings: &Settings,
+        n: usize,
+        ray: impl Fn(usize) -> (Vec3, Vec3),
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        check_settings(tape, settings)?;
+        let compile_start = Instant::now();
+        let src = tracer_shader(tape)?;
+        validate_wgsl(&src).map_err(|e| {
+            GpuError::Device(format!("the generated shader does not validate:\n{e}"))
+        })?;
+        let pipeline = self.scoped("compiling the tracer", || {
+            let module = self
+                .device
+                .create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("sdfray tracer"),
+                    source: wgpu::ShaderSource::Wgsl(src.into()),
+                });
+            self.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("sdfray tracer"),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some("trace_main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+        })?;
+        let compile_ms = compile_start.elapsed().as_secs_f64() * 1e3;
+
+        let (lipschitz, _) = settings.effective_lipschitz(tape);
+        let mut flags = 0u32;
+        if settings.keep_omega {
+            flags |= 1;
+        }
+        if settings.force_hit {
+            flags |= 2;
+        }
+        if gradients {
+            flags |= 4;
+        }
+        let base = Params {
+            count: 0,
+            row_stride: 0,
+            method: method_code(settings.method).unwrap_or(0),
+            max_steps: settings.max_steps,
+            flags,
+            eps: settings.eps,
+            eps_rel: settings.eps_rel,
+            lipschitz,
+            inv_lipschitz: 1.0 / lipschitz,
+            omega: settings.omega,
+            beta_accelerated: settings.beta_accelerated,
+            beta_auto: settings.beta_auto,
+        };
+
+        // Chunks that fit the device's buffers and dispatch limits.
+        let out_size = std::mem::size_of::<RayOut>();
+        let per_buffer = self
+            .limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size)
+            / out_size as u64;
+        let max_groups = self.limits.max_compute_workgroups_per_dimension as usize;
+        let chunk = n
+            .min(MAX_CHUNK)
+            .min(per_buffer as usize)
+            .min(max_groups * max_groups * WORKGROUP as usize)
+            .max(1);
+        if per_buffer == 0 {
+            return Err(GpuError::Limits(
+                "storage buffers are too small for one ray".into(),
+            ));
+        }
+
+        let trace_start = Instant::now();
+        let clipper = sdfray_trace::ray_clipper(tape, settings);
+        let mut rays = Vec::with_capacity(n);
+        let mut grads = gradients.then(|| Vec::with_capacity(n));
+        let mut input = Vec::with_capacity(chunk);
+        let buffers = self.scoped("allocating buffers", || {
+            let usage_in = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+            let size_in = (chunk * std::mem::size_of::<RayIn>()) as u64;
+            let size_out = (chunk * out_size) as u64;
+            let mk = |label, size, usage| {
+                self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            (
+                mk(
+                    "params",
+                    std::mem::size_of::<Params>() as u64,
+                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                ),
+                mk("rays in", size_in, usage_in),
+                mk(
+                    "rays out",
+                    size_out,
+                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                ),
+                mk(
+                    "readback",
+                    size_out,
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                ),
+            )
+        })?;
+        let (params_buf, in_buf, out_buf, read_buf) = buffers;
+        let bind_group = self.scoped("binding buffers", || {
+            self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sdfray tracer"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: params_buf.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: in_buf.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: out_buf.as_entire_binding(),
+                    },
+                ],
+            })
+        })?;
+
+        let mut first = 0;
+        while first < n {
+            let count = chunk.min(n - first);
+            // Rays as the CPU makes them; those missing the bounds get an
+            // empty range (start +∞ above the end).
+            input.clear();
+            for i in first..first + count {
+                let (o, d) = ray(i);
+                let (t0, t1) = clipper(o, d, settings.t_min).unwrap_or((f32::INFINITY, 0.0));
+                input.push(RayIn {
+                    origin_t0: [o.x, o.y, o.z, t0],
+                    dir_t1: [d.x, d.y, d.z, t1],
+                });
+            }
+            let groups = (count as u32).div_ceil(WORKGROUP);
+            let gx = groups.min(max_groups as u32);
+            let gy = groups.div_ceil(gx);
+            let params = Params {
+                count: count as u32,
+                row_stride: gx * WORKGROUP,
+                ..base
+            };
+            let bytes_out = (count * out_size) as u64;
+            self.scoped("tracing", || {
+                self.queue
+                    .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
+                self.queue
+                    .write_buffer(&in_buf, 0, bytemuck::cast_slice(&input));
+                let mut encoder =
+                    self.device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                            label: Some("sdfray trace"),
+                        });
+                {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("sdfray trace"),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(&pipeline);
+                    pass.set_bind_group(0, &bind_group, &[]);
+                    pass.dispatch_workgroups(gx, gy, 1);
+                }
+                encoder.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, bytes_out);
+                self.queue.submit([encoder.finish()]);
+            })?;
+            let bytes = self.read_back(&read_buf, bytes_out)?;
+            let out: Vec<RayOut> = bytemuck::pod_collect_to_vec(&bytes);
+            for o in &out {
+                rays.push(ray_result(o)?);
+                if let Some(g) = grads.as_mut() {
+                    g.push(Vec3::new(o.gradient[0], o.gradient[1], o.gradient[2]));
+                }
+            }
+            first += count;
+        }
+        Ok(GpuTrace {
+            rays,
+            gradients: grads,
+            compile_ms,
+            trace_ms: trace_start.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+}
+
+fn ray_result(o: &RayOut) -> Result<RayResult, GpuError> {
+    let outcome = match o.outcome {
+        0 => Outcome::Hit,
+        1 => Outcome::Miss,
+        2 => Outcome::Exhausted,
+        3 => Outcome::Invalid,
+        k => return Err(GpuError::Device(format!("the tracer wrote outcome {k}"))),
+    };
+    Ok(RayResult {
+        t: o.t,
+        iterations: o.iterations,
+        evals: o.evals,
+        refine_evals: o.refine_evals,
+        bound_evals: 0,
+        outcome,
+        certified: o.certified != 0,
+    })
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct EvalParams {
+    count: u32,
+    row_stride: u32,
+    pad: [u32; 2],
+}
+
+impl Gpu {
+    /// The field's value and exact gradient (dual numbers) at each point,
+    /// computed on the GPU: the counterpart of
+    /// `sdfray_eval::GradientEvaluator`, for checking the lowering and for
+    /// bulk evaluation. At most 2²⁰ points a call.
+    pub fn eval_points(
+        &self,
+        tape: &Tape,
+        points: &[Vec3],
+    ) -> Result<(Vec<f32>, Vec<Vec3>), GpuError> {
+        lower::check(tape)?;
+        if points.len() > MAX_CHUNK {
+            return Err(GpuError::Limits(format!(
+                "{} points in one call, more than {MAX_CHUNK}",
+                points.len()
+            )));
+        }
+        if points.is_empty() {
+            return Ok((Vec::new(), Vec::new()));
+        }
+        let mut src = String::from(lower::prelude(Lang::Wgsl));
+        src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
+        src.push_str(include_str!("eval.wgsl"));
+        validate_wgsl(&src).map_err(|e| {
+            GpuError::Device(format!("the generated shader does not validate:\n{e}"))
+        })?;
+        let n = points.len();
+        let groups = (n as u32).div_ceil(WORKGROUP);
+        let gx = groups.min(self.limits.max_compute_workgroups_per_dimension);
+        let gy = groups.div_ceil(gx);
+        let params = EvalParams {
+            count: n as u32,
+            row_stride: gx * WORKGROUP,
+            pad: [0; 2],
+        };
+        let input: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+        let size = (n * 16) as u64;
+        let (read_buf,) = self.scoped("evaluating points", || {
+            let module = self
+                .device
+                .create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("sdfray eval"),
+                    source: wgpu::ShaderSource::Wgsl(src.into()),
+                });
+            let pipeline = self
+                .device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("sdfray eval"),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some("eval_main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                });
+            let mk = |label, size, usage| {
+                self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            let params_buf = mk(
+                "eval params",
+                std::mem::size_of::<EvalParams>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            );
+            let in_buf = mk(
+                "points",
+                size,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
+            let out_buf = mk(
+                "values",
+                size,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            );
+            let read_buf = mk(
+                "values readback",
+                size,
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            );
+            self.queue
+                .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
+            self.queue
+                .write_buffer(&in_buf, 0, bytemuck::cast_slice(&input));
+            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sdfray eval"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: params_buf.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: in_buf.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 2,
+                        resource: out_buf.as_entire_binding(),
+                    },
+                ],
+            });
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("sdfray eval"),
+                });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sdfray eval"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&pipeline);
+                pass.set_bind_group(0, &bind_group, &[]);
+                pass.dispatch_workgroups(gx, gy, 1);
+            }
+            encoder.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, size);
+            self.queue.submit([encoder.finish()]);
+            (read_buf,)
+        })?;
+        let out = self.read_back(&read_buf, size)?;
+        let floats: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&out);
+        Ok((
+            floats.iter().map(|v| v[3]).collect(),
+            floats.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        ))
+    }
+
+    /// Waits for the queue and copies `size` bytes out of a mappable buffer.
+    fn read_back(&self, buf: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, GpuError> {
+        let slice = buf.slice(..size);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| GpuError::Device(format!("waiting for the GPU: {e}")))?;
+        rx.recv()
+            .map_err(|_| GpuError::Device("the readback was dropped".into()))?
+            .map_err(|e| GpuError::Device(format!("reading the results back: {e}")))?;
+        let bytes = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Device(format!("reading the results back: {e}")))?
+            .to_vec();
+        buf.unmap();
+        self.check_uncaptured("reading back")?;
+        Ok(bytes)
+    }
+}

@@ -1,0 +1,258 @@
+//! The GPU against the CPU, on whatever adapter wgpu finds (Mesa's lavapipe
+//! in CI). Without an adapter these tests print why and pass, unless
+//! `SDFRAY_REQUIRE_GPU=1` is set (CI sets it): then they fail.
+//!
+//! Tolerances (f32 on both sides; the GPU may fuse multiply-adds and uses
+//! its own `sin`, `cos`, `exp`, `log`, `pow` where the CPU uses polynomial
+//! `sin`/`cos` and libm):
+//! - field values within `1e-5·(1 + |f|)` (`2e-4` with transcendental
+//!   functions) except near discontinuities of `floor`, `mod` and the
+//!   comparisons (at most 0.5% of points);
+//! - hit masks equal on at least 99.9% of pixels, depths of pixels that hit
+//!   on both within `ε(t)`, a sphere's depths within 1e-3 of the analytic
+//!   ones.
+
+use glam::Vec3;
+use sdfray_eval::{GradientEvaluator, ScalarEvaluator};
+use sdfray_gpu::{Gpu, GpuError, GPU_METHODS};
+use sdfray_shape::Shape;
+use sdfray_tape::Tape;
+use sdfray_trace::{Camera, Method, Outcome, Settings};
+use std::path::Path;
+use std::sync::OnceLock;
+
+fn gpu() -> Option<&'static Gpu> {
+    static GPU: OnceLock<Result<Gpu, GpuError>> = OnceLock::new();
+    match GPU.get_or_init(Gpu::new) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("SDFRAY_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("SDFRAY_REQUIRE_GPU=1, but: {e}");
+            }
+            eprintln!("skipped: {e} (SDFRAY_REQUIRE_GPU=1 makes this a failure)");
+            None
+        }
+    }
+}
+
+/// Deterministic points in `[-r, r]³`.
+fn points(n: usize, r: f32) -> Vec<Vec3> {
+    let mut s = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| Vec3::new(next(), next(), next()) * r)
+        .collect()
+}
+
+fn suite_scene(name: &str) -> sdfray_scene::LoadedScene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../scenes/suite")
+        .join(name);
+    sdfray_scene::load(&path).unwrap()
+}
+
+/// Values and gradients of `shape` on the GPU against the scalar and
+/// gradient evaluators; returns the fraction of points within tolerance.
+fn agreement(gpu: &Gpu, shape: &Shape, tol: f32, r: f32) -> (f64, f64) {
+    let tape = Tape::new(shape).unwrap();
+    let pts = points(4096, r);
+    let (values, grads) = gpu.eval_points(&tape, &pts).unwrap();
+    let mut scalar = ScalarEvaluator::new(&tape);
+    let mut gradient = GradientEvaluator::new(&tape);
+    let (mut ok, mut gok, mut total) = (0, 0, 0);
+    for ((p, v), g) in pts.iter().zip(&values).zip(&grads) {
+        let want = scalar.eval(p.x, p.y, p.z);
+        if !want.is_finite() {
+            continue;
+        }
+        total += 1;
+        if (v - want).abs() <= tol * (1.0 + want.abs()) {
+            ok += 1;
+        }
+        let (_, want_g) = gradient.eval(*p);
+        if (*g - want_g).length() <= 10.0 * tol * (1.0 + want_g.length()) {
+            gok += 1;
+        }
+    }
+    (ok as f64 / total as f64, gok as f64 / total as f64)
+}
+
+#[test]
+fn values_and_gradients_match_the_cpu_on_every_primitive() {
+    let Some(gpu) = gpu() else { return };
+    let shape = suite_scene("primitives.toml").shape;
+    let (v, g) = agreement(gpu, &shape, 1e-5, 4.0);
+    assert!(v >= 0.999 && g >= 0.995, "values {v}, gradients {g}");
+}
+
+#[test]
+fn values_match_the_cpu_on_expressions_of_every_math_op() {
+    let Some(gpu) = gpu() else { return };
+    // Smooth ops: only rounding and the GPU's transcendental functions differ.
+    for (text, tol) in [
+        ("sqrt(x*x + y*y + z*z) - 1", 1e-5),
+        ("sin(3*x)*cos(2*y) + sin(z) - 0.2", 2e-4),
+        ("exp(x*0.5) + ln(y*y + 1) - tan(z*0.3) - 1", 2e-4),
+        (
+            "asin(0.5*sin(x)) + acos(0.4*cos(y)) + atan(z) + atan2(y, x) - 2",
+            2e-4,
+        ),
+        ("pow(abs(x) + 0.5, 1.5) + pow(y, 2) + pow(z, 3) - 1", 2e-4),
+        (
+            "abs(x) - abs(y) + max(z, x) - min(y, z) + square(x) - 1",
+            1e-5,
+        ),
+        ("-x / (y*y + 1) - 0.5", 1e-5),
+    ] {
+        let shape = sdfray_shape::expr::parse(text).unwrap();
+        let (v, _) = agreement(gpu, &shape, tol, 2.0);
+        assert!(v >= 0.999, "{text}: {v}");
+    }
+    // Discontinuous ops: a jump lies between the two roundings at a few points.
+    for text in [
+        "floor(x*2) + mod(y, 0.7) - 0.3",
+        "(x < y) + (x > z) + (x <= 0.3) + (y >= 0.1) + (x == x) - 1.5",
+    ] {
+        let shape = sdfray_shape::expr::parse(text).unwrap();
+        let (v, _) = agreement(gpu, &shape, 1e-5, 2.0);
+        assert!(v >= 0.995, "{text}: {v}");
+    }
+}
+
+/// Hit-mask agreement and the largest depth difference (in units of the
+/// hit tolerance ε(t)) between CPU and GPU renders of a suite scene.
+fn compare(gpu: &Gpu, scene: &str, method: Method, size: u32) -> (f64, f32, f64) {
+    let scene = suite_scene(scene);
+    let tape = Tape::new(&scene.shape).unwrap();
+    let c = &scene.camera;
+    let camera = Camera {
+        position: Vec3::from(c.position),
+        look_at: Vec3::from(c.look_at),
+        up: Vec3::from(c.up),
+        fov: c.fov,
+        projection: sdfray_trace::Projection::Perspective,
+    };
+    let frame = camera.frame(size, size).unwrap();
+    let settings = Settings {
+        method,
+        max_steps: scene.render.max_steps,
+        t_max: scene.render.t_max,
+        prune: Vec::new(),
+        ..Settings::default()
+    };
+    let cpu = sdfray_trace::trace_image(&tape, &frame, &settings, None).unwrap();
+    let on_gpu = gpu.trace_image(&tape, &frame, &settings, false).unwrap();
+    let agree = sdfray_trace::hit_agreement(&cpu, &on_gpu.rays);
+    let mut worst: f32 = 0.0;
+    let mut same_evals = 0;
+    for (a, b) in cpu.iter().zip(&on_gpu.rays) {
+        if a.outcome == Outcome::Hit && b.outcome == Outcome::Hit {
+            let eps = settings.eps + settings.eps_rel * a.t;
+            worst = worst.max((a.t - b.t).abs() / eps);
+        }
+        same_evals += usize::from(a.evals == b.evals);
+    }
+    (agree, worst, same_evals as f64 / cpu.len() as f64)
+}
+
+#[test]
+fn suite_scenes_match_the_cpu_with_every_gpu_tracer() {
+    let Some(gpu) = gpu() else { return };
+    for scene in ["primitives.toml", "grazing-plane.toml", "twisted-bent.toml"] {
+        for method in GPU_METHODS {
+            let (agree, worst, evals) = compare(gpu, scene, method, 64);
+            eprintln!(
+                "{scene} {}: hit masks {:.4}%, depth ≤ {worst:.3} ε, same evaluation count on {:.1}%",
+                method.name(),
+                agree * 100.0,
+                evals * 100.0
+            );
+            assert!(agree >= 0.999, "{scene} {}: {agree}", method.name());
+            assert!(worst <= 1.0, "{scene} {}: {worst} ε", method.name());
+            assert!(evals >= 0.99, "{scene} {}: {evals}", method.name());
+        }
+    }
+}
+
+#[test]
+fn a_sphere_has_its_analytic_depths_and_normals() {
+    let Some(gpu) = gpu() else { return };
+    let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
+    let cam = Camera::default();
+    let frame = cam.frame(64, 48).unwrap();
+    let settings = Settings {
+        method: Method::Sphere,
+        eps: 1e-5,
+        prune: Vec::new(),
+        ..Settings::default()
+    };
+    let traced = gpu.trace_image(&tape, &frame, &settings, true).unwrap();
+    let grads = traced.gradients.unwrap();
+    let mut hits = 0;
+    for y in 0..48 {
+        for x in 0..64 {
+            let (o, d) = frame.pixel_ray(x, y);
+            let b = o.dot(d);
+            let disc = b * b - (o.length_squared() - 1.0);
+            let i = (y * 64 + x) as usize;
+            let r = traced.rays[i];
+            if disc > 1e-3 {
+                let t = -b - disc.sqrt();
+                assert_eq!(r.outcome, Outcome::Hit, "pixel {x},{y}");
+                assert!((r.t - t).abs() < 1e-3, "pixel {x},{y}: {} vs {t}", r.t);
+                let n = grads[i].normalize();
+                assert!((n - (o + d * t)).length() < 1e-3, "pixel {x},{y}: {n}");
+                hits += 1;
+            } else if disc < -1e-3 {
+                assert_eq!(r.outcome, Outcome::Miss, "pixel {x},{y}");
+                assert_eq!(r.t, f32::INFINITY);
+            }
+        }
+    }
+    assert!(hits > 300, "{hits}");
+}
+
+#[test]
+fn unsupported_work_is_refused_by_name_before_any_tracing() {
+    let Some(gpu) = gpu() else { return };
+    let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
+    let frame = Camera::default().frame(8, 8).unwrap();
+    for (method, name) in [
+        (Method::Segment, "segment"),
+        (Method::MarchBisect, "march-bisect"),
+    ] {
+        let settings = Settings {
+            method,
+            ..Settings::default()
+        };
+        let e = gpu
+            .trace_image(&tape, &frame, &settings, false)
+            .unwrap_err();
+        assert!(e.to_string().contains(&format!("`{name}`")), "{e}");
+    }
+    let settings = Settings {
+        method: Method::Sphere,
+        refine: Some(sdfray_trace::Refiner::Itp),
+        ..Settings::default()
+    };
+    let e = gpu
+        .trace_image(&tape, &frame, &settings, false)
+        .unwrap_err();
+    assert!(e.to_string().contains("`itp`"), "{e}");
+    // Soft objects are not lowered yet: the error names the node.
+    let blobs = suite_scene("blobs-1001.json");
+    let tape = Tape::new(&blobs.shape).unwrap();
+    let settings = Settings {
+        method: Method::Sphere,
+        ..Settings::default()
+    };
+    let e = gpu
+        .trace_image(&tape, &frame, &settings, false)
+        .unwrap_err();
+    assert!(e.to_string().contains("`blobs`"), "{e}");
+}
