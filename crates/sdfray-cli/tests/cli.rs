@@ -583,7 +583,7 @@ fn shaders_of_every_flavour_validate() {
                 assert!(!text.contains("#version"), "Shadertoy adds its own header");
                 // What Shadertoy wraps around an image pass.
                 let wrapped = format!(
-                    "#version 450\nlayout(location = 0) uniform vec3 iResolution;\n\
+                    "#version 450\nlayout(std140, binding = 1) uniform ShadertoyInputs {{ vec3 iResolution; }};\n\
                      layout(location = 0) out vec4 shadertoy_out;\n{text}\n\
                      void main() {{ mainImage(shadertoy_out, gl_FragCoord.xy); }}\n"
                 );

@@ -278,9 +278,19 @@ fn to_glsl(module: &naga::Module, version: naga::back::glsl::Version) -> Result<
     )
     .validate(module)
     .map_err(|e| GpuError::Device(format!("the exported shader does not validate: {e}")))?;
+    // The `View` uniform at binding 0, written as `layout(binding = 0)`.
+    let mut binding_map = naga::back::glsl::BindingMap::default();
+    binding_map.insert(
+        naga::ResourceBinding {
+            group: 0,
+            binding: 0,
+        },
+        0,
+    );
     let options = naga::back::glsl::Options {
         version,
         writer_flags: naga::back::glsl::WriterFlags::empty(),
+        binding_map,
         ..Default::default()
     };
     let pipeline = naga::back::glsl::PipelineOptions {
