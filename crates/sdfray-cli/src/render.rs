@@ -2,7 +2,8 @@
 //! per-pixel outputs were asked for; or a turntable of frames (`--frames`),
 //! here or on a Dask cluster (`--dask`, through the Python package).
 
-use crate::args::RenderArgs;
+use crate::args::{Device, RenderArgs};
+use crate::gpu::GpuTracer;
 use crate::job::{self, check_output};
 use crate::progress::Bar;
 use crate::report;
@@ -58,6 +59,17 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     {
         eprintln!("warning: {w}");
     }
+    let gpu = match job.device {
+        Device::Gpu => {
+            // What the GPU cannot do is said before looking for an adapter.
+            let tape = sdfray_tape::Tape::new(&scene.shape).with_context(|| scene.file.clone())?;
+            let mut settings = job.options.settings.clone();
+            settings.prune.clear();
+            sdfray_gpu::check_settings(&tape, &settings).with_context(|| scene.file.clone())?;
+            Some(GpuTracer::open()?)
+        }
+        Device::Cpu => None,
+    };
     let frames = args.frames.unwrap_or(1);
     let cameras = match args.frames {
         None => vec![job.camera],
@@ -83,7 +95,21 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             rendering = true;
             let image = job::with_threads(args.trace.threads, || {
                 let bar = Bar::new(1, &stage);
-                sdfray_render::render_with_progress(&scene.shape, camera, &job.options, &bar)
+                match &gpu {
+                    Some(gpu) => sdfray_render::render_with_tracer(
+                        &scene.shape,
+                        camera,
+                        &job.options,
+                        &bar,
+                        gpu,
+                    ),
+                    None => sdfray_render::render_with_progress(
+                        &scene.shape,
+                        camera,
+                        &job.options,
+                        &bar,
+                    ),
+                }
             })
             .map_err(|e| sdfray_render::RenderError::InvalidOption(format!("{e:#}")))??;
             rendering = false;
@@ -98,11 +124,16 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     for (path, s) in &reports {
         report::print(&format!(
-            "{}: {}x{} with {}{} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted{}; {:.2} evals per ray (max {})\n",
+            "{}: {}x{} with {}{}{} in {:.0} ms (trace {:.0} ms): {} hits, {} misses, {} exhausted{}; {:.2} evals per ray (max {})\n",
             path.display(),
             s.width,
             s.height,
             s.settings.method,
+            if s.device == "cpu" {
+                String::new()
+            } else {
+                format!(" on {}", s.device)
+            },
             if s.settings.spp > 1 {
                 format!(" at {} samples per pixel ({} rays)", s.settings.spp, s.samples)
             } else {
