@@ -107,7 +107,10 @@ fn extensions_choose_the_format_and_unknown_ones_write_nothing() {
         let path = dir.path().join(name);
         let e = mesh.save(&path).unwrap_err();
         assert!(matches!(e, MeshError::UnknownFormat { .. }), "{e}");
-        assert!(e.to_string().contains(".stl, .obj, .ply, .glb or .3mf"), "{e}");
+        assert!(
+            e.to_string().contains(".stl, .obj, .ply, .glb or .3mf"),
+            "{e}"
+        );
         assert!(!path.exists());
     }
     // A missing folder: an error naming the file, and nothing left behind.
