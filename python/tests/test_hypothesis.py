@@ -9,6 +9,11 @@ from hypothesis import strategies as st
 import sdfray as sr
 from sdfray import _native
 
+
+def _bounded(shape: sr.Shape) -> bool:
+    """Whether the shape's box is finite."""
+    return bool(np.isfinite(np.asarray(shape.bounds)).all())
+
 size = st.floats(0.2, 2.0)
 offset = st.floats(-1.5, 1.5)
 vec = st.tuples(offset, offset, offset)
@@ -47,7 +52,9 @@ def extend(children: st.SearchStrategy[sr.Shape]) -> st.SearchStrategy[sr.Shape]
         st.builds(lambda a, t: a.onion(t), children, st.floats(0.02, 0.3)),
         st.builds(lambda a, v: a.elongate(v), children, st.tuples(size, size, size)),
         st.builds(lambda a, m: a.mirror(m), children, st.sampled_from(["x", "y", "z", "xz"])),
-        st.builds(lambda a, r: a.twist(r), children, st.floats(-60, 60)),
+        # Twists need finite bounds, which transitions with curves that
+        # overshoot [0, 1] do not have.
+        st.builds(lambda a, r: a.twist(r) if _bounded(a) else a, children, st.floats(-60, 60)),
         st.builds(lambda a, c: a.color(c), children, st.tuples(st.floats(0, 1), st.floats(0, 1), st.floats(0, 1))),
         # The fogleman/sdf vocabulary.
         st.builds(lambda a, r: a.erode(r), children, st.floats(0, 0.3)),

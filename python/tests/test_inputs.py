@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import types
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -299,7 +300,13 @@ def test_unknown_functions_list_the_documented_ones() -> None:
 def test_dir_shows_only_the_api() -> None:
     assert set(dir(sr)) == set(sr.__all__) | {"__version__"}
     assert len(sr.__all__) == len(set(sr.__all__))
-    public = {name for name in vars(sr) if not name.startswith("_")}
+    # Submodules imported on their own (``import sdfray.distributed``) become
+    # attributes of the package; they are not part of ``from sdfray import *``.
+    public = {
+        name
+        for name, value in vars(sr).items()
+        if not name.startswith("_") and not (isinstance(value, types.ModuleType) and name not in sr.__all__)
+    }
     assert public == set(sr.__all__), sorted(public ^ set(sr.__all__))
     for name in ("np", "npt", "json", "os", "Any", "Union", "Sequence", "Iterable", "annotations"):
         assert not hasattr(sr, name), name
