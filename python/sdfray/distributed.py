@@ -260,33 +260,29 @@ def render_tiles(
     return _join(parts, windows, width, height, time.perf_counter() - start)
 
 
+#: The per-pixel arrays of an :class:`Image`: the name ``Image`` is built
+#: from, and the attribute it keeps the array in.
+_IMAGE_ARRAYS = (
+    ("rgb", "rgb"),
+    ("depth", "depth"),
+    ("normal", "normal"),
+    ("iterations", "steps"),
+    ("evals", "evals"),
+    ("bound_evals", "bound_evals"),
+    ("outcome", "outcome"),
+    ("coverage", "coverage"),
+)
+
+
 def _join(parts: list[Image], windows: list[tuple[int, int, int, int]], width: int, height: int, seconds: float) -> Image:
     """The image of ``width × height`` whose ``windows`` are ``parts``."""
     first = parts[0]
     arrays: dict[str, Any] = {}
-    for name, attr in (
-        ("rgb", "rgb"),
-        ("depth", "depth"),
-        ("normal", "normal"),
-        ("iterations", "steps"),
-        ("evals", "evals"),
-        ("bound_evals", "bound_evals"),
-        ("outcome", "outcome"),
-        ("coverage", "coverage"),
-    ):
+    for name, attr in _IMAGE_ARRAYS:
         a = getattr(first, attr)
         arrays[name] = np.empty((height, width) + a.shape[2:], dtype=a.dtype)
     for (x, y, w, h), part in zip(windows, parts):
-        for name, attr in (
-            ("rgb", "rgb"),
-            ("depth", "depth"),
-            ("normal", "normal"),
-            ("iterations", "steps"),
-            ("evals", "evals"),
-            ("bound_evals", "bound_evals"),
-            ("outcome", "outcome"),
-            ("coverage", "coverage"),
-        ):
+        for name, attr in _IMAGE_ARRAYS:
             arrays[name][y : y + h, x : x + w] = getattr(part, attr)
     arrays["stats"] = json.dumps(_join_stats([p.stats for p in parts], width, height, seconds))
     return Image(arrays)
