@@ -4,7 +4,9 @@ scenes/showcase.toml at 512², a turntable.
     python bench/dask/run.py [--frames 32] [--size 512] [--repeat 3] [--json out.json]
 
 Configurations (each the median wall time of --repeat runs, after one
-warm-up frame each):
+warm-up frame each). The runs go in rounds, one run of every configuration
+per round, so that a change of the machine's load during the benchmark
+falls on all of them alike:
 
 - ``local``: one process rendering the frames one after the other with
   every core (rayon's pool);
@@ -112,16 +114,19 @@ def main() -> None:
         inner_local(args.frames, args.size, args.repeat)
         return
     configs = {
-        "local": lambda: local(args.frames, args.size, args.repeat, None),
-        "local-1": lambda: local(args.frames, args.size, args.repeat, 1),
-        "dask-1": lambda: on_dask(1, args.frames, args.size, args.repeat),
-        "dask-2": lambda: on_dask(2, args.frames, args.size, args.repeat),
+        "local": lambda: local(args.frames, args.size, 1, None),
+        "local-1": lambda: local(args.frames, args.size, 1, 1),
+        "dask-1": lambda: on_dask(1, args.frames, args.size, 1),
+        "dask-2": lambda: on_dask(2, args.frames, args.size, 1),
     }
     wanted = args.configs.split(",")
     unknown = sorted(set(wanted) - set(configs))
     if unknown:
         parser.error(f"unknown configurations {unknown}: expected some of {', '.join(configs)}")
-    runs = {name: configs[name]() for name in wanted}
+    runs: dict[str, list[float]] = {name: [] for name in wanted}
+    for _ in range(args.repeat):
+        for name in wanted:
+            runs[name] += configs[name]()
     med = {k: statistics.median(v) for k, v in runs.items()}
     ratio = lambda a, b: med[a] / med[b] if a in med and b in med else None  # noqa: E731
     result = {

@@ -330,8 +330,11 @@ class Image:
 
 
 #: The tracer and render parameters that take a count (the rest are checked
-#: by the native side, which reads every number as a float).
-_INTEGER_PARAMS = ("max_steps", "cone_tile", "packet", "spp")
+#: by the native side, which reads every number as a float); the image size
+#: is checked as an argument.
+_INTEGER_PARAMS = tuple(
+    name for name, kind, _ in _native.settings() if kind == "count" and name not in ("width", "height")
+)
 
 
 def _check_integers(params: dict[str, Any]) -> None:

@@ -19,19 +19,11 @@ from ._shapes import Shape
 #: (``projection`` is written when ``height`` is).
 _CAMERA_KEYS = ("position", "look_at", "up", "fov", "height")
 #: The settings a scene file holds (its ``render`` entry), by the names
-#: :func:`render` takes.
-_RENDER_KEYS = (
-    "width", "height", "method", "eps", "pixel_eps", "max_steps", "normals", "cone_tile", "spp", "prune",
-    "prune_tiles", "refine", "t_min", "t_max", "omega", "beta", "kappa", "background", "shadows", "ao",
-)
-
-
-#: The type of each setting a scene file holds (``background`` is checked
-#: when the file is written).
-_INTEGER_KEYS = ("width", "height", "max_steps", "cone_tile", "spp")
-_FLAG_KEYS = ("pixel_eps", "prune", "shadows", "ao")
-_NUMBER_KEYS = ("eps", "t_min", "t_max", "omega", "beta", "kappa")
-_TEXT_KEYS = ("method", "normals", "refine")
+#: :func:`render` takes, and what each holds: one list for scene files, the
+#: command line and Python (``sdfray_scene::SETTINGS``).
+_SETTINGS = _native.settings()
+_RENDER_KEYS = tuple(name for name, _, _ in _SETTINGS)
+_KINDS = {name: kind for name, kind, _ in _SETTINGS}
 
 
 def _check_settings(settings: dict[str, Any]) -> None:
@@ -40,13 +32,14 @@ def _check_settings(settings: dict[str, Any]) -> None:
     for key, value in settings.items():
         if value is None:
             continue
-        if key in _INTEGER_KEYS:
+        kind = _KINDS.get(key)
+        if kind == "count":
             integer(value, key)
-        elif key in _FLAG_KEYS:
+        elif kind == "flag":
             flag(value, key)
-        elif key in _NUMBER_KEYS:
+        elif kind == "number":
             number(value, key)
-        elif key in _TEXT_KEYS and not isinstance(value, str):
+        elif kind == "text" and not isinstance(value, str):
             raise type_error(key, "a string", value)
 
 

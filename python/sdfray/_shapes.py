@@ -82,8 +82,8 @@ class Shape:
         """Pickles the shape as the bytes of its graph (every float by its
         bits, each shared node once) with the operands that :meth:`smooth`
         and :meth:`k` need: the shape read back renders the same pixels.
-        Shapes holding a voxel grid other than a whole :class:`Grid` raise
-        :class:`ShapeError` (not done yet).
+        Voxel grids inside the graph travel as the bytes of their
+        ``.sdfgrid`` file.
 
         >>> import pickle, sdfray as sr
         >>> s = (sr.sphere(1) | sr.box(0.8).rotate_x(30)).translate((0.1, 0, 0))

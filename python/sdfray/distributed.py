@@ -453,9 +453,30 @@ def trace_rays(
     return DistributedHits(records, c)
 
 
-def _bake_one(source: str, target: str, params: dict[str, Any]) -> str:
-    bake(source, **params).save(target)
-    return target
+def _bake_one(name: str, mesh: bytes, params: dict[str, Any]) -> bytes:
+    """On a worker: the ``.sdfgrid`` bytes of the mesh file ``mesh`` (named
+    ``name``, whose extension says its format), baked with ``params``."""
+    with tempfile.TemporaryDirectory(prefix="sdfray-bake-") as folder:
+        source = os.path.join(folder, name)
+        with open(source, "wb") as f:
+            f.write(mesh)
+        target = os.path.join(folder, "grid.sdfgrid")
+        bake(source, **params).save(target)
+        with open(target, "rb") as f:
+            return f.read()
+
+
+def _write_atomic(path: str, data: bytes) -> None:
+    """Writes ``data`` to ``path`` through a temporary file beside it."""
+    fd, tmp = tempfile.mkstemp(prefix=".sdfray-", suffix=".sdfgrid", dir=os.path.dirname(path))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
 
 
 def bake_many(
@@ -470,9 +491,11 @@ def bake_many(
     into a ``.sdfgrid`` named after it (``bunny.obj`` → ``bunny.sdfgrid``)
     beside it, or in ``out_dir``; returns the written paths, in order.
     ``params`` are :func:`~sdfray.bake`'s (``storage``, ``band``, ``mips``).
-    Each file is written atomically (a temporary file renamed into place), so
-    a worker lost half way leaves no partial grid. The workers must see the
-    files at the same paths (a shared file system).
+
+    The meshes are read here and sent to the workers, which send the grids
+    back: the workers need no access to these files (no shared file system).
+    Each grid is written here atomically (a temporary file renamed into
+    place) once it arrives, so a worker lost half way leaves no partial grid.
 
     >>> import sdfray as sr, tempfile, os
     >>> from sdfray import distributed as sd
@@ -491,13 +514,20 @@ def bake_many(
         if not os.path.isfile(s):
             raise InvalidParameterError(f"bake_many: {s} is not a file")
         folder = os.path.abspath(os.fspath(out_dir)) if out_dir is not None else os.path.dirname(s)
+        if not os.path.isdir(folder):
+            raise SdfIOError(f"bake_many: {folder} is not a folder")
         targets.append(os.path.join(folder, os.path.splitext(os.path.basename(s))[0] + ".sdfgrid"))
     if len(set(targets)) != len(targets):
         raise InvalidParameterError("bake_many: two meshes would write the same .sdfgrid (same name, same folder)")
     options = dict(params, resolution=res)
-    futures = [c.submit(_bake_one, s, t, options, pure=False) for s, t in zip(sources, targets)]
-    written: list[str] = c.gather(futures)
-    return written
+    futures = []
+    for s in sources:
+        with open(s, "rb") as f:
+            data = f.read()
+        futures.append(c.submit(_bake_one, os.path.basename(s), data, options, pure=False))
+    for future, target in zip(futures, targets):
+        _write_atomic(target, future.result())
+    return targets
 
 
 def orbit(
@@ -601,6 +631,19 @@ def save_frames(images: Sequence[Image], paths: Sequence[str | os.PathLike[str]]
                 os.remove(tmp)
 
 
+def _json_object(parser: argparse.ArgumentParser, flag: str, text: str | None) -> dict[str, Any]:
+    """The JSON object ``text`` of ``flag`` (empty when not given)."""
+    if text is None:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        parser.error(f"{flag} is not JSON: {e}")
+    if not isinstance(value, dict):
+        parser.error(f"{flag} must be a JSON object, not {text!r}")
+    return cast(dict[str, Any], value)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python3 -m sdfray.distributed SCENE --dask ADDRESS --frames N -o
     OUT.png [...]``: renders a turntable of the scene on the scheduler's
@@ -624,6 +667,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="PNG; frames are FILE_0000.png, ... (default: the scene's name)")
     parser.add_argument("--size", default=None, metavar="WxH", help="image size (default: the scene's)")
     parser.add_argument("--method", default=None, metavar="NAME", help="tracer (default: the scene's)")
+    parser.add_argument("--settings", default=None, metavar="JSON",
+                        help="render settings over the scene's, as a JSON object of Scene.render's keywords")
+    parser.add_argument("--camera", default=None, metavar="JSON",
+                        help="camera fields over the scene's, as a JSON object of sdfray.Camera's keywords")
     parser.add_argument("--allow-path", action="append", default=[], metavar="DIR",
                         help="a further folder the scene may read files from (repeatable)")
     parser.add_argument("--timeout", type=float, default=CONNECT_TIMEOUT, metavar="SECONDS",
@@ -642,6 +689,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             overrides.update(width=w, height=h)
         if args.method:
             overrides["method"] = args.method
+        overrides.update(_json_object(parser, "--settings", args.settings))
+        camera_fields = _json_object(parser, "--camera", args.camera)
+        if camera_fields:
+            c = scene.camera
+            fields: dict[str, Any] = {
+                "position": c.position, "look_at": c.look_at, "up": c.up, "fov": c.fov,
+                "projection": c.projection, "height": c.height,
+            }
+            unknown = sorted(set(camera_fields) - set(fields))
+            if unknown:
+                parser.error(f"--camera: unknown fields {unknown}; expected some of {sorted(fields)}")
+            scene.camera = Camera(**{**fields, **camera_fields})
         output = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".png"
         paths = frame_paths(output, args.frames)
         cameras = orbit(scene.camera, args.frames, degrees=args.orbit)

@@ -6,6 +6,7 @@ scheduler must fail fast with sdfray's own error."""
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import signal
@@ -76,11 +77,20 @@ def test_shapes_scenes_and_images_pickle_to_the_same_pixels() -> None:
     same_pixels(scene_back.render(), scene.render())
 
 
-def test_a_shape_holding_a_grid_says_it_cannot_be_pickled() -> None:
+def test_shapes_holding_grids_pickle_bit_for_bit() -> None:
     grid = sr.bake(sr.sphere(1), resolution=12)
-    assert pickle.loads(pickle.dumps(grid)).dims == grid.dims  # a whole grid pickles
-    with pytest.raises(sr.ShapeError, match="voxel grid"):
-        pickle.dumps(grid.translate((1, 0, 0)))
+    assert pickle.loads(pickle.dumps(grid)).dims == grid.dims  # a whole grid
+    shape = (grid.translate((0.3, 0, 0)) | sr.box(0.5)) & grid.scale(1.1)
+    back = pickle.loads(pickle.dumps(shape))
+    p = np.random.default_rng(4).uniform(-1.5, 1.5, (500, 3))
+    assert back.eval(p).tobytes() == shape.eval(p).tobytes()
+    assert back.gradient(p).tobytes() == shape.gradient(p).tobytes()
+    # Corrupt grid bytes are refused with a message, not misread.
+    data = bytearray(pickle.dumps(shape))
+    at = data.find(b"SDFGRID")
+    data[at + 8] ^= 0xFF  # the .sdfgrid version
+    with pytest.raises(sr.ShapeError, match="grid"):
+        pickle.loads(bytes(data))
 
 
 def test_render_frames_equals_local_renders(client: Any) -> None:
@@ -161,6 +171,18 @@ def test_bake_many_writes_one_grid_per_mesh(client: Any, tmp_path: Path) -> None
         assert sr.load_grid(path).eval(p).tobytes() == local.eval(p).tobytes()
 
 
+def test_bake_tasks_carry_the_mesh_not_its_path(tmp_path: Path) -> None:
+    """What a worker runs needs only the bytes: the mesh file is gone before
+    it bakes, as on a worker that does not share this file system."""
+    mesh = tmp_path / "ball.stl"
+    sr.sphere(1).save(mesh, resolution=20)
+    data = mesh.read_bytes()
+    expected = tmp_path / "expected.sdfgrid"
+    sr.bake(str(mesh), resolution=16).save(expected)
+    mesh.unlink()
+    assert sd._bake_one("ball.stl", data, {"resolution": 16}) == expected.read_bytes()
+
+
 def test_a_worker_killed_mid_job_loses_no_frame(client: Any, tmp_path: Path) -> None:
     """One worker process is killed while it renders; Dask reruns its
     frames on the other (and on the worker its nanny restarts), and every
@@ -193,6 +215,34 @@ def test_a_worker_killed_mid_job_loses_no_frame(client: Any, tmp_path: Path) -> 
     sd.save_frames(frames, paths)
     assert sorted(os.listdir(tmp_path)) == [f"turn_{i:04d}.png" for i in range(8)]
     client.wait_for_workers(2, timeout=60)  # the nanny brings the worker back
+
+
+def test_the_command_line_applies_settings_and_camera_over_the_scene(client: Any, repo: Path, tmp_path: Path) -> None:
+    """``python -m sdfray.distributed`` (what ``sdfray render --dask`` runs)
+    renders the frames a local render with the same overrides gives."""
+    scene_path = repo / "scenes" / "showcase.toml"
+    settings = {"width": 48, "height": 32, "method": "segment", "spp": 4, "shadows": False, "background": [0.1, 0.2, 0.3]}
+    camera = {"position": [0.0, 2.0, -6.0], "projection": "orthographic", "height": 4.0}
+    out = tmp_path / "turn.png"
+    code = sd.main([
+        str(scene_path), "--dask", client.scheduler.address, "--frames", "2", "--orbit", "90",
+        "-o", str(out), "--settings", json.dumps(settings), "--camera", json.dumps(camera),
+    ])
+    assert code == 0
+    scene = sr.load(scene_path)
+    scene.camera = sr.Camera(position=(0, 2, -6), look_at=scene.camera.look_at, up=scene.camera.up,
+                             projection="orthographic", height=4)
+    for i, cam in enumerate(sd.orbit(scene.camera, 2, degrees=90)):
+        scene.camera = cam
+        expected = scene.render(**settings)
+        path = tmp_path / f"turn_{i:04d}.png"
+        expected_path = tmp_path / f"expected_{i}.png"
+        expected.save(expected_path)
+        assert path.read_bytes() == expected_path.read_bytes(), i
+    # A field the camera does not have is refused with exit code 2.
+    with pytest.raises(SystemExit) as e:
+        sd.main([str(scene_path), "--dask", client.scheduler.address, "--frames", "1", "--camera", '{"zoom": 2}'])
+    assert e.value.code == 2
 
 
 def test_save_frames_writes_all_or_nothing(tmp_path: Path) -> None:

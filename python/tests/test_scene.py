@@ -190,10 +190,15 @@ def test_expressions_are_written_as_formulas(tmp_path: Path) -> None:
 
 
 def test_settings_a_scene_cannot_hold_are_named(tmp_path: Path) -> None:
-    scene = sr.Scene(sr.sphere(1), settings={"width": 8, "min_step": 0.01})
-    with pytest.raises(sr.SceneError, match="'min_step'"):
+    scene = sr.Scene(sr.sphere(1), settings={"width": 8, "min_stpe": 0.01})
+    with pytest.raises(sr.SceneError, match="'min_stpe'"):
         scene.save(tmp_path / "x.toml")
     assert not (tmp_path / "x.toml").exists()
+    # Every setting of `render` is one a scene holds, the tracers' own too.
+    scene = sr.Scene(sr.sphere(1), settings={"width": 8, "method": "segment", "min_step": 0.01, "packet": 64})
+    scene.save(tmp_path / "x.toml")
+    back = sr.load(tmp_path / "x.toml").settings
+    assert (back["min_step"], back["packet"]) == (0.01, 64)
 
 
 def test_scene_settings_are_the_render_entries(data: Path) -> None:

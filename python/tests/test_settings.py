@@ -69,3 +69,39 @@ def test_the_sphere_family_warns_on_fields_without_a_bound() -> None:
         sr.trace(unbounded, o, d)
         sr.trace(unbounded, o, d, method="sphere", lipschitz=4.0)
         sr.trace(sr.sphere(1), o, d, method="sphere")
+
+
+EVERY = {
+    "method": "segment", "eps": 0.0005, "pixel_eps": False, "max_steps": 300, "t_min": 0.5, "t_max": 50.0,
+    "lipschitz": 1.5, "kappa": 1.3, "min_step": 0.002, "packet": 128, "normals": "central", "prune": True,
+    "prune_tiles": [32, 8], "spp": 4, "shadows": False, "ao": True, "background": [0.1, 0.2, 0.3],
+    "ambient": 0.5, "specular": 0.1,
+}
+
+
+def test_a_scene_file_and_keywords_give_the_same_image_for_every_setting(tmp_path: Path) -> None:
+    """Every setting a scene file can hold, given as keys and as keywords:
+    the same settings record and the same pixels."""
+    import json
+
+    path = tmp_path / "every.json"
+    path.write_text(json.dumps({
+        "camera": {"position": [0, 0.5, 4], "look_at": [0, 0, 0], "fov": 40},
+        "render": {"width": 12, "height": 10, **EVERY},
+        "shape": {"type": "torus", "major": 1, "minor": 0.3},
+    }))
+    scene = sr.load(path)
+    from_file = scene.render()
+    camera = sr.Camera(position=(0, 0.5, 4), look_at=(0, 0, 0), fov=40)
+    direct = sr.render(sr.torus(1, 0.3), camera, 12, 10, **EVERY)  # type: ignore[arg-type]
+    assert from_file.stats["settings"] == direct.stats["settings"]
+    assert from_file.stats["settings"]["min_step"] == pytest.approx(0.002)
+    assert from_file.rgb.tobytes() == direct.rgb.tobytes()
+    # The scene's settings read back by name, every one a setting.
+    for key, value in EVERY.items():
+        got = scene.settings[key]
+        got = list(got) if isinstance(got, (tuple, list)) else got
+        assert got == value or got == pytest.approx(value), key
+    # A setting of another method is refused by name, as everywhere.
+    with pytest.raises(sr.InvalidParameterError, match="`min_step` is a parameter of method segment"):
+        sr.render(sr.torus(1, 0.3), camera, 8, 8, method="sphere", min_step=0.01)

@@ -240,6 +240,11 @@ pub struct TraceArgs {
     /// Background colour (linear R,G,B) instead of the sky gradient.
     #[arg(long, value_name = "R,G,B", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub background: Option<[f32; 3]>,
+    /// Any render setting by its scene-file name, such as `--set min_step=0.002`
+    /// or `--set keep_omega=true` (repeatable; the README's settings table
+    /// lists them all). It wins over the scene file and the other flags.
+    #[arg(long, value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
     /// Where to run.
     #[arg(long, value_enum, default_value_t = Device::Cpu)]
     pub device: Device,

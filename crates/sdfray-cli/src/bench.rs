@@ -120,18 +120,20 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         for (name, scene, tape, frame, warm_up) in &scenes {
             // An untimed small trace first, so that the first method timed
             // does not pay for cold caches and thread start-up.
-            let mut render = scene.render.clone();
-            render.method = methods[0].name().to_string();
-            let settings = job::tracer_settings(&render, None)
+            let render = scene.render.with_method(methods[0]);
+            let settings = render
+                .trace_settings()
+                .map_err(anyhow::Error::msg)
                 .with_context(|| format!("{}: render settings", scene.file))?;
             trace_image(tape, warm_up, &settings, render.cone_tile)?;
             bar.set_message(format!("{name} reference"));
             let reference = reference_image(tape, frame, &settings)?;
             for &m in &methods {
                 bar.set_message(format!("{name} {}", m.name()));
-                let mut render = scene.render.clone();
-                render.method = m.name().to_string();
-                let settings = job::tracer_settings(&render, None)
+                let render = scene.render.with_method(m);
+                let settings = render
+                    .trace_settings()
+                    .map_err(anyhow::Error::msg)
                     .with_context(|| format!("{}: render settings", scene.file))?;
                 let start = Instant::now();
                 let rays = trace_image(tape, frame, &settings, render.cone_tile)?;

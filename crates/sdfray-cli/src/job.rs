@@ -5,9 +5,9 @@
 use crate::args::{Device, TraceArgs};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
-use sdfray_render::{Background, Light, LightKind, RenderOptions};
-use sdfray_scene::{LoadedScene, RenderSettings};
-use sdfray_trace::{Camera, Method, NormalMethod, Projection, Refiner, Settings};
+use sdfray_render::{Light, LightKind, RenderOptions};
+use sdfray_scene::{LoadedScene, RenderDesc, Value};
+use sdfray_trace::{Camera, Projection};
 use std::path::{Path, PathBuf};
 
 /// Loads a scene file; errors carry its file:line:column. The files it
@@ -17,113 +17,79 @@ pub fn load_scene(path: &Path, allow: &[PathBuf]) -> Result<LoadedScene> {
     sdfray_scene::load_allowing(path, allow).map_err(anyhow::Error::new)
 }
 
-/// Applies the flags to the scene's render settings (each flag wins).
-fn apply_flags(render: &mut RenderSettings, args: &TraceArgs, method: Option<&str>) {
-    if let Some((w, h)) = args.size {
-        render.width = w;
-        render.height = h;
+/// The flags as a render description: each flag sets its setting, and
+/// `--set NAME=VALUE` any setting (the command line's flags and the scene
+/// file's `render` table are the same settings, [`sdfray_scene::SETTINGS`]).
+pub fn flag_settings(args: &TraceArgs, method: Option<&str>) -> Result<RenderDesc> {
+    let both = |on: bool, off: bool| {
+        if on {
+            Some(true)
+        } else if off {
+            Some(false)
+        } else {
+            None
+        }
+    };
+    let mut desc = RenderDesc {
+        width: args.size.map(|(w, _)| w),
+        height: args.size.map(|(_, h)| h),
+        method: method.map(str::to_string),
+        cone_tile: args.cone_tile,
+        spp: args.spp,
+        prune: if args.no_prune {
+            Some(false)
+        } else {
+            args.prune_tiles.as_ref().map(|_| true)
+        },
+        prune_tiles: args.prune_tiles.clone(),
+        eps: args.eps,
+        pixel_eps: if args.pixel_eps {
+            Some(true)
+        } else {
+            args.eps.map(|_| false)
+        },
+        max_steps: args.max_steps,
+        t_min: args.t_min,
+        t_max: args.t_max,
+        normals: args.normals.clone(),
+        refine: args.refine.clone(),
+        omega: args.omega,
+        beta: args.beta,
+        kappa: args.kappa,
+        lipschitz: args.lipschitz,
+        background: args.background,
+        shadows: both(args.shadows, args.no_shadows),
+        ao: both(args.ao, args.no_ao),
+        ..RenderDesc::default()
+    };
+    for item in &args.set {
+        let (name, text) = item.split_once('=').with_context(|| {
+            format!("--set {item}: expected NAME=VALUE, such as --set min_step=0.002")
+        })?;
+        let value = setting_value(text.trim());
+        desc.set(name.trim(), &value)
+            .map_err(|e| anyhow::anyhow!("--set {item}: {e}"))?;
     }
-    if let Some(m) = method {
-        render.method = m.to_string();
-    }
-    if let Some(t) = args.cone_tile {
-        render.cone_tile = Some(t);
-    }
-    if args.no_cone {
-        render.cone_tile = None;
-    }
-    if let Some(n) = args.spp {
-        render.spp = n;
-    }
-    if args.no_prune {
-        render.prune = false;
-    }
-    if let Some(t) = &args.prune_tiles {
-        render.prune = true;
-        render.prune_tiles.clone_from(t);
-    }
-    if let Some(e) = args.eps {
-        render.eps = e;
-        render.pixel_eps = false;
-    }
-    if args.pixel_eps {
-        render.pixel_eps = true;
-    }
-    if let Some(n) = args.max_steps {
-        render.max_steps = n;
-    }
-    if let Some(t) = args.t_min {
-        render.t_min = t;
-    }
-    if let Some(t) = args.t_max {
-        render.t_max = t;
-    }
-    if let Some(n) = &args.normals {
-        render.normals = n.clone();
-    }
-    if let Some(r) = &args.refine {
-        render.refine = Some(r.clone());
-    }
-    if args.omega.is_some() {
-        render.omega = args.omega;
-    }
-    if args.beta.is_some() {
-        render.beta = args.beta;
-    }
-    if args.kappa.is_some() {
-        render.kappa = args.kappa;
-    }
-    if let Some(bg) = args.background {
-        render.background = Some(bg);
-    }
-    if args.shadows {
-        render.shadows = true;
-    }
-    if args.no_shadows {
-        render.shadows = false;
-    }
-    if args.ao {
-        render.ao = true;
-    }
-    if args.no_ao {
-        render.ao = false;
-    }
+    Ok(desc)
 }
 
-/// The tracer settings of resolved render settings.
-pub fn tracer_settings(render: &RenderSettings, lipschitz: Option<f32>) -> Result<Settings> {
-    let mut s = Settings {
-        method: Method::from_name(&render.method)?,
-        eps: render.eps,
-        pixel_eps: render.pixel_eps,
-        max_steps: render.max_steps,
-        t_min: render.t_min,
-        t_max: render.t_max,
-        refine: render
-            .refine
-            .as_deref()
-            .map(Refiner::from_name)
-            .transpose()?,
-        lipschitz,
-        prune: if render.prune {
-            render.prune_tiles.clone()
-        } else {
-            Vec::new()
-        },
-        ..Settings::default()
-    };
-    if let Some(w) = render.omega {
-        s.omega = w;
+/// A `--set` value: a number, `true`/`false`, a list `[a, b]` / `a,b` of
+/// numbers, or else a name.
+fn setting_value(text: &str) -> Value {
+    match text {
+        "true" => return Value::Bool(true),
+        "false" => return Value::Bool(false),
+        _ => {}
     }
-    if let Some(b) = render.beta {
-        s.beta_accelerated = b;
-        s.beta_auto = b;
+    if let Ok(x) = text.parse::<f64>() {
+        return Value::Number(x);
     }
-    if let Some(k) = render.kappa {
-        s.kappa = k;
+    let list = text.trim_start_matches('[').trim_end_matches(']');
+    let numbers: Option<Vec<f64>> = list.split(',').map(|v| v.trim().parse().ok()).collect();
+    match numbers {
+        Some(xs) if list.contains(',') || text.starts_with('[') => Value::Numbers(xs),
+        _ => Value::Text(text.trim_matches('"').to_string()),
     }
-    s.validate()?;
-    Ok(s)
 }
 
 /// The camera of the scene with the flags applied (`--orthographic HEIGHT`
@@ -157,13 +123,16 @@ pub struct Job {
 /// Combines scene and flags; `method` overrides the tracer.
 pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> Result<Job> {
     let mut render = scene.render.clone();
-    if method.is_none() && scene.description.render.method.is_none() {
-        // No method given anywhere: one that is conservative for this field.
-        render.method = Method::default_for(scene.shape.lipschitz(), args.lipschitz)
-            .name()
-            .into();
+    let flags = flag_settings(args, method)?;
+    // No method given anywhere: one that is conservative for this field.
+    render.apply_for_shape(
+        &flags,
+        scene.shape.lipschitz(),
+        scene.description.render.method.is_some(),
+    );
+    if args.no_cone {
+        render.cone_tile = None;
     }
-    apply_flags(&mut render, args, method);
     let context = || format!("{}: render settings", scene.file);
     if args.device == Device::Gpu && render.cone_tile.is_some() {
         bail!(
@@ -171,26 +140,14 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
             scene.file
         );
     }
-    sdfray_render::check_size(render.width, render.height).with_context(context)?;
-    sdfray_render::check_spp(render.width, render.height, render.spp).with_context(context)?;
-    let settings = tracer_settings(&render, args.lipschitz).with_context(context)?;
-    let normals = NormalMethod::from_name(&render.normals).with_context(context)?;
+    let mut options = render
+        .options()
+        .map_err(anyhow::Error::msg)
+        .with_context(context)?;
     let camera = camera(scene, args)?;
     camera
         .frame(render.width, render.height)
         .with_context(|| scene.file.clone())?;
-
-    let mut options = RenderOptions::new(render.width, render.height);
-    options.settings = settings;
-    options.cone_tile = render.cone_tile;
-    options.spp = render.spp;
-    options.normals = normals;
-    options.shading.shadows = render.shadows;
-    options.shading.ambient_occlusion = render.ao;
-    // The sky gradient unless the scene or a flag sets a background colour.
-    if let Some(bg) = render.background {
-        options.shading.background = Background::Solid(Vec3::from(bg));
-    }
     options.shading.lights = scene
         .lights
         .iter()

@@ -209,35 +209,9 @@ fn python() -> String {
 fn on_dask(args: &RenderArgs, address: &str, output: &Path) -> Result<()> {
     let t = &args.trace;
     let unsupported = [
-        (t.cone_tile.is_some() || t.no_cone, "--cone-tile/--no-cone"),
-        (t.spp.is_some(), "--spp"),
         (
-            t.no_prune || t.prune_tiles.is_some(),
-            "--no-prune/--prune-tiles",
-        ),
-        (t.eps.is_some() || t.pixel_eps, "--eps/--pixel-eps"),
-        (t.max_steps.is_some(), "--max-steps"),
-        (t.t_min.is_some() || t.t_max.is_some(), "--t-min/--t-max"),
-        (
-            t.normals.is_some() || t.refine.is_some(),
-            "--normals/--refine",
-        ),
-        (
-            t.omega.is_some() || t.beta.is_some() || t.kappa.is_some() || t.lipschitz.is_some(),
-            "--omega/--beta/--kappa/--lipschitz",
-        ),
-        (
-            t.camera_pos.is_some() || t.look_at.is_some() || t.up.is_some(),
-            "--camera-pos/--look-at/--up",
-        ),
-        (
-            t.fov.is_some() || t.orthographic.is_some(),
-            "--fov/--orthographic",
-        ),
-        (t.threads.is_some(), "--threads"),
-        (
-            t.shadows || t.no_shadows || t.ao || t.no_ao || t.background.is_some(),
-            "--shadows/--ao/--background",
+            t.threads.is_some(),
+            "--threads (each worker has its own threads)",
         ),
         (
             args.depth.is_some()
@@ -250,10 +224,11 @@ fn on_dask(args: &RenderArgs, address: &str, output: &Path) -> Result<()> {
     ];
     if let Some((_, flags)) = unsupported.iter().find(|(set, _)| *set) {
         anyhow::bail!(
-            "{flags} cannot be used with --dask yet (only --size, --method and --allow-path \
-             travel to the cluster): put the settings in the scene file, or render here without --dask"
+            "{flags} cannot be used with --dask yet (the frames come back as PNG images only): \
+             render here without --dask for them"
         );
     }
+    let (settings, camera) = dask_overrides(args);
     let frames = args.frames.unwrap_or(1);
     let mut command = std::process::Command::new(python());
     command
@@ -262,13 +237,9 @@ fn on_dask(args: &RenderArgs, address: &str, output: &Path) -> Result<()> {
         .args(["--dask", address, "--frames", &frames.to_string()])
         .args(["--orbit", &args.orbit.unwrap_or(360.0).to_string()])
         .arg("-o")
-        .arg(output);
-    if let Some((w, h)) = t.size {
-        command.args(["--size", &format!("{w}x{h}")]);
-    }
-    if let Some(m) = &args.method {
-        command.args(["--method", m]);
-    }
+        .arg(output)
+        .args(["--settings", &settings.to_string()])
+        .args(["--camera", &camera.to_string()]);
     for dir in &args.allow_path {
         command.arg("--allow-path").arg(dir);
     }
@@ -289,6 +260,105 @@ fn on_dask(args: &RenderArgs, address: &str, output: &Path) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The flags of a `--dask` render as the keyword arguments of Python's
+/// `Scene.render` (the settings) and of `sdfray.Camera` (the camera), as
+/// JSON objects holding only what the flags set: the workers apply them over
+/// the scene file's own, as this command does here.
+fn dask_overrides(args: &RenderArgs) -> (serde_json::Value, serde_json::Value) {
+    use serde_json::{json, Map, Value};
+    // An f32 by its shortest decimal (0.1, not 0.10000000149011612).
+    let num = |x: f32| json!(x.to_string().parse::<f64>().unwrap_or(f64::from(x)));
+    let vec3 = |v: [f32; 3]| Value::Array(v.iter().map(|&x| num(x)).collect());
+    let t = &args.trace;
+    let mut s = Map::new();
+    let mut put = |k: &str, v: Value| {
+        s.insert(k.to_string(), v);
+    };
+    if let Some((w, h)) = t.size {
+        put("width", json!(w));
+        put("height", json!(h));
+    }
+    if let Some(m) = &args.method {
+        put("method", json!(m));
+    }
+    if let Some(n) = t.cone_tile {
+        put("cone_tile", json!(n));
+    }
+    if t.no_cone {
+        put("cone_tile", Value::Null);
+    }
+    if let Some(n) = t.spp {
+        put("spp", json!(n));
+    }
+    if t.no_prune {
+        put("prune", json!(false));
+    }
+    if let Some(tiles) = &t.prune_tiles {
+        put("prune", json!(true));
+        put("prune_tiles", json!(tiles));
+    }
+    if let Some(e) = t.eps {
+        put("eps", num(e));
+        put("pixel_eps", json!(false));
+    }
+    if t.pixel_eps {
+        put("pixel_eps", json!(true));
+    }
+    for (k, v) in [("t_min", t.t_min), ("t_max", t.t_max)] {
+        if let Some(v) = v {
+            put(k, num(v));
+        }
+    }
+    if let Some(n) = t.max_steps {
+        put("max_steps", json!(n));
+    }
+    if let Some(n) = &t.normals {
+        put("normals", json!(n));
+    }
+    if let Some(r) = &t.refine {
+        put("refine", json!(r));
+    }
+    for (k, v) in [
+        ("omega", t.omega),
+        ("beta", t.beta),
+        ("kappa", t.kappa),
+        ("lipschitz", t.lipschitz),
+    ] {
+        if let Some(v) = v {
+            put(k, num(v));
+        }
+    }
+    if let Some(bg) = t.background {
+        put("background", vec3(bg));
+    }
+    if t.shadows || t.no_shadows {
+        put("shadows", json!(t.shadows));
+    }
+    if t.ao || t.no_ao {
+        put("ao", json!(t.ao));
+    }
+    let mut c = Map::new();
+    for (k, v) in [
+        ("position", t.camera_pos),
+        ("look_at", t.look_at),
+        ("up", t.up),
+    ] {
+        if let Some(v) = v {
+            c.insert(k.into(), vec3(v));
+        }
+    }
+    if let Some(fov) = t.fov {
+        c.insert("fov".into(), num(fov));
+        c.insert("projection".into(), json!("perspective"));
+        c.insert("height".into(), Value::Null);
+    }
+    if let Some(h) = t.orthographic {
+        c.insert("projection".into(), json!("orthographic"));
+        c.insert("height".into(), num(h));
+    }
+    (Value::Object(s), Value::Object(c))
 }
 
 /// The outcomes a user must be told of when there are any: rays ended on a

@@ -1866,14 +1866,14 @@ fn dask_without_python_says_what_to_install() {
         s(&scene),
         "--frames",
         "2",
-        "--eps",
-        "1e-3",
+        "--stats",
+        "s.json",
         "--dask",
         "tcp://127.0.0.1:9",
     ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        stderr(&o).contains("--eps/--pixel-eps cannot be used with --dask"),
+        stderr(&o).contains("--stats cannot be used with --dask"),
         "{}",
         stderr(&o)
     );
@@ -1881,6 +1881,68 @@ fn dask_without_python_says_what_to_install() {
     let o = sdfray(&["render", s(&scene), "--dask", "tcp://127.0.0.1:9"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(!out.exists());
+}
+
+/// `--dask` hands every render and camera flag to the workers: the
+/// interpreter it runs (here a script that records its arguments) gets them
+/// as JSON objects of Python's keywords.
+#[cfg(unix)]
+#[test]
+fn dask_forwards_the_render_and_camera_flags() {
+    use std::os::unix::fs::PermissionsExt;
+    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    let record = dir.path().join("args.txt");
+    let fake = dir.path().join("python");
+    std::fs::write(
+        &fake,
+        format!(
+            "#!/bin/sh\nprintf '%s\\n' \"$@\" > '{}'\n",
+            record.display()
+        ),
+    )
+    .unwrap();
+    std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let o = Command::new(BIN)
+        .args(["render", s(&scene), "--frames", "3", "--orbit", "90"])
+        .args(["--size", "40x30", "--method", "segment", "--eps", "0.001"])
+        .args(["--spp", "4", "--no-prune", "--no-shadows", "--ao"])
+        .args(["--background", "0.1,0.2,0.3", "--kappa", "1.7"])
+        .args(["--camera-pos", "0,1,-5", "--orthographic", "2.5"])
+        .args(["--dask", "tcp://127.0.0.1:9", "-o"])
+        .arg(dir.path().join("t.png"))
+        .env("SDFRAY_PYTHON", &fake)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&record).unwrap();
+    let args: Vec<&str> = text.lines().collect();
+    let after = |flag: &str| {
+        let at = args.iter().position(|a| *a == flag).expect(flag);
+        serde_json::from_str::<serde_json::Value>(args[at + 1]).unwrap()
+    };
+    assert_eq!(
+        after("--settings"),
+        serde_json::json!({
+            "width": 40, "height": 30, "method": "segment", "eps": 0.001,
+            "pixel_eps": false, "spp": 4, "prune": false, "shadows": false,
+            "ao": true, "background": [0.1, 0.2, 0.3], "kappa": 1.7
+        })
+    );
+    assert_eq!(
+        after("--camera"),
+        serde_json::json!({
+            "position": [0.0, 1.0, -5.0], "projection": "orthographic", "height": 2.5
+        })
+    );
+    assert_eq!(
+        args[args.iter().position(|a| *a == "--frames").unwrap() + 1],
+        "3"
+    );
+    assert_eq!(
+        args[args.iter().position(|a| *a == "--orbit").unwrap() + 1],
+        "90"
+    );
 }
 
 #[test]
@@ -1905,4 +1967,134 @@ fn shader_the_readme_command_works_as_typed() {
     assert_ok(&o);
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.contains("void mainImage("), "{text}");
+}
+
+/// Every setting a scene file holds, given instead as flags and `--set`:
+/// the same settings record and the same image.
+#[test]
+fn flags_and_set_give_what_scene_keys_give() {
+    let keys = r#"
+method = "segment"
+eps = 0.0005
+max_steps = 300
+t_min = 0.5
+t_max = 50.0
+lipschitz = 1.5
+kappa = 1.3
+min_step = 0.002
+packet = 128
+normals = "central"
+prune_tiles = [32, 8]
+spp = 4
+shadows = false
+ao = true
+background = [0.1, 0.2, 0.3]
+ambient = 0.5
+specular = 0.1
+"#;
+    let shape = "[camera]\nposition = [0, 0.5, 4]\nfov = 40\n\n[shape]\ntype = \"torus\"\nmajor = 1\nminor = 0.3\n";
+    let dir = tempfile::tempdir().unwrap();
+    let with_keys = dir.path().join("keys.toml");
+    std::fs::write(
+        &with_keys,
+        format!("[render]\nwidth = 12\nheight = 10\n{keys}\n{shape}"),
+    )
+    .unwrap();
+    let bare = dir.path().join("bare.toml");
+    std::fs::write(&bare, shape).unwrap();
+    let run = |scene: &Path, extra: &[&str], name: &str| {
+        let png = dir.path().join(format!("{name}.png"));
+        let stats = dir.path().join(format!("{name}.json"));
+        let mut args = vec!["render", s(scene), "-o", s(&png), "--stats", s(&stats)];
+        args.extend_from_slice(extra);
+        let o = sdfray(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let stats: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        (std::fs::read(&png).unwrap(), stats["settings"].clone())
+    };
+    let (png_keys, settings_keys) = run(&with_keys, &[], "keys");
+    let (png_flags, settings_flags) = run(
+        &bare,
+        &[
+            "--size",
+            "12x10",
+            "--method",
+            "segment",
+            "--eps",
+            "0.0005",
+            "--max-steps",
+            "300",
+            "--t-min",
+            "0.5",
+            "--t-max",
+            "50",
+            "--lipschitz",
+            "1.5",
+            "--kappa",
+            "1.3",
+            "--set",
+            "min_step=0.002",
+            "--set",
+            "packet=128",
+            "--normals",
+            "central",
+            "--prune-tiles",
+            "32,8",
+            "--spp",
+            "4",
+            "--no-shadows",
+            "--ao",
+            "--background",
+            "0.1,0.2,0.3",
+            "--set",
+            "ambient=0.5",
+            "--set",
+            "specular=0.1",
+        ],
+        "flags",
+    );
+    assert_eq!(settings_keys, settings_flags);
+    assert_eq!(settings_keys["min_step"].as_f64(), Some(0.002));
+    assert_eq!(settings_keys["packet"], serde_json::json!(128));
+    assert!(png_keys == png_flags, "the images differ");
+    // --set reaches any setting by its scene key, and wins over the file.
+    let (_, over) = run(&with_keys, &["--set", "min_step=0.004"], "over");
+    assert_eq!(over["min_step"].as_f64(), Some(0.004));
+    // Unknown names and values of the wrong kind name the setting; a setting
+    // of another method is refused, not dropped.
+    for (flag, expect) in [
+        ("min_stpe=1", "unknown parameter `min_stpe`"),
+        ("packet=1.5", "`packet` must be a whole number"),
+        ("shadows=2", "`shadows` must be True or False"),
+        ("nonsense", "expected NAME=VALUE"),
+    ] {
+        let o = sdfray(&[
+            "render",
+            s(&bare),
+            "-o",
+            s(&dir.path().join("x.png")),
+            "--set",
+            flag,
+        ]);
+        assert_eq!(o.status.code(), Some(1), "{flag}");
+        assert!(stderr(&o).contains(expect), "{flag}: {}", stderr(&o));
+    }
+    let o = sdfray(&[
+        "render",
+        s(&bare),
+        "-o",
+        s(&dir.path().join("x.png")),
+        "--method",
+        "sphere",
+        "--kappa",
+        "1.2",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("`kappa` is a parameter of method segment"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("x.png").exists());
 }

@@ -63,7 +63,20 @@ fn u64_at(b: &[u8], at: usize) -> u64 {
 impl GridMips {
     /// Writes every level to a `.sdfgrid` file (see the module documentation).
     pub fn write(&self, path: impl AsRef<Path>) -> Result<()> {
-        let path = path.as_ref();
+        write_atomic(path.as_ref(), |w| self.write_to(w))
+    }
+
+    /// The bytes of the `.sdfgrid` file [`GridMips::write`] writes.
+    #[must_use]
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.memory_bytes() + HEADER_BYTES);
+        self.write_to(&mut out)
+            .expect("writing to memory does not fail");
+        out
+    }
+
+    /// Writes the `.sdfgrid` bytes to `w`.
+    fn write_to(&self, w: &mut dyn Write) -> std::io::Result<()> {
         let fine = self.fine();
         let b = fine.bounds();
         let mut header = Vec::with_capacity(HEADER_BYTES + LEVEL_BYTES * self.level_count());
@@ -89,22 +102,32 @@ impl GridMips {
             let bytes = (level.node_count() * level.storage().bytes_per_value()) as u64;
             header.extend_from_slice(&bytes.to_le_bytes());
         }
-        write_atomic(path, |w| {
-            w.write_all(&header)?;
-            for level in self.levels() {
-                w.write_all(&level.samples().to_le_bytes())?;
-            }
-            Ok(())
-        })
+        w.write_all(&header)?;
+        for level in self.levels() {
+            w.write_all(&level.samples().to_le_bytes())?;
+        }
+        Ok(())
     }
 
     /// Reads a `.sdfgrid` file, checking it (see the module documentation).
     pub fn read(path: impl AsRef<Path>) -> Result<GridMips> {
         let path = path.as_ref();
-        let corrupt = |why: String| GridError::corrupt(path, why);
         let mut file =
             sdfray_shape::files::open_regular(path).map_err(|e| GridError::io(path, e))?;
         let file_len = file.metadata().map_err(|e| GridError::io(path, e))?.len();
+        GridMips::read_from(&mut file, file_len, path)
+    }
+
+    /// Reads the bytes of a `.sdfgrid` file ([`GridMips::to_bytes`]),
+    /// checking them as [`GridMips::read`] checks a file; errors name
+    /// `label` as the file.
+    pub fn from_bytes(bytes: &[u8], label: impl AsRef<Path>) -> Result<GridMips> {
+        GridMips::read_from(&mut &bytes[..], bytes.len() as u64, label.as_ref())
+    }
+
+    /// Reads `file_len` bytes of a `.sdfgrid` file from `file`.
+    fn read_from(file: &mut dyn Read, file_len: u64, path: &Path) -> Result<GridMips> {
+        let corrupt = |why: String| GridError::corrupt(path, why);
         if file_len < HEADER_BYTES as u64 {
             return Err(corrupt(format!(
                 "{file_len} bytes is too short for an .sdfgrid header"

@@ -330,4 +330,7 @@ impl GridField for GridMips {
             self.levels.len()
         )
     }
+    fn to_bytes(&self) -> Option<Vec<u8>> {
+        Some(GridMips::to_bytes(self))
+    }
 }

@@ -43,6 +43,70 @@ fn sdfgrid_round_trips_every_storage_and_level() {
 }
 
 #[test]
+fn sdfgrid_bytes_are_the_file_and_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let mips = torus_mips(Storage::U16);
+    let path = dir.path().join("t.sdfgrid");
+    mips.write(&path).unwrap();
+    let bytes = mips.to_bytes();
+    assert_eq!(bytes, std::fs::read(&path).unwrap());
+    assert_eq!(GridMips::from_bytes(&bytes, "bytes").unwrap(), mips);
+    // Cut short: an error naming the label, no panic.
+    let err = GridMips::from_bytes(&bytes[..bytes.len() - 1], "cut.sdfgrid").unwrap_err();
+    assert!(err.to_string().contains("cut.sdfgrid"), "{err}");
+}
+
+/// A grid inside a larger graph travels as shape bytes and reads back to a
+/// shape with the same value, bit for bit, at random points.
+#[test]
+fn shapes_holding_grids_turn_into_bytes_and_back() {
+    use sdfray_shape::wire;
+    use std::sync::Arc;
+    let grid = Shape::grid(Arc::new(torus_mips(Storage::U8)));
+    let ball = Shape::sphere(0.3)
+        .unwrap()
+        .translate(Vec3::new(0.0, 0.6, 0.0))
+        .unwrap();
+    let shape = grid
+        .union(&ball)
+        .intersection(&grid.translate(Vec3::new(0.1, 0.0, 0.0)).unwrap(), 0.0)
+        .unwrap();
+    let bytes = wire::encode(&shape).unwrap();
+    // The grid, used twice, is written once.
+    let one = torus_mips(Storage::U8).to_bytes().len();
+    assert!(bytes.len() < one * 2, "{} bytes", bytes.len());
+    let read = |b: &[u8]| -> Result<Arc<dyn sdfray_shape::GridField>, String> {
+        GridMips::from_bytes(b, "grid")
+            .map(|g| Arc::new(g) as Arc<dyn sdfray_shape::GridField>)
+            .map_err(|e| e.to_string())
+    };
+    let back = wire::decode_all_with(&bytes, &read).unwrap().remove(0);
+    let mut eval = sdfray_eval::GradientEvaluator::new(&sdfray_tape::Tape::new(&shape).unwrap());
+    let mut eval_back =
+        sdfray_eval::GradientEvaluator::new(&sdfray_tape::Tape::new(&back).unwrap());
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 40) as f32 / (1u64 << 24) as f32) * 2.4 - 1.2
+    };
+    for _ in 0..2000 {
+        let p = Vec3::new(rnd(), rnd(), rnd());
+        let ((v, g), (w, h)) = (eval.eval(p), eval_back.eval(p));
+        assert_eq!(v.to_bits(), w.to_bits(), "{p}");
+        assert_eq!(
+            g.to_array().map(f32::to_bits),
+            h.to_array().map(f32::to_bits),
+            "{p}"
+        );
+    }
+    // Without a grid reader the bytes are refused with a message, not misread.
+    let err = wire::decode_all(&bytes).unwrap_err();
+    assert!(err.to_string().contains("grid"), "{err}");
+}
+
+#[test]
 fn npy_round_trips_and_is_indexed_x_y_z() {
     let dir = tempfile::tempdir().unwrap();
     let grid = Grid::from_fn(

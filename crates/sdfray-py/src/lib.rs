@@ -73,6 +73,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mesh::mesh, m)?)?;
     m.add_function(wrap_pyfunction!(mesh::save_mesh, m)?)?;
     m.add_function(wrap_pyfunction!(scene::load_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(scene::settings, m)?)?;
     m.add_function(wrap_pyfunction!(scene::write_scene, m)?)?;
     m.add_function(wrap_pyfunction!(scene::write_text, m)?)?;
     m.add_function(wrap_pyfunction!(scene::describe_shape, m)?)?;

@@ -114,3 +114,14 @@ pub fn write_text(py: Python<'_>, path: PathBuf, text: &str) -> PyResult<()> {
     })
     .map_err(render_error)
 }
+
+/// Every render setting as `(name, kind, traces)`: its scene key and
+/// keyword, what it holds (`"count"`, `"number"`, `"flag"`, `"text"`,
+/// `"counts"`, `"rgb"`) and whether `trace` takes it (else only `render`).
+#[pyfunction]
+pub fn settings() -> Vec<(&'static str, &'static str, bool)> {
+    sdfray_scene::SETTINGS
+        .iter()
+        .map(|s| (s.name, s.kind.name(), s.traces))
+        .collect()
+}

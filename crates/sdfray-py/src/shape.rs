@@ -394,8 +394,13 @@ pub fn encode_shapes<'py>(
 /// The graphs that [`encode_shapes`] wrote, in order.
 #[pyfunction]
 pub fn decode_shapes(py: Python<'_>, data: &[u8]) -> PyResult<Vec<NativeShape>> {
+    let grids = |bytes: &[u8]| -> Result<std::sync::Arc<dyn sdfray_shape::GridField>, String> {
+        sdfray_grid::GridMips::from_bytes(bytes, "pickled grid")
+            .map(|g| std::sync::Arc::new(g) as std::sync::Arc<dyn sdfray_shape::GridField>)
+            .map_err(|e| e.to_string())
+    };
     let roots = py
-        .detach(|| sdfray_shape::wire::decode_all(data))
+        .detach(|| sdfray_shape::wire::decode_all_with(data, &grids))
         .map_err(|e| shape_error(e, None))?;
     Ok(roots.into_iter().map(NativeShape::new).collect())
 }

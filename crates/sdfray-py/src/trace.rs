@@ -108,7 +108,7 @@ pub fn trace<'py>(
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Hits<'py>> {
     let settings =
-        options::trace_settings(shape.shape.lipschitz(), &params(kwargs)?, &[]).map_err(invalid)?;
+        options::trace_settings(shape.shape.lipschitz(), &params(kwargs)?).map_err(invalid)?;
     let origins = Points::extract(origins, "origins")?;
     let directions = Points::extract(directions, "directions")?;
     if origins.len() != directions.len() {

@@ -12,6 +12,8 @@ use serde::de::{
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::fmt;
 
+pub use crate::settings::RenderDesc;
+
 /// Serde reads a derived struct from a map *or* from a sequence of its
 /// fields in order (`[null, null, {}, {...}]`, a camera as
 /// `[[0, 0, 5], [0, 0, 0], [0, 1, 0], 45]`), which no scene file means.
@@ -223,87 +225,6 @@ pub struct LightDesc {
     #[serde(default = "one")]
     pub intensity: f32,
 }
-
-/// Render settings as written; every field is optional and `None` means "the
-/// default" ([`RenderSettings::default`](crate::RenderSettings::default)).
-/// Values are not checked here: the renderer validates method and normal names.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(
-    remote = "Self",
-    deny_unknown_fields,
-    expecting = "render settings: a table/object such as `{ width = 640, method = \"segment\" }`"
-)]
-pub struct RenderDesc {
-    /// Image width in pixels.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub width: Option<u32>,
-    /// Image height in pixels.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub height: Option<u32>,
-    /// Tracer name (`"sphere"`, `"relaxed"`, `"segment"`, `"auto-relaxed"`, ...).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub method: Option<String>,
-    /// Absolute hit tolerance ε.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub eps: Option<f32>,
-    /// Use the pixel-cone ε (grows with distance) instead of `eps`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pixel_eps: Option<bool>,
-    /// Most tracer iterations per ray.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub max_steps: Option<u32>,
-    /// Normal estimator (`"dual"`, `"central"`, `"forward"`, `"tetra"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub normals: Option<String>,
-    /// Tile size of the cone pre-pass; no pre-pass when absent.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub cone_tile: Option<u32>,
-    /// Samples per pixel (anti-aliasing): 1, 4, 9, …, 64.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub spp: Option<u32>,
-    /// Spatial pruning of camera images (interval bounds over a tile hierarchy).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub prune: Option<bool>,
-    /// Tile sizes of the pruning hierarchy, coarsest first.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub prune_tiles: Option<Vec<u32>>,
-    /// Bracket refiner (`"bisection"`, `"illinois"`, `"itp"`, `"newton"`, `"fixed-point"`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub refine: Option<String>,
-    /// Smallest ray parameter.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub t_min: Option<f32>,
-    /// Largest ray parameter.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub t_max: Option<f32>,
-    /// Over-relaxation factor ω of `relaxed`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub omega: Option<f32>,
-    /// β of `accelerated` and `auto-relaxed`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub beta: Option<f32>,
-    /// κ of `segment`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub kappa: Option<f32>,
-    /// Linear RGB colour of rays that miss.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub background: Option<[f32; 3]>,
-    /// Cast shadow rays.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub shadows: Option<bool>,
-    /// Ambient occlusion.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub ao: Option<bool>,
-}
-
-impl RenderDesc {
-    /// Whether nothing is set (so the `render` section can be left out).
-    #[must_use]
-    pub fn is_default(&self) -> bool {
-        *self == RenderDesc::default()
-    }
-}
-
 /// A number (the same on all three axes) or an `[x, y, z]` list.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ScalarOrVec3 {

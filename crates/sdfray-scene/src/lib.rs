@@ -35,7 +35,7 @@
 //! |---|---|
 //! | `camera` | `position` (`[0, 0, 5]`), `look_at` (`[0, 0, 0]`), `up` (`[0, 1, 0]`), `fov` vertical degrees (45), `projection` (`"perspective"` or `"orthographic"`), `height` (the orthographic view's height in world units) |
 //! | `lights` | a list of `{ direction` *or* `position, color ([1, 1, 1]), intensity (1) }`; `direction` is the way the light travels. Absent: one key light; `[]`: none |
-//! | `render` | `width`, `height`, `method`, `eps`, `pixel_eps`, `max_steps`, `normals`, `cone_tile`, `spp`, `prune`, `prune_tiles`, `refine`, `t_min`, `t_max`, `omega`, `beta`, `kappa`, `background`, `shadows`, `ao`: the README's settings table gives each one's meaning and default (the tracer's and shader's own, [`RenderSettings::default`]) |
+//! | `render` | every setting of [`SETTINGS`] (`width`, `height`, `method`, `eps`, ...): [`RenderSettings`] and the README's settings table give each one's meaning and default (the tracer's and shader's own) |
 //! | `shape` | a node (below) |
 //!
 //! Every node is a table/object with a `type` and, optionally, `color` (which
@@ -105,6 +105,7 @@ mod describe;
 mod error;
 mod read;
 mod resolve;
+mod settings;
 mod stack;
 
 pub use build::MAX_DEPTH;
@@ -115,8 +116,9 @@ pub use desc::{
 pub use error::SceneError;
 pub use read::{read_vm_text, Format, MAX_FILE_SIZE};
 pub use resolve::{
-    load, load_allowing, load_str, load_str_allowing, Light, LightKind, LoadedScene, RenderSettings,
+    load, load_allowing, load_str, load_str_allowing, Light, LightKind, LoadedScene,
 };
+pub use settings::{unknown as unknown_setting, Kind, RenderSettings, Setting, Value, SETTINGS};
 
 /// The example scene of the crate documentation, in TOML.
 pub const EXAMPLE_TOML: &str = include_str!("../doc/example.toml");

@@ -1,145 +1,13 @@
 //! Descriptions with their defaults filled in, and the loader.
 
 use crate::build::UNNAMED;
-use crate::desc::{Camera, LightDesc, RenderDesc, SceneFile};
+use crate::desc::{Camera, LightDesc, SceneFile};
 use crate::error::SceneError;
 use crate::read::Format;
+use crate::settings::RenderSettings;
 use glam::Vec3;
 use sdfray_shape::Shape;
 use std::path::{Path, PathBuf};
-
-/// Render settings with every default filled in. Plain data: the renderer
-/// checks method and normal names and ranges. Command-line flags override
-/// these (see [`RenderSettings::apply`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct RenderSettings {
-    /// Image width in pixels; default 512.
-    pub width: u32,
-    /// Image height in pixels; default 512.
-    pub height: u32,
-    /// Tracer name; default `"auto-relaxed"`, or `"segment"` when the scene's
-    /// shape has no known Lipschitz bound (`sdfray_trace::Method::default_for`).
-    pub method: String,
-    /// Absolute hit tolerance; default `1e-4`.
-    pub eps: f32,
-    /// Use the pixel-cone ε instead of `eps`; default false.
-    pub pixel_eps: bool,
-    /// Most iterations per ray; default 256.
-    pub max_steps: u32,
-    /// Normal estimator; default `"dual"`.
-    pub normals: String,
-    /// Cone pre-pass tile size; default none.
-    pub cone_tile: Option<u32>,
-    /// Samples per pixel (an `n × n` grid); default 1.
-    pub spp: u32,
-    /// Spatial pruning of camera images; default true (off with the cone pre-pass).
-    pub prune: bool,
-    /// Tile sizes of the pruning hierarchy, coarsest first; default `[64, 16, 8]`.
-    pub prune_tiles: Vec<u32>,
-    /// Bracket refiner; default none (the method's own).
-    pub refine: Option<String>,
-    /// Smallest ray parameter; default 0.
-    pub t_min: f32,
-    /// Largest ray parameter; default 100.
-    pub t_max: f32,
-    /// ω of `relaxed`; default none (the method's own).
-    pub omega: Option<f32>,
-    /// β of `accelerated` / `auto-relaxed`; default none (the method's own).
-    pub beta: Option<f32>,
-    /// κ of `segment`; default none (the method's own).
-    pub kappa: Option<f32>,
-    /// Linear RGB of rays that miss; default none: the sky gradient.
-    pub background: Option<[f32; 3]>,
-    /// Shadow rays; default true.
-    pub shadows: bool,
-    /// Ambient occlusion; default false.
-    pub ao: bool,
-}
-
-impl Default for RenderSettings {
-    /// The tracer's and the shader's own defaults ([`sdfray_trace::Settings`],
-    /// [`sdfray_render::Shading`]), so that a scene file, the command line,
-    /// Python and Rust agree on every setting not given.
-    fn default() -> RenderSettings {
-        let trace = sdfray_trace::Settings::default();
-        let shading = sdfray_render::Shading::default();
-        let size = sdfray_render::RenderOptions::default();
-        RenderSettings {
-            width: size.width,
-            height: size.height,
-            method: trace.method.name().into(),
-            eps: trace.eps,
-            pixel_eps: trace.pixel_eps,
-            max_steps: trace.max_steps,
-            normals: size.normals.name().into(),
-            cone_tile: size.cone_tile,
-            spp: size.spp,
-            prune: !trace.prune.is_empty(),
-            prune_tiles: if trace.prune.is_empty() {
-                sdfray_trace::DEFAULT_PRUNE_TILES.to_vec()
-            } else {
-                trace.prune.clone()
-            },
-            refine: trace.refine.map(|r| r.name().into()),
-            t_min: trace.t_min,
-            t_max: trace.t_max,
-            omega: None,
-            beta: None,
-            kappa: None,
-            background: None,
-            shadows: shading.shadows,
-            ao: shading.ambient_occlusion,
-        }
-    }
-}
-
-impl RenderSettings {
-    /// Overwrites every setting that `desc` sets, leaving the others.
-    pub fn apply(&mut self, desc: &RenderDesc) {
-        fn set<T: Clone>(slot: &mut T, value: &Option<T>) {
-            if let Some(v) = value {
-                *slot = v.clone();
-            }
-        }
-        fn set_opt<T: Clone>(slot: &mut Option<T>, value: &Option<T>) {
-            if value.is_some() {
-                slot.clone_from(value);
-            }
-        }
-        set(&mut self.width, &desc.width);
-        set(&mut self.height, &desc.height);
-        set(&mut self.method, &desc.method);
-        set(&mut self.eps, &desc.eps);
-        set(&mut self.pixel_eps, &desc.pixel_eps);
-        set(&mut self.max_steps, &desc.max_steps);
-        set(&mut self.normals, &desc.normals);
-        set_opt(&mut self.cone_tile, &desc.cone_tile);
-        set(&mut self.spp, &desc.spp);
-        set(&mut self.prune, &desc.prune);
-        set(&mut self.prune_tiles, &desc.prune_tiles);
-        set_opt(&mut self.refine, &desc.refine);
-        set(&mut self.t_min, &desc.t_min);
-        set(&mut self.t_max, &desc.t_max);
-        set_opt(&mut self.omega, &desc.omega);
-        set_opt(&mut self.beta, &desc.beta);
-        set_opt(&mut self.kappa, &desc.kappa);
-        if desc.background.is_some() {
-            self.background = desc.background;
-        }
-        set(&mut self.shadows, &desc.shadows);
-        set(&mut self.ao, &desc.ao);
-    }
-}
-
-impl RenderDesc {
-    /// The defaults overwritten by what this description sets.
-    #[must_use]
-    pub fn resolve(&self) -> RenderSettings {
-        let mut settings = RenderSettings::default();
-        settings.apply(self);
-        settings
-    }
-}
 
 /// What kind of light, and where.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -317,13 +185,9 @@ impl SceneFile {
             path: "camera".into(),
             message,
         })?;
-        let mut render = self.render.resolve();
-        if self.render.method.is_none() {
-            // No method in the file: one that is conservative for this field.
-            render.method = sdfray_trace::Method::default_for(shape.lipschitz(), None)
-                .name()
-                .into();
-        }
+        let mut render = RenderSettings::default();
+        // No method in the file: one that is conservative for this field.
+        render.apply_for_shape(&self.render, shape.lipschitz(), false);
         Ok(LoadedScene {
             shape,
             camera,

@@ -26,4 +26,12 @@ pub trait GridField: Send + Sync + std::fmt::Debug {
     fn exactness(&self) -> Exactness;
     /// A short description for `info` (`"grid 128³ u8"`).
     fn describe(&self) -> String;
+    /// The grid as bytes that the reader given to
+    /// [`wire::decode_all_with`](crate::wire::decode_all_with) turns back
+    /// into the same grid, bit for bit (for `sdfray-grid`'s grids: their
+    /// `.sdfgrid` file); `None` where the grid cannot be written, which
+    /// makes [`wire::encode`](crate::wire::encode) refuse a shape holding it.
+    fn to_bytes(&self) -> Option<Vec<u8>> {
+        None
+    }
 }

@@ -14,9 +14,11 @@
 //! position in [`TAGS`]) and its fields; a child is the index of a node
 //! before it (u32); then the number of roots (u32) and their indices (u32
 //! each): several graphs that share parts are written together, each shared
-//! node once ([`encode_all`]). Voxel grids (a
-//! [`GridField`](crate::GridField) behind a trait object) are not written:
-//! [`encode`] refuses them.
+//! node once ([`encode_all`]). A voxel grid (a
+//! [`GridField`](crate::GridField) behind a trait object) is written as the
+//! length (u64) and bytes of [`GridField::to_bytes`](crate::GridField::to_bytes),
+//! and read back by the grid reader given to [`decode_all_with`]; [`encode`]
+//! refuses a grid that cannot be written.
 
 use crate::ease::Ease;
 use crate::{Axis, BinaryOp, BlobSet, Falloff, Node, Shape, ShapeError, Skeleton, UnaryOp};
@@ -26,7 +28,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 const MAGIC: &[u8; 8] = b"SDFSHAPE";
-const VERSION: u32 = 1;
+const VERSION: u32 = 2;
 
 /// The node kinds in tag order ([`Shape::kind`] names).
 pub const TAGS: [&str; 46] = [
@@ -305,11 +307,15 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
                 }
             }
             Node::Grid(field) => {
-                return Err(refused(format!(
-                    "a shape holding a voxel grid ({}) cannot be turned into bytes yet: save \
-                     the grid (.sdfgrid) where the other process can read it, and load it there",
-                    field.describe()
-                )))
+                let bytes = field.to_bytes().ok_or_else(|| {
+                    refused(format!(
+                        "a shape holding this voxel grid ({}) cannot be turned into bytes: \
+                         save the grid where the other process can read it, and load it there",
+                        field.describe()
+                    ))
+                })?;
+                w.0.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
+                w.0.extend_from_slice(&bytes);
             }
             Node::Var(axis) => w.0.push(match axis {
                 Axis::X => 0,
@@ -357,6 +363,20 @@ pub fn decode(bytes: &[u8]) -> Result<Shape, ShapeError> {
 /// # Errors
 /// As [`decode`], but any number of graphs is fine.
 pub fn decode_all(bytes: &[u8]) -> Result<Vec<Shape>, ShapeError> {
+    decode_all_with(bytes, &|_| {
+        Err("this reader of shape bytes reads no voxel grids (sdfray-grid's reader does)".into())
+    })
+}
+
+/// A reader of the grids in shape bytes: the bytes of one
+/// [`GridField::to_bytes`](crate::GridField::to_bytes) to the grid, or why not.
+pub type GridReader = dyn Fn(&[u8]) -> Result<Arc<dyn crate::GridField>, String>;
+
+/// As [`decode_all`], with `grids` reading the voxel grids the bytes hold.
+///
+/// # Errors
+/// As [`decode`], and where `grids` refuses a grid's bytes.
+pub fn decode_all_with(bytes: &[u8], grids: &GridReader) -> Result<Vec<Shape>, ShapeError> {
     let mut r = Reader { bytes, at: 0 };
     if r.take(8)? != MAGIC {
         return Err(refused("not sdfray shape bytes (wrong magic)".into()));
@@ -378,7 +398,7 @@ pub fn decode_all(bytes: &[u8]) -> Result<Vec<Shape>, ShapeError> {
         let kind = *TAGS
             .get(tag as usize)
             .ok_or_else(|| refused(format!("unknown node tag {tag}")))?;
-        let node = read_node(kind, &mut r, &nodes)?;
+        let node = read_node(kind, &mut r, &nodes, grids)?;
         nodes.push(Shape::from_node(node));
     }
     let count = r.u32()? as usize;
@@ -405,7 +425,12 @@ pub fn decode_all(bytes: &[u8]) -> Result<Vec<Shape>, ShapeError> {
     Ok(roots)
 }
 
-fn read_node(kind: &str, r: &mut Reader<'_>, nodes: &[Shape]) -> Result<Node, ShapeError> {
+fn read_node(
+    kind: &str,
+    r: &mut Reader<'_>,
+    nodes: &[Shape],
+    grids: &GridReader,
+) -> Result<Node, ShapeError> {
     let child = |r: &mut Reader<'_>| -> Result<Shape, ShapeError> {
         let i = r.u32()? as usize;
         nodes.get(i).cloned().ok_or_else(|| {
@@ -632,6 +657,13 @@ fn read_node(kind: &str, r: &mut Reader<'_>, nodes: &[Shape]) -> Result<Node, Sh
                 .collect::<Result<_, ShapeError>>()?;
             Node::Blobs(Arc::new(BlobSet::new(skeletons, falloff, threshold)))
         }
+        "grid" => {
+            let len = u64::from(r.u32()?) | (u64::from(r.u32()?) << 32);
+            let len =
+                usize::try_from(len).map_err(|_| refused(format!("a grid of {len} bytes")))?;
+            let data = r.take(len)?;
+            Node::Grid(grids(data).map_err(|e| refused(format!("voxel grid: {e}")))?)
+        }
         "var" => Node::Var(match r.u8()? {
             0 => Axis::X,
             1 => Axis::Y,
@@ -844,7 +876,8 @@ mod tests {
             }
             seen
         };
-        // Every tag but the grid's is exercised.
+        // Every tag but the grid's is exercised (grids: sdfray-grid's
+        // `tests/files.rs`, which has a grid writer and reader).
         for tag in TAGS {
             assert!(tag == "grid" || used.contains(tag), "{tag} untested");
         }
