@@ -73,7 +73,7 @@ struct CellCase {
 const NONE: u8 = u8::MAX;
 
 /// The two corners of cell edge `e`, lower first.
-fn edge_corners(e: usize) -> (u8, u8) {
+pub(crate) fn edge_corners(e: usize) -> (u8, u8) {
     let a = e / 4;
     let (b, c) = ((a + 1) % 3, (a + 2) % 3);
     let o1 = (e & 1) as u8;

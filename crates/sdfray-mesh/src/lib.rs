@@ -65,7 +65,9 @@
 //! | [`trimesh`] | [`TriMesh`]: topology, Euler characteristic, volume, bounds |
 //! | [`write`] | STL, OBJ, PLY, glTF binary and 3MF files, atomic writes |
 
+pub mod cubes;
 pub mod dual;
+mod edges;
 pub mod error;
 pub mod march;
 pub mod trimesh;

@@ -80,18 +80,28 @@ pub enum Algorithm {
     /// Marching tetrahedra (this module): vertices on grid edges, always
     /// watertight and manifold, smooth (edges and corners are cut off).
     MarchingTetrahedra,
+    /// Marching cubes ([`crate::cubes`]): vertices on grid edges, polygons
+    /// per cell with ambiguous faces settled by the asymptotic decider;
+    /// watertight and manifold, smooth, with about the triangles of dual
+    /// contouring.
+    MarchingCubes,
 }
 
 impl Algorithm {
     /// Every algorithm.
-    pub const ALL: [Algorithm; 2] = [Algorithm::DualContouring, Algorithm::MarchingTetrahedra];
+    pub const ALL: [Algorithm; 3] = [
+        Algorithm::DualContouring,
+        Algorithm::MarchingTetrahedra,
+        Algorithm::MarchingCubes,
+    ];
 
-    /// The short name: `dc` or `mt`.
+    /// The short name: `dc`, `mt` or `mc`.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Algorithm::DualContouring => "dc",
             Algorithm::MarchingTetrahedra => "mt",
+            Algorithm::MarchingCubes => "mc",
         }
     }
 }
@@ -99,13 +109,15 @@ impl Algorithm {
 impl std::str::FromStr for Algorithm {
     type Err = MeshError;
 
-    /// `dc` (or `dual-contouring`) and `mt` (or `marching-tetrahedra`).
+    /// `dc` (or `dual-contouring`), `mt` (or `marching-tetrahedra`) and
+    /// `mc` (or `marching-cubes`).
     fn from_str(s: &str) -> Result<Algorithm> {
         match s.to_ascii_lowercase().as_str() {
             "dc" | "dual-contouring" => Ok(Algorithm::DualContouring),
             "mt" | "marching-tetrahedra" => Ok(Algorithm::MarchingTetrahedra),
+            "mc" | "marching-cubes" => Ok(Algorithm::MarchingCubes),
             _ => Err(MeshError::InvalidParameter(format!(
-                "unknown algorithm {s:?} (expected dc or mt; marching cubes is not implemented)"
+                "unknown algorithm {s:?} (expected dc, mt or mc)"
             ))),
         }
     }
@@ -269,6 +281,9 @@ pub fn mesh_shape_watched(
         }
         Algorithm::DualContouring => {
             crate::dual::contour(&grid, &tape, &values, options.refine_steps, progress)?
+        }
+        Algorithm::MarchingCubes => {
+            crate::cubes::contour(&grid, &tape, &values, options.refine_steps, progress)?
         }
     };
     check()?;

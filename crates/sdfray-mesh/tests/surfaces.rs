@@ -81,8 +81,7 @@ fn sphere_box_and_torus_are_watertight_with_their_euler_characteristic() {
     ] {
         for (resolution, algorithm) in [16, 48]
             .into_iter()
-            .zip(Algorithm::ALL)
-            .chain([16, 48].into_iter().zip(Algorithm::ALL.into_iter().rev()))
+            .flat_map(|r| Algorithm::ALL.map(|a| (r, a)))
         {
             let m = mesh_with(&shape, resolution, &with(algorithm));
             let name = format!("{name} by {} at {resolution}", algorithm.name());
@@ -211,6 +210,7 @@ fn exact_zeros_at_nodes_keep_the_mesh_watertight() {
     for (algorithm, tolerance) in [
         (Algorithm::MarchingTetrahedra, 1e-5),
         (Algorithm::DualContouring, 2e-4),
+        (Algorithm::MarchingCubes, 1e-5),
     ] {
         let m = mesh_shape(&shape, &region, 16, &with(algorithm)).unwrap();
         assert_watertight("box on nodes", &m);
@@ -397,4 +397,86 @@ fn dual_contouring_vertices_lie_near_the_surface_and_enclose_the_volume() {
     );
     assert!(error.abs() < 0.01, "volume off by {:.3}%", error * 100.0);
     assert!(m.triangles.len() < mt.triangles.len());
+}
+
+#[test]
+fn marching_cubes_vertices_lie_near_the_surface_and_enclose_the_volume() {
+    let (major, minor) = (1.0, 0.35);
+    let torus = Shape::torus(major, minor).unwrap();
+    let torus_distance =
+        |p: Vec3| ((Vec3::new(p.x, 0.0, p.z).length() - major).hypot(p.y) - minor).abs();
+    let mc = with(Algorithm::MarchingCubes);
+    for (name, shape, distance, volume) in [
+        (
+            "sphere",
+            sphere(),
+            &sphere_distance as &dyn Fn(Vec3) -> f32,
+            4.0 / 3.0 * PI,
+        ),
+        (
+            "box",
+            cuboid(),
+            &box_distance,
+            BOX_SIZE.as_dvec3().element_product(),
+        ),
+        (
+            "torus",
+            torus.clone(),
+            &torus_distance,
+            2.0 * PI * PI * f64::from(major) * f64::from(minor).powi(2),
+        ),
+    ] {
+        for resolution in [48, 128] {
+            let h = cell(&shape, resolution);
+            let m = mesh_with(&shape, resolution, &mc);
+            let name = format!("{name} at {resolution}");
+            assert_watertight(&name, &m);
+            let error = max_error(&m, distance, h);
+            let off = (m.signed_volume() - volume) / volume;
+            eprintln!(
+                "{name}: {} triangles, vertices within {error:.2e} cells, volume off {:.4}%",
+                m.triangles.len(),
+                off * 100.0
+            );
+            assert!(error <= 0.5, "{name}: {error} cells");
+            if resolution == 128 {
+                assert!(
+                    off.abs() < 0.01,
+                    "{name}: volume off by {:.3}%",
+                    off * 100.0
+                );
+            }
+        }
+    }
+    // About the triangles of dual contouring, a third of marching tetrahedra's.
+    let m = mesh_with(&sphere(), 64, &mc);
+    let dc = mesh_with(&sphere(), 64, &MeshOptions::default());
+    let mt = mesh(&sphere(), 64);
+    let (n, d, t) = (m.triangles.len(), dc.triangles.len(), mt.triangles.len());
+    assert!(
+        n < t / 2 && n.abs_diff(d) < d / 10,
+        "mc {n}, dc {d}, mt {t}"
+    );
+}
+
+#[test]
+fn marching_cubes_settles_ambiguous_faces_the_same_way_on_both_sides() {
+    // Balls along the diagonals of cells' faces, touching within a cell:
+    // many faces whose corners alternate in sign, decided both ways.
+    let mut balls = Vec::new();
+    for i in 0..4 {
+        for j in 0..4 {
+            let c = Vec3::new(
+                i as f32 * 0.31,
+                j as f32 * 0.29 + (i % 2) as f32 * 0.15,
+                0.0,
+            );
+            balls.push(Shape::sphere(0.16).unwrap().translate(c).unwrap());
+        }
+    }
+    let shape = Shape::union_all(balls, 0.0).unwrap();
+    for resolution in [17, 23, 31, 40] {
+        let m = mesh_with(&shape, resolution, &with(Algorithm::MarchingCubes));
+        assert_watertight(&format!("balls at {resolution}"), &m);
+    }
 }

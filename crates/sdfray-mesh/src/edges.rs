@@ -1,0 +1,135 @@
+//! The crossed grid edges and active cells of a grid of node values, shared
+//! by dual contouring ([`crate::dual`]) and marching cubes
+//! ([`crate::cubes`]): one pass over the nodes, layer by layer in parallel,
+//! that names each grid edge along an axis whose nodes disagree in sign
+//! (lowest node × 7 + direction − 1, as marching tetrahedra names its
+//! edges) and hands each cell whose corners disagree to the algorithm.
+
+use crate::error::{MeshError, Result};
+use crate::march::NodeGrid;
+use rayon::prelude::*;
+
+/// Whether a node value counts as inside: negative. 0 counts as outside,
+/// the same everywhere, so a node on the surface cannot open a hole.
+#[inline]
+pub(crate) fn inside(value: f32) -> bool {
+    value < 0.0
+}
+
+/// The crossed edges of a grid and the algorithm's records of its active
+/// cells, layer by layer.
+pub(crate) struct Crossings<'a, T> {
+    grid: &'a NodeGrid,
+    values: &'a [f32],
+    /// Per layer of nodes (k), the records of its active cells in index order.
+    pub(crate) cells: Vec<Vec<T>>,
+    /// The crossed edges' names in index order.
+    pub(crate) names: Vec<u64>,
+    /// By node, the index of its first crossed edge (`u32::MAX` for none).
+    first_edge: Vec<u32>,
+}
+
+impl<'a, T: Send + Sync> Crossings<'a, T> {
+    /// Scans the grid; `cell(node, mask, corner values)` makes the record of
+    /// the active cell with lowest node `node` and inside mask `mask` (bit c
+    /// for corner c = x + 2y + 4z), or none.
+    pub(crate) fn scan(
+        grid: &'a NodeGrid,
+        values: &'a [f32],
+        cell: impl Fn(usize, u8, &[f32; 8]) -> Option<T> + Sync,
+    ) -> Result<Self> {
+        let [nx, ny, nz] = grid.dims;
+        let slab = nx * ny;
+        let layers: Vec<(Vec<T>, Vec<u64>)> = (0..nz)
+            .into_par_iter()
+            .map(|k| {
+                let (mut cells, mut names) = (Vec::new(), Vec::new());
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let n = i + j * nx + k * slab;
+                        let bits = crossed_bits(grid, values, n);
+                        for axis in 0..3 {
+                            if bits & (1 << axis) != 0 {
+                                names.push(n as u64 * 7 + (1u64 << axis) - 1);
+                            }
+                        }
+                        if i + 1 < nx && j + 1 < ny && k + 1 < nz {
+                            let mut corner = [0f32; 8];
+                            let mut mask = 0u8;
+                            for (c, v) in corner.iter_mut().enumerate() {
+                                *v = values[n + (c & 1) + ((c >> 1) & 1) * nx + (c >> 2) * slab];
+                                mask |= u8::from(inside(*v)) << c;
+                            }
+                            if mask != 0 && mask != 0xff {
+                                if let Some(record) = cell(n, mask, &corner) {
+                                    cells.push(record);
+                                }
+                            }
+                        }
+                    }
+                }
+                (cells, names)
+            })
+            .collect();
+        let edge_count: usize = layers.iter().map(|(_, names)| names.len()).sum();
+        if edge_count > u32::MAX as usize {
+            return Err(MeshError::TooManyVertices(edge_count as u64));
+        }
+        let mut first_edge = vec![u32::MAX; values.len()];
+        let mut offsets = Vec::with_capacity(nz);
+        let mut e = 0u32;
+        for (_, names) in &layers {
+            offsets.push(e);
+            e += names.len() as u32;
+        }
+        first_edge
+            .par_chunks_mut(slab)
+            .zip(layers.par_iter().zip(offsets))
+            .enumerate()
+            .for_each(|(k, (fe, ((_, names), mut e)))| {
+                let mut last = usize::MAX;
+                for &name in names {
+                    let n = (name / 7) as usize;
+                    if n != last {
+                        fe[n - k * slab] = e;
+                        last = n;
+                    }
+                    e += 1;
+                }
+            });
+        let (cells, names): (Vec<_>, Vec<_>) = layers.into_iter().unzip();
+        Ok(Crossings {
+            grid,
+            values,
+            cells,
+            names: names.concat(),
+            first_edge,
+        })
+    }
+}
+
+impl<T> Crossings<'_, T> {
+    /// The index in [`Self::names`] of the crossed edge from `node` along
+    /// `axis` (which must be crossed).
+    #[inline]
+    pub(crate) fn edge(&self, node: usize, axis: usize) -> usize {
+        let below = crossed_bits(self.grid, self.values, node) & ((1 << axis) - 1);
+        self.first_edge[node] as usize + below.count_ones() as usize
+    }
+}
+
+/// The axes along which the edges from node `n` are crossed (bit per axis).
+#[inline]
+pub(crate) fn crossed_bits(grid: &NodeGrid, values: &[f32], n: usize) -> u8 {
+    let [nx, ny, nz] = grid.dims;
+    let [i, j, k] = grid.unindex(n);
+    let s = inside(values[n]);
+    let step = [1, nx, nx * ny];
+    let mut bits = 0;
+    for (axis, ok) in [i + 1 < nx, j + 1 < ny, k + 1 < nz].into_iter().enumerate() {
+        if ok && inside(values[n + step[axis]]) != s {
+            bits |= 1 << axis;
+        }
+    }
+    bits
+}
