@@ -41,6 +41,7 @@
 //! not the manifold dual contouring of Schaefer, Ju and Warren, which splits
 //! such vertices on an octree; that is not done here.
 
+use crate::edges::Crossings;
 use crate::error::{MeshError, Result};
 use crate::march::{EdgeBatch, NodeGrid, VERTEX_BATCH};
 use crate::trimesh::TriMesh;
@@ -125,10 +126,6 @@ static CASES: LazyLock<[CellCase; 256]> = LazyLock::new(|| {
     cases
 });
 
-/// One layer of nodes' active cells (lowest node, inside mask) and crossed
-/// edge names.
-type Layer = (Vec<(usize, u8)>, Vec<u64>);
-
 /// The dual contouring mesh of the nodes `values` (see the module
 /// documentation).
 pub(crate) fn contour(
@@ -138,104 +135,49 @@ pub(crate) fn contour(
     refine_steps: u32,
     progress: &dyn Watch,
 ) -> Result<TriMesh> {
-    let [nx, ny, nz] = grid.dims;
+    let [nx, ny, _] = grid.dims;
     let slab = nx * ny;
-    let inside = |n: usize| values[n] < 0.0;
+    let inside = |n: usize| crate::edges::inside(values[n]);
     let axis_step = [1, nx, slab];
-    // The axes along which the edges from node n are crossed (bit per axis).
-    let crossed = |n: usize| -> u8 {
-        let [i, j, k] = grid.unindex(n);
-        let s = inside(n);
-        let mut bits = 0;
-        for (axis, ok) in [i + 1 < nx, j + 1 < ny, k + 1 < nz].into_iter().enumerate() {
-            if ok && inside(n + axis_step[axis]) != s {
-                bits |= 1 << axis;
-            }
-        }
-        bits
-    };
-    // Steps 1 and 2, one layer of nodes at a time: the active cells (lowest
-    // node, inside mask) and crossed edges (named as in marching
-    // tetrahedra: lowest node × 7 + direction − 1), both in index order.
-    let layers: Vec<Layer> = (0..nz)
-        .into_par_iter()
-        .map(|k| {
-            let (mut cells, mut names) = (Vec::new(), Vec::new());
-            for j in 0..ny {
-                for i in 0..nx {
-                    let n = i + j * nx + k * slab;
-                    let bits = crossed(n);
-                    for axis in 0..3 {
-                        if bits & (1 << axis) != 0 {
-                            names.push(n as u64 * 7 + (1u64 << axis) - 1);
-                        }
-                    }
-                    if i + 1 < nx && j + 1 < ny && k + 1 < nz {
-                        let mut mask = 0u8;
-                        for c in 0..8 {
-                            let m = n + (c & 1) + ((c >> 1) & 1) * nx + (c >> 2) * slab;
-                            mask |= u8::from(inside(m)) << c;
-                        }
-                        if mask != 0 && mask != 0xff {
-                            cells.push((n, mask));
-                        }
-                    }
-                }
-            }
-            (cells, names)
-        })
-        .collect();
+    // Steps 1 and 2: the active cells (lowest node, inside mask) and
+    // crossed edges, both in index order.
+    let crossings = Crossings::scan(grid, values, |n, mask, _| Some((n, mask)))?;
     if progress.stop() {
         return Err(MeshError::Cancelled);
     }
-    let vertex_count: u64 = layers
+    let vertex_count: u64 = crossings
+        .cells
         .iter()
-        .flat_map(|(cells, _)| cells)
+        .flatten()
         .map(|&(_, mask)| u64::from(CASES[mask as usize].pieces))
         .sum();
-    let edge_count: usize = layers.iter().map(|(_, names)| names.len()).sum();
-    if vertex_count > u64::from(u32::MAX) || edge_count > u32::MAX as usize {
+    if vertex_count > u64::from(u32::MAX) {
         return Err(MeshError::TooManyVertices(vertex_count));
     }
-    // Dense maps by node: its first vertex (as a cell's lowest node) and
-    // its first crossed edge.
+    // A dense map by node: its first vertex (as a cell's lowest node).
     let mut first_vertex = vec![u32::MAX; values.len()];
-    let mut first_edge = vec![u32::MAX; values.len()];
     {
-        let mut offsets = Vec::with_capacity(nz);
-        let (mut v, mut e) = (0u32, 0u32);
-        for (cells, names) in &layers {
-            offsets.push((v, e));
+        let mut offsets = Vec::with_capacity(crossings.cells.len());
+        let mut v = 0u32;
+        for cells in &crossings.cells {
+            offsets.push(v);
             v += cells
                 .iter()
                 .map(|&(_, m)| u32::from(CASES[m as usize].pieces))
                 .sum::<u32>();
-            e += names.len() as u32;
         }
         first_vertex
             .par_chunks_mut(slab)
-            .zip(first_edge.par_chunks_mut(slab))
-            .zip(layers.par_iter().zip(offsets))
+            .zip(crossings.cells.par_iter().zip(offsets))
             .enumerate()
-            .for_each(|(k, ((fv, fe), ((cells, names), (mut v, mut e))))| {
+            .for_each(|(k, (fv, (cells, mut v)))| {
                 for &(n, mask) in cells {
                     fv[n - k * slab] = v;
                     v += u32::from(CASES[mask as usize].pieces);
                 }
-                let mut last = usize::MAX;
-                for &name in names {
-                    let n = (name / 7) as usize;
-                    if n != last {
-                        fe[n - k * slab] = e;
-                        last = n;
-                    }
-                    e += 1;
-                }
             });
     }
-    let (cells, names): (Vec<_>, Vec<_>) = layers.into_iter().unzip();
-    let cells = cells.concat();
-    let names = names.concat();
+    let names = &crossings.names;
     let mut points = vec![Vec3::ZERO; names.len()];
     let mut normals = vec![Vec3::ZERO; names.len()];
     points
@@ -264,15 +206,12 @@ pub(crate) fn contour(
         return Err(MeshError::Cancelled);
     }
     progress.progress(0.85);
-    // The crossed edge from `node` along `axis`.
-    let edge = |node: usize, axis: usize| -> usize {
-        let below = crossed(node) & ((1 << axis) - 1);
-        first_edge[node] as usize + below.count_ones() as usize
-    };
     // Step 3: one vertex per piece.
     let cell = grid.cell;
-    let vertices: Vec<Vec3> = cells
+    let vertices: Vec<Vec3> = crossings
+        .cells
         .par_iter()
+        .flatten()
         .flat_map_iter(|&(node, mask)| {
             let case = &CASES[mask as usize];
             let lo = grid.node(grid.unindex(node));
@@ -287,7 +226,7 @@ pub(crate) fn contour(
                     + (c & 1) as usize
                     + ((c >> 1) & 1) as usize * nx
                     + (c >> 2) as usize * slab;
-                let x = edge(at, e / 4);
+                let x = crossings.edge(at, e / 4);
                 qefs[p as usize].add((points[x] - lo) / cell, normals[x]);
             }
             qefs.into_iter()
@@ -295,7 +234,6 @@ pub(crate) fn contour(
                 .map(move |q| lo + q.solve() * cell)
         })
         .collect();
-    drop(cells);
     if progress.stop() {
         return Err(MeshError::Cancelled);
     }
