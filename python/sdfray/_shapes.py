@@ -728,9 +728,11 @@ def mesh(
     contouring, the default) places one vertex per piece of surface in a
     cell from the exact gradients, keeping edges and corners sharp: closed
     and oriented, edge-manifold except where features thinner than a cell
-    meet across a cell face. ``"mt"`` (marching tetrahedra) puts vertices
-    on grid edges (within 10⁻⁴ cell of a distance field's surface), always
-    watertight and manifold, with about three times the triangles. Runs
+    meet across a cell face. ``"mc"`` (marching cubes) and ``"mt"``
+    (marching tetrahedra) put vertices on grid edges (within 10⁻⁴ cell of a
+    distance field's surface), always watertight and manifold, smooth;
+    marching cubes with about the triangles of dual contouring, marching
+    tetrahedra with about three times as many. Runs
     without the GIL; Ctrl-C stops it.
 
     >>> import sdfray as sr

@@ -24,7 +24,7 @@ def _closed_and_outward(v: np.ndarray, t: np.ndarray) -> float:
 
 
 def test_mesh_arrays_are_closed_oriented_and_on_the_surface() -> None:
-    for algorithm, tolerance in [("mt", 1e-3), ("dc", 5e-3)]:
+    for algorithm, tolerance in [("mt", 1e-3), ("dc", 5e-3), ("mc", 1e-3)]:
         v, t = sr.mesh(sr.sphere(1), resolution=48, algorithm=algorithm)
         assert v.dtype == np.float32 and t.dtype == np.uint32 and v.shape[1] == t.shape[1] == 3
         volume = _closed_and_outward(v, t)
@@ -83,7 +83,7 @@ def test_dual_contouring_keeps_corners_with_fewer_triangles_than_tetrahedra() ->
     _, t_mt = sr.mesh(box, resolution=32, algorithm="mt")
     assert len(t) < len(t_mt)
     with pytest.raises(sr.InvalidParameterError, match="algorithm"):
-        sr.mesh(box, resolution=8, algorithm="mc")
+        sr.mesh(box, resolution=8, algorithm="marching squares")
 
 
 @pytest.mark.parametrize("ext", ["stl", "obj", "ply", "glb", "3mf"])
@@ -127,3 +127,19 @@ def test_a_mesh_baked_back_agrees_with_the_shape_within_a_voxel(tmp_path: Path) 
     baked = grid.eval(points[near])
     assert near.sum() > 100
     assert np.abs(baked - truth[near]).max() < voxel
+
+
+def test_marching_cubes_reads_back_watertight_with_the_volume(tmp_path: Path) -> None:
+    trimesh = pytest.importorskip("trimesh")
+    torus = sr.torus(0.8, 0.3).rotate(25, (1, 0.3, 0)).translate((0.011, 0.017, -0.005))
+    v, t = sr.mesh(torus, resolution=64, algorithm="mc")
+    volume = _closed_and_outward(v, t)
+    exact = 2 * np.pi**2 * 0.8 * 0.3**2
+    assert abs(volume - exact) / exact < 0.01
+    path = tmp_path / "torus.ply"
+    torus.save(path, resolution=64, algorithm="mc")
+    read = trimesh.load(path, force="mesh")
+    assert len(read.faces) == len(t)
+    assert read.is_watertight and read.is_winding_consistent
+    assert abs(read.volume - exact) / exact < 0.01
+    assert read.euler_number == 0

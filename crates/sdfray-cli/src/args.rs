@@ -441,8 +441,10 @@ pub struct MeshArgs {
     #[arg(long)]
     pub ascii: bool,
     /// Surface extraction: `dc` (dual contouring: sharp edges and corners,
-    /// fewer triangles) or `mt` (marching tetrahedra: smooth, always manifold).
-    #[arg(long, value_name = "NAME", default_value = "dc", value_parser = PossibleValuesParser::new(["dc", "mt"]))]
+    /// fewer triangles), `mc` (marching cubes: smooth, always manifold, about
+    /// as many triangles) or `mt` (marching tetrahedra: smooth, always
+    /// manifold, about three times the triangles).
+    #[arg(long, value_name = "NAME", default_value = "dc", value_parser = PossibleValuesParser::new(sdfray_mesh::Algorithm::ALL.map(sdfray_mesh::Algorithm::name)))]
     pub algorithm: String,
     /// Steps of root refinement along each crossed edge (0: linear interpolation).
     #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64), allow_negative_numbers = true)]

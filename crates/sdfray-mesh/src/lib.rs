@@ -8,8 +8,11 @@
 //! oriented, edge-manifold except where features thinner than a cell meet
 //! across a cell face) or by **marching tetrahedra**
 //! ([`Algorithm::MarchingTetrahedra`], described here and in [`march`],
-//! always watertight and manifold, smooth). Marching cubes is not
-//! implemented. For marching tetrahedra, each cell is
+//! always watertight and manifold, smooth) or by **marching cubes**
+//! ([`Algorithm::MarchingCubes`], see [`cubes`]: vertices on grid edges,
+//! ambiguous faces settled by the asymptotic decider, always watertight and
+//! manifold, smooth, about the triangles of dual contouring). For marching
+//! tetrahedra, each cell is
 //! split into the six tetrahedra of the Freudenthal triangulation (sharing
 //! the cell's main diagonal, the same split in every cell), and each
 //! tetrahedron whose corners disagree in sign holds one triangle or one quad.
@@ -62,6 +65,7 @@
 //! |---|---|
 //! | [`march`] | the grid, brick evaluation, marching tetrahedra, welding, vertex refinement |
 //! | [`dual`] | dual contouring: pieces of surface per cell, QEFs, quads |
+//! | [`cubes`] | marching cubes: the derived case table, the face decider, polygons |
 //! | [`trimesh`] | [`TriMesh`]: topology, Euler characteristic, volume, bounds |
 //! | [`write`] | STL, OBJ, PLY, glTF binary and 3MF files, atomic writes |
 
