@@ -18,9 +18,9 @@ pub(crate) fn inside(value: f32) -> bool {
 
 /// The crossed edges of a grid and the algorithm's records of its active
 /// cells, layer by layer.
-pub(crate) struct Crossings<'a, T> {
-    grid: &'a NodeGrid,
-    values: &'a [f32],
+pub(crate) struct Crossings<T> {
+    /// By node, the axes along which its edges are crossed (bit per axis).
+    bits: Vec<u8>,
     /// Per layer of nodes (k), the records of its active cells in index order.
     pub(crate) cells: Vec<Vec<T>>,
     /// The crossed edges' names in index order.
@@ -29,41 +29,52 @@ pub(crate) struct Crossings<'a, T> {
     first_edge: Vec<u32>,
 }
 
-impl<'a, T: Send + Sync> Crossings<'a, T> {
+impl<T: Send + Sync> Crossings<T> {
     /// Scans the grid; `cell(node, mask, corner values)` makes the record of
     /// the active cell with lowest node `node` and inside mask `mask` (bit c
     /// for corner c = x + 2y + 4z), or none.
     pub(crate) fn scan(
-        grid: &'a NodeGrid,
-        values: &'a [f32],
+        grid: &NodeGrid,
+        values: &[f32],
         cell: impl Fn(usize, u8, &[f32; 8]) -> Option<T> + Sync,
     ) -> Result<Self> {
         let [nx, ny, nz] = grid.dims;
         let slab = nx * ny;
-        let layers: Vec<(Vec<T>, Vec<u64>)> = (0..nz)
-            .into_par_iter()
-            .map(|k| {
+        let mut bits = vec![0u8; values.len()];
+        let layers: Vec<(Vec<T>, Vec<u64>)> = bits
+            .par_chunks_mut(slab)
+            .enumerate()
+            .map(|(k, bits)| {
                 let (mut cells, mut names) = (Vec::new(), Vec::new());
                 for j in 0..ny {
                     for i in 0..nx {
                         let n = i + j * nx + k * slab;
-                        let bits = crossed_bits(grid, values, n);
-                        for axis in 0..3 {
-                            if bits & (1 << axis) != 0 {
-                                names.push(n as u64 * 7 + (1u64 << axis) - 1);
-                            }
-                        }
-                        if i + 1 < nx && j + 1 < ny && k + 1 < nz {
+                        let b = if i + 1 < nx && j + 1 < ny && k + 1 < nz {
+                            // The cell's corners hold the node's neighbours
+                            // along each axis (corners 1, 2 and 4).
                             let mut corner = [0f32; 8];
                             let mut mask = 0u8;
                             for (c, v) in corner.iter_mut().enumerate() {
                                 *v = values[n + (c & 1) + ((c >> 1) & 1) * nx + (c >> 2) * slab];
                                 mask |= u8::from(inside(*v)) << c;
                             }
-                            if mask != 0 && mask != 0xff {
-                                if let Some(record) = cell(n, mask, &corner) {
-                                    cells.push(record);
-                                }
+                            if mask == 0 || mask == 0xff {
+                                continue;
+                            }
+                            if let Some(record) = cell(n, mask, &corner) {
+                                cells.push(record);
+                            }
+                            let s = mask & 1;
+                            u8::from((mask >> 1) & 1 != s)
+                                | u8::from((mask >> 2) & 1 != s) << 1
+                                | u8::from((mask >> 4) & 1 != s) << 2
+                        } else {
+                            crossed_bits(grid, values, n)
+                        };
+                        bits[n - k * slab] = b;
+                        for axis in 0..3 {
+                            if b & (1 << axis) != 0 {
+                                names.push(n as u64 * 7 + (1u64 << axis) - 1);
                             }
                         }
                     }
@@ -99,8 +110,7 @@ impl<'a, T: Send + Sync> Crossings<'a, T> {
             });
         let (cells, names): (Vec<_>, Vec<_>) = layers.into_iter().unzip();
         Ok(Crossings {
-            grid,
-            values,
+            bits,
             cells,
             names: names.concat(),
             first_edge,
@@ -108,19 +118,19 @@ impl<'a, T: Send + Sync> Crossings<'a, T> {
     }
 }
 
-impl<T> Crossings<'_, T> {
+impl<T> Crossings<T> {
     /// The index in [`Self::names`] of the crossed edge from `node` along
     /// `axis` (which must be crossed).
     #[inline]
     pub(crate) fn edge(&self, node: usize, axis: usize) -> usize {
-        let below = crossed_bits(self.grid, self.values, node) & ((1 << axis) - 1);
+        let below = self.bits[node] & ((1 << axis) - 1);
         self.first_edge[node] as usize + below.count_ones() as usize
     }
 }
 
 /// The axes along which the edges from node `n` are crossed (bit per axis).
 #[inline]
-pub(crate) fn crossed_bits(grid: &NodeGrid, values: &[f32], n: usize) -> u8 {
+fn crossed_bits(grid: &NodeGrid, values: &[f32], n: usize) -> u8 {
     let [nx, ny, nz] = grid.dims;
     let [i, j, k] = grid.unindex(n);
     let s = inside(values[n]);

@@ -55,6 +55,10 @@ pub const DEFAULT_MEMORY_LIMIT: u64 = 8 << 30;
 /// Nodes per side of the bricks evaluated with one simplified tape.
 const BRICK: usize = 16;
 
+/// Nodes per side of the blocks within a brick that the interval bound of
+/// the brick's tape may prove without point evaluations.
+const SUB: usize = 4;
+
 /// Bytes of the node grid per node (one f32). The surface comes on top,
 /// growing with the square of the resolution rather than its cube: for a
 /// sphere at 256 cells, 67 MB of nodes, 85 MB of edge names while welding
@@ -255,11 +259,12 @@ pub fn mesh_shape_watched(
     let dims = dims.map(|d| d as usize);
     let last = dims.map(|d| (d - 1) as f32);
     let far = origin + Vec3::from_array(last) * cell;
-    let grid = NodeGrid {
+    let mut grid = NodeGrid {
         origin,
         cell,
         dims,
         clip: Aabb::new(origin, far).grown(-0.5 * cell),
+        bound: Vec::new(),
     };
     let check = || {
         if progress.stop() {
@@ -269,7 +274,8 @@ pub fn mesh_shape_watched(
         }
     };
     progress.progress(0.0);
-    let (values, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
+    let (values, bound, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
+    grid.bound = bound;
     check()?;
     progress.progress(0.6);
     let mesh = match options.algorithm {
@@ -356,6 +362,9 @@ pub(crate) struct NodeGrid {
     pub(crate) cell: f32,
     pub(crate) dims: [usize; 3],
     pub(crate) clip: Aabb,
+    /// By block of [`SUB`]³ nodes (x fastest), whether its values are an
+    /// interval bound standing for them rather than the field itself.
+    pub(crate) bound: Vec<bool>,
 }
 
 /// Corners of the six Freudenthal tetrahedra of a cell, as corner numbers
@@ -397,16 +406,49 @@ impl NodeGrid {
         clip_gradient(&self.clip, value, gradient, p)
     }
 
+    /// Whether the value of node `[i, j, k]` is a bound standing for the
+    /// field (see [`NodeGrid::bound`]).
+    pub(crate) fn is_bound(&self, [i, j, k]: [usize; 3]) -> bool {
+        let [bx, by, _] = self.dims.map(|d| d.div_ceil(SUB));
+        self.bound
+            .get(i / SUB + bx * (j / SUB + by * (k / SUB)))
+            .copied()
+            .unwrap_or(true)
+    }
+
     pub(crate) fn unindex(&self, n: usize) -> [usize; 3] {
         let [nx, ny, _] = self.dims;
         [n % nx, (n / nx) % ny, n / (nx * ny)]
     }
 
+    /// The value standing for every node of the box from `lo` to `hi` when
+    /// the bound `range` proves their sign: the bound's end nearest 0
+    /// (inside only where the clip cannot turn a node outside).
+    fn proven(&self, range: sdfray_eval::Interval, lo: Vec3, hi: Vec3) -> Option<f32> {
+        if range.nan {
+            None
+        } else if range.lo > 0.0 {
+            Some(range.lo)
+        } else if range.hi < 0.0 && self.clip.min.cmplt(lo).all() && hi.cmplt(self.clip.max).all() {
+            Some(range.hi)
+        } else {
+            None
+        }
+    }
+
     /// The field at every node (step 1); and the bricks, and those skipped.
-    fn evaluate(&self, tape: &Tape, progress: &dyn Watch) -> Result<(Vec<f32>, usize, usize)> {
+    #[allow(clippy::type_complexity)]
+    fn evaluate(
+        &self,
+        tape: &Tape,
+        progress: &dyn Watch,
+    ) -> Result<(Vec<f32>, Vec<bool>, usize, usize)> {
         let [nx, ny, nz] = self.dims;
         let slab = nx * ny;
         let mut values = vec![0f32; slab * nz];
+        let [bx, by, bz] = self.dims.map(|d| d.div_ceil(SUB));
+        let block_slab = bx * by;
+        let mut bound = vec![false; block_slab * bz];
         let prune = tape.choice_count() > 0 || !tape.blobs().is_empty();
         let per_axis = self.dims.map(|d| d.div_ceil(BRICK));
         let bricks = per_axis[0] * per_axis[1] * per_axis[2];
@@ -415,17 +457,24 @@ impl NodeGrid {
         let stopped = AtomicBool::new(false);
         values
             .par_chunks_mut(slab * BRICK)
+            .zip(bound.par_chunks_mut(block_slab * (BRICK / SUB)))
             .enumerate()
             .for_each_init(
                 || {
                     (
                         BatchEvaluator::new(tape),
                         IntervalEvaluator::new(tape),
+                        IntervalEvaluator::new(tape),
                         Vec::new(),
-                        [(); 4].map(|_| Vec::with_capacity(BRICK * BRICK)),
+                        [(); 4].map(|_| Vec::with_capacity(BRICK * BRICK * BRICK)),
+                        Vec::with_capacity(BRICK * BRICK * BRICK),
                     )
                 },
-                |(eval, interval, choices, [xs, ys, zs, out]), (kb, chunk)| {
+                |(eval, interval, sub, choices, [xs, ys, zs, out], at), (kb, (chunk, flags))| {
+                    // Marks the block of node (i, j, k) as holding a bound.
+                    let mut mark = |i: usize, j: usize, k: usize| {
+                        flags[(k - kb * BRICK) / SUB * block_slab + j / SUB * bx + i / SUB] = true;
+                    };
                     let k0 = kb * BRICK;
                     let k1 = (k0 + BRICK).min(nz);
                     for j0 in (0..ny).step_by(BRICK) {
@@ -440,58 +489,71 @@ impl NodeGrid {
                             let hi = self.node([i1 - 1, j1 - 1, k1 - 1]);
                             let brick = Aabb::new(lo, hi);
                             let range = interval.eval_box_choices(tape, &brick, choices);
-                            // A sign proven over the whole brick needs no
-                            // values: the bound stands for them (inside only
-                            // where the clip cannot turn a node outside).
-                            let proven = if range.nan {
-                                None
-                            } else if range.lo > 0.0 {
-                                Some(range.lo)
-                            } else if range.hi < 0.0
-                                && self.clip.min.cmplt(lo).all()
-                                && hi.cmplt(self.clip.max).all()
-                            {
-                                Some(range.hi)
-                            } else {
-                                None
-                            };
-                            if let Some(v) = proven {
+                            if let Some(v) = self.proven(range, lo, hi) {
                                 for k in k0..k1 {
                                     for j in j0..j1 {
                                         let row = (k - k0) * slab + j * nx;
                                         chunk[row + i0..row + i1].fill(v);
                                     }
                                 }
+                                for k in (k0..k1).step_by(SUB) {
+                                    for j in (j0..j1).step_by(SUB) {
+                                        for i in (i0..i1).step_by(SUB) {
+                                            mark(i, j, k);
+                                        }
+                                    }
+                                }
                                 skipped.fetch_add(1, Ordering::Relaxed);
                             } else {
                                 if prune {
-                                    eval.set_tape(
-                                        &tape.simplify_in(choices, interval.blob_regions()),
-                                    );
+                                    let local = tape.simplify_in(choices, interval.blob_regions());
+                                    eval.set_tape(&local);
+                                    sub.set_tape(&local);
                                 }
-                                for k in k0..k1 {
-                                    xs.clear();
-                                    ys.clear();
-                                    zs.clear();
-                                    for j in j0..j1 {
-                                        for i in i0..i1 {
-                                            let p = self.node([i, j, k]);
-                                            xs.push(p.x);
-                                            ys.push(p.y);
-                                            zs.push(p.z);
+                                // Blocks of SUB³ nodes proven by the bound of
+                                // the brick's tape get it; the nodes of the
+                                // others are evaluated in one batch.
+                                xs.clear();
+                                ys.clear();
+                                zs.clear();
+                                at.clear();
+                                for sk in (k0..k1).step_by(SUB) {
+                                    let sk1 = (sk + SUB).min(k1);
+                                    for sj in (j0..j1).step_by(SUB) {
+                                        let sj1 = (sj + SUB).min(j1);
+                                        for si in (i0..i1).step_by(SUB) {
+                                            let si1 = (si + SUB).min(i1);
+                                            let lo = self.node([si, sj, sk]);
+                                            let hi = self.node([si1 - 1, sj1 - 1, sk1 - 1]);
+                                            let range = sub.eval_box(&Aabb::new(lo, hi));
+                                            let proven = self.proven(range, lo, hi);
+                                            if proven.is_some() {
+                                                mark(si, sj, sk);
+                                            }
+                                            for k in sk..sk1 {
+                                                for j in sj..sj1 {
+                                                    let row = (k - k0) * slab + j * nx;
+                                                    if let Some(v) = proven {
+                                                        chunk[row + si..row + si1].fill(v);
+                                                        continue;
+                                                    }
+                                                    for i in si..si1 {
+                                                        let p = self.node([i, j, k]);
+                                                        xs.push(p.x);
+                                                        ys.push(p.y);
+                                                        zs.push(p.z);
+                                                        at.push(row + i);
+                                                    }
+                                                }
+                                            }
                                         }
                                     }
-                                    out.resize(xs.len(), 0.0);
-                                    eval.eval(xs, ys, zs, out);
-                                    let mut at = 0;
-                                    for j in j0..j1 {
-                                        let row = (k - k0) * slab + j * nx;
-                                        for v in &mut chunk[row + i0..row + i1] {
-                                            let p = Vec3::new(xs[at], ys[at], zs[at]);
-                                            *v = clipped(out[at], &self.clip, p);
-                                            at += 1;
-                                        }
-                                    }
+                                }
+                                out.resize(xs.len(), 0.0);
+                                eval.eval(xs, ys, zs, out);
+                                for (n, &a) in at.iter().enumerate() {
+                                    let p = Vec3::new(xs[n], ys[n], zs[n]);
+                                    chunk[a] = clipped(out[n], &self.clip, p);
                                 }
                             }
                             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -512,7 +574,7 @@ impl NodeGrid {
                 value: values[n],
             });
         }
-        Ok((values, bricks, skipped.into_inner()))
+        Ok((values, bound, bricks, skipped.into_inner()))
     }
 
     /// The triangles of every cell (step 3), their corners named by grid edge.
@@ -757,25 +819,60 @@ impl EdgeBatch {
         self.inner.clear();
         self.outer.clear();
         let mut stored = Vec::with_capacity(n);
-        for &name in names {
+        // Ends whose stored value is only a bound: (edge, inner end?).
+        let mut again = Vec::new();
+        for (e, &name) in names.iter().enumerate() {
             let (a, b) = grid.edge_nodes(name);
             let (va, vb) = (values[a], values[b]);
-            let (pa, pb) = (grid.node(grid.unindex(a)), grid.node(grid.unindex(b)));
-            if va < 0.0 {
+            let (ia, ib) = (grid.unindex(a), grid.unindex(b));
+            let (pa, pb) = (grid.node(ia), grid.node(ib));
+            let (ba, bb) = (grid.is_bound(ia), grid.is_bound(ib));
+            let (inner_bound, outer_bound) = if va < 0.0 {
                 self.inner.push(pa);
                 self.outer.push(pb);
                 stored.push((va, vb));
+                (ba, bb)
             } else {
                 self.inner.push(pb);
                 self.outer.push(pa);
                 stored.push((vb, va));
+                (bb, ba)
+            };
+            if inner_bound {
+                again.push((e, true));
+            }
+            if outer_bound {
+                again.push((e, false));
             }
         }
-        // The nodes' values again: those of skipped bricks are only bounds.
-        self.eval_at(grid, eval, |s, i| s.inner[i]);
-        self.f_in.clone_from(&self.values);
-        self.eval_at(grid, eval, |s, i| s.outer[i]);
-        self.f_out.clone_from(&self.values);
+        self.f_in.clear();
+        self.f_out.clear();
+        self.f_in.extend(stored.iter().map(|s| s.0));
+        self.f_out.extend(stored.iter().map(|s| s.1));
+        // The field at the ends whose values are only bounds (skipped
+        // bricks and blocks); the others hold it already.
+        if !again.is_empty() {
+            self.xs.clear();
+            self.ys.clear();
+            self.zs.clear();
+            for &(e, inner) in &again {
+                let p = if inner { self.inner[e] } else { self.outer[e] };
+                self.xs.push(p.x);
+                self.ys.push(p.y);
+                self.zs.push(p.z);
+            }
+            self.values.resize(again.len(), 0.0);
+            eval.eval(&self.xs, &self.ys, &self.zs, &mut self.values);
+            for (x, &(e, inner)) in again.iter().enumerate() {
+                let p = Vec3::new(self.xs[x], self.ys[x], self.zs[x]);
+                let v = clipped(self.values[x], &grid.clip, p);
+                if inner {
+                    self.f_in[e] = v;
+                } else {
+                    self.f_out[e] = v;
+                }
+            }
+        }
         for i in 0..n {
             // Should the evaluation disagree with the proven sign (rounding
             // at an exact zero), the stored values still bracket the root.
