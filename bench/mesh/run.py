@@ -3,7 +3,7 @@
 (``f.generate``, marching cubes from scikit-image) on the same grid, and
 prints the median wall time of each, their ratio and both triangle counts.
 
-Usage: run.py [--runs N] [--workers W] [--peer DIR] [--steps 0.02,0.01] [--algorithm dc|mt]
+Usage: run.py [--runs N] [--workers W] [--peer DIR] [--steps 0.02,0.01] [--algorithm dc|mc|mt]
 
 Both sides mesh in memory (no file is written) over the same region and the
 same grid nodes: fogleman/sdf samples ``arange(lo, hi, step)``, so its upper
@@ -13,8 +13,8 @@ defaults otherwise (``sparse=True``, batches of 32³ samples) and ``workers``
 threads; sdfray runs on ``RAYON_NUM_THREADS = workers`` threads.
 
 sdfray uses dual contouring by default (``--algorithm dc``, about the
-triangles of marching cubes on the same grid) or marching tetrahedra
-(``--algorithm mt``, about three times as many). The enclosed volume of both meshes is
+triangles of marching cubes on the same grid), marching cubes (``--algorithm
+mc``) or marching tetrahedra (``--algorithm mt``, about three times as many). The enclosed volume of both meshes is
 printed as a check that they describe the same solid.
 
 Not part of the test suite: it reads the peer's code from ``--peer``
@@ -48,7 +48,7 @@ def parse() -> argparse.Namespace:
     p.add_argument("--workers", type=int, default=2, help="threads on both sides (default 2)")
     p.add_argument("--peer", type=Path, default=Path(os.environ.get("FOGLEMAN_SDF", DEFAULT_PEER)))
     p.add_argument("--steps", default="0.02,0.01", help="grid steps, comma-separated")
-    p.add_argument("--algorithm", default="dc", help="sdfray's algorithm: dc (default) or mt")
+    p.add_argument("--algorithm", default="dc", help="sdfray's algorithm: dc (default), mc or mt")
     return p.parse_args()
 
 

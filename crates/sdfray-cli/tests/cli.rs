@@ -1605,12 +1605,12 @@ fn mesh_writes_a_watertight_mesh_that_reads_back() {
         ("sphere-ascii.stl", "--ascii"),
         ("sphere.obj", ""),
         ("sphere.ply", ""),
+        ("sphere-mc.obj", "--algorithm mc"),
+        ("sphere-mt.ply", "--algorithm mt"),
     ] {
         let path = dir.path().join(name);
         let mut args = vec!["mesh", s(&scene), "-o", s(&path), "--resolution", "16"];
-        if !extra.is_empty() {
-            args.push(extra);
-        }
+        args.extend(extra.split_whitespace());
         assert_ok(&sdfray(&args));
         assert!(
             sdfray_grid::Mesh::load(&path).unwrap().1.is_watertight(),

@@ -6,9 +6,12 @@
 //!    is evaluated at its nodes brick by brick ([`BRICK`]³ nodes). A brick
 //!    whose interval bound is entirely positive, or entirely negative and
 //!    away from the region's faces, gets that bound's sign without any
-//!    point evaluation; the others run the batch evaluator with the tape
-//!    simplified over the brick (the same values as the full tape's, bit for
-//!    bit). The field is clipped by the region: `max(f, box)`, the box being
+//!    point evaluation. In the others, the tape is simplified over the brick
+//!    (the same values as the full tape's, bit for bit), its interval bound
+//!    proves blocks of [`SUB`]³ nodes the same way, and the nodes of the
+//!    remaining blocks go through the batch evaluator in one batch per
+//!    brick. Which nodes hold a bound rather than the field is kept, so
+//!    that crossed edges re-evaluate only those ends. The field is clipped by the region: `max(f, box)`, the box being
 //!    the region shrunk by half a cell, so that the outermost nodes are
 //!    outside and the surface closes where the region cuts the shape.
 //! 2. **Signs.** A node is inside when its value is negative; 0 counts as
