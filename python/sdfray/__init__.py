@@ -23,9 +23,11 @@ angles are degrees; ``depth`` is the ray parameter t (``inf`` on a miss).
 # ``_native``. Only the names of ``__all__`` are the API.
 from . import _native
 from ._errors import (
+    DeviceError,
     DistributedError,
     Error,
     InvalidParameterError,
+    NoAdapterError,
     NonConservativeWarning,
     ParameterTypeError,
     ParseError,
@@ -108,12 +110,14 @@ __all__ = [
     "Y",
     "Z",
     "Camera",
+    "DeviceError",
     "DistributedError",
     "Error",
     "Grid",
     "Hits",
     "Image",
     "InvalidParameterError",
+    "NoAdapterError",
     "NonConservativeWarning",
     "ParameterTypeError",
     "ParseError",

@@ -102,6 +102,22 @@ class DistributedError(Error):
     its address), or dask and distributed not installed."""
 
 
+class DeviceError(Error):
+    """A render with ``device="gpu"`` that the GPU cannot do: something it
+    does not implement yet (a tracer, a refiner, the cone pre-pass, a field
+    without a finite Lipschitz bound, soft-object sets, grids), a model over
+    the device's limits, or a device that failed. ``reason`` is one of
+    ``"unsupported"``, ``"limits"``, ``"device"`` or ``"no-adapter"``.
+    Refusals are raised before any adapter is looked for."""
+
+    reason: str | None = None
+
+
+class NoAdapterError(DeviceError):
+    """``device="gpu"`` and no GPU adapter (no Vulkan, Metal or DX12 driver;
+    Mesa's lavapipe runs anywhere)."""
+
+
 class NonConservativeWarning(UserWarning):
     """The tracer asked for cannot be conservative on this field: the sphere
     family divides by a Lipschitz bound of 1 where the shape has none (give

@@ -184,6 +184,7 @@ def render(
     height: int,
     orthographic: float | None = None,
     window: tuple[int, int, int, int] | None = None,
+    device: str | None = None,
     **kwargs: Any,
 ) -> dict[str, Any]: ...
 def check_window(

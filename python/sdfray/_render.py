@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import os
 import warnings
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -363,6 +363,7 @@ def render(
     eps: float | None = None,
     max_steps: int | None = None,
     window: tuple[int, int, int, int] | None = None,
+    device: Literal["cpu", "gpu"] = "cpu",
     **params: Any,
 ) -> Image:
     """Renders ``shape`` seen by ``camera`` (default :class:`Camera`) into a
@@ -395,7 +396,20 @@ def render(
     of the tracer's tiles, ``prune_tiles[0]`` (64) or ``cone_tile``
     (:func:`sdfray.distributed.render_tiles` is built on it).
 
+    ``device="gpu"`` traces the rays on a GPU (any wgpu adapter: Vulkan,
+    Metal, DX12, or Mesa's lavapipe) and shades them on the CPU, as
+    ``sdfray render --device gpu`` does; the statistics' ``device`` names the
+    adapter. What the GPU does not do yet raises :class:`DeviceError` before
+    any adapter is looked for (the cone pre-pass, the refiners, soft-object
+    sets, grids, the tracers it does not run); no adapter raises
+    :class:`NoAdapterError`. Spatial pruning is not done on the GPU.
+
     >>> import sdfray as sr
+    >>> try:
+    ...     sr.render(sr.sphere(1), sr.Camera(), 8, 8, device="gpu", cone_tile=8)
+    ... except sr.DeviceError as e:
+    ...     e.reason
+    'unsupported'
     >>> whole = sr.render(sr.sphere(1), sr.Camera(), 100, 80)
     >>> part = sr.render(sr.sphere(1), sr.Camera(), 100, 80, window=(64, 64, 36, 16))
     >>> bool((part.rgb == whole.rgb[64:, 64:]).all())
@@ -419,9 +433,21 @@ def render(
             raise type_error("window", "a tuple (x, y, width, height)", window)
         x, y, w, h = (integer(v, "window") for v in window)
         area = (x, y, w, h)
+    if not isinstance(device, str):
+        raise type_error("device", "a string", device)
     image = Image(
         _native.render(
-            native, pos, look, up, fov, integer(width, "width"), integer(height, "height"), ortho, area, **kwargs
+            native,
+            pos,
+            look,
+            up,
+            fov,
+            integer(width, "width"),
+            integer(height, "height"),
+            ortho,
+            area,
+            device,
+            **kwargs,
         )
     )
     _warn_if_not_conservative(native, method, params.get("lipschitz"))

@@ -34,7 +34,7 @@ def test_every_public_function_has_an_example() -> None:
     public = set(sdfray.__all__) - {
         "HIT", "MISS", "EXHAUSTED", "INVALID", "METHODS", "REFINERS", "NORMALS", "X", "Y", "Z", "ORIGIN",
         # The exception classes are shown together in sdfray._errors' docstring.
-        "DistributedError", "Error", "InvalidParameterError", "NonConservativeWarning", "ParameterTypeError", "ParseError", "SceneError", "SceneParseError", "SdfIOError", "ShapeError",
+        "DeviceError", "DistributedError", "Error", "InvalidParameterError", "NoAdapterError", "NonConservativeWarning", "ParameterTypeError", "ParseError", "SceneError", "SceneParseError", "SdfIOError", "ShapeError",
     }
     assert public <= documented, sorted(public - documented)
     # Every module of the API has its examples found.

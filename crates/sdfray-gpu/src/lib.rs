@@ -40,12 +40,16 @@
 
 mod device;
 pub mod lower;
+mod render;
 pub mod shader;
 mod tracer;
 
 pub use device::{AdapterInfo, Gpu, GpuError};
 pub use lower::{Lang, LowerError};
-pub use tracer::{check_settings, tracer_shader, validate_wgsl, GpuTrace, GPU_METHODS};
+pub use render::check_render;
+pub use tracer::{
+    check_settings, tracer_shader, validate_wgsl, GpuTrace, SegmentBound, GPU_METHODS,
+};
 
 pub use sdfray_tape::Tape;
 pub use sdfray_trace::RayResult;

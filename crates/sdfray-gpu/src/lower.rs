@@ -547,8 +547,214 @@ impl Real for DualSym {
     }
 }
 
+/// A forward-mode interval in the shader (a `DIv` of `interval.wgsl`: a
+/// range of the value and one of its derivative along a segment): the
+/// number type of `sdfray_eval::DirInterval`, whose rules `interval.wgsl`
+/// holds. WGSL only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum IvSym {
+    Var(u32),
+    Lit(f32),
+}
+
+impl IvSym {
+    fn code(self) -> String {
+        match self {
+            IvSym::Var(n) => format!("v{n}"),
+            IvSym::Lit(v) => format!("di_k({})", literal(v)),
+        }
+    }
+    fn emit(expr: String) -> IvSym {
+        match emit(Ty::F32, &expr) {
+            Sym::Var(n) => IvSym::Var(n),
+            _ => unreachable!("emit names its value"),
+        }
+    }
+    fn call(name: &str, args: &[IvSym]) -> IvSym {
+        let args: Vec<String> = args.iter().map(|a| a.code()).collect();
+        IvSym::emit(format!("di_{name}({})", args.join(", ")))
+    }
+}
+
+impl Add for IvSym {
+    type Output = IvSym;
+    fn add(self, o: IvSym) -> IvSym {
+        IvSym::call("add", &[self, o])
+    }
+}
+impl Sub for IvSym {
+    type Output = IvSym;
+    fn sub(self, o: IvSym) -> IvSym {
+        IvSym::call("sub", &[self, o])
+    }
+}
+impl Mul for IvSym {
+    type Output = IvSym;
+    fn mul(self, o: IvSym) -> IvSym {
+        IvSym::call("mul", &[self, o])
+    }
+}
+impl Div for IvSym {
+    type Output = IvSym;
+    fn div(self, o: IvSym) -> IvSym {
+        IvSym::call("div", &[self, o])
+    }
+}
+impl Neg for IvSym {
+    type Output = IvSym;
+    fn neg(self) -> IvSym {
+        IvSym::call("neg", &[self])
+    }
+}
+
+/// `sdfray_eval::DirInterval`'s methods, each a call of its WGSL twin
+/// (`clamp` and `modulo` are `Real`'s defaults there too).
+impl Real for IvSym {
+    fn konst(v: f32) -> Self {
+        IvSym::Lit(v)
+    }
+    fn abs(self) -> Self {
+        IvSym::call("abs", &[self])
+    }
+    fn sqrt(self) -> Self {
+        IvSym::call("sqrt", &[self])
+    }
+    fn square(self) -> Self {
+        IvSym::call("square", &[self])
+    }
+    fn min(self, o: Self) -> Self {
+        IvSym::call("min", &[self, o])
+    }
+    fn max(self, o: Self) -> Self {
+        IvSym::call("max", &[self, o])
+    }
+    fn exp(self) -> Self {
+        IvSym::call("exp", &[self])
+    }
+    fn ln(self) -> Self {
+        IvSym::call("ln", &[self])
+    }
+    fn sin(self) -> Self {
+        IvSym::call("sin", &[self])
+    }
+    fn cos(self) -> Self {
+        IvSym::call("cos", &[self])
+    }
+    fn tan(self) -> Self {
+        IvSym::call("tan", &[self])
+    }
+    fn asin(self) -> Self {
+        IvSym::call("asin", &[self])
+    }
+    fn acos(self) -> Self {
+        IvSym::call("acos", &[self])
+    }
+    fn atan(self) -> Self {
+        IvSym::call("atan", &[self])
+    }
+    fn floor(self) -> Self {
+        IvSym::call("floor", &[self])
+    }
+    fn atan2(self, x: Self) -> Self {
+        IvSym::call("atan2", &[self, x])
+    }
+    fn pow(self, e: Self) -> Self {
+        IvSym::call("pow", &[self, e])
+    }
+    fn lt(self, o: Self) -> Self {
+        IvSym::call("lt", &[self, o])
+    }
+    fn le(self, o: Self) -> Self {
+        IvSym::call("le", &[self, o])
+    }
+    fn eq_(self, o: Self) -> Self {
+        IvSym::call("eq", &[self, o])
+    }
+    fn not(self) -> Self {
+        IvSym::call("not", &[self])
+    }
+    fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
+        IvSym::call("select_lt", &[a, b, then, otherwise])
+    }
+    fn blobs(_: &BlobSet, _: Self, _: Self, _: Self) -> Self {
+        // Refused by `check` before any code is written.
+        IvSym::Lit(f32::NAN)
+    }
+    fn grid(_: &dyn GridField, _: Self, _: Self, _: Self) -> Self {
+        IvSym::Lit(f32::NAN)
+    }
+    fn repeat(self, period: f32, inv: f32, count: f32) -> Self {
+        IvSym::emit(format!(
+            "di_repeat({}, {}, {}, {})",
+            self.code(),
+            literal(period),
+            literal(inv),
+            literal(count)
+        ))
+    }
+}
+
+/// The interval arithmetic the segment bound runs on (`interval.wgsl`), to
+/// put after [`prelude`] (WGSL).
+#[must_use]
+pub fn interval_prelude() -> &'static str {
+    include_str!("interval.wgsl")
+}
+
+/// `sdf_segment(a, b) -> DIv`: the value range of the field over the box of
+/// the segment from `a` to `b`, and a range of its derivative along the
+/// segment's unit direction, as `sdfray_eval::IntervalEvaluator::eval_segment`
+/// computes them (primitives 1-Lipschitz in their point clamped to the
+/// point's speed), after [`prelude`] and [`interval_prelude`]. WGSL only;
+/// `tape` must pass [`check`].
+pub fn segment_function(tape: &Tape) -> Result<String, LowerError> {
+    check(tape)?;
+    let (value, code) = with_builder(Lang::Wgsl, || {
+        let axis = |i: usize| {
+            IvSym::emit(format!(
+                "DIv(iv(lo[{i}], hi[{i}], false), iv_point(u[{i}]))"
+            ))
+        };
+        let (x, y, z) = (axis(0), axis(1), axis(2));
+        body_with(tape, x, y, z, |op, v, [a, b, c]| {
+            if op.is_unit_lipschitz() {
+                IvSym::call("unit", &[v, a, b, c])
+            } else {
+                v
+            }
+        })
+        .code()
+    });
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "fn sdf_segment(a: vec3<f32>, b: vec3<f32>) -> DIv {{
+    let ab = b - a;
+    let len = length(ab);
+    var u = vec3<f32>(0.0);
+    if (len > 0.0 && iv_finite(1.0 / len)) {{
+        u = ab * (1.0 / len);
+    }}
+    let lo = min(a, b);
+    let hi = max(a, b);"
+    );
+    out.push_str(&code);
+    let _ = writeln!(
+        out,
+        "    return {value};
+}}"
+    );
+    Ok(out)
+}
+
 /// Runs the tape over symbolic values: the body of a function of `p`.
 fn body<T: Real>(tape: &Tape, x: T, y: T, z: T) -> T {
+    body_with(tape, x, y, z, |_, v, _| v)
+}
+
+/// [`body`], each instruction's value passed through `after(op, value,
+/// arguments)` (the segment bound's clamp of unit-Lipschitz primitives).
+fn body_with<T: Real>(tape: &Tape, x: T, y: T, z: T, after: impl Fn(Op, T, [T; 3]) -> T) -> T {
     let params = tape.params();
     let tables = tape.tables();
     let mut regs: Vec<Option<T>> = vec![None; tape.reg_count()];
@@ -560,15 +766,11 @@ fn body<T: Real>(tape: &Tape, x: T, y: T, z: T) -> T {
             Op::VarX => x,
             Op::VarY => y,
             Op::VarZ => z,
-            op => kernels::apply(
-                op,
-                get(&regs, ra),
-                get(&regs, rb),
-                get(&regs, rc),
-                params,
-                tables,
-                ins.imm,
-            ),
+            op => {
+                let args = [get(&regs, ra), get(&regs, rb), get(&regs, rc)];
+                let v = kernels::apply(op, args[0], args[1], args[2], params, tables, ins.imm);
+                after(op, v, args)
+            }
         };
         regs[ins.out as usize] = Some(v);
     }

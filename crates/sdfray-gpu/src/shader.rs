@@ -78,6 +78,11 @@ fn wgsl_module(
     entries: bool,
 ) -> Result<String, GpuError> {
     check_settings(tape, settings)?;
+    if settings.method == sdfray_trace::Method::Segment {
+        return Err(GpuError::Unsupported(
+            "exported shaders run the sphere-tracing family only, not `segment`".into(),
+        ));
+    }
     if let Projection::Orthographic { .. } = look.camera.projection {
         return Err(GpuError::Unsupported(
             "exported shaders have perspective cameras only".into(),

@@ -13,7 +13,8 @@ struct Params {
     // Rays of this dispatch, and invocations per dispatch row (2-D dispatches).
     count: u32,
     row_stride: u32,
-    // 0 sphere, 1 sphere-planar, 2 relaxed, 3 accelerated, 4 auto-relaxed.
+    // 0 sphere, 1 sphere-planar, 2 relaxed, 3 accelerated, 4 auto-relaxed,
+    // 5 segment (`segment.wgsl`).
     method: u32,
     max_steps: u32,
     // 1: keep ω after a failed test (relaxed); 2: force_hit; 4: gradients at hits.
@@ -25,6 +26,12 @@ struct Params {
     omega: f32,
     beta_accelerated: f32,
     beta_auto: f32,
+    // Segment tracing (`segment.wgsl`): growth κ, minimum step, and the
+    // shape's global Lipschitz bound (+∞ when it has none).
+    kappa: f32,
+    min_step: f32,
+    global_lipschitz: f32,
+    pad: u32,
 }
 
 const HIT: u32 = 0u;
@@ -69,12 +76,18 @@ struct Ray {
     kept_r: f32,
     best_t: f32,
     best_err: f32,
+    // Segment tracing: the segment's length and the local bound that
+    // certifies the pending step or the bracket (0 when none).
+    segment: f32,
+    verify: f32,
     // The result.
     t_hit: f32,
     iterations: u32,
     evals: u32,
     refine_evals: u32,
+    bound_evals: u32,
     outcome: u32,
+    certified: bool,
 }
 
 var<private> ray: Ray;
@@ -385,9 +398,8 @@ fn step(f: f32) -> bool {
     }
 }
 
-// Traces the ray `origin + t·dir`, `t` in `[t0, t1]`, to its end; the
-// result is in `ray` (`t_hit`, counts, `outcome`).
-fn trace_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
+// The state of a new ray `origin + t·dir`, `t` in `[t0, t1]`.
+fn start_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
     ray.origin = origin;
     ray.dir = dir;
     ray.t_min = t0;
@@ -414,7 +426,17 @@ fn trace_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
     ray.iterations = 0u;
     ray.evals = 0u;
     ray.refine_evals = 0u;
+    ray.bound_evals = 0u;
     ray.outcome = MISS;
+    ray.certified = true;
+    ray.segment = t1 - t0;
+    ray.verify = 0.0;
+}
+
+// Traces the ray `origin + t·dir`, `t` in `[t0, t1]`, to its end; the
+// result is in `ray` (`t_hit`, counts, `outcome`).
+fn trace_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
+    start_ray(origin, dir, t0, t1);
     // Every ray ends within max_steps + BRACKET_SAMPLES + 1 samples; the
     // guard only keeps a bad driver from spinning forever.
     let guard = params.max_steps + 256u;

@@ -9,8 +9,8 @@ struct RayIn {
     dir_t1: vec4<f32>,
 }
 
-// What a ray reports, as `sdfray_trace::RayResult` (bound evaluations are
-// always 0 for these tracers), and the field's gradient at a hit.
+// What a ray reports, as `sdfray_trace::RayResult`, and the field's
+// gradient at a hit.
 struct RayOut {
     t: f32,
     iterations: u32,
@@ -18,7 +18,7 @@ struct RayOut {
     refine_evals: u32,
     outcome: u32,
     certified: u32,
-    pad0: u32,
+    bound_evals: u32,
     pad1: u32,
     gradient: vec4<f32>,
 }
@@ -41,16 +41,21 @@ fn trace_main(@builtin(global_invocation_id) gid: vec3<u32>) {
     out.refine_evals = 0u;
     out.outcome = MISS;
     out.certified = 1u;
+    out.bound_evals = 0u;
+    out.pad1 = 0u;
     out.gradient = vec4<f32>(0.0);
     let t0 = input.origin_t0.w;
     let t1 = input.dir_t1.w;
     if (t0 <= t1) {
-        trace_ray(input.origin_t0.xyz, input.dir_t1.xyz, t0, t1);
+        // `trace_ray` (trace.wgsl) or `trace_segment_ray` (segment.wgsl).
+        trace_any(input.origin_t0.xyz, input.dir_t1.xyz, t0, t1);
         out.t = ray.t_hit;
         out.iterations = ray.iterations;
         out.evals = ray.evals;
         out.refine_evals = ray.refine_evals;
+        out.bound_evals = ray.bound_evals;
         out.outcome = ray.outcome;
+        out.certified = select(0u, 1u, ray.certified);
         if (ray.outcome == HIT && (params.flags & 4u) != 0u) {
             out.gradient = sdf_gradient(ray.origin + ray.dir * ray.t_hit);
         }

@@ -12,12 +12,13 @@ use sdfray_trace::{CameraFrame, Method, Outcome, RayResult, Settings};
 use std::time::Instant;
 
 /// The tracers the GPU runs (the others are refused by [`check_settings`]).
-pub const GPU_METHODS: [Method; 5] = [
+pub const GPU_METHODS: [Method; 6] = [
     Method::Sphere,
     Method::SpherePlanar,
     Method::Relaxed,
     Method::Accelerated,
     Method::AutoRelaxed,
+    Method::Segment,
 ];
 
 /// The method's number in `trace.wgsl`.
@@ -28,7 +29,8 @@ pub(crate) fn method_code(m: Method) -> Option<u32> {
         Method::Relaxed => Some(2),
         Method::Accelerated => Some(3),
         Method::AutoRelaxed => Some(4),
-        Method::Segment | Method::MarchBisect => None,
+        Method::Segment => Some(5),
+        Method::MarchBisect => None,
     }
 }
 
@@ -50,12 +52,14 @@ pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> 
             r.name()
         )));
     }
-    if sdfray_trace::usable_bound(tape.lipschitz()).is_none() {
-        return Err(GpuError::Unsupported(
-            "the field has no finite global Lipschitz bound: its crossings need interval \
-             bounds, which the GPU does not compute yet: use --device cpu"
-                .into(),
-        ));
+    if settings.method != Method::Segment && sdfray_trace::usable_bound(tape.lipschitz()).is_none()
+    {
+        return Err(GpuError::Unsupported(format!(
+            "the field has no finite global Lipschitz bound: on the GPU only the `segment` \
+             tracer (local interval bounds) traces it, not `{}`: use --method segment or \
+             --device cpu",
+            settings.method.name()
+        )));
     }
     Ok(())
 }
@@ -63,8 +67,7 @@ pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> 
 /// A traced image or set of rays.
 #[derive(Debug, Clone)]
 pub struct GpuTrace {
-    /// One result per ray, in ray order, as the CPU tracers report them
-    /// (bound evaluations are 0: these tracers take none).
+    /// One result per ray, in ray order, as the CPU tracers report them.
     pub rays: Vec<RayResult>,
     /// The field's exact gradient (dual numbers, on the GPU) at each hit,
     /// zero elsewhere, when asked for.
@@ -90,6 +93,10 @@ struct Params {
     omega: f32,
     beta_accelerated: f32,
     beta_auto: f32,
+    kappa: f32,
+    min_step: f32,
+    global_lipschitz: f32,
+    pad: u32,
 }
 
 #[repr(C)]
@@ -108,7 +115,8 @@ struct RayOut {
     refine_evals: u32,
     outcome: u32,
     certified: u32,
-    pad: [u32; 2],
+    bound_evals: u32,
+    pad: u32,
     gradient: [f32; 4],
 }
 
@@ -117,9 +125,11 @@ const WORKGROUP: u32 = 64;
 /// current GPU, so no dispatch nears a driver's watchdog.
 const MAX_CHUNK: usize = 1 << 20;
 
-/// The whole tracing shader for `tape` (WGSL): constants, [`lower::prelude`],
-/// the lowered field, `trace.wgsl` and `trace_main.wgsl`.
-pub fn tracer_shader(tape: &Tape) -> Result<String, GpuError> {
+/// The whole tracing shader for `tape` and `method` (WGSL): constants,
+/// [`lower::prelude`], the lowered field, `trace.wgsl`, for `segment` the
+/// interval arithmetic, the lowered segment bound and `segment.wgsl`, and
+/// `trace_main.wgsl`.
+pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
     let mut src = String::new();
     src.push_str(&format!(
         "const FLT_EPSILON: f32 = {};\nconst FLT_MIN_POSITIVE: f32 = {};\n\
@@ -132,6 +142,16 @@ pub fn tracer_shader(tape: &Tape) -> Result<String, GpuError> {
     src.push_str(lower::prelude(Lang::Wgsl));
     src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
     src.push_str(include_str!("trace.wgsl"));
+    if method == Method::Segment {
+        src.push_str(lower::interval_prelude());
+        src.push_str(&lower::segment_function(tape)?);
+        src.push_str(include_str!("segment.wgsl"));
+    } else {
+        src.push_str(
+            "fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {\n    \
+             trace_ray(origin, dir, t0, t1);\n}\n",
+        );
+    }
     src.push_str(include_str!("trace_main.wgsl"));
     Ok(src)
 }
@@ -202,7 +222,7 @@ impl Gpu {
     ) -> Result<GpuTrace, GpuError> {
         check_settings(tape, settings)?;
         let compile_start = Instant::now();
-        let src = tracer_shader(tape)?;
+        let src = tracer_shader(tape, settings.method)?;
         validate_wgsl(&src).map_err(|e| {
             GpuError::Device(format!("the generated shader does not validate:\n{e}"))
         })?;
@@ -249,6 +269,10 @@ impl Gpu {
             omega: settings.omega,
             beta_accelerated: settings.beta_accelerated,
             beta_auto: settings.beta_auto,
+            kappa: settings.kappa,
+            min_step: settings.min_step,
+            global_lipschitz: sdfray_trace::usable_bound(tape.lipschitz()).unwrap_or(f32::INFINITY),
+            pad: 0,
         };
 
         // Chunks that fit the device's buffers and dispatch limits.
@@ -405,10 +429,21 @@ fn ray_result(o: &RayOut) -> Result<RayResult, GpuError> {
         iterations: o.iterations,
         evals: o.evals,
         refine_evals: o.refine_evals,
-        bound_evals: 0,
+        bound_evals: o.bound_evals,
         outcome,
         certified: o.certified != 0,
     })
+}
+
+/// A segment's bounds from [`Gpu::segment_bounds`]: a local Lipschitz bound
+/// `lambda ≥ |∇f·u|` along the segment (`+∞` where none is proven) and the
+/// range `[lo, hi]` of the field over it (`nan`: it may also be NaN there).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentBound {
+    pub lambda: f32,
+    pub lo: f32,
+    pub hi: f32,
+    pub nan: bool,
 }
 
 #[repr(C)]
@@ -442,10 +477,73 @@ impl Gpu {
         let mut src = String::from(lower::prelude(Lang::Wgsl));
         src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
         src.push_str(include_str!("eval.wgsl"));
-        validate_wgsl(&src).map_err(|e| {
+        let input: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
+        let floats = self.compute("eval", &src, "eval_main", points.len(), &input)?;
+        Ok((
+            floats.iter().map(|v| v[3]).collect(),
+            floats.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
+        ))
+    }
+
+    /// The segment bounds of segment tracing, computed on the GPU for each
+    /// segment `a[i] → b[i]`: the counterpart of
+    /// `sdfray_eval::SegmentBatchEvaluator::bounds_and_ranges`. At most 2²⁰
+    /// segments a call.
+    pub fn segment_bounds(
+        &self,
+        tape: &Tape,
+        a: &[Vec3],
+        b: &[Vec3],
+    ) -> Result<Vec<SegmentBound>, GpuError> {
+        lower::check(tape)?;
+        if a.len() != b.len() {
+            return Err(GpuError::Trace(sdfray_trace::TraceError::InvalidParameter(
+                format!("{} segment starts but {} ends", a.len(), b.len()),
+            )));
+        }
+        if a.len() > MAX_CHUNK {
+            return Err(GpuError::Limits(format!(
+                "{} segments in one call, more than {MAX_CHUNK}",
+                a.len()
+            )));
+        }
+        if a.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut src = String::from(lower::prelude(Lang::Wgsl));
+        src.push_str(lower::interval_prelude());
+        src.push_str(&lower::segment_function(tape)?);
+        src.push_str(include_str!("segment_eval.wgsl"));
+        let input: Vec<[f32; 4]> = a
+            .iter()
+            .zip(b)
+            .flat_map(|(a, b)| [[a.x, a.y, a.z, 0.0], [b.x, b.y, b.z, 0.0]])
+            .collect();
+        let out = self.compute("segment bounds", &src, "segment_main", a.len(), &input)?;
+        Ok(out
+            .iter()
+            .map(|v| SegmentBound {
+                lambda: v[0],
+                lo: v[1],
+                hi: v[2],
+                nan: v[3] != 0.0,
+            })
+            .collect())
+    }
+
+    /// Runs the compute shader `src` (entry `entry`, bindings as in
+    /// `eval.wgsl`) over `n` items with `input`; one `vec4` out per item.
+    fn compute(
+        &self,
+        label: &str,
+        src: &str,
+        entry: &str,
+        n: usize,
+        input: &[[f32; 4]],
+    ) -> Result<Vec<[f32; 4]>, GpuError> {
+        validate_wgsl(src).map_err(|e| {
             GpuError::Device(format!("the generated shader does not validate:\n{e}"))
         })?;
-        let n = points.len();
         let groups = (n as u32).div_ceil(WORKGROUP);
         let gx = groups.min(self.limits.max_compute_workgroups_per_dimension);
         let gy = groups.div_ceil(gx);
@@ -454,28 +552,28 @@ impl Gpu {
             row_stride: gx * WORKGROUP,
             pad: [0; 2],
         };
-        let input: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
         let size = (n * 16) as u64;
-        let (read_buf,) = self.scoped("evaluating points", || {
+        let size_in = std::mem::size_of_val(input) as u64;
+        let (read_buf,) = self.scoped(label, || {
             let module = self
                 .device
                 .create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some("sdfray eval"),
+                    label: Some(label),
                     source: wgpu::ShaderSource::Wgsl(src.into()),
                 });
             let pipeline = self
                 .device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("sdfray eval"),
+                    label: Some(label),
                     layout: None,
                     module: &module,
-                    entry_point: Some("eval_main"),
+                    entry_point: Some(entry),
                     compilation_options: Default::default(),
                     cache: None,
                 });
-            let mk = |label, size, usage| {
+            let mk = |what, size, usage| {
                 self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
+                    label: Some(what),
                     size,
                     usage,
                     mapped_at_creation: false,
@@ -487,26 +585,26 @@ impl Gpu {
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             );
             let in_buf = mk(
-                "points",
-                size,
+                "eval input",
+                size_in,
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             );
             let out_buf = mk(
-                "values",
+                "eval output",
                 size,
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             );
             let read_buf = mk(
-                "values readback",
+                "eval readback",
                 size,
                 wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             );
             self.queue
                 .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
             self.queue
-                .write_buffer(&in_buf, 0, bytemuck::cast_slice(&input));
+                .write_buffer(&in_buf, 0, bytemuck::cast_slice(input));
             let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sdfray eval"),
+                label: Some(label),
                 layout: &pipeline.get_bind_group_layout(0),
                 entries: &[
                     wgpu::BindGroupEntry {
@@ -525,12 +623,10 @@ impl Gpu {
             });
             let mut encoder = self
                 .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("sdfray eval"),
-                });
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some(label) });
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("sdfray eval"),
+                    label: Some(label),
                     timestamp_writes: None,
                 });
                 pass.set_pipeline(&pipeline);
@@ -542,11 +638,7 @@ impl Gpu {
             (read_buf,)
         })?;
         let out = self.read_back(&read_buf, size)?;
-        let floats: Vec<[f32; 4]> = bytemuck::pod_collect_to_vec(&out);
-        Ok((
-            floats.iter().map(|v| v[3]).collect(),
-            floats.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
-        ))
+        Ok(bytemuck::pod_collect_to_vec(&out))
     }
 
     /// Waits for the queue and copies `size` bytes out of a mappable buffer.

@@ -164,7 +164,7 @@ fn compare(gpu: &Gpu, scene: &str, method: Method, size: u32) -> (f64, f32, f64)
 fn suite_scenes_match_the_cpu_with_every_gpu_tracer() {
     let Some(gpu) = gpu() else { return };
     for scene in ["primitives.toml", "grazing-plane.toml", "twisted-bent.toml"] {
-        for method in GPU_METHODS {
+        for method in GPU_METHODS.into_iter().filter(|&m| m != Method::Segment) {
             let (agree, worst, evals) = compare(gpu, scene, method, 64);
             eprintln!(
                 "{scene} {}: hit masks {:.4}%, depth ≤ {worst:.3} ε, same evaluation count on {:.1}%",
@@ -222,10 +222,7 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
     let Some(gpu) = gpu() else { return };
     let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
     let frame = Camera::default().frame(8, 8).unwrap();
-    for (method, name) in [
-        (Method::Segment, "segment"),
-        (Method::MarchBisect, "march-bisect"),
-    ] {
+    for (method, name) in [(Method::MarchBisect, "march-bisect")] {
         let settings = Settings {
             method,
             ..Settings::default()
@@ -255,4 +252,210 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
         .trace_image(&tape, &frame, &settings, false)
         .unwrap_err();
     assert!(e.to_string().contains("`blobs`"), "{e}");
+    // Fields without a finite global bound: only segment tracing takes them.
+    let colonnade = suite_scene("colonnade.toml");
+    let tape = Tape::new(&colonnade.shape).unwrap();
+    assert!(!tape.lipschitz().is_finite());
+    for method in GPU_METHODS.into_iter().filter(|&m| m != Method::Segment) {
+        let settings = Settings {
+            method,
+            ..Settings::default()
+        };
+        let e = gpu
+            .trace_image(&tape, &frame, &settings, false)
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("no finite global Lipschitz bound")
+                && e.to_string().contains("--method segment"),
+            "{e}"
+        );
+    }
+}
+
+/// What segment tracing on the GPU reports against the CPU for one scene.
+#[derive(Debug)]
+struct SegmentAgreement {
+    /// Hit masks equal.
+    mask: f64,
+    /// Largest depth difference of pixels hit on both, in units of ε(t).
+    depth: f32,
+    /// Outcomes (hit, miss, exhausted, invalid) equal.
+    outcome: f64,
+    /// Certified flags equal.
+    certified: f64,
+    /// Evaluation counts equal.
+    evals: f64,
+    /// Invalid and uncertified rays, CPU then GPU.
+    invalid: (usize, usize),
+    uncertified: (usize, usize),
+}
+
+fn segment_agreement(gpu: &Gpu, path: &Path, size: u32) -> SegmentAgreement {
+    let scene = sdfray_scene::load(path).unwrap();
+    let tape = Tape::new(&scene.shape).unwrap();
+    let camera = scene.camera.to_trace().unwrap();
+    let frame = camera.frame(size, size).unwrap();
+    let settings = Settings {
+        method: Method::Segment,
+        max_steps: scene.render.max_steps,
+        t_max: scene.render.t_max,
+        prune: Vec::new(),
+        ..Settings::default()
+    };
+    let cpu = sdfray_trace::trace_image(&tape, &frame, &settings, None).unwrap();
+    let on_gpu = gpu.trace_image(&tape, &frame, &settings, false).unwrap();
+    let n = cpu.len() as f64;
+    let frac = |f: &dyn Fn(&sdfray_trace::RayResult, &sdfray_trace::RayResult) -> bool| {
+        cpu.iter()
+            .zip(&on_gpu.rays)
+            .filter(|(a, b)| f(a, b))
+            .count() as f64
+            / n
+    };
+    let mut depth: f32 = 0.0;
+    for (a, b) in cpu.iter().zip(&on_gpu.rays) {
+        if a.outcome == Outcome::Hit && b.outcome == Outcome::Hit {
+            depth = depth.max((a.t - b.t).abs() / (settings.eps + settings.eps_rel * a.t));
+        }
+    }
+    let count = |rays: &[sdfray_trace::RayResult], f: &dyn Fn(&sdfray_trace::RayResult) -> bool| {
+        rays.iter().filter(|r| f(r)).count()
+    };
+    let invalid = |r: &sdfray_trace::RayResult| r.outcome == Outcome::Invalid;
+    let uncertified = |r: &sdfray_trace::RayResult| !r.certified;
+    SegmentAgreement {
+        mask: sdfray_trace::hit_agreement(&cpu, &on_gpu.rays),
+        depth,
+        outcome: frac(&|a, b| a.outcome == b.outcome),
+        certified: frac(&|a, b| a.certified == b.certified),
+        evals: frac(&|a, b| a.evals == b.evals),
+        invalid: (count(&cpu, &invalid), count(&on_gpu.rays, &invalid)),
+        uncertified: (count(&cpu, &uncertified), count(&on_gpu.rays, &uncertified)),
+    }
+}
+
+#[test]
+fn segment_tracing_matches_the_cpu_on_the_suite_scenes_and_the_vm_models() {
+    let Some(gpu) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for (file, size) in [
+        ("scenes/suite/primitives.toml", 64),
+        ("scenes/suite/grazing-plane.toml", 64),
+        ("scenes/suite/twisted-bent.toml", 64),
+        ("scenes/suite/gyroid-sphere.toml", 64),
+        // A `.vm` model without a finite global bound. (colonnade.vm, 732
+        // instructions, is left out: its segment shader takes lavapipe
+        // too long to compile for a test.)
+        ("bench/fidget/tanglecube.toml", 48),
+    ] {
+        let a = segment_agreement(gpu, &root.join(file), size);
+        eprintln!("{file}: {a:?}");
+        assert!(a.mask >= 0.999, "{file}: {a:?}");
+        assert!(a.depth <= 4.0, "{file}: {a:?}");
+        assert!(a.outcome >= 0.999, "{file}: {a:?}");
+        assert!(a.certified >= 0.999, "{file}: {a:?}");
+    }
+}
+
+/// The GPU's segment bounds of `shape` on segments of length up to `len`
+/// in `[-r, r]³`: checked against the field sampled along each segment (the
+/// range holds every sample, λ every sampled slope) and against the CPU's
+/// `IntervalEvaluator` (the same bound up to rounding: the GPU widens its
+/// transcendental functions, division and `sqrt` more). Returns the
+/// fraction of segments whose λ is within 1% of the CPU's.
+fn check_segment_bounds(gpu: &Gpu, name: &str, shape: &Shape, r: f32) -> f64 {
+    let tape = Tape::new(shape).unwrap();
+    let starts = points(4096, r);
+    let dirs = points(4096, 1.0);
+    // Short and long segments (one shader compilation per field).
+    let ends: Vec<Vec3> = starts
+        .iter()
+        .zip(&dirs)
+        .enumerate()
+        .map(|(i, (a, d))| {
+            let len = if i % 2 == 0 { 0.01 } else { 0.3 };
+            *a + d.normalize_or(Vec3::X) * len * (0.05 + 0.95 * d.x.abs())
+        })
+        .collect();
+    let bounds = gpu.segment_bounds(&tape, &starts, &ends).unwrap();
+    let mut scalar = ScalarEvaluator::new(&tape);
+    let mut cpu = sdfray_eval::IntervalEvaluator::new(&tape);
+    let mut close = 0;
+    for ((a, b), g) in starts.iter().zip(&ends).zip(&bounds) {
+        let samples: Vec<(f32, f32)> = (0..=32)
+            .map(|i| {
+                let s = i as f32 / 32.0;
+                let p = *a + (*b - *a) * s;
+                (s * (*b - *a).length(), scalar.eval(p.x, p.y, p.z))
+            })
+            .collect();
+        for &(_, v) in &samples {
+            if v.is_nan() {
+                assert!(
+                    g.nan,
+                    "{name}: NaN on {a} → {b} but the range says none: {g:?}"
+                );
+                continue;
+            }
+            let slack = 1e-5 * (1.0 + v.abs());
+            assert!(
+                g.lo - slack <= v && v <= g.hi + slack,
+                "{name}: f = {v} on {a} → {b} outside {g:?}"
+            );
+        }
+        for w in samples.windows(2) {
+            let ((s0, v0), (s1, v1)) = (w[0], w[1]);
+            if v0.is_finite() && v1.is_finite() {
+                let slope = (v1 - v0).abs() / (s1 - s0);
+                let slack = 1e-5 * (1.0 + v0.abs().max(v1.abs())) / (s1 - s0);
+                assert!(
+                    slope <= g.lambda * (1.0 + 1e-4) + slack,
+                    "{name}: slope {slope} on {a} → {b} above λ = {}",
+                    g.lambda
+                );
+            }
+        }
+        let want = cpu.segment_bound(*a, *b);
+        let agree = if want.is_finite() {
+            g.lambda >= want * (1.0 - 1e-4) - 1e-6 && g.lambda <= want * 1.01 + 1e-6
+        } else {
+            !g.lambda.is_finite()
+        };
+        close += usize::from(agree);
+    }
+    close as f64 / bounds.len() as f64
+}
+
+#[test]
+fn segment_bounds_hold_on_samples_and_match_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    // Small tapes: lavapipe compiles the interval code of large ones slowly.
+    let mut fields: Vec<(String, Shape, f32)> = vec![(
+        "gyroid-sphere.toml".into(),
+        suite_scene("gyroid-sphere.toml").shape,
+        3.0,
+    )];
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let tanglecube = sdfray_scene::load(&root.join("bench/fidget/tanglecube.toml")).unwrap();
+    fields.push(("tanglecube.vm".into(), tanglecube.shape, 1.2));
+    for text in [
+        "sin(3*x)*cos(2*y) + sin(z) - 0.2",
+        "exp(x*0.5) + ln(y*y + 1) - tan(z*0.3) - 1",
+        "asin(0.5*sin(x)) + acos(0.4*cos(y)) + atan(z) + atan2(y, x) - 2",
+        "pow(abs(x) + 0.5, 1.5) + pow(y, 2) + pow(z, 3) - 1",
+        "abs(x) - abs(y) + max(z, x) - min(y, z) + square(x) - 1",
+        "-x / (y*y + 1) - 0.5",
+        "floor(x*2) + mod(y, 0.7) - 0.3",
+    ] {
+        fields.push((
+            text.to_string(),
+            sdfray_shape::expr::parse(text).unwrap(),
+            2.0,
+        ));
+    }
+    for (name, shape, r) in &fields {
+        let close = check_segment_bounds(gpu, name, shape, *r);
+        eprintln!("{name}: λ within 1% of the CPU's on {:.2}%", close * 100.0);
+        assert!(close >= 0.99, "{name}: {close}");
+    }
 }

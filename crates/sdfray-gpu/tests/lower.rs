@@ -5,6 +5,7 @@
 use sdfray_gpu::lower::{self, Lang, LowerError};
 use sdfray_gpu::validate_wgsl;
 use sdfray_tape::{Op, Tape};
+use sdfray_trace::Method;
 use std::path::Path;
 
 fn validate_glsl(src: &str) -> Result<(), String> {
@@ -117,8 +118,10 @@ fn the_tracer_and_field_shaders_of_every_suite_scene_validate_or_are_refused_by_
         let tape = Tape::new(&scene.shape).unwrap();
         match lower::field_functions(&tape, Lang::Wgsl) {
             Ok(field) => {
-                let src = sdfray_gpu::tracer_shader(&tape).unwrap();
-                validate_wgsl(&src).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                for method in [Method::AutoRelaxed, Method::Segment] {
+                    let src = sdfray_gpu::tracer_shader(&tape, method).unwrap();
+                    validate_wgsl(&src).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                }
                 let glsl = lower::field_functions(&tape, Lang::Glsl).unwrap();
                 let src = format!(
                     "#version 450\nlayout(local_size_x = 1) in;\n{}{glsl}\nvoid main() {{ sdf_gradient(vec3(0.1, 0.2, 0.3)); }}\n",

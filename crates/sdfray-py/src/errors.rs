@@ -174,8 +174,28 @@ pub fn render_error(e: RenderError) -> PyErr {
             let path = path.display().to_string();
             raise("SdfIOError", e.to_string(), vec![("path", Attr::Str(path))])
         }
+        RenderError::Device(m) => raise(
+            "DeviceError",
+            m,
+            vec![("reason", Attr::Str("device".into()))],
+        ),
         other => invalid(other.to_string()),
     }
+}
+
+/// A GPU error: a refusal or a device failure as `DeviceError` (with its
+/// `reason`), no adapter as `NoAdapterError`, bad settings as for the CPU.
+pub fn gpu_error(e: sdfray_gpu::GpuError) -> PyErr {
+    use sdfray_gpu::GpuError as G;
+    let message = format!("device=\"gpu\": {e}");
+    let (class, reason) = match e {
+        G::Trace(t) => return trace_error(t),
+        G::NoAdapter(_) => ("NoAdapterError", "no-adapter"),
+        G::Lower(_) | G::Unsupported(_) => ("DeviceError", "unsupported"),
+        G::Limits(_) => ("DeviceError", "limits"),
+        G::Device(_) => ("DeviceError", "device"),
+    };
+    raise(class, message, vec![("reason", Attr::Str(reason.into()))])
 }
 
 /// An I/O-kind error (unreadable, unwritable or corrupt file) with its path.

@@ -11,6 +11,7 @@
 mod arrays;
 mod convert;
 mod errors;
+mod gpu;
 mod grid;
 mod interrupt;
 mod mesh;

@@ -1,7 +1,7 @@
 //! `trace`, camera rays and `render`: the tracers and the renderer over numpy.
 
 use crate::arrays::{aligned, with_vectors, Points};
-use crate::errors::{invalid, render_error, trace_error};
+use crate::errors::{gpu_error, invalid, render_error, trace_error};
 use crate::interrupt::interruptible;
 use crate::options::{self, Value};
 use crate::shape::NativeShape;
@@ -215,8 +215,10 @@ fn grid2<'py, T: numpy::Element>(
 /// Renders `shape`; returns a dict of numpy arrays (`depth`, `normal`, `rgb`,
 /// `iterations`, `evals`, `bound_evals`, `outcome`) and `stats` (JSON text).
 /// `window` (x, y, width, height) renders only those pixels of the image.
+/// `device` is `"cpu"` (the default) or `"gpu"`: the GPU traces (see
+/// `sdfray_gpu::check_render` for what it refuses), the CPU shades.
 #[pyfunction]
-#[pyo3(signature = (shape, position, look_at, up, fov, width, height, orthographic=None, window=None, **kwargs))]
+#[pyo3(signature = (shape, position, look_at, up, fov, width, height, orthographic=None, window=None, device=None, **kwargs))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
     py: Python<'py>,
@@ -229,6 +231,7 @@ pub fn render<'py>(
     height: u32,
     orthographic: Option<f32>,
     window: Option<[u32; 4]>,
+    device: Option<&str>,
     kwargs: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut opts =
@@ -241,8 +244,24 @@ pub fn render<'py>(
         height,
     });
     let cam = camera(position, look_at, up, fov, orthographic);
-    let rendered = interruptible(py, |stop| {
-        sdfray_render::render_with_progress(&shape.shape, &cam, &opts, stop)
+    let gpu = match device {
+        None | Some("cpu") => None,
+        Some("gpu") => {
+            // What the GPU cannot do is said before looking for an adapter.
+            sdfray_gpu::check_render(&shape.shape, &opts).map_err(gpu_error)?;
+            Some(py.detach(crate::gpu::open).map_err(gpu_error)?)
+        }
+        Some(other) => {
+            return Err(invalid(format!(
+                "unknown device {other:?}: expected \"cpu\" or \"gpu\""
+            )))
+        }
+    };
+    let rendered = interruptible(py, |stop| match &gpu {
+        Some(gpu) => {
+            sdfray_render::render_with_tracer(&shape.shape, &cam, &opts, stop, gpu.as_ref())
+        }
+        None => sdfray_render::render_with_progress(&shape.shape, &cam, &opts, stop),
     })?
     .map_err(render_error)?;
     rendered_dict(py, rendered)
