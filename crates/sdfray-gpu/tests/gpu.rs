@@ -361,9 +361,10 @@ fn segment_tracing_matches_the_cpu_on_the_suite_scenes_and_the_vm_models() {
 /// in `[-r, r]³`: checked against the field sampled along each segment (the
 /// range holds every sample, λ every sampled slope) and against the CPU's
 /// `IntervalEvaluator` (the same bound up to rounding: the GPU widens its
-/// transcendental functions, division and `sqrt` more). Returns the
-/// fraction of segments whose λ is within 1% of the CPU's.
-fn check_segment_bounds(gpu: &Gpu, name: &str, shape: &Shape, r: f32) -> f64 {
+/// transcendental functions, division and `sqrt` more: `slack` absolute
+/// for fields with `sin` and `cos`, which the GPU widens by 2⁻¹⁰). Returns
+/// the fraction of segments whose λ is within 1% (plus `slack`) of the CPU's.
+fn check_segment_bounds(gpu: &Gpu, name: &str, shape: &Shape, r: f32, slack: f32) -> f64 {
     let tape = Tape::new(shape).unwrap();
     let starts = points(4096, r);
     let dirs = points(4096, 1.0);
@@ -417,7 +418,7 @@ fn check_segment_bounds(gpu: &Gpu, name: &str, shape: &Shape, r: f32) -> f64 {
         }
         let want = cpu.segment_bound(*a, *b);
         let agree = if want.is_finite() {
-            g.lambda >= want * (1.0 - 1e-4) - 1e-6 && g.lambda <= want * 1.01 + 1e-6
+            g.lambda >= want * (1.0 - 1e-4) - 1e-6 && g.lambda <= want * 1.01 + slack
         } else {
             !g.lambda.is_finite()
         };
@@ -454,7 +455,8 @@ fn segment_bounds_hold_on_samples_and_match_the_cpu() {
         ));
     }
     for (name, shape, r) in &fields {
-        let close = check_segment_bounds(gpu, name, shape, *r);
+        let trig = ["sin", "cos", "gyroid"].iter().any(|f| name.contains(f));
+        let close = check_segment_bounds(gpu, name, shape, *r, if trig { 0.05 } else { 1e-6 });
         eprintln!("{name}: λ within 1% of the CPU's on {:.2}%", close * 100.0);
         assert!(close >= 0.99, "{name}: {close}");
     }
