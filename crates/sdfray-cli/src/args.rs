@@ -449,7 +449,7 @@ pub struct MeshArgs {
     /// fewer triangles), `mc` (marching cubes: smooth, always manifold, about
     /// as many triangles) or `mt` (marching tetrahedra: smooth, always
     /// manifold, about three times the triangles).
-    #[arg(long, value_name = "NAME", default_value = "dc", value_parser = PossibleValuesParser::new(["dc", "mc", "mt"]))]
+    #[arg(long, value_name = "NAME", default_value = "dc", value_parser = PossibleValuesParser::new(sdfray_mesh::Algorithm::ALL.map(sdfray_mesh::Algorithm::name)))]
     pub algorithm: String,
     /// Steps of root refinement along each crossed edge (0: linear interpolation).
     #[arg(long, value_name = "N", default_value_t = 4, value_parser = clap::value_parser!(u32).range(0..=64), allow_negative_numbers = true)]
