@@ -473,11 +473,6 @@ pub struct BenchArgs {
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_negative_numbers = true)]
     pub threads: Option<u32>,
-    /// With `gpu`: trace each scene and method on the GPU too, in the same
-    /// run, and compare its time and hit mask with the CPU's (the pairs the
-    /// GPU does not run are listed below the table with the reason).
-    #[arg(long, value_enum, default_value_t = Device::Cpu)]
-    pub device: Device,
 }
 
 #[cfg(test)]

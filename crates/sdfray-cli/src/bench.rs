@@ -34,26 +34,6 @@ pub struct Record {
     pub mean_bound_evals: f64,
     pub trace_ms: f64,
     pub rays_per_second: f64,
-    /// With `--device gpu`: the same trace on the GPU.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub gpu: Option<GpuRecord>,
-}
-
-/// One scene traced by one method on the GPU (no spatial pruning, no cone
-/// pre-pass), with the CPU's trace without pruning for comparison.
-#[derive(Debug, Serialize)]
-pub struct GpuRecord {
-    pub adapter: String,
-    /// Shader compilation and pipeline creation.
-    pub compile_ms: f64,
-    /// Dispatches and readback (rays made and clipped on the host included).
-    pub trace_ms: f64,
-    pub rays_per_second: f64,
-    pub mean_evals: f64,
-    /// Fraction of rays whose hit or no-hit agrees with the CPU's trace.
-    pub agreement_with_cpu: f64,
-    /// The CPU's trace with the same settings (no pruning), in the same run.
-    pub cpu_unpruned_ms: f64,
 }
 
 /// The folder of a suite: a path as given, or for `standard` the
@@ -113,11 +93,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             .collect::<Result<_, _>>()?
     };
     let (width, height) = args.size;
-    let gpu = match args.device {
-        crate::args::Device::Gpu => Some(sdfray_gpu::Gpu::new().context("--device gpu")?),
-        crate::args::Device::Cpu => None,
-    };
-    let mut not_on_gpu: Vec<String> = Vec::new();
 
     // Load and compile everything first, so a bad file fails before timing.
     let mut scenes = Vec::new();
@@ -162,16 +137,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 let rays = trace_image(tape, frame, &settings, render.cone_tile)?;
                 let secs = start.elapsed().as_secs_f64();
                 let s = Summary::of(&rays);
-                let on_gpu = match &gpu {
-                    Some(gpu) => match gpu_record(gpu, tape, frame, &settings, render.cone_tile)? {
-                        Ok(r) => Some(r),
-                        Err(why) => {
-                            not_on_gpu.push(format!("{name} {}: {why}", m.name()));
-                            None
-                        }
-                    },
-                    None => None,
-                };
                 records.push(Record {
                     scene: name.clone(),
                     method: m.name(),
@@ -190,7 +155,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     mean_bound_evals: s.mean_bound_evals(),
                     trace_ms: secs * 1e3,
                     rays_per_second: s.rays as f64 / secs.max(1e-9),
-                    gpu: on_gpu,
                 });
                 bar.inc(1);
             }
@@ -201,9 +165,6 @@ pub fn run(args: &BenchArgs) -> Result<()> {
     if args.json {
         let text = serde_json::to_string_pretty(&records)?;
         return report::print(&format!("{text}\n"));
-    }
-    if let Some(gpu) = &gpu {
-        return print_gpu(&dir, &records, gpu, &not_on_gpu, args, scenes.len());
     }
     let rows: Vec<Vec<String>> = records
         .iter()
@@ -249,100 +210,4 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         args.threads
             .map_or_else(rayon::current_num_threads, |n| n as usize)
     ))
-}
-
-/// The GPU's trace of `frame` with `settings` (pruning dropped), timed,
-/// against a CPU trace without pruning made now (the same algorithm);
-/// `Ok(Err(why))` when the GPU does not run it.
-fn gpu_record(
-    gpu: &sdfray_gpu::Gpu,
-    tape: &Tape,
-    frame: &sdfray_trace::CameraFrame,
-    settings: &sdfray_trace::Settings,
-    cone_tile: Option<u32>,
-) -> Result<std::result::Result<GpuRecord, String>> {
-    if cone_tile.is_some() {
-        return Ok(Err("the cone pre-pass is not on the GPU".into()));
-    }
-    let mut unpruned = settings.clone();
-    unpruned.prune.clear();
-    if let Err(e) = sdfray_gpu::check_settings(tape, &unpruned) {
-        return Ok(Err(e.to_string()));
-    }
-    let start = Instant::now();
-    let flat = trace_image(tape, frame, &unpruned, None)?;
-    let cpu_unpruned_ms = start.elapsed().as_secs_f64() * 1e3;
-    let traced = gpu.trace_image(tape, frame, &unpruned, false)?;
-    let s = Summary::of(&traced.rays);
-    Ok(Ok(GpuRecord {
-        adapter: gpu.adapter().name.clone(),
-        compile_ms: traced.compile_ms,
-        trace_ms: traced.trace_ms,
-        rays_per_second: s.rays as f64 / (traced.trace_ms / 1e3).max(1e-9),
-        mean_evals: s.mean_evals(),
-        agreement_with_cpu: hit_agreement(&traced.rays, &flat),
-        cpu_unpruned_ms,
-    }))
-}
-
-fn print_gpu(
-    dir: &Path,
-    records: &[Record],
-    gpu: &sdfray_gpu::Gpu,
-    not_on_gpu: &[String],
-    args: &BenchArgs,
-    scenes: usize,
-) -> Result<()> {
-    let rows: Vec<Vec<String>> = records
-        .iter()
-        .filter_map(|r| {
-            let g = r.gpu.as_ref()?;
-            Some(vec![
-                r.scene.clone(),
-                r.method.to_string(),
-                format!("{:.0}", r.trace_ms),
-                format!("{:.0}", g.cpu_unpruned_ms),
-                format!("{:.0}", g.trace_ms),
-                format!("{:.0}", g.compile_ms),
-                format!("{:.2}", g.trace_ms / g.cpu_unpruned_ms.max(1e-9)),
-                format!("{:.2}", r.mean_evals),
-                format!("{:.2}", g.mean_evals),
-                format!("{:.2}", g.agreement_with_cpu * 100.0),
-            ])
-        })
-        .collect();
-    let table = markdown_table(
-        &[
-            "scene",
-            "method",
-            "CPU pruned ms",
-            "CPU unpruned ms",
-            "GPU ms",
-            "GPU compile ms",
-            "GPU / CPU unpruned",
-            "CPU evals/ray (pruned)",
-            "GPU evals/ray",
-            "GPU mask = CPU %",
-        ],
-        &rows,
-        2,
-    );
-    let mut text = format!(
-        "suite {} ({} scenes, {}x{}, {} CPU threads; GPU: {}, {})\n\n{table}",
-        dir.display(),
-        scenes,
-        args.size.0,
-        args.size.1,
-        args.threads
-            .map_or_else(rayon::current_num_threads, |n| n as usize),
-        gpu.adapter().name,
-        gpu.adapter().device_type,
-    );
-    if !not_on_gpu.is_empty() {
-        text.push_str("\nnot on the GPU:\n");
-        for line in not_on_gpu {
-            text.push_str(&format!("- {line}\n"));
-        }
-    }
-    report::print(&text)
 }

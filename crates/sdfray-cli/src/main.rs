@@ -9,6 +9,7 @@ mod args;
 mod bake;
 mod bench;
 mod compare;
+mod gpu;
 mod info;
 mod job;
 mod mesh;

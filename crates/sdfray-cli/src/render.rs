@@ -3,6 +3,7 @@
 //! here or on a Dask cluster (`--dask`, through the Python package).
 
 use crate::args::{Device, RenderArgs};
+use crate::gpu::GpuTracer;
 use crate::job::{self, check_output};
 use crate::progress::Bar;
 use crate::report;
@@ -61,9 +62,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let gpu = match job.device {
         Device::Gpu => {
             // What the GPU cannot do is said before looking for an adapter.
-            sdfray_gpu::check_render(&scene.shape, &job.options)
-                .with_context(|| scene.file.clone())?;
-            Some(sdfray_gpu::Gpu::new().context("--device gpu")?)
+            let tape = sdfray_tape::Tape::new(&scene.shape).with_context(|| scene.file.clone())?;
+            let mut settings = job.options.settings.clone();
+            settings.prune.clear();
+            sdfray_gpu::check_settings(&tape, &settings).with_context(|| scene.file.clone())?;
+            Some(GpuTracer::open()?)
         }
         Device::Cpu => None,
     };
