@@ -272,8 +272,10 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
     }
 }
 
-/// What segment tracing on the GPU reports against the CPU for one scene.
+/// What segment tracing on the GPU reports against the CPU for one scene
+/// (the fields not asserted on are printed, `{:?}`, as the test's report).
 #[derive(Debug)]
+#[allow(dead_code)]
 struct SegmentAgreement {
     /// Hit masks equal.
     mask: f64,
