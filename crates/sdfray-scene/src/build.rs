@@ -157,6 +157,25 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::Polygon { points, .. } => {
             Shape::polygon(points.iter().map(|p| glam::Vec2::from(*p)).collect())
         }
+        ShapeDesc::Outline { loops, .. } => Shape::outline(
+            loops
+                .iter()
+                .map(|l| l.iter().map(|p| glam::Vec2::from(*p)).collect())
+                .collect(),
+        ),
+        ShapeDesc::Text {
+            text,
+            font,
+            size,
+            tolerance,
+            ..
+        } => {
+            let bytes = match font {
+                Some(file) => Some(read_font(ctx, path, file)?),
+                None => None,
+            };
+            Shape::text(text, bytes.as_deref(), *size, *tolerance)
+        }
         ShapeDesc::Slab {
             x0,
             x1,
@@ -391,6 +410,47 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         Some(rgb) => shape.color(v(rgb)).map_err(err),
         None => Ok(shape),
     }
+}
+
+/// Most bytes of a font file a `text` node reads.
+pub const MAX_FONT_SIZE: u64 = 64 << 20;
+
+/// The font file of the `text` node at `path`, checked like every file a
+/// scene refers to.
+fn read_font(ctx: &Ctx, path: &str, file: &str) -> Result<Vec<u8>, SceneError> {
+    use std::io::Read;
+    let full = ctx.base_dir.join(file);
+    let at = crate::access::Reference {
+        file: ctx.file,
+        node_path: path,
+        node: "text",
+        written: file,
+    };
+    let allowed = crate::access::check(&full, ctx.base_dir, ctx.allow, &at)?;
+    let io = |message: String| SceneError::Io {
+        path: full.clone(),
+        message: format!(
+            "{message} (the font of {path} in {scene})",
+            scene = ctx.file
+        ),
+    };
+    let f = allowed.open(&at).map_err(|e| match e {
+        SceneError::Io { message, .. } => io(message),
+        other => other,
+    })?;
+    let size = f.metadata().map(|m| m.len()).unwrap_or(0);
+    if size > MAX_FONT_SIZE {
+        return Err(SceneError::TooLarge {
+            file: full.display().to_string(),
+            size,
+            limit: MAX_FONT_SIZE,
+        });
+    }
+    let mut bytes = Vec::new();
+    f.take(MAX_FONT_SIZE)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(format!("cannot read the file: {e}")))?;
+    Ok(bytes)
 }
 
 /// `op(op(op(s0, s1), s2), ...)`; `None` for no shapes.

@@ -808,6 +808,29 @@ shape_desc! {
         /// The vertices `[x, y]`, in order (3 or more).
         points: Vec<[f32; 2]>,
     }
+    /// Closed loops in the xy plane, inside where they wind an odd number
+    /// of times: a polygon with holes (2D: endless along z).
+    Outline = "outline" {
+        /// The loops, each its vertices `[x, y]` in order (3 or more).
+        loops: Vec<Vec<[f32; 2]>>,
+    }
+    /// A string set in a font: its glyphs' outlines, centred on the origin
+    /// (2D: endless along z).
+    Text = "text" {
+        /// The characters; `\n` starts a new line.
+        text: String,
+        /// A TrueType or OpenType font file, relative to the scene file's
+        /// folder; the bundled Inconsolata when left out.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        font: Option<String>,
+        /// World units to the em; default 1.
+        #[serde(default = "one")]
+        size: f32,
+        /// Farthest the flattened outline strays from the font's curves;
+        /// default size/1000.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tolerance: Option<f32>,
+    }
     /// The region between planes across the axes: `x0 < x < x1` and so on
     /// for the bounds given (at least one), smooth by `k` where they meet.
     Slab = "slab" {
@@ -1213,6 +1236,8 @@ impl ShapeDesc {
             | ShapeDesc::InfiniteCylinder { .. }
             | ShapeDesc::Rectangle { .. }
             | ShapeDesc::Polygon { .. }
+            | ShapeDesc::Outline { .. }
+            | ShapeDesc::Text { .. }
             | ShapeDesc::Slab { .. }
             | ShapeDesc::Blobs { .. }
             | ShapeDesc::Expr { .. }

@@ -298,6 +298,13 @@ fn describe_node(
             points: points.iter().map(|p| p.to_array()).collect(),
             color,
         },
+        Node::Outline { loops } => ShapeDesc::Outline {
+            loops: loops
+                .iter()
+                .map(|l| l.iter().map(|p| p.to_array()).collect())
+                .collect(),
+            color,
+        },
         Node::Extrude { shape, height } => ShapeDesc::Extrude {
             height: *height,
             shape: sub(shape)?,

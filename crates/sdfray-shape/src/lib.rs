@@ -20,6 +20,7 @@ pub mod expr;
 pub mod files;
 mod grid;
 mod ops;
+pub mod text;
 pub mod vm;
 pub mod watch;
 pub mod wire;
@@ -215,6 +216,12 @@ pub enum Node {
     /// round), endless along z (a 2D shape).
     Polygon {
         points: Vec<Vec2>,
+    },
+    /// Closed loops in the xy plane (each vertices in order, either way
+    /// round), endless along z (a 2D shape): inside where the loops' edges
+    /// wind an odd number of times, as a polygon with holes. Text is one.
+    Outline {
+        loops: Vec<Vec<Vec2>>,
     },
 
     // ---- operators ----
@@ -580,6 +587,46 @@ impl Shape {
         }
         Ok(Self::from_node(Node::Polygon { points }))
     }
+    /// Closed loops in the xy plane (a 2D shape, endless along z): a
+    /// polygon with holes or several parts, inside where the edges wind an
+    /// odd number of times (the even-odd rule). Each loop has at least 3
+    /// points and encloses some area; at most [`MAX_POLYGON_POINTS`] points
+    /// in all. Exact: the distance to the nearest edge, signed.
+    pub fn outline(loops: Vec<Vec<Vec2>>) -> Result<Shape> {
+        if loops.is_empty() {
+            return Err(ShapeError::InvalidStructure {
+                node: "outline",
+                reason: "needs at least one loop".into(),
+            });
+        }
+        let total: usize = loops.iter().map(Vec::len).sum();
+        if total > MAX_POLYGON_POINTS {
+            return Err(ShapeError::TooLarge {
+                what: "outline",
+                count: total,
+                limit: MAX_POLYGON_POINTS,
+            });
+        }
+        for (i, points) in loops.iter().enumerate() {
+            if points.len() < 3 {
+                return Err(ShapeError::InvalidStructure {
+                    node: "outline",
+                    reason: format!("loop {i} has {} points, fewer than 3", points.len()),
+                });
+            }
+            for p in points {
+                check_finite("outline", "loops", p.x)?;
+                check_finite("outline", "loops", p.y)?;
+            }
+            if text::loop_area(points) == 0.0 {
+                return Err(ShapeError::InvalidStructure {
+                    node: "outline",
+                    reason: format!("loop {i} encloses no area"),
+                });
+            }
+        }
+        Ok(Self::from_node(Node::Outline { loops }))
+    }
     /// The cross-section at z = 0 extruded to full `height` along z
     /// (fogleman/sdf's `extrude`). Exact for an exact 2D shape
     /// ([`Shape::is_planar`]); a bound for the cross-section of a 3D one.
@@ -608,9 +655,10 @@ impl Shape {
         self.fold(|s, kids: &[bool]| {
             let all = !kids.is_empty() && kids.iter().all(|&k| k);
             match s.node() {
-                Node::Rectangle { .. } | Node::Polygon { .. } | Node::InfiniteCylinder { .. } => {
-                    true
-                }
+                Node::Rectangle { .. }
+                | Node::Polygon { .. }
+                | Node::Outline { .. }
+                | Node::InfiniteCylinder { .. } => true,
                 Node::Union { .. }
                 | Node::Intersection { .. }
                 | Node::Difference { .. }
@@ -1158,6 +1206,7 @@ impl Shape {
             Node::InfiniteCylinder { .. } => "infinite_cylinder",
             Node::Rectangle { .. } => "rectangle",
             Node::Polygon { .. } => "polygon",
+            Node::Outline { .. } => "outline",
             Node::Extrude { .. } => "extrude",
             Node::Revolve { .. } => "revolve",
             Node::Cone { .. } => "cone",

@@ -220,6 +220,19 @@ fn primitive_bounds(node: &Node) -> Option<Aabb> {
                 Vec3::new(hi.x, hi.y, f32::INFINITY),
             )
         }
+        Node::Outline { loops } => {
+            let (lo, hi) = loops.iter().flatten().fold(
+                (
+                    glam::Vec2::splat(f32::INFINITY),
+                    glam::Vec2::splat(f32::NEG_INFINITY),
+                ),
+                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            );
+            Aabb::new(
+                Vec3::new(lo.x, lo.y, f32::NEG_INFINITY),
+                Vec3::new(hi.x, hi.y, f32::INFINITY),
+            )
+        }
         Node::InfiniteCylinder { radius } => {
             let mut b = Aabb::centered(Vec3::splat(*radius));
             b.min.z = f32::NEG_INFINITY;

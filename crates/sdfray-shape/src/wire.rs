@@ -29,7 +29,7 @@ const MAGIC: &[u8; 8] = b"SDFSHAPE";
 const VERSION: u32 = 1;
 
 /// The node kinds in tag order ([`Shape::kind`] names).
-pub const TAGS: [&str; 46] = [
+pub const TAGS: [&str; 47] = [
     "sphere",
     "box",
     "round_box",
@@ -76,6 +76,7 @@ pub const TAGS: [&str; 46] = [
     "unary",
     "binary",
     "color",
+    "outline",
 ];
 
 fn refused(reason: String) -> ShapeError {
@@ -158,6 +159,15 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
                 w.u32(points.len() as u32);
                 for p in points {
                     w.f32s(&[p.x, p.y]);
+                }
+            }
+            Node::Outline { loops } => {
+                w.u32(loops.len() as u32);
+                for l in loops {
+                    w.u32(l.len() as u32);
+                    for p in l {
+                        w.f32s(&[p.x, p.y]);
+                    }
                 }
             }
             Node::Extrude { shape, height } => {
@@ -462,6 +472,27 @@ fn read_node(kind: &str, r: &mut Reader<'_>, nodes: &[Shape]) -> Result<Node, Sh
                 .collect::<Result<_, ShapeError>>()?;
             Node::Polygon { points }
         }
+        "outline" => {
+            let count = r.u32()? as usize;
+            if count > MAX_POLYGON_POINTS {
+                return Err(refused(format!("an outline of {count} loops")));
+            }
+            let mut total = 0usize;
+            let mut loops = Vec::new();
+            for _ in 0..count {
+                let n = r.u32()? as usize;
+                total = total.saturating_add(n);
+                if total > MAX_POLYGON_POINTS {
+                    return Err(refused(format!("an outline of {total} points or more")));
+                }
+                let points = (0..n)
+                    .map(|_| Ok(Vec2::new(r.f32()?, r.f32()?)))
+                    .collect::<Result<Vec<_>, ShapeError>>()?;
+                loops.push(points);
+            }
+            // Checked as when built, so that no empty loop reaches a compiler.
+            Shape::outline(loops)?.node().clone()
+        }
         "extrude" => Node::Extrude {
             shape: child(r)?,
             height: r.f32()?,
@@ -730,7 +761,8 @@ mod tests {
         let planar = Shape::rectangle(Vec2::new(1.0, 0.5))
             .unwrap()
             .union(&Shape::polygon(vec![Vec2::ZERO, Vec2::X, Vec2::Y]).unwrap())
-            .union(&Shape::infinite_cylinder(0.2).unwrap());
+            .union(&Shape::infinite_cylinder(0.2).unwrap())
+            .union(&Shape::text("Ab", None, 1.0, Some(0.01)).unwrap());
         let parts = vec![
             shared.clone(),
             Shape::cube(v(1.0, 2.0, 3.0)).unwrap(),

@@ -822,60 +822,65 @@ impl Builder {
     /// A polygon in the xy plane: the distance to the nearest edge, negative
     /// where the edges wind an odd number of times (each edge the point's
     /// horizontal ray crosses flips the sign).
-    fn polygon(&mut self, p: [Id; 3], points: &[glam::Vec2]) -> Result<Id, ShapeError> {
+    /// The signed distance to closed loops in xy: the distance to the
+    /// nearest edge, negative where the edges cross a ray to +x an odd
+    /// number of times (one loop is a polygon).
+    fn polygon(&mut self, p: [Id; 3], loops: &[Vec<glam::Vec2>]) -> Result<Id, ShapeError> {
         let (x, y) = (p[0], p[1]);
         let mut best: Option<Id> = None;
         let mut sign: Option<Id> = None;
-        let n = points.len();
-        for i in 0..n {
-            let (vi, vj) = (points[i], points[(i + n - 1) % n]);
-            let e = vj - vi;
-            // w = p − vi; the nearest point of the edge: vi + e·clamp(w·e/e·e).
-            let wx = self.add_c(x, -vi.x)?;
-            let wy = self.add_c(y, -vi.y)?;
-            let ee = e.length_squared();
-            let d = if ee > 0.0 {
-                let ex = self.mul_c(wx, e.x / ee)?;
-                let ey = self.mul_c(wy, e.y / ee)?;
-                let t = self.bin(Op::Add, ex, ey)?;
-                let t = self.clamp(t, 0.0, 1.0)?;
-                let tx = self.mul_c(t, -e.x)?;
-                let ty = self.mul_c(t, -e.y)?;
-                let bx = self.bin(Op::Add, wx, tx)?;
-                let by = self.bin(Op::Add, wy, ty)?;
-                let bx2 = self.un(Op::Square, bx)?;
-                let by2 = self.un(Op::Square, by)?;
-                self.bin(Op::Add, bx2, by2)?
-            } else {
-                let wx2 = self.un(Op::Square, wx)?;
-                let wy2 = self.un(Op::Square, wy)?;
-                self.bin(Op::Add, wx2, wy2)?
-            };
-            best = Some(match best {
-                None => d,
-                Some(b) => self.bin(Op::Min, b, d)?,
-            });
-            // The edge flips the sign when y lies in [vi.y, vj.y) or
-            // [vj.y, vi.y) and the point is on the side where the crossing
-            // is to its right: c1 = y ≥ vi.y, c2 = y < vj.y,
-            // c3 = e.x·w.y > e.y·w.x; a flip when all three agree.
-            let vy = self.konst(vi.y)?;
-            let c1 = self.bin(Op::Ge, y, vy)?;
-            let wy_ = self.konst(vj.y)?;
-            let c2 = self.bin(Op::Lt, y, wy_)?;
-            let l = self.mul_c(wy, e.x)?;
-            let r = self.mul_c(wx, e.y)?;
-            let c3 = self.bin(Op::Gt, l, r)?;
-            let a = self.bin(Op::Eq, c1, c2)?;
-            let b = self.bin(Op::Eq, c2, c3)?;
-            let flip = self.bin(Op::Mul, a, b)?;
-            // 1 − 2·flip: −1 where it flips.
-            let f = self.mul_c(flip, -2.0)?;
-            let f = self.add_c(f, 1.0)?;
-            sign = Some(match sign {
-                None => f,
-                Some(s) => self.bin(Op::Mul, s, f)?,
-            });
+        for points in loops {
+            let n = points.len();
+            for i in 0..n {
+                let (vi, vj) = (points[i], points[(i + n - 1) % n]);
+                let e = vj - vi;
+                // w = p − vi; the nearest point of the edge: vi + e·clamp(w·e/e·e).
+                let wx = self.add_c(x, -vi.x)?;
+                let wy = self.add_c(y, -vi.y)?;
+                let ee = e.length_squared();
+                let d = if ee > 0.0 {
+                    let ex = self.mul_c(wx, e.x / ee)?;
+                    let ey = self.mul_c(wy, e.y / ee)?;
+                    let t = self.bin(Op::Add, ex, ey)?;
+                    let t = self.clamp(t, 0.0, 1.0)?;
+                    let tx = self.mul_c(t, -e.x)?;
+                    let ty = self.mul_c(t, -e.y)?;
+                    let bx = self.bin(Op::Add, wx, tx)?;
+                    let by = self.bin(Op::Add, wy, ty)?;
+                    let bx2 = self.un(Op::Square, bx)?;
+                    let by2 = self.un(Op::Square, by)?;
+                    self.bin(Op::Add, bx2, by2)?
+                } else {
+                    let wx2 = self.un(Op::Square, wx)?;
+                    let wy2 = self.un(Op::Square, wy)?;
+                    self.bin(Op::Add, wx2, wy2)?
+                };
+                best = Some(match best {
+                    None => d,
+                    Some(b) => self.bin(Op::Min, b, d)?,
+                });
+                // The edge flips the sign when y lies in [vi.y, vj.y) or
+                // [vj.y, vi.y) and the point is on the side where the crossing
+                // is to its right: c1 = y ≥ vi.y, c2 = y < vj.y,
+                // c3 = e.x·w.y > e.y·w.x; a flip when all three agree.
+                let vy = self.konst(vi.y)?;
+                let c1 = self.bin(Op::Ge, y, vy)?;
+                let wy_ = self.konst(vj.y)?;
+                let c2 = self.bin(Op::Lt, y, wy_)?;
+                let l = self.mul_c(wy, e.x)?;
+                let r = self.mul_c(wx, e.y)?;
+                let c3 = self.bin(Op::Gt, l, r)?;
+                let a = self.bin(Op::Eq, c1, c2)?;
+                let b = self.bin(Op::Eq, c2, c3)?;
+                let flip = self.bin(Op::Mul, a, b)?;
+                // 1 − 2·flip: −1 where it flips.
+                let f = self.mul_c(flip, -2.0)?;
+                let f = self.add_c(f, 1.0)?;
+                sign = Some(match sign {
+                    None => f,
+                    Some(s) => self.bin(Op::Mul, s, f)?,
+                });
+            }
         }
         let d = self.un(Op::Sqrt, best.expect("three points or more"))?;
         self.bin(Op::Mul, d, sign.expect("three points or more"))
@@ -935,7 +940,8 @@ impl Builder {
             )?,
             Node::Octahedron { size } => prim(self, Op::Octahedron, &[*size])?,
             Node::Rectangle { size } => self.rectangle(p, *size * 0.5)?,
-            Node::Polygon { points } => self.polygon(p, points)?,
+            Node::Polygon { points } => self.polygon(p, std::slice::from_ref(points))?,
+            Node::Outline { loops } => self.polygon(p, loops)?,
             Node::InfiniteCylinder { radius } => {
                 let x2 = self.un(Op::Square, p[0])?;
                 let y2 = self.un(Op::Square, p[1])?;
