@@ -450,6 +450,13 @@ fn read_font(ctx: &Ctx, path: &str, file: &str) -> Result<Vec<u8>, SceneError> {
     f.take(MAX_FONT_SIZE)
         .read_to_end(&mut bytes)
         .map_err(|e| io(format!("cannot read the file: {e}")))?;
+    sdfray_shape::text::check_font(&bytes, &full.display().to_string()).map_err(|source| {
+        SceneError::Shape {
+            file: ctx.file.to_string(),
+            node_path: path.to_string(),
+            source,
+        }
+    })?;
     Ok(bytes)
 }
 

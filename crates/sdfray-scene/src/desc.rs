@@ -670,9 +670,9 @@ macro_rules! shape_desc {
             /// The types that build a graph of other nodes (a description of
             /// that graph writes those nodes): `dilate` is a `round`, `slab`
             /// an intersection of planes, `orient` a rotation,
-            /// `circular_array` a union of rotated copies.
+            /// `circular_array` a union of rotated copies, `text` an outline.
             pub const EXPANDED: &'static [&'static str] =
-                &["dilate", "slab", "orient", "circular_array"];
+                &["dilate", "slab", "orient", "circular_array", "text"];
 
             /// The node's `type` tag (`"sphere"`, `"union"`, ...).
             #[must_use]

@@ -400,6 +400,10 @@ fn every_node() -> Vec<(&'static str, Shape)> {
             .unwrap(),
         ),
         (
+            "text with holes",
+            Shape::text("Ab8", None, 0.7, Some(0.005)).unwrap(),
+        ),
+        (
             "revolve of a rectangle",
             Shape::rectangle(glam::Vec2::new(0.2, 0.5))
                 .unwrap()

@@ -230,3 +230,37 @@ fn errors_quote_at_most_a_short_excerpt_of_a_file() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn text_fonts_are_files_the_scene_refers_to() {
+    let root = temp_dir("fonts");
+    let scenes = root.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let scene = |font: &str| {
+        let json = serde_json_string(font);
+        format!(r#"{{"shape": {{"type": "text", "text": "Ab", "font": {json}}}}}"#)
+    };
+    // A font outside the folder is refused like any other file.
+    std::fs::write(root.join("face.otf"), sdfray_shape::text::DEFAULT_FONT).unwrap();
+    let e = load_str(&scene("../face.otf"), Format::Json, &scenes).unwrap_err();
+    assert!(e.to_string().contains("lies outside the scene's folder"), "{e}");
+    // Inside, it is read; a missing one is an error naming it.
+    std::fs::copy(root.join("face.otf"), scenes.join("face.otf")).unwrap();
+    let s = load_str(&scene("face.otf"), Format::Json, &scenes).unwrap();
+    assert_eq!(s.shape.kind(), "outline");
+    match load_str(&scene("none.otf"), Format::Json, &scenes).unwrap_err() {
+        SceneError::Io { path, message } => {
+            assert_eq!(path, scenes.join("none.otf"));
+            assert!(message.contains("the `text` file of shape"), "{message}");
+        }
+        other => panic!("{other}"),
+    }
+    // A file that is no font: an error naming the file and the node.
+    std::fs::write(scenes.join("junk.otf"), SECRET).unwrap();
+    let e = load_str(&scene("junk.otf"), Format::Json, &scenes)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("junk.otf") && e.contains("not a TrueType or OpenType font"), "{e}");
+    assert!(!e.contains(SECRET), "{e}");
+    std::fs::remove_dir_all(&root).unwrap();
+}

@@ -129,6 +129,10 @@ fn every_node_json(vm_path: &str) -> String {
         format!(r#"{{"type": "circular_array", "count": 6, "offset": 1, "shape": {s}}}"#),
         r#"{"type": "rectangle", "size": [1, 2]}"#.into(),
         r#"{"type": "polygon", "points": [[0, 0], [1, 0], [0, 1]]}"#.into(),
+        r#"{"type": "outline", "loops": [[[0, 0], [2, 0], [0, 2]], [[0.2, 0.2], [1, 0.2], [0.2, 1]]]}"#
+            .into(),
+        r#"{"type": "text", "text": "Hi\nyo", "size": 0.5}"#.into(),
+        r#"{"type": "text", "text": "ok", "font": "fonts/face.otf", "tolerance": 0.01}"#.into(),
         r#"{"type": "extrude", "height": 0.5, "shape": {"type": "rectangle", "size": [1, 2]}}"#
             .into(),
         r#"{"type": "revolve", "offset": 1, "shape": {"type": "rectangle", "size": [0.2, 0.4]}}"#
@@ -196,6 +200,9 @@ const EVERY_KIND: &[&str] = &[
     "union",
     "rectangle",
     "polygon",
+    "outline",
+    "outline",
+    "outline",
     "extrude",
     "revolve",
     "bend_linear",
@@ -210,6 +217,8 @@ fn every_node_type_builds() {
     let dir = temp_dir("every");
     std::fs::create_dir_all(dir.join("models")).unwrap();
     std::fs::write(dir.join("models/ball.vm"), SPHERE_VM).unwrap();
+    std::fs::create_dir_all(dir.join("fonts")).unwrap();
+    std::fs::write(dir.join("fonts/face.otf"), sdfray_shape::text::DEFAULT_FONT).unwrap();
     let path = dir.join("every.json");
     std::fs::write(&path, every_node_json("models/ball.vm")).unwrap();
 
@@ -287,6 +296,8 @@ fn every_node_type_builds() {
 fn the_same_scene_builds_from_toml() {
     let dir = temp_dir("toml");
     std::fs::write(dir.join("ball.vm"), SPHERE_VM).unwrap();
+    std::fs::create_dir_all(dir.join("fonts")).unwrap();
+    std::fs::write(dir.join("fonts/face.otf"), sdfray_shape::text::DEFAULT_FONT).unwrap();
     let toml = SceneFile::parse(&every_node_json("ball.vm"), Format::Json)
         .unwrap()
         .to_toml_string()

@@ -58,13 +58,19 @@ fn bad(reason: String) -> ShapeError {
 pub fn read_font(path: &Path) -> Result<Vec<u8>> {
     let bytes = files::read_regular(path)
         .map_err(|e| bad(format!("cannot read the font file {}: {e}", path.display())))?;
-    ttf_parser::Face::parse(&bytes, 0).map_err(|e| {
-        bad(format!(
-            "{} is not a TrueType or OpenType font: {e}",
-            path.display()
-        ))
-    })?;
+    check_font(&bytes, &path.display().to_string())?;
     Ok(bytes)
+}
+
+/// Checks that `bytes` (from the file `name`) are a font [`Shape::text`]
+/// can read.
+///
+/// # Errors
+/// [`ShapeError::InvalidStructure`] naming the file when they are not.
+pub fn check_font(bytes: &[u8], name: &str) -> Result<()> {
+    ttf_parser::Face::parse(bytes, 0)
+        .map(|_| ())
+        .map_err(|e| bad(format!("{name} is not a TrueType or OpenType font: {e}")))
 }
 
 /// Collects one glyph's contours in world units.
