@@ -969,6 +969,62 @@ def polygon(points: Sequence[Sequence[float]]) -> Shape:
     return Shape(_native.polygon([(float(x), float(y)) for x, y in pts]))
 
 
+def outline(loops: Sequence[Sequence[Sequence[float]]]) -> Shape:
+    """Closed loops in the xy plane, each its ``[x, y]`` vertices in order
+    (a 2D shape): a polygon with holes or several parts, inside where the
+    edges wind an odd number of times. Exact: the signed distance to the
+    nearest edge.
+
+    >>> import sdfray as sr
+    >>> ring = sr.outline([[(-2, -2), (2, -2), (2, 2), (-2, 2)], [(-1, -1), (1, -1), (1, 1), (-1, 1)]])
+    >>> [round(float(v), 4) for v in ring.eval([[1.5, 0, 0], [0, 0, 0], [3, 0, 0]])]
+    [-0.5, 1.0, 1.0]
+    """
+    out: list[list[tuple[float, float]]] = []
+    for i, points in enumerate(loops):
+        pts = np.asarray(numeric_array(points, f"loops[{i}]"), dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise InvalidParameterError(f"loops[{i}] must be [x, y] pairs, not an array of shape {pts.shape}")
+        out.append([(float(x), float(y)) for x, y in pts])
+    return Shape(_native.outline(out))
+
+
+def text(
+    string: str,
+    font: str | os.PathLike[str] | None = None,
+    size: float = 1.0,
+    tolerance: float | None = None,
+) -> Shape:
+    """``string`` set in a TrueType or OpenType font (the bundled
+    Inconsolata, under the SIL Open Font License, when ``font`` is None), as
+    a 2D shape in the xy plane centred on the origin: ``size`` world units
+    to the em, glyphs set by their advances (no kerning), ``\\n`` starting a
+    new line. The glyphs' curves are cut into chords that stray at most
+    ``tolerance`` from them (default ``size / 1000``); the value is the exact
+    signed distance to those chords, so within ``tolerance`` of the
+    distance to the font's own outlines. Inside is where the contours wind
+    an odd number of times (the font's rule where contours do not overlap).
+
+    >>> import sdfray as sr
+    >>> t = sr.text("Hi", size=2)
+    >>> t.kind, t.exactness, t.planar
+    ('outline', 'exact', True)
+    >>> b = t.bounds
+    >>> round(float(b[0][0] + b[1][0]), 6), round(float(b[0][1] + b[1][1]), 6)
+    (0.0, 0.0)
+    >>> try:
+    ...     sr.text("Hi", font="no/such/font.ttf")
+    ... except sr.ShapeError as e:
+    ...     print(e)
+    text: cannot read the font file no/such/font.ttf: ...
+    """
+    if not isinstance(string, str):
+        raise type_error("string", "a str", string)
+    path = None if font is None else os.fspath(font)
+    tol = None if tolerance is None else number(tolerance, "tolerance")
+    return Shape(_native.text(string, path, number(size, "size"), tol))
+
+
 def hexagon(radius: float) -> Shape:
     """A regular hexagon of inradius ``radius`` (centre to the middle of a
     side, as fogleman/sdf's ``hexagon``) in the xy plane, flat sides up and

@@ -281,6 +281,29 @@ pub fn polygon(points: Vec<[f32; 2]>) -> Made {
     made(Shape::polygon(points.into_iter().map(Into::into).collect()))
 }
 #[pyfunction]
+pub fn outline(loops: Vec<Vec<[f32; 2]>>) -> Made {
+    made(Shape::outline(
+        loops
+            .into_iter()
+            .map(|l| l.into_iter().map(Into::into).collect())
+            .collect(),
+    ))
+}
+#[pyfunction]
+#[pyo3(signature = (string, font, size, tolerance))]
+pub fn text(
+    string: &str,
+    font: Option<std::path::PathBuf>,
+    size: f32,
+    tolerance: Option<f32>,
+) -> Made {
+    let bytes = match font {
+        Some(path) => Some(sdfray_shape::text::read_font(&path).map_err(|e| shape_error(e, None))?),
+        None => None,
+    };
+    made(Shape::text(string, bytes.as_deref(), size, tolerance))
+}
+#[pyfunction]
 pub fn slab(lo: [Option<f32>; 3], hi: [Option<f32>; 3], k: f32) -> Made {
     made(Shape::slab(lo, hi, k))
 }

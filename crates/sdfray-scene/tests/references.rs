@@ -243,7 +243,10 @@ fn text_fonts_are_files_the_scene_refers_to() {
     // A font outside the folder is refused like any other file.
     std::fs::write(root.join("face.otf"), sdfray_shape::text::DEFAULT_FONT).unwrap();
     let e = load_str(&scene("../face.otf"), Format::Json, &scenes).unwrap_err();
-    assert!(e.to_string().contains("lies outside the scene's folder"), "{e}");
+    assert!(
+        e.to_string().contains("lies outside the scene's folder"),
+        "{e}"
+    );
     // Inside, it is read; a missing one is an error naming it.
     std::fs::copy(root.join("face.otf"), scenes.join("face.otf")).unwrap();
     let s = load_str(&scene("face.otf"), Format::Json, &scenes).unwrap();
@@ -260,7 +263,10 @@ fn text_fonts_are_files_the_scene_refers_to() {
     let e = load_str(&scene("junk.otf"), Format::Json, &scenes)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("junk.otf") && e.contains("not a TrueType or OpenType font"), "{e}");
+    assert!(
+        e.contains("junk.otf") && e.contains("not a TrueType or OpenType font"),
+        "{e}"
+    );
     assert!(!e.contains(SECRET), "{e}");
     std::fs::remove_dir_all(&root).unwrap();
 }
