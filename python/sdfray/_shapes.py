@@ -1010,8 +1010,8 @@ def text(
     >>> t.kind, t.exactness, t.planar
     ('outline', 'exact', True)
     >>> b = t.bounds
-    >>> round(float(b[0][0] + b[1][0]), 6), round(float(b[0][1] + b[1][1]), 6)
-    (0.0, 0.0)
+    >>> bool(abs(b[0][0] + b[1][0]) < 1e-6 and abs(b[0][1] + b[1][1]) < 1e-6)  # centred
+    True
     >>> try:
     ...     sr.text("Hi", font="no/such/font.ttf")
     ... except sr.ShapeError as e:

@@ -287,3 +287,52 @@ def test_more_2d_shapes_are_exact_against_brute_force() -> None:
         sr.trapezoid(0, 0, 1)
     with pytest.raises(sr.Error):
         sr.equilateral_triangle(float("nan"))
+
+
+def _square_distance(p: np.ndarray, half: float) -> np.ndarray:
+    q = np.abs(p[:, :2]) - half
+    return np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(np.max(q, axis=1), 0)
+
+
+def test_outlines_are_polygons_with_holes() -> None:
+    ring = sr.outline(
+        [
+            [(-2, -2), (2, -2), (2, 2), (-2, 2)],
+            [(-1, -1), (-1, 1), (1, 1), (1, -1)],  # either way round
+        ]
+    )
+    assert ring.kind == "outline" and ring.exactness == "exact" and ring.planar
+    # The square ring: inside the big square and outside the small one.
+    want = np.maximum(_square_distance(P, 2.0), -_square_distance(P, 1.0))
+    np.testing.assert_allclose(ring.eval(P), want, atol=1e-5)
+    with pytest.raises(sr.ShapeError, match="loop 1 has 2 points"):
+        sr.outline([[(0, 0), (1, 0), (0, 1)], [(0, 0), (1, 1)]])
+
+
+def test_text_from_the_bundled_font_and_a_font_file(tmp_path: Path) -> None:
+    import pickle
+
+    t = sr.text("sdf\nray", size=0.5)
+    assert t.kind == "outline" and t.exactness == "exact" and t.planar
+    (x0, y0, _), (x1, y1, _) = t.bounds
+    assert abs(x0 + x1) < 1e-6 and abs(y0 + y1) < 1e-6
+    # Two lines of three glyphs: taller than one line, wider than tall.
+    assert 0.5 < y1 - y0 < 1.5 and x1 - x0 > 0.6
+    # Pickled text evaluates the same.
+    back = pickle.loads(pickle.dumps(t))
+    np.testing.assert_array_equal(back.eval(P * 0.3), t.eval(P * 0.3))
+    # A scene's text node builds the same shape.
+    (tmp_path / "s.json").write_text('{"shape": {"type": "text", "text": "sdf\\nray", "size": 0.5}}')
+    scene = sr.load(tmp_path / "s.json")
+    np.testing.assert_array_equal(scene.shape.eval(P * 0.3), t.eval(P * 0.3))
+    # Errors name their cause.
+    junk = tmp_path / "junk.ttf"
+    junk.write_bytes(b"no font")
+    with pytest.raises(sr.ShapeError, match="junk.ttf is not a TrueType or OpenType font"):
+        sr.text("a", font=junk)
+    with pytest.raises(sr.ShapeError, match="cannot read the font file"):
+        sr.text("a", font=tmp_path / "none.ttf")
+    with pytest.raises(sr.ShapeError, match="U\\+2603"):
+        sr.text("\u2603")
+    with pytest.raises(sr.InvalidParameterError):
+        sr.text("a", size=0)
