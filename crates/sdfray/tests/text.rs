@@ -219,26 +219,25 @@ fn text_errors_name_their_cause() {
         e.contains("junk.ttf") && e.contains("not a TrueType"),
         "{e}"
     );
-    let e = Shape::text("x", Some(b"junk"), 1.0, None)
-        .err()
-        .expect("an error")
-        .to_string();
+    let e = error_of(Shape::text("x", Some(b"junk"), 1.0, None));
     assert!(e.contains("font could not be read"), "{e}");
-    let e = Shape::text("a\u{4e2d}", None, 1.0, None)
-        .err()
-        .expect("an error")
-        .to_string();
+    let e = error_of(Shape::text("a\u{4e2d}", None, 1.0, None));
     assert!(e.contains("U+4E2D"), "{e}");
     let e = Shape::text("   ", None, 1.0, None).unwrap_err().to_string();
     assert!(e.contains("no glyph outlines"), "{e}");
     assert!(Shape::text("a", None, 0.0, None).is_err());
     assert!(Shape::text("a", None, 1.0, Some(-1.0)).is_err());
-    let e = Shape::text(&"@".repeat(2000), None, 1.0, None)
-        .err()
-        .expect("too many points")
-        .to_string();
+    let e = error_of(Shape::text(&"@".repeat(2000), None, 1.0, None));
     assert!(e.contains("larger tolerance"), "{e}");
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The error's message (a shape that was made is not printed: it is large).
+fn error_of(r: Result<Shape, sdfray_shape::ShapeError>) -> String {
+    match r {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e.to_string(),
+    }
 }
 
 fn tempfile_dir() -> std::path::PathBuf {
