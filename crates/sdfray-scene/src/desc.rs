@@ -591,9 +591,9 @@ macro_rules! shape_desc {
             /// The types that build a graph of other nodes (a description of
             /// that graph writes those nodes): `dilate` is a `round`, `slab`
             /// an intersection of planes, `orient` a rotation,
-            /// `circular_array` a union of rotated copies.
+            /// `circular_array` a union of rotated copies, `text` an outline.
             pub const EXPANDED: &'static [&'static str] =
-                &["dilate", "slab", "orient", "circular_array"];
+                &["dilate", "slab", "orient", "circular_array", "text"];
 
             /// The node's `type` tag (`"sphere"`, `"union"`, ...).
             #[must_use]
@@ -728,6 +728,29 @@ shape_desc! {
     Polygon = "polygon" {
         /// The vertices `[x, y]`, in order (3 or more).
         points: Vec<[f32; 2]>,
+    }
+    /// Closed loops in the xy plane, inside where they wind an odd number
+    /// of times: a polygon with holes (2D: endless along z).
+    Outline = "outline" {
+        /// The loops, each its vertices `[x, y]` in order (3 or more).
+        loops: Vec<Vec<[f32; 2]>>,
+    }
+    /// A string set in a font: its glyphs' outlines, centred on the origin
+    /// (2D: endless along z).
+    Text = "text" {
+        /// The characters; `\n` starts a new line.
+        text: String,
+        /// A TrueType or OpenType font file, relative to the scene file's
+        /// folder; the bundled Inconsolata when left out.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        font: Option<String>,
+        /// World units to the em; default 1.
+        #[serde(default = "one")]
+        size: f32,
+        /// Farthest the flattened outline strays from the font's curves;
+        /// default size/1000.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        tolerance: Option<f32>,
     }
     /// The region between planes across the axes: `x0 < x < x1` and so on
     /// for the bounds given (at least one), smooth by `k` where they meet.
@@ -1134,6 +1157,8 @@ impl ShapeDesc {
             | ShapeDesc::InfiniteCylinder { .. }
             | ShapeDesc::Rectangle { .. }
             | ShapeDesc::Polygon { .. }
+            | ShapeDesc::Outline { .. }
+            | ShapeDesc::Text { .. }
             | ShapeDesc::Slab { .. }
             | ShapeDesc::Blobs { .. }
             | ShapeDesc::Expr { .. }
