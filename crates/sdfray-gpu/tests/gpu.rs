@@ -222,16 +222,14 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
     let Some(gpu) = gpu() else { return };
     let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
     let frame = Camera::default().frame(8, 8).unwrap();
-    for (method, name) in [(Method::MarchBisect, "march-bisect")] {
-        let settings = Settings {
-            method,
-            ..Settings::default()
-        };
-        let e = gpu
-            .trace_image(&tape, &frame, &settings, false)
-            .unwrap_err();
-        assert!(e.to_string().contains(&format!("`{name}`")), "{e}");
-    }
+    let settings = Settings {
+        method: Method::MarchBisect,
+        ..Settings::default()
+    };
+    let e = gpu
+        .trace_image(&tape, &frame, &settings, false)
+        .unwrap_err();
+    assert!(e.to_string().contains("`march-bisect`"), "{e}");
     let settings = Settings {
         method: Method::Sphere,
         refine: Some(sdfray_trace::Refiner::Itp),
@@ -447,7 +445,7 @@ fn segment_bounds_hold_on_samples_and_match_the_cpu() {
         3.0,
     )];
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
-    let tanglecube = sdfray_scene::load(&root.join("bench/fidget/tanglecube.toml")).unwrap();
+    let tanglecube = sdfray_scene::load(root.join("bench/fidget/tanglecube.toml")).unwrap();
     fields.push(("tanglecube.vm".into(), tanglecube.shape, 1.2));
     for text in [
         "sin(3*x)*cos(2*y) + sin(z) - 0.2",
