@@ -155,6 +155,18 @@ def _scatter(client: Any, shape: Shape) -> Any:
     return client.scatter(shape, broadcast=True, hash=False)
 
 
+def _results(futures: list[Any]) -> list[Any]:
+    """The futures' results in their order, each fetched as soon as its task
+    ends (so that the transfers overlap the work still running; ``gather``
+    would fetch them all after the last task)."""
+    distributed = _dask()
+    where = {f.key: i for i, f in enumerate(futures)}
+    out: list[Any] = [None] * len(futures)
+    for future, result in distributed.as_completed(futures, with_results=True):
+        out[where[future.key]] = result
+    return out
+
+
 def _render_frame(shape: Shape, camera: Camera, width: int, height: int, params: dict[str, Any]) -> Image:
     return render(shape, camera, width, height, **params)
 
@@ -192,7 +204,7 @@ def render_frames(
         return []
     remote = _scatter(c, shape)
     futures = [c.submit(_render_frame, remote, cam, width, height, params, pure=False) for cam in cams]
-    images: list[Image] = c.gather(futures)
+    images: list[Image] = _results(futures)
     return images
 
 
@@ -256,7 +268,7 @@ def render_tiles(
     futures = [
         c.submit(_render_window, remote, camera, width, height, w, params, pure=False) for w in windows
     ]
-    parts: list[Image] = c.gather(futures)
+    parts: list[Image] = _results(futures)
     return _join(parts, windows, width, height, time.perf_counter() - start)
 
 
