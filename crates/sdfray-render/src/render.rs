@@ -1,6 +1,6 @@
 //! The render pipeline: check, compile, trace, shade, gather statistics.
 
-use crate::shade::{Counts, Pixel, Scene, Scratch};
+use crate::shade::{Counts, Out, Scene, Scratch};
 use crate::stats::{SettingsUsed, Stats};
 use crate::{
     check_size, check_spp, ColorParts, NoProgress, Progress, RenderError, RenderOptions, Rendered,
@@ -188,7 +188,11 @@ fn render_impl(
         camera.up,
         (camera.look_at - camera.position).length(),
     );
-    let mut pixels = vec![Pixel::default(); rays.len()];
+    // Zeroed buffers, mapped in as the shading threads write them.
+    let n = rays.len();
+    let mut depth = vec![0.0f32; n];
+    let mut normal = vec![[0.0f32; 3]; n];
+    let mut rgb = vec![[0.0f32; 3]; n];
     let counts = Counts::default();
     progress.stage("shading", rays.len().div_ceil(CHUNK) as u64);
     let skipped = AtomicBool::new(false);
@@ -197,10 +201,12 @@ fn render_impl(
     let scratches: Vec<Mutex<Option<Scratch>>> = (0..rayon::current_num_threads().max(1))
         .map(|_| Mutex::new(None))
         .collect();
-    pixels
+    depth
         .par_chunks_mut(CHUNK)
+        .zip(normal.par_chunks_mut(CHUNK))
+        .zip(rgb.par_chunks_mut(CHUNK))
         .enumerate()
-        .for_each(|(chunk, out)| {
+        .for_each(|(chunk, ((depth, normal), rgb))| {
             if progress.stop() {
                 skipped.store(true, Ordering::Relaxed);
                 return;
@@ -208,13 +214,13 @@ fn render_impl(
             let slot = rayon::current_thread_index().unwrap_or(0) % scratches.len();
             let mut guard = scratches[slot].lock().unwrap_or_else(|e| e.into_inner());
             let scratch = guard.get_or_insert_with(|| Scratch::new(&tape, &parts));
-            let first = chunk * CHUNK;
+            let (first, len) = (chunk * CHUNK, depth.len());
             scene.shade_chunk(
                 scratch,
                 first,
-                &rays[first..first + out.len()],
-                gradients.as_ref().map(|g| &g[first..first + out.len()]),
-                out,
+                &rays[first..first + len],
+                gradients.as_ref().map(|g| &g[first..first + len]),
+                Out { depth, normal, rgb },
                 &counts,
             );
             progress.advance(1);
@@ -254,9 +260,9 @@ fn render_impl(
         return Ok(Rendered {
             width,
             height,
-            depth: pixels.iter().map(|p| p.depth).collect(),
-            normal: pixels.iter().map(|p| p.normal).collect(),
-            rgb: pixels.iter().map(|p| p.rgb).collect(),
+            depth,
+            normal,
+            rgb,
             iterations: rays.iter().map(|r| r.iterations).collect(),
             evals: rays.iter().map(|r| r.evals).collect(),
             bound_evals: rays.iter().map(|r| r.bound_evals).collect(),
@@ -269,9 +275,12 @@ fn render_impl(
             stats,
         });
     }
-    Ok(gather(
-        width, height, side, &pixels, &rays, &tape_len, stats,
-    ))
+    let samples = Out {
+        depth: &mut depth,
+        normal: &mut normal,
+        rgb: &mut rgb,
+    };
+    Ok(gather(width, height, side, &samples, &rays, &tape_len, stats))
 }
 
 /// The greatest common divisor of `a` and `b`.
@@ -311,7 +320,7 @@ fn gather(
     width: u32,
     height: u32,
     side: u32,
-    samples: &[Pixel],
+    samples: &Out<'_>,
     rays: &[RayResult],
     tape_len: &[u32],
     stats: crate::Stats,
@@ -336,15 +345,15 @@ fn gather(
         for sy in 0..side {
             let row = (py * side + sy) * sw + px * side;
             for j in row..row + side {
-                let (s, r) = (&samples[j], &rays[j]);
-                for (c, v) in g.rgb.iter_mut().zip(s.rgb) {
+                let r = &rays[j];
+                for (c, v) in g.rgb.iter_mut().zip(samples.rgb[j]) {
                     *c += v;
                 }
                 if r.outcome == Outcome::Hit {
                     hits += 1;
-                    if s.depth < g.depth {
-                        g.depth = s.depth;
-                        g.normal = s.normal;
+                    if samples.depth[j] < g.depth {
+                        g.depth = samples.depth[j];
+                        g.normal = samples.normal[j];
                     }
                 }
                 if let Some(k) = OUTCOME_RANK.iter().position(|&o| o == r.outcome) {

@@ -40,26 +40,44 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// Sky and ground colours of the ambient term (linear RGB).
 const SKY_AMBIENT: Vec3 = Vec3::new(0.60, 0.70, 0.90);
 const GROUND_AMBIENT: Vec3 = Vec3::new(0.40, 0.34, 0.28);
-/// Exponent of the highlight.
-const SHININESS: f32 = 48.0;
+/// `x⁴⁸`, the highlight's falloff (exponent 48), by six multiplications
+/// rather than `powf`.
+fn highlight(x: f32) -> f32 {
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let x16 = x8 * x8;
+    x16 * x16 * x16
+}
 /// Ambient-occlusion samples.
 const AO_SAMPLES: usize = 5;
 
-/// One pixel's output.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Pixel {
-    pub depth: f32,
-    pub normal: [f32; 3],
-    pub rgb: [f32; 3],
+/// The outputs of a chunk of pixels, one entry per pixel: the hit's depth
+/// (`inf` on a miss), unit normal (zero on a miss) and linear colour. Every
+/// pixel of a chunk is written by [`Scene::shade_chunk`], so the image-sized
+/// buffers behind them can start as zeroed memory that the operating system
+/// maps in lazily, page by page, on the shading threads.
+pub(crate) struct Out<'a> {
+    pub depth: &'a mut [f32],
+    pub normal: &'a mut [[f32; 3]],
+    pub rgb: &'a mut [[f32; 3]],
 }
 
-impl Default for Pixel {
-    fn default() -> Self {
-        Pixel {
-            depth: f32::INFINITY,
-            normal: [0.0; 3],
-            rgb: [0.0; 3],
-        }
+impl Out<'_> {
+    fn len(&self) -> usize {
+        self.depth.len()
+    }
+
+    fn miss(&mut self, k: usize, rgb: Vec3) {
+        self.depth[k] = f32::INFINITY;
+        self.normal[k] = [0.0; 3];
+        self.rgb[k] = rgb.to_array();
+    }
+
+    fn hit(&mut self, k: usize, depth: f32, normal: Vec3, rgb: Vec3) {
+        self.depth[k] = depth;
+        self.normal[k] = normal.to_array();
+        self.rgb[k] = rgb.to_array();
     }
 }
 
@@ -79,13 +97,27 @@ struct ShadeLight {
     kind: LightKind,
     /// Colour times intensity.
     radiance: Vec3,
+    /// For a directional light, the unit direction towards it.
+    towards: Vec3,
 }
 
 impl ShadeLight {
+    fn new(kind: LightKind, radiance: Vec3) -> ShadeLight {
+        let towards = match kind {
+            LightKind::Directional { direction } => -direction.normalize(),
+            LightKind::Point { .. } => Vec3::ZERO,
+        };
+        ShadeLight {
+            kind,
+            radiance,
+            towards,
+        }
+    }
+
     /// Unit direction from `p` towards the light, and the distance to it.
     fn towards(&self, p: Vec3) -> (Vec3, f32) {
         match self.kind {
-            LightKind::Directional { direction } => (-direction.normalize(), f32::INFINITY),
+            LightKind::Directional { .. } => (self.towards, f32::INFINITY),
             LightKind::Point { position } => {
                 let d = position - p;
                 let len = d.length();
@@ -383,10 +415,7 @@ impl<'a> Scene<'a> {
             lights: shading
                 .lights
                 .iter()
-                .map(|l| ShadeLight {
-                    kind: l.kind,
-                    radiance: l.color * l.intensity,
-                })
+                .map(|l| ShadeLight::new(l.kind, l.color * l.intensity))
                 .collect(),
         }
     }
@@ -417,7 +446,7 @@ impl<'a> Scene<'a> {
         first: usize,
         rays: &[RayResult],
         known_gradients: Option<&[Vec3]>,
-        out: &mut [Pixel],
+        mut out: Out<'_>,
         counts: &Counts,
     ) {
         let width = self.frame.width as usize;
@@ -426,10 +455,11 @@ impl<'a> Scene<'a> {
         let mut h = std::mem::take(&mut scratch.hits);
         h.clear();
 
-        // Misses get the background; hits are gathered.
-        for (k, (ray, px)) in rays.iter().zip(out.iter_mut()).enumerate() {
-            let i = first + k;
-            let (origin, d) = self.frame.pixel_ray((i % width) as u32, (i / width) as u32);
+        // Misses get the background; hits are gathered. The pixel's column
+        // and row are stepped along rather than divided out.
+        let (mut x, mut y) = ((first % width) as u32, (first / width) as u32);
+        for (k, ray) in rays.iter().enumerate().take(out.len()) {
+            let (origin, d) = self.frame.pixel_ray(x, y);
             if ray.outcome == Outcome::Hit && ray.t.is_finite() {
                 h.slot.push(k);
                 h.dirs.push(d);
@@ -437,15 +467,17 @@ impl<'a> Scene<'a> {
                 h.points.push(origin + d * ray.t);
                 h.steps.push(self.frame.pixel_footprint(ray.t).max(1e-5));
             } else {
-                *px = Pixel {
-                    rgb: self.background(d).to_array(),
-                    ..Pixel::default()
-                };
+                out.miss(k, self.background(d));
+            }
+            x += 1;
+            if x as usize == width {
+                x = 0;
+                y += 1;
             }
         }
         let n = h.slot.len();
         if n > 0 {
-            self.shade_hits(scratch, &mut h, known_gradients, out, counts);
+            self.shade_hits(scratch, &mut h, known_gradients, &mut out, counts);
         }
         scratch.hits = h;
     }
@@ -456,7 +488,7 @@ impl<'a> Scene<'a> {
         scratch: &mut Scratch,
         h: &mut Hits,
         known_gradients: Option<&[Vec3]>,
-        out: &mut [Pixel],
+        out: &mut Out<'_>,
         counts: &Counts,
     ) {
         let n = h.slot.len();
@@ -638,18 +670,19 @@ impl<'a> Scene<'a> {
                 let lit = light.radiance * h.shadow[li * n + j];
                 c += base * lit * ndl;
                 let half = (l - d).normalize_or_zero();
-                let spec = nr.dot(half).max(0.0).powf(SHININESS) * self.shading.specular;
+                let spec = highlight(nr.dot(half).max(0.0)) * self.shading.specular;
                 c += lit * (spec * ndl.min(1.0));
             }
             if self.shading.horizon_fade && self.fade_start < self.t_max {
                 let fade = smoothstep(self.fade_start, self.t_max, h.ts[j]);
                 c = lerp(c, self.background(d), fade);
             }
-            out[h.slot[j]] = Pixel {
-                depth: h.ts[j],
-                normal: h.normals[j].to_array(),
-                rgb: c.clamp(Vec3::ZERO, Vec3::ONE).to_array(),
-            };
+            out.hit(
+                h.slot[j],
+                h.ts[j],
+                h.normals[j],
+                c.clamp(Vec3::ZERO, Vec3::ONE),
+            );
         }
     }
 
