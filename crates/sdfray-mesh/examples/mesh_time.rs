@@ -1,11 +1,12 @@
 //! Times `mesh_shape` on the shapes of `bench/mesh/run.py` (fogleman/sdf's
-//! README example over [−1, 1]³ and the gyroid shell over [−1.2, 1.2]³)
+//! README example over [−1, 1]³ and the gyroid shell over [−1.2, 1.2]³),
+//! and on Fidget's colonnade model over [−1, 1]³ (`bench/fidget/src/bin/mesh.rs`),
 //! without Python, for profiling the mesher: the median and min–max wall
 //! time of N runs after one warm-up, and the mesh's size.
 //!
 //! Usage: `cargo run --release -p sdfray-mesh --example mesh_time --
-//! [dc|mc|mt] [STEP] [RUNS] [readme|gyroid|both]` (default mc, 0.01, 5, both);
-//! threads from `RAYON_NUM_THREADS`.
+//! [dc|mc|mt] [STEP] [RUNS] [readme|gyroid|colonnade|both]` (default mc,
+//! 0.01, 5, both: readme and gyroid); threads from `RAYON_NUM_THREADS`.
 
 use glam::Vec3;
 use sdfray_mesh::{mesh_shape_watched, MeshOptions};
@@ -43,11 +44,19 @@ fn main() {
         algorithm: algorithm.parse().expect("dc, mc or mt"),
         ..MeshOptions::default()
     };
-    let cases = [("readme", readme(), 1.0f32), ("gyroid", gyroid(), 1.2)];
+    let colonnade = || {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/suite/colonnade.vm");
+        let text = std::fs::read_to_string(file).expect("reads colonnade.vm");
+        sdfray_shape::vm::parse(&text, "colonnade.vm").expect("parses")
+    };
+    let cases: Vec<(&str, Shape, f32)> = match which {
+        "both" => vec![("readme", readme(), 1.0), ("gyroid", gyroid(), 1.2)],
+        "readme" => vec![("readme", readme(), 1.0)],
+        "gyroid" => vec![("gyroid", gyroid(), 1.2)],
+        "colonnade" => vec![("colonnade", colonnade(), 1.0)],
+        _ => panic!("readme, gyroid, colonnade or both"),
+    };
     for (name, shape, side) in cases {
-        if which != "both" && which != name {
-            continue;
-        }
         let region = Aabb::new(Vec3::splat(-side), Vec3::splat(side));
         let resolution = (2.0 * side / step).round() as u32;
         let mut times = Vec::new();

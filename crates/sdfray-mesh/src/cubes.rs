@@ -46,11 +46,10 @@
 use crate::dual::edge_corners;
 use crate::edges::{inside, Crossings};
 use crate::error::{MeshError, Result};
-use crate::march::{EdgeBatch, NodeGrid, VERTEX_BATCH};
+use crate::march::NodeGrid;
 use crate::trimesh::TriMesh;
 use glam::Vec3;
 use rayon::prelude::*;
-use sdfray_eval::BatchEvaluator;
 use sdfray_shape::watch::Watch;
 use sdfray_tape::Tape;
 use std::sync::LazyLock;
@@ -297,16 +296,7 @@ pub(crate) fn contour(
         return Err(MeshError::Cancelled);
     }
     let names = &crossings.names;
-    let mut vertices = vec![Vec3::ZERO; names.len()];
-    vertices
-        .par_chunks_mut(VERTEX_BATCH)
-        .zip(names.par_chunks(VERTEX_BATCH))
-        .for_each_init(
-            || (BatchEvaluator::new(tape), EdgeBatch::default()),
-            |(eval, batch), (out, names)| {
-                batch.place(grid, eval, values, names, refine_steps, out);
-            },
-        );
+    let mut vertices = grid.place_vertices(tape, values, names, refine_steps);
     if progress.stop() {
         return Err(MeshError::Cancelled);
     }

@@ -43,7 +43,7 @@
 
 use crate::edges::Crossings;
 use crate::error::{MeshError, Result};
-use crate::march::{EdgeBatch, NodeGrid, VERTEX_BATCH};
+use crate::march::{EdgeBatch, NodeGrid};
 use crate::trimesh::TriMesh;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
@@ -155,7 +155,9 @@ pub(crate) fn contour(
         return Err(MeshError::TooManyVertices(vertex_count));
     }
     // A dense map by node: its first vertex (as a cell's lowest node).
-    let mut first_vertex = vec![u32::MAX; values.len()];
+    // Zeroed (untouched memory where no cell is active; only active cells'
+    // entries are read).
+    let mut first_vertex = vec![0u32; values.len()];
     {
         let mut offsets = Vec::with_capacity(crossings.cells.len());
         let mut v = 0u32;
@@ -178,30 +180,36 @@ pub(crate) fn contour(
             });
     }
     let names = &crossings.names;
-    let mut points = vec![Vec3::ZERO; names.len()];
-    let mut normals = vec![Vec3::ZERO; names.len()];
-    points
-        .par_chunks_mut(VERTEX_BATCH)
-        .zip(normals.par_chunks_mut(VERTEX_BATCH))
-        .zip(names.par_chunks(VERTEX_BATCH))
-        .for_each_init(
-            || {
-                (
-                    BatchEvaluator::new(tape),
-                    GradientBatchEvaluator::new(tape),
-                    EdgeBatch::default(),
-                    Vec::new(),
-                )
-            },
-            |(eval, gradient, batch, f), ((points, normals), names)| {
-                batch.place(grid, eval, values, names, refine_steps, points);
-                f.resize(points.len(), 0.0);
-                gradient.eval(points, f, normals);
-                for ((n, &p), &v) in normals.iter_mut().zip(points.iter()).zip(f.iter()) {
-                    *n = grid.clipped_gradient(v, *n, p).normalize_or_zero();
-                }
-            },
-        );
+    // Each crossed edge's point and the unit normal there, computed with
+    // the simplified tape of the brick of its lower node.
+    let placed: Vec<(Vec3, Vec3)> = grid.by_brick(
+        tape,
+        names,
+        || {
+            (
+                BatchEvaluator::new(tape),
+                GradientBatchEvaluator::new(tape),
+                EdgeBatch::default(),
+                Vec::new(),
+                Vec::new(),
+                Vec::new(),
+            )
+        },
+        |(eval, gradient, batch, points, f, normals), local, names, out| {
+            eval.set_tape(local);
+            gradient.set_tape(local);
+            points.clear();
+            points.resize(names.len(), Vec3::ZERO);
+            batch.place(grid, eval, values, names, refine_steps, points);
+            f.resize(points.len(), 0.0);
+            normals.resize(points.len(), Vec3::ZERO);
+            gradient.eval(points, f, normals);
+            for ((n, &p), &v) in normals.iter().zip(points.iter()).zip(f.iter()) {
+                out.push((p, grid.clipped_gradient(v, *n, p).normalize_or_zero()));
+            }
+        },
+    );
+    let (points, normals): (Vec<Vec3>, Vec<Vec3>) = placed.into_iter().unzip();
     if progress.stop() {
         return Err(MeshError::Cancelled);
     }

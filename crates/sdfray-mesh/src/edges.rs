@@ -25,7 +25,8 @@ pub(crate) struct Crossings<T> {
     pub(crate) cells: Vec<Vec<T>>,
     /// The crossed edges' names in index order.
     pub(crate) names: Vec<u64>,
-    /// By node, the index of its first crossed edge (`u32::MAX` for none).
+    /// By node, the index of its first crossed edge (0 and never read for
+    /// a node without one: zeroed memory that such nodes leave untouched).
     first_edge: Vec<u32>,
 }
 
@@ -47,8 +48,19 @@ impl<T: Send + Sync> Crossings<T> {
             .map(|(k, bits)| {
                 let (mut cells, mut names) = (Vec::new(), Vec::new());
                 for j in 0..ny {
-                    for i in 0..nx {
+                    let mut i = 0;
+                    while i < nx {
                         let n = i + j * nx + k * slab;
+                        // A run of cells whose four rows of corners agree in
+                        // sign has no crossed edge and no active cell: its
+                        // nodes keep no bits.
+                        if i % RUN == 0 && i + 1 < nx && j + 1 < ny && k + 1 < nz {
+                            let end = (i + RUN).min(nx - 1);
+                            if uniform(values, n, end - i + 1, nx, slab) {
+                                i = end;
+                                continue;
+                            }
+                        }
                         let b = if i + 1 < nx && j + 1 < ny && k + 1 < nz {
                             // The cell's corners hold the node's neighbours
                             // along each axis (corners 1, 2 and 4).
@@ -59,6 +71,7 @@ impl<T: Send + Sync> Crossings<T> {
                                 mask |= u8::from(inside(*v)) << c;
                             }
                             if mask == 0 || mask == 0xff {
+                                i += 1;
                                 continue;
                             }
                             if let Some(record) = cell(n, mask, &corner) {
@@ -71,12 +84,15 @@ impl<T: Send + Sync> Crossings<T> {
                         } else {
                             crossed_bits(grid, values, n)
                         };
-                        bits[n - k * slab] = b;
+                        if b != 0 {
+                            bits[n - k * slab] = b;
+                        }
                         for axis in 0..3 {
                             if b & (1 << axis) != 0 {
                                 names.push(n as u64 * 7 + (1u64 << axis) - 1);
                             }
                         }
+                        i += 1;
                     }
                 }
                 (cells, names)
@@ -86,7 +102,7 @@ impl<T: Send + Sync> Crossings<T> {
         if edge_count > u32::MAX as usize {
             return Err(MeshError::TooManyVertices(edge_count as u64));
         }
-        let mut first_edge = vec![u32::MAX; values.len()];
+        let mut first_edge = vec![0u32; values.len()];
         let mut offsets = Vec::with_capacity(nz);
         let mut e = 0u32;
         for (_, names) in &layers {
@@ -126,6 +142,23 @@ impl<T> Crossings<T> {
         let below = self.bits[node] & ((1 << axis) - 1);
         self.first_edge[node] as usize + below.count_ones() as usize
     }
+}
+
+/// Cells per run that [`Crossings::scan`] first checks for a common sign.
+const RUN: usize = 16;
+
+/// Whether the `len` nodes from `n` along x, and those of the rows above it
+/// along y, z and both, all count as inside or all as outside.
+#[inline]
+fn uniform(values: &[f32], n: usize, len: usize, nx: usize, slab: usize) -> bool {
+    let count = |from: usize| {
+        values[from..from + len]
+            .iter()
+            .map(|&v| usize::from(inside(v)))
+            .sum::<usize>()
+    };
+    let inside_nodes = count(n) + count(n + nx) + count(n + slab) + count(n + nx + slab);
+    inside_nodes == 0 || inside_nodes == 4 * len
 }
 
 /// The axes along which the edges from node `n` are crossed (bit per axis).

@@ -268,6 +268,7 @@ pub fn mesh_shape_watched(
         dims,
         clip: Aabb::new(origin, far).grown(-0.5 * cell),
         bound: Vec::new(),
+        tapes: Vec::new(),
     };
     let check = || {
         if progress.stop() {
@@ -277,8 +278,9 @@ pub fn mesh_shape_watched(
         }
     };
     progress.progress(0.0);
-    let (values, bound, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
+    let (values, bound, tapes, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
     grid.bound = bound;
+    grid.tapes = tapes;
     check()?;
     progress.progress(0.6);
     let mesh = match options.algorithm {
@@ -368,6 +370,11 @@ pub(crate) struct NodeGrid {
     /// By block of [`SUB`]³ nodes (x fastest), whether its values are an
     /// interval bound standing for them rather than the field itself.
     pub(crate) bound: Vec<bool>,
+    /// By brick (x fastest), the tape simplified over the brick grown by one
+    /// cell on its upper sides, so that it holds on every grid edge from a
+    /// node of the brick; `None` where the full tape serves (bricks proven
+    /// by their bound, or a tape with nothing to simplify).
+    pub(crate) tapes: Vec<Option<Tape>>,
 }
 
 /// Corners of the six Freudenthal tetrahedra of a cell, as corner numbers
@@ -439,13 +446,14 @@ impl NodeGrid {
         }
     }
 
-    /// The field at every node (step 1); and the bricks, and those skipped.
+    /// The field at every node (step 1); the bricks' simplified tapes; and
+    /// the bricks, and those skipped.
     #[allow(clippy::type_complexity)]
     fn evaluate(
         &self,
         tape: &Tape,
         progress: &dyn Watch,
-    ) -> Result<(Vec<f32>, Vec<bool>, usize, usize)> {
+    ) -> Result<(Vec<f32>, Vec<bool>, Vec<Option<Tape>>, usize, usize)> {
         let [nx, ny, nz] = self.dims;
         let slab = nx * ny;
         let mut values = vec![0f32; slab * nz];
@@ -458,11 +466,11 @@ impl NodeGrid {
         let done = AtomicUsize::new(0);
         let skipped = AtomicUsize::new(0);
         let stopped = AtomicBool::new(false);
-        values
+        let tapes: Vec<Vec<Option<Tape>>> = values
             .par_chunks_mut(slab * BRICK)
             .zip(bound.par_chunks_mut(block_slab * (BRICK / SUB)))
             .enumerate()
-            .for_each_init(
+            .map_init(
                 || {
                     (
                         BatchEvaluator::new(tape),
@@ -474,6 +482,7 @@ impl NodeGrid {
                     )
                 },
                 |(eval, interval, sub, choices, [xs, ys, zs, out], at), (kb, (chunk, flags))| {
+                    let mut tapes = Vec::with_capacity(per_axis[0] * per_axis[1]);
                     // Marks the block of node (i, j, k) as holding a bound.
                     let mut mark = |i: usize, j: usize, k: usize| {
                         flags[(k - kb * BRICK) / SUB * block_slab + j / SUB * bx + i / SUB] = true;
@@ -485,13 +494,15 @@ impl NodeGrid {
                         for i0 in (0..nx).step_by(BRICK) {
                             if progress.stop() {
                                 stopped.store(true, Ordering::Relaxed);
-                                return;
+                                return tapes;
                             }
                             let i1 = (i0 + BRICK).min(nx);
                             let lo = self.node([i0, j0, k0]);
                             let hi = self.node([i1 - 1, j1 - 1, k1 - 1]);
-                            let brick = Aabb::new(lo, hi);
-                            let range = interval.eval_box_choices(tape, &brick, choices);
+                            // The bound and the tape hold one cell beyond the
+                            // brick's upper faces too: on its nodes' edges.
+                            let far = self.node([i1.min(nx - 1), j1.min(ny - 1), k1.min(nz - 1)]);
+                            let range = interval.eval_box_choices(tape, &Aabb::new(lo, far), choices);
                             if let Some(v) = self.proven(range, lo, hi) {
                                 for k in k0..k1 {
                                     for j in j0..j1 {
@@ -507,11 +518,15 @@ impl NodeGrid {
                                     }
                                 }
                                 skipped.fetch_add(1, Ordering::Relaxed);
+                                tapes.push(None);
                             } else {
                                 if prune {
                                     let local = tape.simplify_in(choices, interval.blob_regions());
                                     eval.set_tape(&local);
                                     sub.set_tape(&local);
+                                    tapes.push((local.len() < tape.len()).then_some(local));
+                                } else {
+                                    tapes.push(None);
                                 }
                                 // Blocks of SUB³ nodes proven by the bound of
                                 // the brick's tape get it; the nodes of the
@@ -563,12 +578,26 @@ impl NodeGrid {
                             progress.progress(0.6 * n as f32 / bricks as f32);
                         }
                     }
+                    tapes
                 },
-            );
+            )
+            .collect();
         if stopped.into_inner() {
             return Err(MeshError::Cancelled);
         }
-        if let Some(n) = values.iter().position(|v| !v.is_finite()) {
+        // Chunks checked without an early exit (which vectorizes); the first
+        // bad value searched for only in a chunk that has one.
+        let bad = values
+            .par_chunks(1 << 16)
+            .enumerate()
+            .find_map_first(|(c, chunk)| {
+                let finite = chunk.iter().fold(true, |ok, v| ok & v.is_finite());
+                (!finite)
+                    .then(|| chunk.iter().position(|v| !v.is_finite()))
+                    .flatten()
+                    .map(|i| (c << 16) + i)
+            });
+        if let Some(n) = bad {
             let p = self.node(self.unindex(n));
             return Err(MeshError::NotFinite {
                 x: p.x,
@@ -577,7 +606,7 @@ impl NodeGrid {
                 value: values[n],
             });
         }
-        Ok((values, bound, bricks, skipped.into_inner()))
+        Ok((values, bound, tapes.concat(), bricks, skipped.into_inner()))
     }
 
     /// The triangles of every cell (step 3), their corners named by grid edge.
@@ -623,6 +652,105 @@ impl NodeGrid {
         layers.concat()
     }
 
+    /// The brick (x fastest) of node `n`.
+    fn brick_of(&self, n: usize) -> usize {
+        let [i, j, k] = self.unindex(n);
+        let [bx, by, _] = self.dims.map(|d| d.div_ceil(BRICK));
+        i / BRICK + bx * (j / BRICK + by * (k / BRICK))
+    }
+
+    /// `f(state, tape, names, out)` over the grid edges `names`, in groups
+    /// of at most [`VERTEX_BATCH`] edges whose lower nodes share a brick,
+    /// `tape` being that brick's simplified tape (the full `tape` where it
+    /// has none), in parallel; `f` pushes one item per name to `out`, and
+    /// the items come back in the order of `names`. The simplified tapes
+    /// give the full tape's values bit for bit on those edges, so the result
+    /// does not depend on the grouping.
+    pub(crate) fn by_brick<S, T, I, F>(&self, tape: &Tape, names: &[u64], init: I, f: F) -> Vec<T>
+    where
+        S: Send,
+        T: Send + Copy + Default,
+        I: Fn() -> S + Sync + Send,
+        F: Fn(&mut S, &Tape, &[u64], &mut Vec<T>) + Sync + Send,
+    {
+        // The names' indices grouped by brick (a counting sort), each
+        // brick's in the order of `names`.
+        let bricks: Vec<u32> = names
+            .par_iter()
+            .map(|&name| self.brick_of((name / 7) as usize) as u32)
+            .collect();
+        let [bx, by, bz] = self.dims.map(|d| d.div_ceil(BRICK));
+        let mut start = vec![0u32; bx * by * bz + 1];
+        for &b in &bricks {
+            start[b as usize + 1] += 1;
+        }
+        for b in 1..start.len() {
+            start[b] += start[b - 1];
+        }
+        let mut order = vec![0u32; names.len()];
+        let mut next = start.clone();
+        for (x, &b) in bricks.iter().enumerate() {
+            order[next[b as usize] as usize] = x as u32;
+            next[b as usize] += 1;
+        }
+        let groups: Vec<(usize, &[u32])> = start
+            .windows(2)
+            .enumerate()
+            .filter(|(_, w)| w[0] < w[1])
+            .flat_map(|(b, w)| {
+                order[w[0] as usize..w[1] as usize]
+                    .chunks(VERTEX_BATCH)
+                    .map(move |g| (b, g))
+            })
+            .collect();
+        let results: Vec<Vec<T>> = groups
+            .par_iter()
+            .map_init(
+                || (init(), Vec::new()),
+                |(state, group_names), &(brick, group)| {
+                    group_names.clear();
+                    group_names.extend(group.iter().map(|&x| names[x as usize]));
+                    let local = self
+                        .tapes
+                        .get(brick)
+                        .and_then(Option::as_ref)
+                        .unwrap_or(tape);
+                    let mut out = Vec::with_capacity(group.len());
+                    f(state, local, group_names, &mut out);
+                    debug_assert_eq!(out.len(), group.len());
+                    out
+                },
+            )
+            .collect();
+        let mut all = vec![T::default(); names.len()];
+        for ((_, group), items) in groups.iter().zip(results) {
+            for (&x, item) in group.iter().zip(items) {
+                all[x as usize] = item;
+            }
+        }
+        all
+    }
+
+    /// The vertex of each grid edge of `names` on its edge (step 5).
+    pub(crate) fn place_vertices(
+        &self,
+        tape: &Tape,
+        values: &[f32],
+        names: &[u64],
+        refine_steps: u32,
+    ) -> Vec<Vec3> {
+        self.by_brick(
+            tape,
+            names,
+            || (BatchEvaluator::new(tape), EdgeBatch::default()),
+            |(eval, batch), local, names, out| {
+                eval.set_tape(local);
+                out.resize(names.len(), Vec3::ZERO);
+                batch.place(self, eval, values, names, refine_steps, out);
+            },
+        )
+    }
+
     /// The two nodes of a grid edge name, lower first.
     fn edge_nodes(&self, name: u64) -> (usize, usize) {
         let node = (name / 7) as usize;
@@ -661,16 +789,7 @@ impl NodeGrid {
             })
             .collect();
         drop(corners);
-        let mut vertices = vec![Vec3::ZERO; names.len()];
-        vertices
-            .par_chunks_mut(VERTEX_BATCH)
-            .zip(names.par_chunks(VERTEX_BATCH))
-            .for_each_init(
-                || (BatchEvaluator::new(tape), EdgeBatch::default()),
-                |(eval, batch), (out, names)| {
-                    batch.place(self, eval, values, names, refine_steps, out);
-                },
-            );
+        let vertices = self.place_vertices(tape, values, &names, refine_steps);
         Ok(TriMesh {
             vertices,
             triangles,
