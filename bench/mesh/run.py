@@ -2,6 +2,8 @@
 """Meshes the same shapes with sdfray (``sr.mesh``) and with fogleman/sdf
 (``f.generate``, marching cubes from scikit-image) on the same grid, and
 prints the median wall time of each, their ratio and both triangle counts.
+The two sides' runs alternate (one of each, then again), so that changes in
+the machine's load fall on both.
 
 Usage: run.py [--runs N] [--workers W] [--peer DIR] [--steps 0.02,0.01] [--algorithm dc|mc|mt]
 
@@ -109,13 +111,18 @@ def volume(tris: Any) -> float:
     return abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6)
 
 
-def timed(f: Callable[[], Any], runs: int) -> tuple[list[float], Any]:
-    times, out = [], None
+def timed(sides: list[Callable[[], Any]], runs: int) -> list[tuple[list[float], Any]]:
+    """Times each side `runs` times, alternating between the sides (run 1 of
+    each, then run 2 of each, ...), so that a change in the machine's load
+    falls on both; returns each side's times and its last result."""
+    times: list[list[float]] = [[] for _ in sides]
+    outs: list[Any] = [None for _ in sides]
     for _ in range(runs):
-        t = time.perf_counter()
-        out = f()
-        times.append(time.perf_counter() - t)
-    return times, out
+        for i, f in enumerate(sides):
+            t = time.perf_counter()
+            outs[i] = f()
+            times[i].append(time.perf_counter() - t)
+    return list(zip(times, outs))
 
 
 def main() -> None:
@@ -138,11 +145,13 @@ def main() -> None:
             resolution = round((hi - lo) / step)
             region = ((lo,) * 3, (hi,) * 3)
             bounds = ((lo,) * 3, (hi + step / 2,) * 3)
-            ft, points = timed(
-                lambda: theirs.generate(step=step, bounds=bounds, workers=args.workers, verbose=False),
+            (ft, points), (st, (v, t)) = timed(
+                [
+                    lambda: theirs.generate(step=step, bounds=bounds, workers=args.workers, verbose=False),
+                    lambda: sr.mesh(ours, resolution, region=region, algorithm=args.algorithm),
+                ],
                 args.runs,
             )
-            st, (v, t) = timed(lambda: sr.mesh(ours, resolution, region=region, algorithm=args.algorithm), args.runs)
             fm, sm = statistics.median(ft), statistics.median(st)
             ftris = np.asarray(points).reshape(-1, 3, 3)
             rows.append((name, step, resolution, fm, sm, len(ftris), len(t)))

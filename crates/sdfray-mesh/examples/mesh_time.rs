@@ -45,7 +45,10 @@ fn main() {
         ..MeshOptions::default()
     };
     let colonnade = || {
-        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes/suite/colonnade.vm");
+        let file = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/suite/colonnade.vm"
+        );
         let text = std::fs::read_to_string(file).expect("reads colonnade.vm");
         sdfray_shape::vm::parse(&text, "colonnade.vm").expect("parses")
     };
@@ -63,8 +66,8 @@ fn main() {
         let mut last = None;
         for run in 0..=runs {
             let t = Instant::now();
-            let out = mesh_shape_watched(&shape, &region, resolution, &options, &|_| {})
-                .expect("meshes");
+            let out =
+                mesh_shape_watched(&shape, &region, resolution, &options, &|_| {}).expect("meshes");
             if run > 0 {
                 times.push(t.elapsed().as_secs_f64());
             }

@@ -502,7 +502,8 @@ impl NodeGrid {
                             // The bound and the tape hold one cell beyond the
                             // brick's upper faces too: on its nodes' edges.
                             let far = self.node([i1.min(nx - 1), j1.min(ny - 1), k1.min(nz - 1)]);
-                            let range = interval.eval_box_choices(tape, &Aabb::new(lo, far), choices);
+                            let range =
+                                interval.eval_box_choices(tape, &Aabb::new(lo, far), choices);
                             if let Some(v) = self.proven(range, lo, hi) {
                                 for k in k0..k1 {
                                     for j in j0..j1 {
