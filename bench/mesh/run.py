@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Meshes the same shapes with sdfray (``sr.mesh``) and with fogleman/sdf
 (``f.generate``, marching cubes from scikit-image) on the same grid, and
-prints the median wall time of each, their ratio and both triangle counts.
+prints the median wall time of each, their ratio and both triangle counts,
+and the median CPU time of each call (this process's, all threads), which a
+loaded machine disturbs less than the wall time.
 The two sides' runs alternate (one of each, then again), so that changes in
 the machine's load fall on both.
 
@@ -111,18 +113,21 @@ def volume(tris: Any) -> float:
     return abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6)
 
 
-def timed(sides: list[Callable[[], Any]], runs: int) -> list[tuple[list[float], Any]]:
+def timed(sides: list[Callable[[], Any]], runs: int) -> list[tuple[list[float], list[float], Any]]:
     """Times each side `runs` times, alternating between the sides (run 1 of
     each, then run 2 of each, ...), so that a change in the machine's load
-    falls on both; returns each side's times and its last result."""
+    falls on both; returns each side's wall times, its CPU times (of this
+    process, all threads: both sides run here) and its last result."""
     times: list[list[float]] = [[] for _ in sides]
+    cpu: list[list[float]] = [[] for _ in sides]
     outs: list[Any] = [None for _ in sides]
     for _ in range(runs):
         for i, f in enumerate(sides):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             outs[i] = f()
             times[i].append(time.perf_counter() - t)
-    return list(zip(times, outs))
+            cpu[i].append(time.process_time() - c)
+    return [(w, c, o) for w, c, o in zip(times, cpu, outs)]
 
 
 def main() -> None:
@@ -145,7 +150,7 @@ def main() -> None:
             resolution = round((hi - lo) / step)
             region = ((lo,) * 3, (hi,) * 3)
             bounds = ((lo,) * 3, (hi + step / 2,) * 3)
-            (ft, points), (st, (v, t)) = timed(
+            (ft, fc, points), (st, sc, (v, t)) = timed(
                 [
                     lambda: theirs.generate(step=step, bounds=bounds, workers=args.workers, verbose=False),
                     lambda: sr.mesh(ours, resolution, region=region, algorithm=args.algorithm),
@@ -153,21 +158,29 @@ def main() -> None:
                 args.runs,
             )
             fm, sm = statistics.median(ft), statistics.median(st)
+            fcm, scm = statistics.median(fc), statistics.median(sc)
             ftris = np.asarray(points).reshape(-1, 3, 3)
-            rows.append((name, step, resolution, fm, sm, len(ftris), len(t)))
+            rows.append((name, step, resolution, fm, sm, fcm, scm, len(ftris), len(t)))
             print(
                 f"{name} step {step:g} ({resolution}³ cells): "
                 f"fogleman/sdf {fm:.3f} s ({min(ft):.3f}–{max(ft):.3f}), "
                 f"sdfray {sm:.3f} s ({min(st):.3f}–{max(st):.3f}), ratio {fm / sm:.1f}×; "
+                f"CPU time {fcm:.3f} / {scm:.3f} s, ratio {fcm / scm:.1f}×; "
                 f"triangles {len(ftris):,} / {len(t):,}; "
                 f"volume {volume(ftris):.4f} / {volume(v[t]):.4f}",
                 flush=True,
             )
     print()
-    print("| shape | step | cells | fogleman/sdf (s) | sdfray (s) | ratio | triangles fogleman/sdf | triangles sdfray |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for name, step, resolution, fm, sm, fn, sn in rows:
-        print(f"| {name} | {step:g} | {resolution}³ | {fm:.3f} | {sm:.3f} | {fm / sm:.1f}× | {fn:,} | {sn:,} |")
+    print(
+        "| shape | step | cells | fogleman/sdf (s) | sdfray (s) | ratio | CPU fogleman/sdf (s) | CPU sdfray (s) "
+        "| CPU ratio | triangles fogleman/sdf | triangles sdfray |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, step, resolution, fm, sm, fcm, scm, fn, sn in rows:
+        print(
+            f"| {name} | {step:g} | {resolution}³ | {fm:.3f} | {sm:.3f} | {fm / sm:.1f}× "
+            f"| {fcm:.3f} | {scm:.3f} | {fcm / scm:.1f}× | {fn:,} | {sn:,} |"
+        )
 
 
 if __name__ == "__main__":

@@ -30,9 +30,7 @@ fn sphere() -> Tree {
 fn gyroid_sphere() -> Tree {
     let (x, y, z) = Tree::axes();
     let (x8, y8, z8) = (x * 8.0, y * 8.0, z * 8.0);
-    let g = x8.clone().sin() * y8.clone().cos()
-        + y8.sin() * z8.clone().cos()
-        + z8.sin() * x8.cos();
+    let g = x8.clone().sin() * y8.clone().cos() + y8.sin() * z8.clone().cos() + z8.sin() * x8.cos();
     (g.abs() / 8.0 - 0.03).max(sphere())
 }
 
@@ -92,6 +90,16 @@ fn main() {
     let masks = masks.as_ref();
     bench("sphere", JitShape::from(sphere()), &pool, masks);
     bench("gyroid", JitShape::from(gyroid_sphere()), &pool, masks);
-    bench("colonnade", model("scenes/suite/colonnade.vm"), &pool, masks);
-    bench("tanglecube", model("bench/fidget/tanglecube.vm"), &pool, masks);
+    bench(
+        "colonnade",
+        model("scenes/suite/colonnade.vm"),
+        &pool,
+        masks,
+    );
+    bench(
+        "tanglecube",
+        model("bench/fidget/tanglecube.vm"),
+        &pool,
+        masks,
+    );
 }

@@ -147,7 +147,10 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn fidget_mesh(shape: &JitShape, depth: u8, pool: &ThreadPool) -> mesh::Mesh {
-    let bound = shape.clone().try_into().expect("no variables besides x, y, z");
+    let bound = shape
+        .clone()
+        .try_into()
+        .expect("no variables besides x, y, z");
     let settings = mesh::Settings {
         depth,
         threads: Some(pool),
@@ -160,7 +163,11 @@ fn fidget_mesh(shape: &JitShape, depth: u8, pool: &ThreadPool) -> mesh::Mesh {
 
 fn to_trimesh(m: &mesh::Mesh) -> TriMesh {
     TriMesh {
-        vertices: m.vertices.iter().map(|v| Vec3::new(v.x, v.y, v.z)).collect(),
+        vertices: m
+            .vertices
+            .iter()
+            .map(|v| Vec3::new(v.x, v.y, v.z))
+            .collect(),
         triangles: m
             .triangles
             .iter()
@@ -212,9 +219,8 @@ fn main() {
         ..MeshOptions::default()
     };
     let ours_mesh = |depth: u8| {
-        rayon_pool.install(|| {
-            mesh_shape(&ours, &region, 1 << depth, &options).expect("sdfray meshes it")
-        })
+        rayon_pool
+            .install(|| mesh_shape(&ours, &region, 1 << depth, &options).expect("sdfray meshes it"))
     };
 
     for depth in depths {
@@ -229,8 +235,14 @@ fn main() {
             std::hint::black_box(ours_mesh(depth));
             st.push(t.elapsed().as_secs_f64());
         }
-        let (fmin, fmax) = (ft.iter().cloned().fold(f64::MAX, f64::min), ft.iter().cloned().fold(0.0, f64::max));
-        let (smin, smax) = (st.iter().cloned().fold(f64::MAX, f64::min), st.iter().cloned().fold(0.0, f64::max));
+        let (fmin, fmax) = (
+            ft.iter().cloned().fold(f64::MAX, f64::min),
+            ft.iter().cloned().fold(0.0, f64::max),
+        );
+        let (smin, smax) = (
+            st.iter().cloned().fold(f64::MAX, f64::min),
+            st.iter().cloned().fold(0.0, f64::max),
+        );
         let (fm, sm) = (median(&mut ft), median(&mut st));
         println!(
             "depth {depth} ({}³ cells): Fidget {fm:.3} s ({fmin:.3}–{fmax:.3}), \
