@@ -15,7 +15,8 @@
 //! 2. **Edges.** Each grid edge along an axis whose nodes disagree in sign
 //!    gets the point where the field crosses 0 (linear interpolation then
 //!    regula falsi, as in marching tetrahedra) and the exact gradient there
-//!    (dual numbers, [`GradientBatchEvaluator`]).
+//!    (dual numbers, [`GradientBatchEvaluator`]), both with the simplified
+//!    tape of the brick of the edge's lower node.
 //! 3. **Vertices.** A piece's vertex minimizes the squared distances to the
 //!    tangent planes of its edges (the QEF), solved in cell units about the
 //!    mean of the crossing points with the eigenvalues below a tenth of the

@@ -33,7 +33,11 @@
 //!    root. Positions never leave their edge, so refinement cannot change
 //!    the topology, and keep [`KEEP_ULPS`] roundings away from its nodes,
 //!    so that no two vertices coincide even where the surface passes
-//!    through a node.
+//!    through a node. The edges are grouped by the brick of their lower
+//!    node, and each group is refined with that brick's simplified tape
+//!    (simplified over the brick grown by one cell on its upper sides, so
+//!    that it holds along the brick's edges; the full tape's values bit for
+//!    bit there), or the full tape for bricks proven by their bound.
 //!
 //! The piecewise-linear surface of a sign assignment on a triangulation is
 //! a closed 2-manifold that separates inside nodes from outside ones; the
