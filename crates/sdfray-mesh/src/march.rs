@@ -1127,6 +1127,62 @@ mod tests {
     }
 
     #[test]
+    fn brick_tapes_place_the_vertices_of_the_full_tape() {
+        // A shape with choices (unions, a difference) so that bricks get
+        // simplified tapes; 40 cells so that edges cross brick boundaries.
+        let a = Shape::sphere(0.6).unwrap();
+        let b = Shape::cube(Vec3::splat(0.9)).unwrap();
+        let c = Shape::infinite_cylinder(0.25).unwrap();
+        let shape = a.union(&b).difference(&c, 0.0).unwrap();
+        let region = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let (origin, cell, dims) = layout(&region, 40).unwrap();
+        let tape = Tape::new(&shape).unwrap();
+        let dims = dims.map(|d| d as usize);
+        let far = origin + Vec3::from_array(dims.map(|d| (d - 1) as f32)) * cell;
+        let mut grid = NodeGrid {
+            origin,
+            cell,
+            dims,
+            clip: Aabb::new(origin, far).grown(-0.5 * cell),
+            bound: Vec::new(),
+            tapes: Vec::new(),
+        };
+        let (values, bound, tapes, _, _) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
+        grid.bound = bound;
+        let simplified = tapes
+            .iter()
+            .flatten()
+            .filter(|t| t.len() < tape.len())
+            .count();
+        assert!(simplified > 0, "no brick got a shorter tape");
+        let crossings = crate::edges::Crossings::scan(&grid, &values, |n, _, _| Some(n)).unwrap();
+        let names = &crossings.names;
+        assert!(names.len() > 1000, "{} crossed edges", names.len());
+        let full = grid.place_vertices(&tape, &values, names, 4);
+        grid.tapes = tapes;
+        let by_brick = grid.place_vertices(&tape, &values, names, 4);
+        assert_eq!(full.len(), names.len());
+        for (i, (p, q)) in full.iter().zip(&by_brick).enumerate() {
+            assert_eq!(
+                p.to_array().map(f32::to_bits),
+                q.to_array().map(f32::to_bits),
+                "edge {i}"
+            );
+        }
+        // And each vertex lies on its own edge.
+        for (&name, p) in names.iter().zip(&by_brick) {
+            let (a, b) = grid.edge_nodes(name);
+            let (pa, pb) = (grid.node(grid.unindex(a)), grid.node(grid.unindex(b)));
+            let t = (*p - pa).dot(pb - pa) / (pb - pa).length_squared();
+            assert!((0.0..=1.0).contains(&t), "{name}: {t}");
+            assert!(
+                (pa.lerp(pb, t) - *p).length() < 1e-5 * cell,
+                "{name} off its edge"
+            );
+        }
+    }
+
+    #[test]
     fn oversized_grids_are_refused_with_the_figure() {
         let e = check_memory([1001, 1001, 1001], 1 << 30).unwrap_err();
         assert!(e.to_string().contains("3.7 GiB"), "{e}");
