@@ -33,7 +33,11 @@
 //!    root. Positions never leave their edge, so refinement cannot change
 //!    the topology, and keep [`KEEP_ULPS`] roundings away from its nodes,
 //!    so that no two vertices coincide even where the surface passes
-//!    through a node.
+//!    through a node. The edges are grouped by the brick of their lower
+//!    node, and each group is refined with that brick's simplified tape
+//!    (simplified over the brick grown by one cell on its upper sides, so
+//!    that it holds along the brick's edges; the full tape's values bit for
+//!    bit there), or the full tape for bricks proven by their bound.
 //!
 //! The piecewise-linear surface of a sign assignment on a triangulation is
 //! a closed 2-manifold that separates inside nodes from outside ones; the
@@ -268,6 +272,7 @@ pub fn mesh_shape_watched(
         dims,
         clip: Aabb::new(origin, far).grown(-0.5 * cell),
         bound: Vec::new(),
+        tapes: Vec::new(),
     };
     let check = || {
         if progress.stop() {
@@ -277,8 +282,9 @@ pub fn mesh_shape_watched(
         }
     };
     progress.progress(0.0);
-    let (values, bound, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
+    let (values, bound, tapes, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
     grid.bound = bound;
+    grid.tapes = tapes;
     check()?;
     progress.progress(0.6);
     let mesh = match options.algorithm {
@@ -368,6 +374,11 @@ pub(crate) struct NodeGrid {
     /// By block of [`SUB`]³ nodes (x fastest), whether its values are an
     /// interval bound standing for them rather than the field itself.
     pub(crate) bound: Vec<bool>,
+    /// By brick (x fastest), the tape simplified over the brick grown by one
+    /// cell on its upper sides, so that it holds on every grid edge from a
+    /// node of the brick; `None` where the full tape serves (bricks proven
+    /// by their bound, or a tape with nothing to simplify).
+    pub(crate) tapes: Vec<Option<Tape>>,
 }
 
 /// Corners of the six Freudenthal tetrahedra of a cell, as corner numbers
@@ -439,13 +450,14 @@ impl NodeGrid {
         }
     }
 
-    /// The field at every node (step 1); and the bricks, and those skipped.
+    /// The field at every node (step 1); the bricks' simplified tapes; and
+    /// the bricks, and those skipped.
     #[allow(clippy::type_complexity)]
     fn evaluate(
         &self,
         tape: &Tape,
         progress: &dyn Watch,
-    ) -> Result<(Vec<f32>, Vec<bool>, usize, usize)> {
+    ) -> Result<(Vec<f32>, Vec<bool>, Vec<Option<Tape>>, usize, usize)> {
         let [nx, ny, nz] = self.dims;
         let slab = nx * ny;
         let mut values = vec![0f32; slab * nz];
@@ -458,11 +470,11 @@ impl NodeGrid {
         let done = AtomicUsize::new(0);
         let skipped = AtomicUsize::new(0);
         let stopped = AtomicBool::new(false);
-        values
+        let tapes: Vec<Vec<Option<Tape>>> = values
             .par_chunks_mut(slab * BRICK)
             .zip(bound.par_chunks_mut(block_slab * (BRICK / SUB)))
             .enumerate()
-            .for_each_init(
+            .map_init(
                 || {
                     (
                         BatchEvaluator::new(tape),
@@ -474,6 +486,7 @@ impl NodeGrid {
                     )
                 },
                 |(eval, interval, sub, choices, [xs, ys, zs, out], at), (kb, (chunk, flags))| {
+                    let mut tapes = Vec::with_capacity(per_axis[0] * per_axis[1]);
                     // Marks the block of node (i, j, k) as holding a bound.
                     let mut mark = |i: usize, j: usize, k: usize| {
                         flags[(k - kb * BRICK) / SUB * block_slab + j / SUB * bx + i / SUB] = true;
@@ -485,13 +498,16 @@ impl NodeGrid {
                         for i0 in (0..nx).step_by(BRICK) {
                             if progress.stop() {
                                 stopped.store(true, Ordering::Relaxed);
-                                return;
+                                return tapes;
                             }
                             let i1 = (i0 + BRICK).min(nx);
                             let lo = self.node([i0, j0, k0]);
                             let hi = self.node([i1 - 1, j1 - 1, k1 - 1]);
-                            let brick = Aabb::new(lo, hi);
-                            let range = interval.eval_box_choices(tape, &brick, choices);
+                            // The bound and the tape hold one cell beyond the
+                            // brick's upper faces too: on its nodes' edges.
+                            let far = self.node([i1.min(nx - 1), j1.min(ny - 1), k1.min(nz - 1)]);
+                            let range =
+                                interval.eval_box_choices(tape, &Aabb::new(lo, far), choices);
                             if let Some(v) = self.proven(range, lo, hi) {
                                 for k in k0..k1 {
                                     for j in j0..j1 {
@@ -507,11 +523,15 @@ impl NodeGrid {
                                     }
                                 }
                                 skipped.fetch_add(1, Ordering::Relaxed);
+                                tapes.push(None);
                             } else {
                                 if prune {
                                     let local = tape.simplify_in(choices, interval.blob_regions());
                                     eval.set_tape(&local);
                                     sub.set_tape(&local);
+                                    tapes.push((local.len() < tape.len()).then_some(local));
+                                } else {
+                                    tapes.push(None);
                                 }
                                 // Blocks of SUB³ nodes proven by the bound of
                                 // the brick's tape get it; the nodes of the
@@ -563,12 +583,26 @@ impl NodeGrid {
                             progress.progress(0.6 * n as f32 / bricks as f32);
                         }
                     }
+                    tapes
                 },
-            );
+            )
+            .collect();
         if stopped.into_inner() {
             return Err(MeshError::Cancelled);
         }
-        if let Some(n) = values.iter().position(|v| !v.is_finite()) {
+        // Chunks checked without an early exit (which vectorizes); the first
+        // bad value searched for only in a chunk that has one.
+        let bad = values
+            .par_chunks(1 << 16)
+            .enumerate()
+            .find_map_first(|(c, chunk)| {
+                let finite = chunk.iter().fold(true, |ok, v| ok & v.is_finite());
+                (!finite)
+                    .then(|| chunk.iter().position(|v| !v.is_finite()))
+                    .flatten()
+                    .map(|i| (c << 16) + i)
+            });
+        if let Some(n) = bad {
             let p = self.node(self.unindex(n));
             return Err(MeshError::NotFinite {
                 x: p.x,
@@ -577,7 +611,7 @@ impl NodeGrid {
                 value: values[n],
             });
         }
-        Ok((values, bound, bricks, skipped.into_inner()))
+        Ok((values, bound, tapes.concat(), bricks, skipped.into_inner()))
     }
 
     /// The triangles of every cell (step 3), their corners named by grid edge.
@@ -623,6 +657,105 @@ impl NodeGrid {
         layers.concat()
     }
 
+    /// The brick (x fastest) of node `n`.
+    fn brick_of(&self, n: usize) -> usize {
+        let [i, j, k] = self.unindex(n);
+        let [bx, by, _] = self.dims.map(|d| d.div_ceil(BRICK));
+        i / BRICK + bx * (j / BRICK + by * (k / BRICK))
+    }
+
+    /// `f(state, tape, names, out)` over the grid edges `names`, in groups
+    /// of at most [`VERTEX_BATCH`] edges whose lower nodes share a brick,
+    /// `tape` being that brick's simplified tape (the full `tape` where it
+    /// has none), in parallel; `f` pushes one item per name to `out`, and
+    /// the items come back in the order of `names`. The simplified tapes
+    /// give the full tape's values bit for bit on those edges, so the result
+    /// does not depend on the grouping.
+    pub(crate) fn by_brick<S, T, I, F>(&self, tape: &Tape, names: &[u64], init: I, f: F) -> Vec<T>
+    where
+        S: Send,
+        T: Send + Copy + Default,
+        I: Fn() -> S + Sync + Send,
+        F: Fn(&mut S, &Tape, &[u64], &mut Vec<T>) + Sync + Send,
+    {
+        // The names' indices grouped by brick (a counting sort), each
+        // brick's in the order of `names`.
+        let bricks: Vec<u32> = names
+            .par_iter()
+            .map(|&name| self.brick_of((name / 7) as usize) as u32)
+            .collect();
+        let [bx, by, bz] = self.dims.map(|d| d.div_ceil(BRICK));
+        let mut start = vec![0u32; bx * by * bz + 1];
+        for &b in &bricks {
+            start[b as usize + 1] += 1;
+        }
+        for b in 1..start.len() {
+            start[b] += start[b - 1];
+        }
+        let mut order = vec![0u32; names.len()];
+        let mut next = start.clone();
+        for (x, &b) in bricks.iter().enumerate() {
+            order[next[b as usize] as usize] = x as u32;
+            next[b as usize] += 1;
+        }
+        let groups: Vec<(usize, &[u32])> = start
+            .windows(2)
+            .enumerate()
+            .filter(|(_, w)| w[0] < w[1])
+            .flat_map(|(b, w)| {
+                order[w[0] as usize..w[1] as usize]
+                    .chunks(VERTEX_BATCH)
+                    .map(move |g| (b, g))
+            })
+            .collect();
+        let results: Vec<Vec<T>> = groups
+            .par_iter()
+            .map_init(
+                || (init(), Vec::new()),
+                |(state, group_names), &(brick, group)| {
+                    group_names.clear();
+                    group_names.extend(group.iter().map(|&x| names[x as usize]));
+                    let local = self
+                        .tapes
+                        .get(brick)
+                        .and_then(Option::as_ref)
+                        .unwrap_or(tape);
+                    let mut out = Vec::with_capacity(group.len());
+                    f(state, local, group_names, &mut out);
+                    debug_assert_eq!(out.len(), group.len());
+                    out
+                },
+            )
+            .collect();
+        let mut all = vec![T::default(); names.len()];
+        for ((_, group), items) in groups.iter().zip(results) {
+            for (&x, item) in group.iter().zip(items) {
+                all[x as usize] = item;
+            }
+        }
+        all
+    }
+
+    /// The vertex of each grid edge of `names` on its edge (step 5).
+    pub(crate) fn place_vertices(
+        &self,
+        tape: &Tape,
+        values: &[f32],
+        names: &[u64],
+        refine_steps: u32,
+    ) -> Vec<Vec3> {
+        self.by_brick(
+            tape,
+            names,
+            || (BatchEvaluator::new(tape), EdgeBatch::default()),
+            |(eval, batch), local, names, out| {
+                eval.set_tape(local);
+                out.resize(names.len(), Vec3::ZERO);
+                batch.place(self, eval, values, names, refine_steps, out);
+            },
+        )
+    }
+
     /// The two nodes of a grid edge name, lower first.
     fn edge_nodes(&self, name: u64) -> (usize, usize) {
         let node = (name / 7) as usize;
@@ -661,16 +794,7 @@ impl NodeGrid {
             })
             .collect();
         drop(corners);
-        let mut vertices = vec![Vec3::ZERO; names.len()];
-        vertices
-            .par_chunks_mut(VERTEX_BATCH)
-            .zip(names.par_chunks(VERTEX_BATCH))
-            .for_each_init(
-                || (BatchEvaluator::new(tape), EdgeBatch::default()),
-                |(eval, batch), (out, names)| {
-                    batch.place(self, eval, values, names, refine_steps, out);
-                },
-            );
+        let vertices = self.place_vertices(tape, values, &names, refine_steps);
         Ok(TriMesh {
             vertices,
             triangles,
@@ -999,6 +1123,62 @@ mod tests {
                     assert!(normal.dot(outward) > 0.0, "{corners:?} {mask:#b}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn brick_tapes_place_the_vertices_of_the_full_tape() {
+        // A shape with choices (unions, a difference) so that bricks get
+        // simplified tapes; 40 cells so that edges cross brick boundaries.
+        let a = Shape::sphere(0.6).unwrap();
+        let b = Shape::cube(Vec3::splat(0.9)).unwrap();
+        let c = Shape::infinite_cylinder(0.25).unwrap();
+        let shape = a.union(&b).difference(&c, 0.0).unwrap();
+        let region = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let (origin, cell, dims) = layout(&region, 40).unwrap();
+        let tape = Tape::new(&shape).unwrap();
+        let dims = dims.map(|d| d as usize);
+        let far = origin + Vec3::from_array(dims.map(|d| (d - 1) as f32)) * cell;
+        let mut grid = NodeGrid {
+            origin,
+            cell,
+            dims,
+            clip: Aabb::new(origin, far).grown(-0.5 * cell),
+            bound: Vec::new(),
+            tapes: Vec::new(),
+        };
+        let (values, bound, tapes, _, _) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
+        grid.bound = bound;
+        let simplified = tapes
+            .iter()
+            .flatten()
+            .filter(|t| t.len() < tape.len())
+            .count();
+        assert!(simplified > 0, "no brick got a shorter tape");
+        let crossings = crate::edges::Crossings::scan(&grid, &values, |n, _, _| Some(n)).unwrap();
+        let names = &crossings.names;
+        assert!(names.len() > 1000, "{} crossed edges", names.len());
+        let full = grid.place_vertices(&tape, &values, names, 4);
+        grid.tapes = tapes;
+        let by_brick = grid.place_vertices(&tape, &values, names, 4);
+        assert_eq!(full.len(), names.len());
+        for (i, (p, q)) in full.iter().zip(&by_brick).enumerate() {
+            assert_eq!(
+                p.to_array().map(f32::to_bits),
+                q.to_array().map(f32::to_bits),
+                "edge {i}"
+            );
+        }
+        // And each vertex lies on its own edge.
+        for (&name, p) in names.iter().zip(&by_brick) {
+            let (a, b) = grid.edge_nodes(name);
+            let (pa, pb) = (grid.node(grid.unindex(a)), grid.node(grid.unindex(b)));
+            let t = (*p - pa).dot(pb - pa) / (pb - pa).length_squared();
+            assert!((0.0..=1.0).contains(&t), "{name}: {t}");
+            assert!(
+                (pa.lerp(pb, t) - *p).length() < 1e-5 * cell,
+                "{name} off its edge"
+            );
         }
     }
 
