@@ -280,7 +280,9 @@ fn render_impl(
         normal: &mut normal,
         rgb: &mut rgb,
     };
-    Ok(gather(width, height, side, &samples, &rays, &tape_len, stats))
+    Ok(gather(
+        width, height, side, &samples, &rays, &tape_len, stats,
+    ))
 }
 
 /// The greatest common divisor of `a` and `b`.
