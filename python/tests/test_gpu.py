@@ -88,7 +88,6 @@ def test_segment_tracing_on_the_gpu_renders_a_vm_model(repo: Path) -> None:
     [
         (dict(cone_tile=8), "cone pre-pass"),
         (dict(refine="itp"), "`itp`"),
-        (dict(method="march-bisect"), "`march-bisect`"),
         (dict(method="sphere", lipschitz=None), None),
     ],
 )

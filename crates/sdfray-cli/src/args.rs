@@ -480,6 +480,20 @@ pub struct BenchArgs {
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024), allow_negative_numbers = true)]
     pub threads: Option<u32>,
+    /// Where to trace: the CPU, or the GPU's tracers (without spatial
+    /// pruning; shader compilation timed apart, not in the trace time).
+    #[arg(long, value_enum, default_value_t = Device::Cpu)]
+    pub device: Device,
+    /// Trace every ray with the full tape (no spatial pruning), as the GPU does.
+    #[arg(long)]
+    pub no_prune: bool,
+    /// Timed traces per scene and tracer; times are their median.
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000), allow_negative_numbers = true)]
+    pub repeats: u32,
+    /// Only these scenes of the suite (file names without extension),
+    /// comma-separated (default: all).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub scenes: Vec<String>,
 }
 
 #[cfg(test)]

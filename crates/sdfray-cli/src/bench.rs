@@ -1,13 +1,19 @@
 //! `sdfray bench`: every scene of a suite traced by every tracer; the cost
-//! per ray as a table or JSON. Only tracing is timed (no shading).
+//! per ray as a table or JSON. Only tracing is timed (no shading). With
+//! `--device gpu` the GPU's tracers run instead (no spatial pruning; each
+//! tracer compiled once, its compilation timed apart), and what the GPU
+//! does not run is listed as refused, with the reason.
 
-use crate::args::BenchArgs;
+use crate::args::{BenchArgs, Device};
 use crate::job;
 use crate::progress::Bar;
 use crate::report::{self, markdown_table};
 use anyhow::{bail, Context, Result};
+use sdfray_gpu::Gpu;
 use sdfray_tape::Tape;
-use sdfray_trace::{hit_agreement, reference_image, trace_image, Method, Summary};
+use sdfray_trace::{
+    hit_agreement, reference_image, trace_image, CameraFrame, Method, RayResult, Settings, Summary,
+};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -17,6 +23,8 @@ use std::time::Instant;
 pub struct Record {
     pub scene: String,
     pub method: &'static str,
+    /// `cpu`, or `gpu: <adapter>`.
+    pub device: String,
     pub heuristic: bool,
     pub width: u32,
     pub height: u32,
@@ -32,8 +40,24 @@ pub struct Record {
     pub max_evals: u32,
     pub mean_iterations: f64,
     pub mean_bound_evals: f64,
+    /// Median wall time of the timed traces (on the GPU: rays made on the
+    /// host, uploaded, traced, read back).
     pub trace_ms: f64,
+    /// Timed traces; `trace_ms` and `dispatch_ms` are their medians.
+    pub repeats: u32,
     pub rays_per_second: f64,
+    /// GPU: shader compilation and pipeline creation, once per tracer.
+    pub compile_ms: Option<f64>,
+    /// GPU: the dispatches alone, by the GPU's timestamps (where it has them).
+    pub dispatch_ms: Option<f64>,
+}
+
+/// A scene and tracer the GPU does not run, and why.
+#[derive(Debug, Serialize)]
+pub struct Refused {
+    pub scene: String,
+    pub method: &'static str,
+    pub reason: String,
 }
 
 /// The folder of a suite: a path as given, or for `standard` the
@@ -83,7 +107,23 @@ pub fn scene_files(dir: &Path) -> Result<Vec<PathBuf>> {
 
 pub fn run(args: &BenchArgs) -> Result<()> {
     let dir = suite_dir(&args.suite)?;
-    let files = scene_files(&dir)?;
+    let mut files = scene_files(&dir)?;
+    let stem = |f: &Path| {
+        f.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    if !args.scenes.is_empty() {
+        let known: Vec<String> = files.iter().map(|f| stem(f)).collect();
+        if let Some(bad) = args.scenes.iter().find(|n| !known.contains(n)) {
+            bail!(
+                "--scenes: no scene `{bad}` in {} (it has {})",
+                dir.display(),
+                known.join(", ")
+            );
+        }
+        files.retain(|f| args.scenes.contains(&stem(f)));
+    }
     let methods: Vec<Method> = if args.methods.is_empty() {
         Method::ALL.to_vec()
     } else {
@@ -106,72 +146,121 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         let frame = camera
             .frame(width, height)
             .with_context(|| f.display().to_string())?;
-        let name = f
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
         let warm_up = camera.frame(8, 8)?;
-        scenes.push((name, scene, tape, frame, warm_up));
+        scenes.push((stem(f), scene, tape, frame, warm_up));
+    }
+    let gpu = match args.device {
+        Device::Cpu => None,
+        Device::Gpu => Some(Gpu::new().context("--device gpu")?),
+    };
+    let device = gpu.as_ref().map_or_else(
+        || "cpu".to_string(),
+        |g| format!("gpu: {}", g.adapter().name),
+    );
+
+    let (records, refused) =
+        job::with_threads(args.threads, || -> Result<(Vec<Record>, Vec<Refused>)> {
+            let bar = Bar::new((scenes.len() * methods.len()) as u64, "bench");
+            let mut records = Vec::new();
+            let mut refused = Vec::new();
+            for (name, scene, tape, frame, warm_up) in &scenes {
+                let settings_of = |m: Method| -> Result<Settings> {
+                    let mut settings = scene
+                        .render
+                        .with_method(m)
+                        .trace_settings()
+                        .map_err(anyhow::Error::msg)
+                        .with_context(|| format!("{}: render settings", scene.file))?;
+                    if gpu.is_some() || args.no_prune {
+                        // The GPU traces every ray with the full tape.
+                        settings.prune.clear();
+                    }
+                    Ok(settings)
+                };
+                let cone_tile = scene.render.cone_tile;
+                if gpu.is_none() {
+                    // An untimed small trace first, so that the first method
+                    // timed does not pay for cold caches and thread start-up.
+                    trace_image(tape, warm_up, &settings_of(methods[0])?, cone_tile)?;
+                }
+                bar.set_message(format!("{name} reference"));
+                let reference = reference_image(tape, frame, &settings_of(methods[0])?)?;
+                for &m in &methods {
+                    bar.set_message(format!("{name} {}", m.name()));
+                    let settings = settings_of(m)?;
+                    let timed = match &gpu {
+                        None => time_cpu(tape, frame, &settings, cone_tile, args.repeats)?,
+                        Some(gpu) => {
+                            let why = if cone_tile.is_some() {
+                                Some("the cone pre-pass is not on the GPU yet".to_string())
+                            } else {
+                                sdfray_gpu::check_settings(tape, &settings)
+                                    .err()
+                                    .map(|e| e.to_string())
+                            };
+                            if let Some(reason) = why {
+                                refused.push(Refused {
+                                    scene: name.clone(),
+                                    method: m.name(),
+                                    reason,
+                                });
+                                bar.inc(1);
+                                continue;
+                            }
+                            time_gpu(gpu, tape, frame, warm_up, &settings, args.repeats)
+                                .with_context(|| format!("{name} {} on the GPU", m.name()))?
+                        }
+                    };
+                    let s = Summary::of(&timed.rays);
+                    records.push(Record {
+                        scene: name.clone(),
+                        method: m.name(),
+                        device: device.clone(),
+                        heuristic: !m.is_conservative(),
+                        width,
+                        height,
+                        rays: s.rays,
+                        hits: s.hits,
+                        misses: s.misses,
+                        exhausted: s.exhausted,
+                        invalid: s.invalid,
+                        agreement: hit_agreement(&timed.rays, &reference),
+                        mean_evals: s.mean_evals(),
+                        max_evals: s.max_evals,
+                        mean_iterations: s.mean_iterations(),
+                        mean_bound_evals: s.mean_bound_evals(),
+                        trace_ms: timed.trace_ms,
+                        repeats: args.repeats,
+                        rays_per_second: s.rays as f64 / (timed.trace_ms * 1e-3).max(1e-12),
+                        compile_ms: timed.compile_ms,
+                        dispatch_ms: timed.dispatch_ms,
+                    });
+                    bar.inc(1);
+                }
+            }
+            Ok((records, refused))
+        })??;
+    if records.is_empty() {
+        let why: Vec<String> = refused
+            .iter()
+            .map(|r| format!("{} {}: {}", r.scene, r.method, r.reason))
+            .collect();
+        bail!("nothing to bench on the GPU:\n{}", why.join("\n"));
     }
 
-    let records = job::with_threads(args.threads, || -> Result<Vec<Record>> {
-        let bar = Bar::new((scenes.len() * methods.len()) as u64, "bench");
-        let mut records = Vec::new();
-        for (name, scene, tape, frame, warm_up) in &scenes {
-            // An untimed small trace first, so that the first method timed
-            // does not pay for cold caches and thread start-up.
-            let render = scene.render.with_method(methods[0]);
-            let settings = render
-                .trace_settings()
-                .map_err(anyhow::Error::msg)
-                .with_context(|| format!("{}: render settings", scene.file))?;
-            trace_image(tape, warm_up, &settings, render.cone_tile)?;
-            bar.set_message(format!("{name} reference"));
-            let reference = reference_image(tape, frame, &settings)?;
-            for &m in &methods {
-                bar.set_message(format!("{name} {}", m.name()));
-                let render = scene.render.with_method(m);
-                let settings = render
-                    .trace_settings()
-                    .map_err(anyhow::Error::msg)
-                    .with_context(|| format!("{}: render settings", scene.file))?;
-                let start = Instant::now();
-                let rays = trace_image(tape, frame, &settings, render.cone_tile)?;
-                let secs = start.elapsed().as_secs_f64();
-                let s = Summary::of(&rays);
-                records.push(Record {
-                    scene: name.clone(),
-                    method: m.name(),
-                    heuristic: !m.is_conservative(),
-                    width,
-                    height,
-                    rays: s.rays,
-                    hits: s.hits,
-                    misses: s.misses,
-                    exhausted: s.exhausted,
-                    invalid: s.invalid,
-                    agreement: hit_agreement(&rays, &reference),
-                    mean_evals: s.mean_evals(),
-                    max_evals: s.max_evals,
-                    mean_iterations: s.mean_iterations(),
-                    mean_bound_evals: s.mean_bound_evals(),
-                    trace_ms: secs * 1e3,
-                    rays_per_second: s.rays as f64 / secs.max(1e-9),
-                });
-                bar.inc(1);
-            }
-        }
-        Ok(records)
-    })??;
-
     if args.json {
+        for r in &refused {
+            eprintln!("not on the GPU: {} {}: {}", r.scene, r.method, r.reason);
+        }
         let text = serde_json::to_string_pretty(&records)?;
         return report::print(&format!("{text}\n"));
     }
+    let on_gpu = gpu.is_some();
+    let ms = |v: Option<f64>| v.map_or_else(|| "-".to_string(), |v| format!("{v:.2}"));
     let rows: Vec<Vec<String>> = records
         .iter()
         .map(|r| {
-            vec![
+            let mut row = vec![
                 r.scene.clone(),
                 if r.heuristic {
                     format!("{} (heuristic)", r.method)
@@ -180,36 +269,130 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                 },
                 format!("{:.2}", r.mean_evals),
                 r.max_evals.to_string(),
+                format!("{:.2}", r.trace_ms),
                 format!("{:.0}", r.rays_per_second),
                 r.hits.to_string(),
                 format!("{:.2}", r.agreement * 100.0),
                 r.exhausted.to_string(),
                 r.invalid.to_string(),
-            ]
+            ];
+            if on_gpu {
+                row.push(ms(r.dispatch_ms));
+                row.push(ms(r.compile_ms));
+            }
+            row
         })
         .collect();
-    let table = markdown_table(
-        &[
-            "scene",
-            "method",
-            "mean evals/ray",
-            "max evals",
-            "rays/s",
-            "hits",
-            "hit mask = reference %",
-            "exhausted",
-            "invalid",
-        ],
-        &rows,
-        2,
-    );
-    report::print(&format!(
-        "suite {} ({} scenes, {}x{}, {} threads)\n\n{table}",
+    let mut header = vec![
+        "scene",
+        "method",
+        "mean evals/ray",
+        "max evals",
+        "trace ms",
+        "rays/s",
+        "hits",
+        "hit mask = reference %",
+        "exhausted",
+        "invalid",
+    ];
+    if on_gpu {
+        header.extend(["GPU dispatch ms", "compile ms"]);
+    }
+    let table = markdown_table(&header, &rows, 2);
+    let mut text = format!(
+        "suite {} ({} scenes, {}x{}, {device}, {}, median of {} traces)\n\n{table}",
         dir.display(),
         scenes.len(),
         width,
         height,
-        args.threads
-            .map_or_else(rayon::current_num_threads, |n| n as usize)
-    ))
+        if on_gpu {
+            "no pruning".to_string()
+        } else {
+            format!(
+                "{} threads{}",
+                args.threads
+                    .map_or_else(rayon::current_num_threads, |n| n as usize),
+                if args.no_prune { ", no pruning" } else { "" }
+            )
+        },
+        args.repeats,
+    );
+    if !refused.is_empty() {
+        text.push_str("\nNot on the GPU:\n");
+        for r in &refused {
+            text.push_str(&format!("- {} {}: {}\n", r.scene, r.method, r.reason));
+        }
+    }
+    report::print(&text)
+}
+
+/// The rays of the last timed trace and the median times.
+struct Timed {
+    rays: Vec<RayResult>,
+    trace_ms: f64,
+    compile_ms: Option<f64>,
+    dispatch_ms: Option<f64>,
+}
+
+/// The median of `v` (the mean of the middle two for an even count).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn time_cpu(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    cone_tile: Option<u32>,
+    repeats: u32,
+) -> Result<Timed> {
+    let mut times = Vec::new();
+    let mut rays = Vec::new();
+    for _ in 0..repeats {
+        let start = Instant::now();
+        rays = trace_image(tape, frame, settings, cone_tile)?;
+        times.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(Timed {
+        rays,
+        trace_ms: median(&mut times),
+        compile_ms: None,
+        dispatch_ms: None,
+    })
+}
+
+/// Compiles the tracer once, traces `warm_up` untimed (first-use costs of
+/// the driver), then the frame `repeats` times.
+fn time_gpu(
+    gpu: &Gpu,
+    tape: &Tape,
+    frame: &CameraFrame,
+    warm_up: &CameraFrame,
+    settings: &Settings,
+    repeats: u32,
+) -> Result<Timed> {
+    let tracer = gpu.prepare(tape, settings.method)?;
+    tracer.trace_image(warm_up, settings, false)?;
+    let (mut times, mut dispatch) = (Vec::new(), Vec::new());
+    let mut rays = Vec::new();
+    for _ in 0..repeats {
+        let traced = tracer.trace_image(frame, settings, false)?;
+        times.push(traced.trace_ms);
+        dispatch.extend(traced.dispatch_ms);
+        rays = traced.rays;
+    }
+    Ok(Timed {
+        rays,
+        trace_ms: median(&mut times),
+        compile_ms: Some(tracer.compile_ms()),
+        dispatch_ms: (!dispatch.is_empty()).then(|| median(&mut dispatch)),
+    })
 }

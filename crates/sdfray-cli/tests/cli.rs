@@ -503,7 +503,6 @@ fn gpu_refusals_exit_1_and_write_nothing() {
     let (dir, scene) = scene_file("sphere.toml", SPHERE);
     let out = dir.path().join("i.png");
     for (flags, says) in [
-        (&["--method", "march-bisect"][..], "`march-bisect`"),
         (&["--method", "sphere", "--refine", "itp"][..], "`itp`"),
         (
             &["--method", "sphere", "--cone-tile", "8"][..],

@@ -53,6 +53,8 @@ pub struct Gpu {
     pub(crate) queue: wgpu::Queue,
     info: AdapterInfo,
     pub(crate) limits: wgpu::Limits,
+    /// Whether the device writes timestamps around compute passes.
+    pub(crate) timestamps: bool,
     /// Errors no scope caught (reported by the next call that checks).
     uncaptured: Arc<Mutex<Vec<String>>>,
 }
@@ -85,10 +87,12 @@ impl Gpu {
         let raw = adapter.get_info();
         // The adapter's own limits: large images want large storage buffers.
         let limits = adapter.limits();
+        // Timestamps, where the adapter has them, time the dispatches alone.
+        let features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("sdfray"),
-                required_features: wgpu::Features::empty(),
+                required_features: features,
                 required_limits: limits.clone(),
                 experimental_features: wgpu::ExperimentalFeatures::disabled(),
                 memory_hints: wgpu::MemoryHints::Performance,
@@ -116,6 +120,7 @@ impl Gpu {
                 max_storage_buffer: limits.max_storage_buffer_binding_size,
             },
             limits,
+            timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
             uncaptured,
         })
     }
@@ -124,6 +129,14 @@ impl Gpu {
     #[must_use]
     pub fn adapter(&self) -> &AdapterInfo {
         &self.info
+    }
+
+    /// Whether traces report the GPU's own time of their dispatches
+    /// ([`GpuTrace::dispatch_ms`](crate::GpuTrace::dispatch_ms)): the
+    /// adapter has timestamp queries.
+    #[must_use]
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamps
     }
 
     /// Runs `f` in a validation and an out-of-memory error scope; an error

@@ -32,11 +32,14 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! [`Gpu::prepare`] compiles a tracer once for many images
+//! ([`PreparedTracer`]: animation frames, repeated measurements).
+//!
 //! What is not on the GPU yet (each refused with an error naming it, never
-//! run wrongly): the tracers `segment` and `march-bisect`, the refiners,
-//! the cone pre-pass, spatial pruning (the GPU traces every ray with the
-//! full tape), soft-object sets and grids, and fields without a finite
-//! global Lipschitz bound (their crossings need interval bounds).
+//! run wrongly): the refiners, the cone pre-pass, spatial pruning (the GPU
+//! traces every ray with the full tape), soft-object sets and grids, and
+//! fields without a finite global Lipschitz bound with the tracers other
+//! than `segment` and `march-bisect` (their steps need one).
 
 mod device;
 pub mod lower;
@@ -48,7 +51,8 @@ pub use device::{AdapterInfo, Gpu, GpuError};
 pub use lower::{Lang, LowerError};
 pub use render::check_render;
 pub use tracer::{
-    check_settings, tracer_shader, validate_wgsl, GpuTrace, SegmentBound, GPU_METHODS,
+    check_settings, tracer_shader, validate_wgsl, GpuTrace, PreparedTracer, SegmentBound,
+    GPU_METHODS,
 };
 
 pub use sdfray_tape::Tape;

@@ -7,9 +7,12 @@
 //! and [`DualSym`] (a value with its gradient as a `vec3`, forward-mode
 //! automatic differentiation with the rules of `sdfray_eval::Dual`). Running
 //! `apply` over them writes the code instead of computing numbers, so an
-//! opcode is lowered by the very formula the CPU evaluates. Ops that need
-//! side tables ([`Op::Blobs`], [`Op::Grid`]) are refused with an error
-//! naming them ([`LowerError::Unsupported`]).
+//! opcode is lowered by the very formula the CPU evaluates. Soft-object
+//! sets ([`Op::Blobs`]) become calls of `sdf_blobs` (`blobs.wgsl`), which
+//! walks the set's hierarchy in storage buffers ([`blob_buffers`]) in the
+//! CPU's order (WGSL only, values and gradients; not in the segment
+//! bound). Grids ([`Op::Grid`]) are refused with an error naming them
+//! ([`LowerError::Unsupported`]).
 //!
 //! The code is written for WGSL or GLSL ([`Lang`]); the two differ only in
 //! declarations, `select` and a few builtin names.
@@ -47,6 +50,17 @@ pub enum LowerError {
          use --device cpu"
     )]
     TooLong { len: usize, limit: usize },
+    /// The op lowers for values and gradients but not for the segment
+    /// bound (interval arithmetic), nor in exported shaders.
+    #[error(
+        "`{op}` nodes (instruction {index} of the tape) are on the GPU for the sphere-tracing \
+         family and march-bisect only, not in {what} yet: use another --method or --device cpu"
+    )]
+    Partly {
+        op: &'static str,
+        index: usize,
+        what: &'static str,
+    },
 }
 
 /// Checks that every instruction of `tape` can be lowered.
@@ -58,7 +72,7 @@ pub fn check(tape: &Tape) -> Result<(), LowerError> {
         });
     }
     for (index, ins) in tape.instrs().iter().enumerate() {
-        if !supported(ins.op) {
+        if !supported(ins.op) && ins.op != Op::Blobs {
             return Err(LowerError::Unsupported {
                 op: ins.op.name(),
                 index,
@@ -66,6 +80,136 @@ pub fn check(tape: &Tape) -> Result<(), LowerError> {
         }
     }
     Ok(())
+}
+
+/// [`check`], and that the tape holds no blob set: what the segment bound
+/// (`what`: "segment tracing", ...) and exported shaders need.
+pub fn check_without_blobs(tape: &Tape, what: &'static str) -> Result<(), LowerError> {
+    check(tape)?;
+    match tape.instrs().iter().position(|i| i.op == Op::Blobs) {
+        Some(index) => Err(LowerError::Partly {
+            op: Op::Blobs.name(),
+            index,
+            what,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// Whether the tape holds a blob set (its shaders then bind [`blob_buffers`]).
+#[must_use]
+pub fn has_blobs(tape: &Tape) -> bool {
+    tape.instrs().iter().any(|i| i.op == Op::Blobs)
+}
+
+/// The blob sets of a tape as the two storage buffers of `blobs.wgsl`:
+/// `floats` (per set its nodes' boxes, two `vec4` a node, then its
+/// skeletons, `(a, radius)` and `(b, energy)`) and `ints` (per set its
+/// nodes' `start`, `count`, `right`, then its leaf order), and where each
+/// set begins in them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BlobBuffers {
+    pub floats: Vec<[f32; 4]>,
+    pub ints: Vec<u32>,
+    sets: Vec<BlobRef>,
+}
+
+/// Where one set lies in [`BlobBuffers`], and its constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BlobRef {
+    /// `Arc` address of the set in the tape's tables.
+    key: usize,
+    node_f: u32,
+    node_u: u32,
+    skel_f: u32,
+    order_u: u32,
+    skeletons: u32,
+    nodes: u32,
+    falloff: u32,
+    threshold: f32,
+}
+
+/// The buffers of the tape's blob sets (each at least one element: empty
+/// bindings are invalid).
+#[must_use]
+pub fn blob_buffers(tape: &Tape) -> BlobBuffers {
+    let mut out = BlobBuffers::default();
+    for set in &tape.tables().blobs {
+        let r = BlobRef {
+            key: std::sync::Arc::as_ptr(set) as usize,
+            node_f: out.floats.len() as u32,
+            node_u: out.ints.len() as u32,
+            skel_f: (out.floats.len() + 2 * set.nodes.len()) as u32,
+            order_u: (out.ints.len() + 3 * set.nodes.len()) as u32,
+            skeletons: set.skeletons.len() as u32,
+            nodes: set.nodes.len() as u32,
+            falloff: match set.falloff {
+                sdfray_shape::Falloff::Cubic => 0,
+                sdfray_shape::Falloff::Quartic => 1,
+                sdfray_shape::Falloff::Cauchy => 2,
+            },
+            threshold: set.threshold,
+        };
+        for n in &set.nodes {
+            let (lo, hi) = (n.bounds.min, n.bounds.max);
+            out.floats.push([lo.x, lo.y, lo.z, 0.0]);
+            out.floats.push([hi.x, hi.y, hi.z, 0.0]);
+            out.ints.extend([n.start, n.count, n.right]);
+        }
+        for k in &set.skeletons {
+            out.floats.push([k.a.x, k.a.y, k.a.z, k.radius]);
+            out.floats.push([k.b.x, k.b.y, k.b.z, k.energy]);
+        }
+        out.ints.extend(&set.order);
+        out.sets.push(r);
+    }
+    if out.floats.is_empty() {
+        out.floats.push([0.0; 4]);
+    }
+    if out.ints.is_empty() {
+        out.ints.push(0);
+    }
+    out
+}
+
+/// The soft-object code (`blobs.wgsl`: its buffers at bindings 3 and 4 of
+/// group 0 and `sdf_blobs`), to put after [`prelude`] when [`has_blobs`].
+#[must_use]
+pub fn blobs_prelude() -> &'static str {
+    include_str!("blobs.wgsl")
+}
+
+thread_local! {
+    /// The blob sets of the tape being lowered.
+    static BLOB_SETS: RefCell<Vec<BlobRef>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The call of `sdf_blobs` for `set` at `(x, y, z)`: a `vec4` of the
+/// gradient and the value.
+fn blob_call(set: &BlobSet, x: Sym, y: Sym, z: Sym) -> Sym {
+    let key = set as *const BlobSet as usize;
+    let r = BLOB_SETS.with(|b| b.borrow().iter().find(|r| r.key == key).copied());
+    let Some(r) = r else {
+        // `field_functions` registers every set of the tape first.
+        return emit(Ty::Vec4, "vec4<f32>(sdf_nan())");
+    };
+    emit(
+        Ty::Vec4,
+        &format!(
+            "sdf_blobs(vec3<f32>({}, {}, {}), {}u, {}u, {}u, {}u, {}u, {}u, {}u, {})",
+            x.code(),
+            y.code(),
+            z.code(),
+            r.node_f,
+            r.node_u,
+            r.skel_f,
+            r.order_u,
+            r.skeletons,
+            r.nodes,
+            r.falloff,
+            literal(r.threshold)
+        ),
+    )
 }
 
 /// Whether the lowering handles `op` (everything but the ops over side tables).
@@ -110,6 +254,7 @@ fn lang() -> Lang {
 enum Ty {
     F32,
     Vec3,
+    Vec4,
 }
 
 /// Declares a new value `vN = expr` of type `ty`.
@@ -123,6 +268,7 @@ fn emit(ty: Ty, expr: &str) -> Sym {
             (Lang::Wgsl, _) => "let",
             (Lang::Glsl, Ty::F32) => "float",
             (Lang::Glsl, Ty::Vec3) => "vec3",
+            (Lang::Glsl, Ty::Vec4) => "vec4",
         };
         let _ = writeln!(b.code, "{}{decl} v{n} = {expr};", b.indent);
         Sym::Var(n)
@@ -326,9 +472,9 @@ impl Real for Sym {
     fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
         select(Ty::F32, &cmp(a, "<", b), then, otherwise)
     }
-    fn blobs(_: &BlobSet, _: Self, _: Self, _: Self) -> Self {
-        // Refused by `check` before any code is written.
-        Sym::Lit(f32::NAN)
+    fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
+        let r = blob_call(set, x, y, z);
+        f(format!("{}.w", r.code()))
     }
     fn grid(_: &dyn GridField, _: Self, _: Self, _: Self) -> Self {
         Sym::Lit(f32::NAN)
@@ -533,8 +679,21 @@ impl Real for DualSym {
     fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
         DualSym::pick(&cmp(a.v, "<", b.v), then, otherwise)
     }
-    fn blobs(_: &BlobSet, _: Self, _: Self, _: Self) -> Self {
-        DualSym::konst(f32::NAN)
+    // As `sdfray_eval::Dual`: the set's own gradient, chained through the
+    // gradients of its point.
+    fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
+        let r = blob_call(set, x.v, y.v, z.v).code();
+        let mut g = Sym::ZeroVec;
+        for (d, c) in [(x.g, "x"), (y.g, "y"), (z.g, "z")] {
+            if d != Sym::ZeroVec {
+                g = if g == Sym::ZeroVec {
+                    v3(format!("{} * {r}.{c}", d.code()))
+                } else {
+                    v3(format!("{} + {} * {r}.{c}", g.code(), d.code()))
+                };
+            }
+        }
+        DualSym::new(f(format!("{r}.w")), g)
     }
     fn grid(_: &dyn GridField, _: Self, _: Self, _: Self) -> Self {
         DualSym::konst(f32::NAN)
@@ -677,7 +836,7 @@ impl Real for IvSym {
         IvSym::call("select_lt", &[a, b, then, otherwise])
     }
     fn blobs(_: &BlobSet, _: Self, _: Self, _: Self) -> Self {
-        // Refused by `check` before any code is written.
+        // Refused by `check_without_blobs` before any code is written.
         IvSym::Lit(f32::NAN)
     }
     fn grid(_: &dyn GridField, _: Self, _: Self, _: Self) -> Self {
@@ -708,7 +867,7 @@ pub fn interval_prelude() -> &'static str {
 /// point's speed), after [`prelude`] and [`interval_prelude`]. WGSL only;
 /// `tape` must pass [`check`].
 pub fn segment_function(tape: &Tape) -> Result<String, LowerError> {
-    check(tape)?;
+    check_without_blobs(tape, "segment tracing")?;
     let (value, code) = with_builder(Lang::Wgsl, || {
         let axis = |i: usize| {
             IvSym::emit(format!(
@@ -820,7 +979,13 @@ float sdf_pow(float x, float e) {
 /// `sdf_gradient(p) -> vec4` (`xyz` the gradient, `w` the value), after
 /// [`prelude`]. `tape` must pass [`check`].
 pub fn field_functions(tape: &Tape, lang: Lang) -> Result<String, LowerError> {
-    check(tape)?;
+    if lang == Lang::Glsl {
+        check_without_blobs(tape, "GLSL")?;
+    } else {
+        check(tape)?;
+    }
+    let sets = blob_buffers(tape).sets;
+    BLOB_SETS.with(|b| *b.borrow_mut() = sets);
     let mut out = String::new();
     let (value, code) = with_builder(lang, || {
         body(

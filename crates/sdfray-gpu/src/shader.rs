@@ -78,10 +78,15 @@ fn wgsl_module(
     entries: bool,
 ) -> Result<String, GpuError> {
     check_settings(tape, settings)?;
-    if settings.method == sdfray_trace::Method::Segment {
-        return Err(GpuError::Unsupported(
-            "exported shaders run the sphere-tracing family only, not `segment`".into(),
-        ));
+    lower::check_without_blobs(tape, "exported shaders")?;
+    if matches!(
+        settings.method,
+        sdfray_trace::Method::Segment | sdfray_trace::Method::MarchBisect
+    ) {
+        return Err(GpuError::Unsupported(format!(
+            "exported shaders run the sphere-tracing family only, not `{}`",
+            settings.method.name()
+        )));
     }
     if let Projection::Orthographic { .. } = look.camera.projection {
         return Err(GpuError::Unsupported(

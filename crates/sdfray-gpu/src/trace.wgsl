@@ -14,7 +14,7 @@ struct Params {
     count: u32,
     row_stride: u32,
     // 0 sphere, 1 sphere-planar, 2 relaxed, 3 accelerated, 4 auto-relaxed,
-    // 5 segment (`segment.wgsl`).
+    // 5 segment (`segment.wgsl`), 6 march-bisect (`march_bisect.wgsl`).
     method: u32,
     max_steps: u32,
     // 1: keep ω after a failed test (relaxed); 2: force_hit; 4: gradients at hits.
@@ -31,7 +31,9 @@ struct Params {
     kappa: f32,
     min_step: f32,
     global_lipschitz: f32,
-    pad: u32,
+    // `march-bisect` (`march_bisect.wgsl`): the fixed step, 0 for the
+    // ray's range over the step cap.
+    march_step: f32,
 }
 
 const HIT: u32 = 0u;

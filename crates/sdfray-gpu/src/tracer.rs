@@ -9,16 +9,18 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use sdfray_tape::Tape;
 use sdfray_trace::{CameraFrame, Method, Outcome, RayResult, Settings};
+use std::sync::Mutex;
 use std::time::Instant;
 
-/// The tracers the GPU runs (the others are refused by [`check_settings`]).
-pub const GPU_METHODS: [Method; 6] = [
+/// The tracers the GPU runs: all of them.
+pub const GPU_METHODS: [Method; 7] = [
     Method::Sphere,
     Method::SpherePlanar,
     Method::Relaxed,
     Method::Accelerated,
     Method::AutoRelaxed,
     Method::Segment,
+    Method::MarchBisect,
 ];
 
 /// The method's number in `trace.wgsl`.
@@ -30,7 +32,7 @@ pub(crate) fn method_code(m: Method) -> Option<u32> {
         Method::Accelerated => Some(3),
         Method::AutoRelaxed => Some(4),
         Method::Segment => Some(5),
-        Method::MarchBisect => None,
+        Method::MarchBisect => Some(6),
     }
 }
 
@@ -39,6 +41,11 @@ pub(crate) fn method_code(m: Method) -> Option<u32> {
 pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
     settings.validate()?;
     lower::check(tape)?;
+    let bounded = sdfray_trace::usable_bound(tape.lipschitz()).is_some();
+    if settings.method == Method::Segment || (settings.method == Method::MarchBisect && !bounded) {
+        // Both run the segment bound (interval arithmetic).
+        lower::check_without_blobs(tape, "segment tracing")?;
+    }
     if method_code(settings.method).is_none() {
         return Err(GpuError::Unsupported(format!(
             "the GPU does not run the `{}` tracer yet (it runs {}): use --device cpu",
@@ -52,12 +59,13 @@ pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> 
             r.name()
         )));
     }
-    if settings.method != Method::Segment && sdfray_trace::usable_bound(tape.lipschitz()).is_none()
+    if !matches!(settings.method, Method::Segment | Method::MarchBisect)
+        && sdfray_trace::usable_bound(tape.lipschitz()).is_none()
     {
         return Err(GpuError::Unsupported(format!(
             "the field has no finite global Lipschitz bound: on the GPU only the `segment` \
-             tracer (local interval bounds) traces it, not `{}`: use --method segment or \
-             --device cpu",
+             tracer (local interval bounds) and `march-bisect` trace it, not `{}`: use \
+             --method segment or --device cpu",
             settings.method.name()
         )));
     }
@@ -72,10 +80,16 @@ pub struct GpuTrace {
     /// The field's exact gradient (dual numbers, on the GPU) at each hit,
     /// zero elsewhere, when asked for.
     pub gradients: Option<Vec<Vec3>>,
-    /// Wall time of shader compilation and pipeline creation, ms.
+    /// Wall time of shader compilation and pipeline creation, ms (of the
+    /// [`PreparedTracer`], which compiles once for all its traces).
     pub compile_ms: f64,
-    /// Wall time of the dispatches and readback, ms.
+    /// Wall time of the trace: rays made and clipped on the host, uploaded,
+    /// traced and read back, ms.
     pub trace_ms: f64,
+    /// The GPU's own time between the start and the end of the tracing
+    /// dispatches (timestamp queries), ms; `None` where the adapter has no
+    /// timestamps.
+    pub dispatch_ms: Option<f64>,
 }
 
 #[repr(C)]
@@ -96,7 +110,7 @@ struct Params {
     kappa: f32,
     min_step: f32,
     global_lipschitz: f32,
-    pad: u32,
+    march_step: f32,
 }
 
 #[repr(C)]
@@ -127,7 +141,9 @@ const MAX_CHUNK: usize = 1 << 20;
 
 /// The whole tracing shader for `tape` and `method` (WGSL): constants,
 /// [`lower::prelude`], the lowered field, `trace.wgsl`, for `segment` the
-/// interval arithmetic, the lowered segment bound and `segment.wgsl`, and
+/// interval arithmetic, the lowered segment bound and `segment.wgsl`, for
+/// `march-bisect` `march_bisect.wgsl` (and the segment bound where the
+/// shape has no finite global bound: it proves crossings continuous), and
 /// `trace_main.wgsl`.
 pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
     let mut src = String::new();
@@ -140,12 +156,30 @@ pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
         lower::float_literal(Lang::Wgsl, 1.0f32 - 1e-4f32),
     ));
     src.push_str(lower::prelude(Lang::Wgsl));
+    if lower::has_blobs(tape) {
+        src.push_str(lower::blobs_prelude());
+    }
     src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
     src.push_str(include_str!("trace.wgsl"));
     if method == Method::Segment {
         src.push_str(lower::interval_prelude());
         src.push_str(&lower::segment_function(tape)?);
         src.push_str(include_str!("segment.wgsl"));
+    } else if method == Method::MarchBisect {
+        if sdfray_trace::usable_bound(tape.lipschitz()).is_some() {
+            src.push_str("fn march_continuous(a: f32, b: f32) -> bool {\n    return true;\n}\n");
+        } else {
+            src.push_str(lower::interval_prelude());
+            src.push_str(&lower::segment_function(tape)?);
+            src.push_str(
+                "// A finite local bound over the bracket proves the field continuous there.\n\
+                 fn march_continuous(a: f32, b: f32) -> bool {\n    \
+                 ray.bound_evals += 1u;\n    \
+                 let r = sdf_segment(ray.origin + ray.dir * a, ray.origin + ray.dir * b);\n    \
+                 return !r.d.nan && iv_finite(iv_mag(r.d));\n}\n",
+            );
+        }
+        src.push_str(include_str!("march_bisect.wgsl"));
     } else {
         src.push_str(
             "fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {\n    \
@@ -168,61 +202,56 @@ pub fn validate_wgsl(src: &str) -> Result<naga::Module, String> {
     Ok(module)
 }
 
+/// A tracer compiled for one tape and one method ([`Gpu::prepare`]): it
+/// traces any number of images or ray sets without compiling again (the
+/// frames of an animation, repeated measurements), reusing its buffers.
+pub struct PreparedTracer<'g> {
+    gpu: &'g Gpu,
+    tape: Tape,
+    method: Method,
+    pipeline: wgpu::ComputePipeline,
+    compile_ms: f64,
+    buffers: Mutex<Option<Buffers>>,
+    /// The tape's blob sets (`blobs.wgsl`), where it has any.
+    blobs: Option<(wgpu::Buffer, wgpu::Buffer)>,
+}
+
+impl std::fmt::Debug for PreparedTracer<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PreparedTracer")
+            .field("method", &self.method)
+            .field("compile_ms", &self.compile_ms)
+            .finish()
+    }
+}
+
+/// The buffers of one chunk size, bound to the pipeline.
+struct Buffers {
+    chunk: usize,
+    params: wgpu::Buffer,
+    input: wgpu::Buffer,
+    output: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    /// Query set, resolve buffer and its readback, where timestamps exist.
+    timestamps: Option<(wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer)>,
+}
+
 impl Gpu {
-    /// Traces a camera image (row-major results, pixel (0, 0) top-left),
-    /// with the same rays, ranges and settings as `sdfray_trace::trace_image`
-    /// without pruning and without the cone pre-pass; with `gradients`, also
-    /// the gradient at each hit.
-    pub fn trace_image(
-        &self,
-        tape: &Tape,
-        frame: &CameraFrame,
-        settings: &Settings,
-        gradients: bool,
-    ) -> Result<GpuTrace, GpuError> {
-        let s = sdfray_trace::image_settings(settings, frame)?;
-        let width = frame.width as usize;
-        let n = width * frame.height as usize;
-        self.run(
+    /// Compiles the tracer `method` for `tape`: the shader is put together,
+    /// validated and compiled once; [`PreparedTracer::trace_image`] then
+    /// traces with it. Refuses what [`check_settings`] refuses for the
+    /// method and the tape.
+    pub fn prepare(&self, tape: &Tape, method: Method) -> Result<PreparedTracer<'_>, GpuError> {
+        check_settings(
             tape,
-            &s,
-            n,
-            |i| frame.pixel_ray((i % width) as u32, (i / width) as u32),
-            gradients,
-        )
-    }
-
-    /// Traces arbitrary rays (unit directions), as `sdfray_trace::trace_rays`.
-    pub fn trace_rays(
-        &self,
-        tape: &Tape,
-        origins: &[Vec3],
-        dirs: &[Vec3],
-        settings: &Settings,
-        gradients: bool,
-    ) -> Result<GpuTrace, GpuError> {
-        settings.validate()?;
-        sdfray_trace::validate_rays(origins, dirs)?;
-        self.run(
-            tape,
-            settings,
-            origins.len(),
-            |i| (origins[i], dirs[i]),
-            gradients,
-        )
-    }
-
-    fn run(
-        &self,
-        tape: &Tape,
-        settings: &Settings,
-        n: usize,
-        ray: impl Fn(usize) -> (Vec3, Vec3),
-        gradients: bool,
-    ) -> Result<GpuTrace, GpuError> {
-        check_settings(tape, settings)?;
+            &Settings {
+                method,
+                ..Settings::default()
+            },
+        )?;
         let compile_start = Instant::now();
-        let src = tracer_shader(tape, settings.method)?;
+        let src = tracer_shader(tape, method)?;
         validate_wgsl(&src).map_err(|e| {
             GpuError::Device(format!("the generated shader does not validate:\n{e}"))
         })?;
@@ -243,8 +272,229 @@ impl Gpu {
                     cache: None,
                 })
         })?;
-        let compile_ms = compile_start.elapsed().as_secs_f64() * 1e3;
+        let blobs = if lower::has_blobs(tape) {
+            let data = lower::blob_buffers(tape);
+            Some(self.scoped("uploading the blob sets", || self.blob_buffers(&data))?)
+        } else {
+            None
+        };
+        Ok(PreparedTracer {
+            gpu: self,
+            tape: tape.clone(),
+            method,
+            pipeline,
+            compile_ms: compile_start.elapsed().as_secs_f64() * 1e3,
+            buffers: Mutex::new(None),
+            blobs,
+        })
+    }
 
+    /// Traces a camera image (row-major results, pixel (0, 0) top-left),
+    /// with the same rays, ranges and settings as `sdfray_trace::trace_image`
+    /// without pruning and without the cone pre-pass; with `gradients`, also
+    /// the gradient at each hit. Compiles the tracer first
+    /// ([`Gpu::prepare`]); to trace many images, prepare once.
+    pub fn trace_image(
+        &self,
+        tape: &Tape,
+        frame: &CameraFrame,
+        settings: &Settings,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        check_settings(tape, settings)?;
+        self.prepare(tape, settings.method)?
+            .trace_image(frame, settings, gradients)
+    }
+
+    /// Traces arbitrary rays (unit directions), as `sdfray_trace::trace_rays`.
+    pub fn trace_rays(
+        &self,
+        tape: &Tape,
+        origins: &[Vec3],
+        dirs: &[Vec3],
+        settings: &Settings,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        settings.validate()?;
+        sdfray_trace::validate_rays(origins, dirs)?;
+        check_settings(tape, settings)?;
+        self.prepare(tape, settings.method)?
+            .trace_rays(origins, dirs, settings, gradients)
+    }
+}
+
+impl PreparedTracer<'_> {
+    /// The tracer compiled.
+    #[must_use]
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
+    /// Wall time of shader compilation and pipeline creation, ms.
+    #[must_use]
+    pub fn compile_ms(&self) -> f64 {
+        self.compile_ms
+    }
+
+    /// [`Gpu::trace_image`] with the compiled tracer; `settings.method`
+    /// must be the one it was compiled for.
+    pub fn trace_image(
+        &self,
+        frame: &CameraFrame,
+        settings: &Settings,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        let s = sdfray_trace::image_settings(settings, frame)?;
+        let width = frame.width as usize;
+        let n = width * frame.height as usize;
+        self.run(
+            &s,
+            n,
+            |i| frame.pixel_ray((i % width) as u32, (i / width) as u32),
+            gradients,
+        )
+    }
+
+    /// [`Gpu::trace_rays`] with the compiled tracer.
+    pub fn trace_rays(
+        &self,
+        origins: &[Vec3],
+        dirs: &[Vec3],
+        settings: &Settings,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        settings.validate()?;
+        sdfray_trace::validate_rays(origins, dirs)?;
+        self.run(
+            settings,
+            origins.len(),
+            |i| (origins[i], dirs[i]),
+            gradients,
+        )
+    }
+
+    /// The buffers for `chunk` rays: those kept from the last trace when
+    /// they have that size, else new ones.
+    fn buffers(
+        &self,
+        chunk: usize,
+    ) -> Result<std::sync::MutexGuard<'_, Option<Buffers>>, GpuError> {
+        let gpu = self.gpu;
+        let mut kept = self
+            .buffers
+            .lock()
+            .map_err(|_| GpuError::Device("the tracer's buffers were poisoned".into()))?;
+        if kept.as_ref().is_some_and(|b| b.chunk == chunk) {
+            return Ok(kept);
+        }
+        *kept = None;
+        let made = gpu.scoped("allocating buffers", || {
+            let usage_in = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+            let size_in = (chunk * std::mem::size_of::<RayIn>()) as u64;
+            let size_out = (chunk * std::mem::size_of::<RayOut>()) as u64;
+            let mk = |label, size, usage| {
+                gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some(label),
+                    size,
+                    usage,
+                    mapped_at_creation: false,
+                })
+            };
+            let params = mk(
+                "params",
+                std::mem::size_of::<Params>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            );
+            let input = mk("rays in", size_in, usage_in);
+            let output = mk(
+                "rays out",
+                size_out,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            );
+            let readback = mk(
+                "readback",
+                size_out,
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            );
+            let mut entries = vec![
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: input.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: output.as_entire_binding(),
+                },
+            ];
+            if let Some((f, u)) = &self.blobs {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: f.as_entire_binding(),
+                });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: u.as_entire_binding(),
+                });
+            }
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sdfray tracer"),
+                layout: &self.pipeline.get_bind_group_layout(0),
+                entries: &entries,
+            });
+            let timestamps = gpu.timestamps.then(|| {
+                let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("sdfray trace time"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: 2,
+                });
+                let resolve = mk(
+                    "trace time",
+                    16,
+                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                );
+                let read = mk(
+                    "trace time readback",
+                    16,
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                );
+                (set, resolve, read)
+            });
+            Buffers {
+                chunk,
+                params,
+                input,
+                output,
+                readback,
+                bind_group,
+                timestamps,
+            }
+        })?;
+        *kept = Some(made);
+        Ok(kept)
+    }
+
+    fn run(
+        &self,
+        settings: &Settings,
+        n: usize,
+        ray: impl Fn(usize) -> (Vec3, Vec3),
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
+        let (gpu, tape) = (self.gpu, &self.tape);
+        check_settings(tape, settings)?;
+        if settings.method != self.method {
+            return Err(GpuError::Trace(sdfray_trace::TraceError::InvalidParameter(
+                format!(
+                    "the tracer was compiled for `{}`, not `{}`",
+                    self.method.name(),
+                    settings.method.name()
+                ),
+            )));
+        }
         let (lipschitz, _) = settings.effective_lipschitz(tape);
         let mut flags = 0u32;
         if settings.keep_omega {
@@ -272,85 +522,38 @@ impl Gpu {
             kappa: settings.kappa,
             min_step: settings.min_step,
             global_lipschitz: sdfray_trace::usable_bound(tape.lipschitz()).unwrap_or(f32::INFINITY),
-            pad: 0,
+            march_step: settings.march_step,
         };
 
         // Chunks that fit the device's buffers and dispatch limits.
         let out_size = std::mem::size_of::<RayOut>();
-        let per_buffer = self
+        let per_buffer = gpu
             .limits
             .max_storage_buffer_binding_size
-            .min(self.limits.max_buffer_size)
+            .min(gpu.limits.max_buffer_size)
             / out_size as u64;
-        let max_groups = self.limits.max_compute_workgroups_per_dimension as usize;
-        let chunk = n
-            .min(MAX_CHUNK)
-            .min(per_buffer as usize)
-            .min(max_groups * max_groups * WORKGROUP as usize)
-            .max(1);
         if per_buffer == 0 {
             return Err(GpuError::Limits(
                 "storage buffers are too small for one ray".into(),
             ));
         }
+        let max_groups = gpu.limits.max_compute_workgroups_per_dimension as usize;
+        let chunk = n
+            .min(MAX_CHUNK)
+            .min(per_buffer as usize)
+            .min(max_groups * max_groups * WORKGROUP as usize)
+            .max(1);
 
         let trace_start = Instant::now();
         let clipper = sdfray_trace::ray_clipper(tape, settings);
         let mut rays = Vec::with_capacity(n);
         let mut grads = gradients.then(|| Vec::with_capacity(n));
         let mut input = Vec::with_capacity(chunk);
-        let buffers = self.scoped("allocating buffers", || {
-            let usage_in = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
-            let size_in = (chunk * std::mem::size_of::<RayIn>()) as u64;
-            let size_out = (chunk * out_size) as u64;
-            let mk = |label, size, usage| {
-                self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size,
-                    usage,
-                    mapped_at_creation: false,
-                })
-            };
-            (
-                mk(
-                    "params",
-                    std::mem::size_of::<Params>() as u64,
-                    wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-                ),
-                mk("rays in", size_in, usage_in),
-                mk(
-                    "rays out",
-                    size_out,
-                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                ),
-                mk(
-                    "readback",
-                    size_out,
-                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                ),
-            )
-        })?;
-        let (params_buf, in_buf, out_buf, read_buf) = buffers;
-        let bind_group = self.scoped("binding buffers", || {
-            self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sdfray tracer"),
-                layout: &pipeline.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: params_buf.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: in_buf.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: out_buf.as_entire_binding(),
-                    },
-                ],
-            })
-        })?;
+        let kept = self.buffers(chunk)?;
+        let buffers = kept
+            .as_ref()
+            .ok_or_else(|| GpuError::Device("the tracer's buffers are missing".into()))?;
+        let mut dispatch_ms = gpu.timestamps.then_some(0.0);
 
         let mut first = 0;
         while first < n {
@@ -375,29 +578,45 @@ impl Gpu {
                 ..base
             };
             let bytes_out = (count * out_size) as u64;
-            self.scoped("tracing", || {
-                self.queue
-                    .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
-                self.queue
-                    .write_buffer(&in_buf, 0, bytemuck::cast_slice(&input));
+            gpu.scoped("tracing", || {
+                gpu.queue
+                    .write_buffer(&buffers.params, 0, bytemuck::bytes_of(&params));
+                gpu.queue
+                    .write_buffer(&buffers.input, 0, bytemuck::cast_slice(&input));
                 let mut encoder =
-                    self.device
+                    gpu.device
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                             label: Some("sdfray trace"),
                         });
                 {
+                    let timestamp_writes = buffers.timestamps.as_ref().map(|(set, _, _)| {
+                        wgpu::ComputePassTimestampWrites {
+                            query_set: set,
+                            beginning_of_pass_write_index: Some(0),
+                            end_of_pass_write_index: Some(1),
+                        }
+                    });
                     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                         label: Some("sdfray trace"),
-                        timestamp_writes: None,
+                        timestamp_writes,
                     });
-                    pass.set_pipeline(&pipeline);
-                    pass.set_bind_group(0, &bind_group, &[]);
+                    pass.set_pipeline(&self.pipeline);
+                    pass.set_bind_group(0, &buffers.bind_group, &[]);
                     pass.dispatch_workgroups(gx, gy, 1);
                 }
-                encoder.copy_buffer_to_buffer(&out_buf, 0, &read_buf, 0, bytes_out);
-                self.queue.submit([encoder.finish()]);
+                encoder.copy_buffer_to_buffer(&buffers.output, 0, &buffers.readback, 0, bytes_out);
+                if let Some((set, resolve, read)) = &buffers.timestamps {
+                    encoder.resolve_query_set(set, 0..2, resolve, 0);
+                    encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
+                }
+                gpu.queue.submit([encoder.finish()]);
             })?;
-            let bytes = self.read_back(&read_buf, bytes_out)?;
+            let bytes = gpu.read_back(&buffers.readback, bytes_out)?;
+            if let (Some((_, _, read)), Some(ms)) = (&buffers.timestamps, dispatch_ms.as_mut()) {
+                let stamps: Vec<u64> = bytemuck::pod_collect_to_vec(&gpu.read_back(read, 16)?);
+                let ticks = stamps[1].saturating_sub(stamps[0]);
+                *ms += ticks as f64 * f64::from(gpu.queue.get_timestamp_period()) * 1e-6;
+            }
             let out: Vec<RayOut> = bytemuck::pod_collect_to_vec(&bytes);
             for o in &out {
                 rays.push(ray_result(o)?);
@@ -410,8 +629,9 @@ impl Gpu {
         Ok(GpuTrace {
             rays,
             gradients: grads,
-            compile_ms,
+            compile_ms: self.compile_ms,
             trace_ms: trace_start.elapsed().as_secs_f64() * 1e3,
+            dispatch_ms,
         })
     }
 }
@@ -475,10 +695,21 @@ impl Gpu {
             return Ok((Vec::new(), Vec::new()));
         }
         let mut src = String::from(lower::prelude(Lang::Wgsl));
+        let blobs = lower::has_blobs(tape).then(|| lower::blob_buffers(tape));
+        if blobs.is_some() {
+            src.push_str(lower::blobs_prelude());
+        }
         src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
         src.push_str(include_str!("eval.wgsl"));
         let input: Vec<[f32; 4]> = points.iter().map(|p| [p.x, p.y, p.z, 0.0]).collect();
-        let floats = self.compute("eval", &src, "eval_main", points.len(), &input)?;
+        let floats = self.compute(
+            "eval",
+            &src,
+            "eval_main",
+            points.len(),
+            &input,
+            blobs.as_ref(),
+        )?;
         Ok((
             floats.iter().map(|v| v[3]).collect(),
             floats.iter().map(|v| Vec3::new(v[0], v[1], v[2])).collect(),
@@ -519,7 +750,14 @@ impl Gpu {
             .zip(b)
             .flat_map(|(a, b)| [[a.x, a.y, a.z, 0.0], [b.x, b.y, b.z, 0.0]])
             .collect();
-        let out = self.compute("segment bounds", &src, "segment_main", a.len(), &input)?;
+        let out = self.compute(
+            "segment bounds",
+            &src,
+            "segment_main",
+            a.len(),
+            &input,
+            None,
+        )?;
         Ok(out
             .iter()
             .map(|v| SegmentBound {
@@ -532,7 +770,8 @@ impl Gpu {
     }
 
     /// Runs the compute shader `src` (entry `entry`, bindings as in
-    /// `eval.wgsl`) over `n` items with `input`; one `vec4` out per item.
+    /// `eval.wgsl`, and `blobs.wgsl`'s with `blobs`) over `n` items with
+    /// `input`; one `vec4` out per item.
     fn compute(
         &self,
         label: &str,
@@ -540,6 +779,7 @@ impl Gpu {
         entry: &str,
         n: usize,
         input: &[[f32; 4]],
+        blobs: Option<&lower::BlobBuffers>,
     ) -> Result<Vec<[f32; 4]>, GpuError> {
         validate_wgsl(src).map_err(|e| {
             GpuError::Device(format!("the generated shader does not validate:\n{e}"))
@@ -603,23 +843,35 @@ impl Gpu {
                 .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
             self.queue
                 .write_buffer(&in_buf, 0, bytemuck::cast_slice(input));
+            let blob_bufs = blobs.map(|b| self.blob_buffers(b));
+            let mut entries = vec![
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: in_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: out_buf.as_entire_binding(),
+                },
+            ];
+            if let Some((f, u)) = &blob_bufs {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: f.as_entire_binding(),
+                });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: u.as_entire_binding(),
+                });
+            }
             let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some(label),
                 layout: &pipeline.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: params_buf.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: in_buf.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: out_buf.as_entire_binding(),
-                    },
-                ],
+                entries: &entries,
             });
             let mut encoder = self
                 .device
@@ -639,6 +891,24 @@ impl Gpu {
         })?;
         let out = self.read_back(&read_buf, size)?;
         Ok(bytemuck::pod_collect_to_vec(&out))
+    }
+
+    /// The two storage buffers of a tape's blob sets, filled.
+    fn blob_buffers(&self, b: &lower::BlobBuffers) -> (wgpu::Buffer, wgpu::Buffer) {
+        let mk = |label, bytes: &[u8]| {
+            let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: bytes.len() as u64,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            self.queue.write_buffer(&buf, 0, bytes);
+            buf
+        };
+        (
+            mk("blob floats", bytemuck::cast_slice(&b.floats)),
+            mk("blob ints", bytemuck::cast_slice(&b.ints)),
+        )
     }
 
     /// Waits for the queue and copies `size` bytes out of a mappable buffer.

@@ -223,14 +223,6 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
     let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
     let frame = Camera::default().frame(8, 8).unwrap();
     let settings = Settings {
-        method: Method::MarchBisect,
-        ..Settings::default()
-    };
-    let e = gpu
-        .trace_image(&tape, &frame, &settings, false)
-        .unwrap_err();
-    assert!(e.to_string().contains("`march-bisect`"), "{e}");
-    let settings = Settings {
         method: Method::Sphere,
         refine: Some(sdfray_trace::Refiner::Itp),
         ..Settings::default()
@@ -250,11 +242,15 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
         .trace_image(&tape, &frame, &settings, false)
         .unwrap_err();
     assert!(e.to_string().contains("`blobs`"), "{e}");
-    // Fields without a finite global bound: only segment tracing takes them.
+    // Fields without a finite global bound: only segment tracing and
+    // march-bisect take them.
     let colonnade = suite_scene("colonnade.toml");
     let tape = Tape::new(&colonnade.shape).unwrap();
     assert!(!tape.lipschitz().is_finite());
-    for method in GPU_METHODS.into_iter().filter(|&m| m != Method::Segment) {
+    for method in GPU_METHODS
+        .into_iter()
+        .filter(|&m| !matches!(m, Method::Segment | Method::MarchBisect))
+    {
         let settings = Settings {
             method,
             ..Settings::default()
@@ -293,16 +289,31 @@ struct SegmentAgreement {
 }
 
 fn segment_agreement(gpu: &Gpu, path: &Path, size: u32) -> SegmentAgreement {
+    let settings = Settings {
+        method: Method::Segment,
+        ..Settings::default()
+    };
+    trace_agreement(gpu, path, size, settings).0
+}
+
+/// The agreement of a GPU trace of the scene at `path` with the CPU's, with
+/// `settings` (their step cap and far end from the scene), and how many rays
+/// have the same iterations, refine and bound evaluation counts (a fraction).
+fn trace_agreement(
+    gpu: &Gpu,
+    path: &Path,
+    size: u32,
+    settings: Settings,
+) -> (SegmentAgreement, f64) {
     let scene = sdfray_scene::load(path).unwrap();
     let tape = Tape::new(&scene.shape).unwrap();
     let camera = scene.camera.to_trace().unwrap();
     let frame = camera.frame(size, size).unwrap();
     let settings = Settings {
-        method: Method::Segment,
         max_steps: scene.render.max_steps,
         t_max: scene.render.t_max,
         prune: Vec::new(),
-        ..Settings::default()
+        ..settings
     };
     let cpu = sdfray_trace::trace_image(&tape, &frame, &settings, None).unwrap();
     let on_gpu = gpu.trace_image(&tape, &frame, &settings, false).unwrap();
@@ -329,7 +340,11 @@ fn segment_agreement(gpu: &Gpu, path: &Path, size: u32) -> SegmentAgreement {
     };
     let invalid = |r: &sdfray_trace::RayResult| r.outcome == Outcome::Invalid;
     let uncertified = |r: &sdfray_trace::RayResult| !r.certified;
-    SegmentAgreement {
+    let counts = frac(&|a, b| {
+        (a.iterations, a.refine_evals, a.bound_evals)
+            == (b.iterations, b.refine_evals, b.bound_evals)
+    });
+    let agreement = SegmentAgreement {
         mask: sdfray_trace::hit_agreement(&cpu, &on_gpu.rays),
         depth,
         depth_close: close as f64 / both.max(1) as f64,
@@ -338,6 +353,38 @@ fn segment_agreement(gpu: &Gpu, path: &Path, size: u32) -> SegmentAgreement {
         evals: frac(&|a, b| a.evals == b.evals),
         invalid: (count(&cpu, &invalid), count(&on_gpu.rays, &invalid)),
         uncertified: (count(&cpu, &uncertified), count(&on_gpu.rays, &uncertified)),
+    };
+    (agreement, counts)
+}
+
+#[test]
+fn march_bisect_matches_the_cpu_step_for_step() {
+    let Some(gpu) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    // With a global bound (crossings are roots) and without one (a local
+    // bound over the bracket proves them continuous: bound evaluations);
+    // the step from the range and the step cap, and a fixed step.
+    for (file, march_step) in [
+        ("scenes/suite/primitives.toml", 0.0),
+        ("scenes/suite/twisted-bent.toml", 0.0),
+        ("scenes/suite/grazing-plane.toml", 0.05),
+        ("scenes/suite/gyroid-sphere.toml", 0.0),
+        ("bench/fidget/tanglecube.toml", 0.02),
+    ] {
+        let settings = Settings {
+            method: Method::MarchBisect,
+            march_step,
+            ..Settings::default()
+        };
+        let (a, counts) = trace_agreement(gpu, &root.join(file), 48, settings);
+        eprintln!("{file} (step {march_step}): {a:?}, same counts on {counts:.4}");
+        assert!(a.mask >= 0.999, "{file}: {a:?}");
+        assert!(a.depth_close >= 0.999, "{file}: {a:?}");
+        assert!(a.outcome >= 0.999, "{file}: {a:?}");
+        // The march's samples are fixed by the ray alone; only a crossing's
+        // bisection may end one sample apart where rounding moves a midpoint.
+        assert!(a.evals >= 0.99, "{file}: {a:?}");
+        assert!(counts >= 0.99, "{file}: {counts}");
     }
 }
 
@@ -468,4 +515,145 @@ fn segment_bounds_hold_on_samples_and_match_the_cpu() {
         eprintln!("{name}: λ within 1% of the CPU's on {:.2}%", close * 100.0);
         assert!(close >= 0.99, "{name}: {close}");
     }
+}
+
+/// Blob sets of each fall-off over point and segment skeletons, moved and
+/// combined with other nodes (so that their gradients chain), 60 skeletons
+/// each: a hierarchy of several levels.
+fn blob_shapes() -> Vec<(&'static str, Shape)> {
+    use sdfray_shape::{Falloff, Skeleton};
+    let skeletons: Vec<Skeleton> = points(60, 1.5)
+        .into_iter()
+        .enumerate()
+        .map(|(i, a)| Skeleton {
+            a,
+            b: if i % 3 == 0 {
+                a + Vec3::new(0.4, -0.2, 0.3)
+            } else {
+                a
+            },
+            radius: 0.5 + 0.01 * i as f32,
+            energy: 1.0 + 0.02 * (i % 7) as f32,
+        })
+        .collect();
+    Falloff::ALL
+        .into_iter()
+        .map(|f| {
+            let set = Shape::blobs(skeletons.clone(), f, 0.4).unwrap();
+            let shape = set
+                .rotate(Vec3::Y, 20.0)
+                .unwrap()
+                .translate(Vec3::new(0.1, 0.0, -0.2))
+                .unwrap()
+                .smooth_union(&Shape::sphere(0.6).unwrap(), 0.2)
+                .unwrap();
+            (f.name(), shape)
+        })
+        .collect()
+}
+
+#[test]
+fn blob_sets_match_the_cpu_in_values_and_gradients() {
+    let Some(gpu) = gpu() else { return };
+    for (name, shape) in blob_shapes() {
+        let (v, g) = agreement(gpu, &shape, 1e-5, 2.5);
+        eprintln!("blobs {name}: values {v}, gradients {g}");
+        assert!(
+            v >= 0.999 && g >= 0.999,
+            "{name}: values {v}, gradients {g}"
+        );
+    }
+    let set = suite_scene("blobs-1001.json").shape;
+    let (v, g) = agreement(gpu, &set, 1e-5, 8.0);
+    eprintln!("blobs-1001: values {v}, gradients {g}");
+    assert!(
+        v >= 0.999 && g >= 0.999,
+        "blobs-1001: values {v}, gradients {g}"
+    );
+}
+
+#[test]
+fn blob_sets_are_traced_as_the_cpu_traces_them() {
+    let Some(gpu) = gpu() else { return };
+    let frame = Camera {
+        position: Vec3::new(0.0, 1.0, -5.0),
+        ..Camera::default()
+    }
+    .frame(48, 48)
+    .unwrap();
+    for (name, shape) in blob_shapes() {
+        let tape = Tape::new(&shape).unwrap();
+        for method in [Method::Sphere, Method::AutoRelaxed, Method::MarchBisect] {
+            // The sets' global bounds (sums over every skeleton) make steps
+            // tiny: both sides take the same smaller one.
+            let settings = Settings {
+                method,
+                max_steps: 512,
+                lipschitz: (method != Method::MarchBisect).then_some(2.0),
+                prune: Vec::new(),
+                ..Settings::default()
+            };
+            let cpu = sdfray_trace::trace_image(&tape, &frame, &settings, None).unwrap();
+            let on_gpu = gpu.trace_image(&tape, &frame, &settings, false).unwrap();
+            let mask = sdfray_trace::hit_agreement(&cpu, &on_gpu.rays);
+            let (mut both, mut close, mut evals, mut hits) = (0, 0, 0, 0);
+            for (a, b) in cpu.iter().zip(&on_gpu.rays) {
+                if a.outcome == Outcome::Hit && b.outcome == Outcome::Hit {
+                    both += 1;
+                    close +=
+                        usize::from((a.t - b.t).abs() <= settings.eps + settings.eps_rel * a.t);
+                }
+                hits += usize::from(a.outcome == Outcome::Hit);
+                evals += usize::from(a.evals == b.evals);
+            }
+            let evals = evals as f64 / cpu.len() as f64;
+            eprintln!(
+                "blobs {name} {}: hit masks {mask:.4}, depths within ε on {close} of {both}, \
+                 same evaluation count on {evals:.4}",
+                method.name()
+            );
+            assert!(hits > 100, "{name} {}: {hits} hits", method.name());
+            assert!(mask >= 0.999, "{name} {}: {mask}", method.name());
+            assert!(
+                close as f64 >= 0.999 * both as f64,
+                "{name} {}",
+                method.name()
+            );
+            assert!(evals >= 0.99, "{name} {}: {evals}", method.name());
+        }
+    }
+}
+
+#[test]
+fn blob_sets_are_refused_where_the_gpu_has_no_interval_code_for_them() {
+    let Some(gpu) = gpu() else { return };
+    let tape = Tape::new(&blob_shapes()[0].1).unwrap();
+    let frame = Camera::default().frame(8, 8).unwrap();
+    let settings = Settings {
+        method: Method::Segment,
+        ..Settings::default()
+    };
+    let e = gpu
+        .trace_image(&tape, &frame, &settings, false)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("`blobs`") && e.to_string().contains("segment tracing"),
+        "{e}"
+    );
+    let look = sdfray_gpu::shader::Look {
+        camera: Camera::default(),
+        light_direction: Vec3::new(0.5, -1.0, 0.3),
+        color: Vec3::splat(0.8),
+        source: "blobs".into(),
+    };
+    let settings = Settings {
+        method: Method::Sphere,
+        ..Settings::default()
+    };
+    let e = sdfray_gpu::shader::export(&tape, &settings, &look, sdfray_gpu::shader::Flavour::Wgsl)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("`blobs`") && e.to_string().contains("exported shaders"),
+        "{e}"
+    );
 }

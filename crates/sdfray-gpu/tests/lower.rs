@@ -60,9 +60,55 @@ fn every_opcode_is_lowered_or_refused_by_name() {
             Err(e) => panic!("{}: {e}", op.name()),
         }
     }
-    // Only the two ops over side tables are refused.
+    // Only the two ops over side tables are refused alone: blob sets lower
+    // inside a tape (`blob_sets_lower_with_their_buffers`), grids not yet.
     assert_eq!(lowered, Op::ALL.len() - 2);
     assert!(!lower::supported(Op::Blobs) && !lower::supported(Op::Grid));
+}
+
+#[test]
+fn blob_sets_lower_with_their_buffers() {
+    use sdfray_shape::{Falloff, Shape, Skeleton};
+    let skeleton = |x: f32| Skeleton {
+        a: glam::Vec3::new(x, 0.0, 0.0),
+        b: glam::Vec3::new(x, 0.5, 0.0),
+        radius: 1.0,
+        energy: 1.0,
+    };
+    let a = Shape::blobs(
+        (0..9).map(|i| skeleton(i as f32 * 0.3)).collect(),
+        Falloff::Cubic,
+        0.5,
+    )
+    .unwrap();
+    let b = Shape::blobs(vec![skeleton(-1.0)], Falloff::Cauchy, 0.3).unwrap();
+    let tape = Tape::new(&a.union(&b.translate(glam::Vec3::Y).unwrap())).unwrap();
+    assert!(lower::has_blobs(&tape));
+    let buffers = lower::blob_buffers(&tape);
+    // Two vec4 a node and a skeleton; three words a node and one a skeleton.
+    let (nodes, skeletons): (usize, usize) = tape
+        .tables()
+        .blobs
+        .iter()
+        .map(|s| (s.nodes.len(), s.skeletons.len()))
+        .fold((0, 0), |(n, k), (a, b)| (n + a, k + b));
+    assert_eq!(buffers.floats.len(), 2 * (nodes + skeletons));
+    assert_eq!(buffers.ints.len(), 3 * nodes + skeletons);
+    let src = format!(
+        "{}{}{}",
+        lower::prelude(Lang::Wgsl),
+        lower::blobs_prelude(),
+        lower::field_functions(&tape, Lang::Wgsl).unwrap()
+    );
+    assert_eq!(src.matches("sdf_blobs(vec3").count(), 4, "{src}");
+    validate_wgsl(&src).unwrap_or_else(|e| panic!("{e}\n{src}"));
+    let src = sdfray_gpu::tracer_shader(&tape, Method::MarchBisect).unwrap();
+    validate_wgsl(&src).unwrap_or_else(|e| panic!("{e}"));
+    // Neither the interval code nor GLSL has them.
+    let e = lower::segment_function(&tape).unwrap_err();
+    assert!(e.to_string().contains("segment tracing"), "{e}");
+    let e = lower::field_functions(&tape, Lang::Glsl).unwrap_err();
+    assert!(e.to_string().contains("`blobs`"), "{e}");
 }
 
 #[test]
