@@ -520,6 +520,64 @@ fn gpu_refusals_exit_1_and_write_nothing() {
 }
 
 #[test]
+fn bench_on_the_gpu_times_what_it_runs_and_names_what_it_refuses() {
+    let o = sdfray(&[
+        "bench",
+        "--device",
+        "gpu",
+        "--size",
+        "8",
+        "--scenes",
+        "grazing-plane,blobs-1001",
+        "--methods",
+        "march-bisect,segment",
+        "--repeats",
+        "3",
+        "--json",
+    ]);
+    if no_adapter(&o) {
+        return;
+    }
+    assert_ok(&o);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let records = v.as_array().unwrap();
+    let names: Vec<String> = records
+        .iter()
+        .map(|r| {
+            format!(
+                "{} {}",
+                r["scene"].as_str().unwrap(),
+                r["method"].as_str().unwrap()
+            )
+        })
+        .collect();
+    assert_eq!(
+        names,
+        ["grazing-plane march-bisect", "grazing-plane segment"],
+        "{names:?}"
+    );
+    for r in records {
+        assert!(r["device"].as_str().unwrap().starts_with("gpu: "), "{r}");
+        assert_eq!(r["rays"], 64);
+        assert_eq!(r["repeats"], 3);
+        assert!(r["compile_ms"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["trace_ms"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["agreement"].as_f64().unwrap() >= 0.9, "{r}");
+    }
+    // Soft-object sets are not traced on the GPU yet.
+    for method in ["march-bisect", "segment"] {
+        assert!(
+            stderr(&o).contains(&format!("not on the GPU: blobs-1001 {method}: `blobs`")),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let o = sdfray(&["bench", "--scenes", "nowhere"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("no scene `nowhere`"), "{}", stderr(&o));
+}
+
+#[test]
 fn info_names_the_gpu_adapter() {
     let (_dir, scene) = scene_file("sphere.toml", SPHERE);
     let o = sdfray(&["info", s(&scene), "--device", "gpu"]);

@@ -32,11 +32,9 @@ fn blob_falloff(kind: u32, x: f32, e: f32, r: f32) -> vec2<f32> {
     return vec2<f32>(e / (s * s), -4.0 * e * x / (r2 * s * s * s));
 }
 
-var<private> blob_sum: f32;
-var<private> blob_grad: vec3<f32>;
-
-// Adds skeleton `j` of the set whose skeletons begin at `skel_f`.
-fn blob_add(skel_f: u32, j: u32, kind: u32, p: vec3<f32>) {
+// Skeleton `j` of the set whose skeletons begin at `skel_f`: its term's
+// gradient (`xyz`, to subtract) and value (`w`, to add).
+fn blob_term(skel_f: u32, j: u32, kind: u32, p: vec3<f32>) -> vec4<f32> {
     let ar = blob_f[skel_f + 2u * j];
     let be = blob_f[skel_f + 2u * j + 1u];
     let ba = be.xyz - ar.xyz;
@@ -48,10 +46,11 @@ fn blob_add(skel_f: u32, j: u32, kind: u32, p: vec3<f32>) {
     let q = p - closest;
     let d = length(q);
     let g = blob_falloff(kind, d, be.w, ar.w);
-    blob_sum += g.x;
+    var grad = vec3<f32>(0.0);
     if (d > 0.0) {
-        blob_grad -= q * (g.y / d);
+        grad = q * (g.y / d);
     }
+    return vec4<f32>(grad, g.x);
 }
 
 // The set's gradient (`xyz`) and value (`w`) at `p`.
@@ -66,39 +65,45 @@ fn sdf_blobs(
     kind: u32,
     threshold: f32,
 ) -> vec4<f32> {
-    blob_sum = 0.0;
-    blob_grad = vec3<f32>(0.0);
+    var sum = 0.0;
+    var grad = vec3<f32>(0.0);
     if (nodes == 0u) {
-        return vec4<f32>(blob_grad, threshold);
+        return vec4<f32>(grad, threshold);
     }
     if (kind != BLOB_CUBIC && kind != BLOB_QUARTIC) {
         for (var j = 0u; j < skeletons; j += 1u) {
-            blob_add(skel_f, j, kind, p);
+            let t = blob_term(skel_f, j, kind, p);
+            sum += t.w;
+            grad -= t.xyz;
         }
-        return vec4<f32>(blob_grad, threshold - blob_sum);
+        return vec4<f32>(grad, threshold - sum);
     }
     var stack: array<u32, 64>;
     stack[0] = 0u;
     var top = 1u;
-    while (top > 0u) {
+    loop {
+        if (top == 0u) {
+            break;
+        }
         top -= 1u;
         let n = stack[top];
         let lo = blob_f[node_f + 2u * n].xyz;
         let hi = blob_f[node_f + 2u * n + 1u].xyz;
-        if (any(p < lo) || any(p > hi)) {
-            continue;
-        }
-        let start = blob_u[node_u + 3u * n];
-        let count = blob_u[node_u + 3u * n + 1u];
-        if (count > 0u) {
-            for (var k = 0u; k < count; k += 1u) {
-                blob_add(skel_f, blob_u[order_u + start + k], kind, p);
+        if (all(p >= lo) && all(p <= hi)) {
+            let start = blob_u[node_u + 3u * n];
+            let count = blob_u[node_u + 3u * n + 1u];
+            if (count > 0u) {
+                for (var k = 0u; k < count; k += 1u) {
+                    let t = blob_term(skel_f, blob_u[order_u + start + k], kind, p);
+                    sum += t.w;
+                    grad -= t.xyz;
+                }
+            } else if (top + 2u <= 64u) {
+                stack[top] = blob_u[node_u + 3u * n + 2u];
+                stack[top + 1u] = start;
+                top += 2u;
             }
-        } else if (top + 2u <= 64u) {
-            stack[top] = blob_u[node_u + 3u * n + 2u];
-            stack[top + 1u] = start;
-            top += 2u;
         }
     }
-    return vec4<f32>(blob_grad, threshold - blob_sum);
+    return vec4<f32>(grad, threshold - sum);
 }

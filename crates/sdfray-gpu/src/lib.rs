@@ -37,7 +37,8 @@
 //!
 //! What is not on the GPU yet (each refused with an error naming it, never
 //! run wrongly): the refiners, the cone pre-pass, spatial pruning (the GPU
-//! traces every ray with the full tape), soft-object sets and grids, and
+//! traces every ray with the full tape), tracing through soft-object sets
+//! (they are evaluated, [`Gpu::eval_points`], but not traced yet), grids, and
 //! fields without a finite global Lipschitz bound with the tracers other
 //! than `segment` and `march-bisect` (their steps need one).
 

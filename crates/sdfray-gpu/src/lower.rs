@@ -10,8 +10,9 @@
 //! opcode is lowered by the very formula the CPU evaluates. Soft-object
 //! sets ([`Op::Blobs`]) become calls of `sdf_blobs` (`blobs.wgsl`), which
 //! walks the set's hierarchy in storage buffers ([`blob_buffers`]) in the
-//! CPU's order (WGSL only, values and gradients; not in the segment
-//! bound). Grids ([`Op::Grid`]) are refused with an error naming them
+//! CPU's order (WGSL only, values and gradients; not in the segment bound,
+//! and not yet in the tracers: [`check_without_blobs`]). Grids
+//! ([`Op::Grid`]) are refused with an error naming them
 //! ([`LowerError::Unsupported`]).
 //!
 //! The code is written for WGSL or GLSL ([`Lang`]); the two differ only in
@@ -53,8 +54,8 @@ pub enum LowerError {
     /// The op lowers for values and gradients but not for the segment
     /// bound (interval arithmetic), nor in exported shaders.
     #[error(
-        "`{op}` nodes (instruction {index} of the tape) are on the GPU for the sphere-tracing \
-         family and march-bisect only, not in {what} yet: use another --method or --device cpu"
+        "`{op}` nodes (instruction {index} of the tape) are evaluated on the GPU but not in \
+         {what} yet: use --device cpu"
     )]
     Partly {
         op: &'static str,

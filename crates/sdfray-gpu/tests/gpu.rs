@@ -286,6 +286,8 @@ struct SegmentAgreement {
     /// Invalid and uncertified rays, CPU then GPU.
     invalid: (usize, usize),
     uncertified: (usize, usize),
+    /// Bound evaluations in all, CPU then GPU.
+    bound_evals: (u64, u64),
 }
 
 fn segment_agreement(gpu: &Gpu, path: &Path, size: u32) -> SegmentAgreement {
@@ -353,6 +355,10 @@ fn trace_agreement(
         evals: frac(&|a, b| a.evals == b.evals),
         invalid: (count(&cpu, &invalid), count(&on_gpu.rays, &invalid)),
         uncertified: (count(&cpu, &uncertified), count(&on_gpu.rays, &uncertified)),
+        bound_evals: (
+            cpu.iter().map(|r| u64::from(r.bound_evals)).sum(),
+            on_gpu.rays.iter().map(|r| u64::from(r.bound_evals)).sum(),
+        ),
     };
     (agreement, counts)
 }
@@ -364,6 +370,7 @@ fn march_bisect_matches_the_cpu_step_for_step() {
     // With a global bound (crossings are roots) and without one (a local
     // bound over the bracket proves them continuous: bound evaluations);
     // the step from the range and the step cap, and a fixed step.
+    let mut tested_unbounded = false;
     for (file, march_step) in [
         ("scenes/suite/primitives.toml", 0.0),
         ("scenes/suite/twisted-bent.toml", 0.0),
@@ -382,10 +389,23 @@ fn march_bisect_matches_the_cpu_step_for_step() {
         assert!(a.depth_close >= 0.999, "{file}: {a:?}");
         assert!(a.outcome >= 0.999, "{file}: {a:?}");
         // The march's samples are fixed by the ray alone; only a crossing's
-        // bisection may end one sample apart where rounding moves a midpoint.
-        assert!(a.evals >= 0.99, "{file}: {a:?}");
-        assert!(counts >= 0.99, "{file}: {counts}");
+        // bisection could end one sample apart where rounding (a fused
+        // multiply-add) moves a midpoint. Measured on lavapipe: equal on
+        // every pixel of these five.
+        assert!(a.evals >= 0.999, "{file}: {a:?}");
+        assert!(counts >= 0.999, "{file}: {counts}");
+        // Without a global bound every crossing is proven continuous by a
+        // local bound (one bound evaluation per hit).
+        let scene = sdfray_scene::load(root.join(file)).unwrap();
+        let unbounded = !Tape::new(&scene.shape).unwrap().lipschitz().is_finite();
+        assert_eq!(a.bound_evals.1 > 0, unbounded, "{file}: {a:?}");
+        assert_eq!(a.bound_evals.0, a.bound_evals.1, "{file}: {a:?}");
+        tested_unbounded |= unbounded;
     }
+    assert!(
+        tested_unbounded,
+        "no scene without a global bound was traced"
+    );
 }
 
 #[test]
@@ -573,73 +593,25 @@ fn blob_sets_match_the_cpu_in_values_and_gradients() {
 }
 
 #[test]
-fn blob_sets_are_traced_as_the_cpu_traces_them() {
-    let Some(gpu) = gpu() else { return };
-    let frame = Camera {
-        position: Vec3::new(0.0, 1.0, -5.0),
-        ..Camera::default()
-    }
-    .frame(48, 48)
-    .unwrap();
-    for (name, shape) in blob_shapes() {
-        let tape = Tape::new(&shape).unwrap();
-        for method in [Method::Sphere, Method::AutoRelaxed, Method::MarchBisect] {
-            // The sets' global bounds (sums over every skeleton) make steps
-            // tiny: both sides take the same smaller one.
-            let settings = Settings {
-                method,
-                max_steps: 512,
-                lipschitz: (method != Method::MarchBisect).then_some(2.0),
-                prune: Vec::new(),
-                ..Settings::default()
-            };
-            let cpu = sdfray_trace::trace_image(&tape, &frame, &settings, None).unwrap();
-            let on_gpu = gpu.trace_image(&tape, &frame, &settings, false).unwrap();
-            let mask = sdfray_trace::hit_agreement(&cpu, &on_gpu.rays);
-            let (mut both, mut close, mut evals, mut hits) = (0, 0, 0, 0);
-            for (a, b) in cpu.iter().zip(&on_gpu.rays) {
-                if a.outcome == Outcome::Hit && b.outcome == Outcome::Hit {
-                    both += 1;
-                    close +=
-                        usize::from((a.t - b.t).abs() <= settings.eps + settings.eps_rel * a.t);
-                }
-                hits += usize::from(a.outcome == Outcome::Hit);
-                evals += usize::from(a.evals == b.evals);
-            }
-            let evals = evals as f64 / cpu.len() as f64;
-            eprintln!(
-                "blobs {name} {}: hit masks {mask:.4}, depths within ε on {close} of {both}, \
-                 same evaluation count on {evals:.4}",
-                method.name()
-            );
-            assert!(hits > 100, "{name} {}: {hits} hits", method.name());
-            assert!(mask >= 0.999, "{name} {}: {mask}", method.name());
-            assert!(
-                close as f64 >= 0.999 * both as f64,
-                "{name} {}",
-                method.name()
-            );
-            assert!(evals >= 0.99, "{name} {}: {evals}", method.name());
-        }
-    }
-}
-
-#[test]
-fn blob_sets_are_refused_where_the_gpu_has_no_interval_code_for_them() {
+fn blob_sets_are_refused_by_the_tracers_and_in_exported_shaders() {
     let Some(gpu) = gpu() else { return };
     let tape = Tape::new(&blob_shapes()[0].1).unwrap();
     let frame = Camera::default().frame(8, 8).unwrap();
-    let settings = Settings {
-        method: Method::Segment,
-        ..Settings::default()
-    };
-    let e = gpu
-        .trace_image(&tape, &frame, &settings, false)
-        .unwrap_err();
-    assert!(
-        e.to_string().contains("`blobs`") && e.to_string().contains("segment tracing"),
-        "{e}"
-    );
+    // Tracing them is refused by every tracer (see docs/gpu.md: long traces
+    // disagreed with the CPU on lavapipe), before any work.
+    for method in GPU_METHODS {
+        let settings = Settings {
+            method,
+            ..Settings::default()
+        };
+        let e = gpu
+            .trace_image(&tape, &frame, &settings, false)
+            .unwrap_err();
+        assert!(
+            e.to_string().contains("`blobs`") && e.to_string().contains("tracing"),
+            "{e}"
+        );
+    }
     let look = sdfray_gpu::shader::Look {
         camera: Camera::default(),
         light_direction: Vec3::new(0.5, -1.0, 0.3),
