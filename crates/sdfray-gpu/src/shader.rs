@@ -77,8 +77,8 @@ fn wgsl_module(
     look: &Look,
     entries: bool,
 ) -> Result<String, GpuError> {
-    check_settings(tape, settings)?;
     lower::check_without_blobs(tape, "exported shaders")?;
+    check_settings(tape, settings)?;
     if matches!(
         settings.method,
         sdfray_trace::Method::Segment | sdfray_trace::Method::MarchBisect
