@@ -77,11 +77,16 @@ fn wgsl_module(
     look: &Look,
     entries: bool,
 ) -> Result<String, GpuError> {
+    lower::check_without_blobs(tape, "exported shaders")?;
     check_settings(tape, settings)?;
-    if settings.method == sdfray_trace::Method::Segment {
-        return Err(GpuError::Unsupported(
-            "exported shaders run the sphere-tracing family only, not `segment`".into(),
-        ));
+    if matches!(
+        settings.method,
+        sdfray_trace::Method::Segment | sdfray_trace::Method::MarchBisect
+    ) {
+        return Err(GpuError::Unsupported(format!(
+            "exported shaders run the sphere-tracing family only, not `{}`",
+            settings.method.name()
+        )));
     }
     if let Projection::Orthographic { .. } = look.camera.projection {
         return Err(GpuError::Unsupported(
