@@ -34,6 +34,42 @@ REFINERS: tuple[str, ...] = tuple(_native.REFINERS)
 NORMALS: tuple[str, ...] = tuple(_native.NORMALS)
 
 
+#: The signed coordinate axes by name, as ``up`` takes them.
+AXES: dict[str, tuple[float, float, float]] = {
+    "x": (1.0, 0.0, 0.0),
+    "y": (0.0, 1.0, 0.0),
+    "z": (0.0, 0.0, 1.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "-z": (0.0, 0.0, -1.0),
+}
+
+
+def _axis(up: Vector | str, name: str) -> tuple[float, float, float]:
+    if isinstance(up, str):
+        axis = AXES.get(up.strip().lower().lstrip("+"))
+        if axis is None:
+            raise InvalidParameterError(f"{name} must be one of {', '.join(AXES)} or a vector, not {up!r}")
+        return axis
+    return vec3(up, name, scalar=False)
+
+
+def _y_up_to(axis: tuple[float, float, float], v: tuple[float, float, float]) -> tuple[float, float, float]:
+    """``v`` of a y-up world turned to the world whose up is the unit ``axis``
+    (the quarter or half turn that sdfray's renderer uses for the sky and
+    the key light)."""
+    x, y, z = v
+    turns = {
+        (0.0, 1.0, 0.0): (x, y, z),
+        (0.0, 0.0, 1.0): (x, -z, y),
+        (0.0, 0.0, -1.0): (x, z, -y),
+        (1.0, 0.0, 0.0): (y, -x, z),
+        (-1.0, 0.0, 0.0): (-y, x, z),
+        (0.0, -1.0, 0.0): (x, -y, -z),
+    }
+    return turns[axis]
+
+
 class Camera:
     """A camera: ``position``, ``look_at``, ``up``, and either ``fov``, the
     vertical field of view in degrees of a pinhole (``projection=
@@ -48,6 +84,11 @@ class Camera:
     Camera(position=(0.0, 0.0, 5.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=30.0)
     >>> sr.Camera(position=(0, 0, 5), projection="orthographic", height=2)
     Camera(position=(0.0, 0.0, 5.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), projection='orthographic', height=2.0)
+
+    ``up`` is a vector or an axis name (``"z"`` for z-up models):
+
+    >>> sr.Camera(position=(0, -5, 0), up="z").up
+    (0.0, 0.0, 1.0)
     """
 
     __slots__ = ("fov", "height", "look_at", "position", "projection", "up")
@@ -56,14 +97,14 @@ class Camera:
         self,
         position: Vector = (0.0, 0.0, 4.0),
         look_at: Vector = (0.0, 0.0, 0.0),
-        up: Vector = (0.0, 1.0, 0.0),
+        up: Vector | str = (0.0, 1.0, 0.0),
         fov: float = 45.0,
         projection: str = "perspective",
         height: float | None = None,
     ) -> None:
         self.position = vec3(position, "position", scalar=False)
         self.look_at = vec3(look_at, "look_at", scalar=False)
-        self.up = vec3(up, "up", scalar=False)
+        self.up = _axis(up, "up")
         self.fov = number(fov, "fov")
         if projection not in ("perspective", "orthographic"):
             raise InvalidParameterError(
@@ -345,9 +386,14 @@ def _check_integers(params: dict[str, Any]) -> None:
             params[name] = integer(value, name)
 
 
-def _camera_args(camera: Camera | None) -> tuple[Any, ...]:
+def _camera_args(camera: Camera | None, up: Any = None) -> tuple[Any, ...]:
     if camera is None:
-        camera = Camera()
+        if isinstance(up, str) and up.strip().lower().lstrip("+") in AXES:
+            # The default camera of that world: turned from y up to it.
+            axis = _axis(up, "up")
+            camera = Camera(position=_y_up_to(axis, (0.0, 0.0, 4.0)), up=axis)
+        else:
+            camera = Camera()
     if not isinstance(camera, Camera):
         raise TypeError(f"camera must be an sdfray.Camera, not {type(camera).__name__}")
     return camera._args()
@@ -391,7 +437,16 @@ def render(
     ``kappa``, ``min_step`` for segment; ``march_step`` for march-bisect) and
     shading: ``shadows``, ``ao``, ``background`` (``"sky"`` or linear RGB),
     ``lights`` (dicts with ``direction`` or ``position``, ``color``,
-    ``intensity``), ``ambient``, ``specular``.
+    ``intensity``), ``ambient``, ``specular``; ``up``, the world's up axis
+    (``"x"``, ``"y"``, ``"z"``, ``"-x"``, ``"-y"``, ``"-z"``): the sky, the
+    ambient term and the default key light follow it, and without a
+    ``camera`` the default one is turned to it (``up="z"`` for fogleman/sdf's
+    z-up models; default: y up, the sky following the camera's up).
+
+    >>> z_up = sr.render(sr.sphere(1), None, 16, 16, up="z")
+    >>> y_up = sr.render(sr.sphere(1), None, 16, 16)
+    >>> bool(abs(z_up.rgb.astype(int) - y_up.rgb.astype(int)).max() <= 1)
+    True
 
     ``window=(x, y, w, h)`` renders only the ``w × h`` pixels of the image
     from pixel ``(x, y)``, exactly as the whole image has them: ``x``, ``y``
@@ -426,7 +481,7 @@ def render(
     (4356, True)
     """
     native = _native_of(shape)
-    pos, look, up, fov, ortho = _camera_args(camera)
+    pos, look, up, fov, ortho = _camera_args(camera, params.get("up"))
     kwargs = dict(params)
     kwargs.update(method=method, cone_tile=cone_tile, refine=refine, normals=normals, eps=eps, max_steps=max_steps)
     _check_integers(kwargs)
@@ -493,3 +548,83 @@ def trace(
     return hits
 
 
+
+
+class Image2D:
+    """A 2D shape's field drawn over the xy plane by :func:`render_2d`:
+    ``rgb`` ``(H, W, 3)`` uint8, the signed-distance colour map (warm
+    outside, cool inside, darker towards the boundary, a dark line every
+    ``band`` units of distance, the zero contour white); ``distance``
+    ``(H, W)`` float32, the field at each pixel centre (z = 0); ``view``
+    ``(x0, y0, x1, y1)``, the part of the plane shown (row 0 is the top,
+    ``y1``). In Jupyter it shows itself.
+
+    >>> import sdfray as sr
+    >>> img = sr.render_2d(sr.circle(1), 40, 20)
+    >>> img.rgb.shape, img.distance.dtype, img.view
+    ((20, 40, 3), dtype('float32'), (-2.4, -1.2, 2.4, 1.2))
+    """
+
+    __slots__ = ("band", "distance", "rgb", "view")
+
+    def __init__(self, arrays: dict[str, Any]) -> None:
+        self.rgb: npt.NDArray[np.uint8] = arrays["rgb"]
+        self.distance: npt.NDArray[np.float32] = arrays["distance"]
+        self.view: tuple[float, float, float, float] = tuple(round(float(v), 6) for v in arrays["view"])  # type: ignore[assignment]
+        self.band: float = float(arrays["band"])
+
+    @property
+    def width(self) -> int:
+        """Width in pixels."""
+        return int(self.rgb.shape[1])
+
+    @property
+    def height(self) -> int:
+        """Height in pixels."""
+        return int(self.rgb.shape[0])
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the colour map as PNG (8-bit sRGB), atomically."""
+        _native.write_png(os.fspath(path), np.ascontiguousarray(self.rgb, dtype=np.uint8))
+
+    def _repr_png_(self) -> bytes:
+        return _native.encode_png(np.ascontiguousarray(self.rgb, dtype=np.uint8))
+
+    def __repr__(self) -> str:
+        return f"<sdfray.Image2D {self.width}x{self.height} of {self.view}>"
+
+
+def render_2d(
+    shape: Shape,
+    width: int = 512,
+    height: int | None = None,
+    bounds: tuple[float, float, float, float] | None = None,
+) -> Image2D:
+    """Draws 2D ``shape`` (:attr:`Shape.planar`: its field does not depend
+    on z) over the xy plane as a signed-distance colour map, the way 2D SDFs
+    are inspected; a 3D shape raises :class:`InvalidParameterError`
+    (:func:`render` traces a 2D shape as a prism endless along z).
+
+    ``bounds=(x0, y0, x1, y1)`` is the part of the plane shown; by default
+    the shape's 2D box grown by 10 % of its larger side (a shape without a
+    finite box: the square ``(-2, -2, 2, 2)``). Either is widened about its
+    centre to the image's aspect, so pixels are square. ``height`` defaults
+    to ``width``. The bands are 1, 2 or 5 times a power of ten apart, near a
+    twentieth of the view's width (``img.band``).
+
+    >>> import sdfray as sr
+    >>> img = sr.render_2d(sr.rectangle((2, 1)) - sr.circle(0.3), 64)
+    >>> float(img.distance[32, 32]) > 0, float(img.distance[32, 8]) < 0   # the hole; the bar
+    (True, True)
+    >>> sr.render_2d(sr.rectangle((2, 1)), 32, bounds=(0, 0, 1, 1)).view
+    (0.0, 0.0, 1.0, 1.0)
+    """
+    native = _native_of(shape)
+    w = integer(width, "width")
+    h = w if height is None else integer(height, "height")
+    box = None
+    if bounds is not None:
+        if not (isinstance(bounds, (tuple, list)) and len(bounds) == 4):
+            raise type_error("bounds", "a tuple (x0, y0, x1, y1)", bounds)
+        box = tuple(number(v, "bounds") for v in bounds)
+    return Image2D(_native.render_2d(native, w, h, box))

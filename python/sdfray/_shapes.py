@@ -1027,6 +1027,48 @@ def text(
     return Shape(_native.text(string, path, number(size, "size"), tol))
 
 
+def image(
+    path: str | os.PathLike[str],
+    width: float | None = None,
+    height: float | None = None,
+    threshold: float = 0.5,
+    invert: bool = False,
+) -> Shape:
+    """A PNG mask as a 2D shape in the xy plane, centred on the origin
+    (fogleman/sdf's ``image``): a pixel is inside where its brightness (luma
+    times alpha, 0 to 1) is at least ``threshold``, or below it with
+    ``invert=True`` (dark ink on white). Give the picture's world ``width``
+    or ``height`` (not both: pixels are square); by default its height is 1.
+
+    The value at each pixel centre is the exact signed distance to the union
+    of the inside pixels (each a closed square), from an exact Euclidean
+    distance transform; between centres it is interpolated bilinearly
+    (within √2/2 pixel of that distance) and outside the picture it grows
+    by the distance to it. Reported as a general field with Lipschitz bound
+    √2, which the interpolation never exceeds.
+
+    >>> import sdfray as sr, numpy as np, os, tempfile, zlib, struct
+    >>> def png(path, rows):  # a tiny 8-bit greyscale PNG
+    ...     raw = b"".join(b"\\x00" + bytes(r) for r in rows)
+    ...     chunk = lambda t, d: struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d))
+    ...     head = struct.pack(">IIBBBBB", len(rows[0]), len(rows), 8, 0, 0, 0, 0)
+    ...     with open(path, "wb") as f:
+    ...         f.write(b"\\x89PNG\\r\\n\\x1a\\n" + chunk(b"IHDR", head) + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     png(os.path.join(d, "m.png"), [[0] * 8] * 2 + [[0, 0] + [255] * 4 + [0, 0]] * 4 + [[0] * 8] * 2)
+    ...     s = sr.image(os.path.join(d, "m.png"), width=8)
+    >>> s.kind, s.exactness, s.planar, round(s.lipschitz(), 4)
+    ('image', 'field', True, 1.4142)
+    >>> s.eval([[0.5, 0.5, 0], [3.5, 0.5, 0]]).round(3).tolist()  # a centre inside; one outside
+    [-1.5, 1.5]
+    """
+    if not isinstance(invert, bool):
+        raise type_error("invert", "True or False", invert)
+    w = None if width is None else number(width, "width")
+    h = None if height is None else number(height, "height")
+    return Shape(_native.image(os.fspath(path), w, h, number(threshold, "threshold"), invert))
+
+
 def hexagon(radius: float) -> Shape:
     """A regular hexagon of inradius ``radius`` (centre to the middle of a
     side, as fogleman/sdf's ``hexagon``) in the xy plane, flat sides up and
@@ -1092,34 +1134,47 @@ def trapezoid(bottom: float, top: float, height: float) -> Shape:
 
 def rounded_x(width: float, radius: float) -> Shape:
     """fogleman/sdf's (Quilez's) rounded X: the two diagonals of the square
-    of full side ``width``, thickened by ``radius`` (a 2D shape). A union of
-    two stadiums: exact outside, a bound inside where the bars cross.
+    of full side ``width``, thickened by ``radius`` (a 2D shape; scene files:
+    ``rounded_x``). One node, Quilez's formula: the distance to the
+    diagonals less ``radius``, exact outside and a bound inside (where the
+    bars cross, the nearest edge is up to ``radius·√2`` from the centre).
 
     >>> import sdfray as sr
-    >>> round(float(sr.rounded_x(2, 0.2).eval([[0, 0, 0]])[0]), 4)
-    -0.2
+    >>> x = sr.rounded_x(2, 0.2)
+    >>> x.kind, x.exactness, round(float(x.eval([[0, 0, 0]])[0]), 4)
+    ('rounded_x', 'bound', -0.2)
     """
-    w, r = number(width, "width"), number(radius, "radius")
-    if not (w > 0 and r > 0):
-        raise InvalidParameterError(f"rounded_x needs width > 0 and radius > 0, not {w}, {r}")
-    half = w / np.sqrt(2.0)
-    bar = infinite_cylinder(r).elongate((2 * half, 0.0, 0.0))
-    return bar.rotate(45, Z) | bar.rotate(-45, Z)
+    return Shape(_native.rounded_x(number(width, "width"), number(radius, "radius")))
 
 
 def vesica(radius: float, distance: float) -> Shape:
     """fogleman/sdf's (Quilez's) vesica: the lens where two circles of
     ``radius`` centred at ``(±distance, 0)`` overlap, its tips on the y axis
-    (a 2D shape). An intersection: exact inside, a bound outside near the tips.
+    (a 2D shape; scene files: ``vesica``). One node, Quilez's formula: the
+    distance to the nearer tip inside the tips' cones, to the far circle
+    elsewhere; exact everywhere.
 
     >>> import sdfray as sr
-    >>> round(float(sr.vesica(1, 0.5).eval([[0, 0, 0]])[0]), 4)
-    -0.5
+    >>> v = sr.vesica(1, 0.5)
+    >>> v.kind, v.exactness, round(float(v.eval([[0, 0, 0]])[0]), 4)
+    ('vesica', 'exact', -0.5)
     """
-    r, d = number(radius, "radius"), number(distance, "distance")
-    if not (r > 0 and 0 <= d < r):
-        raise InvalidParameterError(f"vesica needs radius > 0 and 0 ≤ distance < radius, not {r}, {d}")
-    return circle(r).translate((-d, 0.0, 0.0)) & circle(r).translate((d, 0.0, 0.0))
+    return Shape(_native.vesica(number(radius, "radius"), number(distance, "distance")))
+
+
+def line(normal: float | Sequence[float] = (0.0, 1.0), point: float | Sequence[float] = (0.0, 0.0)) -> Shape:
+    """fogleman/sdf's 2D ``line``: the half-plane on the side ``normal``
+    (``(x, y)``) points to, from the line through ``point`` (a 2D shape;
+    scene files: ``line``). Mind the direction: inside is where
+    ``(p − point)·normal > 0``, the other way round from :func:`plane`,
+    whose normal points out. Exact.
+
+    >>> import sdfray as sr
+    >>> ground = sr.line((0, 1), (0, -1))
+    >>> ground.eval([[3, 0, 0], [3, -2, 5]]).tolist(), ground.planar
+    ([-1.0, 1.0], True)
+    """
+    return Shape(_native.line(_size2(normal, "normal"), _size2(point, "point")))
 
 
 def _size2(size: float | Sequence[float], name: str) -> tuple[float, float]:

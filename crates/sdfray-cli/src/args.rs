@@ -72,6 +72,27 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 /// Parses `X,Y,Z`.
+/// Parses `X0,Y0,X1,Y1`: four finite numbers.
+pub fn parse_rect(s: &str) -> Result<[f32; 4], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    if parts.len() != 4 {
+        return Err(format!("expected four numbers X0,Y0,X1,Y1, got `{s}`"));
+    }
+    let mut v = [0.0; 4];
+    for (slot, p) in v.iter_mut().zip(parts) {
+        *slot = p
+            .trim()
+            .parse::<f32>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| format!("`{}` is not a finite number", p.trim()))?;
+    }
+    if !(v[0] < v[2] && v[1] < v[3]) {
+        return Err(format!("expected X0 < X1 and Y0 < Y1, got `{s}`"));
+    }
+    Ok(v)
+}
+
 pub fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
     let parts: Vec<&str> = s.split(',').collect();
     if parts.len() != 3 {
@@ -108,6 +129,16 @@ fn parse_finite(s: &str) -> Result<f32, String> {
 pub enum Device {
     Cpu,
     Gpu,
+}
+
+/// What `render` draws (`--view`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ViewName {
+    Auto,
+    #[value(name = "2d")]
+    TwoD,
+    #[value(name = "3d")]
+    ThreeD,
 }
 
 /// Colour maps by name.
@@ -212,6 +243,11 @@ pub struct TraceArgs {
     /// Point the camera looks at.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub look_at: Option<[f32; 3]>,
+    /// The world's up axis (x, y, z, -x, -y, -z): the sky, the ambient term
+    /// and the default key light follow it, and it is the camera's default
+    /// up (`z` for z-up models).
+    #[arg(long, value_name = "AXIS", allow_hyphen_values = true)]
+    pub world_up: Option<String>,
     /// Camera up direction.
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub up: Option<[f32; 3]>,
@@ -288,6 +324,17 @@ pub struct RenderArgs {
     /// Statistics (JSON).
     #[arg(long, value_name = "FILE")]
     pub stats: Option<PathBuf>,
+    /// What to draw: `3d` traces rays from the camera; `2d` draws a 2D
+    /// shape's field over the xy plane as a signed-distance colour map
+    /// (warm outside, cool inside, iso-distance bands, the zero contour in
+    /// white); `auto` is `2d` for 2D shapes and `3d` for others.
+    #[arg(long, value_enum, default_value_t = ViewName::Auto)]
+    pub view: ViewName,
+    /// The part of the xy plane a 2D image shows, as X0,Y0,X1,Y1 (widened
+    /// about its centre to the image's aspect); default the shape's 2D box
+    /// grown by 10 % of its larger side.
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_rect, allow_hyphen_values = true)]
+    pub bounds_2d: Option<[f32; 4]>,
     /// Render a turntable of N frames instead of one image: the camera turns
     /// about its look-at point and its up vector (see --orbit). Every output
     /// is named with the frame's number (`out.png` → `out_0000.png`, ...),

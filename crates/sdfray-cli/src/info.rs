@@ -87,7 +87,9 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let _ = writeln!(
         s,
         "camera:     position {:?}, look_at {:?}, up {:?}, {lens}",
-        cam.position, cam.look_at, cam.up
+        cam.position,
+        cam.look_at,
+        cam.up_vector()
     );
     let _ = writeln!(s, "lights:     {}", scene.lights.len());
     let _ = writeln!(

@@ -5,7 +5,7 @@
 use crate::args::{Device, TraceArgs};
 use anyhow::{bail, Context, Result};
 use glam::Vec3;
-use sdfray_render::{Light, LightKind, RenderOptions};
+use sdfray_render::{Light, LightKind, RenderOptions, UpAxis};
 use sdfray_scene::{LoadedScene, RenderDesc, Value};
 use sdfray_trace::{Camera, Projection};
 use std::path::{Path, PathBuf};
@@ -58,6 +58,7 @@ pub fn flag_settings(args: &TraceArgs, method: Option<&str>) -> Result<RenderDes
         kappa: args.kappa,
         lipschitz: args.lipschitz,
         background: args.background,
+        up: args.world_up.clone(),
         shadows: both(args.shadows, args.no_shadows),
         ao: both(args.ao, args.no_ao),
         ..RenderDesc::default()
@@ -93,9 +94,20 @@ fn setting_value(text: &str) -> Value {
 }
 
 /// The camera of the scene with the flags applied (`--orthographic HEIGHT`
-/// makes it orthographic, `--fov` perspective).
+/// makes it orthographic, `--fov` perspective). With `--world-up`, a scene
+/// without a camera gets the default camera of that axis, and a camera
+/// without `up` that axis.
 pub fn camera(scene: &LoadedScene, args: &TraceArgs) -> Result<Camera> {
-    let c = &scene.camera;
+    let flag_up = world_up_flag(scene, args)?;
+    let written = scene.description.camera;
+    let c = &match (flag_up, written) {
+        (Some(up), None) => sdfray_scene::Camera::default_for(up),
+        (Some(up), Some(w)) if w.up.is_none() => sdfray_scene::Camera {
+            up: Some(up.vector().to_array()),
+            ..scene.camera
+        },
+        _ => scene.camera,
+    };
     let mut projection = c
         .projection()
         .map_err(|e| anyhow::anyhow!("{}: camera: {e}", scene.file))?;
@@ -107,10 +119,25 @@ pub fn camera(scene: &LoadedScene, args: &TraceArgs) -> Result<Camera> {
     Ok(Camera {
         position: Vec3::from(args.camera_pos.unwrap_or(c.position)),
         look_at: Vec3::from(args.look_at.unwrap_or(c.look_at)),
-        up: Vec3::from(args.up.unwrap_or(c.up)),
+        up: Vec3::from(args.up.unwrap_or(c.up_vector())),
         fov: args.fov.unwrap_or(c.fov),
         projection,
     })
+}
+
+/// The axis of `--world-up`, if given.
+fn world_up_flag(scene: &LoadedScene, args: &TraceArgs) -> Result<Option<UpAxis>> {
+    args.world_up
+        .as_deref()
+        .map(|name| {
+            UpAxis::from_name(name).with_context(|| {
+                format!(
+                    "{}: --world-up {name}: expected x, y, z, -x, -y or -z",
+                    scene.file
+                )
+            })
+        })
+        .transpose()
 }
 
 /// A scene ready to render: camera and options, all checked.
@@ -148,8 +175,13 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
     camera
         .frame(render.width, render.height)
         .with_context(|| scene.file.clone())?;
-    options.shading.lights = scene
-        .lights
+    // A scene without lights has the key light of its up axis, which the
+    // flag may have changed.
+    let scene_lights = match (world_up_flag(scene, args)?, &scene.description.lights) {
+        (Some(up), None) => vec![sdfray_scene::Light::default_key_for(up)],
+        _ => scene.lights.clone(),
+    };
+    options.shading.lights = scene_lights
         .iter()
         .map(|l| Light {
             kind: match l.kind {

@@ -2,7 +2,7 @@
 //! per-pixel outputs were asked for; or a turntable of frames (`--frames`),
 //! here or on a Dask cluster (`--dask`, through the Python package).
 
-use crate::args::{Device, RenderArgs};
+use crate::args::{Device, RenderArgs, ViewName};
 use crate::gpu::GpuTracer;
 use crate::job::{self, check_output};
 use crate::progress::Bar;
@@ -48,6 +48,20 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .filter_map(|(p, what)| p.map(|p| (p.as_path(), *what)))
         .collect();
     job::check_distinct(&outputs)?;
+    let two_d = match args.view {
+        ViewName::Auto => scene.shape.is_planar(),
+        ViewName::TwoD => true,
+        ViewName::ThreeD => false,
+    };
+    if two_d {
+        return render_2d(args, &scene, &job, &output);
+    }
+    if args.bounds_2d.is_some() {
+        anyhow::bail!(
+            "{}: --bounds-2d is the view of a 2D image, and this one is 3D (--view 2d draws a 2D shape's field)",
+            scene.file
+        );
+    }
     if let Some(address) = &args.dask {
         return on_dask(args, address, &output);
     }
@@ -154,6 +168,55 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 
 /// Writes the image and every other output asked for, each to the path
 /// `name` gives it (its frame's file in a turntable).
+/// Draws a 2D shape's field over the xy plane (`--view 2d`).
+fn render_2d(
+    args: &RenderArgs,
+    scene: &sdfray_scene::LoadedScene,
+    job: &job::Job,
+    output: &Path,
+) -> Result<()> {
+    let three_d_only = [
+        (args.depth.is_some(), "--depth"),
+        (args.normal_map.is_some(), "--normal-map"),
+        (args.steps_map.is_some(), "--steps-map"),
+        (args.tape_map.is_some(), "--tape-map"),
+        (args.stats.is_some(), "--stats"),
+        (args.frames.is_some(), "--frames"),
+        (args.dask.is_some(), "--dask"),
+        (job.device == Device::Gpu, "--device gpu"),
+    ];
+    if let Some((_, flag)) = three_d_only.iter().find(|(given, _)| *given) {
+        anyhow::bail!(
+            "{}: {flag} is for 3D renders, and this is a 2D image of a 2D shape (--view 3d traces it as a prism endless along z)",
+            scene.file
+        );
+    }
+    let view = args.bounds_2d.map(|[x0, y0, x1, y1]| {
+        sdfray_render::PlanarView {
+            min: glam::Vec2::new(x0, y0),
+            max: glam::Vec2::new(x1, y1),
+        }
+        .with_aspect(job.options.width, job.options.height)
+    });
+    let image =
+        sdfray_render::render_planar(&scene.shape, job.options.width, job.options.height, view)
+            .with_context(|| scene.file.clone())?;
+    sdfray_render::output::write_png(output, &image.canvas)?;
+    let v = image.view;
+    println!(
+        "{}: 2D image {}x{} of x {} .. {}, y {} .. {}, bands every {}",
+        output.display(),
+        job.options.width,
+        job.options.height,
+        v.min.x,
+        v.max.x,
+        v.min.y,
+        v.max.y,
+        image.band
+    );
+    Ok(())
+}
+
 fn write_outputs(
     args: &RenderArgs,
     image: &sdfray_render::Rendered,
@@ -329,6 +392,9 @@ fn dask_overrides(args: &RenderArgs) -> (serde_json::Value, serde_json::Value) {
         if let Some(v) = v {
             put(k, num(v));
         }
+    }
+    if let Some(up) = &t.world_up {
+        put("up", json!(up));
     }
     if let Some(bg) = t.background {
         put("background", vec3(bg));

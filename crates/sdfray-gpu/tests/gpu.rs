@@ -133,7 +133,7 @@ fn compare(gpu: &Gpu, scene: &str, method: Method, size: u32) -> (f64, f32, f64)
     let camera = Camera {
         position: Vec3::from(c.position),
         look_at: Vec3::from(c.look_at),
-        up: Vec3::from(c.up),
+        up: Vec3::from(c.up_vector()),
         fov: c.fov,
         projection: sdfray_trace::Projection::Perspective,
     };

@@ -43,6 +43,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(polygon, m)?)?;
     m.add_function(wrap_pyfunction!(outline, m)?)?;
     m.add_function(wrap_pyfunction!(text, m)?)?;
+    m.add_function(wrap_pyfunction!(image, m)?)?;
+    m.add_function(wrap_pyfunction!(rounded_x, m)?)?;
+    m.add_function(wrap_pyfunction!(vesica, m)?)?;
+    m.add_function(wrap_pyfunction!(line, m)?)?;
     m.add_function(wrap_pyfunction!(cone, m)?)?;
     m.add_function(wrap_pyfunction!(plane, m)?)?;
     m.add_function(wrap_pyfunction!(ellipsoid, m)?)?;
@@ -64,6 +68,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trace::conservative_warning, m)?)?;
     m.add_function(wrap_pyfunction!(trace::camera_rays, m)?)?;
     m.add_function(wrap_pyfunction!(trace::render, m)?)?;
+    m.add_function(wrap_pyfunction!(trace::render_2d, m)?)?;
     m.add_function(wrap_pyfunction!(trace::check_window, m)?)?;
     m.add_function(wrap_pyfunction!(trace::write_png, m)?)?;
     m.add_function(wrap_pyfunction!(trace::encode_png, m)?)?;

@@ -259,7 +259,7 @@ pub fn scene_camera(scene: &LoadedScene) -> sdfray_trace::Camera {
     scene.camera.to_trace().unwrap_or(sdfray_trace::Camera {
         position: Vec3::from(scene.camera.position),
         look_at: Vec3::from(scene.camera.look_at),
-        up: Vec3::from(scene.camera.up),
+        up: Vec3::from(scene.camera.up_vector()),
         fov: scene.camera.fov,
         projection: sdfray_trace::Projection::Perspective,
     })

@@ -51,7 +51,7 @@ pub fn load_scene(
     let v = |a: [f32; 3]| a.map(options::decimal);
     camera.set_item("position", v(scene.camera.position))?;
     camera.set_item("look_at", v(scene.camera.look_at))?;
-    camera.set_item("up", v(scene.camera.up))?;
+    camera.set_item("up", v(scene.camera.up_vector()))?;
     camera.set_item("fov", options::decimal(scene.camera.fov))?;
     let orthographic = match scene.camera.projection() {
         Ok(sdfray_trace::Projection::Orthographic { height }) => Some(options::decimal(height)),

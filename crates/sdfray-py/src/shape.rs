@@ -304,6 +304,48 @@ pub fn text(
     made(Shape::text(string, bytes.as_deref(), size, tolerance))
 }
 #[pyfunction]
+pub fn rounded_x(width: f32, radius: f32) -> Made {
+    made(Shape::rounded_x(width, radius))
+}
+#[pyfunction]
+pub fn vesica(radius: f32, distance: f32) -> Made {
+    made(Shape::vesica(radius, distance))
+}
+#[pyfunction]
+pub fn line(normal: [f32; 2], point: [f32; 2]) -> Made {
+    made(Shape::line(
+        glam::Vec2::from(normal),
+        glam::Vec2::from(point),
+    ))
+}
+#[pyfunction]
+#[pyo3(signature = (path, width, height, threshold, invert))]
+pub fn image(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    width: Option<f32>,
+    height: Option<f32>,
+    threshold: f32,
+    invert: bool,
+) -> Made {
+    use sdfray_shape::image::{ImageField, ImageSize};
+    let size = match (width, height) {
+        (Some(w), None) => ImageSize::Width(w),
+        (None, Some(h)) => ImageSize::Height(h),
+        (None, None) => ImageSize::Height(1.0),
+        (Some(_), Some(_)) => {
+            return made(Err(sdfray_shape::ShapeError::InvalidStructure {
+                node: "image",
+                reason: "give width or height, not both (pixels are square: the other follows from the picture)".into(),
+            }))
+        }
+    };
+    made(
+        py.detach(|| ImageField::read(&path, size, threshold, invert))
+            .map(Shape::image),
+    )
+}
+#[pyfunction]
 pub fn slab(lo: [Option<f32>; 3], hi: [Option<f32>; 3], k: f32) -> Made {
     made(Shape::slab(lo, hi, k))
 }

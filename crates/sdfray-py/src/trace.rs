@@ -267,6 +267,40 @@ pub fn render<'py>(
     rendered_dict(py, rendered)
 }
 
+/// A 2D shape's field over the xy plane as a signed-distance colour map:
+/// `rgb` `(H, W, 3)` uint8, `distance` `(H, W)` float32, the `view`
+/// `(x0, y0, x1, y1)` it shows and the `band` spacing.
+#[pyfunction]
+#[pyo3(signature = (shape, width, height, bounds=None))]
+pub fn render_2d<'py>(
+    py: Python<'py>,
+    shape: &NativeShape,
+    width: u32,
+    height: u32,
+    bounds: Option<[f32; 4]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let view = bounds.map(|[x0, y0, x1, y1]| sdfray_render::PlanarView {
+        min: glam::Vec2::new(x0, y0),
+        max: glam::Vec2::new(x1, y1),
+    });
+    if let Some(v) = &view {
+        v.validate().map_err(render_error)?;
+    }
+    let view = view.map(|v| v.with_aspect(width, height));
+    let image = py
+        .detach(|| sdfray_render::render_planar(&shape.shape, width, height, view))
+        .map_err(render_error)?;
+    let (h, w) = (height as usize, width as usize);
+    let rgb: Vec<u8> = image.canvas.pixels.iter().flatten().copied().collect();
+    let out = PyDict::new(py);
+    out.set_item("rgb", grid3(py, rgb, h, w)?)?;
+    out.set_item("distance", grid2(py, image.distance, h, w)?)?;
+    let v = image.view;
+    out.set_item("view", (v.min.x, v.min.y, v.max.x, v.max.y))?;
+    out.set_item("band", image.band)?;
+    Ok(out)
+}
+
 /// Checks that `window` (x, y, width, height) of a `width × height` render
 /// of `shape` with these parameters is one the renderer accepts (inside the
 /// image, aligned to the tracer's tiles), without rendering anything.

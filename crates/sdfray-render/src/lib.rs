@@ -41,6 +41,7 @@ pub mod colormap;
 pub mod font;
 pub mod materials;
 pub mod output;
+pub mod planar;
 mod render;
 mod shade;
 mod stats;
@@ -48,6 +49,7 @@ mod stats;
 pub use canvas::Canvas;
 pub use colormap::ColorMap;
 pub use materials::{ColorParts, MAX_COLOR_PARTS};
+pub use planar::{render_planar, PlanarImage, PlanarView};
 pub use render::{render, render_with_progress, render_with_tracer, ExternalTrace, ImageTracer};
 pub use stats::{Counter, PruneReport, SettingsUsed, Stats};
 
@@ -187,6 +189,86 @@ impl Light {
             intensity: 1.0,
         }
     }
+
+    /// The [`Light::key`] of a world whose up axis is `up`: the key light
+    /// turned by [`UpAxis::world_from_y_up`], so that it still shines from
+    /// above. `UpAxis::Y` gives `key()` itself.
+    #[must_use]
+    pub fn key_for(up: UpAxis) -> Light {
+        let mut light = Light::key();
+        if let LightKind::Directional { direction } = &mut light.kind {
+            *direction = up.world_from_y_up(*direction);
+        }
+        light
+    }
+}
+
+/// A world's up axis, one of the six signed coordinate axes: sdfray's own
+/// convention is `Y`; fogleman/sdf's models (and most CAD) are `Z`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UpAxis {
+    X,
+    #[default]
+    Y,
+    Z,
+    NegX,
+    NegY,
+    NegZ,
+}
+
+impl UpAxis {
+    /// Every axis with its name (`"x"`, `"-x"`, ...).
+    pub const ALL: [(UpAxis, &'static str); 6] = [
+        (UpAxis::X, "x"),
+        (UpAxis::Y, "y"),
+        (UpAxis::Z, "z"),
+        (UpAxis::NegX, "-x"),
+        (UpAxis::NegY, "-y"),
+        (UpAxis::NegZ, "-z"),
+    ];
+
+    /// Parses `x`, `y`, `z`, `-x`, `-y`, `-z` (also `+z`, any case).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<UpAxis> {
+        let name = name.trim().to_ascii_lowercase();
+        let name = name.strip_prefix('+').unwrap_or(&name);
+        UpAxis::ALL
+            .into_iter()
+            .find(|(_, n)| *n == name)
+            .map(|(a, _)| a)
+    }
+
+    /// The axis's name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        UpAxis::ALL
+            .into_iter()
+            .find(|(a, _)| *a == self)
+            .map_or("y", |(_, n)| n)
+    }
+
+    /// The unit vector along the axis.
+    #[must_use]
+    pub fn vector(self) -> Vec3 {
+        self.world_from_y_up(Vec3::Y)
+    }
+
+    /// Turns a vector of a y-up world into this world: a quarter or half turn
+    /// (a signed permutation of the coordinates, so exact in floating point)
+    /// taking +y to this axis: about x for `Z` (y → z, z → −y) and `NegZ`,
+    /// about z for `X` (y → x, x → −y) and `NegX`, a half turn about x for
+    /// `NegY`.
+    #[must_use]
+    pub fn world_from_y_up(self, v: Vec3) -> Vec3 {
+        match self {
+            UpAxis::Y => v,
+            UpAxis::Z => Vec3::new(v.x, -v.z, v.y),
+            UpAxis::NegZ => Vec3::new(v.x, v.z, -v.y),
+            UpAxis::X => Vec3::new(v.y, -v.x, v.z),
+            UpAxis::NegX => Vec3::new(-v.y, v.x, v.z),
+            UpAxis::NegY => Vec3::new(v.x, -v.y, -v.z),
+        }
+    }
 }
 
 /// What rays that miss show.
@@ -222,6 +304,11 @@ pub struct Shading {
     pub ambient_occlusion: bool,
     pub background: Background,
     pub lights: Vec<Light>,
+    /// The world's up axis, which the sky gradient and the hemispherical
+    /// ambient term follow; `None`: the camera's up vector (so a rolled
+    /// camera rolls the sky with it). The lights are as given: use
+    /// [`Light::key_for`] for a key light that follows the axis too.
+    pub up: Option<UpAxis>,
     /// Strength of the hemispherical sky light.
     pub ambient: f32,
     /// Colour of parts no `Color` node covers (linear RGB): a light grey.
@@ -251,6 +338,7 @@ impl Default for Shading {
             ambient_occlusion: false,
             background: Background::default(),
             lights: vec![Light::key()],
+            up: None,
             ambient: 0.35,
             default_color: Vec3::splat(0.72),
             shadow_softness: 12.0,

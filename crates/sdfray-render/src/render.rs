@@ -4,6 +4,7 @@ use crate::shade::{Counts, Pixel, Scene, Scratch};
 use crate::stats::{SettingsUsed, Stats};
 use crate::{
     check_size, check_spp, ColorParts, NoProgress, Progress, RenderError, RenderOptions, Rendered,
+    UpAxis,
 };
 use rayon::prelude::*;
 use sdfray_shape::Shape;
@@ -185,7 +186,7 @@ fn render_impl(
         opts.settings.t_max,
         opts.settings.eps,
         lipschitz,
-        camera.up,
+        opts.shading.up.map_or(camera.up, UpAxis::vector),
         (camera.look_at - camera.position).length(),
     );
     let mut pixels = vec![Pixel::default(); rays.len()];

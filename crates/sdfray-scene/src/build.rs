@@ -176,6 +176,36 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
             };
             Shape::text(text, bytes.as_deref(), *size, *tolerance)
         }
+        ShapeDesc::RoundedX { width, radius, .. } => Shape::rounded_x(*width, *radius),
+        ShapeDesc::Vesica {
+            radius, distance, ..
+        } => Shape::vesica(*radius, *distance),
+        ShapeDesc::Line { normal, point, .. } => {
+            Shape::line(glam::Vec2::from(*normal), glam::Vec2::from(*point))
+        }
+        ShapeDesc::Image {
+            path: file,
+            width,
+            height,
+            threshold,
+            invert,
+            ..
+        } => {
+            let size = match (width, height) {
+                (Some(w), None) => sdfray_shape::image::ImageSize::Width(*w),
+                (None, Some(h)) => sdfray_shape::image::ImageSize::Height(*h),
+                (None, None) => sdfray_shape::image::ImageSize::Height(1.0),
+                (Some(_), Some(_)) => {
+                    return Err(err(ShapeError::InvalidStructure {
+                        node: "image",
+                        reason: "give `width` or `height`, not both (pixels are square: the other follows from the picture)".into(),
+                    }))
+                }
+            };
+            let (bytes, name) = read_image(ctx, path, file)?;
+            sdfray_shape::image::ImageField::from_png(&bytes, &name, size, *threshold, *invert)
+                .map(Shape::image)
+        }
         ShapeDesc::Slab {
             x0,
             x1,
@@ -458,6 +488,47 @@ fn read_font(ctx: &Ctx, path: &str, file: &str) -> Result<Vec<u8>, SceneError> {
         }
     })?;
     Ok(bytes)
+}
+
+/// Most bytes of a picture an `image` node reads.
+pub const MAX_IMAGE_FILE_SIZE: u64 = 64 << 20;
+
+/// The PNG file of the `image` node at `path`, checked like every file a
+/// scene refers to, and its name as errors give it.
+fn read_image(ctx: &Ctx, path: &str, file: &str) -> Result<(Vec<u8>, String), SceneError> {
+    use std::io::Read;
+    let full = ctx.base_dir.join(file);
+    let at = crate::access::Reference {
+        file: ctx.file,
+        node_path: path,
+        node: "image",
+        written: file,
+    };
+    let allowed = crate::access::check(&full, ctx.base_dir, ctx.allow, &at)?;
+    let io = |message: String| SceneError::Io {
+        path: full.clone(),
+        message: format!(
+            "{message} (the picture of {path} in {scene})",
+            scene = ctx.file
+        ),
+    };
+    let f = allowed.open(&at).map_err(|e| match e {
+        SceneError::Io { message, .. } => io(message),
+        other => other,
+    })?;
+    let size = f.metadata().map(|m| m.len()).unwrap_or(0);
+    if size > MAX_IMAGE_FILE_SIZE {
+        return Err(SceneError::TooLarge {
+            file: full.display().to_string(),
+            size,
+            limit: MAX_IMAGE_FILE_SIZE,
+        });
+    }
+    let mut bytes = Vec::new();
+    f.take(MAX_IMAGE_FILE_SIZE)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(format!("cannot read the file: {e}")))?;
+    Ok((bytes, full.display().to_string()))
 }
 
 /// `op(op(op(s0, s1), s2), ...)`; `None` for no shapes.

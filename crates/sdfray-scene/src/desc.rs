@@ -126,8 +126,10 @@ pub struct Camera {
     pub position: [f32; 3],
     /// The point the camera looks at; default the origin.
     pub look_at: [f32; 3],
-    /// The up direction; default `[0, 1, 0]`.
-    pub up: [f32; 3],
+    /// The up direction; default the scene's up axis (the `up` render
+    /// setting), `[0, 1, 0]` when that is not set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub up: Option<[f32; 3]>,
     /// Vertical field of view in degrees (perspective); default 45.
     pub fov: f32,
     /// `"perspective"` (the default) or `"orthographic"`.
@@ -160,7 +162,7 @@ impl Default for Camera {
         Camera {
             position: [0.0, 0.0, 5.0],
             look_at: [0.0, 0.0, 0.0],
-            up: [0.0, 1.0, 0.0],
+            up: None,
             fov: 45.0,
             projection: ProjectionKind::Perspective,
             height: None,
@@ -169,6 +171,24 @@ impl Default for Camera {
 }
 
 impl Camera {
+    /// The up vector: as written, else `[0, 1, 0]`.
+    #[must_use]
+    pub fn up_vector(&self) -> [f32; 3] {
+        self.up.unwrap_or([0.0, 1.0, 0.0])
+    }
+
+    /// The default camera of a world whose up axis is `up`: [`Camera::default`]
+    /// turned from y up to `up` (for `"z"`: at `[0, -5, 0]`, z up).
+    #[must_use]
+    pub fn default_for(up: sdfray_render::UpAxis) -> Camera {
+        let d = Camera::default();
+        Camera {
+            position: up.world_from_y_up(glam::Vec3::from(d.position)).to_array(),
+            up: Some(up.vector().to_array()),
+            ..d
+        }
+    }
+
     /// The tracer's projection, or why the keys make none.
     pub fn projection(&self) -> Result<sdfray_trace::Projection, String> {
         match (self.projection, self.height) {
@@ -191,7 +211,7 @@ impl Camera {
         Ok(sdfray_trace::Camera {
             position: self.position.into(),
             look_at: self.look_at.into(),
-            up: self.up.into(),
+            up: self.up_vector().into(),
             fov: self.fov,
             projection: self.projection()?,
         })
@@ -538,6 +558,15 @@ fn one() -> f32 {
     1.0
 }
 
+fn half() -> f32 {
+    0.5
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
 fn one_each() -> ScalarOrList {
     ScalarOrList::Scalar(1.0)
 }
@@ -734,6 +763,52 @@ shape_desc! {
     Outline = "outline" {
         /// The loops, each its vertices `[x, y]` in order (3 or more).
         loops: Vec<Vec<[f32; 2]>>,
+    }
+    /// Quilez's rounded X: the diagonals of the square of side `width`,
+    /// thickened by `radius` (2D: endless along z).
+    RoundedX = "rounded_x" {
+        /// Side of the square whose diagonals the arms follow (> 0).
+        width: f32,
+        /// Half the arms' thickness (≥ 0).
+        radius: f32,
+    }
+    /// Quilez's vesica: the lens where the circles of `radius` about
+    /// `(±distance, 0)` overlap (2D: endless along z).
+    Vesica = "vesica" {
+        /// Radius of the two circles (> 0).
+        radius: f32,
+        /// Distance of their centres from the origin (0 ≤ it < radius).
+        distance: f32,
+    }
+    /// fogleman/sdf's 2D `line`: the half-plane on the side `normal` points
+    /// to, from the line through `point` (2D: endless along z).
+    Line = "line" {
+        /// The direction into the solid side, `[x, y]` (non-zero).
+        normal: [f32; 2],
+        /// A point of the line; default the origin.
+        #[serde(default)]
+        point: [f32; 2],
+    }
+    /// A PNG mask as a signed-distance grid, centred on the origin (2D:
+    /// endless along z): inside where a pixel's brightness is at least
+    /// `threshold`.
+    Image = "image" {
+        /// The PNG file, relative to the scene file's folder and under it.
+        path: String,
+        /// World width of the picture (give this or `height`; default
+        /// `height` 1).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        width: Option<f32>,
+        /// World height of the picture.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        height: Option<f32>,
+        /// Brightness (luma times alpha, 0 to 1) from which a pixel is
+        /// inside; default 0.5.
+        #[serde(default = "half")]
+        threshold: f32,
+        /// Inside where darker than `threshold` instead (dark ink on white).
+        #[serde(default, skip_serializing_if = "is_false")]
+        invert: bool,
     }
     /// A string set in a font: its glyphs' outlines, centred on the origin
     /// (2D: endless along z).
@@ -1159,6 +1234,10 @@ impl ShapeDesc {
             | ShapeDesc::Polygon { .. }
             | ShapeDesc::Outline { .. }
             | ShapeDesc::Text { .. }
+            | ShapeDesc::Image { .. }
+            | ShapeDesc::RoundedX { .. }
+            | ShapeDesc::Vesica { .. }
+            | ShapeDesc::Line { .. }
             | ShapeDesc::Slab { .. }
             | ShapeDesc::Blobs { .. }
             | ShapeDesc::Expr { .. }

@@ -290,6 +290,16 @@ fn describe_node(
             radius: *radius,
             color,
         },
+        Node::RoundedX { width, radius } => ShapeDesc::RoundedX {
+            width: *width,
+            radius: *radius,
+            color,
+        },
+        Node::Vesica { radius, distance } => ShapeDesc::Vesica {
+            radius: *radius,
+            distance: *distance,
+            color,
+        },
         Node::Rectangle { size } => ShapeDesc::Rectangle {
             size: size.to_array(),
             color,
@@ -537,6 +547,15 @@ fn describe_node(
                 },
                 color,
             }
+        }
+        Node::Image(_) => {
+            return Err(ctx.unwritable(
+                path,
+                "image",
+                "image nodes cannot be written back to a scene file (the shape keeps the \
+                 distance grid, not the picture's path)"
+                    .into(),
+            ))
         }
         Node::Grid(_) => {
             return Err(ctx.unwritable(

@@ -50,6 +50,17 @@ impl Light {
         }
     }
 
+    /// The [`Light::default_key`] of a world whose up axis is `up` (turned as
+    /// [`sdfray_render::UpAxis::world_from_y_up`] says).
+    #[must_use]
+    pub fn default_key_for(up: sdfray_render::UpAxis) -> Light {
+        let mut light = Light::default_key();
+        if let LightKind::Directional { direction } = &mut light.kind {
+            *direction = up.world_from_y_up(Vec3::from(*direction)).to_array();
+        }
+        light
+    }
+
     /// From point `p`: the unit direction towards the light and the distance to
     /// it (infinite for a directional light).
     #[must_use]
@@ -133,10 +144,12 @@ impl LightDesc {
 pub struct LoadedScene {
     /// The built shape graph.
     pub shape: Shape,
-    /// The camera ([`Camera::default`] when the file has none). Not checked:
+    /// The camera ([`Camera::default_for`] the `up` axis when the file has
+    /// none), its `up` filled in (the `up` axis, else y). Not checked:
     /// command-line flags may still override it.
     pub camera: Camera,
-    /// The lights (one [`Light::default_key`] when the file has none).
+    /// The lights (one [`Light::default_key_for`] the `up` axis when the
+    /// file has none).
     pub lights: Vec<Light>,
     /// The render settings.
     pub render: RenderSettings,
@@ -165,8 +178,16 @@ impl SceneFile {
         allow: &[PathBuf],
     ) -> Result<LoadedScene, SceneError> {
         let shape = self.shape.build_allowing(base_dir, file, allow)?;
+        let mut render = RenderSettings::default();
+        // No method in the file: one that is conservative for this field.
+        render.apply_for_shape(&self.render, shape.lipschitz(), false);
+        let up = render.up_axis().map_err(|message| SceneError::Invalid {
+            file: file.to_string(),
+            path: "render.up".into(),
+            message,
+        })?;
         let lights = match &self.lights {
-            None => vec![Light::default_key()],
+            None => vec![up.map_or_else(Light::default_key, Light::default_key_for)],
             Some(list) => list
                 .iter()
                 .enumerate()
@@ -179,15 +200,16 @@ impl SceneFile {
                 })
                 .collect::<Result<_, _>>()?,
         };
-        let camera = self.camera.unwrap_or_default();
+        // The world's up axis is the default camera's, and the default `up`
+        // of a camera that gives none.
+        let world_up = up.unwrap_or_default();
+        let mut camera = self.camera.unwrap_or_else(|| Camera::default_for(world_up));
+        camera.up.get_or_insert(world_up.vector().to_array());
         camera.projection().map_err(|message| SceneError::Invalid {
             file: file.to_string(),
             path: "camera".into(),
             message,
         })?;
-        let mut render = RenderSettings::default();
-        // No method in the file: one that is conservative for this field.
-        render.apply_for_shape(&self.render, shape.lipschitz(), false);
         Ok(LoadedScene {
             shape,
             camera,

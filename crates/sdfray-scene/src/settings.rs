@@ -13,7 +13,7 @@
 //! [`RenderSettings::options`] then turns the settings into the renderer's
 //! [`RenderOptions`], for every front end alike.
 
-use sdfray_render::{Background, RenderOptions, Shading};
+use sdfray_render::{Background, RenderOptions, Shading, UpAxis};
 use sdfray_trace::{Method, NormalMethod, Refiner, Settings};
 use serde::{Deserialize, Serialize};
 
@@ -386,6 +386,12 @@ settings! {
     ao: image set bool = Shading::default().ambient_occlusion;
     /// Linear RGB colour of rays that miss; default none: the sky gradient.
     background: image opt [f32; 3] = None;
+    /// The world's up axis, `"x"`, `"y"`, `"z"`, `"-x"`, `"-y"` or `"-z"`:
+    /// the sky gradient, the ambient term and the default key light follow
+    /// it, and a scene's camera takes it as its default `up` (`"z"` for
+    /// fogleman/sdf's z-up models); default none: y up, the sky following
+    /// the camera's up vector.
+    up: image opt String = None;
     /// Strength of the sky light; default 0.35.
     ambient: image set f32 = Shading::default().ambient;
     /// Strength of the highlight; default 0.25.
@@ -515,6 +521,21 @@ impl RenderSettings {
         Ok(s)
     }
 
+    /// The `up` setting as an axis (`None` when not set), or why the name is
+    /// not one.
+    pub fn up_axis(&self) -> Result<Option<UpAxis>, String> {
+        self.up
+            .as_deref()
+            .map(|name| {
+                UpAxis::from_name(name).ok_or_else(|| {
+                    format!(
+                        "`up` = {name:?} is not an axis: expected \"x\", \"y\", \"z\", \"-x\", \"-y\" or \"-z\""
+                    )
+                })
+            })
+            .transpose()
+    }
+
     /// The renderer's options (with the default lights: callers set the
     /// scene's), every setting checked.
     pub fn options(&self) -> Result<RenderOptions, String> {
@@ -532,6 +553,10 @@ impl RenderSettings {
         shading.specular = self.specular;
         if let Some(bg) = self.background {
             shading.background = Background::Solid(glam::Vec3::from(bg));
+        }
+        if let Some(up) = self.up_axis()? {
+            shading.up = Some(up);
+            shading.lights = vec![sdfray_render::Light::key_for(up)];
         }
         shading.validate().map_err(|e| e.to_string())?;
         Ok(options)

@@ -34,7 +34,7 @@ fn json_and_toml_of_one_scene_are_equal() {
     // A few values, to be sure the parse means what the text says.
     let camera = json.camera.unwrap();
     assert_eq!(camera.position, [0.0, 2.0, 6.0]);
-    assert_eq!(camera.up, [0.0, 1.0, 0.0]);
+    assert_eq!(camera.up_vector(), [0.0, 1.0, 0.0]);
     assert_eq!(camera.fov, 40.0);
     let lights = json.lights.as_ref().unwrap();
     assert_eq!(lights.len(), 2);
@@ -318,9 +318,14 @@ fn defaults_are_filled_in() {
         Path::new("."),
     )
     .unwrap();
-    assert_eq!(scene.camera, Camera::default());
+    assert_eq!(
+        scene.camera,
+        Camera {
+            up: Some([0.0, 1.0, 0.0]),
+            ..Camera::default()
+        }
+    );
     assert_eq!(scene.camera.fov, 45.0);
-    assert_eq!(scene.camera.up, [0.0, 1.0, 0.0]);
     assert_eq!(scene.lights, vec![Light::default_key()]);
     assert_eq!(scene.render, RenderSettings::default());
     assert_eq!(scene.render.method, "auto-relaxed");

@@ -19,6 +19,7 @@ mod error;
 pub mod expr;
 pub mod files;
 mod grid;
+pub mod image;
 mod ops;
 pub mod text;
 pub mod vm;
@@ -223,6 +224,19 @@ pub enum Node {
     Outline {
         loops: Vec<Vec<Vec2>>,
     },
+    /// Quilez's rounded X in the xy plane (a 2D shape): the two diagonals
+    /// of the square of side `width` about the origin, thickened by
+    /// `radius`.
+    RoundedX {
+        width: f32,
+        radius: f32,
+    },
+    /// Quilez's vesica in the xy plane (a 2D shape): the lens where the
+    /// circles of `radius` about `(±distance, 0)` overlap.
+    Vesica {
+        radius: f32,
+        distance: f32,
+    },
 
     // ---- operators ----
     /// n-ary union; `k > 0` is a smooth (polynomial) union of radius k.
@@ -378,6 +392,9 @@ pub enum Node {
     // ---- sampled fields ----
     /// A distance grid (see [`GridField`]).
     Grid(Arc<dyn GridField>),
+    /// An image mask's signed-distance grid in the xy plane (2D: endless
+    /// along z; see [`image`]).
+    Image(Arc<image::ImageField>),
 
     // ---- general expressions ----
     Var(Axis),
@@ -627,6 +644,50 @@ impl Shape {
         }
         Ok(Self::from_node(Node::Outline { loops }))
     }
+    /// Quilez's rounded X: the diagonals of the square of side `width`
+    /// about the origin (fogleman/sdf's `rounded_x(w, r)`), thickened by
+    /// `radius` (a 2D shape). The value is the distance to the diagonals
+    /// less `radius`: exact outside, a bound inside (where the arms cross,
+    /// the nearest edge is farther than `radius` from the centre).
+    pub fn rounded_x(width: f32, radius: f32) -> Result<Shape> {
+        check_positive("rounded_x", "width", width)?;
+        check_non_negative("rounded_x", "radius", radius)?;
+        Ok(Self::from_node(Node::RoundedX { width, radius }))
+    }
+    /// Quilez's vesica: the lens where the circles of `radius` about
+    /// `(±distance, 0)` overlap (fogleman/sdf's `vesica(r, d)`; a 2D shape,
+    /// `0 ≤ distance < radius`). Exact: the distance to the nearer tip in
+    /// the tips' cones, to the far circle elsewhere.
+    pub fn vesica(radius: f32, distance: f32) -> Result<Shape> {
+        check_positive("vesica", "radius", radius)?;
+        check_non_negative("vesica", "distance", distance)?;
+        if distance >= radius {
+            return Err(ShapeError::InvalidParameter {
+                node: "vesica",
+                param: "distance",
+                value: f64::from(distance),
+                reason: "must be less than the radius (the circles must overlap)",
+            });
+        }
+        Ok(Self::from_node(Node::Vesica { radius, distance }))
+    }
+    /// fogleman/sdf's 2D `line(normal, point)`: the half-plane on the side
+    /// `normal` points to from the line through `point` (inside where
+    /// `(p − point)·normal > 0`, note: the other way round from
+    /// [`Shape::plane`]). Exact; a plane whose normal lies in the xy plane.
+    pub fn line(normal: Vec2, point: Vec2) -> Result<Shape> {
+        check_finite("line", "normal", normal.x)?;
+        check_finite("line", "normal", normal.y)?;
+        check_finite("line", "point", point.x)?;
+        check_finite("line", "point", point.y)?;
+        let n = normal.try_normalize().ok_or(ShapeError::InvalidParameter {
+            node: "line",
+            param: "normal",
+            value: 0.0,
+            reason: "must not be the zero vector",
+        })?;
+        Shape::plane(-n.extend(0.0), -n.dot(point))
+    }
     /// The cross-section at z = 0 extruded to full `height` along z
     /// (fogleman/sdf's `extrude`). Exact for an exact 2D shape
     /// ([`Shape::is_planar`]); a bound for the cross-section of a 3D one.
@@ -648,8 +709,10 @@ impl Shape {
         }))
     }
     /// Whether the field does not depend on z (a 2D shape): 2D primitives,
-    /// and unions, intersections, differences, offsets, shells, colours,
-    /// translations, rotations about z and uniform scales of them.
+    /// planes whose normal lies in the xy plane (lines, slabs across x and
+    /// y), and unions, intersections, differences, offsets, shells, colours,
+    /// translations, rotations about z, elongations in x and y and uniform
+    /// scales of them.
     #[must_use]
     pub fn is_planar(&self) -> bool {
         self.fold(|s, kids: &[bool]| {
@@ -658,6 +721,9 @@ impl Shape {
                 Node::Rectangle { .. }
                 | Node::Polygon { .. }
                 | Node::Outline { .. }
+                | Node::RoundedX { .. }
+                | Node::Vesica { .. }
+                | Node::Image(_)
                 | Node::InfiniteCylinder { .. } => true,
                 Node::Union { .. }
                 | Node::Intersection { .. }
@@ -670,6 +736,9 @@ impl Shape {
                 Node::Rotate { rotation, .. } => {
                     all && (*rotation * Vec3::Z).abs_diff_eq(Vec3::Z, 1e-6)
                 }
+                // Lines and slabs across x and y.
+                Node::Plane { normal, .. } => normal.z == 0.0,
+                Node::Elongate { half, .. } => all && half.z == 0.0,
                 _ => false,
             }
         })
@@ -1142,6 +1211,14 @@ impl Shape {
         )))))
     }
 
+    /// An image mask as a 2D shape (see [`image`]): a general field with
+    /// Lipschitz bound √2 whose value at each pixel centre is the exact
+    /// signed distance to the union of the inside pixels.
+    #[must_use]
+    pub fn image(field: image::ImageField) -> Shape {
+        Self::from_node(Node::Image(Arc::new(field)))
+    }
+
     /// A sampled grid as a shape.
     #[must_use]
     pub fn grid(field: Arc<dyn GridField>) -> Shape {
@@ -1207,6 +1284,8 @@ impl Shape {
             Node::Rectangle { .. } => "rectangle",
             Node::Polygon { .. } => "polygon",
             Node::Outline { .. } => "outline",
+            Node::RoundedX { .. } => "rounded_x",
+            Node::Vesica { .. } => "vesica",
             Node::Extrude { .. } => "extrude",
             Node::Revolve { .. } => "revolve",
             Node::Cone { .. } => "cone",
@@ -1238,6 +1317,7 @@ impl Shape {
             Node::Displace { .. } => "displace",
             Node::Blobs(_) => "blobs",
             Node::Grid(_) => "grid",
+            Node::Image(_) => "image",
             Node::Var(_) => "var",
             Node::Const(_) => "const",
             Node::Unary(..) => "unary",

@@ -239,6 +239,19 @@ fn primitive_bounds(node: &Node) -> Option<Aabb> {
             b.max.z = f32::INFINITY;
             b
         }
+        Node::RoundedX { width, radius } => {
+            let mut b = Aabb::centered(Vec3::splat(width * 0.5 + radius));
+            b.min.z = f32::NEG_INFINITY;
+            b.max.z = f32::INFINITY;
+            b
+        }
+        Node::Vesica { radius, distance } => {
+            let tip = (radius * radius - distance * distance).sqrt();
+            let mut b = Aabb::centered(Vec3::new(radius - distance, tip, 0.0));
+            b.min.z = f32::NEG_INFINITY;
+            b.max.z = f32::INFINITY;
+            b
+        }
         Node::Octahedron { size } => Aabb::centered(Vec3::splat(*size)),
         Node::HexPrism { radius, height } => {
             let c = radius * 2.0 / 3f32.sqrt();
@@ -257,7 +270,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
     let node = shape.node();
     if let Some(bounds) = primitive_bounds(node) {
         let (exactness, lipschitz) = match node {
-            Node::Ellipsoid { .. } => (Bound, 1.0),
+            Node::Ellipsoid { .. } | Node::RoundedX { .. } => (Bound, 1.0),
             _ => (Exact, 1.0),
         };
         return Props {
@@ -586,6 +599,12 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 },
             }
         }
+        Node::Image(g) => Props {
+            exactness: Field,
+            lipschitz: crate::image::IMAGE_LIPSCHITZ,
+            bounds: g.bounds(),
+            range: FULL,
+        },
         Node::Grid(g) => Props {
             exactness: g.exactness(),
             lipschitz: g.lipschitz(),

@@ -31,7 +31,7 @@ const MAGIC: &[u8; 8] = b"SDFSHAPE";
 const VERSION: u32 = 2;
 
 /// The node kinds in tag order ([`Shape::kind`] names).
-pub const TAGS: [&str; 47] = [
+pub const TAGS: [&str; 50] = [
     "sphere",
     "box",
     "round_box",
@@ -79,6 +79,9 @@ pub const TAGS: [&str; 47] = [
     "binary",
     "color",
     "outline",
+    "image",
+    "rounded_x",
+    "vesica",
 ];
 
 fn refused(reason: String) -> ShapeError {
@@ -157,6 +160,8 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
             | Node::TriPrism { radius, height } => w.f32s(&[*radius, *height]),
             Node::InfiniteCylinder { radius } => w.f32(*radius),
             Node::Rectangle { size } => w.f32s(&[size.x, size.y]),
+            Node::RoundedX { width, radius } => w.f32s(&[*width, *radius]),
+            Node::Vesica { radius, distance } => w.f32s(&[*radius, *distance]),
             Node::Polygon { points } => {
                 w.u32(points.len() as u32);
                 for p in points {
@@ -327,6 +332,16 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
                 w.0.extend_from_slice(&(bytes.len() as u64).to_le_bytes());
                 w.0.extend_from_slice(&bytes);
             }
+            Node::Image(field) => {
+                let (width, height) = field.dimensions();
+                w.u32(width);
+                w.u32(height);
+                w.f32(field.pixel());
+                w.f32s(field.values());
+                let source = field.source().as_bytes();
+                w.u32(source.len() as u32);
+                w.0.extend_from_slice(source);
+            }
             Node::Var(axis) => w.0.push(match axis {
                 Axis::X => 0,
                 Axis::Y => 1,
@@ -484,6 +499,14 @@ fn read_node(
             height: r.f32()?,
         },
         "infinite_cylinder" => Node::InfiniteCylinder { radius: r.f32()? },
+        "rounded_x" => Node::RoundedX {
+            width: r.f32()?,
+            radius: r.f32()?,
+        },
+        "vesica" => Node::Vesica {
+            radius: r.f32()?,
+            distance: r.f32()?,
+        },
         "rectangle" => Node::Rectangle {
             size: Vec2::new(r.f32()?, r.f32()?),
         },
@@ -694,6 +717,20 @@ fn read_node(
                 usize::try_from(len).map_err(|_| refused(format!("a grid of {len} bytes")))?;
             let data = r.take(len)?;
             Node::Grid(grids(data).map_err(|e| refused(format!("voxel grid: {e}")))?)
+        }
+        "image" => {
+            let (width, height) = (r.u32()?, r.u32()?);
+            let pixel = r.f32()?;
+            let count = width as usize * height as usize;
+            if count > crate::image::MAX_IMAGE_PIXELS || count * 4 > r.bytes.len() {
+                return Err(refused(format!("an image of {width} × {height} pixels")));
+            }
+            let values = (0..count).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+            let len = r.u32()? as usize;
+            let source = String::from_utf8_lossy(r.take(len)?).into_owned();
+            let field = crate::image::ImageField::from_parts(width, height, pixel, values, source)
+                .map_err(|e| refused(format!("image: {e}")))?;
+            Node::Image(Arc::new(field))
         }
         "var" => Node::Var(match r.u8()? {
             0 => Axis::X,

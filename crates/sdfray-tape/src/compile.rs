@@ -940,6 +940,46 @@ impl Builder {
             )?,
             Node::Octahedron { size } => prim(self, Op::Octahedron, &[*size])?,
             Node::Rectangle { size } => self.rectangle(p, *size * 0.5)?,
+            Node::RoundedX { width, radius } => {
+                // Folded into the first quadrant, the distance to the arm
+                // from the origin to (w/2, w/2): p − (m, m), m = min(x + y, w)/2.
+                let ax = self.un(Op::Abs, p[0])?;
+                let ay = self.un(Op::Abs, p[1])?;
+                let s = self.bin(Op::Add, ax, ay)?;
+                let w = self.konst(*width)?;
+                let m = self.bin(Op::Min, s, w)?;
+                let m = self.mul_c(m, 0.5)?;
+                let dx = self.bin(Op::Sub, ax, m)?;
+                let dy = self.bin(Op::Sub, ay, m)?;
+                let dx2 = self.un(Op::Square, dx)?;
+                let dy2 = self.un(Op::Square, dy)?;
+                let l2 = self.bin(Op::Add, dx2, dy2)?;
+                let l = self.un(Op::Sqrt, l2)?;
+                self.add_c(l, -radius)?
+            }
+            Node::Vesica { radius, distance } => {
+                // Folded into the first quadrant: the tip (0, b) where
+                // (y − b)·d > x·b, otherwise the circle about (−d, 0).
+                let (r, d) = (*radius, *distance);
+                let b = (r * r - d * d).sqrt();
+                let ax = self.un(Op::Abs, p[0])?;
+                let ay = self.un(Op::Abs, p[1])?;
+                let ty = self.add_c(ay, -b)?;
+                let lhs = self.mul_c(ty, d)?;
+                let rhs = self.mul_c(ax, b)?;
+                let in_cone = self.bin(Op::Gt, lhs, rhs)?;
+                let ax2 = self.un(Op::Square, ax)?;
+                let ty2 = self.un(Op::Square, ty)?;
+                let t2 = self.bin(Op::Add, ax2, ty2)?;
+                let tip = self.un(Op::Sqrt, t2)?;
+                let cx = self.add_c(ax, d)?;
+                let cx2 = self.un(Op::Square, cx)?;
+                let ay2 = self.un(Op::Square, ay)?;
+                let c2 = self.bin(Op::Add, cx2, ay2)?;
+                let c = self.un(Op::Sqrt, c2)?;
+                let arc = self.add_c(c, -r)?;
+                self.select(in_cone, tip, arc)?
+            }
             Node::Polygon { points } => self.polygon(p, std::slice::from_ref(points))?,
             Node::Outline { loops } => self.polygon(p, loops)?,
             Node::InfiniteCylinder { radius } => {
@@ -966,7 +1006,19 @@ impl Builder {
                     });
                 self.raw(Op::Blobs, p, &[], Some(index as u32))?
             }
-            Node::Grid(grid) => {
+            Node::Grid(_) | Node::Image(_) => {
+                // An image is a grid field of the xy plane.
+                let grid: Arc<dyn sdfray_shape::GridField> = match shape.node() {
+                    Node::Image(image) => image.clone(),
+                    Node::Grid(grid) => grid.clone(),
+                    _ => {
+                        return Err(ShapeError::InvalidStructure {
+                            node: shape.kind(),
+                            reason: "was compiled as a grid".into(),
+                        })
+                    }
+                };
+                let grid = &grid;
                 let grids = &mut self.tables.grids;
                 let index = grids
                     .iter()
