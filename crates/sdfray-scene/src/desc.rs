@@ -622,7 +622,7 @@ macro_rules! shape_desc {
             /// an intersection of planes, `orient` a rotation,
             /// `circular_array` a union of rotated copies, `text` an outline.
             pub const EXPANDED: &'static [&'static str] =
-                &["dilate", "slab", "orient", "circular_array", "text"];
+                &["dilate", "slab", "orient", "circular_array", "text", "line"];
 
             /// The node's `type` tag (`"sphere"`, `"union"`, ...).
             #[must_use]

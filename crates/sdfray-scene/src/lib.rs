@@ -74,8 +74,12 @@
 //! | `blobs` | `points` ([[x, y, z], ...]) and/or `segments` ([[[ax, ay, az], [bx, by, bz]], ...]), `radius`, `energy` (1) (each one number, or a list of one per skeleton: points first, then segments), `threshold`, `falloff` (`"cubic"`, `"quartic"`, `"cauchy"`) |
 //! | `expr` | `expr`: a formula in x, y, z, e.g. `"sqrt(x*x + y*y + z*z) - 1"` |
 //! | `vm` | `path`: a `.vm` file, relative to the scene file's folder and under it (below) |
+//! | `rounded_x` | `width`, `radius` (2D: Quilez's rounded X) |
+//! | `vesica` | `radius`, `distance` (2D: the lens of two circles about `(±distance, 0)`) |
+//! | `line` | `normal` ([x, y], towards the inside), `point` ([0, 0]) (2D: fogleman/sdf's half-plane) |
+//! | `image` | `path`: a PNG file, relative to the scene file's folder and under it; `width` *or* `height` (default height 1); `threshold` (0.5); `invert` (false) (2D: the mask's signed distance grid) |
 //!
-//! A file a node refers to (`vm`) must lie under the scene file's folder
+//! A file a node refers to (`vm`, `image`, a `text` node's `font`) must lie under the scene file's folder
 //! (for text, the `base_dir` given), once `..` and symbolic links are
 //! resolved: an absolute path, a `../` climb or a link leading out is
 //! [`SceneError::Refused`] before the file is opened, unless it lies under a

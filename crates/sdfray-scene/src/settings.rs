@@ -581,6 +581,7 @@ mod tests {
             refine: Some("itp".into()),
             cone_tile: Some(8),
             background: Some([1.0, 0.0, 0.0]),
+            up: Some("z".into()),
             ..RenderSettings::default()
         };
         let json = serde_json::to_value(full.to_desc()).unwrap();
@@ -622,6 +623,33 @@ mod tests {
             err.contains("unknown parameter `omeag`") && err.contains("omega"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn an_up_axis_turns_the_sky_and_the_key_light() {
+        let mut s = RenderSettings {
+            up: Some("z".into()),
+            ..RenderSettings::default()
+        };
+        let o = s.options().unwrap();
+        assert_eq!(o.shading.up, Some(UpAxis::Z));
+        let key = sdfray_render::Light::key();
+        let turned = sdfray_render::Light::key_for(UpAxis::Z);
+        match (key.kind, turned.kind) {
+            (
+                sdfray_render::LightKind::Directional { direction: d },
+                sdfray_render::LightKind::Directional { direction: t },
+            ) => {
+                // y up becomes z up: (x, y, z) → (x, −z, y).
+                assert_eq!(t, glam::Vec3::new(d.x, -d.z, d.y));
+                assert!(t.z < 0.0, "the light still shines down");
+            }
+            _ => panic!("the key light is directional"),
+        }
+        assert_eq!(o.shading.lights, vec![turned]);
+        s.up = Some("up".into());
+        let err = s.options().unwrap_err();
+        assert!(err.contains("`up` = \"up\" is not an axis"), "{err}");
     }
 
     #[test]

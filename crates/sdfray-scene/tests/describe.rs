@@ -414,6 +414,12 @@ fn every_node() -> Vec<(&'static str, Shape)> {
             "slab",
             Shape::slab([Some(-1.0), None, Some(0.0)], [Some(1.0), None, None], 0.1).unwrap(),
         ),
+        ("rounded_x", Shape::rounded_x(1.2, 0.1).unwrap()),
+        ("vesica", Shape::vesica(1.0, 0.3).unwrap()),
+        (
+            "line",
+            Shape::line(glam::Vec2::new(1.0, 1.0), glam::Vec2::new(0.0, 0.5)).unwrap(),
+        ),
     ]
 }
 
@@ -425,7 +431,7 @@ fn every_node_type_round_trips() {
     }
     let all = Shape::union_all(parts.iter().map(|(_, s)| s.clone()).collect(), 0.0).unwrap();
     let desc = round_trip("everything", &all);
-    // Every type of the schema but `vm` (a file reference) is written.
+    // Every type of the schema but `vm` and `image` (file references) is written.
     let mut seen = std::collections::BTreeSet::new();
     let mut stack = vec![&desc];
     while let Some(d) = stack.pop() {
@@ -434,7 +440,10 @@ fn every_node_type_round_trips() {
     }
     for name in ShapeDesc::TYPE_NAMES {
         assert!(
-            *name == "vm" || ShapeDesc::EXPANDED.contains(name) || seen.contains(name),
+            *name == "vm"
+                || *name == "image"
+                || ShapeDesc::EXPANDED.contains(name)
+                || seen.contains(name),
             "no `{name}` node was written"
         );
     }

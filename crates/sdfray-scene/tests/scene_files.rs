@@ -144,6 +144,11 @@ fn every_node_json(vm_path: &str) -> String {
         format!(r#"{{"type": "wrap_around", "x0": -1, "x1": 1, "shape": {s}}}"#),
         format!(r#"{{"type": "transition_linear", "ease": "out_sine", "children": [{s}, {s}]}}"#),
         format!(r#"{{"type": "transition_radial", "r1": 2, "children": [{s}, {s}]}}"#),
+        r#"{"type": "rounded_x", "width": 1.2, "radius": 0.1}"#.into(),
+        r#"{"type": "vesica", "radius": 1, "distance": 0.4}"#.into(),
+        r#"{"type": "line", "normal": [0, 1], "point": [0, -1]}"#.into(),
+        r#"{"type": "image", "path": "models/mask.png", "width": 2, "threshold": 0.4, "invert": true}"#
+            .into(),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -210,7 +215,18 @@ const EVERY_KIND: &[&str] = &[
     "wrap_around",
     "transition_linear",
     "transition_radial",
+    "rounded_x",
+    "vesica",
+    "plane",
+    "image",
 ];
+
+/// A 4 × 3 mask, dark in its middle row (inside, with `invert`).
+fn write_mask(path: &Path) {
+    image::GrayImage::from_fn(4, 3, |_, y| image::Luma([if y == 1 { 0 } else { 255 }]))
+        .save(path)
+        .unwrap();
+}
 
 #[test]
 fn every_node_type_builds() {
@@ -219,6 +235,7 @@ fn every_node_type_builds() {
     std::fs::write(dir.join("models/ball.vm"), SPHERE_VM).unwrap();
     std::fs::create_dir_all(dir.join("fonts")).unwrap();
     std::fs::write(dir.join("fonts/face.otf"), sdfray_shape::text::DEFAULT_FONT).unwrap();
+    write_mask(&dir.join("models/mask.png"));
     let path = dir.join("every.json");
     std::fs::write(&path, every_node_json("models/ball.vm")).unwrap();
 
@@ -298,6 +315,8 @@ fn the_same_scene_builds_from_toml() {
     std::fs::write(dir.join("ball.vm"), SPHERE_VM).unwrap();
     std::fs::create_dir_all(dir.join("fonts")).unwrap();
     std::fs::write(dir.join("fonts/face.otf"), sdfray_shape::text::DEFAULT_FONT).unwrap();
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    write_mask(&dir.join("models/mask.png"));
     let toml = SceneFile::parse(&every_node_json("ball.vm"), Format::Json)
         .unwrap()
         .to_toml_string()
@@ -1054,4 +1073,61 @@ fn eases_and_transitions_refuse_bad_input_by_name_and_place() {
             .to_string();
         assert!(e.contains(want) && e.contains("shape"), "{e}");
     }
+}
+
+#[test]
+fn an_up_axis_turns_the_default_camera_and_key_light() {
+    let dir = Path::new(".");
+    let shape = "[shape]\ntype = \"sphere\"\nradius = 1\n";
+    let z_up = load_str(&format!("[render]\nup = \"z\"\n{shape}"), Format::Toml, dir).unwrap();
+    // The default camera at [0, 0, 5] with y up, turned y → z: at [0, −5, 0], z up.
+    assert_eq!(z_up.camera.position, [0.0, -5.0, 0.0]);
+    assert_eq!(z_up.camera.up, Some([0.0, 0.0, 1.0]));
+    let key = Light::default_key();
+    let turned = Light::default_key_for(sdfray_render::UpAxis::Z);
+    assert_eq!(z_up.lights, vec![turned]);
+    match (key.kind, turned.kind) {
+        (LightKind::Directional { direction: d }, LightKind::Directional { direction: t }) => {
+            assert_eq!(t, [d[0], -d[2], d[1]]);
+        }
+        _ => panic!("the key light is directional"),
+    }
+    // A camera without `up` takes the axis; one with it keeps its own, and
+    // lights written in the file stay as written.
+    let written = load_str(
+        &format!(
+            "[render]\nup = \"z\"\n[camera]\nposition = [3, -4, 1]\n[[lights]]\ndirection = [0, 0, -1]\n{shape}"
+        ),
+        Format::Toml,
+        dir,
+    )
+    .unwrap();
+    assert_eq!(written.camera.up, Some([0.0, 0.0, 1.0]));
+    assert_eq!(written.camera.position, [3.0, -4.0, 1.0]);
+    assert_eq!(
+        written.lights[0].kind,
+        LightKind::Directional {
+            direction: [0.0, 0.0, -1.0]
+        }
+    );
+    let own = load_str(
+        &format!("[render]\nup = \"z\"\n[camera]\nup = [0, 1, 0]\n{shape}"),
+        Format::Toml,
+        dir,
+    )
+    .unwrap();
+    assert_eq!(own.camera.up, Some([0.0, 1.0, 0.0]));
+    // Without the setting nothing moves.
+    let plain = load_str(shape, Format::Toml, dir).unwrap();
+    assert_eq!(plain.camera.position, [0.0, 0.0, 5.0]);
+    assert_eq!(plain.lights, vec![Light::default_key()]);
+    // A bad axis is an error at `render.up`.
+    let e = load_str(
+        &format!("[render]\nup = \"upwards\"\n{shape}"),
+        Format::Toml,
+        dir,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("render.up") && e.contains("not an axis"), "{e}");
 }

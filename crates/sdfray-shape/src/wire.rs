@@ -832,8 +832,13 @@ mod tests {
             .union(&Shape::polygon(vec![Vec2::ZERO, Vec2::X, Vec2::Y]).unwrap())
             .union(&Shape::infinite_cylinder(0.2).unwrap())
             .union(&Shape::text("Ab", None, 1.0, Some(0.01)).unwrap());
+        let mask = [true, false, true, true, true, false];
+        let image = crate::image::ImageField::from_mask(&mask, 3, 2, 0.25, "a mask").unwrap();
         let parts = vec![
             shared.clone(),
+            Shape::image(image),
+            Shape::rounded_x(1.0, 0.1).unwrap(),
+            Shape::vesica(1.0, 0.5).unwrap(),
             Shape::cube(v(1.0, 2.0, 3.0)).unwrap(),
             Shape::round_box(v(1.0, 1.0, 1.0), 0.1).unwrap(),
             Shape::torus(1.0, 0.25).unwrap(),
