@@ -570,7 +570,8 @@ class Image2D:
     def __init__(self, arrays: dict[str, Any]) -> None:
         self.rgb: npt.NDArray[np.uint8] = arrays["rgb"]
         self.distance: npt.NDArray[np.float32] = arrays["distance"]
-        self.view: tuple[float, float, float, float] = tuple(round(float(v), 6) for v in arrays["view"])  # type: ignore[assignment]
+        x0, y0, x1, y1 = (round(float(v), 6) for v in arrays["view"])
+        self.view: tuple[float, float, float, float] = (x0, y0, x1, y1)
         self.band: float = float(arrays["band"])
 
     @property
@@ -622,9 +623,10 @@ def render_2d(
     native = _native_of(shape)
     w = integer(width, "width")
     h = w if height is None else integer(height, "height")
-    box = None
+    box: tuple[float, float, float, float] | None = None
     if bounds is not None:
         if not (isinstance(bounds, (tuple, list)) and len(bounds) == 4):
             raise type_error("bounds", "a tuple (x0, y0, x1, y1)", bounds)
-        box = tuple(number(v, "bounds") for v in bounds)
+        x0, y0, x1, y1 = (number(v, "bounds") for v in bounds)
+        box = (x0, y0, x1, y1)
     return Image2D(_native.render_2d(native, w, h, box))
