@@ -2098,3 +2098,115 @@ specular = 0.1
     );
     assert!(!dir.path().join("x.png").exists());
 }
+
+#[test]
+fn two_d_scenes_render_as_distance_images() {
+    let (dir, path) = scene_file(
+        "flat.toml",
+        "[render]\nwidth = 64\nheight = 48\n[shape]\ntype = \"difference\"\nchildren = [\n  { type = \"rectangle\", size = [2, 1] },\n  { type = \"vesica\", radius = 0.4, distance = 0.2 },\n]\n",
+    );
+    let out = dir.path().join("flat.png");
+    let o = sdfray(&["render", s(&path), "-o", s(&out)]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("2D image 64x48"), "{}", stdout(&o));
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (64, 48));
+    // The view is the rectangle's box grown by 0.2 on each side, widened to
+    // 4:3: x from -1.2 to 1.2. The centre is in the hole (outside: warm), a
+    // point in the bar inside (cool), a corner outside.
+    let px = |x: f32, y: f32| {
+        let (w, h) = (2.4f32, 1.8f32);
+        let i = ((x + 1.2) / w * 64.0) as u32;
+        let j = ((0.9 - y) / h * 48.0) as u32;
+        img.get_pixel(i, j).0
+    };
+    let warm = |c: [u8; 3]| c[0] > c[2];
+    assert!(warm(px(0.05, 0.05)), "the hole");
+    assert!(!warm(px(-0.8, 0.0)), "the bar");
+    assert!(warm(px(-1.15, 0.85)), "a corner");
+    // 3D-only outputs are refused; --view 3d traces the prism instead.
+    let o = sdfray(&[
+        "render",
+        s(&path),
+        "-o",
+        s(&out),
+        "--depth",
+        s(&dir.path().join("d.npy")),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("--depth is for 3D renders"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sdfray(&["render", s(&path), "-o", s(&out), "--view", "3d"]);
+    assert_ok(&o);
+    assert!(!stdout(&o).contains("2D image"));
+    let o = sdfray(&["render", s(&path), "-o", s(&out), "--bounds-2d", "0,0,1,1"]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("x -0.16666"), "{}", stdout(&o));
+    let o = sdfray(&["render", s(&path), "-o", s(&out), "--bounds-2d", "1,0,0,1"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("X0 < X1"),
+        "{}",
+        stderr(&o)
+    );
+    // A 3D shape with --view 2d is refused with the reason.
+    let (sdir, sphere) = scene_file("ball.toml", SPHERE);
+    let o = sdfray(&[
+        "render",
+        s(&sphere),
+        "-o",
+        s(&sdir.path().join("b.png")),
+        "--view",
+        "2d",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("needs a 2D shape"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sdfray(&["info", s(&path)]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("vesica"), "{}", stdout(&o));
+}
+
+#[test]
+fn a_world_up_axis_turns_the_default_camera_sky_and_light() {
+    let text =
+        "[render]\nwidth = 40\nheight = 40\n[shape]\ntype = \"torus\"\nmajor = 0.8\nminor = 0.3\n";
+    let (dir, path) = scene_file("t.toml", text);
+    let y = dir.path().join("y.png");
+    assert_ok(&sdfray(&["render", s(&path), "-o", s(&y)]));
+    // The same scene turned to z up (the torus about z: its ring in xy).
+    let turned = "[render]\nwidth = 40\nheight = 40\nup = \"z\"\n[shape]\ntype = \"rotate\"\naxis = [1, 0, 0]\ndegrees = 90\nshape = { type = \"torus\", major = 0.8, minor = 0.3 }\n";
+    let (zdir, zpath) = scene_file("z.toml", turned);
+    let z = zdir.path().join("z.png");
+    assert_ok(&sdfray(&["render", s(&zpath), "-o", s(&z)]));
+    let a = image::open(&y).unwrap().to_rgb8();
+    let b = image::open(&z).unwrap().to_rgb8();
+    let worst = a
+        .pixels()
+        .zip(b.pixels())
+        .flat_map(|(p, q)| (0..3).map(move |c| (i32::from(p[c]) - i32::from(q[c])).abs()))
+        .max()
+        .unwrap();
+    assert!(worst <= 2, "the turned scene differs by {worst}");
+    // The flag does the same, and a bad axis is an error.
+    let f = zdir.path().join("f.png");
+    let (_fdir, flagged) = scene_file("f.toml", &turned.replace("up = \"z\"\n", ""));
+    assert_ok(&sdfray(&[
+        "render",
+        s(&flagged),
+        "-o",
+        s(&f),
+        "--world-up",
+        "z",
+    ]));
+    assert_eq!(std::fs::read(&f).unwrap(), std::fs::read(&z).unwrap());
+    let o = sdfray(&["render", s(&flagged), "-o", s(&f), "--world-up", "w"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("is not an axis"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -357,12 +357,12 @@ fn distance_transform(feature: &[bool], w: usize, h: usize) -> Vec<f64> {
     let mut out = vec![0.0; w.max(h)];
     // Down each column, then along each row.
     for x in 0..w {
-        for y in 0..h {
-            line[y] = grid[y * w + x];
+        for (y, l) in line[..h].iter_mut().enumerate() {
+            *l = grid[y * w + x];
         }
         envelope(&line[..h], &mut out[..h], &mut sites, &mut starts);
-        for y in 0..h {
-            grid[y * w + x] = out[y];
+        for (y, &o) in out[..h].iter().enumerate() {
+            grid[y * w + x] = o;
         }
     }
     for y in 0..h {
