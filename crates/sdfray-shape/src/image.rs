@@ -207,7 +207,7 @@ impl ImageField {
                 values.len()
             )));
         }
-        if !(pixel.is_finite() && pixel > 0.0) || !values.iter().all(|v| v.is_finite()) {
+        if !(pixel.is_finite() && pixel > 0.0 && values.iter().all(|v| v.is_finite())) {
             return Err(bad("a non-finite pixel size or value".into()));
         }
         Ok(ImageField {
