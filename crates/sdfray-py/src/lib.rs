@@ -43,7 +43,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(polygon, m)?)?;
     m.add_function(wrap_pyfunction!(outline, m)?)?;
     m.add_function(wrap_pyfunction!(text, m)?)?;
-    m.add_function(wrap_pyfunction!(image, m)?)?;
+    m.add_function(wrap_pyfunction!(crate::shape::image, m)?)?;
     m.add_function(wrap_pyfunction!(rounded_x, m)?)?;
     m.add_function(wrap_pyfunction!(vesica, m)?)?;
     m.add_function(wrap_pyfunction!(line, m)?)?;
