@@ -443,6 +443,7 @@ def render(
     ``camera`` the default one is turned to it (``up="z"`` for fogleman/sdf's
     z-up models; default: y up, the sky following the camera's up).
 
+    >>> import sdfray as sr
     >>> z_up = sr.render(sr.sphere(1), None, 16, 16, up="z")
     >>> y_up = sr.render(sr.sphere(1), None, 16, 16)
     >>> bool(abs(z_up.rgb.astype(int) - y_up.rgb.astype(int)).max() <= 1)

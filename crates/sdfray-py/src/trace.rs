@@ -218,14 +218,15 @@ fn grid2<'py, T: numpy::Element>(
 /// `device` is `"cpu"` (the default) or `"gpu"`: the GPU traces (see
 /// `sdfray_gpu::check_render` for what it refuses), the CPU shades.
 #[pyfunction]
-#[pyo3(signature = (shape, position, look_at, up, fov, width, height, orthographic=None, window=None, device=None, **kwargs))]
+#[pyo3(signature = (shape, position, look_at, camera_up, fov, width, height, orthographic=None, window=None, device=None, **kwargs))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
     py: Python<'py>,
     shape: &NativeShape,
     position: [f32; 3],
     look_at: [f32; 3],
-    up: [f32; 3],
+    // Not `up`: that keyword is the world's up axis, a render setting.
+    camera_up: [f32; 3],
     fov: f32,
     width: u32,
     height: u32,
@@ -243,7 +244,7 @@ pub fn render<'py>(
         width,
         height,
     });
-    let cam = camera(position, look_at, up, fov, orthographic);
+    let cam = camera(position, look_at, camera_up, fov, orthographic);
     let gpu = match device {
         None | Some("cpu") => None,
         Some("gpu") => {
