@@ -48,6 +48,11 @@ __all__ = [
     "camera_rays",
     "render",
     "check_window",
+    "image",
+    "line",
+    "render_2d",
+    "rounded_x",
+    "vesica",
     "write_png",
     "encode_png",
     "write_depth",
@@ -136,6 +141,10 @@ def rectangle(size: tuple[float, float]) -> NativeShape: ...
 def polygon(points: list[tuple[float, float]]) -> NativeShape: ...
 def outline(loops: list[list[tuple[float, float]]]) -> NativeShape: ...
 def text(string: str, font: str | None, size: float, tolerance: float | None) -> NativeShape: ...
+def rounded_x(width: float, radius: float) -> NativeShape: ...
+def vesica(radius: float, distance: float) -> NativeShape: ...
+def line(normal: tuple[float, float], point: tuple[float, float]) -> NativeShape: ...
+def image(path: str, width: float | None, height: float | None, threshold: float, invert: bool) -> NativeShape: ...
 def slab(
     lo: tuple[float | None, float | None, float | None],
     hi: tuple[float | None, float | None, float | None],
@@ -183,7 +192,7 @@ def render(
     shape: NativeShape,
     position: _Vec3,
     look_at: _Vec3,
-    up: _Vec3,
+    camera_up: _Vec3,
     fov: float,
     width: int,
     height: int,
@@ -191,6 +200,9 @@ def render(
     window: tuple[int, int, int, int] | None = None,
     device: str | None = None,
     **kwargs: Any,
+) -> dict[str, Any]: ...
+def render_2d(
+    shape: NativeShape, width: int, height: int, bounds: tuple[float, float, float, float] | None = None
 ) -> dict[str, Any]: ...
 def check_window(
     shape: NativeShape, width: int, height: int, window: tuple[int, int, int, int], **kwargs: Any

@@ -218,14 +218,15 @@ fn grid2<'py, T: numpy::Element>(
 /// `device` is `"cpu"` (the default) or `"gpu"`: the GPU traces (see
 /// `sdfray_gpu::check_render` for what it refuses), the CPU shades.
 #[pyfunction]
-#[pyo3(signature = (shape, position, look_at, up, fov, width, height, orthographic=None, window=None, device=None, **kwargs))]
+#[pyo3(signature = (shape, position, look_at, camera_up, fov, width, height, orthographic=None, window=None, device=None, **kwargs))]
 #[allow(clippy::too_many_arguments)]
 pub fn render<'py>(
     py: Python<'py>,
     shape: &NativeShape,
     position: [f32; 3],
     look_at: [f32; 3],
-    up: [f32; 3],
+    // Not `up`: that keyword is the world's up axis, a render setting.
+    camera_up: [f32; 3],
     fov: f32,
     width: u32,
     height: u32,
@@ -243,7 +244,7 @@ pub fn render<'py>(
         width,
         height,
     });
-    let cam = camera(position, look_at, up, fov, orthographic);
+    let cam = camera(position, look_at, camera_up, fov, orthographic);
     let gpu = match device {
         None | Some("cpu") => None,
         Some("gpu") => {
@@ -265,6 +266,40 @@ pub fn render<'py>(
     })?
     .map_err(render_error)?;
     rendered_dict(py, rendered)
+}
+
+/// A 2D shape's field over the xy plane as a signed-distance colour map:
+/// `rgb` `(H, W, 3)` uint8, `distance` `(H, W)` float32, the `view`
+/// `(x0, y0, x1, y1)` it shows and the `band` spacing.
+#[pyfunction]
+#[pyo3(signature = (shape, width, height, bounds=None))]
+pub fn render_2d<'py>(
+    py: Python<'py>,
+    shape: &NativeShape,
+    width: u32,
+    height: u32,
+    bounds: Option<[f32; 4]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let view = bounds.map(|[x0, y0, x1, y1]| sdfray_render::PlanarView {
+        min: glam::Vec2::new(x0, y0),
+        max: glam::Vec2::new(x1, y1),
+    });
+    if let Some(v) = &view {
+        v.validate().map_err(render_error)?;
+    }
+    let view = view.map(|v| v.with_aspect(width, height));
+    let image = py
+        .detach(|| sdfray_render::render_planar(&shape.shape, width, height, view))
+        .map_err(render_error)?;
+    let (h, w) = (height as usize, width as usize);
+    let rgb: Vec<u8> = image.canvas.pixels.iter().flatten().copied().collect();
+    let out = PyDict::new(py);
+    out.set_item("rgb", grid3(py, rgb, h, w)?)?;
+    out.set_item("distance", grid2(py, image.distance, h, w)?)?;
+    let v = image.view;
+    out.set_item("view", (v.min.x, v.min.y, v.max.x, v.max.y))?;
+    out.set_item("band", image.band)?;
+    Ok(out)
 }
 
 /// Checks that `window` (x, y, width, height) of a `width × height` render

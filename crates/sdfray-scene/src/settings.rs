@@ -13,7 +13,7 @@
 //! [`RenderSettings::options`] then turns the settings into the renderer's
 //! [`RenderOptions`], for every front end alike.
 
-use sdfray_render::{Background, RenderOptions, Shading};
+use sdfray_render::{Background, RenderOptions, Shading, UpAxis};
 use sdfray_trace::{Method, NormalMethod, Refiner, Settings};
 use serde::{Deserialize, Serialize};
 
@@ -386,6 +386,12 @@ settings! {
     ao: image set bool = Shading::default().ambient_occlusion;
     /// Linear RGB colour of rays that miss; default none: the sky gradient.
     background: image opt [f32; 3] = None;
+    /// The world's up axis, `"x"`, `"y"`, `"z"`, `"-x"`, `"-y"` or `"-z"`:
+    /// the sky gradient, the ambient term and the default key light follow
+    /// it, and a scene's camera takes it as its default `up` (`"z"` for
+    /// fogleman/sdf's z-up models); default none: y up, the sky following
+    /// the camera's up vector.
+    up: image opt String = None;
     /// Strength of the sky light; default 0.35.
     ambient: image set f32 = Shading::default().ambient;
     /// Strength of the highlight; default 0.25.
@@ -515,6 +521,21 @@ impl RenderSettings {
         Ok(s)
     }
 
+    /// The `up` setting as an axis (`None` when not set), or why the name is
+    /// not one.
+    pub fn up_axis(&self) -> Result<Option<UpAxis>, String> {
+        self.up
+            .as_deref()
+            .map(|name| {
+                UpAxis::from_name(name).ok_or_else(|| {
+                    format!(
+                        "`up` = {name:?} is not an axis: expected \"x\", \"y\", \"z\", \"-x\", \"-y\" or \"-z\""
+                    )
+                })
+            })
+            .transpose()
+    }
+
     /// The renderer's options (with the default lights: callers set the
     /// scene's), every setting checked.
     pub fn options(&self) -> Result<RenderOptions, String> {
@@ -532,6 +553,10 @@ impl RenderSettings {
         shading.specular = self.specular;
         if let Some(bg) = self.background {
             shading.background = Background::Solid(glam::Vec3::from(bg));
+        }
+        if let Some(up) = self.up_axis()? {
+            shading.up = Some(up);
+            shading.lights = vec![sdfray_render::Light::key_for(up)];
         }
         shading.validate().map_err(|e| e.to_string())?;
         Ok(options)
@@ -556,6 +581,7 @@ mod tests {
             refine: Some("itp".into()),
             cone_tile: Some(8),
             background: Some([1.0, 0.0, 0.0]),
+            up: Some("z".into()),
             ..RenderSettings::default()
         };
         let json = serde_json::to_value(full.to_desc()).unwrap();
@@ -597,6 +623,33 @@ mod tests {
             err.contains("unknown parameter `omeag`") && err.contains("omega"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn an_up_axis_turns_the_sky_and_the_key_light() {
+        let mut s = RenderSettings {
+            up: Some("z".into()),
+            ..RenderSettings::default()
+        };
+        let o = s.options().unwrap();
+        assert_eq!(o.shading.up, Some(UpAxis::Z));
+        let key = sdfray_render::Light::key();
+        let turned = sdfray_render::Light::key_for(UpAxis::Z);
+        match (key.kind, turned.kind) {
+            (
+                sdfray_render::LightKind::Directional { direction: d },
+                sdfray_render::LightKind::Directional { direction: t },
+            ) => {
+                // y up becomes z up: (x, y, z) → (x, −z, y).
+                assert_eq!(t, glam::Vec3::new(d.x, -d.z, d.y));
+                assert!(t.z < 0.0, "the light still shines down");
+            }
+            _ => panic!("the key light is directional"),
+        }
+        assert_eq!(o.shading.lights, vec![turned]);
+        s.up = Some("up".into());
+        let err = s.options().unwrap_err();
+        assert!(err.contains("`up` = \"up\" is not an axis"), "{err}");
     }
 
     #[test]
