@@ -44,7 +44,7 @@ fn main() {
     let camera = Camera {
         position: Vec3::from(c.position),
         look_at: Vec3::from(c.look_at),
-        up: Vec3::from(c.up),
+        up: Vec3::from(c.up_vector()),
         fov: c.fov,
         projection: sdfray_trace::Projection::Perspective,
     };
