@@ -123,13 +123,7 @@ fn wgsl_module(
         settings.t_max,
         tape.len()
     );
-    let _ = write!(
-        s,
-        "const FLT_EPSILON: f32 = {};\nconst FLT_MIN_POSITIVE: f32 = {};\nconst SLOPE_CAP: f32 = {};\n\n",
-        l(f32::EPSILON),
-        l(f32::MIN_POSITIVE),
-        l(1.0f32 - 1e-4f32),
-    );
+    s.push_str(&crate::tracer::constants());
     s.push_str(lower::prelude(Lang::Wgsl));
     s.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
     s.push_str(include_str!("trace.wgsl"));

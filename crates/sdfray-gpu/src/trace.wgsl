@@ -49,9 +49,8 @@ const AUTO_RELAXED: u32 = 4u;
 
 // Samples a bracket refinement may take beyond the step cap.
 const BRACKET_SAMPLES: f32 = 96.0;
-const BETA_UP: f32 = 0.3;
-const BETA_TOP: f32 = 0.99;
-const BETA_DOWN: f32 = 0.8;
+// BETA_UP, BETA_TOP, BETA_DOWN and ACCELERATED_MAX_FACTOR come from
+// sdfray_trace, written in front of this file (`tracer::constants`).
 
 // The state of `sdfray_trace`'s `Ray`, with the NaN markers (`bracket_hi`,
 // `kept_t`) as flags.
@@ -340,7 +339,7 @@ fn accelerated(f: f32) -> bool {
         step = ri;
     } else {
         let denom = max(d + rp - ri, 1e-12);
-        step = ri + ray.omega * ri * (d - rp + ri) / denom;
+        step = min(ri + ray.omega * ri * (d - rp + ri) / denom, ACCELERATED_MAX_FACTOR * ri);
     }
     ray.plain = step <= ri;
     return propose(step);

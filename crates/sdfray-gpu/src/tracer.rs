@@ -139,6 +139,25 @@ const WORKGROUP: u32 = 64;
 /// current GPU, so no dispatch nears a driver's watchdog.
 const MAX_CHUNK: usize = 1 << 20;
 
+/// The constants `trace.wgsl` takes from the CPU's tracers (WGSL), each
+/// defined once in `sdfray_trace`.
+pub(crate) fn constants() -> String {
+    let l = |v: f32| lower::float_literal(Lang::Wgsl, v);
+    format!(
+        "const FLT_EPSILON: f32 = {};\nconst FLT_MIN_POSITIVE: f32 = {};\n\
+         const SLOPE_CAP: f32 = {};\nconst BETA_UP: f32 = {};\nconst BETA_TOP: f32 = {};\n\
+         const BETA_DOWN: f32 = {};\nconst ACCELERATED_MAX_FACTOR: f32 = {};\n\n",
+        l(f32::EPSILON),
+        l(f32::MIN_POSITIVE),
+        // `1.0 - 1e-4` as the CPU rounds it (f32 arithmetic, not exact decimals).
+        l(1.0f32 - 1e-4f32),
+        l(sdfray_trace::BETA_UP),
+        l(sdfray_trace::BETA_TOP),
+        l(sdfray_trace::BETA_DOWN),
+        l(sdfray_trace::ACCELERATED_MAX_FACTOR),
+    )
+}
+
 /// The whole tracing shader for `tape` and `method` (WGSL): constants,
 /// [`lower::prelude`], the lowered field, `trace.wgsl`, for `segment` the
 /// interval arithmetic, the lowered segment bound and `segment.wgsl`, for
@@ -146,15 +165,7 @@ const MAX_CHUNK: usize = 1 << 20;
 /// shape has no finite global bound: it proves crossings continuous), and
 /// `trace_main.wgsl`.
 pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
-    let mut src = String::new();
-    src.push_str(&format!(
-        "const FLT_EPSILON: f32 = {};\nconst FLT_MIN_POSITIVE: f32 = {};\n\
-         const SLOPE_CAP: f32 = {};\n\n",
-        lower::float_literal(Lang::Wgsl, f32::EPSILON),
-        lower::float_literal(Lang::Wgsl, f32::MIN_POSITIVE),
-        // `1.0 - 1e-4` as the CPU rounds it (f32 arithmetic, not exact decimals).
-        lower::float_literal(Lang::Wgsl, 1.0f32 - 1e-4f32),
-    ));
+    let mut src = constants();
     src.push_str(lower::prelude(Lang::Wgsl));
     if lower::has_blobs(tape) {
         src.push_str(lower::blobs_prelude());

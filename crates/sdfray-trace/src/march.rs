@@ -1016,9 +1016,9 @@ fn relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
 /// step and is multiplied by [`BETA_DOWN`] (down to half the setting) after
 /// each failed overlap test. On the suite this takes fewer evaluations than
 /// any fixed β on every scene (docs/benchmarks.md).
-const BETA_UP: f32 = 0.45;
-const BETA_TOP: f32 = 0.99;
-const BETA_DOWN: f32 = 0.8;
+pub const BETA_UP: f32 = 0.45;
+pub const BETA_TOP: f32 = 0.99;
+pub const BETA_DOWN: f32 = 0.8;
 
 /// The longest step of `accelerated`, as a multiple of the sample's distance
 /// `r`. With β = 1 its step is `2r/(1 + m)` for the secant slope `−m`, over
@@ -1027,7 +1027,7 @@ const BETA_DOWN: f32 = 0.8;
 /// another surface comes nearer. Capped at `2r` (the field is never assumed
 /// to grow), with [`BETA_UP`], the suite's scenes take as few or fewer
 /// evaluations (docs/benchmarks.md).
-const ACCELERATED_MAX_FACTOR: f32 = 2.0;
+pub const ACCELERATED_MAX_FACTOR: f32 = 2.0;
 
 /// Bálint & Valasek 2018: the step whose next sphere just touches the current one,
 /// relaxed by β (adapted per ray, see [`BETA_UP`]); first step and the step after a
