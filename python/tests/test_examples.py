@@ -15,7 +15,7 @@ import pytest
 import sdfray as sr
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-NAMES = ["blobby", "gearlike", "knurling", "weave", "customizable_box", "pawn", "text"]
+NAMES = ["blobby", "gearlike", "knurling", "weave", "customizable_box", "pawn", "text", "image"]
 SIZE = 28
 
 
