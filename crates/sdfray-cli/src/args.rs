@@ -71,14 +71,14 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
-/// Parses `X,Y,Z`.
-/// Parses `X0,Y0,X1,Y1`: four finite numbers.
-pub fn parse_rect(s: &str) -> Result<[f32; 4], String> {
+/// Parses `N` comma-separated finite numbers; `form` names them in errors
+/// (`X,Y,Z`).
+fn parse_numbers<const N: usize>(s: &str, count: &str, form: &str) -> Result<[f32; N], String> {
     let parts: Vec<&str> = s.split(',').collect();
-    if parts.len() != 4 {
-        return Err(format!("expected four numbers X0,Y0,X1,Y1, got `{s}`"));
+    if parts.len() != N {
+        return Err(format!("expected {count} numbers {form}, got `{s}`"));
     }
-    let mut v = [0.0; 4];
+    let mut v = [0.0; N];
     for (slot, p) in v.iter_mut().zip(parts) {
         *slot = p
             .trim()
@@ -87,27 +87,21 @@ pub fn parse_rect(s: &str) -> Result<[f32; 4], String> {
             .filter(|x| x.is_finite())
             .ok_or_else(|| format!("`{}` is not a finite number", p.trim()))?;
     }
+    Ok(v)
+}
+
+/// Parses `X0,Y0,X1,Y1`: four finite numbers.
+pub fn parse_rect(s: &str) -> Result<[f32; 4], String> {
+    let v = parse_numbers::<4>(s, "four", "X0,Y0,X1,Y1")?;
     if !(v[0] < v[2] && v[1] < v[3]) {
         return Err(format!("expected X0 < X1 and Y0 < Y1, got `{s}`"));
     }
     Ok(v)
 }
 
+/// Parses `X,Y,Z`.
 pub fn parse_vec3(s: &str) -> Result<[f32; 3], String> {
-    let parts: Vec<&str> = s.split(',').collect();
-    if parts.len() != 3 {
-        return Err(format!("expected three numbers X,Y,Z, got `{s}`"));
-    }
-    let mut v = [0.0; 3];
-    for (slot, p) in v.iter_mut().zip(parts) {
-        *slot = p
-            .trim()
-            .parse::<f32>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| format!("`{}` is not a finite number", p.trim()))?;
-    }
-    Ok(v)
+    parse_numbers::<3>(s, "three", "X,Y,Z")
 }
 
 fn parse_positive(s: &str) -> Result<f32, String> {

@@ -9,7 +9,6 @@ mod args;
 mod bake;
 mod bench;
 mod compare;
-mod gpu;
 mod info;
 mod job;
 mod mesh;

@@ -3,7 +3,6 @@
 //! here or on a Dask cluster (`--dask`, through the Python package).
 
 use crate::args::{Device, RenderArgs, ViewName};
-use crate::gpu::GpuTracer;
 use crate::job::{self, check_output};
 use crate::progress::Bar;
 use crate::report;
@@ -80,7 +79,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             let mut settings = job.options.settings.clone();
             settings.prune.clear();
             sdfray_gpu::check_settings(&tape, &settings).with_context(|| scene.file.clone())?;
-            Some(GpuTracer::open()?)
+            Some(sdfray_gpu::Gpu::new().context("--device gpu")?)
         }
         Device::Cpu => None,
     };

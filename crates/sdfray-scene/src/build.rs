@@ -448,44 +448,11 @@ pub const MAX_FONT_SIZE: u64 = 64 << 20;
 /// The font file of the `text` node at `path`, checked like every file a
 /// scene refers to.
 fn read_font(ctx: &Ctx, path: &str, file: &str) -> Result<Vec<u8>, SceneError> {
-    use std::io::Read;
-    let full = ctx.base_dir.join(file);
-    let at = crate::access::Reference {
-        file: ctx.file,
-        node_path: path,
-        node: "text",
-        written: file,
-    };
-    let allowed = crate::access::check(&full, ctx.base_dir, ctx.allow, &at)?;
-    let io = |message: String| SceneError::Io {
-        path: full.clone(),
-        message: format!(
-            "{message} (the font of {path} in {scene})",
-            scene = ctx.file
-        ),
-    };
-    let f = allowed.open(&at).map_err(|e| match e {
-        SceneError::Io { message, .. } => io(message),
-        other => other,
-    })?;
-    let size = f.metadata().map(|m| m.len()).unwrap_or(0);
-    if size > MAX_FONT_SIZE {
-        return Err(SceneError::TooLarge {
-            file: full.display().to_string(),
-            size,
-            limit: MAX_FONT_SIZE,
-        });
-    }
-    let mut bytes = Vec::new();
-    f.take(MAX_FONT_SIZE)
-        .read_to_end(&mut bytes)
-        .map_err(|e| io(format!("cannot read the file: {e}")))?;
-    sdfray_shape::text::check_font(&bytes, &full.display().to_string()).map_err(|source| {
-        SceneError::Shape {
-            file: ctx.file.to_string(),
-            node_path: path.to_string(),
-            source,
-        }
+    let (bytes, name) = read_referenced(ctx, path, file, "text", "font", MAX_FONT_SIZE)?;
+    sdfray_shape::text::check_font(&bytes, &name).map_err(|source| SceneError::Shape {
+        file: ctx.file.to_string(),
+        node_path: path.to_string(),
+        source,
     })?;
     Ok(bytes)
 }
@@ -496,19 +463,33 @@ pub const MAX_IMAGE_FILE_SIZE: u64 = 64 << 20;
 /// The PNG file of the `image` node at `path`, checked like every file a
 /// scene refers to, and its name as errors give it.
 fn read_image(ctx: &Ctx, path: &str, file: &str) -> Result<(Vec<u8>, String), SceneError> {
+    read_referenced(ctx, path, file, "image", "picture", MAX_IMAGE_FILE_SIZE)
+}
+
+/// The bytes of `file`, which the `node` at `path` refers to (as its
+/// `what`), checked like every file a scene refers to and read up to
+/// `limit` bytes, and the file's name as errors give it.
+fn read_referenced(
+    ctx: &Ctx,
+    path: &str,
+    file: &str,
+    node: &'static str,
+    what: &str,
+    limit: u64,
+) -> Result<(Vec<u8>, String), SceneError> {
     use std::io::Read;
     let full = ctx.base_dir.join(file);
     let at = crate::access::Reference {
         file: ctx.file,
         node_path: path,
-        node: "image",
+        node,
         written: file,
     };
     let allowed = crate::access::check(&full, ctx.base_dir, ctx.allow, &at)?;
     let io = |message: String| SceneError::Io {
         path: full.clone(),
         message: format!(
-            "{message} (the picture of {path} in {scene})",
+            "{message} (the {what} of {path} in {scene})",
             scene = ctx.file
         ),
     };
@@ -517,15 +498,15 @@ fn read_image(ctx: &Ctx, path: &str, file: &str) -> Result<(Vec<u8>, String), Sc
         other => other,
     })?;
     let size = f.metadata().map(|m| m.len()).unwrap_or(0);
-    if size > MAX_IMAGE_FILE_SIZE {
+    if size > limit {
         return Err(SceneError::TooLarge {
             file: full.display().to_string(),
             size,
-            limit: MAX_IMAGE_FILE_SIZE,
+            limit,
         });
     }
     let mut bytes = Vec::new();
-    f.take(MAX_IMAGE_FILE_SIZE)
+    f.take(limit)
         .read_to_end(&mut bytes)
         .map_err(|e| io(format!("cannot read the file: {e}")))?;
     Ok((bytes, full.display().to_string()))
