@@ -403,14 +403,7 @@ impl PreparedTracer<'_> {
             let usage_in = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
             let size_in = (chunk * std::mem::size_of::<RayIn>()) as u64;
             let size_out = (chunk * std::mem::size_of::<RayOut>()) as u64;
-            let mk = |label, size, usage| {
-                gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size,
-                    usage,
-                    mapped_at_creation: false,
-                })
-            };
+            let mk = |label, size, usage| gpu.buffer(label, size, usage);
             let params = mk(
                 "params",
                 std::mem::size_of::<Params>() as u64,
@@ -822,14 +815,7 @@ impl Gpu {
                     compilation_options: Default::default(),
                     cache: None,
                 });
-            let mk = |what, size, usage| {
-                self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(what),
-                    size,
-                    usage,
-                    mapped_at_creation: false,
-                })
-            };
+            let mk = |what, size, usage| self.buffer(what, size, usage);
             let params_buf = mk(
                 "eval params",
                 std::mem::size_of::<EvalParams>() as u64,
@@ -904,15 +890,24 @@ impl Gpu {
         Ok(bytemuck::pod_collect_to_vec(&out))
     }
 
+    /// An unmapped buffer of `size` bytes.
+    fn buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
     /// The two storage buffers of a tape's blob sets, filled.
     fn blob_buffers(&self, b: &lower::BlobBuffers) -> (wgpu::Buffer, wgpu::Buffer) {
         let mk = |label, bytes: &[u8]| {
-            let buf = self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: bytes.len() as u64,
-                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
+            let buf = self.buffer(
+                label,
+                bytes.len() as u64,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
             self.queue.write_buffer(&buf, 0, bytes);
             buf
         };
