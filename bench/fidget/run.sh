@@ -4,6 +4,11 @@
 # on this machine, and prints the fastest and median times of each, the peak
 # memory of sdfray's process, and how far sdfray's hit mask agrees with
 # Fidget's. Usage: run.sh [RUNS] (default 10 sdfray runs per shape and mode).
+# sdfray is timed twice: RUNS fresh processes of one render each ("cold": the
+# process maps its memory in as it renders), and one process rendering RUNS+1
+# frames of the same view, the first one dropped ("warm": as Fidget is timed,
+# after a warm-up render in the same process). MODES="prune" skips the
+# `--no-prune` renders (the colonnade takes about 40 s each without pruning).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$here/../.."
@@ -14,7 +19,7 @@ out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 "$here/target/release/fidget-side-by-side" "$out"
 for shape in sphere gyroid colonnade tanglecube; do
-  for mode in prune no-prune; do
+  for mode in ${MODES:-prune no-prune}; do
     flag=""
     [ "$mode" = no-prune ] && flag="--no-prune"
     for _ in $(seq "$runs"); do
@@ -30,6 +35,19 @@ def mm(k):
     v = sorted(r[k] for r in rows)
     return 'min %.1f ms, median %.1f ms' % (v[0], v[len(v) // 2])
 print('sdfray $shape ($mode): render %s (trace %s; normals and shading %s), %d pixels hit, peak RSS %.0f MiB' % (mm(2), mm(0), mm(1), rows[0][3], max(r[4] for r in rows) / 1024))"
+    rm -f "$out"/warm_*.json
+    "$root/target/release/sdfray" render "$here/$shape.toml" --allow-path "$root/scenes/suite" \
+      -o "$out/warm.png" --depth "$out/warm.npy" --normal-map "$out/warm_normals.png" \
+      --stats "$out/warm.json" --frames "$((runs + 1))" --orbit 0 $flag >/dev/null
+    python3 - "$out" <<'EOF'
+import glob, json, sys
+frames = sorted(glob.glob(sys.argv[1] + "/warm_*.json"))[1:]
+rows = [json.load(open(f)) for f in frames]
+def mm(k):
+    v = sorted(r[k] for r in rows)
+    return "min %.1f ms, median %.1f ms" % (v[0], v[len(v) // 2])
+print("  warm, in one process (%d frames after a first): render %s (trace %s)" % (len(rows), mm("time_ms"), mm("trace_ms")))
+EOF
     python3 - "$out/$shape.npy" "$out/$shape.mask" <<'EOF'
 import struct, sys
 # sdfray's depth (.npy float32, row 0 at the top) against Fidget's mask.

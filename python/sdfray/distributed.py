@@ -335,7 +335,15 @@ def _join_prune(reports: list[dict[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key in ("tiles", "tiles_empty"):
         out[key] = [sum(r[key][i] for r in reports) for i in range(len(first[key]))]
-    for key in ("slabs", "slabs_empty", "interval_evals", "chunks", "chunks_empty", "traced_tiles"):
+    for key in (
+        "slabs",
+        "slabs_empty",
+        "interval_evals",
+        "gradient_evals",
+        "chunks",
+        "chunks_empty",
+        "traced_tiles",
+    ):
         out[key] = sum(int(r[key]) for r in reports)
     out["tiles_empty_fraction"] = sum(out["tiles_empty"]) / max(sum(out["tiles"]), 1)
     out["slabs_empty_fraction"] = out["slabs_empty"] / max(out["slabs"], 1)

@@ -912,69 +912,42 @@ impl IntervalEvaluator {
     /// holding `∇f·u` at every point of it, `u` the unit direction from a to b.
     pub fn eval_segment(&mut self, a: Vec3, b: Vec3) -> DirInterval {
         let u = (b - a).normalize_or_zero();
-        let lo = a.min(b);
-        let hi = a.max(b);
-        let axis = |i: usize| DirInterval::new(Interval::new(lo[i], hi[i]), Interval::point(u[i]));
-        let (x, y, z) = (axis(0), axis(1), axis(2));
-        let tape = &self.tape;
-        let params = tape.params();
-        let blobs = tape.blobs();
-        let speed = 1.0f32;
-        // Which registers hold the untransformed coordinates (1, 2, 3 = x, y, z).
-        let var_of = &mut self.var_of;
-        for ins in tape.instrs() {
-            let [ra, rb, rc] = ins.args.map(|r| r as usize);
-            let out_var = match ins.op {
-                Op::VarX => 1,
-                Op::VarY => 2,
-                Op::VarZ => 3,
-                _ => 0,
-            };
-            let v = match ins.op {
-                Op::VarX => x,
-                Op::VarY => y,
-                Op::VarZ => z,
-                Op::Blobs if (var_of[ra], var_of[rb], var_of[rc]) == (1, 2, 3) => {
-                    // Blobs of the world point: the exact distance range of the
-                    // segment itself and the direction cosines (Galin et al. 2020).
-                    let (pa, pb, pc) = (self.dregs[ra], self.dregs[rb], self.dregs[rc]);
-                    let set = &blobs[ins.imm as usize];
-                    let value = Interval::blobs(set, pa.v, pb.v, pc.v);
-                    let slope = blob_segment_slope(set, a, b);
-                    DirInterval::new(value, Interval::new(-slope, slope))
-                }
-                op => {
-                    let (pa, pb, pc) = (self.dregs[ra], self.dregs[rb], self.dregs[rc]);
-                    let mut r =
-                        sdfray_tape::kernels::apply(op, pa, pb, pc, params, tape.tables(), ins.imm);
-                    if op.is_unit_lipschitz() {
-                        // 1-Lipschitz in its point: |d f/d t| ≤ |d p/d t|.
-                        let s = (pa.d.magnitude().powi(2)
-                            + pb.d.magnitude().powi(2)
-                            + pc.d.magnitude().powi(2))
-                        .sqrt()
-                            * speed;
-                        let s = up(up(s));
-                        // Valid whatever the formula's own derivative did (even NaN
-                        // from sqrt at 0): the primitive's gradient has norm ≤ 1.
-                        let (lo, hi) = if r.d.nan {
-                            (-s, s)
-                        } else {
-                            (r.d.lo.max(-s), r.d.hi.min(s))
-                        };
-                        r.d = if lo <= hi {
-                            Interval::new(lo, hi)
-                        } else {
-                            Interval::new(-s, s)
-                        };
-                    }
-                    r
-                }
-            };
-            self.dregs[ins.out as usize] = v;
-            var_of[ins.out as usize] = out_var;
+        dir_walk(
+            &self.tape,
+            &mut self.dregs,
+            &mut self.var_of,
+            (a.min(b), a.max(b)),
+            u,
+            Some((a, b)),
+        )
+    }
+
+    /// For any `tape` (given per call), over the box `b`: an interval
+    /// holding each partial derivative `∂f/∂x`, `∂f/∂y`, `∂f/∂z` at every
+    /// point of the box where `f` is differentiable, and a bound of how fast
+    /// `f` changes along each axis where it is not (a kink of `abs`, `min`,
+    /// `max`); an interval is flagged NaN (`nan`) where no such bound exists
+    /// (a pole, a jump, a NaN). So `|f(p) − f(q)| ≤ Σᵢ |pᵢ − qᵢ|·|gᵢ|` for
+    /// segments `pq` in the box, and along a unit direction `d` the field
+    /// changes at most at `Σᵢ |dᵢ|·|gᵢ|`: a Lipschitz bound of the whole box
+    /// (three directional walks, [`DirInterval`]).
+    pub fn eval_box_gradient(&mut self, tape: &Tape, b: &Aabb) -> [Interval; 3] {
+        let n = tape.reg_count();
+        if self.dregs.len() < n {
+            self.dregs.resize(n, DirInterval::konst(0.0));
+            self.var_of.resize(n, 0);
         }
-        self.dregs[tape.output() as usize]
+        [Vec3::X, Vec3::Y, Vec3::Z].map(|u| {
+            dir_walk(
+                tape,
+                &mut self.dregs,
+                &mut self.var_of,
+                (b.min, b.max),
+                u,
+                None,
+            )
+            .d
+        })
     }
 
     /// `λ_seg ≥ max |∇f·u|` on the segment from `a` to `b` (segment tracing's local bound).
@@ -986,4 +959,80 @@ impl IntervalEvaluator {
             d.magnitude()
         }
     }
+}
+
+/// Walks `tape` in directional intervals over the box `lo..=hi` (the
+/// coordinates' ranges), the point moving along the unit direction `u`: a
+/// range of `f` and an interval holding `∇f·u` over the box. With
+/// `segment` (its ends), blob sets of the world point take the exact
+/// distance range of that segment and its direction cosines (Galin et al.
+/// 2020); otherwise they, like every other instruction, take their
+/// [`DirInterval`] kernel.
+fn dir_walk(
+    tape: &Tape,
+    dregs: &mut [DirInterval],
+    var_of: &mut [u8],
+    (lo, hi): (Vec3, Vec3),
+    u: Vec3,
+    segment: Option<(Vec3, Vec3)>,
+) -> DirInterval {
+    let axis = |i: usize| DirInterval::new(Interval::new(lo[i], hi[i]), Interval::point(u[i]));
+    let (x, y, z) = (axis(0), axis(1), axis(2));
+    let params = tape.params();
+    let blobs = tape.blobs();
+    let speed = 1.0f32;
+    // Which registers hold the untransformed coordinates (1, 2, 3 = x, y, z).
+    for ins in tape.instrs() {
+        let [ra, rb, rc] = ins.args.map(|r| r as usize);
+        let out_var = match ins.op {
+            Op::VarX => 1,
+            Op::VarY => 2,
+            Op::VarZ => 3,
+            _ => 0,
+        };
+        let v = match (ins.op, segment) {
+            (Op::VarX, _) => x,
+            (Op::VarY, _) => y,
+            (Op::VarZ, _) => z,
+            (Op::Blobs, Some((a, b))) if (var_of[ra], var_of[rb], var_of[rc]) == (1, 2, 3) => {
+                // Blobs of the world point: the exact distance range of the
+                // segment itself and the direction cosines (Galin et al. 2020).
+                let (pa, pb, pc) = (dregs[ra], dregs[rb], dregs[rc]);
+                let set = &blobs[ins.imm as usize];
+                let value = Interval::blobs(set, pa.v, pb.v, pc.v);
+                let slope = blob_segment_slope(set, a, b);
+                DirInterval::new(value, Interval::new(-slope, slope))
+            }
+            (op, _) => {
+                let (pa, pb, pc) = (dregs[ra], dregs[rb], dregs[rc]);
+                let mut r =
+                    sdfray_tape::kernels::apply(op, pa, pb, pc, params, tape.tables(), ins.imm);
+                if op.is_unit_lipschitz() {
+                    // 1-Lipschitz in its point: |d f/d t| ≤ |d p/d t|.
+                    let s = (pa.d.magnitude().powi(2)
+                        + pb.d.magnitude().powi(2)
+                        + pc.d.magnitude().powi(2))
+                    .sqrt()
+                        * speed;
+                    let s = up(up(s));
+                    // Valid whatever the formula's own derivative did (even NaN
+                    // from sqrt at 0): the primitive's gradient has norm ≤ 1.
+                    let (lo, hi) = if r.d.nan {
+                        (-s, s)
+                    } else {
+                        (r.d.lo.max(-s), r.d.hi.min(s))
+                    };
+                    r.d = if lo <= hi {
+                        Interval::new(lo, hi)
+                    } else {
+                        Interval::new(-s, s)
+                    };
+                }
+                r
+            }
+        };
+        dregs[ins.out as usize] = v;
+        var_of[ins.out as usize] = out_var;
+    }
+    dregs[tape.output() as usize]
 }

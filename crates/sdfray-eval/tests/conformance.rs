@@ -463,6 +463,65 @@ fn segment_bound_is_never_exceeded() {
     }
 }
 
+/// The box gradient bounds every sampled change of the field over its box
+/// (a sampled Lipschitz check: `|f(p) − f(q)| ≤ Σᵢ |pᵢ − qᵢ|·|gᵢ|`), and
+/// holds the exact gradient at sampled points where that is finite.
+#[test]
+fn box_gradient_bounds_every_sampled_change() {
+    let mut rng = Rng::new(8);
+    let mut shapes = all_shapes();
+    shapes.extend(vm_models().into_iter().filter(|(n, _)| *n != "prospero.vm"));
+    let (mut finite, mut boxes) = (0usize, 0usize);
+    for (name, s) in shapes {
+        let t = tape(&s);
+        let mut eval = ScalarEvaluator::new(&t);
+        let mut grad = GradientEvaluator::new(&t);
+        let mut interval = IntervalEvaluator::new(&t);
+        for size in [1e-2f32, 0.1, 0.5] {
+            for _ in 0..25 {
+                let c = rng.point(2.0);
+                let half = Vec3::new(rng.unit(), rng.unit(), rng.unit()) * size;
+                let b = Aabb::new(c - half, c + half);
+                let g = interval.eval_box_gradient(&t, &b);
+                boxes += 1;
+                if g.iter().any(|g| g.nan || !g.magnitude().is_finite()) {
+                    continue;
+                }
+                finite += 1;
+                let m = Vec3::new(g[0].magnitude(), g[1].magnitude(), g[2].magnitude());
+                let pts = box_samples(&mut rng, &b, 24);
+                for w in pts.windows(2) {
+                    let (p, q) = (w[0], w[1]);
+                    let (fp, fq) = (eval.eval(p.x, p.y, p.z), eval.eval(q.x, q.y, q.z));
+                    if !(fp.is_finite() && fq.is_finite()) {
+                        continue;
+                    }
+                    let bound = ((p - q).abs() * m).element_sum();
+                    let slack = 1e-5 * (1.0 + fp.abs().max(fq.abs()));
+                    assert!(
+                        (fp - fq).abs() <= bound * 1.0001 + slack,
+                        "{name}: |f(p) − f(q)| = {} exceeds {bound} in {b:?} (p {p}, q {q}, g {g:?})",
+                        (fp - fq).abs()
+                    );
+                    let (_, d) = grad.eval(p);
+                    for i in 0..3 {
+                        if d[i].is_finite() {
+                            assert!(
+                                g[i].lo - 1e-4 <= d[i] && d[i] <= g[i].hi + 1e-4,
+                                "{name}: ∂f/∂x{i} = {} at {p} outside {:?}",
+                                d[i],
+                                g[i]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // Most boxes of these shapes have a finite bound: the test checks something.
+    assert!(finite * 2 > boxes, "only {finite} of {boxes} boxes bounded");
+}
+
 #[test]
 fn vm_models_load_and_agree_across_evaluators() {
     let mut rng = Rng::new(7);

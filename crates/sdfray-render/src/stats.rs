@@ -136,6 +136,9 @@ pub struct PruneReport {
     pub slabs_empty_fraction: f64,
     /// Interval evaluations of a tape over a box.
     pub interval_evals: u64,
+    /// Interval gradients of a depth chunk's tape over its box: segment
+    /// tracing's bound for every ray of the chunk.
+    pub gradient_evals: u64,
     /// Depth chunks of the finest tiles bounded, and those proved empty.
     pub chunks: u64,
     pub chunks_empty: u64,
@@ -157,6 +160,7 @@ impl From<&PruneStats> for PruneReport {
             slabs_empty: p.slabs_empty,
             slabs_empty_fraction: p.empty_slab_fraction(),
             interval_evals: p.interval_evals,
+            gradient_evals: p.gradient_evals,
             chunks: p.chunks,
             chunks_empty: p.chunks_empty,
             traced_tiles: p.traced_tiles,

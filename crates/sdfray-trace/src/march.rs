@@ -24,6 +24,11 @@ pub(crate) struct Ctx {
     pub scalar: ScalarEvaluator,
     pub segment: SegmentBatchEvaluator,
     pub gradient: GradientEvaluator,
+    /// Intervals of the field's partial derivatives over the region every
+    /// ray of the packet stays in (spatial pruning's depth chunk), all
+    /// finite: segment tracing then bounds each step with them
+    /// ([`region_bound`]) instead of bounding each segment.
+    pub region_gradient: Option<[Interval; 3]>,
 }
 
 impl Ctx {
@@ -34,6 +39,7 @@ impl Ctx {
             scalar: ScalarEvaluator::new(tape),
             segment: SegmentBatchEvaluator::new(tape),
             gradient: GradientEvaluator::new(tape),
+            region_gradient: None,
         }
     }
 
@@ -156,6 +162,9 @@ pub(crate) struct Ray {
     /// `t_acc` and the pending sample (a step shorter than the certified one
     /// was not possible), or of the bracket being refined; 0 when none.
     pub verify: f32,
+    /// Segment tracing in a region with a bound ([`Ctx::region_gradient`]):
+    /// the steps the ray took there with that bound.
+    pub region: u8,
     /// Minimum-error candidate (relaxed, force_hit).
     pub best_t: f32,
     pub best_err: f32,
@@ -185,6 +194,7 @@ impl Ray {
             kept_t: f32::NAN,
             kept_r: 0.0,
             verify: 0.0,
+            region: 0,
             best_t: t_min,
             best_err: f32::INFINITY,
             result: RayResult::MISS,
@@ -420,6 +430,22 @@ fn refill(active: &mut Vec<u32>, next: &mut usize, rays: usize, width: usize) {
     }
 }
 
+/// Steps a segment-tracing ray takes with a region's bound (spatial
+/// pruning's chunk) before it bounds its segments again: the region's bound
+/// saves a segment bound per step, and is often the tighter one over a short
+/// region, but where the ray runs nearly parallel to a surface the segment's
+/// bound along the ray is far tighter than the region's over every direction.
+const REGION_STEPS: u8 = 8;
+
+/// A bound of `|∇f·d|` over a region where the partial derivatives lie in
+/// `g` (finite): `Σᵢ |dᵢ|·|gᵢ|`, rounded up.
+#[inline]
+pub(crate) fn region_bound(g: &[Interval; 3], d: Vec3) -> f32 {
+    let s =
+        d.x.abs() * g[0].magnitude() + d.y.abs() * g[1].magnitude() + d.z.abs() * g[2].magnitude();
+    (s * (1.0 + 1e-5)).next_up()
+}
+
 /// Whether a `march-bisect` ray is taking fixed steps: past its first sample
 /// (which fixed its sign and step) and not bisecting.
 #[inline]
@@ -604,6 +630,55 @@ fn segment_round(
         }
         s.pending.push((k as u32, f));
     }
+    // With a bound of the region the packet is in (it holds on the rest of
+    // every ray's range, which ends where the region does), a ray takes it
+    // for up to `REGION_STEPS` steps where it places the next sample far
+    // enough: the bracket's midpoint, or a step of at least the minimum step.
+    // The others bound their segment as without it, and take the smaller of
+    // both bounds.
+    let region = ctx.region_gradient;
+    if let Some(g) = &region {
+        let mut keep = 0;
+        for j in 0..s.brackets.len() {
+            let k = s.brackets[j];
+            let ray = &mut rays[active[k as usize] as usize];
+            let lambda = region_bound(g, ray.dir).min(p.global_lipschitz);
+            let half = 0.5 * (ray.bracket_hi - ray.t_acc);
+            if ray.region < REGION_STEPS && ray.r_acc >= lambda * half {
+                ray.region += 1;
+                ray.verify = lambda;
+                bracket_sample(ray);
+            } else {
+                s.brackets[keep] = k;
+                keep += 1;
+            }
+        }
+        s.brackets.truncate(keep);
+        let mut keep = 0;
+        for j in 0..s.pending.len() {
+            let (k, f) = s.pending[j];
+            let ray = &mut rays[active[k as usize] as usize];
+            let lambda = region_bound(g, ray.dir).min(p.global_lipschitz);
+            if ray.region < REGION_STEPS && f >= lambda * p.min_step {
+                ray.region += 1;
+                let segment = ray.segment;
+                ray.segment = f32::INFINITY;
+                s.done[k as usize] = segment_step(p, ctx, ray, f, lambda, false);
+                // Where the region's bound is not taken, the segment grows on
+                // from where it was.
+                ray.segment = ray.segment.min(p.kappa * segment.max(p.min_step));
+            } else {
+                s.pending[keep] = (k, f);
+                keep += 1;
+            }
+        }
+        s.pending.truncate(keep);
+    }
+    // The smaller of a segment's bound and the region's.
+    let tighter = |lambda: f32, ray: &Ray| match &region {
+        Some(g) => lambda.min(region_bound(g, ray.dir)),
+        None => lambda,
+    };
     // Rays refining a crossing: a bound over the near half of each bracket
     // places the next sample (no root lies before `min(mid, a + F(a)/λ)`).
     if !s.brackets.is_empty() {
@@ -620,7 +695,7 @@ fn segment_round(
         for (&k, &lambda) in s.brackets.iter().zip(&s.bounds) {
             let ray = &mut rays[active[k as usize] as usize];
             ray.result.bound_evals += 1;
-            let lambda = lambda.min(p.global_lipschitz);
+            let lambda = tighter(lambda, ray).min(p.global_lipschitz);
             ray.verify = if lambda.is_finite() { lambda } else { 0.0 };
             bracket_sample(ray);
         }
@@ -643,8 +718,9 @@ fn segment_round(
         for ((&(k, f), &lambda), range) in s.pending.iter().zip(&s.bounds).zip(&s.ranges) {
             let ray = &mut rays[active[k as usize] as usize];
             ray.result.bound_evals += 1;
-            // The global bound holds on every segment too.
-            let lambda = lambda.min(p.global_lipschitz);
+            // The global bound holds on every segment too, and so does the
+            // region's.
+            let lambda = tighter(lambda, ray).min(p.global_lipschitz);
             // A range of sign·f above 0 proves the whole segment empty.
             let empty = !range.nan
                 && if ray.sign > 0.0 {
@@ -826,7 +902,8 @@ fn bracket_sample(ray: &mut Ray) {
 /// continuity, else (a pole, a jump) the ray is invalid.
 fn land(p: &Params, ctx: &mut Ctx, ray: &mut Ray, t: f32, a: f32, b: f32) -> bool {
     ray.verify = 0.0;
-    if a < b && !p.global_lipschitz.is_finite() {
+    // A finite bound of the region the ray is in proves continuity too.
+    if a < b && !p.global_lipschitz.is_finite() && ctx.region_gradient.is_none() {
         ray.result.bound_evals += 1;
         let mut bound = [0.0f32];
         ctx.segment.bounds(&[ray.at(a)], &[ray.at(b)], &mut bound);

@@ -33,6 +33,7 @@ use sdfray_eval::{GradientBatchEvaluator, Interval, IntervalEvaluator};
 use sdfray_shape::Aabb;
 use sdfray_tape::{Choice, Tape};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
 /// Tile sizes of the pruning hierarchy, coarsest first.
 pub const DEFAULT_TILES: [u32; 3] = [64, 16, 8];
@@ -62,6 +63,9 @@ pub struct PruneStats {
     /// Interval evaluations of a tape over a box (tiles, slabs and the
     /// finest tiles' last simplification).
     pub interval_evals: u64,
+    /// Interval gradients of a chunk's tape over its box (segment tracing's
+    /// bound for the chunk's rays; each is three directional walks).
+    pub gradient_evals: u64,
     /// Depth chunks the finest tiles bounded, and those proved empty.
     pub chunks: u64,
     pub chunks_empty: u64,
@@ -95,6 +99,7 @@ impl PruneStats {
         self.slabs += o.slabs;
         self.slabs_empty += o.slabs_empty;
         self.interval_evals += o.interval_evals;
+        self.gradient_evals += o.gradient_evals;
         self.chunks += o.chunks;
         self.chunks_empty += o.chunks_empty;
         self.traced_tiles += o.traced_tiles;
@@ -185,8 +190,14 @@ struct Worker {
     batch: Vec<Ray>,
     batch_of: Vec<usize>,
     stats: PruneStats,
-    /// Start distances of the pixels of the top tile (`+inf`: proved to miss).
+    /// Start distances of the pixels of the top tile (`+inf`: proved to
+    /// miss); empty when tracing, which does not report them.
     starts: Vec<f32>,
+    /// Whether any pixel of the top tile got a ray (else its buffers hold
+    /// the defaults the image starts with).
+    touched: bool,
+    /// The results of the pixels of the top tile.
+    part: Vec<RayResult>,
     /// The top tile being done: `out` and `starts` are row-major over it.
     top: Rect,
     /// Gradients at the hits of the top tile (when asked for).
@@ -350,7 +361,10 @@ impl Worker {
                 if let Some((a, b)) = clip(&job.bounds, o, d, t0, s.t_max) {
                     let w = (top.x1 - top.x0) as usize;
                     let k = (y - top.y0) as usize * w + (x - top.x0) as usize;
-                    self.starts[k] = a;
+                    if let Some(start) = self.starts.get_mut(k) {
+                        *start = a;
+                    }
+                    self.touched = true;
                     self.rays.push(Ray::new(o, d, a, b));
                     self.slots.push(k);
                     self.ends.push(b);
@@ -361,9 +375,12 @@ impl Worker {
             return;
         }
         let size = *job.tiles.last().expect("at least one level");
-        // Without choice sites there is nothing to simplify per chunk.
+        // Without choice sites there is nothing to simplify per chunk, but
+        // segment tracing still takes each chunk's tighter gradient bound.
         let whole = s.method == crate::Method::MarchBisect
-            || (column.choice_count() == 0 && column.blobs().is_empty());
+            || (column.choice_count() == 0
+                && column.blobs().is_empty()
+                && s.method != crate::Method::Segment);
         let mut z = start;
         while !self.rays.is_empty() {
             let zb = if whole {
@@ -435,7 +452,20 @@ impl Worker {
                 if !self.ctx.tape.is(&tape) {
                     self.ctx.set_tape(&tape);
                 }
+                // Segment tracing bounds its steps with the chunk's gradient
+                // where that is finite: one bound for all of the chunk's rays.
+                // Not through soft-object sets, whose segment bounds use the
+                // segment's own distances (Galin et al.) and are far tighter.
+                self.ctx.region_gradient = None;
+                if s.method == crate::Method::Segment && tape.blobs().is_empty() {
+                    self.stats.gradient_evals += 1;
+                    let g = self.interval.eval_box_gradient(&tape, &b);
+                    if g.iter().all(|g| !g.nan && g.magnitude().is_finite()) {
+                        self.ctx.region_gradient = Some(g);
+                    }
+                }
                 run_packet(&job.params, &mut self.ctx, &mut self.batch, s.packet);
+                self.ctx.region_gradient = None;
                 if job.gradients {
                     self.hit_gradients(&tape);
                 }
@@ -467,7 +497,7 @@ impl Worker {
 /// What [`run`] makes of one image (row-major per pixel).
 pub(crate) struct Output {
     pub rays: Vec<RayResult>,
-    /// Where each ray started (`+inf`: proved a miss).
+    /// Where each ray started (`+inf`: proved a miss); empty when traced.
     pub starts: Vec<f32>,
     /// The exact gradient at each hit (zero elsewhere); empty unless asked for.
     pub gradients: Vec<Vec3>,
@@ -544,7 +574,7 @@ fn run(
     let gradients = trace && gradients;
     let mut o = Output {
         rays: vec![RayResult::MISS; if trace { n } else { 0 }],
-        starts: vec![f32::INFINITY; n],
+        starts: vec![f32::INFINITY; if trace { 0 } else { n }],
         gradients: vec![Vec3::ZERO; if gradients { n } else { 0 }],
         tape_lens: vec![0; if trace { n } else { 0 }],
         stats: PruneStats::new(tiles.len(), tape.len()),
@@ -578,67 +608,63 @@ fn run(
         })
         .collect();
     let skipped = AtomicBool::new(false);
-    let parts: Vec<Part> = tops
-        .par_iter()
-        .map_init(
-            || Worker::new(tape, tiles.len()),
-            |worker, &r| {
-                let pixels = (r.x1 - r.x0) as usize * (r.y1 - r.y0) as usize;
-                if done.stop() {
-                    skipped.store(true, Ordering::Relaxed);
-                    return Part::default();
+    // Each worker keeps its top tile's buffers and copies them into the
+    // image when the tile is done (not at all when no pixel got a ray: the
+    // image starts with their defaults), so no image-sized memory beyond the
+    // output is touched.
+    let out = Mutex::new(&mut o);
+    tops.par_iter().for_each_init(
+        || Worker::new(tape, tiles.len()),
+        |worker, &r| {
+            if done.stop() {
+                skipped.store(true, Ordering::Relaxed);
+                return;
+            }
+            let pixels = (r.x1 - r.x0) as usize * (r.y1 - r.y0) as usize;
+            fn fill<T: Clone>(v: &mut Vec<T>, n: usize, x: T) {
+                v.clear();
+                v.resize(n, x);
+            }
+            let n = |on: bool| if on { pixels } else { 0 };
+            fill(&mut worker.part, n(trace), RayResult::MISS);
+            fill(&mut worker.starts, n(!trace), f32::INFINITY);
+            fill(&mut worker.grads, n(gradients), Vec3::ZERO);
+            fill(&mut worker.lens, n(trace), 0);
+            worker.stats = PruneStats::new(tiles.len(), tape.len());
+            worker.top = r;
+            worker.touched = false;
+            let mut part = std::mem::take(&mut worker.part);
+            worker.descend(&job, 0, r, tape, z0, &mut part);
+            worker.part = part;
+            let mut o = out.lock().unwrap_or_else(|e| e.into_inner());
+            o.stats.merge(&worker.stats);
+            if worker.touched {
+                let tw = (r.x1 - r.x0) as usize;
+                for y in r.y0..r.y1 {
+                    let row = (y - r.y0) as usize * tw;
+                    let at = y as usize * w as usize + r.x0 as usize;
+                    if trace {
+                        o.rays[at..at + tw].copy_from_slice(&worker.part[row..row + tw]);
+                        o.tape_lens[at..at + tw].copy_from_slice(&worker.lens[row..row + tw]);
+                    } else {
+                        o.starts[at..at + tw].copy_from_slice(&worker.starts[row..row + tw]);
+                    }
+                    if gradients {
+                        o.gradients[at..at + tw].copy_from_slice(&worker.grads[row..row + tw]);
+                    }
                 }
-                let mut part = vec![RayResult::MISS; if trace { pixels } else { 0 }];
-                worker.starts = vec![f32::INFINITY; pixels];
-                worker.grads = vec![Vec3::ZERO; if gradients { pixels } else { 0 }];
-                worker.lens = vec![0; if trace { pixels } else { 0 }];
-                worker.stats = PruneStats::new(tiles.len(), tape.len());
-                worker.top = r;
-                worker.descend(&job, 0, r, tape, z0, &mut part);
-                done.done(pixels as u64);
-                Part {
-                    rays: part,
-                    starts: std::mem::take(&mut worker.starts),
-                    grads: std::mem::take(&mut worker.grads),
-                    lens: std::mem::take(&mut worker.lens),
-                    stats: std::mem::take(&mut worker.stats),
-                }
-            },
-        )
-        .collect();
+            }
+            drop(o);
+            done.done(pixels as u64);
+        },
+    );
     if skipped.into_inner() {
         return Err(TraceError::Cancelled);
-    }
-    for (r, part) in tops.iter().zip(&parts) {
-        o.stats.merge(&part.stats);
-        let tw = (r.x1 - r.x0) as usize;
-        for y in r.y0..r.y1 {
-            let row = (y - r.y0) as usize * tw;
-            let at = y as usize * w as usize + r.x0 as usize;
-            if trace {
-                o.rays[at..at + tw].copy_from_slice(&part.rays[row..row + tw]);
-                o.tape_lens[at..at + tw].copy_from_slice(&part.lens[row..row + tw]);
-            }
-            if gradients {
-                o.gradients[at..at + tw].copy_from_slice(&part.grads[row..row + tw]);
-            }
-            o.starts[at..at + tw].copy_from_slice(&part.starts[row..row + tw]);
-        }
     }
     if o.stats.traced_tiles == 0 {
         o.stats.tape_len_min = 0;
     }
     Ok(o)
-}
-
-/// What one top tile made.
-#[derive(Default)]
-struct Part {
-    rays: Vec<RayResult>,
-    starts: Vec<f32>,
-    grads: Vec<Vec3>,
-    lens: Vec<u32>,
-    stats: PruneStats,
 }
 
 impl Worker {
@@ -654,6 +680,8 @@ impl Worker {
             batch_of: Vec::new(),
             stats: PruneStats::new(levels, tape.len()),
             starts: Vec::new(),
+            touched: false,
+            part: Vec::new(),
             top: Rect {
                 x0: 0,
                 y0: 0,
