@@ -6,7 +6,7 @@
 //! edges) and hands each cell whose corners disagree to the algorithm.
 
 use crate::error::{MeshError, Result};
-use crate::march::NodeGrid;
+use crate::march::{NodeGrid, BRICK};
 use rayon::prelude::*;
 
 /// Whether a node value counts as inside: negative. 0 counts as outside,
@@ -51,6 +51,12 @@ impl<T: Send + Sync> Crossings<T> {
                     let mut i = 0;
                     while i < nx {
                         let n = i + j * nx + k * slab;
+                        // A brick proved by its bound holds no crossed edge
+                        // and no active cell: its row of nodes is passed over.
+                        if i % BRICK == 0 && grid.is_proven([i, j, k]) {
+                            i += BRICK;
+                            continue;
+                        }
                         // A run of cells whose four rows of corners agree in
                         // sign has no crossed edge and no active cell: its
                         // nodes keep no bits.

@@ -60,7 +60,7 @@ use std::time::Instant;
 pub const DEFAULT_MEMORY_LIMIT: u64 = 8 << 30;
 
 /// Nodes per side of the bricks evaluated with one simplified tape.
-const BRICK: usize = 16;
+pub(crate) const BRICK: usize = 16;
 
 /// Nodes per side of the blocks within a brick that the interval bound of
 /// the brick's tape may prove without point evaluations.
@@ -273,6 +273,7 @@ pub fn mesh_shape_watched(
         clip: Aabb::new(origin, far).grown(-0.5 * cell),
         bound: Vec::new(),
         tapes: Vec::new(),
+        proven: Vec::new(),
     };
     let check = || {
         if progress.stop() {
@@ -282,9 +283,12 @@ pub fn mesh_shape_watched(
         }
     };
     progress.progress(0.0);
-    let (values, bound, tapes, bricks, bricks_skipped) = grid.evaluate(&tape, progress)?;
+    let (values, bound, tapes, proven) = grid.evaluate(&tape, progress)?;
+    let bricks = proven.len();
+    let bricks_skipped = proven.iter().filter(|&&p| p).count();
     grid.bound = bound;
     grid.tapes = tapes;
+    grid.proven = proven;
     check()?;
     progress.progress(0.6);
     let mesh = match options.algorithm {
@@ -379,6 +383,11 @@ pub(crate) struct NodeGrid {
     /// node of the brick; `None` where the full tape serves (bricks proven
     /// by their bound, or a tape with nothing to simplify).
     pub(crate) tapes: Vec<Option<Tape>>,
+    /// By brick (x fastest), whether its interval bound proved the sign of
+    /// every node of the brick grown by one cell on its upper sides: such a
+    /// brick holds no crossed edge and no active cell of its own (its
+    /// lowest nodes), so the scans pass over it.
+    pub(crate) proven: Vec<bool>,
 }
 
 /// Corners of the six Freudenthal tetrahedra of a cell, as corner numbers
@@ -420,6 +429,17 @@ impl NodeGrid {
         clip_gradient(&self.clip, value, gradient, p)
     }
 
+    /// Whether the brick of node `[i, j, k]` was proved by its bound (see
+    /// [`NodeGrid::proven`]).
+    #[inline]
+    pub(crate) fn is_proven(&self, [i, j, k]: [usize; 3]) -> bool {
+        let [bx, by, _] = self.dims.map(|d| d.div_ceil(BRICK));
+        self.proven
+            .get(i / BRICK + bx * (j / BRICK + by * (k / BRICK)))
+            .copied()
+            .unwrap_or(false)
+    }
+
     /// Whether the value of node `[i, j, k]` is a bound standing for the
     /// field (see [`NodeGrid::bound`]).
     pub(crate) fn is_bound(&self, [i, j, k]: [usize; 3]) -> bool {
@@ -450,14 +470,15 @@ impl NodeGrid {
         }
     }
 
-    /// The field at every node (step 1); the bricks' simplified tapes; and
-    /// the bricks, and those skipped.
+    /// The field at every node (step 1), which blocks hold a bound, the
+    /// bricks' simplified tapes and which bricks their bound proved (see
+    /// the fields of [`NodeGrid`]).
     #[allow(clippy::type_complexity)]
     fn evaluate(
         &self,
         tape: &Tape,
         progress: &dyn Watch,
-    ) -> Result<(Vec<f32>, Vec<bool>, Vec<Option<Tape>>, usize, usize)> {
+    ) -> Result<(Vec<f32>, Vec<bool>, Vec<Option<Tape>>, Vec<bool>)> {
         let [nx, ny, nz] = self.dims;
         let slab = nx * ny;
         let mut values = vec![0f32; slab * nz];
@@ -468,9 +489,8 @@ impl NodeGrid {
         let per_axis = self.dims.map(|d| d.div_ceil(BRICK));
         let bricks = per_axis[0] * per_axis[1] * per_axis[2];
         let done = AtomicUsize::new(0);
-        let skipped = AtomicUsize::new(0);
         let stopped = AtomicBool::new(false);
-        let tapes: Vec<Vec<Option<Tape>>> = values
+        let layers: Vec<Vec<(Option<Tape>, bool)>> = values
             .par_chunks_mut(slab * BRICK)
             .zip(bound.par_chunks_mut(block_slab * (BRICK / SUB)))
             .enumerate()
@@ -486,6 +506,7 @@ impl NodeGrid {
                     )
                 },
                 |(eval, interval, sub, choices, [xs, ys, zs, out], at), (kb, (chunk, flags))| {
+                    // Per brick of the layer: its tape, and whether proven.
                     let mut tapes = Vec::with_capacity(per_axis[0] * per_axis[1]);
                     // Marks the block of node (i, j, k) as holding a bound.
                     let mut mark = |i: usize, j: usize, k: usize| {
@@ -522,16 +543,15 @@ impl NodeGrid {
                                         }
                                     }
                                 }
-                                skipped.fetch_add(1, Ordering::Relaxed);
-                                tapes.push(None);
+                                tapes.push((None, true));
                             } else {
                                 if prune {
                                     let local = tape.simplify_in(choices, interval.blob_regions());
                                     eval.set_tape(&local);
                                     sub.set_tape(&local);
-                                    tapes.push((local.len() < tape.len()).then_some(local));
+                                    tapes.push(((local.len() < tape.len()).then_some(local), false));
                                 } else {
-                                    tapes.push(None);
+                                    tapes.push((None, false));
                                 }
                                 // Blocks of SUB³ nodes proven by the bound of
                                 // the brick's tape get it; the nodes of the
@@ -611,7 +631,8 @@ impl NodeGrid {
                 value: values[n],
             });
         }
-        Ok((values, bound, tapes.concat(), bricks, skipped.into_inner()))
+        let (tapes, proven) = layers.into_iter().flatten().unzip();
+        Ok((values, bound, tapes, proven))
     }
 
     /// The triangles of every cell (step 3), their corners named by grid edge.
@@ -757,6 +778,7 @@ impl NodeGrid {
     }
 
     /// The two nodes of a grid edge name, lower first.
+    #[cfg(test)]
     fn edge_nodes(&self, name: u64) -> (usize, usize) {
         let node = (name / 7) as usize;
         let direction = (name % 7) as u8 + 1;
@@ -883,6 +905,10 @@ pub(crate) struct EdgeBatch {
     /// Inside end (negative value) and outside end of each edge.
     inner: Vec<Vec3>,
     outer: Vec<Vec3>,
+    /// The node values at the two ends (inside end first), as stored.
+    stored: Vec<(f32, f32)>,
+    /// Ends whose stored value is only a bound: (edge, inner end?).
+    again: Vec<(u32, bool)>,
     /// The bracket: parameters from inner to outer, the field there, and
     /// the weights (the field, halved by Illinois' rule) that choose the
     /// next point.
@@ -898,30 +924,25 @@ pub(crate) struct EdgeBatch {
     /// Which end the last step replaced (for Illinois' halving).
     last_side: Vec<i8>,
     t: Vec<f32>,
+    /// The edges still being refined.
+    active: Vec<u32>,
     xs: Vec<f32>,
     ys: Vec<f32>,
     zs: Vec<f32>,
     values: Vec<f32>,
 }
 
+/// Refinement of an edge's vertex stops once a step moves it by less than
+/// this fraction of the edge (a millionth of a cell, well below the f32
+/// rounding of most coordinates' last digits that matter: vertices are
+/// promised within 10⁻⁴ cell).
+const SETTLED: f32 = 1e-6;
+
 impl EdgeBatch {
-    /// Evaluates the clipped field at `points(i)` for every edge into `values`.
-    fn eval_at(
-        &mut self,
-        grid: &NodeGrid,
-        eval: &mut BatchEvaluator,
-        point: impl Fn(&Self, usize) -> Vec3,
-    ) {
-        let n = self.inner.len();
-        self.xs.clear();
-        self.ys.clear();
-        self.zs.clear();
-        for i in 0..n {
-            let p = point(self, i);
-            self.xs.push(p.x);
-            self.ys.push(p.y);
-            self.zs.push(p.z);
-        }
+    /// Evaluates the clipped field at the points `xs`, `ys`, `zs` into
+    /// `values`.
+    fn eval_points(&mut self, grid: &NodeGrid, eval: &mut BatchEvaluator) {
+        let n = self.xs.len();
         self.values.resize(n, 0.0);
         eval.eval(&self.xs, &self.ys, &self.zs, &mut self.values);
         for i in 0..n {
@@ -943,60 +964,67 @@ impl EdgeBatch {
         out: &mut [Vec3],
     ) {
         let n = names.len();
+        let [nx, ny, _] = grid.dims;
+        let slab = nx * ny;
         self.inner.clear();
         self.outer.clear();
-        let mut stored = Vec::with_capacity(n);
-        // Ends whose stored value is only a bound: (edge, inner end?).
-        let mut again = Vec::new();
+        self.stored.clear();
+        self.again.clear();
         for (e, &name) in names.iter().enumerate() {
-            let (a, b) = grid.edge_nodes(name);
+            let a = (name / 7) as usize;
+            let direction = (name % 7) as usize + 1;
+            let ia = grid.unindex(a);
+            let ib = [
+                ia[0] + (direction & 1),
+                ia[1] + ((direction >> 1) & 1),
+                ia[2] + (direction >> 2),
+            ];
+            let b = a + (direction & 1) + ((direction >> 1) & 1) * nx + (direction >> 2) * slab;
             let (va, vb) = (values[a], values[b]);
-            let (ia, ib) = (grid.unindex(a), grid.unindex(b));
             let (pa, pb) = (grid.node(ia), grid.node(ib));
             let (ba, bb) = (grid.is_bound(ia), grid.is_bound(ib));
             let (inner_bound, outer_bound) = if va < 0.0 {
                 self.inner.push(pa);
                 self.outer.push(pb);
-                stored.push((va, vb));
+                self.stored.push((va, vb));
                 (ba, bb)
             } else {
                 self.inner.push(pb);
                 self.outer.push(pa);
-                stored.push((vb, va));
+                self.stored.push((vb, va));
                 (bb, ba)
             };
             if inner_bound {
-                again.push((e, true));
+                self.again.push((e as u32, true));
             }
             if outer_bound {
-                again.push((e, false));
+                self.again.push((e as u32, false));
             }
         }
         self.f_in.clear();
         self.f_out.clear();
-        self.f_in.extend(stored.iter().map(|s| s.0));
-        self.f_out.extend(stored.iter().map(|s| s.1));
+        self.f_in.extend(self.stored.iter().map(|s| s.0));
+        self.f_out.extend(self.stored.iter().map(|s| s.1));
         // The field at the ends whose values are only bounds (skipped
         // bricks and blocks); the others hold it already.
-        if !again.is_empty() {
+        if !self.again.is_empty() {
             self.xs.clear();
             self.ys.clear();
             self.zs.clear();
-            for &(e, inner) in &again {
+            for &(e, inner) in &self.again {
+                let e = e as usize;
                 let p = if inner { self.inner[e] } else { self.outer[e] };
                 self.xs.push(p.x);
                 self.ys.push(p.y);
                 self.zs.push(p.z);
             }
-            self.values.resize(again.len(), 0.0);
-            eval.eval(&self.xs, &self.ys, &self.zs, &mut self.values);
-            for (x, &(e, inner)) in again.iter().enumerate() {
-                let p = Vec3::new(self.xs[x], self.ys[x], self.zs[x]);
-                let v = clipped(self.values[x], &grid.clip, p);
+            self.eval_points(grid, eval);
+            for (x, &(e, inner)) in self.again.iter().enumerate() {
+                let v = self.values[x];
                 if inner {
-                    self.f_in[e] = v;
+                    self.f_in[e as usize] = v;
                 } else {
-                    self.f_out[e] = v;
+                    self.f_out[e as usize] = v;
                 }
             }
         }
@@ -1004,7 +1032,7 @@ impl EdgeBatch {
             // Should the evaluation disagree with the proven sign (rounding
             // at an exact zero), the stored values still bracket the root.
             if !(self.f_in[i] < 0.0 && self.f_out[i] >= 0.0) {
-                (self.f_in[i], self.f_out[i]) = stored[i];
+                (self.f_in[i], self.f_out[i]) = self.stored[i];
             }
         }
         self.t_in.clear();
@@ -1029,15 +1057,33 @@ impl EdgeBatch {
         self.best_t.clone_from(&self.t);
         self.best_f.clear();
         self.best_f.resize(n, f32::INFINITY);
+        self.active.clear();
+        self.active.extend(0..n as u32);
         for _ in 0..refine_steps {
-            self.eval_at(grid, eval, |s, i| s.inner[i].lerp(s.outer[i], s.t[i]));
-            for i in 0..n {
-                let (t, f) = (self.t[i], self.values[i]);
+            if self.active.is_empty() {
+                break;
+            }
+            self.xs.clear();
+            self.ys.clear();
+            self.zs.clear();
+            for &i in &self.active {
+                let i = i as usize;
+                let p = self.inner[i].lerp(self.outer[i], self.t[i]);
+                self.xs.push(p.x);
+                self.ys.push(p.y);
+                self.zs.push(p.z);
+            }
+            self.eval_points(grid, eval);
+            let mut kept = 0;
+            for x in 0..self.active.len() {
+                let i = self.active[x] as usize;
+                let (t, f) = (self.t[i], self.values[x]);
                 if f.abs() < self.best_f[i] {
                     self.best_t[i] = t;
                     self.best_f[i] = f.abs();
                 }
                 if f == 0.0 {
+                    // On the surface: settled.
                     self.t_in[i] = t;
                     self.t_out[i] = t;
                     continue;
@@ -1059,12 +1105,16 @@ impl EdgeBatch {
                     }
                 }
                 self.last_side[i] = side;
-                self.t[i] = if self.t_in[i] == self.t_out[i] {
-                    self.t_in[i]
-                } else {
-                    secant(self.t_in[i], self.w_in[i], self.t_out[i], self.w_out[i])
-                };
+                let next = secant(self.t_in[i], self.w_in[i], self.t_out[i], self.w_out[i]);
+                self.t[i] = next;
+                // An edge whose next step would hardly move its point is
+                // settled (its best point so far stands).
+                if (next - t).abs() > SETTLED {
+                    self.active[kept] = i as u32;
+                    kept += 1;
+                }
             }
+            self.active.truncate(kept);
         }
         // A vertex keeps a few units of f32 rounding away from both nodes of
         // its edge: the edges of a node on (or within rounding of) the
@@ -1146,9 +1196,11 @@ mod tests {
             clip: Aabb::new(origin, far).grown(-0.5 * cell),
             bound: Vec::new(),
             tapes: Vec::new(),
+            proven: Vec::new(),
         };
-        let (values, bound, tapes, _, _) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
+        let (values, bound, tapes, proven) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
         grid.bound = bound;
+        grid.proven = proven;
         let simplified = tapes
             .iter()
             .flatten()
