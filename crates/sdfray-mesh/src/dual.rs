@@ -46,7 +46,7 @@ use crate::edges::Crossings;
 use crate::error::{MeshError, Result};
 use crate::march::{EdgeBatch, NodeGrid};
 use crate::trimesh::TriMesh;
-use glam::{DVec3, Vec3};
+use glam::{DMat3, DVec3, Vec3};
 use rayon::prelude::*;
 use sdfray_eval::{BatchEvaluator, GradientBatchEvaluator};
 use sdfray_shape::watch::Watch;
@@ -155,31 +155,31 @@ pub(crate) fn contour(
     if vertex_count > u64::from(u32::MAX) {
         return Err(MeshError::TooManyVertices(vertex_count));
     }
-    // A dense map by node: its first vertex (as a cell's lowest node).
-    // Zeroed (untouched memory where no cell is active; only active cells'
-    // entries are read).
-    let mut first_vertex = vec![0u32; values.len()];
-    {
-        let mut offsets = Vec::with_capacity(crossings.cells.len());
-        let mut v = 0u32;
-        for cells in &crossings.cells {
-            offsets.push(v);
-            v += cells
-                .iter()
-                .map(|&(_, m)| u32::from(CASES[m as usize].pieces))
-                .sum::<u32>();
-        }
-        first_vertex
-            .par_chunks_mut(slab)
-            .zip(crossings.cells.par_iter().zip(offsets))
-            .enumerate()
-            .for_each(|(k, (fv, (cells, mut v)))| {
-                for &(n, mask) in cells {
-                    fv[n - k * slab] = v;
-                    v += u32::from(CASES[mask as usize].pieces);
-                }
-            });
+    // The active cells in index order, the first vertex of each, and by row
+    // of nodes (j + ny·k) the first of its cells: a cell is found by a
+    // binary search within its row, without an array as large as the grid.
+    let cells: Vec<(usize, u8)> = crossings.cells.concat();
+    let mut first_vertex = Vec::with_capacity(cells.len());
+    let mut v = 0u32;
+    for &(_, mask) in &cells {
+        first_vertex.push(v);
+        v += u32::from(CASES[mask as usize].pieces);
     }
+    let mut row_start = vec![0u32; slab / nx * grid.dims[2] + 1];
+    for &(n, _) in &cells {
+        row_start[n / nx + 1] += 1;
+    }
+    for r in 1..row_start.len() {
+        row_start[r] += row_start[r - 1];
+    }
+    // The index in `cells` of the active cell with lowest node `n`.
+    let find = |n: usize| -> usize {
+        let row = n / nx;
+        let (from, to) = (row_start[row] as usize, row_start[row + 1] as usize);
+        from + cells[from..to]
+            .binary_search_by_key(&n, |c| c.0)
+            .expect("the cells around a crossed edge are active")
+    };
     let names = &crossings.names;
     // Each crossed edge's point and the unit normal there, computed with
     // the simplified tape of the brick of its lower node.
@@ -217,10 +217,8 @@ pub(crate) fn contour(
     progress.progress(0.85);
     // Step 3: one vertex per piece.
     let cell = grid.cell;
-    let vertices: Vec<Vec3> = crossings
-        .cells
+    let vertices: Vec<Vec3> = cells
         .par_iter()
-        .flatten()
         .flat_map_iter(|&(node, mask)| {
             let case = &CASES[mask as usize];
             let lo = grid.node(grid.unindex(node));
@@ -256,13 +254,9 @@ pub(crate) fn contour(
             // Cells around the edge counter-clockwise about +axis, by the
             // edge's offsets within each cell along b and c.
             let quad = [(1, 1), (0, 1), (0, 0), (1, 0)].map(|(ob, oc): (usize, usize)| {
-                let cell = node - ob * axis_step[b] - oc * axis_step[c];
-                let mask = (0..8).fold(0u8, |m, c| {
-                    let n = cell + (c & 1) + ((c >> 1) & 1) * nx + (c >> 2) * slab;
-                    m | (u8::from(inside(n)) << c)
-                });
-                let piece = CASES[mask as usize].piece[axis * 4 + ob + 2 * oc];
-                first_vertex[cell] + u32::from(piece)
+                let at = find(node - ob * axis_step[b] - oc * axis_step[c]);
+                let piece = CASES[cells[at].1 as usize].piece[axis * 4 + ob + 2 * oc];
+                first_vertex[at] + u32::from(piece)
             });
             let [v0, v1, v2, v3] = if inside(node) {
                 quad
@@ -322,17 +316,7 @@ impl Qef {
             a[1][0] * mass.x + a[1][1] * mass.y + a[1][2] * mass.z,
             a[2][0] * mass.x + a[2][1] * mass.y + a[2][2] * mass.z,
         );
-        let rhs = self.atb - am;
-        let (lambda, vectors) = eigen_symmetric(a);
-        let largest = lambda.iter().fold(0f64, |m, &l| m.max(l));
-        let mut x = DVec3::ZERO;
-        if largest > 0.0 {
-            for (l, v) in lambda.iter().zip(vectors) {
-                if *l > QEF_TOLERANCE * largest {
-                    x += v * (v.dot(rhs) / l);
-                }
-            }
-        }
+        let x = truncated_solve(a, self.atb - am);
         let at = (mass + x).as_vec3();
         let at = if at.is_finite() { at } else { mass.as_vec3() };
         at.clamp(Vec3::splat(INSET), Vec3::splat(1.0 - INSET))
@@ -348,6 +332,86 @@ fn solve_qef(planes: &[(Vec3, Vec3)]) -> Vec3 {
         q.add(p, n);
     }
     q.solve()
+}
+
+/// `Σ v (v·r) / λ` over the eigenpairs (λ, v) of the symmetric positive
+/// semi-definite `a` with λ above [`QEF_TOLERANCE`] times the largest: the
+/// QEF's step from the mean point (step 3), 0 when `a` is 0.
+///
+/// The eigenvalues come in closed form (the trigonometric solution of the
+/// characteristic cubic); then, by how many are kept: all three, `a⁻¹ r`
+/// (condition ≤ 1 / [`QEF_TOLERANCE`]); the largest alone, its eigenvector
+/// from the cross products of the rows of `a − λ₁ I` (a gap of at least
+/// 0.9 λ₁ to the others, so well defined); two, the dropped eigenvector
+/// `v₃` the same way and then `(a + (λ₁ − λ₃) v₃ v₃ᵀ)⁻¹ (r − v₃ (v₃·r))`.
+/// Where an eigenvector is not well separated from another (nearly equal
+/// eigenvalues about the cut), Jacobi rotations ([`eigen_symmetric`])
+/// decide. Both give the same point up to rounding (tested).
+fn truncated_solve(a: [[f64; 3]; 3], r: DVec3) -> DVec3 {
+    let m = DMat3::from_cols_array_2d(&a);
+    let trace = a[0][0] + a[1][1] + a[2][2];
+    if trace.is_nan() || trace <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let [l1, l2, l3] = eigenvalues(a);
+    let cut = QEF_TOLERANCE * l1;
+    // The unit vector of the null space of `a − λ I` for a simple λ whose
+    // gaps to the others multiply to about `gaps` (none when too small).
+    let null_vector = |lambda: f64, gaps: f64| -> Option<DVec3> {
+        let b = m - DMat3::from_diagonal(DVec3::splat(lambda));
+        let (r0, r1, r2) = (b.row(0), b.row(1), b.row(2));
+        let c = [r0.cross(r1), r0.cross(r2), r1.cross(r2)]
+            .into_iter()
+            .max_by(|x, y| x.length_squared().total_cmp(&y.length_squared()))?;
+        let len = c.length();
+        (len > 1e-6 * l1 * l1 && len > 0.25 * gaps).then(|| c / len)
+    };
+    let direct = if l3 > cut {
+        Some(m.inverse() * r)
+    } else if l2 <= cut {
+        null_vector(l1, (l1 - l2) * (l1 - l3)).map(|v| v * (v.dot(r) / l1))
+    } else {
+        null_vector(l3, (l1 - l3) * (l2 - l3)).map(|v| {
+            let b = m + DMat3::from_cols(v * v.x, v * v.y, v * v.z) * (l1 - l3);
+            b.inverse() * (r - v * v.dot(r))
+        })
+    };
+    if let Some(x) = direct.filter(|x| x.is_finite()) {
+        return x;
+    }
+    let (lambda, vectors) = eigen_symmetric(a);
+    let largest = lambda.iter().fold(0f64, |m, &l| m.max(l));
+    let mut x = DVec3::ZERO;
+    if largest > 0.0 {
+        for (l, v) in lambda.iter().zip(vectors) {
+            if *l > QEF_TOLERANCE * largest {
+                x += v * (v.dot(r) / l);
+            }
+        }
+    }
+    x
+}
+
+/// The eigenvalues of a symmetric 3×3 matrix, largest first, in closed form
+/// (the trigonometric solution of its characteristic cubic).
+fn eigenvalues(a: [[f64; 3]; 3]) -> [f64; 3] {
+    let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let d = [a[0][0] - q, a[1][1] - q, a[2][2] - q];
+    let p2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2] + 2.0 * off;
+    if p2 <= 0.0 {
+        return [q; 3];
+    }
+    let p = (p2 / 6.0).sqrt();
+    // det((a − q I) / p) / 2, the cosine of three times the angle.
+    let b = |r: usize, c: usize| if r == c { d[r] } else { a[r][c] } / p;
+    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(1, 2))
+        - b(0, 1) * (b(0, 1) * b(2, 2) - b(1, 2) * b(0, 2))
+        + b(0, 2) * (b(0, 1) * b(1, 2) - b(1, 1) * b(0, 2));
+    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let l1 = q + 2.0 * p * phi.cos();
+    let l3 = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    [l1, 3.0 * q - l1 - l3, l3]
 }
 
 /// Eigenvalues and unit eigenvectors of a symmetric 3×3 matrix, by Jacobi
@@ -417,6 +481,69 @@ mod tests {
         // Two opposite corners inside: two pieces.
         assert_eq!(CASES[0b1000_0001].pieces, 2);
         assert_eq!(CASES[0b0000_0011].pieces, 1);
+    }
+
+    /// The closed-form solve against Jacobi rotations on sums of plane
+    /// normals: single planes, edges, corners, curved pieces, repeats.
+    #[test]
+    fn the_closed_form_solve_agrees_with_jacobi_rotations() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut random = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        for case in 0..4000 {
+            // A few normals about one to three directions, spread by `spread`.
+            let groups = 1 + case % 3;
+            let spread = [0.0, 1e-3, 0.05, 0.3, 1.0][case % 5];
+            let centres: Vec<DVec3> = (0..groups)
+                .map(|_| DVec3::new(random(), random(), random()).normalize())
+                .collect();
+            let mut a = [[0f64; 3]; 3];
+            for k in 0..2 + case % 7 {
+                let c = centres[k % groups];
+                let n = (c + DVec3::new(random(), random(), random()) * spread).normalize();
+                for r in 0..3 {
+                    for s in 0..3 {
+                        a[r][s] += n[r] * n[s];
+                    }
+                }
+            }
+            let rhs = DVec3::new(random(), random(), random());
+            let (lambda, vectors) = eigen_symmetric(a);
+            let largest = lambda.iter().fold(0f64, |m, &l| m.max(l));
+            let mut want = DVec3::ZERO;
+            for (l, v) in lambda.iter().zip(vectors) {
+                if *l > QEF_TOLERANCE * largest {
+                    want += v * (v.dot(rhs) / l);
+                }
+            }
+            // Eigenvalues within rounding of the cut may fall either side.
+            let near_cut = lambda
+                .iter()
+                .any(|&l| (l - QEF_TOLERANCE * largest).abs() < 1e-6 * largest);
+            if near_cut {
+                continue;
+            }
+            let got = truncated_solve(a, rhs);
+            let scale = 1.0 + want.length();
+            assert!(
+                (got - want).length() < 1e-6 * scale,
+                "case {case}: {got} against {want} (eigenvalues {lambda:?})"
+            );
+            let mut sorted = lambda;
+            sorted.sort_by(|x, y| y.total_cmp(x));
+            let closed = eigenvalues(a);
+            for (x, y) in closed.iter().zip(sorted) {
+                assert!((x - y).abs() < 1e-7 * largest, "{closed:?} {sorted:?}");
+            }
+            checked += 1;
+        }
+        assert!(checked > 3000, "{checked}");
+        assert_eq!(truncated_solve([[0.0; 3]; 3], DVec3::ONE), DVec3::ZERO);
     }
 
     #[test]

@@ -19,15 +19,17 @@ pub(crate) fn inside(value: f32) -> bool {
 /// The crossed edges of a grid and the algorithm's records of its active
 /// cells, layer by layer.
 pub(crate) struct Crossings<T> {
-    /// By node, the axes along which its edges are crossed (bit per axis).
-    bits: Vec<u8>,
     /// Per layer of nodes (k), the records of its active cells in index order.
     pub(crate) cells: Vec<Vec<T>>,
     /// The crossed edges' names in index order.
     pub(crate) names: Vec<u64>,
-    /// By node, the index of its first crossed edge (0 and never read for
-    /// a node without one: zeroed memory that such nodes leave untouched).
-    first_edge: Vec<u32>,
+    /// By row of nodes (j + ny·k), the index in `names` of its first
+    /// crossed edge; one more entry at the end. A row holds few crossed
+    /// edges, so one is found by a binary search within its row, and no
+    /// array as large as the grid is needed.
+    row_start: Vec<u32>,
+    /// Nodes per row.
+    nx: usize,
 }
 
 impl<T: Send + Sync> Crossings<T> {
@@ -41,13 +43,13 @@ impl<T: Send + Sync> Crossings<T> {
     ) -> Result<Self> {
         let [nx, ny, nz] = grid.dims;
         let slab = nx * ny;
-        let mut bits = vec![0u8; values.len()];
-        let layers: Vec<(Vec<T>, Vec<u64>)> = bits
-            .par_chunks_mut(slab)
-            .enumerate()
-            .map(|(k, bits)| {
+        let layers: Vec<(Vec<T>, Vec<u64>, Vec<u32>)> = (0..nz)
+            .into_par_iter()
+            .map(|k| {
                 let (mut cells, mut names) = (Vec::new(), Vec::new());
+                let mut rows = Vec::with_capacity(ny);
                 for j in 0..ny {
+                    rows.push(names.len() as u32);
                     let mut i = 0;
                     while i < nx {
                         let n = i + j * nx + k * slab;
@@ -58,8 +60,7 @@ impl<T: Send + Sync> Crossings<T> {
                             continue;
                         }
                         // A run of cells whose four rows of corners agree in
-                        // sign has no crossed edge and no active cell: its
-                        // nodes keep no bits.
+                        // sign has no crossed edge and no active cell.
                         if i % RUN == 0 && i + 1 < nx && j + 1 < ny && k + 1 < nz {
                             let end = (i + RUN).min(nx - 1);
                             if uniform(values, n, end - i + 1, nx, slab) {
@@ -90,9 +91,6 @@ impl<T: Send + Sync> Crossings<T> {
                         } else {
                             crossed_bits(grid, values, n)
                         };
-                        if b != 0 {
-                            bits[n - k * slab] = b;
-                        }
                         for axis in 0..3 {
                             if b & (1 << axis) != 0 {
                                 names.push(n as u64 * 7 + (1u64 << axis) - 1);
@@ -101,41 +99,31 @@ impl<T: Send + Sync> Crossings<T> {
                         i += 1;
                     }
                 }
-                (cells, names)
+                (cells, names, rows)
             })
             .collect();
-        let edge_count: usize = layers.iter().map(|(_, names)| names.len()).sum();
+        let edge_count: usize = layers.iter().map(|(_, names, _)| names.len()).sum();
         if edge_count > u32::MAX as usize {
             return Err(MeshError::TooManyVertices(edge_count as u64));
         }
-        let mut first_edge = vec![0u32; values.len()];
-        let mut offsets = Vec::with_capacity(nz);
+        let mut row_start = Vec::with_capacity(ny * nz + 1);
         let mut e = 0u32;
-        for (_, names) in &layers {
-            offsets.push(e);
+        for (_, names, rows) in &layers {
+            row_start.extend(rows.iter().map(|&r| e + r));
             e += names.len() as u32;
         }
-        first_edge
-            .par_chunks_mut(slab)
-            .zip(layers.par_iter().zip(offsets))
-            .enumerate()
-            .for_each(|(k, (fe, ((_, names), mut e)))| {
-                let mut last = usize::MAX;
-                for &name in names {
-                    let n = (name / 7) as usize;
-                    if n != last {
-                        fe[n - k * slab] = e;
-                        last = n;
-                    }
-                    e += 1;
-                }
-            });
-        let (cells, names): (Vec<_>, Vec<_>) = layers.into_iter().unzip();
+        row_start.push(e);
+        let mut cells = Vec::with_capacity(nz);
+        let mut names = Vec::with_capacity(edge_count);
+        for (c, n, _) in layers {
+            cells.push(c);
+            names.extend(n);
+        }
         Ok(Crossings {
-            bits,
             cells,
-            names: names.concat(),
-            first_edge,
+            names,
+            row_start,
+            nx,
         })
     }
 }
@@ -145,8 +133,16 @@ impl<T> Crossings<T> {
     /// `axis` (which must be crossed).
     #[inline]
     pub(crate) fn edge(&self, node: usize, axis: usize) -> usize {
-        let below = self.bits[node] & ((1 << axis) - 1);
-        self.first_edge[node] as usize + below.count_ones() as usize
+        let row = node / self.nx;
+        let (from, to) = (
+            self.row_start[row] as usize,
+            self.row_start[row + 1] as usize,
+        );
+        let name = node as u64 * 7 + (1u64 << axis) - 1;
+        let at = self.names[from..to]
+            .binary_search(&name)
+            .expect("the edge is crossed");
+        from + at
     }
 }
 

@@ -549,7 +549,8 @@ impl NodeGrid {
                                     let local = tape.simplify_in(choices, interval.blob_regions());
                                     eval.set_tape(&local);
                                     sub.set_tape(&local);
-                                    tapes.push(((local.len() < tape.len()).then_some(local), false));
+                                    tapes
+                                        .push(((local.len() < tape.len()).then_some(local), false));
                                 } else {
                                     tapes.push((None, false));
                                 }
