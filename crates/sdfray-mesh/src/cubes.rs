@@ -325,15 +325,20 @@ pub(crate) fn contour(
             let mut middles = Vec::new();
             for &(node, c) in cells {
                 let case = &cases[c as usize];
-                let vertex = |e: u8| -> u32 {
-                    let e = e as usize;
-                    let (low, _) = edge_corners(e);
-                    let at = node
-                        + (low & 1) as usize
-                        + ((low >> 1) & 1) as usize * nx
-                        + (low >> 2) as usize * slab;
-                    crossings.edge(at, e / 4) as u32
-                };
+                // The vertex of each crossed cube edge, looked up once.
+                let mask = (c / 64) as u8;
+                let mut ids = [0u32; 12];
+                for (e, id) in ids.iter_mut().enumerate() {
+                    let (low, high) = edge_corners(e);
+                    if (mask >> low) & 1 != (mask >> high) & 1 {
+                        let at = node
+                            + (low & 1) as usize
+                            + ((low >> 1) & 1) as usize * nx
+                            + (low >> 2) as usize * slab;
+                        *id = crossings.edge(at, e / 4) as u32;
+                    }
+                }
+                let vertex = |e: u8| -> u32 { ids[e as usize] };
                 let base = first + middles.len() as u64;
                 for t in &case.triangles[..case.count as usize] {
                     triangles.push(t.map(|v| {
