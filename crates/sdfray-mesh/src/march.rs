@@ -543,7 +543,11 @@ impl NodeGrid {
                                         }
                                     }
                                 }
-                                tapes.push((None, true));
+                                // Proved over the grown box too, so that the
+                                // scans may pass over it, unless the clip turns
+                                // the far nodes outside (the region's last node).
+                                let grown_inside = far.cmplt(self.clip.max).all();
+                                tapes.push((None, v > 0.0 || grown_inside));
                             } else {
                                 if prune {
                                     let local = tape.simplify_in(choices, interval.blob_regions());

@@ -191,6 +191,24 @@ fn a_region_that_cuts_the_shape_is_capped_inside_it() {
         let half = 2.0 / 3.0 * PI;
         assert!(m.signed_volume() < half && m.signed_volume() > 0.9 * half);
     }
+    // A solid that fills the region: bricks proved inside whose upper
+    // neighbour is the region's last node (outside the clip) still close the
+    // cap there; 32 and 48 cells put a brick's upper face one node from it.
+    let big = Shape::sphere(10.0).unwrap();
+    for resolution in [32, 48] {
+        for algorithm in Algorithm::ALL {
+            let region = Aabb::centered(Vec3::ONE);
+            let m = mesh_shape(&big, &region, resolution, &with(algorithm)).unwrap();
+            assert_watertight("filled region", &m);
+            // The cap is the clip box: the region shrunk by half a cell.
+            let side = 2.0 - 2.0 / resolution as f64;
+            let v = m.signed_volume();
+            assert!(
+                (v - side.powi(3)).abs() < 1e-2 * side.powi(3),
+                "{resolution} {v}"
+            );
+        }
+    }
     // A plane needs a region: then it is a slab.
     let ground = Shape::plane(Vec3::Y, 0.0).unwrap();
     let e = default_region(&ground, 32).unwrap_err();
