@@ -802,6 +802,102 @@ pub fn choose(op: Op, a: Interval, b: Interval, p: &[f32]) -> Choice {
     }
 }
 
+/// Per choice site, for [`prune_trees`].
+#[derive(Debug, Clone, Copy, Default)]
+struct TreeState {
+    /// For a root: the bound its leaves are tested against (`min` trees: the
+    /// least upper bound of a leaf; `max` trees: the greatest lower bound),
+    /// and whether a leaf may be NaN.
+    bound: f32,
+    nan: bool,
+    /// Bit `j`: every leaf under argument `j` is dropped.
+    dead: u8,
+}
+
+/// Lipschitz pruning of n-ary trees (Barbier et al. 2025): in a `min` tree
+/// (a union of many children, compiled to a chain of binary `min`s), a leaf
+/// whose lower bound over the region exceeds another leaf's upper bound is
+/// never the smallest there, and is dropped, wherever it sits in the chain;
+/// `max` trees alike. A binary rule ([`choose`]) only compares a site's two
+/// arguments, so a far child early in a chain survives as long as the
+/// partial minimum before it overlaps it.
+///
+/// Dropping a leaf `x` with `lo(x) > hi(c)` for another leaf `c` keeps the
+/// tree's value bit for bit where no leaf is NaN (trees with a leaf that may
+/// be NaN are left to the binary rule): along the path from `x` to the root
+/// each partial result either stays the same value or is, with and without
+/// `x`, a value `≥ x`; the root's is `≤ c < x`, so it is the same value
+/// (whichever operand a tie picks, as the selection is by comparison).
+/// Sites with one dropped side take the other; the choices of the rest stay
+/// those of [`choose`].
+fn prune_trees(
+    links: &[sdfray_tape::TreeLink],
+    args: &[[Interval; 2]],
+    state: &mut Vec<TreeState>,
+    choices: &mut [Choice],
+) {
+    const NONE: u32 = u32::MAX;
+    state.clear();
+    state.resize(links.len(), TreeState::default());
+    for (s, link) in links.iter().enumerate() {
+        if link.root as usize == s {
+            state[s].bound = if link.max {
+                f32::NEG_INFINITY
+            } else {
+                f32::INFINITY
+            };
+        }
+    }
+    // The roots' bounds over their leaves.
+    for (s, link) in links.iter().enumerate() {
+        if link.root == NONE {
+            continue;
+        }
+        let root = &mut state[link.root as usize];
+        for (j, a) in args[s].iter().enumerate() {
+            if link.inner & (1 << j) != 0 {
+                continue;
+            }
+            root.nan |= a.nan;
+            root.bound = if link.max {
+                root.bound.max(a.lo)
+            } else {
+                root.bound.min(a.hi)
+            };
+        }
+    }
+    // Dropped sides, children (earlier in program order) before parents.
+    for (s, link) in links.iter().enumerate() {
+        if link.root == NONE {
+            continue;
+        }
+        let root = state[link.root as usize];
+        if root.nan {
+            continue;
+        }
+        let mut dead = state[s].dead;
+        for (j, a) in args[s].iter().enumerate() {
+            let beyond = if link.max {
+                a.hi < root.bound
+            } else {
+                a.lo > root.bound
+            };
+            if link.inner & (1 << j) == 0 && beyond {
+                dead |= 1 << j;
+            }
+        }
+        state[s].dead = dead;
+        match dead {
+            1 => choices[s] = Choice::Right,
+            2 => choices[s] = Choice::Left,
+            3 if link.parent != NONE => {
+                state[link.parent as usize].dead |= 1 << link.slot;
+            }
+            _ => {}
+        }
+    }
+}
+
 /// Interval and segment-bound evaluation.
 #[derive(Debug, Clone)]
 pub struct IntervalEvaluator {
@@ -812,6 +908,10 @@ pub struct IntervalEvaluator {
     regs: Vec<Interval>,
     dregs: Vec<DirInterval>,
     var_of: Vec<u8>,
+    /// The argument ranges of each choice site, and per-site scratch, for
+    /// the pruning of n-ary trees ([`prune_trees`]).
+    site_args: Vec<[Interval; 2]>,
+    tree_scratch: Vec<TreeState>,
 }
 
 impl IntervalEvaluator {
@@ -823,6 +923,8 @@ impl IntervalEvaluator {
             regs: vec![Interval::point(0.0); tape.reg_count()],
             dregs: vec![DirInterval::konst(0.0); tape.reg_count()],
             var_of: vec![0; tape.reg_count()],
+            site_args: Vec::new(),
+            tree_scratch: Vec::new(),
         }
     }
 
@@ -882,6 +984,9 @@ impl IntervalEvaluator {
         let tables = tape.tables();
         let regs = &mut self.regs;
         let regions = &mut self.blob_regions;
+        let trees = tape.tree_links();
+        let site_args = &mut self.site_args;
+        site_args.clear();
         for ins in tape.instrs() {
             let [ra, rb, rc] = ins.args.map(|r| r as usize);
             let v = match ins.op {
@@ -892,6 +997,9 @@ impl IntervalEvaluator {
                     let (a, b, c) = (regs[ra], regs[rb], regs[rc]);
                     if op.is_choice() {
                         choices.push(choose(op, a, b, &params[ins.imm as usize..]));
+                        if trees.is_some() {
+                            site_args.push([a, b]);
+                        }
                     } else if op == Op::Blobs {
                         // The box the set's arguments lie in.
                         regions.push(if a.nan || b.nan || c.nan {
@@ -905,7 +1013,10 @@ impl IntervalEvaluator {
             };
             regs[ins.out as usize] = v;
         }
-        regs[tape.output() as usize]
+        if let Some(links) = trees {
+            prune_trees(links, &self.site_args, &mut self.tree_scratch, choices);
+        }
+        self.regs[tape.output() as usize]
     }
 
     /// For the segment from `a` to `b`: a range of `f` on it, and an interval

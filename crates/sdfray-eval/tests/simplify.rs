@@ -176,3 +176,144 @@ fn a_union_of_far_apart_spheres_simplifies_to_one_sphere() {
         full.len()
     );
 }
+
+/// Random spheres `(centre, radius)` in a cube of side `2·extent`.
+fn spheres(rng: &mut Rng, n: usize, extent: f32) -> Vec<(Vec3, f32)> {
+    (0..n)
+        .map(|_| (rng.point(extent), rng.range(0.05, 0.6)))
+        .collect()
+}
+
+fn union_of(spheres: &[(Vec3, f32)]) -> Shape {
+    let parts = spheres
+        .iter()
+        .map(|&(c, r)| Shape::sphere(r).unwrap().translate(c).unwrap())
+        .collect();
+    Shape::union_all(parts, 0.0).unwrap()
+}
+
+#[test]
+fn unions_of_many_children_drop_every_child_another_one_beats() {
+    let mut rng = Rng::new(7);
+    let (mut kept_total, mut chain_total) = (0usize, 0usize);
+    for round in 0..6 {
+        let set = spheres(&mut rng, 48, 4.0);
+        let full = Tape::new(&union_of(&set)).unwrap();
+        assert!(full.tree_links().is_some(), "a union of 48 is one tree");
+        // Each child alone, for the n-ary rule computed independently.
+        let alone: Vec<Tape> = set
+            .iter()
+            .map(|&(c, r)| Tape::new(&Shape::sphere(r).unwrap().translate(c).unwrap()).unwrap())
+            .collect();
+        let mut interval = IntervalEvaluator::new(&full);
+        let mut choices = Vec::new();
+        let mut scalar = ScalarEvaluator::new(&full);
+        let mut gradient = GradientEvaluator::new(&full);
+        for size in [0.1f32, 0.5, 1.5] {
+            for _ in 0..20 {
+                let c = rng.point(4.0);
+                let half = Vec3::new(rng.unit(), rng.unit(), rng.unit()) * size;
+                let b = Aabb::new(c - half, c + half);
+                interval.eval_box_choices(&full, &b, &mut choices);
+                let simple = full.simplify(&choices);
+                let kept = simple
+                    .instrs()
+                    .iter()
+                    .filter(|i| i.op == Op::Sphere)
+                    .count();
+                let ranges: Vec<Interval> = alone
+                    .iter()
+                    .map(|t| IntervalEvaluator::new(t).eval_box(&b))
+                    .collect();
+                let best = ranges.iter().map(|r| r.hi).fold(f32::INFINITY, f32::min);
+                let expected = ranges.iter().filter(|r| r.lo <= best).count();
+                assert_eq!(
+                    kept, expected,
+                    "round {round}, box {b:?}: {kept} spheres kept, the n-ary rule keeps {expected}"
+                );
+                kept_total += kept;
+                // What the binary rule alone keeps: simplify with the choices
+                // of a tape whose tree links are hidden (a chain of two-way
+                // decisions is what `choose` gives site by site).
+                chain_total += chain_kept(&full, &b);
+                let mut s_scalar = ScalarEvaluator::new(&simple);
+                let mut s_gradient = GradientEvaluator::new(&simple);
+                for p in box_samples(&mut rng, &b, 24) {
+                    let (v, w) = (scalar.eval(p.x, p.y, p.z), s_scalar.eval(p.x, p.y, p.z));
+                    assert!(same(v, w), "f({p}) = {v}, simplified {w}, box {b:?}");
+                    let ((gv, g), (hv, h)) = (gradient.eval(p), s_gradient.eval(p));
+                    assert!(
+                        same(gv, hv) && same(g.x, h.x) && same(g.y, h.y) && same(g.z, h.z),
+                        "∇f({p}) = {g}, simplified {h}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(
+        kept_total < chain_total,
+        "the n-ary rule kept {kept_total} children, no fewer than the chain's {chain_total}"
+    );
+}
+
+/// Spheres kept when each `min` of the chain is decided by its two arguments alone.
+fn chain_kept(full: &Tape, b: &Aabb) -> usize {
+    // Replay the chain: partial minimum against each child, as `choose` does.
+    let mut regs = Vec::new();
+    let mut choices = Vec::new();
+    let iv = |lo: f32, hi: f32| Interval::new(lo, hi);
+    let (x, y, z) = (
+        iv(b.min.x, b.max.x),
+        iv(b.min.y, b.max.y),
+        iv(b.min.z, b.max.z),
+    );
+    regs.resize(full.reg_count(), Interval::point(0.0));
+    for ins in full.instrs() {
+        let [ra, rb, rc] = ins.args.map(|r| r as usize);
+        let v = match ins.op {
+            Op::VarX => x,
+            Op::VarY => y,
+            Op::VarZ => z,
+            op => {
+                let (a, bb, c) = (regs[ra], regs[rb], regs[rc]);
+                if op.is_choice() {
+                    choices.push(choose(op, a, bb, &full.params()[ins.imm as usize..]));
+                }
+                sdfray_tape::kernels::apply(op, a, bb, c, full.params(), full.tables(), ins.imm)
+            }
+        };
+        regs[ins.out as usize] = v;
+    }
+    full.simplify(&choices)
+        .instrs()
+        .iter()
+        .filter(|i| i.op == Op::Sphere)
+        .count()
+}
+
+#[test]
+fn a_child_the_chain_cannot_drop_is_dropped_by_the_tree() {
+    // Over [-1, 1]³: a small sphere in a corner (range about [-0.1, 3.2]),
+    // one outside (about [1.9, 3.2]) and a large one at the centre (about
+    // [-1.5, 0.23]). Pairwise along the chain nothing is decided; the second
+    // child's lower bound exceeds the third's upper bound.
+    let set = [
+        (Vec3::splat(0.9), 0.12),
+        (Vec3::new(3.0, 0.0, 0.0), 0.1),
+        (Vec3::ZERO, 1.5),
+    ];
+    let full = Tape::new(&union_of(&set)).unwrap();
+    let b = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+    assert_eq!(chain_kept(&full, &b), 3);
+    let mut interval = IntervalEvaluator::new(&full);
+    let mut choices = Vec::new();
+    interval.eval_box_choices(&full, &b, &mut choices);
+    let simple = full.simplify(&choices);
+    let radii: Vec<f32> = simple
+        .instrs()
+        .iter()
+        .filter(|i| i.op == Op::Sphere)
+        .map(|i| simple.params()[i.imm as usize])
+        .collect();
+    assert_eq!(radii, [0.12, 1.5], "{}", simple.listing());
+}

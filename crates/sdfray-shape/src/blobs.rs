@@ -197,8 +197,20 @@ pub struct BvhNode {
 /// Maximum skeletons per leaf of the hierarchy.
 const LEAF_SIZE: usize = 4;
 
-/// Most skeletons of a [`BlobSet::subset`] (one flat leaf).
-pub const MAX_SUBSET: usize = 8;
+/// What [`BlobSet::subset`] keeps of a hierarchy, children before parents.
+struct Cut {
+    nodes: Vec<CutNode>,
+    skeletons: Vec<Skeleton>,
+}
+
+struct CutNode {
+    bounds: Aabb,
+    /// An inner node's children (indices into `Cut::nodes`), or a leaf's
+    /// range `first..first + count` of `Cut::skeletons`.
+    kids: Option<(u32, u32)>,
+    first: u32,
+    count: u32,
+}
 
 /// A sum of soft objects with its hierarchy. Immutable once built.
 #[derive(Debug, Clone, PartialEq)]
@@ -281,49 +293,122 @@ impl BlobSet {
         index
     }
 
-    /// The set restricted to `region`: the skeletons whose support may overlap
-    /// it, as one flat leaf in this set's traversal order, so that at every
-    /// point of the region the sum adds the same non-zero terms in the same
-    /// order (the others are exactly 0 there). `None` when that would not be
-    /// smaller, for more than [`MAX_SUBSET`] skeletons, or for falloffs
-    /// without compact support.
+    /// The set restricted to `region`: the skeletons whose support may
+    /// overlap it, under a copy of this set's hierarchy cut down to the nodes
+    /// that reach the region (a node left with one child is replaced by it,
+    /// and bounds shrink to what is kept). At every point of the region the
+    /// sum then visits the same non-zero terms in the same order as this
+    /// set's (the others are exactly 0 there), so it is the same bits, and a
+    /// point costs a walk of the small hierarchy: `O(log k + k)` to build and
+    /// `O(log k)` per point for `k` skeletons kept, however large this set.
+    /// `None` when nothing would be dropped, or for falloffs without compact
+    /// support.
     #[must_use]
     pub fn subset(&self, region: &Aabb) -> Option<BlobSet> {
-        if !self.falloff.compact() {
+        if !self.falloff.compact() || self.nodes.is_empty() {
             return None;
         }
-        let mut skeletons = Vec::new();
-        let mut bounds = Aabb::EMPTY;
-        let mut too_many = false;
-        self.for_each_near(region, |s| {
-            if skeletons.len() < MAX_SUBSET {
-                skeletons.push(*s);
-            } else {
-                too_many = true;
-            }
-        });
-        if too_many || skeletons.len() >= self.skeletons.len() {
+        // The kept part, children before parents; then laid out parents first
+        // (the layout `build` makes, which `for_each_near` walks).
+        let mut cut = Cut {
+            nodes: Vec::new(),
+            skeletons: Vec::new(),
+        };
+        let root = self.cut(0, region, &mut cut);
+        if cut.skeletons.len() >= self.skeletons.len() {
             return None;
         }
         let mut set = BlobSet {
-            order: (0..skeletons.len() as u32).collect(),
-            skeletons,
+            skeletons: Vec::with_capacity(cut.skeletons.len()),
             falloff: self.falloff,
             threshold: self.threshold,
-            nodes: Vec::new(),
+            order: Vec::with_capacity(cut.skeletons.len()),
+            nodes: Vec::with_capacity(cut.nodes.len()),
         };
-        for i in 0..set.skeletons.len() {
-            bounds = bounds.union(&set.support(i));
-        }
-        if !set.skeletons.is_empty() {
-            set.nodes.push(BvhNode {
-                bounds,
-                start: 0,
-                count: set.skeletons.len() as u32,
-                right: 0,
-            });
+        if let Some(root) = root {
+            set.lay_out(&cut, root);
         }
         Some(set)
+    }
+
+    /// Appends to `cut` what of node `i` reaches `region`; its index there.
+    fn cut(&self, i: usize, region: &Aabb, cut: &mut Cut) -> Option<u32> {
+        let node = &self.nodes[i];
+        if !node.bounds.overlaps(region) {
+            return None;
+        }
+        if node.count > 0 {
+            let first = cut.skeletons.len();
+            let mut bounds = Aabb::EMPTY;
+            let s = node.start as usize;
+            for &k in &self.order[s..s + node.count as usize] {
+                let support = self.support(k as usize);
+                if support.overlaps(region) {
+                    bounds = bounds.union(&support);
+                    cut.skeletons.push(self.skeletons[k as usize]);
+                }
+            }
+            if cut.skeletons.len() == first {
+                return None;
+            }
+            cut.nodes.push(CutNode {
+                bounds,
+                kids: None,
+                first: first as u32,
+                count: (cut.skeletons.len() - first) as u32,
+            });
+        } else {
+            let left = self.cut(node.start as usize, region, cut);
+            let right = self.cut(node.right as usize, region, cut);
+            let (l, r) = match (left, right) {
+                (Some(l), Some(r)) => (l, r),
+                (one, None) | (None, one) => return one,
+            };
+            let bounds = cut.nodes[l as usize]
+                .bounds
+                .union(&cut.nodes[r as usize].bounds);
+            cut.nodes.push(CutNode {
+                bounds,
+                kids: Some((l, r)),
+                first: 0,
+                count: 0,
+            });
+        }
+        Some(cut.nodes.len() as u32 - 1)
+    }
+
+    /// Appends node `i` of `cut` and its subtree in `build`'s layout (parents
+    /// first, the left subtree before the right); its index.
+    fn lay_out(&mut self, cut: &Cut, i: u32) -> u32 {
+        let n = &cut.nodes[i as usize];
+        let index = self.nodes.len() as u32;
+        self.nodes.push(BvhNode {
+            bounds: n.bounds,
+            start: 0,
+            count: 0,
+            right: 0,
+        });
+        match n.kids {
+            None => {
+                let start = self.skeletons.len() as u32;
+                let (a, b) = (n.first as usize, (n.first + n.count) as usize);
+                for s in &cut.skeletons[a..b] {
+                    self.order.push(self.skeletons.len() as u32);
+                    self.skeletons.push(*s);
+                }
+                let node = &mut self.nodes[index as usize];
+                node.start = start;
+                node.count = n.count;
+            }
+            Some((l, r)) => {
+                let left = self.lay_out(cut, l);
+                let right = self.lay_out(cut, r);
+                let node = &mut self.nodes[index as usize];
+                node.start = left;
+                node.right = right;
+            }
+        }
+        index
     }
 
     /// Calls `visit` with every skeleton whose support may overlap `region`.

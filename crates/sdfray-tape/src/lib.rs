@@ -19,11 +19,13 @@ pub mod kernels;
 mod op;
 mod real;
 mod simplify;
+mod trees;
 
 pub use compile::{compile, MAX_DEPTH, MAX_INSTRUCTIONS};
 pub use op::Op;
 pub use real::{trig, Real};
 pub use simplify::Choice;
+pub use trees::TreeLink;
 
 use sdfray_shape::{Aabb, BlobSet, Exactness, GridField, Shape};
 use std::sync::Arc;
@@ -55,10 +57,20 @@ struct TapeData {
     reg_count: usize,
     /// Instructions with a choice ([`Op::is_choice`]), in program order.
     choice_count: usize,
+    /// Each choice site's place in its `min`/`max` tree; empty when no tree
+    /// has more than one site.
+    trees: Vec<TreeLink>,
     output: u32,
     exactness: Exactness,
     lipschitz: f32,
     bounds: Aabb,
+}
+
+fn tree_links(instrs: &[Instr], output: u32, reg_count: usize) -> Vec<TreeLink> {
+    match trees::links(instrs, output, reg_count) {
+        (links, true) => links,
+        _ => Vec::new(),
+    }
 }
 
 /// A compiled shape. Clones share the program.
@@ -76,6 +88,7 @@ impl Tape {
     ) -> Tape {
         Tape(Arc::new(TapeData {
             choice_count: instrs.iter().filter(|i| i.op.is_choice()).count(),
+            trees: tree_links(&instrs, output, reg_count),
             instrs,
             params,
             tables,
@@ -99,6 +112,7 @@ impl Tape {
         let d = &self.0;
         Tape(Arc::new(TapeData {
             choice_count: instrs.iter().filter(|i| i.op.is_choice()).count(),
+            trees: tree_links(&instrs, output, reg_count),
             instrs,
             params: d.params.clone(),
             tables: tables.map_or_else(|| d.tables.clone(), Arc::new),
@@ -122,6 +136,18 @@ impl Tape {
     #[must_use]
     pub fn choice_count(&self) -> usize {
         self.0.choice_count
+    }
+
+    /// Where each choice site sits in the n-ary `min`/`max` trees of the
+    /// tape (one [`TreeLink`] per site, in program order), or `None` when no
+    /// tree has more than one site.
+    #[must_use]
+    pub fn tree_links(&self) -> Option<&[TreeLink]> {
+        if self.0.trees.is_empty() {
+            None
+        } else {
+            Some(&self.0.trees)
+        }
     }
 
     /// Compiles a shape (same as [`compile`]).
