@@ -71,9 +71,8 @@ fn cut_sets_give_the_whole_sets_bits_in_their_region() {
                     assert_eq!(v.to_bits(), w.to_bits(), "f({p}) = {v}, cut set {w}");
                     let ((v, g), (w, h)) = (set.value_gradient(p), sub.value_gradient(p));
                     assert_eq!(v.to_bits(), w.to_bits());
-                    for k in 0..3 {
-                        assert_eq!(g[k].to_bits(), h[k].to_bits(), "∇f({p}) = {g}, cut set {h}");
-                    }
+                    let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+                    assert_eq!(bits(g), bits(h), "∇f({p}) = {g}, cut set {h}");
                 }
             }
         }
