@@ -610,17 +610,26 @@ fn validate_glsl(src: &str, stage: naga::ShaderStage) {
 fn shaders_of_every_flavour_validate() {
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/suite/primitives.toml");
     let dir = tempfile::tempdir().unwrap();
-    for (lang, file) in [
-        ("wgsl", "p.wgsl"),
-        ("glsl", "p.glsl"),
-        ("shadertoy", "toy.glsl"),
+    // The sphere-tracing family, `march-bisect` and `segment` (its interval
+    // code, on a small tape: gyroid-sphere).
+    let gyroid = scene.with_file_name("gyroid-sphere.toml");
+    for (method, scene, lang, file) in [
+        ("relaxed", &scene, "wgsl", "p.wgsl"),
+        ("relaxed", &scene, "glsl", "p.glsl"),
+        ("relaxed", &scene, "shadertoy", "toy.glsl"),
+        ("march-bisect", &scene, "wgsl", "mb.wgsl"),
+        ("march-bisect", &scene, "glsl", "mb.glsl"),
+        ("march-bisect", &scene, "shadertoy", "mb-toy.glsl"),
+        ("segment", &gyroid, "wgsl", "seg.wgsl"),
+        ("segment", &gyroid, "glsl", "seg.glsl"),
+        ("segment", &gyroid, "shadertoy", "seg-toy.glsl"),
     ] {
         let out = dir.path().join(file);
         let o = sdfray(&[
             "shader",
-            s(&scene),
+            s(scene),
             "--method",
-            "relaxed",
+            method,
             "--lang",
             lang,
             "-o",
@@ -628,6 +637,10 @@ fn shaders_of_every_flavour_validate() {
         ]);
         assert_ok(&o);
         let text = std::fs::read_to_string(&out).unwrap();
+        assert!(
+            text.contains(&format!("tracer `{method}`")),
+            "{method} {lang}"
+        );
         match lang {
             "wgsl" => {
                 let module = sdfray_gpu::validate_wgsl(&text).unwrap();
@@ -648,10 +661,13 @@ fn shaders_of_every_flavour_validate() {
             }
         }
     }
-    // A tracer the GPU does not run is refused, naming it.
-    let o = sdfray(&["shader", s(&scene), "--method", "segment"]);
+    // What exported shaders do not hold is refused, naming it: blob sets.
+    let blobs = scene.with_file_name("blobs-1001.json");
+    let out = dir.path().join("blobs.wgsl");
+    let o = sdfray(&["shader", s(&blobs), "--method", "sphere", "-o", s(&out)]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("`segment`"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("`blobs`"), "{}", stderr(&o));
+    assert!(!out.exists());
 }
 
 #[test]

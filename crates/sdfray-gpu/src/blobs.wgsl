@@ -1,12 +1,13 @@
 // Soft-object sets (`blobs` nodes; Wyvill, McPheeters & Wyvill 1986) on the
 // GPU: `sdf_blobs` is `sdfray_shape::BlobSet::value_gradient`, the field
 // `T − Σ g_i(d_i)` and its gradient, summed over the skeletons near `p` in
-// the CPU's order (its hierarchy walked with the same stack; every skeleton
+// the CPU's order (its hierarchy walked in the order of the CPU's stack; every skeleton
 // in turn for the Cauchy fall-off, which has no compact support). The sets
 // of a tape lie in two storage buffers (`sdfray_gpu::lower::blob_buffers`):
 // `blob_f` holds per set two `vec4` a node (its box) and two a skeleton
 // (`(a, radius)`, `(b, energy)`); `blob_u` per set three words a node
-// (`start`, `count`, `right`) and its leaf order.
+// (`start`, `count`, `skip`: the first node after its subtree) and its leaf
+// order.
 
 @group(0) @binding(3) var<storage, read> blob_f: array<vec4<f32>>;
 @group(0) @binding(4) var<storage, read> blob_u: array<u32>;
@@ -78,31 +79,39 @@ fn sdf_blobs(
         }
         return vec4<f32>(grad, threshold - sum);
     }
-    var stack: array<u32, 64>;
-    stack[0] = 0u;
-    var top = 1u;
+    // The hierarchy in depth-first order without a stack: a node's left
+    // child is the next node, and `skip` is the first node after its
+    // subtree, so the leaves are met in the order of the CPU's stack walk.
+    // One loop: the leaf's skeletons (`k` up to `end`) before the next node.
+    var n = 0u;
+    var k = 0u;
+    var end = 0u;
     loop {
-        if (top == 0u) {
+        if (k < end) {
+            let t = blob_term(skel_f, blob_u[order_u + k], kind, p);
+            sum += t.w;
+            grad -= t.xyz;
+            k += 1u;
+            continue;
+        }
+        if (n >= nodes) {
             break;
         }
-        top -= 1u;
-        let n = stack[top];
         let lo = blob_f[node_f + 2u * n].xyz;
         let hi = blob_f[node_f + 2u * n + 1u].xyz;
+        let start = blob_u[node_u + 3u * n];
+        let count = blob_u[node_u + 3u * n + 1u];
+        let skip = blob_u[node_u + 3u * n + 2u];
         if (all(p >= lo) && all(p <= hi)) {
-            let start = blob_u[node_u + 3u * n];
-            let count = blob_u[node_u + 3u * n + 1u];
             if (count > 0u) {
-                for (var k = 0u; k < count; k += 1u) {
-                    let t = blob_term(skel_f, blob_u[order_u + start + k], kind, p);
-                    sum += t.w;
-                    grad -= t.xyz;
-                }
-            } else if (top + 2u <= 64u) {
-                stack[top] = blob_u[node_u + 3u * n + 2u];
-                stack[top + 1u] = start;
-                top += 2u;
+                k = start;
+                end = start + count;
+                n = skip;
+            } else {
+                n += 1u;
             }
+        } else {
+            n = skip;
         }
     }
     return vec4<f32>(grad, threshold - sum);

@@ -34,6 +34,10 @@ pub enum GpuError {
     Device(String),
 }
 
+/// Loop iterations after which llvmpipe ends a shader's loops
+/// (`LP_MAX_TGSI_LOOP_ITERATIONS` in Mesa's gallivm).
+pub const LLVMPIPE_LOOP_CAP: u64 = 65_535;
+
 /// What the adapter says about itself.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AdapterInfo {
@@ -129,6 +133,17 @@ impl Gpu {
     #[must_use]
     pub fn adapter(&self) -> &AdapterInfo {
         &self.info
+    }
+
+    /// The most loop iterations the driver lets one shader invocation run,
+    /// where it has such a cap: Mesa's llvmpipe (lavapipe) ends every loop
+    /// once the loops of an invocation group have run
+    /// [`LLVMPIPE_LOOP_CAP`] iterations in all, silently (a trace of 10⁶
+    /// steps on it stops after exactly 65,535, tested in `tests/gpu.rs`).
+    #[must_use]
+    pub fn loop_cap(&self) -> Option<u64> {
+        let llvmpipe = |s: &str| s.to_ascii_lowercase().contains("llvmpipe");
+        (llvmpipe(&self.info.name) || llvmpipe(&self.info.driver)).then_some(LLVMPIPE_LOOP_CAP)
     }
 
     /// Whether traces report the GPU's own time of their dispatches

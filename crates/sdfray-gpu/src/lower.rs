@@ -19,7 +19,7 @@
 //! declarations, `select` and a few builtin names.
 
 use sdfray_shape::{BlobSet, GridField};
-use sdfray_tape::{kernels, Op, Real, Tape};
+use sdfray_tape::{kernels, Instr, Op, Real, Tape};
 use std::cell::RefCell;
 use std::fmt::Write as _;
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -130,20 +130,44 @@ struct BlobRef {
     threshold: f32,
 }
 
+/// The nodes of the set's hierarchy in depth-first order, the left subtree
+/// before the right one (the order in which `BlobSet::for_each_near` meets
+/// the leaves), each with the position of the first node after its subtree:
+/// so the shader walks them without a stack, going on to the next node to
+/// enter a node and to `skip` to pass it by.
+fn blob_preorder(set: &BlobSet) -> Vec<(usize, u32)> {
+    fn visit(set: &BlobSet, i: usize, out: &mut Vec<(usize, u32)>) {
+        let at = out.len();
+        out.push((i, 0));
+        let n = &set.nodes[i];
+        if n.count == 0 {
+            visit(set, n.start as usize, out);
+            visit(set, n.right as usize, out);
+        }
+        out[at].1 = out.len() as u32;
+    }
+    let mut out = Vec::with_capacity(set.nodes.len());
+    if !set.nodes.is_empty() {
+        visit(set, 0, &mut out);
+    }
+    out
+}
+
 /// The buffers of the tape's blob sets (each at least one element: empty
 /// bindings are invalid).
 #[must_use]
 pub fn blob_buffers(tape: &Tape) -> BlobBuffers {
     let mut out = BlobBuffers::default();
     for set in &tape.tables().blobs {
+        let nodes = blob_preorder(set);
         let r = BlobRef {
             key: std::sync::Arc::as_ptr(set) as usize,
             node_f: out.floats.len() as u32,
             node_u: out.ints.len() as u32,
-            skel_f: (out.floats.len() + 2 * set.nodes.len()) as u32,
-            order_u: (out.ints.len() + 3 * set.nodes.len()) as u32,
+            skel_f: (out.floats.len() + 2 * nodes.len()) as u32,
+            order_u: (out.ints.len() + 3 * nodes.len()) as u32,
             skeletons: set.skeletons.len() as u32,
-            nodes: set.nodes.len() as u32,
+            nodes: nodes.len() as u32,
             falloff: match set.falloff {
                 sdfray_shape::Falloff::Cubic => 0,
                 sdfray_shape::Falloff::Quartic => 1,
@@ -151,11 +175,13 @@ pub fn blob_buffers(tape: &Tape) -> BlobBuffers {
             },
             threshold: set.threshold,
         };
-        for n in &set.nodes {
+        for (i, skip) in nodes {
+            let n = &set.nodes[i];
             let (lo, hi) = (n.bounds.min, n.bounds.max);
             out.floats.push([lo.x, lo.y, lo.z, 0.0]);
             out.floats.push([hi.x, hi.y, hi.z, 0.0]);
-            out.ints.extend([n.start, n.count, n.right]);
+            let start = if n.count > 0 { n.start } else { 0 };
+            out.ints.extend([start, n.count, skip]);
         }
         for k in &set.skeletons {
             out.floats.push([k.a.x, k.a.y, k.a.z, k.radius]);
@@ -185,29 +211,44 @@ thread_local! {
     static BLOB_SETS: RefCell<Vec<BlobRef>> = const { RefCell::new(Vec::new()) };
 }
 
+/// The set's place in the buffers, as the arguments that follow the point in
+/// `sdf_blobs` and `di_blobs`: `None` for a set not registered.
+fn blob_ref(set: &BlobSet) -> Option<BlobRef> {
+    let key = set as *const BlobSet as usize;
+    BLOB_SETS.with(|b| b.borrow().iter().find(|r| r.key == key).copied())
+}
+
+impl BlobRef {
+    /// `node_f, node_u, skel_f, order_u, skeletons, nodes, kind`.
+    fn walk_args(&self) -> String {
+        format!(
+            "{}u, {}u, {}u, {}u, {}u, {}u, {}u",
+            self.node_f,
+            self.node_u,
+            self.skel_f,
+            self.order_u,
+            self.skeletons,
+            self.nodes,
+            self.falloff
+        )
+    }
+}
+
 /// The call of `sdf_blobs` for `set` at `(x, y, z)`: a `vec4` of the
 /// gradient and the value.
 fn blob_call(set: &BlobSet, x: Sym, y: Sym, z: Sym) -> Sym {
-    let key = set as *const BlobSet as usize;
-    let r = BLOB_SETS.with(|b| b.borrow().iter().find(|r| r.key == key).copied());
-    let Some(r) = r else {
+    let Some(r) = blob_ref(set) else {
         // `field_functions` registers every set of the tape first.
         return emit(Ty::Vec4, "vec4<f32>(sdf_nan())");
     };
     emit(
         Ty::Vec4,
         &format!(
-            "sdf_blobs(vec3<f32>({}, {}, {}), {}u, {}u, {}u, {}u, {}u, {}u, {}u, {})",
+            "sdf_blobs(vec3<f32>({}, {}, {}), {}, {})",
             x.code(),
             y.code(),
             z.code(),
-            r.node_f,
-            r.node_u,
-            r.skel_f,
-            r.order_u,
-            r.skeletons,
-            r.nodes,
-            r.falloff,
+            r.walk_args(),
             literal(r.threshold)
         ),
     )
@@ -836,9 +877,19 @@ impl Real for IvSym {
     fn select_lt(a: Self, b: Self, then: Self, otherwise: Self) -> Self {
         IvSym::call("select_lt", &[a, b, then, otherwise])
     }
-    fn blobs(_: &BlobSet, _: Self, _: Self, _: Self) -> Self {
-        // Refused by `check_without_blobs` before any code is written.
-        IvSym::Lit(f32::NAN)
+    fn blobs(set: &BlobSet, x: Self, y: Self, z: Self) -> Self {
+        let Some(r) = blob_ref(set) else {
+            // `segment_function` registers every set of the tape first.
+            return IvSym::emit("DIv(iv_all(), iv_all())".into());
+        };
+        IvSym::emit(format!(
+            "di_blobs({}, {}, {}, {}, {})",
+            x.code(),
+            y.code(),
+            z.code(),
+            r.walk_args(),
+            literal(r.threshold)
+        ))
     }
     fn grid(_: &dyn GridField, _: Self, _: Self, _: Self) -> Self {
         IvSym::Lit(f32::NAN)
@@ -861,6 +912,13 @@ pub fn interval_prelude() -> &'static str {
     include_str!("interval.wgsl")
 }
 
+/// The blob sets' bounds for the segment bound (`blobs_interval.wgsl`), to
+/// put after [`interval_prelude`] and [`blobs_prelude`] when [`has_blobs`].
+#[must_use]
+pub fn blobs_interval_prelude() -> &'static str {
+    include_str!("blobs_interval.wgsl")
+}
+
 /// `sdf_segment(a, b) -> DIv`: the value range of the field over the box of
 /// the segment from `a` to `b`, and a range of its derivative along the
 /// segment's unit direction, as `sdfray_eval::IntervalEvaluator::eval_segment`
@@ -868,7 +926,9 @@ pub fn interval_prelude() -> &'static str {
 /// point's speed), after [`prelude`] and [`interval_prelude`]. WGSL only;
 /// `tape` must pass [`check`].
 pub fn segment_function(tape: &Tape) -> Result<String, LowerError> {
-    check_without_blobs(tape, "segment tracing")?;
+    check(tape)?;
+    let sets = blob_buffers(tape).sets;
+    BLOB_SETS.with(|b| *b.borrow_mut() = sets);
     let (value, code) = with_builder(Lang::Wgsl, || {
         let axis = |i: usize| {
             IvSym::emit(format!(
@@ -876,9 +936,21 @@ pub fn segment_function(tape: &Tape) -> Result<String, LowerError> {
             ))
         };
         let (x, y, z) = (axis(0), axis(1), axis(2));
-        body_with(tape, x, y, z, |op, v, [a, b, c]| {
-            if op.is_unit_lipschitz() {
+        body_with(tape, x, y, z, |ins, v, [a, b, c]| {
+            if ins.op.is_unit_lipschitz() {
                 IvSym::call("unit", &[v, a, b, c])
+            } else if ins.op == Op::Blobs && [a, b, c] == [x, y, z] {
+                // A set of the world point: the segment's own distance
+                // ranges and direction cosines bound its slope, as
+                // `IntervalEvaluator::eval_segment` bounds it.
+                match blob_ref(&tape.tables().blobs[ins.imm as usize]) {
+                    Some(r) => IvSym::emit(format!(
+                        "di_blobs_world({}, a, b, {})",
+                        v.code(),
+                        r.walk_args()
+                    )),
+                    None => v,
+                }
             } else {
                 v
             }
@@ -914,7 +986,7 @@ fn body<T: Real>(tape: &Tape, x: T, y: T, z: T) -> T {
 
 /// [`body`], each instruction's value passed through `after(op, value,
 /// arguments)` (the segment bound's clamp of unit-Lipschitz primitives).
-fn body_with<T: Real>(tape: &Tape, x: T, y: T, z: T, after: impl Fn(Op, T, [T; 3]) -> T) -> T {
+fn body_with<T: Real>(tape: &Tape, x: T, y: T, z: T, after: impl Fn(&Instr, T, [T; 3]) -> T) -> T {
     let params = tape.params();
     let tables = tape.tables();
     let mut regs: Vec<Option<T>> = vec![None; tape.reg_count()];
@@ -929,7 +1001,7 @@ fn body_with<T: Real>(tape: &Tape, x: T, y: T, z: T, after: impl Fn(Op, T, [T; 3
             op => {
                 let args = [get(&regs, ra), get(&regs, rb), get(&regs, rc)];
                 let v = kernels::apply(op, args[0], args[1], args[2], params, tables, ins.imm);
-                after(op, v, args)
+                after(ins, v, args)
             }
         };
         regs[ins.out as usize] = Some(v);

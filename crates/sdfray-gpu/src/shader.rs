@@ -79,15 +79,6 @@ fn wgsl_module(
 ) -> Result<String, GpuError> {
     lower::check_without_blobs(tape, "exported shaders")?;
     check_settings(tape, settings)?;
-    if matches!(
-        settings.method,
-        sdfray_trace::Method::Segment | sdfray_trace::Method::MarchBisect
-    ) {
-        return Err(GpuError::Unsupported(format!(
-            "exported shaders run the sphere-tracing family only, not `{}`",
-            settings.method.name()
-        )));
-    }
     if let Projection::Orthographic { .. } = look.camera.projection {
         return Err(GpuError::Unsupported(
             "exported shaders have perspective cameras only".into(),
@@ -99,6 +90,7 @@ fn wgsl_module(
         .map_err(sdfray_trace::TraceError::from)?;
     let l = |v: f32| float_literal(Lang::Wgsl, v);
     let (lipschitz, _) = settings.effective_lipschitz(tape);
+    let global_lipschitz = sdfray_trace::usable_bound(tape.lipschitz()).unwrap_or(f32::INFINITY);
     let bounds = tape.bounds();
     // Rays are clipped to the shape's bounds as the tracers clip them.
     let margin = if bounds.is_finite() {
@@ -126,7 +118,7 @@ fn wgsl_module(
     s.push_str(&crate::tracer::constants());
     s.push_str(lower::prelude(Lang::Wgsl));
     s.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
-    s.push_str(include_str!("trace.wgsl"));
+    s.push_str(&crate::tracer::tracer_code(tape, settings.method)?);
     let _ = write!(
         s,
         r#"
@@ -146,6 +138,10 @@ fn sdfray_setup() {{
     params.omega = {omega};
     params.beta_accelerated = {beta_acc};
     params.beta_auto = {beta_auto};
+    params.kappa = {kappa};
+    params.min_step = {min_step};
+    params.global_lipschitz = {global_lipschitz};
+    params.march_step = {march_step};
 }}
 
 const T_MIN: f32 = {t_min};
@@ -189,7 +185,7 @@ fn sdfray_pixel(pixel: vec2<f32>, resolution: vec2<f32>, position: vec3<f32>,
     if (range.x > range.y) {{
         return vec4<f32>(sdfray_sky(d), 1.0);
     }}
-    trace_ray(position, d, range.x, range.y);
+    trace_any(position, d, range.x, range.y);
     if (ray.outcome != HIT) {{
         return vec4<f32>(sdfray_sky(d), 1.0);
     }}
@@ -217,6 +213,10 @@ fn sdfray_pixel(pixel: vec2<f32>, resolution: vec2<f32>, position: vec3<f32>,
         omega = l(settings.omega),
         beta_acc = l(settings.beta_accelerated),
         beta_auto = l(settings.beta_auto),
+        kappa = l(settings.kappa),
+        min_step = l(settings.min_step),
+        global_lipschitz = l(global_lipschitz),
+        march_step = l(settings.march_step),
         t_min = l(settings.t_min),
         t_max = l(settings.t_max),
         lo = v3(Lang::Wgsl, lo),

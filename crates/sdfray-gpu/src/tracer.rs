@@ -45,7 +45,6 @@ pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> 
     // traces through them disagreed with the CPU's on lavapipe (rays of
     // over a thousand steps ending differently, depending on the other rays
     // of the dispatch; the cause is not found): no tracer takes them yet.
-    lower::check_without_blobs(tape, "GPU tracing")?;
     if method_code(settings.method).is_none() {
         return Err(GpuError::Unsupported(format!(
             "the GPU does not run the `{}` tracer yet (it runs {}): use --device cpu",
@@ -159,11 +158,8 @@ pub(crate) fn constants() -> String {
 }
 
 /// The whole tracing shader for `tape` and `method` (WGSL): constants,
-/// [`lower::prelude`], the lowered field, `trace.wgsl`, for `segment` the
-/// interval arithmetic, the lowered segment bound and `segment.wgsl`, for
-/// `march-bisect` `march_bisect.wgsl` (and the segment bound where the
-/// shape has no finite global bound: it proves crossings continuous), and
-/// `trace_main.wgsl`.
+/// [`lower::prelude`], the blob sets' code where the tape has any, the
+/// lowered field, the tracer ([`tracer_code`]) and `trace_main.wgsl`.
 pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
     let mut src = constants();
     src.push_str(lower::prelude(Lang::Wgsl));
@@ -171,16 +167,34 @@ pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
         src.push_str(lower::blobs_prelude());
     }
     src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
+    src.push_str(&tracer_code(tape, method)?);
+    src.push_str(include_str!("trace_main.wgsl"));
+    Ok(src)
+}
+
+/// `trace.wgsl` and, for `method`, what its `trace_any(origin, dir, t0, t1)`
+/// needs after the lowered field: for `segment` the interval arithmetic, the
+/// lowered segment bound and `segment.wgsl`, for `march-bisect`
+/// `march_bisect.wgsl` (and the segment bound where the shape has no finite
+/// global bound). The compute pass and exported shaders both use it.
+pub(crate) fn tracer_code(tape: &Tape, method: Method) -> Result<String, GpuError> {
+    let mut src = String::new();
     src.push_str(include_str!("trace.wgsl"));
-    if method == Method::Segment {
+    let intervals = |src: &mut String| {
         src.push_str(lower::interval_prelude());
+        if lower::has_blobs(tape) {
+            src.push_str(lower::blobs_interval_prelude());
+        }
+    };
+    if method == Method::Segment {
+        intervals(&mut src);
         src.push_str(&lower::segment_function(tape)?);
         src.push_str(include_str!("segment.wgsl"));
     } else if method == Method::MarchBisect {
         if sdfray_trace::usable_bound(tape.lipschitz()).is_some() {
             src.push_str("fn march_continuous(a: f32, b: f32) -> bool {\n    return true;\n}\n");
         } else {
-            src.push_str(lower::interval_prelude());
+            intervals(&mut src);
             src.push_str(&lower::segment_function(tape)?);
             src.push_str(
                 "// A finite local bound over the bracket proves the field continuous there.\n\
@@ -197,8 +211,35 @@ pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
              trace_ray(origin, dir, t0, t1);\n}\n",
         );
     }
-    src.push_str(include_str!("trace_main.wgsl"));
     Ok(src)
+}
+
+/// A bound of the loop iterations one ray of a trace runs (what a driver
+/// with a loop cap, [`Gpu::loop_cap`], must allow): the tracer's loop stops
+/// after `max_steps + 256` samples (plus a round of look-ahead samples and a
+/// bracket's bisection), each sample taking at most three iterations of the
+/// tracer's own loops (`march-bisect` gathers and scans its rounds), and
+/// each sample, the segment bound (which walks the sets twice) and the
+/// gradient at a hit may walk every node and skeleton of every blob set of
+/// the tape once.
+#[must_use]
+pub fn loop_bound(tape: &Tape, settings: &Settings) -> u64 {
+    let walk: u64 = tape
+        .instrs()
+        .iter()
+        .filter(|i| i.op == sdfray_tape::Op::Blobs)
+        .map(|i| {
+            let set = &tape.tables().blobs[i.imm as usize];
+            (set.nodes.len() + set.skeletons.len()) as u64
+        })
+        .sum();
+    let walks_per_sample = if settings.method == Method::Segment {
+        3
+    } else {
+        1
+    };
+    let samples = u64::from(settings.max_steps) + 256 + 16 + 96;
+    samples * (3 + walks_per_sample * walk) + 2 * walk
 }
 
 /// Parses and validates WGSL with naga, as the device will.
@@ -498,6 +539,22 @@ impl PreparedTracer<'_> {
                     settings.method.name()
                 ),
             )));
+        }
+        if let Some(cap) = gpu.loop_cap() {
+            let need = loop_bound(tape, settings);
+            if need > cap {
+                return Err(GpuError::Limits(format!(
+                    "this driver ({}) ends shader loops after {cap} iterations, and a ray of                      this trace may need up to {need} (`{}` with max_steps {}{}); the results                      would be cut short: lower --max-steps or use --device cpu",
+                    gpu.adapter().name,
+                    settings.method.name(),
+                    settings.max_steps,
+                    if lower::has_blobs(tape) {
+                        ", every sample walking the blob sets"
+                    } else {
+                        ""
+                    }
+                )));
+            }
         }
         let (lipschitz, _) = settings.effective_lipschitz(tape);
         let mut flags = 0u32;

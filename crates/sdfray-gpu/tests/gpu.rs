@@ -231,17 +231,28 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
         .trace_image(&tape, &frame, &settings, false)
         .unwrap_err();
     assert!(e.to_string().contains("`itp`"), "{e}");
-    // Soft objects are not lowered yet: the error names the node.
-    let blobs = suite_scene("blobs-1001.json");
-    let tape = Tape::new(&blobs.shape).unwrap();
-    let settings = Settings {
-        method: Method::Sphere,
-        ..Settings::default()
-    };
-    let e = gpu
-        .trace_image(&tape, &frame, &settings, false)
-        .unwrap_err();
-    assert!(e.to_string().contains("`blobs`"), "{e}");
+    // On a driver that caps shader loops (llvmpipe), a trace that may run
+    // past the cap is refused, naming it, rather than cut short.
+    if let Some(cap) = gpu.loop_cap() {
+        let blobs = suite_scene("blobs-1001.json");
+        let tape = Tape::new(&blobs.shape).unwrap();
+        let plane = Tape::new(&sdfray_shape::expr::parse("z").unwrap()).unwrap();
+        for (tape, max_steps) in [(&tape, 512), (&plane, 1_000_000)] {
+            let settings = Settings {
+                method: Method::Sphere,
+                max_steps,
+                ..Settings::default()
+            };
+            assert!(sdfray_gpu::loop_bound(tape, &settings) > cap);
+            let e = gpu.trace_image(tape, &frame, &settings, false).unwrap_err();
+            assert!(
+                matches!(e, GpuError::Limits(_))
+                    && e.to_string()
+                        .contains(&format!("ends shader loops after {cap} iterations")),
+                "{e}"
+            );
+        }
+    }
     // Fields without a finite global bound: only segment tracing and
     // march-bisect take them.
     let colonnade = suite_scene("colonnade.toml");
@@ -514,6 +525,15 @@ fn segment_bounds_hold_on_samples_and_match_the_cpu() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let tanglecube = sdfray_scene::load(root.join("bench/fidget/tanglecube.toml")).unwrap();
     fields.push(("tanglecube.vm".into(), tanglecube.shape, 1.2));
+    // Blob sets: moved (the bound from the point's speed) and of the world
+    // point (the segment's exact distance ranges and direction cosines).
+    fields.push(("blobs cubic, moved".into(), blob_shapes().remove(0).1, 2.5));
+    fields.push(("blobs, 8 skeletons".into(), small_blob_set(8), 2.0));
+    fields.push((
+        "blobs-1001.json".into(),
+        suite_scene("blobs-1001.json").shape,
+        8.0,
+    ));
     for text in [
         "sin(3*x)*cos(2*y) + sin(z) - 0.2",
         "exp(x*0.5) + ln(y*y + 1) - tan(z*0.3) - 1",
@@ -592,26 +612,152 @@ fn blob_sets_match_the_cpu_in_values_and_gradients() {
     );
 }
 
-#[test]
-fn blob_sets_are_refused_by_the_tracers_and_in_exported_shaders() {
-    let Some(gpu) = gpu() else { return };
-    let tape = Tape::new(&blob_shapes()[0].1).unwrap();
-    let frame = Camera::default().frame(8, 8).unwrap();
-    // Tracing them is refused by every tracer (see docs/gpu.md: long traces
-    // disagreed with the CPU on lavapipe), before any work.
-    for method in GPU_METHODS {
-        let settings = Settings {
-            method,
-            ..Settings::default()
-        };
-        let e = gpu
-            .trace_image(&tape, &frame, &settings, false)
-            .unwrap_err();
-        assert!(
-            e.to_string().contains("`blobs`") && e.to_string().contains("tracing"),
-            "{e}"
-        );
+/// A set of `n` cubic point and segment skeletons (the first `n` of
+/// [`blob_shapes`]' skeletons), unmoved: a set of the world point.
+fn small_blob_set(n: usize) -> Shape {
+    use sdfray_shape::{Falloff, Skeleton};
+    let skeletons: Vec<Skeleton> = points(n, 1.0)
+        .into_iter()
+        .enumerate()
+        .map(|(i, a)| Skeleton {
+            a,
+            b: if i % 3 == 0 {
+                a + Vec3::new(0.4, -0.2, 0.3)
+            } else {
+                a
+            },
+            radius: 0.9,
+            energy: 1.0,
+        })
+        .collect();
+    Shape::blobs(skeletons, Falloff::Cubic, 0.4).unwrap()
+}
+
+/// CPU against GPU traces of `shape` seen by the default camera (`size`²):
+/// hit masks, depths of pixels hit on both within 4·ε(t), outcomes and
+/// evaluation counts, as fractions of the pixels, and the pixels the CPU hits.
+fn blob_trace_agreement(
+    gpu: &Gpu,
+    shape: &Shape,
+    settings: &Settings,
+    size: u32,
+) -> ([f64; 4], usize) {
+    let tape = Tape::new(shape).unwrap();
+    let frame = Camera::default().frame(size, size).unwrap();
+    let cpu = sdfray_trace::trace_image(&tape, &frame, settings, None).unwrap();
+    let on_gpu = gpu.trace_image(&tape, &frame, settings, false).unwrap();
+    let n = cpu.len() as f64;
+    let (mut both, mut close, mut outcome, mut evals) = (0, 0, 0, 0);
+    for (a, b) in cpu.iter().zip(&on_gpu.rays) {
+        if a.outcome == Outcome::Hit && b.outcome == Outcome::Hit {
+            both += 1;
+            close +=
+                usize::from((a.t - b.t).abs() <= 4.0 * (settings.eps + settings.eps_rel * a.t));
+        }
+        outcome += usize::from(a.outcome == b.outcome);
+        evals += usize::from(a.evals == b.evals);
     }
+    let hits = cpu.iter().filter(|r| r.outcome == Outcome::Hit).count();
+    (
+        [
+            sdfray_trace::hit_agreement(&cpu, &on_gpu.rays),
+            if both == 0 {
+                1.0
+            } else {
+                close as f64 / both as f64
+            },
+            outcome as f64 / n,
+            evals as f64 / n,
+        ],
+        hits,
+    )
+}
+
+#[test]
+fn blob_sets_trace_as_on_the_cpu_with_every_gpu_tracer() {
+    let Some(gpu) = gpu() else { return };
+    let cap = gpu.loop_cap().unwrap_or(u64::MAX);
+    let mut traced = 0;
+    // Moved sets of each fall-off united with a sphere (60 skeletons), and
+    // small sets of the world point (the segment bound's exact slope).
+    let mut shapes: Vec<(String, Shape)> = blob_shapes()
+        .into_iter()
+        .map(|(n, s)| (n.to_string(), s))
+        .collect();
+    shapes.push(("8 skeletons".into(), small_blob_set(8)));
+    for (name, shape) in &shapes {
+        let tape = Tape::new(shape).unwrap();
+        for method in GPU_METHODS {
+            // The sets' global bounds (the sum of every skeleton's slope)
+            // make sphere tracing crawl: a smaller Lipschitz value, the
+            // same on both sides, lets rays hit within the step cap.
+            let settings = Settings {
+                method,
+                max_steps: 256,
+                lipschitz: (method != Method::Segment && method != Method::MarchBisect)
+                    .then_some(4.0),
+                prune: Vec::new(),
+                ..Settings::default()
+            };
+            if sdfray_gpu::loop_bound(&tape, &settings) > cap {
+                // Refused on this driver (see the refusal test).
+                eprintln!("{name} {}: over the driver's loop cap", method.name());
+                continue;
+            }
+            let ([mask, depth, outcome, evals], hits) =
+                blob_trace_agreement(gpu, shape, &settings, 32);
+            eprintln!(
+                "{name} {}: {hits} CPU hits; hit masks {mask:.4}, depths {depth:.4}, outcomes {outcome:.4}, evaluation counts {evals:.4}",
+                method.name()
+            );
+            assert!(hits >= 32, "{name} {}: {hits} hits", method.name());
+            assert!(
+                mask >= 0.999 && depth >= 0.999 && outcome >= 0.999,
+                "{name} {}",
+                method.name()
+            );
+            // The tracers take the CPU's samples, but a sum of 60 terms
+            // rounds differently (fused multiply-adds): auto-relaxed's ω,
+            // fitted to successive values, then moves some samples
+            // (measured: 92.8 % equal counts for the Cauchy set, ≥ 99.6 %
+            // for the others), and segment tracing's looser bounds may too.
+            let want = match method {
+                Method::Segment => 0.0,
+                Method::AutoRelaxed => 0.9,
+                _ => 0.99,
+            };
+            assert!(evals >= want, "{name} {}: {evals}", method.name());
+            traced += 1;
+        }
+    }
+    assert!(traced >= 7, "{traced} blob traces compared");
+    // The suite's 1,001-skeleton set with the scene's settings, where the
+    // driver lets it run (on llvmpipe its loops would pass the cap).
+    if gpu.loop_cap().is_none() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        for method in GPU_METHODS {
+            let settings = Settings {
+                method,
+                ..Settings::default()
+            };
+            let (a, _) = trace_agreement(
+                gpu,
+                &root.join("scenes/suite/blobs-1001.json"),
+                48,
+                settings,
+            );
+            eprintln!("blobs-1001 {}: {a:?}", method.name());
+            assert!(
+                a.mask >= 0.999 && a.depth_close >= 0.999 && a.outcome >= 0.999,
+                "{a:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn blob_sets_are_refused_in_exported_shaders() {
+    let tape = Tape::new(&blob_shapes()[0].1).unwrap();
     let look = sdfray_gpu::shader::Look {
         camera: Camera::default(),
         light_direction: Vec3::new(0.5, -1.0, 0.3),
