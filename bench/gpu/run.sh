@@ -9,7 +9,8 @@
 # SCENES and METHODS (comma-separated) narrow the run; SDFRAY names the
 # binary (default target/release/sdfray). The default scenes leave out
 # colonnade (its tracers need the interval code, which lavapipe compiles
-# for too long) and blobs-1001 (not on the GPU).
+# for too long) and blobs-1001 (on lavapipe its traces could pass the
+# driver's loop cap, and are refused; docs/gpu.md).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 bin=${SDFRAY:-target/release/sdfray}

@@ -194,7 +194,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                             let why = if cone_tile.is_some() {
                                 Some("the cone pre-pass is not on the GPU yet".to_string())
                             } else {
-                                sdfray_gpu::check_settings(tape, &settings)
+                                gpu.check_trace(tape, &settings)
                                     .err()
                                     .map(|e| e.to_string())
                             };

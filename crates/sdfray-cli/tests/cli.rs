@@ -551,6 +551,21 @@ fn bench_on_the_gpu_times_what_it_runs_and_names_what_it_refuses() {
             )
         })
         .collect();
+    // Blob sets are traced, except where the driver's loop cap (llvmpipe)
+    // could cut their rays short: then they are listed as refused, naming it.
+    let blobs: Vec<&str> = ["march-bisect", "segment"]
+        .into_iter()
+        .filter(|m| !names.contains(&format!("blobs-1001 {m}")))
+        .collect();
+    for method in &blobs {
+        assert!(
+            stderr(&o).contains(&format!("not on the GPU: blobs-1001 {method}: "))
+                && stderr(&o).contains("ends shader loops after 65535 iterations"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    let names: Vec<&String> = names.iter().filter(|n| n.starts_with("grazing")).collect();
     assert_eq!(
         names,
         ["grazing-plane march-bisect", "grazing-plane segment"],
@@ -563,14 +578,6 @@ fn bench_on_the_gpu_times_what_it_runs_and_names_what_it_refuses() {
         assert!(r["compile_ms"].as_f64().unwrap() > 0.0, "{r}");
         assert!(r["trace_ms"].as_f64().unwrap() > 0.0, "{r}");
         assert!(r["agreement"].as_f64().unwrap() >= 0.9, "{r}");
-    }
-    // Soft-object sets are not traced on the GPU yet.
-    for method in ["march-bisect", "segment"] {
-        assert!(
-            stderr(&o).contains(&format!("not on the GPU: blobs-1001 {method}: `blobs`")),
-            "{}",
-            stderr(&o)
-        );
     }
     let o = sdfray(&["bench", "--scenes", "nowhere"]);
     assert_eq!(o.status.code(), Some(1));

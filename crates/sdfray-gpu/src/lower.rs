@@ -10,8 +10,9 @@
 //! opcode is lowered by the very formula the CPU evaluates. Soft-object
 //! sets ([`Op::Blobs`]) become calls of `sdf_blobs` (`blobs.wgsl`), which
 //! walks the set's hierarchy in storage buffers ([`blob_buffers`]) in the
-//! CPU's order (WGSL only, values and gradients; not in the segment bound,
-//! and not yet in the tracers: [`check_without_blobs`]). Grids
+//! CPU's order, and in the segment bound of `di_blobs`
+//! (`blobs_interval.wgsl`; WGSL only: GLSL and exported shaders refuse them,
+//! [`check_without_blobs`]). Grids
 //! ([`Op::Grid`]) are refused with an error naming them
 //! ([`LowerError::Unsupported`]).
 //!
@@ -83,8 +84,8 @@ pub fn check(tape: &Tape) -> Result<(), LowerError> {
     Ok(())
 }
 
-/// [`check`], and that the tape holds no blob set: what the segment bound
-/// (`what`: "segment tracing", ...) and exported shaders need.
+/// [`check`], and that the tape holds no blob set: what GLSL and exported
+/// shaders (`what`), which have no storage buffers for them, need.
 pub fn check_without_blobs(tape: &Tape, what: &'static str) -> Result<(), LowerError> {
     check(tape)?;
     match tape.instrs().iter().position(|i| i.op == Op::Blobs) {
@@ -923,8 +924,10 @@ pub fn blobs_interval_prelude() -> &'static str {
 /// the segment from `a` to `b`, and a range of its derivative along the
 /// segment's unit direction, as `sdfray_eval::IntervalEvaluator::eval_segment`
 /// computes them (primitives 1-Lipschitz in their point clamped to the
-/// point's speed), after [`prelude`] and [`interval_prelude`]. WGSL only;
-/// `tape` must pass [`check`].
+/// point's speed; blob sets of the world point bounded by the segment's
+/// exact distance ranges), after [`prelude`] and [`interval_prelude`] (and
+/// [`blobs_prelude`] and [`blobs_interval_prelude`] when [`has_blobs`]).
+/// WGSL only; `tape` must pass [`check`].
 pub fn segment_function(tape: &Tape) -> Result<String, LowerError> {
     check(tape)?;
     let sets = blob_buffers(tape).sets;

@@ -290,6 +290,36 @@ struct Buffers {
 }
 
 impl Gpu {
+    /// [`check_settings`], and on a driver with a loop cap
+    /// ([`Gpu::loop_cap`]) that no ray of the trace can pass it
+    /// ([`loop_bound`]): a [`GpuError::Limits`] naming both where it could.
+    pub fn check_trace(&self, tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
+        check_settings(tape, settings)?;
+        self.check_loops(tape, settings)
+    }
+
+    fn check_loops(&self, tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
+        if let Some(cap) = self.loop_cap() {
+            let need = loop_bound(tape, settings);
+            if need > cap {
+                return Err(GpuError::Limits(format!(
+                    "this driver ({}) ends shader loops after {cap} iterations, and a ray of this \
+                 trace may need up to {need} (`{}` with max_steps {}{}); the results would \
+                 be cut short: lower --max-steps or use --device cpu",
+                    self.adapter().name,
+                    settings.method.name(),
+                    settings.max_steps,
+                    if lower::has_blobs(tape) {
+                        ", every sample walking the blob sets"
+                    } else {
+                        ""
+                    }
+                )));
+            }
+        }
+        Ok(())
+    }
+
     /// Compiles the tracer `method` for `tape`: the shader is put together,
     /// validated and compiled once; [`PreparedTracer::trace_image`] then
     /// traces with it. Refuses what [`check_settings`] refuses for the
@@ -540,22 +570,7 @@ impl PreparedTracer<'_> {
                 ),
             )));
         }
-        if let Some(cap) = gpu.loop_cap() {
-            let need = loop_bound(tape, settings);
-            if need > cap {
-                return Err(GpuError::Limits(format!(
-                    "this driver ({}) ends shader loops after {cap} iterations, and a ray of                      this trace may need up to {need} (`{}` with max_steps {}{}); the results                      would be cut short: lower --max-steps or use --device cpu",
-                    gpu.adapter().name,
-                    settings.method.name(),
-                    settings.max_steps,
-                    if lower::has_blobs(tape) {
-                        ", every sample walking the blob sets"
-                    } else {
-                        ""
-                    }
-                )));
-            }
-        }
+        gpu.check_loops(tape, settings)?;
         let (lipschitz, _) = settings.effective_lipschitz(tape);
         let mut flags = 0u32;
         if settings.keep_omega {
@@ -802,8 +817,16 @@ impl Gpu {
         if a.is_empty() {
             return Ok(Vec::new());
         }
-        let mut src = String::from(lower::prelude(Lang::Wgsl));
+        let blobs = lower::has_blobs(tape).then(|| lower::blob_buffers(tape));
+        let mut src = constants();
+        src.push_str(lower::prelude(Lang::Wgsl));
+        if blobs.is_some() {
+            src.push_str(lower::blobs_prelude());
+        }
         src.push_str(lower::interval_prelude());
+        if blobs.is_some() {
+            src.push_str(lower::blobs_interval_prelude());
+        }
         src.push_str(&lower::segment_function(tape)?);
         src.push_str(include_str!("segment_eval.wgsl"));
         let input: Vec<[f32; 4]> = a
@@ -817,7 +840,7 @@ impl Gpu {
             "segment_main",
             a.len(),
             &input,
-            None,
+            blobs.as_ref(),
         )?;
         Ok(out
             .iter()
