@@ -104,9 +104,13 @@ fn blob_sets_lower_with_their_buffers() {
     validate_wgsl(&src).unwrap_or_else(|e| panic!("{e}\n{src}"));
     let src = sdfray_gpu::tracer_shader(&tape, Method::MarchBisect).unwrap();
     validate_wgsl(&src).unwrap_or_else(|e| panic!("{e}"));
-    // Neither the interval code nor GLSL has them.
-    let e = lower::segment_function(&tape).unwrap_err();
-    assert!(e.to_string().contains("segment tracing"), "{e}");
+    // The segment bound has them (`di_blobs`; the set of the world point,
+    // `a`, also `di_blobs_world`); GLSL does not.
+    let seg = lower::segment_function(&tape).unwrap();
+    assert_eq!(seg.matches("di_blobs(").count(), 2, "{seg}");
+    assert_eq!(seg.matches("di_blobs_world(").count(), 1, "{seg}");
+    let src = sdfray_gpu::tracer_shader(&tape, Method::Segment).unwrap();
+    validate_wgsl(&src).unwrap_or_else(|e| panic!("{e}"));
     let e = lower::field_functions(&tape, Lang::Glsl).unwrap_err();
     assert!(e.to_string().contains("`blobs`"), "{e}");
 }
