@@ -106,10 +106,12 @@ def test_what_the_gpu_does_not_do_is_refused_before_looking_for_an_adapter(
     assert not isinstance(e.value, sr.NoAdapterError)
 
 
-def test_soft_objects_are_refused_on_the_gpu_by_name() -> None:
+def test_soft_objects_render_on_the_gpu_as_on_the_cpu() -> None:
     shape = sr.blobs([[0, 0, 0], [0.5, 0, 0]], radius=0.6, threshold=0.4)
-    with pytest.raises(sr.DeviceError, match="`blobs`"):
-        sr.render(shape, sr.Camera(), 8, 8, method="sphere", device="gpu")
+    cpu = sr.render(shape, sr.Camera(), 32, 32, method="sphere")
+    gpu = on_gpu(sr.render, shape, sr.Camera(), 32, 32, method="sphere")
+    assert hits(cpu).any()
+    assert float((hits(cpu) == hits(gpu)).mean()) >= 0.999
 
 
 def test_an_unknown_device_is_a_parameter_error() -> None:
