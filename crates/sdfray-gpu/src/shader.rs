@@ -107,13 +107,9 @@ fn wgsl_module(
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "// sdfray shader: {}\n// tracer `{}`, eps {}, max_steps {}, t_max {}; {} tape instructions.\n",
+        "// sdfray shader: {}\n{}\n",
         look.source,
-        settings.method.name(),
-        settings.eps,
-        settings.max_steps,
-        settings.t_max,
-        tape.len()
+        tracer_line(tape, settings)
     );
     s.push_str(&crate::tracer::constants());
     s.push_str(lower::prelude(Lang::Wgsl));
@@ -342,9 +338,11 @@ pub fn export(
             let glsl = to_glsl(&module, naga::back::glsl::Version::Desktop(450))?;
             Ok(format!(
                 "// sdfray shader: {} (GLSL 4.50 fragment stage, translated from WGSL by naga).\n\
+                 {}\n\
                  // Uniform block `View` at binding 0: resolution (vec2), fov_degrees (float),\n\
                  // pad, position, look_at, up (vec4, w unused); draw a full-screen triangle.\n{glsl}",
-                look.source
+                look.source,
+                tracer_line(tape, settings)
             ))
         }
         Flavour::Shadertoy => {
@@ -359,16 +357,28 @@ pub fn export(
                     is_webgl: true,
                 },
             )?;
-            shadertoy(&glsl, look)
+            shadertoy(&glsl, look, &tracer_line(tape, settings))
         }
     }
+}
+
+/// The header line naming the tracer and its settings, in every flavour.
+fn tracer_line(tape: &Tape, settings: &Settings) -> String {
+    format!(
+        "// tracer `{}`, eps {}, max_steps {}, t_max {}; {} tape instructions.",
+        settings.method.name(),
+        settings.eps,
+        settings.max_steps,
+        settings.t_max,
+        tape.len()
+    )
 }
 
 /// Turns naga's GLSL ES fragment shader into a Shadertoy image pass: its
 /// header, output declaration and `main` give way to a `mainImage` that
 /// calls `sdfray_pixel` with the scene's camera (Shadertoy's `fragCoord`
 /// starts at the bottom-left corner; sdfray's pixels at the top-left).
-fn shadertoy(glsl: &str, look: &Look) -> Result<String, GpuError> {
+fn shadertoy(glsl: &str, look: &Look, tracer: &str) -> Result<String, GpuError> {
     let main_at = glsl
         .find("void main()")
         .ok_or_else(|| GpuError::Device("naga wrote no main function".into()))?;
@@ -393,7 +403,7 @@ fn shadertoy(glsl: &str, look: &Look) -> Result<String, GpuError> {
     let c = &look.camera;
     let g = |v: Vec3| v3(Lang::Glsl, v);
     Ok(format!(
-        "// sdfray shader for Shadertoy: {}\n// Paste into a new shader's Image tab. The camera is the scene's; change the\n\
+        "// sdfray shader for Shadertoy: {}\n{tracer}\n// Paste into a new shader's Image tab. The camera is the scene's; change the\n\
          // arguments of sdfray_pixel in mainImage to move it.\n\n{body}\n\
          void mainImage(out vec4 fragColor, in vec2 fragCoord) {{\n    \
          vec2 pixel = vec2(fragCoord.x, iResolution.y - fragCoord.y);\n    \
