@@ -99,6 +99,15 @@ from ._shapes import (
     tri_prism,
     union,
     vesica,
+    arc,
+    cross,
+    egg,
+    heart,
+    moon,
+    parallelogram,
+    pie,
+    regular_polygon,
+    star,
 )
 
 __version__: str = _native.__version__
@@ -179,6 +188,15 @@ __all__ = [
     "tri_prism",
     "union",
     "vesica",
+    "arc",
+    "cross",
+    "egg",
+    "heart",
+    "moon",
+    "parallelogram",
+    "pie",
+    "regular_polygon",
+    "star",
 ]
 
 

@@ -482,6 +482,12 @@ def render(
     (4356, True)
     """
     native = _native_of(shape)
+    if _draws_2d(shape, params.pop("view", None)):
+        raise InvalidParameterError(
+            "render traces rays, and view asks for a 2D image: sr.render_2d(shape, width, height, bounds) draws it"
+        )
+    if params.pop("bounds_2d", None) is not None:
+        raise InvalidParameterError("bounds_2d is the view of a 2D image, and render traces rays (sr.render_2d draws 2D)")
     pos, look, up, fov, ortho = _camera_args(camera, params.get("up"))
     kwargs = dict(params)
     kwargs.update(method=method, cone_tile=cone_tile, refine=refine, normals=normals, eps=eps, max_steps=max_steps)
@@ -511,6 +517,16 @@ def render(
     )
     _warn_if_not_conservative(native, method, params.get("lipschitz"))
     return image
+
+
+def _draws_2d(shape: Shape, view: Any) -> bool:
+    """Whether the ``view`` setting (``"auto"``, ``"2d"``, ``"3d"``; None:
+    3D) asks for a 2D image of ``shape``."""
+    if view is None:
+        return False
+    if view not in ("auto", "2d", "3d"):
+        raise InvalidParameterError(f'view must be "auto", "2d" or "3d", not {view!r}')
+    return view == "2d" or (view == "auto" and bool(shape.planar))
 
 
 def _warn_if_not_conservative(native: Any, method: str | None, lipschitz: Any) -> None:

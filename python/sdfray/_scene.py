@@ -12,7 +12,7 @@ import numpy as np
 from . import _native
 from ._args import flag, integer, number, type_error
 from ._errors import SceneError
-from ._render import Camera, Image, render
+from ._render import Camera, Image, Image2D, _draws_2d, render, render_2d
 from ._shapes import Shape
 
 #: The camera keys of a scene file, in the order of ``Camera._args()``
@@ -75,17 +75,26 @@ class Scene:
         # (description JSON, shape, camera, settings, lights) as loaded.
         self._loaded: tuple[str, Shape, Camera, dict[str, Any], list[dict[str, Any]] | None] | None = None
 
-    def render(self, **overrides: Any) -> Image:
+    def render(self, **overrides: Any) -> Image | Image2D:
         """Renders with the scene's camera, settings and lights; keyword
-        arguments override settings (``width=``, ``method=``, ...).
+        arguments override settings (``width=``, ``method=``, ...). Where
+        the ``view`` setting asks for a 2D image (``"2d"``, or ``"auto"``
+        for a 2D shape, as ``sdfray render`` does), the result is
+        :func:`render_2d`'s :class:`Image2D` of the ``bounds_2d`` setting.
 
         >>> import sdfray as sr
         >>> sr.Scene(sr.sphere(1)).render(width=8, height=8).depth.shape
         (8, 8)
+        >>> flat = sr.Scene(sr.circle(1), settings={"view": "2d", "bounds_2d": [-2, -1, 2, 1]})
+        >>> flat.render(width=8, height=4).view
+        (-2.0, -1.0, 2.0, 1.0)
         """
         params: dict[str, Any] = {**self.settings, **overrides}
         width = params.pop("width", 512)
         height = params.pop("height", 512)
+        if _draws_2d(self.shape, params.get("view")):
+            bounds = params.get("bounds_2d")
+            return render_2d(self.shape, width, height, None if bounds is None else tuple(bounds))
         if self.lights is not None and "lights" not in params:
             params["lights"] = [dict(light) for light in self.lights]
         return render(self.shape, self.camera, width, height, **params)

@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from . import _native
 from ._args import Points, Vector, array3, integer, is_number, number, numeric_array, type_error, vec3
-from ._errors import InvalidParameterError, ShapeError
+from ._errors import InvalidParameterError, ParameterTypeError, ShapeError
 
 
 def _axis(values: tuple[float, float, float]) -> npt.NDArray[np.float64]:
@@ -644,6 +644,27 @@ class Shape:
             str(algorithm),
         )
 
+    def to_vm(self) -> str:
+        """The field as ``.vm`` text (Matt Keeter's clause format, one
+        ``_id opcode args`` a line, which :func:`load_vm` and scene files'
+        ``vm`` nodes read back): every node written out as the arithmetic
+        the evaluators run. Soft objects, grids and image masks have no
+        clause form and raise :class:`ShapeError`.
+
+        >>> import sdfray as sr
+        >>> s = sr.sphere(1) | sr.box(1).translate((1, 0, 0))
+        >>> text = s.to_vm()
+        >>> text.splitlines()[1]
+        '_0 var-x'
+        >>> import os, tempfile
+        >>> path = os.path.join(tempfile.mkdtemp(), "m.vm")
+        >>> _ = open(path, "w").write(text)
+        >>> p = [[0.3, 0.2, 0.1], [2, 0, 0]]
+        >>> bool(abs(sr.load_vm(path).eval(p) - s.eval(p)).max() < 1e-6)
+        True
+        """
+        return self._native.to_vm()
+
     def lipschitz(self) -> float:
         """A global Lipschitz bound of the field (``inf`` when unknown).
 
@@ -940,19 +961,147 @@ def rectangle(size: float | Sequence[float] = 1.0) -> Shape:
     return Shape(_native.rectangle((w, h)))
 
 
-def rounded_rectangle(size: float | Sequence[float], radius: float) -> Shape:
-    """A rectangle of full ``size`` with corners rounded by ``radius`` (a 2D
-    shape; a distance bound).
+def rounded_rectangle(size: float | Sequence[float], radius: float | Sequence[float]) -> Shape:
+    """A rectangle of full ``size`` with corners rounded by ``radius``: one
+    number, or four clockwise from the top right (top right, bottom right,
+    bottom left, top left, as fogleman/sdf's ``rounded_rectangle``), each
+    at most half the smaller side (a 2D shape; scene files:
+    ``rounded_rectangle``). One node, Quilez's ``sdRoundedBox``: exact.
 
     >>> import sdfray as sr
-    >>> round(float(sr.rounded_rectangle((2, 2), 0.5).eval([[1, 1, 0]])[0]), 4)
-    0.2071
+    >>> r = sr.rounded_rectangle((2, 2), 0.5)
+    >>> r.kind, r.exactness, round(float(r.eval([[1, 1, 0]])[0]), 4)
+    ('rounded_rectangle', 'exact', 0.2071)
+    >>> sr.rounded_rectangle((2, 1), (0.5, 0, 0, 0)).eval([[1, 0.5, 0], [-1, 0.5, 0]]).round(4).tolist()
+    [0.2071, 0.0]
     """
     w, h = _size2(size, "size")
-    r = number(radius, "radius")
-    if not 0 <= 2 * r < min(w, h):
-        raise InvalidParameterError(f"radius must be in [0, {min(w, h) / 2}), not {r}")
-    return rectangle((w - 2 * r, h - 2 * r)).dilate(r)
+    if is_number(radius):
+        radii = (number(radius, "radius"),) * 4
+    else:
+        values = np.asarray(numeric_array(radius, "radius"), dtype=np.float64)
+        if values.shape != (4,):
+            raise InvalidParameterError(
+                f"radius must be one number or four (clockwise from the top right), not an array of shape {values.shape}"
+            )
+        radii = tuple(float(v) for v in values)
+    return Shape(_native.rounded_rectangle((w, h), radii))
+
+
+def pie(radius: float, angle: float) -> Shape:
+    """Quilez's pie: the sector of the disc of ``radius`` about the origin
+    that opens ``angle`` degrees in all (less than 360), symmetric about +y
+    (a 2D shape; scene files: ``pie``). Exact.
+
+    >>> import sdfray as sr
+    >>> p = sr.pie(1, 90)
+    >>> p.kind, p.exactness, p.eval([[0, 0.5, 0], [0, 2, 0]]).round(4).tolist()
+    ('pie', 'exact', [-0.3536, 1.0])
+    """
+    return Shape(_native.pie(number(radius, "radius"), number(angle, "angle")))
+
+
+def arc(radius: float, thickness: float, angle: float) -> Shape:
+    """Quilez's arc: the points within ``thickness / 2`` of the arc of the
+    circle of ``radius`` that spans ``angle`` degrees in all (up to 360),
+    symmetric about +y, so with round ends (a 2D shape; scene files:
+    ``arc``). The distance to the arc less ``thickness / 2``: exact outside;
+    inside too unless the band covers the centre or its round ends overlap,
+    where it is a bound (:attr:`Shape.exactness` says which).
+
+    >>> import sdfray as sr
+    >>> a = sr.arc(1, 0.2, 180)
+    >>> a.kind, a.exactness, a.eval([[0, 1, 0], [0, -1, 0]]).round(4).tolist()
+    ('arc', 'exact', [-0.1, 1.3142])
+    """
+    return Shape(_native.arc(number(radius, "radius"), number(thickness, "thickness"), number(angle, "angle")))
+
+
+def moon(radius: float, cut: float, distance: float) -> Shape:
+    """Quilez's moon: the disc of ``radius`` about the origin less the disc
+    of ``cut`` about ``(distance, 0)``, the two circles crossing (a 2D
+    shape; scene files: ``moon``). Exact.
+
+    >>> import sdfray as sr
+    >>> m = sr.moon(1, 0.8, 0.5)
+    >>> m.kind, m.exactness, m.eval([[-0.5, 0, 0], [0.5, 0, 0]]).round(4).tolist()
+    ('moon', 'exact', [-0.2, 0.5])
+    """
+    return Shape(_native.moon(number(radius, "radius"), number(cut, "cut"), number(distance, "distance")))
+
+
+def heart(height: float = 1.0) -> Shape:
+    """Quilez's heart, ``height`` tall, tip down, centred on its box (a 2D
+    shape; scene files: ``heart``). Exact.
+
+    >>> import sdfray as sr
+    >>> h = sr.heart(2)
+    >>> h.kind, h.exactness, round(float(h.eval([[0, -1, 0]])[0]), 4)  # the tip
+    ('heart', 'exact', 0.0)
+    """
+    return Shape(_native.heart(number(height, "height")))
+
+
+def egg(bottom: float, top: float) -> Shape:
+    """Quilez's egg: a half disc of radius ``bottom`` below the x axis;
+    above it, arcs of radius ``2·bottom − top`` up to a cap of radius
+    ``top`` about ``(0, √3·(bottom − top))`` (``0 ≤ top < bottom``; a 2D
+    shape; scene files: ``egg``). Exact.
+
+    >>> import sdfray as sr
+    >>> e = sr.egg(1, 0.25)
+    >>> e.kind, e.exactness, e.eval([[0, -1, 0], [0, 0, 0]]).round(4).tolist()
+    ('egg', 'exact', [0.0, -1.0])
+    """
+    return Shape(_native.egg(number(bottom, "bottom"), number(top, "top")))
+
+
+def regular_polygon(sides: int, radius: float) -> Shape:
+    """A regular polygon of ``sides`` sides and inradius ``radius`` (centre
+    to the middle of a side), one side down (a 2D shape; scene files:
+    ``regular_polygon``). A polygon: exact.
+
+    >>> import sdfray as sr
+    >>> round(float(sr.regular_polygon(5, 1).eval([[0, -2, 0]])[0]), 4)
+    1.0
+    """
+    return Shape(_native.regular_polygon(integer(sides, "sides"), number(radius, "radius")))
+
+
+def star(points: int, outer: float, inner: float) -> Shape:
+    """A star of ``points`` points, their tips ``outer`` from the centre (one
+    straight up) and the corners between them ``inner`` from it (a 2D shape;
+    scene files: ``star``). A polygon: exact.
+
+    >>> import sdfray as sr
+    >>> round(float(sr.star(5, 1, 0.4).eval([[0, 1, 0]])[0]), 4)  # a tip
+    0.0
+    """
+    return Shape(_native.star(integer(points, "points"), number(outer, "outer"), number(inner, "inner")))
+
+
+def cross(length: float, thickness: float) -> Shape:
+    """A plus sign: two bars of full ``length`` along x and y, each
+    ``thickness`` wide (a 2D shape; scene files: ``cross``). A polygon:
+    exact.
+
+    >>> import sdfray as sr
+    >>> sr.cross(2, 0.5).eval([[0, 0, 0], [1, 1, 0]]).round(4).tolist()
+    [-0.25, 1.0607]
+    """
+    return Shape(_native.cross(number(length, "length"), number(thickness, "thickness")))
+
+
+def parallelogram(width: float, height: float, skew: float = 0.0) -> Shape:
+    """A parallelogram of full ``width`` and ``height`` centred on the
+    origin, its top side moved ``skew`` along +x from its bottom side (a 2D
+    shape; scene files: ``parallelogram``). A polygon: exact.
+
+    >>> import sdfray as sr
+    >>> sr.parallelogram(2, 1, 1).eval([[1.5, 0.5, 0], [-1.5, -0.5, 0]]).round(4).tolist()
+    [0.0, 0.0]
+    """
+    return Shape(_native.parallelogram(number(width, "width"), number(height, "height"), number(skew, "skew")))
 
 
 def polygon(points: Sequence[Sequence[float]]) -> Shape:
@@ -1027,18 +1176,48 @@ def text(
     return Shape(_native.text(string, path, number(size, "size"), tol))
 
 
+def _brightness(mask: npt.NDArray[Any]) -> npt.NDArray[np.float32]:
+    """A numpy mask as the C-ordered float32 brightness :func:`image` takes:
+    bools as 1 and 0, unsigned integers over their largest value, floats
+    as they are (0 to 1)."""
+    if mask.ndim != 2:
+        raise InvalidParameterError(
+            f"image: an array mask must be two-dimensional (rows, columns), not of shape {mask.shape}"
+            + (" (make a colour picture grey first, e.g. rgb.mean(axis=2))" if mask.ndim == 3 else "")
+        )
+    if 0 in mask.shape:
+        raise InvalidParameterError(f"image: the array mask is empty (shape {mask.shape})")
+    kind = mask.dtype.kind
+    if kind == "b":
+        values = mask.astype(np.float32)
+    elif kind == "u":
+        values = mask.astype(np.float64) / float(np.iinfo(mask.dtype).max)
+    elif kind == "f":
+        values = mask
+    else:
+        raise ParameterTypeError(
+            f"image: an array mask must hold bools, unsigned integers or floats (0 to 1), not {mask.dtype}"
+        )
+    return np.ascontiguousarray(values, dtype=np.float32)
+
+
 def image(
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str] | npt.NDArray[Any],
     width: float | None = None,
     height: float | None = None,
     threshold: float = 0.5,
     invert: bool = False,
 ) -> Shape:
-    """A PNG mask as a 2D shape in the xy plane, centred on the origin
-    (fogleman/sdf's ``image``): a pixel is inside where its brightness (luma
-    times alpha, 0 to 1) is at least ``threshold``, or below it with
-    ``invert=True`` (dark ink on white). Give the picture's world ``width``
-    or ``height`` (not both: pixels are square); by default its height is 1.
+    """A PNG mask, or a numpy array, as a 2D shape in the xy plane, centred
+    on the origin (fogleman/sdf's ``image``): a pixel is inside where its
+    brightness (luma times alpha, 0 to 1) is at least ``threshold``, or
+    below it with ``invert=True`` (dark ink on white). Give the picture's
+    world ``width`` or ``height`` (not both: pixels are square); by default
+    its height is 1.
+
+    ``path`` may be a two-dimensional numpy array instead, row 0 the top of
+    the picture: bools (``True`` is bright), unsigned integers (over their
+    largest value: 255 is white in ``uint8``) or floats from 0 to 1.
 
     The value at each pixel centre is the exact signed distance to the union
     of the inside pixels (each a closed square), from an exact Euclidean
@@ -1061,12 +1240,22 @@ def image(
     ('image', 'field', True, 1.4142)
     >>> s.eval([[0.5, 0.5, 0], [3.5, 0.5, 0]]).round(3).tolist()  # a centre inside; one outside
     [-1.5, 1.5]
+    >>> m = np.zeros((8, 8), dtype=bool)
+    >>> m[2:6, 2:6] = True
+    >>> a = sr.image(m, width=8)  # the same mask from an array
+    >>> a.eval([[0.5, 0.5, 0], [3.5, 0.5, 0]]).round(3).tolist()
+    [-1.5, 1.5]
     """
     if not isinstance(invert, bool):
         raise type_error("invert", "True or False", invert)
     w = None if width is None else number(width, "width")
     h = None if height is None else number(height, "height")
-    return Shape(_native.image(os.fspath(path), w, h, number(threshold, "threshold"), invert))
+    t = number(threshold, "threshold")
+    if isinstance(path, np.ndarray):
+        return Shape(_native.image_array(_brightness(path), w, h, t, invert))
+    if not isinstance(path, (str, os.PathLike)):
+        raise type_error("path", "a path to a PNG file or a numpy array", path)
+    return Shape(_native.image(os.fspath(path), w, h, t, invert))
 
 
 def hexagon(radius: float) -> Shape:
@@ -1120,16 +1309,7 @@ def trapezoid(bottom: float, top: float, height: float) -> Shape:
     >>> round(float(sr.trapezoid(1, 0.5, 1).eval([[0, 1.5, 0]])[0]), 4)
     1.0
     """
-    b, t, h = number(bottom, "bottom"), number(top, "top"), number(height, "height")
-    if not (b >= 0 and t >= 0 and b + t > 0 and h > 0):
-        raise InvalidParameterError(
-            f"trapezoid needs half-widths ≥ 0 (not both 0) and height > 0, not {b}, {t}, {h}"
-        )
-    if t == 0:
-        return polygon([(-b, -h / 2), (b, -h / 2), (0.0, h / 2)])
-    if b == 0:
-        return polygon([(0.0, -h / 2), (t, h / 2), (-t, h / 2)])
-    return polygon([(-b, -h / 2), (b, -h / 2), (t, h / 2), (-t, h / 2)])
+    return Shape(_native.trapezoid(number(bottom, "bottom"), number(top, "top"), number(height, "height")))
 
 
 def rounded_x(width: float, radius: float) -> Shape:

@@ -128,3 +128,139 @@ def test_the_up_axis_turns_sky_light_and_default_camera() -> None:
     assert np.abs(sr.render(ball, cam, 24, 24).rgb.astype(int) - y_up.rgb.astype(int)).max() > 10
     with pytest.raises(sr.Error, match="not an axis"):
         sr.render(ball, cam, 8, 8, up="upward")
+
+
+def test_image_masks_from_numpy_arrays_match_their_png(tmp_path: Path) -> None:
+    rows = np.zeros((10, 12))
+    rows[3:7, 2:6] = 255
+    rows[1, 9] = 128
+    _png(tmp_path / "m.png", rows)
+    p = np.random.default_rng(5).uniform(-7, 7, (2000, 3))
+    want = sr.image(tmp_path / "m.png", width=12, threshold=0.4).eval(p)
+    # The same picture as uint8, uint16, float and (thresholded) bool arrays.
+    as_u8 = rows.astype(np.uint8)
+    for arr in (as_u8, (rows * 257).astype(np.uint16), rows / 255.0, rows.astype(np.float32) / 255):
+        np.testing.assert_allclose(sr.image(arr, width=12, threshold=0.4).eval(p), want, atol=1e-6)
+    np.testing.assert_allclose(sr.image(rows / 255.0 >= 0.4, width=12).eval(p), want, atol=1e-6)
+    # Views and Fortran-ordered arrays are read as numpy sees them.
+    np.testing.assert_allclose(sr.image(np.asfortranarray(as_u8), width=12, threshold=0.4).eval(p), want, atol=1e-6)
+    inv = sr.image(as_u8, height=10, invert=True)
+    assert inv.eval([[5.5, 4.5, 0]])[0] == pytest.approx(-0.5)
+    # Bad arrays are refused with the reason.
+    with pytest.raises(sr.InvalidParameterError, match="two-dimensional.*rgb.mean"):
+        sr.image(np.zeros((4, 4, 3)))
+    with pytest.raises(sr.InvalidParameterError, match="empty"):
+        sr.image(np.zeros((0, 4)))
+    with pytest.raises(sr.ParameterTypeError, match="int64"):
+        sr.image(np.zeros((4, 4), dtype=np.int64))
+    bad = np.ones((3, 4))
+    bad[1, 2] = 1.5
+    with pytest.raises(sr.ShapeError, match="row 1, column 2 is 1.5"):
+        sr.image(bad)
+    bad[1, 2] = np.nan
+    with pytest.raises(sr.ShapeError, match="row 1, column 2"):
+        sr.image(bad)
+    with pytest.raises(sr.ShapeError, match="no pixel is inside"):
+        sr.image(np.zeros((3, 3), dtype=bool))
+    with pytest.raises(sr.ParameterTypeError):
+        sr.image(42)  # type: ignore[arg-type]
+
+
+def _densify(loop: np.ndarray, step: float = 1e-4) -> np.ndarray:
+    """The closed polygon ``loop`` with points at most ``step`` apart."""
+    a, b = loop, np.roll(loop, -1, axis=0)
+    parts = []
+    for p, q in zip(a, b):
+        n = max(1, int(np.ceil(np.linalg.norm(q - p) / step)))
+        parts.append(p + (q - p) * (np.arange(n)[:, None] / n))
+    return np.concatenate(parts)
+
+
+def _nearest(points: np.ndarray, samples: np.ndarray) -> np.ndarray:
+    """The distance from each point's (x, y) to the nearest sample."""
+    out = [np.sqrt(((points[i : i + 20, None, :2] - samples[None]) ** 2).sum(axis=2)).min(axis=1) for i in range(0, len(points), 20)]
+    return np.concatenate(out)
+
+
+def test_quilez_shapes_are_their_outlines_distance() -> None:
+    q = np.random.default_rng(11).uniform(-1.6, 1.6, (300, 3))
+
+    def arc_points(c: tuple[float, float], r: float, a0: float, a1: float, n: int = 20000) -> np.ndarray:
+        a = np.linspace(a0, a1, n)
+        return np.stack([c[0] + r * np.cos(a), c[1] + r * np.sin(a)], axis=1)
+
+    def inside(p: np.ndarray, loop: np.ndarray) -> np.ndarray:
+        a, b = loop, np.roll(loop, -1, axis=0)
+        x, y = p[:, None, 0], p[:, None, 1]
+        crosses = ((a[:, 1] > y) != (b[:, 1] > y)) & (x < a[:, 0] + (y - a[:, 1]) / (b[:, 1] - a[:, 1] + 1e-300) * (b[:, 0] - a[:, 0]))
+        return crosses.sum(axis=1) % 2 == 1
+
+    ra, rb, d = 1.0, 0.8, 0.5
+    a = (ra * ra - rb * rb + d * d) / (2 * d)
+    b = np.sqrt(ra * ra - a * a)
+    tip, psi = np.arctan2(b, a), np.arctan2(b, a - d)
+    moon = np.concatenate([arc_points((0, 0), ra, tip, 2 * np.pi - tip), arc_points((d, 0), rb, 2 * np.pi - psi, psi)])
+    r = np.sqrt(2) / 4
+    heart = np.concatenate([[[0, 0]], arc_points((0.25, 0.75), r, -np.pi / 4, 3 * np.pi / 4), arc_points((-0.25, 0.75), r, np.pi / 4, 5 * np.pi / 4)])
+    heart = heart * (1.5 / (0.75 + r)) - [0, 0.75]
+    pie = np.concatenate([[[0, 0]], arc_points((0, 0), 1.2, np.pi / 2 - np.pi / 3, np.pi / 2 + np.pi / 3)])
+    cases = {
+        "moon": (sr.moon(ra, rb, d), moon),
+        "heart": (sr.heart(1.5), heart),
+        "pie": (sr.pie(1.2, 120), pie),
+    }
+    for name, (shape, loop) in cases.items():
+        assert (shape.kind, shape.exactness, shape.planar) == (name, "exact", True)
+        dist = _nearest(q, _densify(loop))
+        want = np.where(inside(q, loop), -dist, dist)
+        np.testing.assert_allclose(shape.eval(q), want, atol=2e-4, err_msg=name)
+    # Rounded rectangles: one radius or four, fogleman/sdf's order.
+    four = sr.rounded_rectangle((2, 1), (0.5, 0.1, 0.0, 0.3))
+    assert (four.kind, four.exactness) == ("rounded_rectangle", "exact")
+    corners = [[1, 0.5, 0], [1, -0.5, 0], [-1, -0.5, 0], [-1, 0.5, 0]]
+    np.testing.assert_allclose(four.eval(corners), [(np.sqrt(2) - 1) * r_ for r_ in (0.5, 0.1, 0.0, 0.3)], atol=1e-6)
+    with pytest.raises(sr.InvalidParameterError, match="one number or four"):
+        sr.rounded_rectangle((2, 1), (0.1, 0.2))
+    with pytest.raises(sr.ShapeError, match="half the smaller side"):
+        sr.rounded_rectangle((2, 1), 0.6)
+    # Polygon shapes, arcs and eggs: kinds, exactness and bad input.
+    assert sr.star(5, 1, 0.4).kind == "polygon" and sr.cross(2, 0.5).exactness == "exact"
+    assert sr.arc(1, 0.8, 340).exactness == "bound" and sr.arc(1, 0.2, 300).exactness == "exact"
+    assert sr.egg(1, 0.3).eval([[0, -1, 0]])[0] == pytest.approx(0, abs=1e-6)
+    for bad in (lambda: sr.pie(1, 360), lambda: sr.moon(1, 0.5, 2), lambda: sr.egg(1, 1),
+                lambda: sr.star(5, 0.5, 1), lambda: sr.regular_polygon(2, 1), lambda: sr.arc(-1, 0.1, 90)):
+        with pytest.raises(sr.ShapeError):
+            bad()
+    with pytest.raises(sr.ParameterTypeError):
+        sr.regular_polygon(5.5, 1)  # type: ignore[arg-type]
+
+
+def test_scene_files_hold_the_new_2d_shapes_and_views(tmp_path: Path) -> None:
+    scene = sr.Scene(
+        sr.moon(1, 0.8, 0.5) | sr.heart(1).translate((2, 0, 0)) | sr.rounded_rectangle((1, 1), (0.1, 0.2, 0.3, 0.4)),
+        settings={"view": "2d", "bounds_2d": [-2, -2, 3, 2], "width": 20, "height": 16},
+    )
+    scene.save(tmp_path / "s.toml")
+    text = (tmp_path / "s.toml").read_text()
+    assert 'view = "2d"' in text and "bounds_2d" in text and 'type = "moon"' in text
+    back = sr.load(tmp_path / "s.toml")
+    p = np.random.default_rng(2).uniform(-2, 3, (500, 3))
+    np.testing.assert_array_equal(back.shape.eval(p), scene.shape.eval(p))
+    img = back.render()
+    assert isinstance(img, sr.Image2D) and img.view == (-2.0, -2.25, 3.0, 2.25)
+    # sr.render traces rays: a 2D view is refused with the way to draw it.
+    with pytest.raises(sr.InvalidParameterError, match="render_2d"):
+        sr.render(scene.shape, None, 8, 8, view="2d")
+    with pytest.raises(sr.InvalidParameterError, match="auto"):
+        sr.render(scene.shape, None, 8, 8, view="flat")
+    three = sr.render(scene.shape, None, 8, 8, view="3d")
+    assert three.rgb.shape == (8, 8, 3)
+
+
+def test_vm_export_reads_back(tmp_path: Path) -> None:
+    s = (sr.star(5, 1, 0.4).extrude(0.3) | sr.torus(1, 0.2)).smooth(0.1) - sr.sphere(0.5).repeat((1.5, 0, 0), 2)
+    (tmp_path / "m.vm").write_text(s.to_vm())
+    p = np.random.default_rng(4).uniform(-2, 2, (2000, 3))
+    np.testing.assert_allclose(sr.load_vm(tmp_path / "m.vm").eval(p), s.eval(p), atol=1e-5)
+    with pytest.raises(sr.ShapeError, match="soft objects"):
+        sr.blobs(points=[(0, 0, 0)], radius=1, threshold=0.5).to_vm()

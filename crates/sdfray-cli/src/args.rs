@@ -321,12 +321,14 @@ pub struct RenderArgs {
     /// What to draw: `3d` traces rays from the camera; `2d` draws a 2D
     /// shape's field over the xy plane as a signed-distance colour map
     /// (warm outside, cool inside, iso-distance bands, the zero contour in
-    /// white); `auto` is `2d` for 2D shapes and `3d` for others.
-    #[arg(long, value_enum, default_value_t = ViewName::Auto)]
-    pub view: ViewName,
+    /// white); `auto` is `2d` for 2D shapes and `3d` for others. Default:
+    /// the scene's `view` setting, else `auto`.
+    #[arg(long, value_enum)]
+    pub view: Option<ViewName>,
     /// The part of the xy plane a 2D image shows, as X0,Y0,X1,Y1 (widened
-    /// about its centre to the image's aspect); default the shape's 2D box
-    /// grown by 10 % of its larger side.
+    /// about its centre to the image's aspect); default the scene's
+    /// `bounds_2d` setting, else the shape's 2D box grown by 10 % of its
+    /// larger side.
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_rect, allow_hyphen_values = true)]
     pub bounds_2d: Option<[f32; 4]>,
     /// Render a turntable of N frames instead of one image: the camera turns
@@ -386,6 +388,11 @@ pub struct InfoArgs {
     /// scene's model can be traced there.
     #[arg(long, value_enum, default_value_t = Device::Cpu)]
     pub device: Device,
+    /// Also write the shape's field as a `.vm` clause file (Matt Keeter's
+    /// format, which `type = "vm"` nodes read back); soft objects, grids
+    /// and image masks have no clause form.
+    #[arg(long, value_name = "FILE")]
+    pub vm: Option<PathBuf>,
     /// Also let the scene refer to files under DIR (repeatable); by default a
     /// scene may only read files under its own folder.
     #[arg(long = "allow-path", value_name = "DIR")]

@@ -57,6 +57,13 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let cam = &scene.camera;
 
     let mut s = String::new();
+    if let Some(path) = &args.vm {
+        job::check_output(path, ".vm model", &["vm"])?;
+        let text = sdfray_tape::vm::write(&tape, &format!("the shape of {}", scene.file))
+            .with_context(|| scene.file.clone())?;
+        std::fs::write(path, text)
+            .with_context(|| format!("{}: cannot write the .vm model", path.display()))?;
+    }
     let _ = writeln!(s, "scene:      {}", scene.file);
     let _ = writeln!(s, "nodes:      {} distinct", shape.node_count());
     let _ = writeln!(s, "exactness:  {}", shape.exactness().name());

@@ -145,6 +145,10 @@ pub struct Job {
     pub camera: Camera,
     pub options: RenderOptions,
     pub device: Device,
+    /// The scene's (or `--set`'s) `view` setting, if any.
+    pub view: Option<sdfray_scene::View>,
+    /// The scene's (or `--set`'s) `bounds_2d` setting, if any.
+    pub bounds_2d: Option<[f32; 4]>,
 }
 
 /// Combines scene and flags; `method` overrides the tracer.
@@ -197,10 +201,16 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
         })
         .collect();
     options.shading.validate().with_context(context)?;
+    let view = render
+        .view_name()
+        .map_err(anyhow::Error::msg)
+        .with_context(context)?;
     Ok(Job {
         camera,
         options,
         device: args.device,
+        view,
+        bounds_2d: render.bounds_2d,
     })
 }
 

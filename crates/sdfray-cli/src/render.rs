@@ -47,17 +47,23 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         .filter_map(|(p, what)| p.map(|p| (p.as_path(), *what)))
         .collect();
     job::check_distinct(&outputs)?;
-    let two_d = match args.view {
-        ViewName::Auto => scene.shape.is_planar(),
-        ViewName::TwoD => true,
-        ViewName::ThreeD => false,
+    let view = match args.view {
+        Some(ViewName::Auto) => sdfray_scene::View::Auto,
+        Some(ViewName::TwoD) => sdfray_scene::View::TwoD,
+        Some(ViewName::ThreeD) => sdfray_scene::View::ThreeD,
+        None => job.view.unwrap_or(sdfray_scene::View::Auto),
     };
-    if two_d {
+    if view.is_2d(scene.shape.is_planar()) {
         return render_2d(args, &scene, &job, &output);
     }
-    if args.bounds_2d.is_some() {
+    if args.bounds_2d.is_some() || job.bounds_2d.is_some() {
+        let given = if args.bounds_2d.is_some() {
+            "--bounds-2d"
+        } else {
+            "the `bounds_2d` setting"
+        };
         anyhow::bail!(
-            "{}: --bounds-2d is the view of a 2D image, and this one is 3D (--view 2d draws a 2D shape's field)",
+            "{}: {given} is the view of a 2D image, and this one is 3D (--view 2d, or `view = \"2d\"`, draws a 2D shape's field)",
             scene.file
         );
     }
@@ -190,7 +196,7 @@ fn render_2d(
             scene.file
         );
     }
-    let view = args.bounds_2d.map(|[x0, y0, x1, y1]| {
+    let view = args.bounds_2d.or(job.bounds_2d).map(|[x0, y0, x1, y1]| {
         sdfray_render::PlanarView {
             min: glam::Vec2::new(x0, y0),
             max: glam::Vec2::new(x1, y1),

@@ -2228,6 +2228,108 @@ fn two_d_scenes_render_as_distance_images() {
 }
 
 #[test]
+fn scene_files_choose_the_view_and_its_bounds() {
+    // `view = "3d"` traces a 2D shape; `view = "2d"` with `bounds_2d` draws
+    // that part of the plane; the flags override both.
+    let flat = "[shape]\ntype = \"heart\"\nheight = 1\n";
+    let (dir, three) = scene_file(
+        "three.toml",
+        &format!("[render]\nwidth = 32\nheight = 32\nview = \"3d\"\n{flat}"),
+    );
+    let out = dir.path().join("o.png");
+    let o = sdfray(&["render", s(&three), "-o", s(&out)]);
+    assert_ok(&o);
+    assert!(!stdout(&o).contains("2D image"), "{}", stdout(&o));
+    let o = sdfray(&["render", s(&three), "-o", s(&out), "--view", "2d"]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("2D image 32x32"), "{}", stdout(&o));
+    let (dir2, two) = scene_file(
+        "two.toml",
+        &format!(
+            "[render]\nwidth = 32\nheight = 32\nview = \"2d\"\nbounds_2d = [0, 0, 2, 2]\n{flat}"
+        ),
+    );
+    let out2 = dir2.path().join("o.png");
+    let o = sdfray(&["render", s(&two), "-o", s(&out2)]);
+    assert_ok(&o);
+    assert!(stdout(&o).contains("x 0 .. 2, y 0 .. 2"), "{}", stdout(&o));
+    let o = sdfray(&[
+        "render",
+        s(&two),
+        "-o",
+        s(&out2),
+        "--bounds-2d",
+        "-1,-1,1,1",
+    ]);
+    assert_ok(&o);
+    assert!(
+        stdout(&o).contains("x -1 .. 1, y -1 .. 1"),
+        "{}",
+        stdout(&o)
+    );
+    // Bounds for a 3D image, and views that are no views, are refused.
+    let o = sdfray(&["render", s(&two), "-o", s(&out2), "--view", "3d"]);
+    assert!(
+        !o.status.success()
+            && stderr(&o).contains("the `bounds_2d` setting is the view of a 2D image"),
+        "{}",
+        stderr(&o)
+    );
+    let (dir3, bad) = scene_file("bad.toml", &format!("[render]\nview = \"flat\"\n{flat}"));
+    let o = sdfray(&["render", s(&bad), "-o", s(&dir3.path().join("o.png"))]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("`view` = \"flat\" is not a view"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn info_writes_vm_models_that_read_back() {
+    let (dir, path) = scene_file(
+        "m.toml",
+        "[shape]\ntype = \"union\"\nk = 0.1\nchildren = [\n  { type = \"sphere\", radius = 1 },\n  { type = \"box\", size = [1, 2, 0.5] },\n]\n",
+    );
+    let vm = dir.path().join("m.vm");
+    let o = sdfray(&["info", s(&path), "--vm", s(&vm)]);
+    assert_ok(&o);
+    let text = std::fs::read_to_string(&vm).unwrap();
+    assert!(
+        text.lines().nth(1).unwrap().starts_with("_0 var-x"),
+        "{text}"
+    );
+    // A scene that reads the file back describes the same field.
+    let back = dir.path().join("back.toml");
+    std::fs::write(&back, "[shape]\ntype = \"vm\"\npath = \"m.vm\"\n").unwrap();
+    let a = sdfray_scene::load(&path).unwrap();
+    let b = sdfray_scene::load(&back).unwrap();
+    let (ta, tb) = (
+        sdfray_tape::Tape::new(&a.shape).unwrap(),
+        sdfray_tape::Tape::new(&b.shape).unwrap(),
+    );
+    let (mut ea, mut eb) = (
+        sdfray_eval::ScalarEvaluator::new(&ta),
+        sdfray_eval::ScalarEvaluator::new(&tb),
+    );
+    for i in 0..200 {
+        let t = i as f32 * 0.37;
+        let (x, y, z) = (t.sin() * 2.0, (t * 1.3).cos() * 2.0, (t * 0.7).sin() * 1.5);
+        assert!((ea.eval(x, y, z) - eb.eval(x, y, z)).abs() < 1e-5);
+    }
+    // Soft objects have no clause form.
+    let (bdir, blobs) = scene_file(
+        "b.toml",
+        "[shape]\ntype = \"blobs\"\npoints = [[0, 0, 0]]\nradius = 1\nthreshold = 0.5\n",
+    );
+    let o = sdfray(&["info", s(&blobs), "--vm", s(&bdir.path().join("b.vm"))]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("soft objects"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
 fn a_world_up_axis_turns_the_default_camera_sky_and_light() {
     let text =
         "[render]\nwidth = 40\nheight = 40\n[shape]\ntype = \"torus\"\nmajor = 0.8\nminor = 0.3\n";

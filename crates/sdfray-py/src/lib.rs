@@ -47,6 +47,18 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rounded_x, m)?)?;
     m.add_function(wrap_pyfunction!(vesica, m)?)?;
     m.add_function(wrap_pyfunction!(line, m)?)?;
+    m.add_function(wrap_pyfunction!(crate::shape::image_array, m)?)?;
+    m.add_function(wrap_pyfunction!(rounded_rectangle, m)?)?;
+    m.add_function(wrap_pyfunction!(pie, m)?)?;
+    m.add_function(wrap_pyfunction!(arc, m)?)?;
+    m.add_function(wrap_pyfunction!(moon, m)?)?;
+    m.add_function(wrap_pyfunction!(heart, m)?)?;
+    m.add_function(wrap_pyfunction!(egg, m)?)?;
+    m.add_function(wrap_pyfunction!(regular_polygon, m)?)?;
+    m.add_function(wrap_pyfunction!(star, m)?)?;
+    m.add_function(wrap_pyfunction!(cross, m)?)?;
+    m.add_function(wrap_pyfunction!(trapezoid, m)?)?;
+    m.add_function(wrap_pyfunction!(parallelogram, m)?)?;
     m.add_function(wrap_pyfunction!(cone, m)?)?;
     m.add_function(wrap_pyfunction!(plane, m)?)?;
     m.add_function(wrap_pyfunction!(ellipsoid, m)?)?;

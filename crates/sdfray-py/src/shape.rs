@@ -103,6 +103,13 @@ impl NativeShape {
         (b.min.to_array(), b.max.to_array())
     }
 
+    /// The field as `.vm` clauses (`sdfray_tape::vm`).
+    fn to_vm(&self, py: Python<'_>) -> PyResult<String> {
+        let tape = self.tape_detached(py)?;
+        sdfray_tape::vm::write(&tape, &format!("a {} shape", self.shape.kind()))
+            .map_err(|e| shape_error(e, None))
+    }
+
     /// The node's kind (`"sphere"`, `"union"`, ...).
     #[getter]
     fn kind(&self) -> &'static str {
@@ -312,6 +319,50 @@ pub fn vesica(radius: f32, distance: f32) -> Made {
     made(Shape::vesica(radius, distance))
 }
 #[pyfunction]
+pub fn rounded_rectangle(size: [f32; 2], radii: [f32; 4]) -> Made {
+    made(Shape::rounded_rectangle(glam::Vec2::from(size), radii))
+}
+#[pyfunction]
+pub fn pie(radius: f32, angle: f32) -> Made {
+    made(Shape::pie(radius, angle))
+}
+#[pyfunction]
+pub fn arc(radius: f32, thickness: f32, angle: f32) -> Made {
+    made(Shape::arc(radius, thickness, angle))
+}
+#[pyfunction]
+pub fn moon(radius: f32, cut: f32, distance: f32) -> Made {
+    made(Shape::moon(radius, cut, distance))
+}
+#[pyfunction]
+pub fn heart(height: f32) -> Made {
+    made(Shape::heart(height))
+}
+#[pyfunction]
+pub fn egg(bottom: f32, top: f32) -> Made {
+    made(Shape::egg(bottom, top))
+}
+#[pyfunction]
+pub fn regular_polygon(sides: u32, radius: f32) -> Made {
+    made(Shape::regular_polygon(sides, radius))
+}
+#[pyfunction]
+pub fn star(points: u32, outer: f32, inner: f32) -> Made {
+    made(Shape::star(points, outer, inner))
+}
+#[pyfunction]
+pub fn cross(length: f32, thickness: f32) -> Made {
+    made(Shape::cross(length, thickness))
+}
+#[pyfunction]
+pub fn trapezoid(bottom: f32, top: f32, height: f32) -> Made {
+    made(Shape::trapezoid(bottom, top, height))
+}
+#[pyfunction]
+pub fn parallelogram(width: f32, height: f32, skew: f32) -> Made {
+    made(Shape::parallelogram(width, height, skew))
+}
+#[pyfunction]
 pub fn line(normal: [f32; 2], point: [f32; 2]) -> Made {
     made(Shape::line(
         glam::Vec2::from(normal),
@@ -328,22 +379,66 @@ pub fn image(
     threshold: f32,
     invert: bool,
 ) -> Made {
-    use sdfray_shape::image::{ImageField, ImageSize};
-    let size = match (width, height) {
-        (Some(w), None) => ImageSize::Width(w),
-        (None, Some(h)) => ImageSize::Height(h),
-        (None, None) => ImageSize::Height(1.0),
-        (Some(_), Some(_)) => {
-            return made(Err(sdfray_shape::ShapeError::InvalidStructure {
-                node: "image",
-                reason: "give width or height, not both (pixels are square: the other follows from the picture)".into(),
-            }))
-        }
-    };
+    use sdfray_shape::image::ImageField;
+    let size = image_size(width, height).map_err(|e| shape_error(e, None))?;
     made(
         py.detach(|| ImageField::read(&path, size, threshold, invert))
             .map(Shape::image),
     )
+}
+/// `image_size` of Python's `width=` / `height=` (one of them, or neither:
+/// height 1).
+fn image_size(
+    width: Option<f32>,
+    height: Option<f32>,
+) -> Result<sdfray_shape::image::ImageSize, ShapeError> {
+    use sdfray_shape::image::ImageSize;
+    match (width, height) {
+        (Some(w), None) => Ok(ImageSize::Width(w)),
+        (None, Some(h)) => Ok(ImageSize::Height(h)),
+        (None, None) => Ok(ImageSize::Height(1.0)),
+        (Some(_), Some(_)) => Err(ShapeError::InvalidStructure {
+            node: "image",
+            reason: "give width or height, not both (pixels are square: the other follows from the picture)".into(),
+        }),
+    }
+}
+/// A mask from a `(rows, columns)` float32 array of brightness, 0 to 1
+/// (`sdfray/_shapes.py` turns bool, integer and float arrays into one).
+#[pyfunction]
+#[pyo3(signature = (brightness, width, height, threshold, invert))]
+pub fn image_array(
+    py: Python<'_>,
+    brightness: numpy::PyReadonlyArray2<'_, f32>,
+    width: Option<f32>,
+    height: Option<f32>,
+    threshold: f32,
+    invert: bool,
+) -> Made {
+    use numpy::PyUntypedArrayMethods;
+    let size = image_size(width, height).map_err(|e| shape_error(e, None))?;
+    let shape = brightness.shape();
+    let (rows, columns) = (shape[0], shape[1]);
+    let (Ok(rows), Ok(columns)) = (u32::try_from(rows), u32::try_from(columns)) else {
+        return Err(invalid(format!(
+            "image: an array of {rows} × {columns} pixels is too large"
+        )));
+    };
+    let values = brightness
+        .as_slice()
+        .map_err(|_| invalid("image: the array must be C-contiguous".to_string()))?;
+    made(py.detach(|| {
+        sdfray_shape::image::ImageField::from_brightness(
+            values,
+            columns,
+            rows,
+            size,
+            threshold,
+            invert,
+            "the array",
+        )
+        .map(Shape::image)
+    }))
 }
 #[pyfunction]
 pub fn slab(lo: [Option<f32>; 3], hi: [Option<f32>; 3], k: f32) -> Made {

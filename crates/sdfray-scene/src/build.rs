@@ -1,7 +1,7 @@
 //! From descriptions to shapes: every node calls its `sdfray-shape` constructor,
 //! and every error names the file and the node's path in the tree.
 
-use crate::desc::ShapeDesc;
+use crate::desc::{ScalarOrList, ShapeDesc};
 use crate::error::SceneError;
 use crate::stack::with_stack_for;
 use glam::Vec3;
@@ -180,6 +180,60 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         ShapeDesc::Vesica {
             radius, distance, ..
         } => Shape::vesica(*radius, *distance),
+        ShapeDesc::RoundedRectangle { size, radius, .. } => {
+            let radii = match radius {
+                ScalarOrList::Scalar(r) => [*r; 4],
+                ScalarOrList::List(rs) => <[f32; 4]>::try_from(rs.as_slice()).map_err(|_| {
+                    err(ShapeError::InvalidStructure {
+                        node: "rounded_rectangle",
+                        reason: format!(
+                            "`radius` must be one number or four (clockwise from the top right), not {}",
+                            rs.len()
+                        ),
+                    })
+                })?,
+            };
+            Shape::rounded_rectangle(glam::Vec2::from(*size), radii)
+        }
+        ShapeDesc::Pie { radius, angle, .. } => Shape::pie(*radius, *angle),
+        ShapeDesc::Arc {
+            radius,
+            thickness,
+            angle,
+            ..
+        } => Shape::arc(*radius, *thickness, *angle),
+        ShapeDesc::Moon {
+            radius,
+            cut,
+            distance,
+            ..
+        } => Shape::moon(*radius, *cut, *distance),
+        ShapeDesc::Heart { height, .. } => Shape::heart(*height),
+        ShapeDesc::Egg { bottom, top, .. } => Shape::egg(*bottom, *top),
+        ShapeDesc::RegularPolygon { sides, radius, .. } => {
+            Shape::regular_polygon(*sides, *radius)
+        }
+        ShapeDesc::Star {
+            points,
+            outer,
+            inner,
+            ..
+        } => Shape::star(*points, *outer, *inner),
+        ShapeDesc::Cross {
+            length, thickness, ..
+        } => Shape::cross(*length, *thickness),
+        ShapeDesc::Trapezoid {
+            bottom,
+            top,
+            height,
+            ..
+        } => Shape::trapezoid(*bottom, *top, *height),
+        ShapeDesc::Parallelogram {
+            width,
+            height,
+            skew,
+            ..
+        } => Shape::parallelogram(*width, *height, *skew),
         ShapeDesc::Line { normal, point, .. } => {
             Shape::line(glam::Vec2::from(*normal), glam::Vec2::from(*point))
         }

@@ -620,9 +620,22 @@ macro_rules! shape_desc {
             /// The types that build a graph of other nodes (a description of
             /// that graph writes those nodes): `dilate` is a `round`, `slab`
             /// an intersection of planes, `orient` a rotation,
-            /// `circular_array` a union of rotated copies, `text` an outline.
-            pub const EXPANDED: &'static [&'static str] =
-                &["dilate", "slab", "orient", "circular_array", "text", "line"];
+            /// `circular_array` a union of rotated copies, `text` an outline,
+            /// `line` a plane, and the polygon shapes (`regular_polygon`,
+            /// `star`, `cross`, `trapezoid`, `parallelogram`) polygons.
+            pub const EXPANDED: &'static [&'static str] = &[
+                "dilate",
+                "slab",
+                "orient",
+                "circular_array",
+                "text",
+                "line",
+                "regular_polygon",
+                "star",
+                "cross",
+                "trapezoid",
+                "parallelogram",
+            ];
 
             /// The node's `type` tag (`"sphere"`, `"union"`, ...).
             #[must_use]
@@ -779,6 +792,95 @@ shape_desc! {
         radius: f32,
         /// Distance of their centres from the origin (0 ≤ it < radius).
         distance: f32,
+    }
+    /// fogleman/sdf's rounded rectangle (Quilez's `sdRoundedBox`; 2D:
+    /// endless along z).
+    RoundedRectangle = "rounded_rectangle" {
+        /// Full width and height (> 0).
+        size: [f32; 2],
+        /// The corners' radius, one number or four clockwise from the top
+        /// right (each 0 to half the smaller side).
+        radius: ScalarOrList,
+    }
+    /// Quilez's pie: the sector of a disc opening about +y (2D).
+    Pie = "pie" {
+        /// Radius of the disc (> 0).
+        radius: f32,
+        /// Full opening in degrees (0 < it < 360).
+        angle: f32,
+    }
+    /// Quilez's arc: a band about an arc of a circle, round at its ends,
+    /// symmetric about +y (2D).
+    Arc = "arc" {
+        /// Radius of the arc's centre line (> 0).
+        radius: f32,
+        /// Full width of the band (> 0).
+        thickness: f32,
+        /// Full span in degrees (0 < it ≤ 360).
+        angle: f32,
+    }
+    /// Quilez's moon: a disc less a disc that crosses it (2D).
+    Moon = "moon" {
+        /// Radius of the disc about the origin (> 0).
+        radius: f32,
+        /// Radius of the disc taken away (> 0).
+        cut: f32,
+        /// Its centre's distance along +x (between |radius − cut| and radius + cut).
+        distance: f32,
+    }
+    /// Quilez's heart, tip down, centred on its box (2D).
+    Heart = "heart" {
+        /// Full height (> 0).
+        height: f32,
+    }
+    /// Quilez's egg: round below, a smaller cap on top (2D).
+    Egg = "egg" {
+        /// Radius of the lower half (> 0).
+        bottom: f32,
+        /// Radius of the cap (0 ≤ it < bottom).
+        top: f32,
+    }
+    /// A regular polygon, one side down (2D; a polygon).
+    RegularPolygon = "regular_polygon" {
+        /// Number of sides (3 to 4096).
+        sides: u32,
+        /// Inradius: centre to the middle of a side (> 0).
+        radius: f32,
+    }
+    /// A star, one point up (2D; a polygon).
+    Star = "star" {
+        /// Number of points (2 to 4096).
+        points: u32,
+        /// Distance of the tips from the centre (> 0).
+        outer: f32,
+        /// Distance of the corners between the tips (0 < it < outer).
+        inner: f32,
+    }
+    /// A plus sign of two bars (2D; a polygon).
+    Cross = "cross" {
+        /// Full length of each bar (> 0).
+        length: f32,
+        /// Full width of each bar (0 < it < length).
+        thickness: f32,
+    }
+    /// An isosceles trapezoid (2D; a polygon).
+    Trapezoid = "trapezoid" {
+        /// Half-width at y = −height/2 (≥ 0).
+        bottom: f32,
+        /// Half-width at y = +height/2 (≥ 0; not both 0).
+        top: f32,
+        /// Full height (> 0).
+        height: f32,
+    }
+    /// A parallelogram (2D; a polygon).
+    Parallelogram = "parallelogram" {
+        /// Full width of the bottom and top sides (> 0).
+        width: f32,
+        /// Full height (> 0).
+        height: f32,
+        /// How far the top side is moved along +x from the bottom one.
+        #[serde(default)]
+        skew: f32,
     }
     /// fogleman/sdf's 2D `line`: the half-plane on the side `normal` points
     /// to, from the line through `point` (2D: endless along z).
@@ -1237,6 +1339,17 @@ impl ShapeDesc {
             | ShapeDesc::Image { .. }
             | ShapeDesc::RoundedX { .. }
             | ShapeDesc::Vesica { .. }
+            | ShapeDesc::RoundedRectangle { .. }
+            | ShapeDesc::Pie { .. }
+            | ShapeDesc::Arc { .. }
+            | ShapeDesc::Moon { .. }
+            | ShapeDesc::Heart { .. }
+            | ShapeDesc::Egg { .. }
+            | ShapeDesc::RegularPolygon { .. }
+            | ShapeDesc::Star { .. }
+            | ShapeDesc::Cross { .. }
+            | ShapeDesc::Trapezoid { .. }
+            | ShapeDesc::Parallelogram { .. }
             | ShapeDesc::Line { .. }
             | ShapeDesc::Slab { .. }
             | ShapeDesc::Blobs { .. }

@@ -300,6 +300,45 @@ fn describe_node(
             distance: *distance,
             color,
         },
+        Node::RoundedRectangle { size, radii } => ShapeDesc::RoundedRectangle {
+            size: size.to_array(),
+            radius: ScalarOrList::from_values(radii.to_vec()),
+            color,
+        },
+        Node::Pie { radius, angle } => ShapeDesc::Pie {
+            radius: *radius,
+            angle: *angle,
+            color,
+        },
+        Node::Arc {
+            radius,
+            thickness,
+            angle,
+        } => ShapeDesc::Arc {
+            radius: *radius,
+            thickness: *thickness,
+            angle: *angle,
+            color,
+        },
+        Node::Moon {
+            radius,
+            cut,
+            distance,
+        } => ShapeDesc::Moon {
+            radius: *radius,
+            cut: *cut,
+            distance: *distance,
+            color,
+        },
+        Node::Heart { height } => ShapeDesc::Heart {
+            height: *height,
+            color,
+        },
+        Node::Egg { bottom, top } => ShapeDesc::Egg {
+            bottom: *bottom,
+            top: *top,
+            color,
+        },
         Node::Rectangle { size } => ShapeDesc::Rectangle {
             size: size.to_array(),
             color,

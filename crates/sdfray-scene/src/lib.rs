@@ -76,6 +76,17 @@
 //! | `vm` | `path`: a `.vm` file, relative to the scene file's folder and under it (below) |
 //! | `rounded_x` | `width`, `radius` (2D: Quilez's rounded X) |
 //! | `vesica` | `radius`, `distance` (2D: the lens of two circles about `(±distance, 0)`) |
+//! | `rounded_rectangle` | `size` ([w, h]), `radius` (n, or four clockwise from the top right) (2D: fogleman/sdf's rounded rectangle, exact) |
+//! | `pie` | `radius`, `angle` (full opening in degrees, about +y) (2D: Quilez's pie) |
+//! | `arc` | `radius`, `thickness` (full), `angle` (full span in degrees, about +y) (2D: Quilez's arc, round ends) |
+//! | `moon` | `radius`, `cut`, `distance` (2D: the disc of `radius` less the disc of `cut` about `(distance, 0)`) |
+//! | `heart` | `height` (2D: Quilez's heart, centred on its box) |
+//! | `egg` | `bottom`, `top` (2D: Quilez's egg, the radii below and at the top) |
+//! | `regular_polygon` | `sides`, `radius` (inradius) (2D, one side down; a `polygon`) |
+//! | `star` | `points`, `outer`, `inner` (2D, one point up; a `polygon`) |
+//! | `cross` | `length`, `thickness` (2D: a plus sign; a `polygon`) |
+//! | `trapezoid` | `bottom`, `top` (half-widths), `height` (2D; a `polygon`) |
+//! | `parallelogram` | `width`, `height`, `skew` (0) (2D; a `polygon`) |
 //! | `line` | `normal` ([x, y], towards the inside), `point` ([0, 0]) (2D: fogleman/sdf's half-plane) |
 //! | `image` | `path`: a PNG file, relative to the scene file's folder and under it; `width` *or* `height` (default height 1); `threshold` (0.5); `invert` (false) (2D: the mask's signed distance grid) |
 //!
@@ -122,7 +133,9 @@ pub use read::{read_vm_text, Format, MAX_FILE_SIZE};
 pub use resolve::{
     load, load_allowing, load_str, load_str_allowing, Light, LightKind, LoadedScene,
 };
-pub use settings::{unknown as unknown_setting, Kind, RenderSettings, Setting, Value, SETTINGS};
+pub use settings::{
+    unknown as unknown_setting, Kind, RenderSettings, Setting, Value, View, SETTINGS,
+};
 
 /// The example scene of the crate documentation, in TOML.
 pub const EXAMPLE_TOML: &str = include_str!("../doc/example.toml");

@@ -32,6 +32,8 @@ pub enum Kind {
     Counts,
     /// Three numbers (a linear RGB colour).
     Rgb,
+    /// Four numbers (a rectangle `[x0, y0, x1, y1]`).
+    Rect,
 }
 
 impl Kind {
@@ -45,6 +47,7 @@ impl Kind {
             Kind::Text => "text",
             Kind::Counts => "counts",
             Kind::Rgb => "rgb",
+            Kind::Rect => "rect",
         }
     }
 }
@@ -150,6 +153,20 @@ impl SettingType for [f32; 3] {
             Value::Numbers(xs) if xs.len() == 3 => Ok([xs[0] as f32, xs[1] as f32, xs[2] as f32]),
             other => Err(format!(
                 "`{name}` must be a linear RGB colour (r, g, b), not {other}"
+            )),
+        }
+    }
+}
+
+impl SettingType for [f32; 4] {
+    const KIND: Kind = Kind::Rect;
+    fn from_value(name: &str, v: &Value) -> Result<[f32; 4], String> {
+        match v {
+            Value::Numbers(xs) if xs.len() == 4 => {
+                Ok([xs[0] as f32, xs[1] as f32, xs[2] as f32, xs[3] as f32])
+            }
+            other => Err(format!(
+                "`{name}` must be a rectangle [x0, y0, x1, y1], not {other}"
             )),
         }
     }
@@ -392,6 +409,15 @@ settings! {
     /// fogleman/sdf's z-up models); default none: y up, the sky following
     /// the camera's up vector.
     up: image opt String = None;
+    /// What to draw: `"3d"` traces rays from the camera; `"2d"` draws a 2D
+    /// shape's field over the xy plane as a signed-distance colour map;
+    /// `"auto"` is `"2d"` for 2D shapes and `"3d"` for others. Default none:
+    /// `"auto"` on the command line, `"3d"` in Python's `render`.
+    view: image opt String = None;
+    /// The part of the xy plane a 2D image shows, `[x0, y0, x1, y1]`
+    /// (widened about its centre to the image's aspect); default none: the
+    /// shape's 2D box grown by 10 % of its larger side.
+    bounds_2d: image opt [f32; 4] = None;
     /// Strength of the sky light; default 0.35.
     ambient: image set f32 = Shading::default().ambient;
     /// Strength of the highlight; default 0.25.
@@ -539,6 +565,7 @@ impl RenderSettings {
     /// The renderer's options (with the default lights: callers set the
     /// scene's), every setting checked.
     pub fn options(&self) -> Result<RenderOptions, String> {
+        self.view_name()?;
         sdfray_render::check_size(self.width, self.height).map_err(|e| e.to_string())?;
         sdfray_render::check_spp(self.width, self.height, self.spp).map_err(|e| e.to_string())?;
         let mut options = RenderOptions::new(self.width, self.height);
@@ -563,9 +590,71 @@ impl RenderSettings {
     }
 }
 
+/// What a render draws (the `view` setting).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum View {
+    /// A 2D image for 2D shapes, a 3D one for others.
+    Auto,
+    /// A 2D shape's field over the xy plane.
+    TwoD,
+    /// Rays traced from the camera.
+    ThreeD,
+}
+
+impl View {
+    /// The view of a name (`"auto"`, `"2d"`, `"3d"`).
+    pub fn from_name(name: &str) -> Result<View, String> {
+        match name {
+            "auto" => Ok(View::Auto),
+            "2d" => Ok(View::TwoD),
+            "3d" => Ok(View::ThreeD),
+            other => Err(format!(
+                "`view` = {other:?} is not a view: expected \"auto\", \"2d\" or \"3d\""
+            )),
+        }
+    }
+
+    /// Whether a shape (2D when `planar`) is drawn in 2D.
+    #[must_use]
+    pub fn is_2d(self, planar: bool) -> bool {
+        match self {
+            View::Auto => planar,
+            View::TwoD => true,
+            View::ThreeD => false,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// The `view` setting (`None` when not set), or why the name is none.
+    pub fn view_name(&self) -> Result<Option<View>, String> {
+        self.view.as_deref().map(View::from_name).transpose()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn views_and_2d_bounds_are_settings() {
+        let mut d = RenderDesc::default();
+        d.set("view", &Value::Text("2d".into())).unwrap();
+        d.set("bounds_2d", &Value::Numbers(vec![-1.0, -2.0, 3.0, 4.0]))
+            .unwrap();
+        let mut s = RenderSettings::default();
+        s.apply(&d);
+        assert_eq!(s.view_name().unwrap(), Some(View::TwoD));
+        assert_eq!(s.bounds_2d, Some([-1.0, -2.0, 3.0, 4.0]));
+        assert!(View::Auto.is_2d(true) && !View::Auto.is_2d(false));
+        let err = d
+            .set("bounds_2d", &Value::Numbers(vec![1.0, 2.0]))
+            .unwrap_err();
+        assert!(err.contains("[x0, y0, x1, y1]"), "{err}");
+        s.view = Some("flat".into());
+        let err = s.options().unwrap_err();
+        assert!(err.contains("`view` = \"flat\" is not a view"), "{err}");
+    }
 
     #[test]
     fn every_setting_is_listed_once_and_described_by_its_serde_name() {

@@ -417,6 +417,19 @@ fn every_node() -> Vec<(&'static str, Shape)> {
         ("rounded_x", Shape::rounded_x(1.2, 0.1).unwrap()),
         ("vesica", Shape::vesica(1.0, 0.3).unwrap()),
         (
+            "rounded_rectangle",
+            Shape::rounded_rectangle(glam::Vec2::new(2.0, 1.0), [0.1, 0.2, 0.3, 0.4]).unwrap(),
+        ),
+        (
+            "rounded_rectangle of one radius",
+            Shape::rounded_rectangle(glam::Vec2::new(2.0, 1.0), [0.25; 4]).unwrap(),
+        ),
+        ("pie", Shape::pie(1.0, 100.0).unwrap()),
+        ("arc", Shape::arc(1.0, 0.2, 250.0).unwrap()),
+        ("moon", Shape::moon(1.0, 0.8, 0.5).unwrap()),
+        ("heart", Shape::heart(1.2).unwrap()),
+        ("egg", Shape::egg(1.0, 0.2).unwrap()),
+        (
             "line",
             Shape::line(glam::Vec2::new(1.0, 1.0), glam::Vec2::new(0.0, 0.5)).unwrap(),
         ),

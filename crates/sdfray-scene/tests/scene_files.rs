@@ -149,6 +149,17 @@ fn every_node_json(vm_path: &str) -> String {
         r#"{"type": "line", "normal": [0, 1], "point": [0, -1]}"#.into(),
         r#"{"type": "image", "path": "models/mask.png", "width": 2, "threshold": 0.4, "invert": true}"#
             .into(),
+        r#"{"type": "rounded_rectangle", "size": [2, 1], "radius": [0.1, 0.2, 0.3, 0.4]}"#.into(),
+        r#"{"type": "pie", "radius": 1, "angle": 120}"#.into(),
+        r#"{"type": "arc", "radius": 1, "thickness": 0.2, "angle": 270}"#.into(),
+        r#"{"type": "moon", "radius": 1, "cut": 0.8, "distance": 0.5}"#.into(),
+        r#"{"type": "heart", "height": 1.5}"#.into(),
+        r#"{"type": "egg", "bottom": 1, "top": 0.3}"#.into(),
+        r#"{"type": "regular_polygon", "sides": 5, "radius": 1}"#.into(),
+        r#"{"type": "star", "points": 5, "outer": 1, "inner": 0.4}"#.into(),
+        r#"{"type": "cross", "length": 2, "thickness": 0.5}"#.into(),
+        r#"{"type": "trapezoid", "bottom": 1, "top": 0.5, "height": 1}"#.into(),
+        r#"{"type": "parallelogram", "width": 1, "height": 0.5, "skew": 0.2}"#.into(),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -219,6 +230,17 @@ const EVERY_KIND: &[&str] = &[
     "vesica",
     "plane",
     "image",
+    "rounded_rectangle",
+    "pie",
+    "arc",
+    "moon",
+    "heart",
+    "egg",
+    "polygon",
+    "polygon",
+    "polygon",
+    "polygon",
+    "polygon",
 ];
 
 /// A 4 × 3 mask, dark in its middle row (inside, with `invert`).

@@ -54,6 +54,19 @@ pub enum ImageSize {
     Height(f32),
 }
 
+fn check_threshold(threshold: f32) -> Result<(), ShapeError> {
+    if threshold.is_finite() && (0.0..=1.0).contains(&threshold) {
+        Ok(())
+    } else {
+        Err(ShapeError::InvalidParameter {
+            node: "image",
+            param: "threshold",
+            value: f64::from(threshold),
+            reason: "must be between 0 and 1",
+        })
+    }
+}
+
 fn bad(reason: String) -> ShapeError {
     ShapeError::InvalidStructure {
         node: "image",
@@ -112,14 +125,7 @@ impl ImageField {
         threshold: f32,
         invert: bool,
     ) -> Result<ImageField, ShapeError> {
-        if !(threshold.is_finite() && (0.0..=1.0).contains(&threshold)) {
-            return Err(ShapeError::InvalidParameter {
-                node: "image",
-                param: "threshold",
-                value: threshold as f64,
-                reason: "must be between 0 and 1",
-            });
-        }
+        check_threshold(threshold)?;
         let picture = ::image::load_from_memory_with_format(bytes, ::image::ImageFormat::Png)
             .map_err(|e| bad(format!("{source} is not a readable PNG image: {e}")))?;
         let (width, height) = (picture.width(), picture.height());
@@ -131,12 +137,55 @@ impl ImageField {
             });
         }
         let luma = picture.to_luma_alpha8();
-        let inside: Vec<bool> = luma
+        let brightness: Vec<f32> = luma
             .pixels()
-            .map(|p| {
-                let brightness = f32::from(p.0[0]) / 255.0 * (f32::from(p.0[1]) / 255.0);
-                (brightness >= threshold) != invert
-            })
+            .map(|p| f32::from(p.0[0]) / 255.0 * (f32::from(p.0[1]) / 255.0))
+            .collect();
+        ImageField::from_brightness(&brightness, width, height, size, threshold, invert, source)
+    }
+
+    /// The mask of a grey picture given as numbers (`brightness`, each 0 to
+    /// 1, row by row from the top, `width × height` of them; a numpy array
+    /// in Python): inside where a pixel is at least `threshold`, or below
+    /// it with `invert`. `source` names the picture in errors.
+    pub fn from_brightness(
+        brightness: &[f32],
+        width: u32,
+        height: u32,
+        size: ImageSize,
+        threshold: f32,
+        invert: bool,
+        source: &str,
+    ) -> Result<ImageField, ShapeError> {
+        check_threshold(threshold)?;
+        let count = width as usize * height as usize;
+        if count > MAX_IMAGE_PIXELS {
+            return Err(ShapeError::TooLarge {
+                what: "image",
+                count,
+                limit: MAX_IMAGE_PIXELS,
+            });
+        }
+        if width == 0 || height == 0 || brightness.len() != count {
+            return Err(bad(format!(
+                "{source}: a picture of {width} × {height} pixels needs that many values, not {}",
+                brightness.len()
+            )));
+        }
+        if let Some(i) = brightness
+            .iter()
+            .position(|b| !(b.is_finite() && (0.0..=1.0).contains(b)))
+        {
+            return Err(bad(format!(
+                "{source}: the pixel in row {}, column {} is {}, not a brightness between 0 and 1",
+                i / width as usize,
+                i % width as usize,
+                brightness[i]
+            )));
+        }
+        let inside: Vec<bool> = brightness
+            .iter()
+            .map(|&b| (b >= threshold) != invert)
             .collect();
         let pixel = match size {
             ImageSize::Width(w) => {

@@ -21,6 +21,7 @@ pub mod files;
 mod grid;
 pub mod image;
 mod ops;
+pub mod shapes2d;
 pub mod text;
 pub mod vm;
 pub mod watch;
@@ -236,6 +237,45 @@ pub enum Node {
     Vesica {
         radius: f32,
         distance: f32,
+    },
+
+    /// fogleman/sdf's rounded rectangle (Quilez's `sdRoundedBox`) in the
+    /// xy plane (a 2D shape): full `size`, the corners rounded by `radii`
+    /// clockwise from the top right.
+    RoundedRectangle {
+        size: Vec2,
+        radii: [f32; 4],
+    },
+    /// Quilez's pie in the xy plane (a 2D shape): the sector of the disc
+    /// of `radius` opening `angle` degrees in all about +y.
+    Pie {
+        radius: f32,
+        angle: f32,
+    },
+    /// Quilez's arc in the xy plane (a 2D shape): within `thickness/2` of
+    /// the arc of `radius` spanning `angle` degrees in all about +y.
+    Arc {
+        radius: f32,
+        thickness: f32,
+        angle: f32,
+    },
+    /// Quilez's moon in the xy plane (a 2D shape): the disc of `radius`
+    /// less the disc of `cut` about `(distance, 0)`.
+    Moon {
+        radius: f32,
+        cut: f32,
+        distance: f32,
+    },
+    /// Quilez's heart in the xy plane (a 2D shape), `height` tall, centred
+    /// on its box.
+    Heart {
+        height: f32,
+    },
+    /// Quilez's egg in the xy plane (a 2D shape): radius `bottom` below,
+    /// `top` at the top.
+    Egg {
+        bottom: f32,
+        top: f32,
     },
 
     // ---- operators ----
@@ -723,6 +763,12 @@ impl Shape {
                 | Node::Outline { .. }
                 | Node::RoundedX { .. }
                 | Node::Vesica { .. }
+                | Node::RoundedRectangle { .. }
+                | Node::Pie { .. }
+                | Node::Arc { .. }
+                | Node::Moon { .. }
+                | Node::Heart { .. }
+                | Node::Egg { .. }
                 | Node::Image(_)
                 | Node::InfiniteCylinder { .. } => true,
                 Node::Union { .. }
@@ -1286,6 +1332,12 @@ impl Shape {
             Node::Outline { .. } => "outline",
             Node::RoundedX { .. } => "rounded_x",
             Node::Vesica { .. } => "vesica",
+            Node::RoundedRectangle { .. } => "rounded_rectangle",
+            Node::Pie { .. } => "pie",
+            Node::Arc { .. } => "arc",
+            Node::Moon { .. } => "moon",
+            Node::Heart { .. } => "heart",
+            Node::Egg { .. } => "egg",
             Node::Extrude { .. } => "extrude",
             Node::Revolve { .. } => "revolve",
             Node::Cone { .. } => "cone",

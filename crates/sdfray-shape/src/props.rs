@@ -252,6 +252,12 @@ fn primitive_bounds(node: &Node) -> Option<Aabb> {
             b.max.z = f32::INFINITY;
             b
         }
+        Node::RoundedRectangle { .. }
+        | Node::Pie { .. }
+        | Node::Arc { .. }
+        | Node::Moon { .. }
+        | Node::Heart { .. }
+        | Node::Egg { .. } => return crate::shapes2d::bounds(node),
         Node::Octahedron { size } => Aabb::centered(Vec3::splat(*size)),
         Node::HexPrism { radius, height } => {
             let c = radius * 2.0 / 3f32.sqrt();
@@ -271,6 +277,11 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
     if let Some(bounds) = primitive_bounds(node) {
         let (exactness, lipschitz) = match node {
             Node::Ellipsoid { .. } | Node::RoundedX { .. } => (Bound, 1.0),
+            Node::Arc {
+                radius,
+                thickness,
+                angle,
+            } if !Shape::arc_is_exact(*radius, *thickness, *angle) => (Bound, 1.0),
             _ => (Exact, 1.0),
         };
         return Props {

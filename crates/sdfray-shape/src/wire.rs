@@ -31,7 +31,7 @@ const MAGIC: &[u8; 8] = b"SDFSHAPE";
 const VERSION: u32 = 2;
 
 /// The node kinds in tag order ([`Shape::kind`] names).
-pub const TAGS: [&str; 50] = [
+pub const TAGS: [&str; 56] = [
     "sphere",
     "box",
     "round_box",
@@ -82,6 +82,12 @@ pub const TAGS: [&str; 50] = [
     "image",
     "rounded_x",
     "vesica",
+    "rounded_rectangle",
+    "pie",
+    "arc",
+    "moon",
+    "heart",
+    "egg",
 ];
 
 fn refused(reason: String) -> ShapeError {
@@ -162,6 +168,23 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
             Node::Rectangle { size } => w.f32s(&[size.x, size.y]),
             Node::RoundedX { width, radius } => w.f32s(&[*width, *radius]),
             Node::Vesica { radius, distance } => w.f32s(&[*radius, *distance]),
+            Node::RoundedRectangle { size, radii } => {
+                w.f32s(&[size.x, size.y]);
+                w.f32s(radii);
+            }
+            Node::Pie { radius, angle } => w.f32s(&[*radius, *angle]),
+            Node::Arc {
+                radius,
+                thickness,
+                angle,
+            } => w.f32s(&[*radius, *thickness, *angle]),
+            Node::Moon {
+                radius,
+                cut,
+                distance,
+            } => w.f32s(&[*radius, *cut, *distance]),
+            Node::Heart { height } => w.f32(*height),
+            Node::Egg { bottom, top } => w.f32s(&[*bottom, *top]),
             Node::Polygon { points } => {
                 w.u32(points.len() as u32);
                 for p in points {
@@ -510,6 +533,29 @@ fn read_node(
         "rectangle" => Node::Rectangle {
             size: Vec2::new(r.f32()?, r.f32()?),
         },
+        "rounded_rectangle" => Node::RoundedRectangle {
+            size: Vec2::new(r.f32()?, r.f32()?),
+            radii: [r.f32()?, r.f32()?, r.f32()?, r.f32()?],
+        },
+        "pie" => Node::Pie {
+            radius: r.f32()?,
+            angle: r.f32()?,
+        },
+        "arc" => Node::Arc {
+            radius: r.f32()?,
+            thickness: r.f32()?,
+            angle: r.f32()?,
+        },
+        "moon" => Node::Moon {
+            radius: r.f32()?,
+            cut: r.f32()?,
+            distance: r.f32()?,
+        },
+        "heart" => Node::Heart { height: r.f32()? },
+        "egg" => Node::Egg {
+            bottom: r.f32()?,
+            top: r.f32()?,
+        },
         "polygon" => {
             let n = r.u32()? as usize;
             if n > MAX_POLYGON_POINTS {
@@ -839,6 +885,12 @@ mod tests {
             Shape::image(image),
             Shape::rounded_x(1.0, 0.1).unwrap(),
             Shape::vesica(1.0, 0.5).unwrap(),
+            Shape::rounded_rectangle(Vec2::new(2.0, 1.0), [0.1, 0.2, 0.3, 0.4]).unwrap(),
+            Shape::pie(1.0, 120.0).unwrap(),
+            Shape::arc(1.0, 0.2, 250.0).unwrap(),
+            Shape::moon(1.0, 0.8, 0.5).unwrap(),
+            Shape::heart(1.5).unwrap(),
+            Shape::egg(1.0, 0.3).unwrap(),
             Shape::cube(v(1.0, 2.0, 3.0)).unwrap(),
             Shape::round_box(v(1.0, 1.0, 1.0), 0.1).unwrap(),
             Shape::torus(1.0, 0.25).unwrap(),

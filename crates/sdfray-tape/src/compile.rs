@@ -886,6 +886,187 @@ impl Builder {
         self.bin(Op::Mul, d, sign.expect("three points or more"))
     }
 
+    /// `sqrt(a² + b²)`.
+    fn length2(&mut self, a: Id, b: Id) -> Result<Id, ShapeError> {
+        let a2 = self.un(Op::Square, a)?;
+        let b2 = self.un(Op::Square, b)?;
+        let s = self.bin(Op::Add, a2, b2)?;
+        self.un(Op::Sqrt, s)
+    }
+
+    /// `(a − ca)² + (b − cb)²`.
+    fn dist2_to(&mut self, a: Id, b: Id, ca: f32, cb: f32) -> Result<Id, ShapeError> {
+        let da = self.add_c(a, -ca)?;
+        let db = self.add_c(b, -cb)?;
+        let a2 = self.un(Op::Square, da)?;
+        let b2 = self.un(Op::Square, db)?;
+        self.bin(Op::Add, a2, b2)
+    }
+
+    /// ±1 as `v` is negative or not.
+    fn sign(&mut self, v: Id) -> Result<Id, ShapeError> {
+        let zero = self.konst(0.0)?;
+        let neg = self.bin(Op::Lt, v, zero)?;
+        let m = self.mul_c(neg, -2.0)?;
+        self.add_c(m, 1.0)
+    }
+
+    /// Quilez's 2D distance functions of `sdfray_shape::shapes2d`, after
+    /// his formulas (iquilezles.org, "2D distance functions").
+    #[inline(never)]
+    fn shape_2d(&mut self, node: &Node, p: [Id; 3]) -> Result<Id, ShapeError> {
+        let zero = self.konst(0.0)?;
+        let ax = self.un(Op::Abs, p[0])?;
+        Ok(match *node {
+            Node::RoundedRectangle { size, radii } => {
+                // The radius of the point's quadrant (fogleman/sdf's order:
+                // x > 0 and y > 0 the first, clockwise on).
+                let r = if radii.iter().all(|&r| r == radii[0]) {
+                    self.konst(radii[0])?
+                } else {
+                    let right = self.bin(Op::Gt, p[0], zero)?;
+                    let up = self.bin(Op::Gt, p[1], zero)?;
+                    let [r0, r1, r2, r3] = radii.map(|r| self.konst(r));
+                    let r_right = self.select(up, r0?, r1?)?;
+                    let r_left = self.select(up, r3?, r2?)?;
+                    self.select(right, r_right, r_left)?
+                };
+                let ay = self.un(Op::Abs, p[1])?;
+                let qx = self.add_c(ax, -size.x * 0.5)?;
+                let qx = self.bin(Op::Add, qx, r)?;
+                let qy = self.add_c(ay, -size.y * 0.5)?;
+                let qy = self.bin(Op::Add, qy, r)?;
+                let c = self.corner(qx, qy)?;
+                self.bin(Op::Sub, c, r)?
+            }
+            Node::Pie { radius, angle } => {
+                // max(|p| − r, m·sign(c.y·x − c.x·y)), m the distance to the
+                // edge from the origin to r·c, c = (sin, cos) of half the
+                // opening.
+                let (sx, cy) = (angle * 0.5).to_radians().sin_cos();
+                let y = p[1];
+                let l = self.length2(ax, y)?;
+                let l = self.add_c(l, -radius)?;
+                let tx = self.mul_c(ax, sx)?;
+                let ty = self.mul_c(y, cy)?;
+                let t = self.bin(Op::Add, tx, ty)?;
+                let t = self.clamp(t, 0.0, radius)?;
+                let ex = self.mul_c(t, -sx)?;
+                let ey = self.mul_c(t, -cy)?;
+                let mx = self.bin(Op::Add, ax, ex)?;
+                let my = self.bin(Op::Add, y, ey)?;
+                let m = self.length2(mx, my)?;
+                let vx = self.mul_c(ax, cy)?;
+                let vy = self.mul_c(y, sx)?;
+                let v = self.bin(Op::Sub, vx, vy)?;
+                let sg = self.sign(v)?;
+                let ms = self.bin(Op::Mul, m, sg)?;
+                self.bin(Op::Max, l, ms)?
+            }
+            Node::Arc {
+                radius,
+                thickness,
+                angle,
+            } => {
+                // Past the ends' rays: the distance to the nearer end;
+                // between them: to the circle.
+                let (sx, cy) = (angle * 0.5).to_radians().sin_cos();
+                let y = p[1];
+                let lhs = self.mul_c(ax, cy)?;
+                let rhs = self.mul_c(y, sx)?;
+                let past = self.bin(Op::Gt, lhs, rhs)?;
+                let end = self.dist2_to(ax, y, sx * radius, cy * radius)?;
+                let end = self.un(Op::Sqrt, end)?;
+                let l = self.length2(ax, y)?;
+                let l = self.add_c(l, -radius)?;
+                let ring = self.un(Op::Abs, l)?;
+                let d = self.select(past, end, ring)?;
+                self.add_c(d, -thickness * 0.5)?
+            }
+            Node::Moon {
+                radius,
+                cut,
+                distance,
+            } => {
+                // Folded across the x axis: the tip (a, b) in its wedge, otherwise
+                // the disc less the cut disc.
+                let (a, b) = sdfray_shape::shapes2d::moon_tips(radius, cut, distance);
+                let d = distance;
+                let ay = self.un(Op::Abs, p[1])?;
+                let x = p[0];
+                let lx = self.mul_c(x, d * b)?;
+                let ly = self.mul_c(ay, d * a)?;
+                let lhs = self.bin(Op::Sub, lx, ly)?;
+                let nb = self.un(Op::Neg, ay)?;
+                let nb = self.add_c(nb, b)?;
+                let nb = self.bin(Op::Max, nb, zero)?;
+                let rhs = self.mul_c(nb, d * d)?;
+                let in_wedge = self.bin(Op::Gt, lhs, rhs)?;
+                let tip = self.dist2_to(x, ay, a, b)?;
+                let tip = self.un(Op::Sqrt, tip)?;
+                let outer = self.length2(x, ay)?;
+                let outer = self.add_c(outer, -radius)?;
+                let inner = self.dist2_to(x, ay, d, 0.0)?;
+                let inner = self.un(Op::Sqrt, inner)?;
+                let inner = self.add_c(inner, -cut)?;
+                let inner = self.un(Op::Neg, inner)?;
+                let body = self.bin(Op::Max, outer, inner)?;
+                self.select(in_wedge, tip, body)?
+            }
+            Node::Heart { height } => {
+                // Quilez's unit heart at u = (|x|, y)/s shifted up by half
+                // its height (its tip at the origin), the value times s.
+                use sdfray_shape::shapes2d::HEART_UNIT_HEIGHT;
+                let s = height / HEART_UNIT_HEIGHT;
+                let ux = self.mul_c(ax, 1.0 / s)?;
+                let uy = self.mul_c(p[1], 1.0 / s)?;
+                let uy = self.add_c(uy, HEART_UNIT_HEIGHT * 0.5)?;
+                let sum = self.bin(Op::Add, ux, uy)?;
+                let one = self.konst(1.0)?;
+                let lobe_side = self.bin(Op::Gt, sum, one)?;
+                let lobe = self.dist2_to(ux, uy, 0.25, 0.75)?;
+                let lobe = self.un(Op::Sqrt, lobe)?;
+                let lobe = self.add_c(lobe, -std::f32::consts::SQRT_2 / 4.0)?;
+                let notch = self.dist2_to(ux, uy, 0.0, 1.0)?;
+                // The point of the 45° edge from the tip nearest u.
+                let h = self.bin(Op::Max, sum, zero)?;
+                let h = self.mul_c(h, 0.5)?;
+                let ex = self.bin(Op::Sub, ux, h)?;
+                let ey = self.bin(Op::Sub, uy, h)?;
+                let ex2 = self.un(Op::Square, ex)?;
+                let ey2 = self.un(Op::Square, ey)?;
+                let edge2 = self.bin(Op::Add, ex2, ey2)?;
+                let near = self.bin(Op::Min, notch, edge2)?;
+                let near = self.un(Op::Sqrt, near)?;
+                let side = self.bin(Op::Sub, ux, uy)?;
+                let sg = self.sign(side)?;
+                let below = self.bin(Op::Mul, near, sg)?;
+                let d = self.select(lobe_side, lobe, below)?;
+                self.mul_c(d, s)?
+            }
+            Node::Egg { bottom, top } => {
+                let r = bottom - top;
+                let k = 3f32.sqrt();
+                let y = p[1];
+                let below = self.bin(Op::Lt, y, zero)?;
+                let round = self.length2(ax, y)?;
+                let round = self.add_c(round, -r)?;
+                let kx = self.add_c(ax, r)?;
+                let kx = self.mul_c(kx, k)?;
+                let capped = self.bin(Op::Lt, kx, y)?;
+                let cap = self.dist2_to(ax, y, 0.0, k * r)?;
+                let cap = self.un(Op::Sqrt, cap)?;
+                let side = self.dist2_to(ax, y, -r, 0.0)?;
+                let side = self.un(Op::Sqrt, side)?;
+                let side = self.add_c(side, -2.0 * r)?;
+                let upper = self.select(capped, cap, side)?;
+                let d = self.select(below, round, upper)?;
+                self.add_c(d, -top)?
+            }
+            _ => unreachable!("shape_2d is called for Quilez's 2D nodes only"),
+        })
+    }
+
     /// The nodes without children (see [`Builder::outlined`] for why they
     /// are apart).
     #[inline(never)]
@@ -980,6 +1161,12 @@ impl Builder {
                 let arc = self.add_c(c, -r)?;
                 self.select(in_cone, tip, arc)?
             }
+            Node::RoundedRectangle { .. }
+            | Node::Pie { .. }
+            | Node::Arc { .. }
+            | Node::Moon { .. }
+            | Node::Heart { .. }
+            | Node::Egg { .. } => self.shape_2d(shape.node(), p)?,
             Node::Polygon { points } => self.polygon(p, std::slice::from_ref(points))?,
             Node::Outline { loops } => self.polygon(p, loops)?,
             Node::InfiniteCylinder { radius } => {

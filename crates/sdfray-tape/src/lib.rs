@@ -19,6 +19,7 @@ pub mod kernels;
 mod op;
 mod real;
 mod simplify;
+pub mod vm;
 
 pub use compile::{compile, MAX_DEPTH, MAX_INSTRUCTIONS};
 pub use op::Op;

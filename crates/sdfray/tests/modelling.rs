@@ -637,3 +637,91 @@ fn wrap_around_rolls_a_band_around_the_z_axis() {
     assert!(bar.wrap_around(1.0, 1.0, None, Ease::LINEAR).is_err());
     assert!(bar.wrap_around(0.0, 1.0, Some(-1.0), Ease::LINEAR).is_err());
 }
+
+/// Every kind of node the tape has, each fused primitive among them, in one
+/// graph (soft objects and grids aside: they have no clause form).
+fn every_clause_kind() -> Shape {
+    let v = Vec3::new;
+    let s = Shape::sphere(0.5).unwrap();
+    let parts = vec![
+        Shape::cube(v(1.0, 0.6, 0.4))
+            .unwrap()
+            .translate(v(1.0, 0.0, 0.0))
+            .unwrap(),
+        Shape::round_box(v(1.0, 1.0, 0.5), 0.1)
+            .unwrap()
+            .rotate(v(1.0, 2.0, 0.5), 30.0)
+            .unwrap(),
+        Shape::torus(1.0, 0.2).unwrap(),
+        Shape::capped_torus(0.8, 0.1, 200.0).unwrap(),
+        Shape::capsule(v(0.0, 0.0, 0.0), v(1.0, 1.0, 0.0), 0.2).unwrap(),
+        Shape::cylinder(0.3, 1.0).unwrap(),
+        Shape::cone(1.0, 0.5, 0.1).unwrap(),
+        Shape::ellipsoid(v(0.6, 0.3, 0.4)).unwrap(),
+        Shape::octahedron(0.5).unwrap(),
+        Shape::hex_prism(0.3, 0.8).unwrap(),
+        Shape::tri_prism(0.3, 0.8).unwrap(),
+        Shape::heart(1.0).unwrap().extrude(0.3).unwrap(),
+        Shape::moon(1.0, 0.8, 0.5).unwrap().revolve(1.5).unwrap(),
+        Shape::star(5, 1.0, 0.4).unwrap().extrude(0.2).unwrap(),
+        s.repeat(v(2.0, 0.0, 0.0), None).unwrap(),
+        s.repeat(v(1.5, 1.5, 0.0), Some([2, 1, 0])).unwrap(),
+        s.twist(30.0).unwrap().bend(10.0).unwrap(),
+        s.bend_linear(
+            v(0.0, 0.0, 0.0),
+            v(1.0, 0.0, 0.0),
+            v(0.0, 0.5, 0.0),
+            Ease::from_name("in_out_quad").unwrap(),
+        )
+        .unwrap(),
+        sdfray_shape::expr::parse("pow(abs(x), 1.5) + atan2(y, x) * 0.1 + mod(z, 0.7) - 1")
+            .unwrap(),
+    ];
+    let smooth = Shape::union_all(parts, 0.05).unwrap();
+    smooth
+        .intersection(&Shape::sphere(2.5).unwrap(), 0.1)
+        .unwrap()
+}
+
+#[test]
+fn vm_export_reads_back_to_the_same_field() {
+    let shape = every_clause_kind();
+    let tape = Tape::new(&shape).unwrap();
+    let text = sdfray_tape::vm::write(&tape, "every clause kind").unwrap();
+    assert!(text.starts_with("# every clause kind"));
+    let back = sdfray_shape::vm::parse(&text, "export.vm").unwrap();
+    let (mut f, mut g) = (eval(&shape), eval(&back));
+    let mut rng = Rng(99);
+    for _ in 0..3000 {
+        let p = rng.point(2.5);
+        let (a, b) = (f(p), g(p));
+        assert!(
+            (a - b).abs() <= 1e-5 * (1.0 + a.abs()),
+            "at {p}: {a} vs read back {b}"
+        );
+    }
+    // Only the opcodes of Fidget's set, and sdfray's pow and mod.
+    let fidget = [
+        "var-x", "var-y", "var-z", "const", "square", "neg", "abs", "sqrt", "sin", "cos", "tan",
+        "asin", "acos", "atan", "exp", "ln", "not", "add", "sub", "mul", "div", "min", "max",
+        "compare", "atan2", "floor", "copy", "pow", "mod",
+    ];
+    for line in text.lines().skip(1) {
+        let opcode = line.split_whitespace().nth(1).unwrap();
+        assert!(fidget.contains(&opcode), "{line}");
+    }
+    // What has no clause form is refused by name.
+    let blob = Shape::blobs(
+        vec![sdfray_shape::Skeleton {
+            a: Vec3::ZERO,
+            b: Vec3::ZERO,
+            radius: 1.0,
+            energy: 1.0,
+        }],
+        sdfray_shape::Falloff::Cubic,
+        0.5,
+    )
+    .unwrap();
+    let err = sdfray_tape::vm::write(&Tape::new(&blob).unwrap(), "b").unwrap_err();
+    assert!(err.to_string().contains("soft objects"), "{err}");
+}

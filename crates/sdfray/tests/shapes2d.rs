@@ -246,3 +246,388 @@ fn two_d_slabs_arrays_and_elongations_stay_2d() {
         }
     }
 }
+
+// ---- Quilez's other 2D shapes (`sdfray_shape::shapes2d`) ----
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+/// `loop_` (closed) with points inserted so that consecutive ones are under
+/// [`STEP`] apart.
+fn densify(loop_: &[DVec2]) -> Vec<DVec2> {
+    let n = loop_.len();
+    (0..n)
+        .flat_map(|i| {
+            let (a, b) = (loop_[i], loop_[(i + 1) % n]);
+            let steps = ((b - a).length() / STEP).ceil().max(1.0) as usize;
+            (0..steps).map(move |k| a + (b - a) * (k as f64 / steps as f64))
+        })
+        .collect()
+}
+
+/// Whether `p` is inside the closed polygons `loops` (even-odd rule).
+fn inside(p: DVec2, loops: &[Vec<DVec2>]) -> bool {
+    let mut odd = false;
+    for l in loops {
+        for i in 0..l.len() {
+            let (a, b) = (l[i], l[(i + 1) % l.len()]);
+            if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+                odd = !odd;
+            }
+        }
+    }
+    odd
+}
+
+/// The shape against the signed distance to `loops` (sampled densely; the
+/// sign by the even-odd rule) at random points of the square of half-side
+/// `reach`: equal within 1e-4 when the shape says it is exact, a lower
+/// bound of the right sign otherwise. Every loop point lies in the shape's
+/// bounds, and sampled Lipschitz ratios stay under its bound.
+fn against_outline(name: &str, shape: &Shape, loops: &[Vec<DVec2>], reach: f64) {
+    assert!(shape.is_planar(), "{name} is 2D");
+    let loops: Vec<Vec<DVec2>> = loops.iter().map(|l| densify(l)).collect();
+    let all: Vec<DVec2> = loops.iter().flatten().copied().collect();
+    let b = shape.bounds();
+    assert!(b.min.z == f32::NEG_INFINITY && b.max.z == f32::INFINITY);
+    for q in &all {
+        let q = q.as_vec2();
+        assert!(
+            q.x >= b.min.x - 1e-5
+                && q.x <= b.max.x + 1e-5
+                && q.y >= b.min.y - 1e-5
+                && q.y <= b.max.y + 1e-5,
+            "{name}: outline point {q} outside the bounds {b:?}"
+        );
+    }
+    let exact = shape.exactness() == Exactness::Exact;
+    let mut f = eval(shape);
+    let mut rng = Rng(0x5eed ^ name.len() as u64);
+    let (mut ins, mut outs) = (0, 0);
+    while ins < 60 || outs < 60 {
+        let p = rng.point(reach);
+        let d = brute(p, &all);
+        if d < 1e-3 {
+            continue; // too near the outline for the crossing test
+        }
+        let is_in = inside(p, &loops);
+        let want = if is_in { -d } else { d };
+        let got = f(p, 3.0 * rng.next() - 1.5);
+        if is_in {
+            ins += 1;
+        } else {
+            outs += 1;
+        }
+        if exact {
+            assert!(
+                (got - want).abs() < 1e-4,
+                "{name} at {p}: {got} vs brute force {want}"
+            );
+        } else {
+            assert!(
+                got.signum() == want.signum() && got.abs() <= d + 1e-4,
+                "{name} at {p}: {got} is no bound of {want}"
+            );
+        }
+        if got < 0.0 {
+            let q = p.as_vec2();
+            assert!(q.x >= b.min.x && q.x <= b.max.x && q.y >= b.min.y && q.y <= b.max.y);
+        }
+    }
+    let l = f64::from(shape.lipschitz());
+    let mut worst = 0.0f64;
+    for _ in 0..4000 {
+        let a = rng.point(reach);
+        let reach = 0.05 + rng.next();
+        let c = a + rng.point(reach);
+        worst = worst.max((f(a, 0.0) - f(c, 0.0)).abs() / (a - c).length());
+    }
+    assert!(worst <= l * 1.001 + 1e-4, "{name}: ratio {worst} > {l}");
+    assert!(
+        worst > 0.5,
+        "{name}: the samples never tested the bound ({worst})"
+    );
+}
+
+/// The point at `phi` radians from +y towards +x, `r` from `c`.
+fn from_up(c: DVec2, r: f64, phi: f64) -> DVec2 {
+    c + DVec2::new(phi.sin(), phi.cos()) * r
+}
+
+#[test]
+fn rounded_rectangles_are_exact_with_a_radius_per_corner() {
+    let (w, h) = (2.0, 1.2);
+    for radii in [[0.3f64, 0.0, 0.6, 0.1], [0.25; 4], [0.6, 0.6, 0.0, 0.6]] {
+        let s = Shape::rounded_rectangle(Vec2::new(w as f32, h as f32), radii.map(|r| r as f32))
+            .unwrap();
+        assert_eq!(s.exactness(), Exactness::Exact);
+        // Corners counter-clockwise from the bottom right, with fogleman's
+        // radii (clockwise from the top right): BR r1, TR r0, TL r3, BL r2.
+        let corners = [
+            (DVec2::new(w, -h) * 0.5, radii[1], -FRAC_PI_2),
+            (DVec2::new(w, h) * 0.5, radii[0], 0.0),
+            (DVec2::new(-w, h) * 0.5, radii[3], FRAC_PI_2),
+            (DVec2::new(-w, -h) * 0.5, radii[2], PI),
+        ];
+        let mut outline = Vec::new();
+        for (corner, r, a0) in corners {
+            let centre = corner - corner.signum() * r;
+            outline.extend(arc(centre, r, a0, a0 + FRAC_PI_2, STEP));
+        }
+        against_outline("rounded_rectangle", &s, &[outline], 1.6);
+    }
+    let size = Vec2::new(2.0, 1.0);
+    assert!(Shape::rounded_rectangle(size, [0.6, 0.0, 0.0, 0.0]).is_err());
+    assert!(Shape::rounded_rectangle(size, [0.1, -0.1, 0.0, 0.0]).is_err());
+    assert!(Shape::rounded_rectangle(Vec2::new(0.0, 1.0), [0.0; 4]).is_err());
+}
+
+#[test]
+fn pies_are_exact_sectors() {
+    for degrees in [40.0f64, 90.0, 200.0, 330.0] {
+        let r = 1.1f64;
+        let s = Shape::pie(r as f32, degrees as f32).unwrap();
+        let half = f64::to_radians(degrees) * 0.5;
+        let mut outline = vec![DVec2::ZERO];
+        let n = 4000;
+        outline.extend(
+            (0..=n).map(|i| from_up(DVec2::ZERO, r, -half + 2.0 * half * i as f64 / n as f64)),
+        );
+        against_outline("pie", &s, &[outline], 1.5);
+    }
+    assert!(Shape::pie(1.0, 360.0).is_err() && Shape::pie(1.0, 0.0).is_err());
+    assert!(Shape::pie(-1.0, 90.0).is_err());
+}
+
+/// The distance from `p` to the arc of `radius` spanning `half` radians
+/// each side of +y, by dense sampling.
+fn arc_curve_distance(p: DVec2, radius: f64, half: f64) -> f64 {
+    let n = (2.0 * half * radius / STEP) as usize;
+    (0..=n)
+        .map(|i| {
+            (p - from_up(
+                DVec2::ZERO,
+                radius,
+                -half + 2.0 * half * i as f64 / n as f64,
+            ))
+            .length()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn arcs_are_exact_unless_their_ends_overlap() {
+    // (radius, thickness, angle, exact)
+    let cases = [
+        (1.0, 0.3, 120.0, true),
+        (1.0, 0.4, 300.0, true),
+        (1.0, 0.2, 360.0, true),
+        (1.0, 0.8, 340.0, false), // the round ends overlap
+        (0.3, 0.8, 90.0, false),  // the band covers the centre
+    ];
+    for (ra, t, degrees, exact) in cases {
+        let (ra, t, degrees): (f64, f64, f64) = (ra, t, degrees);
+        let s = Shape::arc(ra as f32, t as f32, degrees as f32).unwrap();
+        assert_eq!(
+            s.exactness() == Exactness::Exact,
+            exact,
+            "arc {ra} {t} {degrees}"
+        );
+        let (half, rb) = (f64::to_radians(degrees) * 0.5, t * 0.5);
+        // The value is the distance to the arc less half the thickness.
+        let mut f = eval(&s);
+        let mut rng = Rng(23);
+        for _ in 0..60 {
+            let p = rng.point(1.6);
+            let want = arc_curve_distance(p, ra, half) - rb;
+            assert!(
+                (f(p, 0.0) - want).abs() < 1e-4,
+                "arc at {p}: {} vs {want}",
+                f(p, 0.0)
+            );
+        }
+        let n = 4000;
+        let along = |r: f64, a0: f64, a1: f64| -> Vec<DVec2> {
+            (0..=n)
+                .map(|i| from_up(DVec2::ZERO, r, a0 + (a1 - a0) * i as f64 / n as f64))
+                .collect()
+        };
+        let loops = if degrees == 360.0 {
+            vec![along(ra + rb, 0.0, TAU), along(ra - rb, 0.0, TAU)]
+        } else if exact {
+            // Outer side, the round end past +half, inner side, the end past −half.
+            let mut l = along(ra + rb, -half, half);
+            let end = from_up(DVec2::ZERO, ra, half);
+            let (radial, beyond) = (
+                DVec2::new(half.sin(), half.cos()),
+                DVec2::new(half.cos(), -half.sin()),
+            );
+            l.extend((0..=n).map(|i| {
+                let t = PI * i as f64 / n as f64;
+                end + (radial * t.cos() + beyond * t.sin()) * rb
+            }));
+            l.extend(along(ra - rb, half, -half));
+            let end = from_up(DVec2::ZERO, ra, -half);
+            let (radial, beyond) = (
+                DVec2::new(-half.sin(), half.cos()),
+                DVec2::new(-half.cos(), -half.sin()),
+            );
+            l.extend((0..=n).map(|i| {
+                let t = PI * i as f64 / n as f64;
+                end + (-radial * t.cos() + beyond * t.sin()) * rb
+            }));
+            vec![l]
+        } else {
+            continue;
+        };
+        against_outline("arc", &s, &loops, 1.6);
+    }
+    assert!(Shape::arc(1.0, 0.0, 90.0).is_err() && Shape::arc(1.0, 0.1, 361.0).is_err());
+}
+
+#[test]
+fn moons_are_exact() {
+    for (ra, rb, d) in [(1.0f64, 0.8f64, 0.5f64), (1.0, 1.2, 0.9), (1.0, 0.5, 1.2)] {
+        let s = Shape::moon(ra as f32, rb as f32, d as f32).unwrap();
+        let a = (ra * ra - rb * rb + d * d) / (2.0 * d);
+        let b = (ra * ra - a * a).sqrt();
+        let tip = b.atan2(a);
+        let psi = b.atan2(a - d);
+        let mut outline: Vec<DVec2> = arc(DVec2::ZERO, ra, tip, TAU - tip, STEP).collect();
+        outline.extend(arc(DVec2::new(d, 0.0), rb, TAU - psi, psi, STEP));
+        against_outline("moon", &s, &[outline], 1.5);
+    }
+    assert!(Shape::moon(1.0, 0.5, 1.6).is_err() && Shape::moon(1.0, 0.5, 0.4).is_err());
+}
+
+#[test]
+fn hearts_are_exact_and_centred() {
+    let height = 1.8f64;
+    let s = Shape::heart(height as f32).unwrap();
+    // Quilez's unit heart: the square on the diagonal from (0, 0) to
+    // (0, 1) and two discs of radius √2/4 about (±1/4, 3/4).
+    let r = 2f64.sqrt() / 4.0;
+    let unit_height = 0.75 + r;
+    let mut unit = vec![DVec2::ZERO];
+    unit.extend(arc(
+        DVec2::new(0.25, 0.75),
+        r,
+        -PI / 4.0,
+        3.0 * PI / 4.0,
+        STEP,
+    ));
+    unit.extend(arc(
+        DVec2::new(-0.25, 0.75),
+        r,
+        PI / 4.0,
+        5.0 * PI / 4.0,
+        STEP,
+    ));
+    let k = height / unit_height;
+    let outline: Vec<DVec2> = unit
+        .iter()
+        .map(|q| *q * k - DVec2::new(0.0, height * 0.5))
+        .collect();
+    against_outline("heart", &s, &[outline], 1.4);
+    let b = s.bounds();
+    assert!((b.max.y - b.min.y - height as f32).abs() < 1e-5 && (b.max.y + b.min.y).abs() < 1e-6);
+    assert!(Shape::heart(0.0).is_err());
+}
+
+#[test]
+fn eggs_are_exact() {
+    for (ra, rb) in [(1.0f64, 0.3f64), (0.8, 0.0), (1.0, 0.9)] {
+        let s = Shape::egg(ra as f32, rb as f32).unwrap();
+        let r = ra - rb;
+        let k = 3f64.sqrt();
+        let mut outline: Vec<DVec2> = arc(DVec2::ZERO, ra, PI, TAU, STEP).collect();
+        outline.extend(arc(DVec2::new(-r, 0.0), 2.0 * r + rb, 0.0, PI / 3.0, STEP));
+        outline.extend(arc(
+            DVec2::new(0.0, k * r),
+            rb,
+            PI / 3.0,
+            2.0 * PI / 3.0,
+            STEP,
+        ));
+        outline.extend(arc(
+            DVec2::new(r, 0.0),
+            2.0 * r + rb,
+            2.0 * PI / 3.0,
+            PI,
+            STEP,
+        ));
+        against_outline("egg", &s, &[outline], 2.0);
+    }
+    assert!(Shape::egg(1.0, 1.0).is_err() && Shape::egg(1.0, -0.1).is_err());
+}
+
+#[test]
+fn polygon_shapes_have_their_vertices() {
+    let ring = |n: usize, r: f64, a0: f64| -> Vec<DVec2> {
+        (0..n)
+            .map(|i| {
+                let a = a0 + TAU * i as f64 / n as f64;
+                DVec2::new(a.cos(), a.sin()) * r
+            })
+            .collect()
+    };
+    // A regular pentagon of inradius 0.8, one side down.
+    let pentagon = Shape::regular_polygon(5, 0.8).unwrap();
+    let corner = 0.8 / (PI / 5.0).cos();
+    against_outline(
+        "regular_polygon",
+        &pentagon,
+        &[ring(5, corner, -FRAC_PI_2 + PI / 5.0)],
+        1.2,
+    );
+    assert!((eval(&pentagon)(DVec2::ZERO, 0.0) + 0.8).abs() < 1e-5);
+    // A five-pointed star, a point up.
+    let star = Shape::star(5, 1.0, 0.4).unwrap();
+    let tips = ring(5, 1.0, FRAC_PI_2);
+    let dents = ring(5, 0.4, FRAC_PI_2 + PI / 5.0);
+    let star_loop: Vec<DVec2> = tips
+        .iter()
+        .zip(&dents)
+        .flat_map(|(a, b)| [*a, *b])
+        .collect();
+    against_outline("star", &star, &[star_loop], 1.3);
+    // A plus sign.
+    let cross = Shape::cross(2.0, 0.5).unwrap();
+    let (l, t) = (1.0, 0.25);
+    let plus = vec![
+        DVec2::new(l, -t),
+        DVec2::new(l, t),
+        DVec2::new(t, t),
+        DVec2::new(t, l),
+        DVec2::new(-t, l),
+        DVec2::new(-t, t),
+        DVec2::new(-l, t),
+        DVec2::new(-l, -t),
+        DVec2::new(-t, -t),
+        DVec2::new(-t, -l),
+        DVec2::new(t, -l),
+        DVec2::new(t, -t),
+    ];
+    against_outline("cross", &cross, &[plus], 1.3);
+    // Trapezoid and parallelogram.
+    let trap = Shape::trapezoid(1.0, 0.4, 1.2).unwrap();
+    let trap_loop = vec![
+        DVec2::new(-1.0, -0.6),
+        DVec2::new(1.0, -0.6),
+        DVec2::new(0.4, 0.6),
+        DVec2::new(-0.4, 0.6),
+    ];
+    against_outline("trapezoid", &trap, &[trap_loop], 1.3);
+    let par = Shape::parallelogram(1.2, 0.8, 0.6).unwrap();
+    let par_loop = vec![
+        DVec2::new(-0.9, -0.4),
+        DVec2::new(0.3, -0.4),
+        DVec2::new(0.9, 0.4),
+        DVec2::new(-0.3, 0.4),
+    ];
+    against_outline("parallelogram", &par, &[par_loop], 1.3);
+    // Bad parameters are refused.
+    assert!(Shape::regular_polygon(2, 1.0).is_err() && Shape::regular_polygon(6, -1.0).is_err());
+    assert!(Shape::star(5, 0.5, 0.5).is_err() && Shape::star(1, 1.0, 0.5).is_err());
+    assert!(Shape::cross(1.0, 1.0).is_err() && Shape::trapezoid(0.0, 0.0, 1.0).is_err());
+    assert!(Shape::parallelogram(1.0, 1.0, f32::NAN).is_err());
+}
