@@ -671,6 +671,8 @@ mod tests {
             cone_tile: Some(8),
             background: Some([1.0, 0.0, 0.0]),
             up: Some("z".into()),
+            view: Some("2d".into()),
+            bounds_2d: Some([-1.0, -1.0, 1.0, 1.0]),
             ..RenderSettings::default()
         };
         let json = serde_json::to_value(full.to_desc()).unwrap();
@@ -695,6 +697,7 @@ mod tests {
                 Kind::Text => Value::Text("x".into()),
                 Kind::Counts => Value::Numbers(vec![16.0, 4.0]),
                 Kind::Rgb => Value::Numbers(vec![0.1, 0.2, 0.3]),
+                Kind::Rect => Value::Numbers(vec![-1.0, -1.0, 1.0, 1.0]),
             };
             desc.set(name, &v).unwrap();
             // A value of another kind is refused by name.

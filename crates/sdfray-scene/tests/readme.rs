@@ -44,7 +44,10 @@ fn the_readme_settings_table_lists_every_setting() {
         let cell = line.split('|').nth(column).unwrap_or_default();
         // Keys are the backquoted words of the cell (`[[lights]]` is no setting).
         for part in cell.split('`').skip(1).step_by(2) {
-            if part.chars().all(|c| c.is_ascii_lowercase() || c == '_') {
+            if part
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+            {
                 keys.push(part.to_string());
             }
         }
