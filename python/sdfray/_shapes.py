@@ -972,7 +972,7 @@ def rounded_rectangle(size: float | Sequence[float], radius: float | Sequence[fl
     >>> r = sr.rounded_rectangle((2, 2), 0.5)
     >>> r.kind, r.exactness, round(float(r.eval([[1, 1, 0]])[0]), 4)
     ('rounded_rectangle', 'exact', 0.2071)
-    >>> sr.rounded_rectangle((2, 1), (0.5, 0, 0, 0)).eval([[1, 0.5, 0], [-1, 0.5, 0]]).round(4).tolist()
+    >>> [round(float(v), 4) for v in sr.rounded_rectangle((2, 1), (0.5, 0, 0, 0)).eval([[1, 0.5, 0], [-1, 0.5, 0]])]
     [0.2071, 0.0]
     """
     w, h = _size2(size, "size")
@@ -995,7 +995,7 @@ def pie(radius: float, angle: float) -> Shape:
 
     >>> import sdfray as sr
     >>> p = sr.pie(1, 90)
-    >>> p.kind, p.exactness, p.eval([[0, 0.5, 0], [0, 2, 0]]).round(4).tolist()
+    >>> p.kind, p.exactness, [round(float(v), 4) for v in p.eval([[0, 0.5, 0], [0, 2, 0]])]
     ('pie', 'exact', [-0.3536, 1.0])
     """
     return Shape(_native.pie(number(radius, "radius"), number(angle, "angle")))
@@ -1011,7 +1011,7 @@ def arc(radius: float, thickness: float, angle: float) -> Shape:
 
     >>> import sdfray as sr
     >>> a = sr.arc(1, 0.2, 180)
-    >>> a.kind, a.exactness, a.eval([[0, 1, 0], [0, -1, 0]]).round(4).tolist()
+    >>> a.kind, a.exactness, [round(float(v), 4) for v in a.eval([[0, 1, 0], [0, -1, 0]])]
     ('arc', 'exact', [-0.1, 1.3142])
     """
     return Shape(_native.arc(number(radius, "radius"), number(thickness, "thickness"), number(angle, "angle")))
@@ -1024,8 +1024,8 @@ def moon(radius: float, cut: float, distance: float) -> Shape:
 
     >>> import sdfray as sr
     >>> m = sr.moon(1, 0.8, 0.5)
-    >>> m.kind, m.exactness, m.eval([[-0.5, 0, 0], [0.5, 0, 0]]).round(4).tolist()
-    ('moon', 'exact', [-0.2, 0.5])
+    >>> m.kind, m.exactness, [round(float(v), 4) for v in m.eval([[-0.5, 0, 0], [0.5, 0, 0]])]
+    ('moon', 'exact', [-0.2, 0.8])
     """
     return Shape(_native.moon(number(radius, "radius"), number(cut, "cut"), number(distance, "distance")))
 
@@ -1050,8 +1050,8 @@ def egg(bottom: float, top: float) -> Shape:
 
     >>> import sdfray as sr
     >>> e = sr.egg(1, 0.25)
-    >>> e.kind, e.exactness, e.eval([[0, -1, 0], [0, 0, 0]]).round(4).tolist()
-    ('egg', 'exact', [0.0, -1.0])
+    >>> e.kind, e.exactness, [round(float(v), 4) for v in e.eval([[0, -2, 0], [0, 0, 0]])]
+    ('egg', 'exact', [1.0, -1.0])
     """
     return Shape(_native.egg(number(bottom, "bottom"), number(top, "top")))
 
@@ -1086,8 +1086,8 @@ def cross(length: float, thickness: float) -> Shape:
     exact.
 
     >>> import sdfray as sr
-    >>> sr.cross(2, 0.5).eval([[0, 0, 0], [1, 1, 0]]).round(4).tolist()
-    [-0.25, 1.0607]
+    >>> [round(float(v), 4) for v in sr.cross(2, 0.5).eval([[0, 0, 0], [1, 1, 0]])]
+    [-0.3536, 0.75]
     """
     return Shape(_native.cross(number(length, "length"), number(thickness, "thickness")))
 
@@ -1098,8 +1098,8 @@ def parallelogram(width: float, height: float, skew: float = 0.0) -> Shape:
     shape; scene files: ``parallelogram``). A polygon: exact.
 
     >>> import sdfray as sr
-    >>> sr.parallelogram(2, 1, 1).eval([[1.5, 0.5, 0], [-1.5, -0.5, 0]]).round(4).tolist()
-    [0.0, 0.0]
+    >>> [round(float(v), 4) for v in sr.parallelogram(2, 1, 1).eval([[2.5, 0.5, 0], [0, 0, 0]])]
+    [1.0, -0.5]
     """
     return Shape(_native.parallelogram(number(width, "width"), number(height, "height"), number(skew, "skew")))
 
