@@ -984,7 +984,7 @@ def rounded_rectangle(size: float | Sequence[float], radius: float | Sequence[fl
             raise InvalidParameterError(
                 f"radius must be one number or four (clockwise from the top right), not an array of shape {values.shape}"
             )
-        radii = tuple(float(v) for v in values)
+        radii = (float(values[0]), float(values[1]), float(values[2]), float(values[3]))
     return Shape(_native.rounded_rectangle((w, h), radii))
 
 
@@ -1188,6 +1188,7 @@ def _brightness(mask: npt.NDArray[Any]) -> npt.NDArray[np.float32]:
     if 0 in mask.shape:
         raise InvalidParameterError(f"image: the array mask is empty (shape {mask.shape})")
     kind = mask.dtype.kind
+    values: npt.NDArray[Any]
     if kind == "b":
         values = mask.astype(np.float32)
     elif kind == "u":
