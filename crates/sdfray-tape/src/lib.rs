@@ -20,6 +20,7 @@ mod op;
 mod real;
 mod simplify;
 mod trees;
+pub mod vm;
 
 pub use compile::{compile, MAX_DEPTH, MAX_INSTRUCTIONS};
 pub use op::Op;
