@@ -13,7 +13,11 @@ Usage: gen.py N OUT.json [--seed S] [--spacing D] [--size PX] [--spheres]
 import argparse
 import json
 import math
+import pathlib
 import random
+
+# The scene whose blobs, camera and light these scenes take.
+REFERENCE = pathlib.Path(__file__).resolve().parents[2] / "scenes/suite/blobs-1001.json"
 
 
 def main() -> None:
@@ -40,7 +44,9 @@ def main() -> None:
         [round((2.0 * rng.random() - 1.0) * half, 5) for _ in range(3)]
         for _ in range(a.n)
     ]
-    fov = 71.8
+    ref = json.loads(REFERENCE.read_text(encoding="utf-8"))
+    blob = {k: v for k, v in ref["shape"].items() if k != "points"}
+    fov = ref["camera"]["fov"]
     # The cube's front face (at y = -half) spans 80 % of the view height.
     distance = half + half / (0.8 * math.tan(math.radians(fov / 2)))
     scene = {
@@ -50,7 +56,7 @@ def main() -> None:
             "up": [0, 0, 1],
             "fov": fov,
         },
-        "lights": [{"direction": [0.5, 1.0, -0.7], "intensity": 1.0}],
+        "lights": ref["lights"],
         "render": {
             "width": a.size,
             "height": a.size,
@@ -68,18 +74,10 @@ def main() -> None:
                 }
                 for p in points
             ],
-            "color": [0.85, 0.55, 0.35],
+            "color": blob["color"],
         }
         if a.spheres
-        else {
-            "type": "blobs",
-            "radius": 2.25,
-            "energy": 1.0,
-            "threshold": 0.5,
-            "falloff": "cubic",
-            "color": [0.85, 0.55, 0.35],
-            "points": points,
-        },
+        else {**blob, "points": points},
     }
     with open(a.out, "w", encoding="utf-8") as f:
         json.dump(scene, f, separators=(",", ":"))
