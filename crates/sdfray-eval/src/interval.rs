@@ -1091,8 +1091,8 @@ fn dir_walk(
     let (x, y, z) = (axis(0), axis(1), axis(2));
     let params = tape.params();
     let blobs = tape.blobs();
-    let speed = 1.0f32;
-    // Which registers hold the untransformed coordinates (1, 2, 3 = x, y, z).
+    // `var_of` tracks which registers hold the untransformed coordinates
+    // (1, 2, 3 = x, y, z), for the blob sets' segment case.
     for ins in tape.instrs() {
         let [ra, rb, rc] = ins.args.map(|r| r as usize);
         let out_var = match ins.op {
@@ -1123,8 +1123,7 @@ fn dir_walk(
                     let s = (pa.d.magnitude().powi(2)
                         + pb.d.magnitude().powi(2)
                         + pc.d.magnitude().powi(2))
-                    .sqrt()
-                        * speed;
+                    .sqrt();
                     let s = up(up(s));
                     // Valid whatever the formula's own derivative did (even NaN
                     // from sqrt at 0): the primitive's gradient has norm ≤ 1.

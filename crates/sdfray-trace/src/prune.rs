@@ -456,7 +456,6 @@ impl Worker {
                 // where that is finite: one bound for all of the chunk's rays.
                 // Not through soft-object sets, whose segment bounds use the
                 // segment's own distances (Galin et al.) and are far tighter.
-                self.ctx.region_gradient = None;
                 if s.method == crate::Method::Segment && tape.blobs().is_empty() {
                     self.stats.gradient_evals += 1;
                     let g = self.interval.eval_box_gradient(&tape, &b);
