@@ -3,7 +3,15 @@
 //! polygons that join them, from a case table derived here.
 //!
 //! Steps, after the nodes are evaluated (step 1 of [`crate::march`], bricks
-//! proved by the interval bound skipped, simplified tapes per brick):
+//! proved by the interval bound skipped, simplified tapes per brick) into
+//! the sparse grid of [`crate::bricks`], which keeps values only for the
+//! bricks the bound did not prove. Steps 1 and 2 run brick by brick on
+//! the brick's window of nodes (its own and its upper faces'), the cells'
+//! signs read as bit rows, each brick's crossed edges refined in one batch
+//! with its tape; steps 3 and 4 then join each cell's edges, its own
+//! brick's through a table, its neighbours' by a search in their sorted
+//! lists. The triangles are those of the dense grid, bit for bit
+//! (`the_sparse_grid_gives_the_triangles_of_the_dense_grid`).
 //!
 //! 1. **Cells.** A cell whose eight corners do not all agree in sign is
 //!    active. A face of it whose corners alternate in sign (two diagonal
@@ -43,15 +51,20 @@
 //! which keeps the mesh watertight but may differ from the trilinear
 //! interpolant's topology there.
 
+use crate::bricks::{local_index, Bricks, Window, SIDE};
 use crate::dual::edge_corners;
-use crate::edges::{inside, Crossings};
+use crate::edges::inside;
+#[cfg(test)]
+use crate::edges::Crossings;
 use crate::error::{MeshError, Result};
-use crate::march::NodeGrid;
+use crate::march::{EdgeBatch, NodeGrid, BRICK};
 use crate::trimesh::TriMesh;
 use glam::Vec3;
 use rayon::prelude::*;
+use sdfray_eval::BatchEvaluator;
 use sdfray_shape::watch::Watch;
 use sdfray_tape::Tape;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::LazyLock;
 
 /// The most triangles of one cell: its polygons have at most 12 vertices in
@@ -279,8 +292,9 @@ fn cell_case(mask: u8, corner: &[f32; 8]) -> u16 {
     u16::from(mask) * 64 + u16::from(joined)
 }
 
-/// The marching cubes mesh of the nodes `values` (see the module
-/// documentation).
+/// The marching cubes mesh of the nodes `values` of the dense grid (see the
+/// module documentation): what [`contour_sparse`] is checked against.
+#[cfg(test)]
 pub(crate) fn contour(
     grid: &NodeGrid,
     tape: &Tape,
@@ -369,9 +383,366 @@ pub(crate) fn contour(
     })
 }
 
+/// The surface of one brick of the sparse grid: its crossed edges (those
+/// whose lower node is its own), their vertices and its active cells.
+struct Surface {
+    /// The crossed edges, `local node · 3 + axis`, ascending.
+    codes: Vec<u16>,
+    /// Their vertices, in that order.
+    vertices: Vec<Vec3>,
+    /// The active cells (lowest node local), and their cases.
+    cells: Vec<(u16, u16)>,
+    /// The polygon centres of its cells.
+    centres: u32,
+}
+
+/// Scratch space of one thread meshing bricks.
+struct Scratch {
+    eval: BatchEvaluator,
+    batch: EdgeBatch,
+    window: Window,
+    /// By crossed edge code of a brick, its vertex (valid only for the
+    /// brick's own crossed edges, which are all that is read).
+    table: Vec<u32>,
+}
+
+/// Bits `0..n` of a row.
+fn low_bits(n: usize) -> u32 {
+    if n >= 32 {
+        u32::MAX
+    } else {
+        (1u32 << n) - 1
+    }
+}
+
+impl Surface {
+    /// The crossed edges, their vertices and the active cells of brick `b`
+    /// (steps 1 and 2).
+    fn of_brick(
+        grid: &NodeGrid,
+        tape: &Tape,
+        bricks: &Bricks,
+        b: usize,
+        refine_steps: u32,
+        scratch: &mut Scratch,
+    ) -> Surface {
+        let w = &mut scratch.window;
+        w.load(grid, bricks, b);
+        let [lx, ly, lz] = w.len;
+        let own = [lx.min(BRICK), ly.min(BRICK), lz.min(BRICK)];
+        let own_x = low_bits(own[0]);
+        // Edges along x and cells: from nodes with a node after them.
+        let from_x = low_bits((lx - 1).min(BRICK));
+        let mut codes = Vec::new();
+        let mut cells = Vec::new();
+        let mut centres = 0u32;
+        let batch = &mut scratch.batch;
+        batch.clear();
+        let o = w.origin;
+        let node = |l: [usize; 3]| grid.node([o[0] + l[0], o[1] + l[1], o[2] + l[2]]);
+        for k in 0..own[2] {
+            for j in 0..own[1] {
+                let row = |dj: usize, dk: usize| w.inside[j + dj + SIDE * (k + dk)];
+                let r = row(0, 0);
+                let ex = (r ^ (r >> 1)) & from_x;
+                let (up_y, up_z) = (j + 1 < ly, k + 1 < lz);
+                let ey = if up_y { (r ^ row(1, 0)) & own_x } else { 0 };
+                let ez = if up_z { (r ^ row(0, 1)) & own_x } else { 0 };
+                let mut any = ex | ey | ez;
+                while any != 0 {
+                    let i = any.trailing_zeros() as usize;
+                    any &= any - 1;
+                    for (axis, bits) in [ex, ey, ez].into_iter().enumerate() {
+                        if bits & (1 << i) == 0 {
+                            continue;
+                        }
+                        let a = [i, j, k];
+                        let mut c = a;
+                        c[axis] += 1;
+                        codes.push((local_index(a) * 3 + axis) as u16);
+                        batch.push(
+                            (node(a), w.value(a), w.is_bound(a)),
+                            (node(c), w.value(c), w.is_bound(c)),
+                        );
+                    }
+                }
+                if !(up_y && up_z) {
+                    continue;
+                }
+                let rows = [r, row(1, 0), row(0, 1), row(1, 1)];
+                let or = rows[0] | rows[1] | rows[2] | rows[3];
+                let and = rows[0] & rows[1] & rows[2] & rows[3];
+                let mut active = (or | or >> 1) & !(and & and >> 1) & from_x;
+                while active != 0 {
+                    let i = active.trailing_zeros() as usize;
+                    active &= active - 1;
+                    let mut mask = 0u8;
+                    let mut corner = [0f32; 8];
+                    for (c, v) in corner.iter_mut().enumerate() {
+                        let x = i + (c & 1);
+                        mask |= (((rows[c >> 1] >> x) & 1) as u8) << c;
+                        *v = w.value([x, j + ((c >> 1) & 1), k + (c >> 2)]);
+                    }
+                    let case = cell_case(mask, &corner);
+                    centres += u32::from(CASES[case as usize].centre_count);
+                    cells.push((local_index([i, j, k]) as u16, case));
+                }
+            }
+        }
+        let brick_tape = bricks.bricks[b].tape.as_ref().unwrap_or(tape);
+        scratch.eval.set_tape(brick_tape);
+        let mut vertices = vec![Vec3::ZERO; codes.len()];
+        batch.finish(&grid.clip, &mut scratch.eval, refine_steps, &mut vertices);
+        Surface {
+            codes,
+            vertices,
+            cells,
+            centres,
+        }
+    }
+}
+
+/// The marching cubes mesh of `shape`'s tape over `grid`, on the sparse grid
+/// of [`crate::bricks`]: the same triangles as [`contour`] on the dense grid,
+/// numbered brick by brick. Also says how many bricks there were and how
+/// many their bound proved.
+pub(crate) fn contour_sparse(
+    grid: &NodeGrid,
+    tape: &Tape,
+    refine_steps: u32,
+    progress: &dyn Watch,
+) -> Result<(TriMesh, usize, usize)> {
+    let bricks = Bricks::evaluate(grid, tape, progress)?;
+    let count = bricks.bricks.len();
+    let skipped = bricks.bricks.iter().filter(|b| b.proven).count();
+    progress.progress(0.6);
+    let stopped = AtomicBool::new(false);
+    let new_scratch = || Scratch {
+        eval: BatchEvaluator::new(tape),
+        batch: EdgeBatch::default(),
+        window: Window::default(),
+        table: vec![0; BRICK * BRICK * BRICK * 3],
+    };
+    // Steps 1 and 2, brick by brick.
+    let surfaces: Vec<Option<Surface>> = (0..count)
+        .into_par_iter()
+        .map_init(new_scratch, |scratch, b| {
+            if bricks.bricks[b].proven || stopped.load(Ordering::Relaxed) {
+                return None;
+            }
+            if progress.stop() {
+                stopped.store(true, Ordering::Relaxed);
+                return None;
+            }
+            Some(Surface::of_brick(
+                grid,
+                tape,
+                &bricks,
+                b,
+                refine_steps,
+                scratch,
+            ))
+        })
+        .collect();
+    if stopped.into_inner() {
+        return Err(MeshError::Cancelled);
+    }
+    progress.progress(0.9);
+    // Each brick's vertices: its edges' then its polygon centres.
+    let mut first = Vec::with_capacity(count);
+    let mut total = 0u64;
+    for s in &surfaces {
+        first.push(total as u32);
+        if let Some(s) = s {
+            total += s.vertices.len() as u64 + u64::from(s.centres);
+        }
+    }
+    if total > u64::from(u32::MAX) {
+        return Err(MeshError::TooManyVertices(total));
+    }
+    let cases = &*CASES;
+    // Step 3 and 4, brick by brick: triangles and polygon centres.
+    let polygons: Vec<(Vec<[u32; 3]>, Vec<Vec3>)> = (0..count)
+        .into_par_iter()
+        .map_init(new_scratch, |scratch, b| {
+            let Some(s) = &surfaces[b] else {
+                return (Vec::new(), Vec::new());
+            };
+            let base = first[b];
+            for (x, &code) in s.codes.iter().enumerate() {
+                scratch.table[code as usize] = base + x as u32;
+            }
+            let origin = bricks.origin(b);
+            let mut triangles = Vec::with_capacity(s.cells.len() * 2);
+            let mut middles = Vec::with_capacity(s.centres as usize);
+            let centre_base = base + s.vertices.len() as u32;
+            for &(l, c) in &s.cells {
+                let l = l as usize;
+                let cell = [l % BRICK, l / BRICK % BRICK, l / (BRICK * BRICK)];
+                let case = &cases[c as usize];
+                let mask = (c / 64) as u8;
+                // The vertex of each crossed cube edge and its position.
+                let mut ids = [0u32; 12];
+                let mut at = [Vec3::ZERO; 12];
+                for e in 0..12 {
+                    let (low, high) = edge_corners(e);
+                    if (mask >> low) & 1 == (mask >> high) & 1 {
+                        continue;
+                    }
+                    let axis = e / 4;
+                    let n = [
+                        cell[0] + (low & 1) as usize,
+                        cell[1] + ((low >> 1) & 1) as usize,
+                        cell[2] + (low >> 2) as usize,
+                    ];
+                    if n.iter().all(|&x| x < BRICK) {
+                        let id = scratch.table[local_index(n) * 3 + axis];
+                        ids[e] = id;
+                        at[e] = s.vertices[(id - base) as usize];
+                    } else {
+                        // An edge of a neighbour brick.
+                        let g = [origin[0] + n[0], origin[1] + n[1], origin[2] + n[2]];
+                        let (nb, nl) = bricks.locate(g);
+                        let other = surfaces[nb]
+                            .as_ref()
+                            .expect("the brick of a crossed edge holds a surface");
+                        let code = (nl * 3 + axis) as u16;
+                        let x = other
+                            .codes
+                            .binary_search(&code)
+                            .expect("the edge is crossed");
+                        ids[e] = first[nb] + x as u32;
+                        at[e] = other.vertices[x];
+                    }
+                }
+                let centre = centre_base + middles.len() as u32;
+                for t in &case.triangles[..case.count as usize] {
+                    triangles.push(t.map(|v| {
+                        if v < 12 {
+                            ids[v as usize]
+                        } else {
+                            centre + u32::from(v - 12)
+                        }
+                    }));
+                }
+                for &edges in &case.centres[..case.centre_count as usize] {
+                    let (sum, n) = (0..12)
+                        .filter(|e| edges & (1 << e) != 0)
+                        .fold((Vec3::ZERO, 0.0), |(s, n), e| (s + at[e], n + 1.0));
+                    middles.push(sum / n);
+                }
+            }
+            (triangles, middles)
+        })
+        .collect();
+    drop(bricks);
+    let mut vertices = Vec::with_capacity(total as usize);
+    let mut triangles = Vec::with_capacity(polygons.iter().map(|p| p.0.len()).sum());
+    for (s, (t, m)) in surfaces.into_iter().zip(polygons) {
+        if let Some(s) = s {
+            vertices.extend(s.vertices);
+            vertices.extend(m);
+            triangles.extend(t);
+        }
+    }
+    Ok((
+        TriMesh {
+            vertices,
+            triangles,
+        },
+        count,
+        skipped,
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sdfray_shape::{Aabb, Shape};
+
+    /// The triangles of a mesh as corner positions (bits), each turned so
+    /// that its least corner comes first (keeping its orientation), sorted.
+    fn triangle_set(mesh: &TriMesh) -> Vec<[[u32; 3]; 3]> {
+        let mut out: Vec<[[u32; 3]; 3]> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let p = t.map(|v| mesh.vertices[v as usize].to_array().map(f32::to_bits));
+                let first = (0..3).min_by_key(|&i| p[i]).expect("three corners");
+                [p[first], p[(first + 1) % 3], p[(first + 2) % 3]]
+            })
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// The sparse grid gives the dense grid's triangles, corner for corner
+    /// and bit for bit: shapes with choices (simplified tapes per brick),
+    /// proved blocks next to crossings, a region that cuts the shape (caps,
+    /// the clip), faces through nodes (exact zeros), resolutions that leave
+    /// partial bricks, and ambiguous faces (the gyroid).
+    #[test]
+    fn the_sparse_grid_gives_the_triangles_of_the_dense_grid() {
+        let readme = {
+            let f = Shape::sphere(1.0)
+                .unwrap()
+                .intersection(&Shape::cube(Vec3::splat(1.5)).unwrap(), 0.0)
+                .unwrap();
+            let c = Shape::infinite_cylinder(0.5).unwrap();
+            let cx = c.orient(Vec3::X).unwrap();
+            let cy = c.orient(Vec3::Y).unwrap();
+            let cz = c.orient(Vec3::Z).unwrap();
+            f.difference(&cx.union(&cy).union(&cz), 0.0).unwrap()
+        };
+        let gyroid = sdfray_shape::expr::parse(
+            "abs(sin(8*x)*cos(8*y) + sin(8*y)*cos(8*z) + sin(8*z)*cos(8*x)) / 8 - 0.03",
+        )
+        .unwrap()
+        .intersection(&Shape::sphere(1.0).unwrap(), 0.0)
+        .unwrap();
+        let cube = Shape::cube(Vec3::splat(1.0)).unwrap();
+        let whole = Aabb::new(Vec3::splat(-1.2), Vec3::splat(1.2));
+        let cut = Aabb::new(Vec3::new(-1.2, -1.2, -0.3), Vec3::new(0.4, 1.2, 1.2));
+        let cases = [
+            (&readme, whole, 53, 4),
+            (&readme, cut, 40, 0),
+            (&gyroid, whole, 67, 4),
+            (&gyroid, cut, 33, 2),
+            // Node spacing 0.1: the cube's faces pass through nodes.
+            (&cube, whole, 24, 4),
+        ];
+        for (shape, region, resolution, refine_steps) in cases {
+            let (origin, cell, dims) = crate::march::layout(&region, resolution).unwrap();
+            let tape = Tape::new(shape).unwrap();
+            let dims = dims.map(|d| d as usize);
+            let far = origin + Vec3::from_array(dims.map(|d| (d - 1) as f32)) * cell;
+            let mut grid = NodeGrid {
+                origin,
+                cell,
+                dims,
+                clip: Aabb::new(origin, far).grown(-0.5 * cell),
+                bound: Vec::new(),
+                tapes: Vec::new(),
+                proven: Vec::new(),
+            };
+            let (sparse, bricks, skipped) =
+                contour_sparse(&grid, &tape, refine_steps, &|_: f32| {}).unwrap();
+            let (values, bound, tapes, proven) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
+            assert_eq!(bricks, proven.len());
+            assert_eq!(skipped, proven.iter().filter(|&&p| p).count());
+            grid.bound = bound;
+            grid.tapes = tapes;
+            grid.proven = proven;
+            let dense = contour(&grid, &tape, &values, refine_steps, &|_: f32| {}).unwrap();
+            assert!(dense.triangles.len() > 500, "{}", dense.triangles.len());
+            assert_eq!(sparse.vertices.len(), dense.vertices.len());
+            assert!(sparse.is_watertight());
+            assert!(
+                triangle_set(&sparse) == triangle_set(&dense),
+                "{resolution} cells over {region:?}: the triangles differ"
+            );
+        }
+    }
 
     #[test]
     fn cube_edges_faces_and_corners_agree() {

@@ -66,9 +66,11 @@
 //! | [`march`] | the grid, brick evaluation, marching tetrahedra, welding, vertex refinement |
 //! | [`dual`] | dual contouring: pieces of surface per cell, QEFs, quads |
 //! | [`cubes`] | marching cubes: the derived case table, the face decider, polygons |
+//! | `bricks` | marching cubes' sparse node grid: values per brick the bound did not prove |
 //! | [`trimesh`] | [`TriMesh`]: topology, Euler characteristic, volume, bounds |
 //! | [`write`] | STL, OBJ, PLY, glTF binary and 3MF files, atomic writes |
 
+mod bricks;
 pub mod cubes;
 pub mod dual;
 mod edges;

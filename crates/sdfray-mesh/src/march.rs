@@ -64,7 +64,7 @@ pub(crate) const BRICK: usize = 16;
 
 /// Nodes per side of the blocks within a brick that the interval bound of
 /// the brick's tape may prove without point evaluations.
-const SUB: usize = 4;
+pub(crate) const SUB: usize = 4;
 
 /// Bytes of the node grid per node (one f32). The surface comes on top,
 /// growing with the square of the resolution rather than its cube: for a
@@ -177,7 +177,7 @@ pub struct MeshReport {
 /// The grid over `region` with `resolution` cells on its longest axis,
 /// centred on the region (the other axes rounded up to whole cells):
 /// origin, cell side and nodes per axis.
-fn layout(region: &Aabb, resolution: u32) -> Result<(Vec3, f32, [u64; 3])> {
+pub(crate) fn layout(region: &Aabb, resolution: u32) -> Result<(Vec3, f32, [u64; 3])> {
     if !region.is_finite() || region.is_empty() {
         return Err(MeshError::InvalidParameter(
             "the region must be a finite, non-empty box".into(),
@@ -283,27 +283,27 @@ pub fn mesh_shape_watched(
         }
     };
     progress.progress(0.0);
-    let (values, bound, tapes, proven) = grid.evaluate(&tape, progress)?;
-    let bricks = proven.len();
-    let bricks_skipped = proven.iter().filter(|&&p| p).count();
-    grid.bound = bound;
-    grid.tapes = tapes;
-    grid.proven = proven;
-    check()?;
-    progress.progress(0.6);
-    let mesh = match options.algorithm {
-        Algorithm::MarchingTetrahedra => {
+    let (mesh, bricks, bricks_skipped) = if options.algorithm == Algorithm::MarchingCubes {
+        crate::cubes::contour_sparse(&grid, &tape, options.refine_steps, progress)?
+    } else {
+        let (values, bound, tapes, proven) = grid.evaluate(&tape, progress)?;
+        let bricks = proven.len();
+        let bricks_skipped = proven.iter().filter(|&&p| p).count();
+        grid.bound = bound;
+        grid.tapes = tapes;
+        grid.proven = proven;
+        check()?;
+        progress.progress(0.6);
+        // Marching cubes took the sparse path above.
+        let mesh = if options.algorithm == Algorithm::MarchingTetrahedra {
             let corners = grid.triangles(&values);
             check()?;
             progress.progress(0.8);
             grid.weld(&tape, &values, corners, options.refine_steps)?
-        }
-        Algorithm::DualContouring => {
+        } else {
             crate::dual::contour(&grid, &tape, &values, options.refine_steps, progress)?
-        }
-        Algorithm::MarchingCubes => {
-            crate::cubes::contour(&grid, &tape, &values, options.refine_steps, progress)?
-        }
+        };
+        (mesh, bricks, bricks_skipped)
     };
     check()?;
     progress.progress(1.0);
@@ -458,7 +458,7 @@ impl NodeGrid {
     /// The value standing for every node of the box from `lo` to `hi` when
     /// the bound `range` proves their sign: the bound's end nearest 0
     /// (inside only where the clip cannot turn a node outside).
-    fn proven(&self, range: sdfray_eval::Interval, lo: Vec3, hi: Vec3) -> Option<f32> {
+    pub(crate) fn proven(&self, range: sdfray_eval::Interval, lo: Vec3, hi: Vec3) -> Option<f32> {
         if range.nan {
             None
         } else if range.lo > 0.0 {
@@ -474,7 +474,7 @@ impl NodeGrid {
     /// bricks' simplified tapes and which bricks their bound proved (see
     /// the fields of [`NodeGrid`]).
     #[allow(clippy::type_complexity)]
-    fn evaluate(
+    pub(crate) fn evaluate(
         &self,
         tape: &Tape,
         progress: &dyn Watch,
@@ -831,7 +831,7 @@ impl NodeGrid {
 
 /// The field clipped by the region's box; NaN stays NaN (`f32::max` would
 /// drop it), for the check that refuses it.
-fn clipped(value: f32, clip: &Aabb, p: Vec3) -> f32 {
+pub(crate) fn clipped(value: f32, clip: &Aabb, p: Vec3) -> f32 {
     if value.is_nan() {
         value
     } else {
@@ -946,19 +946,17 @@ const SETTLED: f32 = 1e-6;
 impl EdgeBatch {
     /// Evaluates the clipped field at the points `xs`, `ys`, `zs` into
     /// `values`.
-    fn eval_points(&mut self, grid: &NodeGrid, eval: &mut BatchEvaluator) {
+    fn eval_points(&mut self, clip: &Aabb, eval: &mut BatchEvaluator) {
         let n = self.xs.len();
         self.values.resize(n, 0.0);
         eval.eval(&self.xs, &self.ys, &self.zs, &mut self.values);
         for i in 0..n {
             let p = Vec3::new(self.xs[i], self.ys[i], self.zs[i]);
-            self.values[i] = clipped(self.values[i], &grid.clip, p);
+            self.values[i] = clipped(self.values[i], clip, p);
         }
     }
 
     /// Places the vertices of the edges `names` into `out` (step 5).
-    // The loops index several arrays of the batch by the edge number.
-    #[allow(clippy::needless_range_loop)]
     pub(crate) fn place(
         &mut self,
         grid: &NodeGrid,
@@ -968,14 +966,10 @@ impl EdgeBatch {
         refine_steps: u32,
         out: &mut [Vec3],
     ) {
-        let n = names.len();
         let [nx, ny, _] = grid.dims;
         let slab = nx * ny;
-        self.inner.clear();
-        self.outer.clear();
-        self.stored.clear();
-        self.again.clear();
-        for (e, &name) in names.iter().enumerate() {
+        self.clear();
+        for &name in names {
             let a = (name / 7) as usize;
             let direction = (name % 7) as usize + 1;
             let ia = grid.unindex(a);
@@ -985,27 +979,64 @@ impl EdgeBatch {
                 ia[2] + (direction >> 2),
             ];
             let b = a + (direction & 1) + ((direction >> 1) & 1) * nx + (direction >> 2) * slab;
-            let (va, vb) = (values[a], values[b]);
-            let (pa, pb) = (grid.node(ia), grid.node(ib));
-            let (ba, bb) = (grid.is_bound(ia), grid.is_bound(ib));
-            let (inner_bound, outer_bound) = if va < 0.0 {
-                self.inner.push(pa);
-                self.outer.push(pb);
-                self.stored.push((va, vb));
-                (ba, bb)
-            } else {
-                self.inner.push(pb);
-                self.outer.push(pa);
-                self.stored.push((vb, va));
-                (bb, ba)
-            };
-            if inner_bound {
-                self.again.push((e as u32, true));
-            }
-            if outer_bound {
-                self.again.push((e as u32, false));
-            }
+            self.push(
+                (grid.node(ia), values[a], grid.is_bound(ia)),
+                (grid.node(ib), values[b], grid.is_bound(ib)),
+            );
         }
+        self.finish(&grid.clip, eval, refine_steps, out);
+    }
+
+    /// Empties the batch.
+    pub(crate) fn clear(&mut self) {
+        self.inner.clear();
+        self.outer.clear();
+        self.stored.clear();
+        self.again.clear();
+    }
+
+    /// Adds the edge between two nodes, each given as its point, its stored
+    /// value and whether that value is only a bound; their values must
+    /// disagree in sign.
+    #[inline]
+    pub(crate) fn push(
+        &mut self,
+        (pa, va, ba): (Vec3, f32, bool),
+        (pb, vb, bb): (Vec3, f32, bool),
+    ) {
+        let e = self.inner.len() as u32;
+        let (inner_bound, outer_bound) = if va < 0.0 {
+            self.inner.push(pa);
+            self.outer.push(pb);
+            self.stored.push((va, vb));
+            (ba, bb)
+        } else {
+            self.inner.push(pb);
+            self.outer.push(pa);
+            self.stored.push((vb, va));
+            (bb, ba)
+        };
+        if inner_bound {
+            self.again.push((e, true));
+        }
+        if outer_bound {
+            self.again.push((e, false));
+        }
+    }
+
+    /// Places the vertices of the edges pushed since the last
+    /// [`EdgeBatch::clear`] into `out`, in their order, on the field clipped
+    /// by `clip`.
+    // The loops index several arrays of the batch by the edge number.
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn finish(
+        &mut self,
+        clip: &Aabb,
+        eval: &mut BatchEvaluator,
+        refine_steps: u32,
+        out: &mut [Vec3],
+    ) {
+        let n = self.inner.len();
         self.f_in.clear();
         self.f_out.clear();
         self.f_in.extend(self.stored.iter().map(|s| s.0));
@@ -1023,7 +1054,7 @@ impl EdgeBatch {
                 self.ys.push(p.y);
                 self.zs.push(p.z);
             }
-            self.eval_points(grid, eval);
+            self.eval_points(clip, eval);
             for (x, &(e, inner)) in self.again.iter().enumerate() {
                 let v = self.values[x];
                 if inner {
@@ -1078,7 +1109,7 @@ impl EdgeBatch {
                 self.ys.push(p.y);
                 self.zs.push(p.z);
             }
-            self.eval_points(grid, eval);
+            self.eval_points(clip, eval);
             let mut kept = 0;
             for x in 0..self.active.len() {
                 let i = self.active[x] as usize;
