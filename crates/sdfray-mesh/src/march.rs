@@ -261,6 +261,9 @@ pub fn mesh_shape_watched(
 ) -> Result<(TriMesh, MeshReport)> {
     let start = Instant::now();
     let (origin, cell, dims) = layout(region, resolution)?;
+    // The dense grid's size, also for marching cubes, whose sparse grid
+    // (crate::bricks) takes at most that much: a grid that fits only
+    // sparsely is still refused (not yet estimated from the bricks).
     check_memory(dims, options.memory_limit)?;
     let tape = Tape::new(shape)?;
     let dims = dims.map(|d| d as usize);
