@@ -1,8 +1,8 @@
 // The sphere-tracing family on the GPU: `trace_ray` runs the per-ray state
 // machine of `sdfray-trace` (march.rs) step for step:
 // `sphere` and `sphere-planar` (Hart 1996, erratum E1), `relaxed` (Keinert et
-// al. 2014), `accelerated` (Bálint & Valasek 2018), `auto-relaxed` (Bán &
-// Valasek 2023), crossings refined by bisection. The field (`sdf_field`,
+// al. 2014), `accelerated` (Bálint & Valasek 2018), `auto-relaxed` (the same
+// rule), crossings refined by bisection. The field (`sdf_field`,
 // `sdf_gradient`) and the helpers (`sdf_is_nan`, ...) are lowered from the
 // tape and put in front of this file; `params` (a `Params`) is declared by
 // the file that uses this one: a uniform of the compute pass
@@ -69,7 +69,6 @@ struct Ray {
     plain: bool,
     first: bool,
     omega: f32,
-    slope: f32,
     bracketing: bool,
     bracket_hi: f32,
     has_kept: bool,
@@ -309,20 +308,21 @@ fn relaxed(f: f32) -> bool {
     return propose(ray.omega * r);
 }
 
-fn accelerated(f: f32) -> bool {
+// `auto-relaxed` takes the same rule, its β starting at `beta_auto`.
+fn accelerated(f: f32, beta: f32) -> bool {
     let r = f * params.inv_lipschitz;
     if (ray.first) {
-        ray.omega = params.beta_accelerated;
+        ray.omega = beta;
     }
     if (!ray.plain && (r < 0.0 || ray.step > ray.r_acc + r)) {
         keep_failed(r);
-        ray.omega = max(ray.omega * BETA_DOWN, 0.5 * params.beta_accelerated);
+        ray.omega = max(ray.omega * BETA_DOWN, 0.5 * beta);
         ray.plain = true;
         ray.step = ray.r_acc;
         return go(ray.t_acc + ray.r_acc);
     }
     if (!ray.plain && !ray.first) {
-        ray.omega += (max(BETA_TOP, params.beta_accelerated) - ray.omega) * BETA_UP;
+        ray.omega += (max(BETA_TOP, beta) - ray.omega) * BETA_UP;
     }
     let was_plain = ray.plain || ray.first;
     let a = accept(r);
@@ -345,39 +345,6 @@ fn accelerated(f: f32) -> bool {
     return propose(step);
 }
 
-fn auto_relaxed(f: f32) -> bool {
-    let r = f * params.inv_lipschitz;
-    if (!ray.plain && (r < 0.0 || ray.step > ray.r_acc + r)) {
-        keep_failed(r);
-        ray.slope = -1.0;
-        ray.plain = true;
-        ray.step = ray.r_acc;
-        return go(ray.t_acc + ray.r_acc);
-    }
-    if (!ray.first) {
-        let dt = ray.t - ray.t_acc;
-        if (dt > 0.0) {
-            let secant = (r - ray.r_acc) / dt;
-            ray.slope += (secant - ray.slope) * params.beta_auto;
-        }
-    }
-    let t = ray.t;
-    let a = accept(r);
-    if (a >= 0) {
-        return a == 1;
-    }
-    if (ray.t_acc != t && ray.d_prev > 0.0) {
-        let secant = (ray.r_acc - r) / ray.d_prev;
-        ray.slope += (secant - ray.slope) * params.beta_auto;
-    }
-    ray.first = false;
-    let m = min(ray.slope, SLOPE_CAP);
-    let factor = clamp(2.0 / (1.0 - m), 1.0, 1e4);
-    let step = max(ray.r_acc * factor, eps_at(ray.t_acc));
-    ray.plain = factor == 1.0 && step == r;
-    return propose(step);
-}
-
 fn step(f: f32) -> bool {
     ray.iterations += 1u;
     if (ray.bracketing) {
@@ -388,10 +355,10 @@ fn step(f: f32) -> bool {
             return relaxed(f);
         }
         case 3u: {
-            return accelerated(f);
+            return accelerated(f, params.beta_accelerated);
         }
         case 4u: {
-            return auto_relaxed(f);
+            return accelerated(f, params.beta_auto);
         }
         default: {
             return sphere(f);
@@ -415,7 +382,6 @@ fn start_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
     ray.plain = true;
     ray.first = true;
     ray.omega = 1.0;
-    ray.slope = -1.0;
     ray.bracketing = false;
     ray.bracket_hi = 0.0;
     ray.has_kept = false;

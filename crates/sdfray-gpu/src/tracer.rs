@@ -144,12 +144,10 @@ pub(crate) fn constants() -> String {
     let l = |v: f32| lower::float_literal(Lang::Wgsl, v);
     format!(
         "const FLT_EPSILON: f32 = {};\nconst FLT_MIN_POSITIVE: f32 = {};\n\
-         const SLOPE_CAP: f32 = {};\nconst BETA_UP: f32 = {};\nconst BETA_TOP: f32 = {};\n\
+         const BETA_UP: f32 = {};\nconst BETA_TOP: f32 = {};\n\
          const BETA_DOWN: f32 = {};\nconst ACCELERATED_MAX_FACTOR: f32 = {};\n\n",
         l(f32::EPSILON),
         l(f32::MIN_POSITIVE),
-        // `1.0 - 1e-4` as the CPU rounds it (f32 arithmetic, not exact decimals).
-        l(1.0f32 - 1e-4f32),
         l(sdfray_trace::BETA_UP),
         l(sdfray_trace::BETA_TOP),
         l(sdfray_trace::BETA_DOWN),

@@ -717,13 +717,10 @@ fn blob_sets_trace_as_on_the_cpu_with_every_gpu_tracer() {
                 method.name()
             );
             // The tracers take the CPU's samples, but a sum of 60 terms
-            // rounds differently (fused multiply-adds): auto-relaxed's ω,
-            // fitted to successive values, then moves some samples
-            // (measured: 92.8 % equal counts for the Cauchy set, ≥ 99.6 %
-            // for the others), and segment tracing's looser bounds may too.
+            // rounds differently (fused multiply-adds): segment tracing's
+            // looser bounds may then move some samples.
             let want = match method {
                 Method::Segment => 0.0,
-                Method::AutoRelaxed => 0.9,
                 _ => 0.99,
             };
             assert!(evals >= want, "{name} {}: {evals}", method.name());

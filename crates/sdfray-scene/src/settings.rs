@@ -367,8 +367,8 @@ settings! {
     /// `relaxed` returns its best candidate on rays that exhaust their
     /// steps; default none (no).
     force_hit: trace opt bool = None;
-    /// β of `accelerated` (where each ray starts; 0.88) and `auto-relaxed`
-    /// (0.3); default none (the method's own).
+    /// β of `accelerated` and `auto-relaxed` (where each ray starts; 0.88);
+    /// default none (the method's own).
     beta: trace opt f32 = None;
     /// Segment growth factor κ of `segment`; default none (1.5).
     kappa: trace opt f32 = None;

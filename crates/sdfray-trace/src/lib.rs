@@ -13,7 +13,7 @@
 //! | `sphere-planar` | **no** (heuristic) | last-two-steps secant correction, erratum E1 |
 //! | `relaxed` | yes (overlap test) | Keinert et al. 2014 |
 //! | `accelerated` | yes (overlap test) | Bálint & Valasek 2018 |
-//! | `auto-relaxed` | yes (overlap test) | Bán & Valasek 2023 |
+//! | `auto-relaxed` | yes (overlap test) | `accelerated`'s rule, β from `beta_auto` (Bán & Valasek 2023's smoothed slope took more samples) |
 //! | `segment` | yes (local interval bounds) | Galin et al. 2020 |
 //! | `march-bisect` | **no** (heuristic) | fixed-step march + bracket refiner |
 //!
@@ -212,7 +212,8 @@ pub struct Settings {
     pub force_hit: bool,
     /// β of `accelerated` (Bálint & Valasek use 0.88).
     pub beta_accelerated: f32,
-    /// β of `auto-relaxed` (Bán & Valasek use 0.3).
+    /// β of `auto-relaxed`: where each ray's adaptive β starts, as
+    /// `beta_accelerated` for `accelerated` (the two share a step rule).
     pub beta_auto: f32,
     /// Segment growth factor κ of `segment`.
     pub kappa: f32,
@@ -246,7 +247,7 @@ impl Default for Settings {
             keep_omega: false,
             force_hit: false,
             beta_accelerated: 0.88,
-            beta_auto: 0.3,
+            beta_auto: 0.88,
             kappa: 1.5,
             min_step: 1e-3,
             march_step: 0.0,

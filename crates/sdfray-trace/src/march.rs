@@ -146,9 +146,8 @@ pub(crate) struct Ray {
     /// The pending sample is a plain (always safe) step: no overlap test.
     pub plain: bool,
     pub first: bool,
-    /// ω of `relaxed`; the current β of `accelerated`.
+    /// ω of `relaxed`; the current β of `accelerated` and `auto-relaxed`.
     pub omega: f32,
-    pub slope: f32,
     /// Segment length (segment tracing).
     pub segment: f32,
     /// Far end of the bracket being refined after a sign change; NaN before.
@@ -188,7 +187,6 @@ impl Ray {
             plain: true,
             first: true,
             omega: 1.0,
-            slope: -1.0,
             segment: t_max - t_min,
             bracket_hi: f32::NAN,
             kept_t: f32::NAN,
@@ -935,8 +933,10 @@ fn step(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
     match p.method {
         Method::Sphere | Method::SpherePlanar => sphere(p, ctx, ray, f),
         Method::Relaxed => relaxed(p, ctx, ray, f),
-        Method::Accelerated => accelerated(p, ctx, ray, f),
-        Method::AutoRelaxed => auto_relaxed(p, ctx, ray, f),
+        Method::Accelerated => accelerated(p, ctx, ray, f, p.beta_accelerated),
+        // The same rule: Bán and Valasek's smoothed slope took 6–7 % more
+        // samples on every scene of the suite (docs/benchmarks.md).
+        Method::AutoRelaxed => accelerated(p, ctx, ray, f, p.beta_auto),
         Method::Segment => unreachable!("segment rays are stepped by segment_round"),
         Method::MarchBisect => march_bisect(p, ctx, ray, f),
     }
@@ -1107,22 +1107,23 @@ pub const BETA_DOWN: f32 = 0.8;
 pub const ACCELERATED_MAX_FACTOR: f32 = 2.0;
 
 /// Bálint & Valasek 2018: the step whose next sphere just touches the current one,
-/// relaxed by β (adapted per ray, see [`BETA_UP`]); first step and the step after a
-/// failure are plain.
-fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
+/// relaxed by β (adapted per ray from `beta`, see [`BETA_UP`]); first step and the
+/// step after a failure are plain. `accelerated` starts β at its setting
+/// `beta_accelerated`, `auto-relaxed` at `beta_auto`.
+fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32, beta: f32) -> bool {
     let r = f * p.inv_lipschitz;
     if ray.first {
-        ray.omega = p.beta_accelerated;
+        ray.omega = beta;
     }
     if !ray.plain && (r < 0.0 || ray.step > ray.r_acc + r) {
         keep_failed(ray, r);
-        ray.omega = (ray.omega * BETA_DOWN).max(0.5 * p.beta_accelerated);
+        ray.omega = (ray.omega * BETA_DOWN).max(0.5 * beta);
         ray.plain = true;
         ray.step = ray.r_acc;
         return go(p, ctx, ray, ray.t_acc + ray.r_acc);
     }
     if !ray.plain && !ray.first {
-        ray.omega += (BETA_TOP.max(p.beta_accelerated) - ray.omega) * BETA_UP;
+        ray.omega += (BETA_TOP.max(beta) - ray.omega) * BETA_UP;
     }
     let was_plain = ray.plain || ray.first;
     if let Some(done) = accept(p, ctx, ray, r) {
@@ -1138,40 +1139,6 @@ fn accelerated(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
         (ri + ray.omega * ri * (d - rp + ri) / denom).min(ACCELERATED_MAX_FACTOR * ri)
     };
     ray.plain = step <= ri;
-    propose(p, ctx, ray, step)
-}
-
-/// Bán & Valasek 2023: steps `r·max(1, 2/(1 − m))` with the smoothed secant slope m.
-fn auto_relaxed(p: &Params, ctx: &mut Ctx, ray: &mut Ray, f: f32) -> bool {
-    let r = f * p.inv_lipschitz;
-    if !ray.plain && (r < 0.0 || ray.step > ray.r_acc + r) {
-        keep_failed(ray, r);
-        ray.slope = -1.0;
-        ray.plain = true;
-        ray.step = ray.r_acc;
-        return go(p, ctx, ray, ray.t_acc + ray.r_acc);
-    }
-    if !ray.first {
-        let dt = ray.t - ray.t_acc;
-        if dt > 0.0 {
-            let secant = (r - ray.r_acc) / dt;
-            ray.slope += (secant - ray.slope) * p.beta_auto;
-        }
-    }
-    let t = ray.t;
-    if let Some(done) = accept(p, ctx, ray, r) {
-        return done;
-    }
-    if ray.t_acc != t && ray.d_prev > 0.0 {
-        // Moved on to a kept sample: its secant counts like any other.
-        let secant = (ray.r_acc - r) / ray.d_prev;
-        ray.slope += (secant - ray.slope) * p.beta_auto;
-    }
-    ray.first = false;
-    let m = ray.slope.min(1.0 - 1e-4);
-    let factor = (2.0 / (1.0 - m)).clamp(1.0, 1e4);
-    let step = (ray.r_acc * factor).max(p.eps_at(ray.t_acc));
-    ray.plain = factor == 1.0 && step == r;
     propose(p, ctx, ray, step)
 }
 
