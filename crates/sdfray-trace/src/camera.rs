@@ -225,6 +225,7 @@ impl CameraFrame {
     /// The half-pixel cone slope `tan(fov/2) / H` (techniques.md erratum E3),
     /// `H` the height of the whole image (not of a window of it); 0 for
     /// orthographic cameras, whose pixels do not grow with distance.
+    #[inline]
     #[must_use]
     pub fn pixel_radius(&self) -> f32 {
         if self.orthographic {
@@ -236,6 +237,7 @@ impl CameraFrame {
 
     /// The width of a pixel's footprint at distance `t`: `2·tan(fov/2)·t / H`,
     /// or the pixel's world size for orthographic cameras.
+    #[inline]
     #[must_use]
     pub fn pixel_footprint(&self, t: f32) -> f32 {
         if self.orthographic {
@@ -247,6 +249,7 @@ impl CameraFrame {
 
     /// The primary ray through the point `(px, py)` of the image plane, in
     /// pixels: origin and unit direction.
+    #[inline]
     #[must_use]
     pub fn ray_at(&self, px: f32, py: f32) -> (Vec3, Vec3) {
         if self.orthographic {
@@ -258,6 +261,7 @@ impl CameraFrame {
     }
 
     /// The primary ray of pixel `(x, y)`: origin and unit direction.
+    #[inline]
     #[must_use]
     pub fn pixel_ray(&self, x: u32, y: u32) -> (Vec3, Vec3) {
         self.ray_at(x as f32 + 0.5, y as f32 + 0.5)
@@ -279,6 +283,7 @@ impl CameraFrame {
     /// `forward + right·s_x + up·s_y` before normalization; for an
     /// orthographic one it starts at `position + right·s_x + up·s_y`
     /// ([`point_at_depth`](Self::point_at_depth) covers both).
+    #[inline]
     #[must_use]
     pub fn plane_at(&self, px: f32, py: f32) -> (f32, f32) {
         (
@@ -289,6 +294,7 @@ impl CameraFrame {
 
     /// Unit direction (of a perspective camera) through the point `(px, py)` of the image plane, in pixels
     /// (pixel centres are at `+0.5`).
+    #[inline]
     #[must_use]
     pub fn direction_at(&self, px: f32, py: f32) -> Vec3 {
         let sx = (px - self.half_w) * self.scale;

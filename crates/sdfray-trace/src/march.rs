@@ -211,12 +211,14 @@ pub(crate) fn clip(b: &Aabb, o: Vec3, d: Vec3, t_min: f32, t_max: f32) -> Option
         return None;
     }
     let (mut t0, mut t1) = (t_min, t_max);
+    // The three divisions at once (the same bits as one by one).
+    let inv_d = d.recip();
     for axis in 0..3 {
         let (lo, hi) = (b.min[axis], b.max[axis]);
         if lo == f32::NEG_INFINITY && hi == f32::INFINITY {
             continue;
         }
-        let inv = 1.0 / d[axis];
+        let inv = inv_d[axis];
         let (mut a, mut c) = ((lo - o[axis]) * inv, (hi - o[axis]) * inv);
         if a > c {
             std::mem::swap(&mut a, &mut c);
@@ -400,13 +402,18 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
             segment_round(p, ctx, rays, &mut active, &values, &mut seg);
             continue;
         }
+        let spheres = matches!(p.method, Method::Sphere | Method::SpherePlanar);
         let mut keep = 0;
         for k in 0..active.len() {
             let i = active[k] as usize;
             let ray = &mut rays[i];
-            let done = match intake(ray, values[k]) {
-                Some(f) => step(p, ctx, ray, f),
-                None => true,
+            let done = if spheres && sphere_step(p, ray, values[k]) {
+                false
+            } else {
+                match intake(ray, values[k]) {
+                    Some(f) => step(p, ctx, ray, f),
+                    None => true,
+                }
             };
             if !done {
                 active[keep] = active[k];
@@ -415,6 +422,33 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
         }
         active.truncate(keep);
     }
+}
+
+/// The common step of `sphere` and `sphere-planar`, inlined in the packet
+/// loop: a ray past its first sample and not refining a crossing, whose
+/// sample `v` is outside by at least ε and whose next sample stays in its
+/// range and step cap, moves on by `F/L`. Does exactly what [`intake`],
+/// [`step`], [`sphere`] and [`go`] would; returns `false` (having changed
+/// nothing) for every other case, which they then take.
+#[inline(always)]
+fn sphere_step(p: &Params, ray: &mut Ray, v: f32) -> bool {
+    if ray.first || !ray.bracket_hi.is_nan() {
+        return false;
+    }
+    let r = v * ray.sign * p.inv_lipschitz;
+    let t = ray.t;
+    let next = t + r;
+    // NaN fails the first test.
+    if !(r >= p.eps_at(t)) || next >= ray.t_max || ray.result.iterations + 1 >= p.max_steps {
+        return false;
+    }
+    ray.result.evals += 1;
+    ray.result.iterations += 1;
+    ray.d_prev = r;
+    ray.r_acc = r;
+    ray.t_acc = t;
+    ray.t = next;
+    true
 }
 
 /// Refills the packet with the next rays once half of it has finished.

@@ -659,3 +659,82 @@ fn orthographic_cameras_cast_parallel_rays() {
     };
     assert!(bad.frame(w, h).is_err());
 }
+
+/// The packet engine's inlined `sphere` step against Hart's loop written
+/// out one ray at a time with the scalar evaluator (which the batch one
+/// equals bit for bit): the same samples, so the same evaluation and
+/// iteration counts, outcomes and hit depths, bit for bit, on rays that
+/// hit, miss, graze and run out of steps.
+#[test]
+fn packet_sphere_steps_are_harts_loop() {
+    let bar = Shape::cube(Vec3::new(4.0, 0.6, 0.6))
+        .unwrap()
+        .translate(Vec3::new(0.0, -1.5, 0.0))
+        .unwrap();
+    let shape = Shape::sphere(1.0).unwrap().union(&bar);
+    let tape = Tape::new(&shape).unwrap();
+    let mut scalar = ScalarEvaluator::new(&tape);
+    let mut rng = Rng(0x5eed_cafe);
+    for max_steps in [6, 256] {
+        let s = Settings {
+            method: Method::Sphere,
+            eps: 1e-4,
+            max_steps,
+            t_max: 20.0,
+            ..Settings::default()
+        };
+        let clipper = sdfray_trace::ray_clipper(&tape, &s);
+        let (mut origins, mut dirs) = (Vec::new(), Vec::new());
+        for _ in 0..2000 {
+            let o = Vec3::new(0.0, 0.0, 6.0) + rng.dir() * 0.5;
+            let target = (Vec3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - Vec3::ONE) * 2.0;
+            origins.push(o);
+            dirs.push((target - o).normalize());
+        }
+        let got = trace_rays(&tape, &origins, &dirs, &s).unwrap();
+        let (mut outcomes, mut hits) = ([0usize; 4], 0);
+        for ((&o, &d), g) in origins.iter().zip(&dirs).zip(&got) {
+            let Some((mut t, t_max)) = clipper(o, d, s.t_min) else {
+                assert_eq!(g.evals, 0);
+                continue;
+            };
+            let (mut evals, mut sign, mut first) = (0u32, 0.0f32, true);
+            let want = loop {
+                let p = o + d * t;
+                let v = scalar.eval(p.x, p.y, p.z);
+                evals += 1;
+                if sign == 0.0 {
+                    sign = if v < 0.0 { -1.0 } else { 1.0 };
+                }
+                let r = v * sign * (1.0 / tape.lipschitz());
+                assert!(
+                    !(r < 0.0 && !first),
+                    "an exact field never steps past its surface"
+                );
+                first = false;
+                if r < s.eps {
+                    break (Outcome::Hit, t);
+                }
+                if t + r >= t_max {
+                    break (Outcome::Miss, f32::INFINITY);
+                }
+                if evals >= max_steps {
+                    break (Outcome::Exhausted, f32::INFINITY);
+                }
+                t += r;
+            };
+            assert_eq!((g.outcome, g.t.to_bits()), (want.0, want.1.to_bits()));
+            assert_eq!((g.evals, g.iterations), (evals, evals));
+            outcomes[want.0 as usize] += 1;
+            hits += usize::from(want.0 == Outcome::Hit);
+        }
+        // Every kind of ending was exercised.
+        assert!(
+            hits > 100 && outcomes[Outcome::Miss as usize] > 100,
+            "{outcomes:?}"
+        );
+        if max_steps == 6 {
+            assert!(outcomes[Outcome::Exhausted as usize] > 10, "{outcomes:?}");
+        }
+    }
+}
