@@ -708,7 +708,7 @@ fn packet_sphere_steps_are_harts_loop() {
                 }
                 let r = v * sign * (1.0 / tape.lipschitz());
                 assert!(
-                    !(r < 0.0 && !first),
+                    r >= 0.0 || first,
                     "an exact field never steps past its surface"
                 );
                 first = false;
