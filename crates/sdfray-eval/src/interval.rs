@@ -959,6 +959,23 @@ impl IntervalEvaluator {
         )
     }
 
+    /// [`eval_box`](Self::eval_box) for any `tape` (given per call): the
+    /// same range as [`eval_box_choices`](Self::eval_box_choices) gives, for
+    /// callers that only test it (no choices, no soft-object regions).
+    pub fn eval_box_range(&mut self, tape: &Tape, b: &Aabb) -> Interval {
+        if self.regs.len() < tape.reg_count() {
+            self.regs.resize(tape.reg_count(), Interval::point(0.0));
+        }
+        let iv = |lo: f32, hi: f32| Interval::new(lo, hi);
+        run(
+            tape,
+            &mut self.regs,
+            iv(b.min.x, b.max.x),
+            iv(b.min.y, b.max.y),
+            iv(b.min.z, b.max.z),
+        )
+    }
+
     /// Like [`eval_box`](Self::eval_box) for any `tape` (given per call),
     /// recording in `choices` what each of its choice sites takes over the
     /// box ([`choose`]); [`Tape::simplify`] with them gives a tape whose

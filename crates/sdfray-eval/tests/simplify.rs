@@ -47,6 +47,11 @@ fn simplified_tapes_give_the_full_tapes_bits_inside_their_box() {
                     interval.eval_box(&b),
                     "{name}: per-call tape differs"
                 );
+                assert_eq!(
+                    whole,
+                    interval.eval_box_range(&full, &b),
+                    "{name}: the range alone differs"
+                );
                 let simple = full.simplify_in(&choices, interval.blob_regions());
                 sites += choices.len();
                 pruned += choices.iter().filter(|&&c| c != Choice::Both).count();

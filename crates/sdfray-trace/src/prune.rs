@@ -32,6 +32,7 @@ use rayon::prelude::*;
 use sdfray_eval::{GradientBatchEvaluator, Interval, IntervalEvaluator};
 use sdfray_shape::Aabb;
 use sdfray_tape::{Choice, Tape};
+use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
@@ -49,6 +50,18 @@ const MAX_SLABS: f32 = 256.0;
 
 /// Slabs per depth chunk of the finest tiles' tracing.
 const CHUNK_SLABS: usize = 4;
+
+/// Simplified tapes a worker keeps for reuse at most (then it starts afresh).
+const CACHE_TAPES: usize = 512;
+
+/// A simplified tape kept for reuse: `tape` is `parent` simplified with
+/// `choices` (and no soft-object set, so nothing else went into it).
+/// Holding `parent` keeps its address, the cache key, from being reused.
+struct Simplified {
+    parent: Tape,
+    choices: Box<[Choice]>,
+    tape: Tape,
+}
 
 /// What pruning did over one image.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -209,6 +222,12 @@ struct Worker {
     hit_slots: Vec<usize>,
     values: Vec<f32>,
     found: Vec<Vec3>,
+    /// Simplified tapes by parent and choices, keyed by a hash of both:
+    /// neighbouring tiles and chunks often decide the same sites, and a tape
+    /// found here is the very one made before, so evaluators already set to
+    /// it need no retargeting.
+    cache: HashMap<u64, Vec<Simplified>>,
+    cached: usize,
 }
 
 impl Job<'_> {
@@ -275,6 +294,48 @@ impl Worker {
         self.interval.eval_box_choices(tape, b, &mut self.choices)
     }
 
+    /// [`bound`](Self::bound) without the choices (for tests of the range only).
+    fn range(&mut self, tape: &Tape, b: &Aabb) -> Interval {
+        self.stats.interval_evals += 1;
+        self.interval.eval_box_range(tape, b)
+    }
+
+    /// `parent` simplified with the choices (and soft-object regions) of the
+    /// last [`bound`](Self::bound) over it: from the cache when the same
+    /// parent and choices were seen before.
+    fn simplified(&mut self, parent: &Tape) -> Tape {
+        let regions = self.interval.blob_regions();
+        if !regions.is_empty() {
+            return parent.simplify_in(&self.choices, regions);
+        }
+        if self.choices.iter().all(|&c| c == Choice::Both) {
+            return parent.clone();
+        }
+        let mut key = parent.instrs().as_ptr() as u64;
+        for &c in &self.choices {
+            key = (key.rotate_left(5) ^ c as u64).wrapping_mul(0x517c_c1b7_2722_0a95);
+        }
+        let choices = &self.choices[..];
+        if let Some(e) = self.cache.get(&key).and_then(|v| {
+            v.iter()
+                .find(|e| e.parent.is(parent) && *e.choices == *choices)
+        }) {
+            return e.tape.clone();
+        }
+        let tape = parent.simplify(choices);
+        if self.cached >= CACHE_TAPES {
+            self.cache.clear();
+            self.cached = 0;
+        }
+        self.cache.entry(key).or_default().push(Simplified {
+            parent: parent.clone(),
+            choices: choices.into(),
+            tape: tape.clone(),
+        });
+        self.cached += 1;
+        tape
+    }
+
     /// The depth of the first slab of `r`'s frustum from `z` on that is not
     /// proved empty, or `None` when all are.
     fn first_slab(
@@ -289,7 +350,7 @@ impl Worker {
             let zb = (z + job.slab_depth(size, z)).min(job.z1);
             let b = job.frustum(r, z, zb);
             self.stats.slabs += 1;
-            if !proves_empty(self.bound(tape, &b)) {
+            if !proves_empty(self.range(tape, &b)) {
                 return Some(z);
             }
             self.stats.slabs_empty += 1;
@@ -315,7 +376,7 @@ impl Worker {
             self.stats.tiles_empty[level] += 1;
             return;
         }
-        let column = tape.simplify_in(&self.choices, self.interval.blob_regions());
+        let column = self.simplified(tape);
         let size = job.tiles[level];
         let Some(start) = self.first_slab(job, &column, r, size, z) else {
             self.stats.tiles_empty[level] += 1;
@@ -412,7 +473,8 @@ impl Worker {
                 }
                 continue;
             }
-            let tape = column.simplify_in(&self.choices, self.interval.blob_regions());
+            let tape = self.simplified(column);
+            let st = &mut self.stats;
             st.traced_tiles += 1;
             st.tape_len_sum += tape.len() as u64;
             st.tape_len_min = st.tape_len_min.min(tape.len() as u32);
@@ -694,6 +756,8 @@ impl Worker {
             hit_slots: Vec::new(),
             values: Vec::new(),
             found: Vec::new(),
+            cache: HashMap::new(),
+            cached: 0,
         }
     }
 }
