@@ -371,12 +371,19 @@ impl Worker {
         out: &mut [RayResult],
     ) {
         self.stats.tiles[level] += 1;
-        let b = job.frustum(r, z, job.z1);
-        if proves_empty(self.bound(tape, &b)) {
-            self.stats.tiles_empty[level] += 1;
-            return;
-        }
-        let column = self.simplified(tape);
+        // The finest tiles below a parent do not bound their whole column:
+        // it is barely narrower than the parent's, and their slabs and chunks
+        // bound (and simplify over) the boxes that matter.
+        let column = if level > 0 && level + 1 == job.tiles.len() {
+            tape.clone()
+        } else {
+            let b = job.frustum(r, z, job.z1);
+            if proves_empty(self.bound(tape, &b)) {
+                self.stats.tiles_empty[level] += 1;
+                return;
+            }
+            self.simplified(tape)
+        };
         let size = job.tiles[level];
         let Some(start) = self.first_slab(job, &column, r, size, z) else {
             self.stats.tiles_empty[level] += 1;
