@@ -371,13 +371,17 @@ impl Worker {
         out: &mut [RayResult],
     ) {
         self.stats.tiles[level] += 1;
-        // The finest tiles below a parent do not bound their whole column:
-        // it is barely narrower than the parent's, and their slabs and chunks
-        // bound (and simplify over) the boxes that matter.
+        // The finest tiles below a parent bound their whole column's range
+        // only: it is barely narrower than the parent's, so simplifying over
+        // it gains little, and their chunks simplify over the boxes that matter.
+        let b = job.frustum(r, z, job.z1);
         let column = if level > 0 && level + 1 == job.tiles.len() {
+            if proves_empty(self.range(tape, &b)) {
+                self.stats.tiles_empty[level] += 1;
+                return;
+            }
             tape.clone()
         } else {
-            let b = job.frustum(r, z, job.z1);
             if proves_empty(self.bound(tape, &b)) {
                 self.stats.tiles_empty[level] += 1;
                 return;
