@@ -210,6 +210,23 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         } => Shape::moon(*radius, *cut, *distance),
         ShapeDesc::Heart { height, .. } => Shape::heart(*height),
         ShapeDesc::Egg { bottom, top, .. } => Shape::egg(*bottom, *top),
+        ShapeDesc::Horseshoe {
+            radius,
+            angle,
+            length,
+            thickness,
+            ..
+        } => Shape::horseshoe(*radius, *angle, *length, *thickness),
+        ShapeDesc::RoundedCross { width, height, .. } => Shape::rounded_cross(*width, *height),
+        ShapeDesc::QuadraticBezier {
+            a, b, c, thickness, ..
+        } => Shape::quadratic_bezier(
+            glam::Vec2::from(*a),
+            glam::Vec2::from(*b),
+            glam::Vec2::from(*c),
+            *thickness,
+        ),
+        ShapeDesc::Hexagram { radius, .. } => Shape::hexagram(*radius),
         ShapeDesc::RegularPolygon { sides, radius, .. } => {
             Shape::regular_polygon(*sides, *radius)
         }

@@ -840,6 +840,41 @@ shape_desc! {
         /// Radius of the cap (0 ≤ it < bottom).
         top: f32,
     }
+    /// Quilez's horseshoe: a band about an arc open at the top, with
+    /// straight legs on from its ends (2D).
+    Horseshoe = "horseshoe" {
+        /// Radius of the arc's centre line (> 0).
+        radius: f32,
+        /// Full opening at the top in degrees (0 < it < 360).
+        angle: f32,
+        /// Length of each straight leg (≥ 0).
+        length: f32,
+        /// Full width of the band (> 0).
+        thickness: f32,
+    }
+    /// Quilez's rounded cross: four tips joined by arcs bowed in (2D).
+    RoundedCross = "rounded_cross" {
+        /// Distance between the tips on the x axis (> 0).
+        width: f32,
+        /// Distance between the tips on the y axis (> 0).
+        height: f32,
+    }
+    /// Quilez's quadratic Bézier segment, stroked (2D).
+    QuadraticBezier = "quadratic_bezier" {
+        /// Where the curve starts, `[x, y]`.
+        a: [f32; 2],
+        /// The control point it is pulled towards, `[x, y]`.
+        b: [f32; 2],
+        /// Where it ends, `[x, y]`.
+        c: [f32; 2],
+        /// Full width of the stroke (> 0).
+        thickness: f32,
+    }
+    /// A six-pointed star, one point up (2D; a polygon).
+    Hexagram = "hexagram" {
+        /// Distance of the tips from the centre (> 0).
+        radius: f32,
+    }
     /// A regular polygon, one side down (2D; a polygon).
     RegularPolygon = "regular_polygon" {
         /// Number of sides (3 to 4096).
@@ -1345,6 +1380,10 @@ impl ShapeDesc {
             | ShapeDesc::Moon { .. }
             | ShapeDesc::Heart { .. }
             | ShapeDesc::Egg { .. }
+            | ShapeDesc::Horseshoe { .. }
+            | ShapeDesc::RoundedCross { .. }
+            | ShapeDesc::QuadraticBezier { .. }
+            | ShapeDesc::Hexagram { .. }
             | ShapeDesc::RegularPolygon { .. }
             | ShapeDesc::Star { .. }
             | ShapeDesc::Cross { .. }

@@ -339,6 +339,30 @@ fn describe_node(
             top: *top,
             color,
         },
+        Node::Horseshoe {
+            radius,
+            angle,
+            length,
+            thickness,
+        } => ShapeDesc::Horseshoe {
+            radius: *radius,
+            angle: *angle,
+            length: *length,
+            thickness: *thickness,
+            color,
+        },
+        Node::RoundedCross { width, height } => ShapeDesc::RoundedCross {
+            width: *width,
+            height: *height,
+            color,
+        },
+        Node::QuadraticBezier { a, b, c, thickness } => ShapeDesc::QuadraticBezier {
+            a: a.to_array(),
+            b: b.to_array(),
+            c: c.to_array(),
+            thickness: *thickness,
+            color,
+        },
         Node::Rectangle { size } => ShapeDesc::Rectangle {
             size: size.to_array(),
             color,

@@ -82,6 +82,10 @@
 //! | `moon` | `radius`, `cut`, `distance` (2D: the disc of `radius` less the disc of `cut` about `(distance, 0)`) |
 //! | `heart` | `height` (2D: Quilez's heart, centred on its box) |
 //! | `egg` | `bottom`, `top` (2D: Quilez's egg, the radii below and at the top) |
+//! | `horseshoe` | `radius`, `angle` (full opening at the top in degrees), `length` (of each leg), `thickness` (full) (2D: Quilez's horseshoe) |
+//! | `rounded_cross` | `width`, `height` (between opposite tips) (2D: Quilez's rounded cross) |
+//! | `quadratic_bezier` | `a`, `b`, `c` ([x, y] each: start, control point, end), `thickness` (full) (2D: Quilez's Bézier segment, stroked) |
+//! | `hexagram` | `radius` (of the tips) (2D, one point up; a `polygon`) |
 //! | `regular_polygon` | `sides`, `radius` (inradius) (2D, one side down; a `polygon`) |
 //! | `star` | `points`, `outer`, `inner` (2D, one point up; a `polygon`) |
 //! | `cross` | `length`, `thickness` (2D: a plus sign; a `polygon`) |

@@ -277,6 +277,30 @@ pub enum Node {
         bottom: f32,
         top: f32,
     },
+    /// Quilez's horseshoe in the xy plane (a 2D shape): a band about the
+    /// arc of `radius` open by `angle` degrees in all about +y, with
+    /// straight legs `length` long going on from its ends.
+    Horseshoe {
+        radius: f32,
+        angle: f32,
+        length: f32,
+        thickness: f32,
+    },
+    /// Quilez's rounded cross in the xy plane (a 2D shape): tips at
+    /// `(±width/2, 0)` and `(0, ±height/2)` joined by circular arcs bowed
+    /// towards the centre.
+    RoundedCross {
+        width: f32,
+        height: f32,
+    },
+    /// Quilez's quadratic Bézier segment from `a` to `c` pulled towards
+    /// `b`, stroked `thickness` wide, in the xy plane (a 2D shape).
+    QuadraticBezier {
+        a: Vec2,
+        b: Vec2,
+        c: Vec2,
+        thickness: f32,
+    },
 
     // ---- operators ----
     /// n-ary union; `k > 0` is a smooth (polynomial) union of radius k.
@@ -769,6 +793,9 @@ impl Shape {
                 | Node::Moon { .. }
                 | Node::Heart { .. }
                 | Node::Egg { .. }
+                | Node::Horseshoe { .. }
+                | Node::RoundedCross { .. }
+                | Node::QuadraticBezier { .. }
                 | Node::Image(_)
                 | Node::InfiniteCylinder { .. } => true,
                 Node::Union { .. }
@@ -1338,6 +1365,9 @@ impl Shape {
             Node::Moon { .. } => "moon",
             Node::Heart { .. } => "heart",
             Node::Egg { .. } => "egg",
+            Node::Horseshoe { .. } => "horseshoe",
+            Node::RoundedCross { .. } => "rounded_cross",
+            Node::QuadraticBezier { .. } => "quadratic_bezier",
             Node::Extrude { .. } => "extrude",
             Node::Revolve { .. } => "revolve",
             Node::Cone { .. } => "cone",

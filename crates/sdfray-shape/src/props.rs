@@ -257,7 +257,10 @@ fn primitive_bounds(node: &Node) -> Option<Aabb> {
         | Node::Arc { .. }
         | Node::Moon { .. }
         | Node::Heart { .. }
-        | Node::Egg { .. } => return crate::shapes2d::bounds(node),
+        | Node::Egg { .. }
+        | Node::Horseshoe { .. }
+        | Node::RoundedCross { .. }
+        | Node::QuadraticBezier { .. } => return crate::shapes2d::bounds(node),
         Node::Octahedron { size } => Aabb::centered(Vec3::splat(*size)),
         Node::HexPrism { radius, height } => {
             let c = radius * 2.0 / 3f32.sqrt();
@@ -282,6 +285,9 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
                 thickness,
                 angle,
             } if !Shape::arc_is_exact(*radius, *thickness, *angle) => (Bound, 1.0),
+            // Exact outside; inside where the stroke overlaps itself or is
+            // wider than the curve's turning allows, a bound.
+            Node::QuadraticBezier { .. } => (Bound, 1.0),
             _ => (Exact, 1.0),
         };
         return Props {

@@ -1,7 +1,9 @@
 //! More of Quilez's 2D distance functions (iquilezles.org, "2D distance
 //! functions"): fogleman/sdf's `rounded_rectangle` with a radius per corner,
-//! and shapes it lacks (pie, arc, moon, heart, egg as single nodes; regular
-//! polygons, stars, crosses, trapezoids and parallelograms as polygons).
+//! and shapes it lacks (pie, arc, moon, heart, egg, horseshoe, rounded
+//! cross and the stroked quadratic Bézier segment as single nodes; regular
+//! polygons, stars, hexagrams, crosses, trapezoids and parallelograms as
+//! polygons).
 //! Each is a 2D shape in the xy plane, endless along z; what each one's
 //! value is (exact or a bound) is said with its constructor, and
 //! `crates/sdfray/tests/shapes2d.rs` checks it against brute-force
@@ -156,6 +158,102 @@ impl Shape {
             return Err(bad("egg", "top", top, "must be less than bottom"));
         }
         Ok(Self::from_node(Node::Egg { bottom, top }))
+    }
+
+    /// Quilez's horseshoe (`sdHorseshoe`): a band `thickness` wide about
+    /// the arc of the circle of `radius` that leaves an opening of `angle`
+    /// degrees in all about +y (0 < angle < 360), and from each end of the
+    /// arc a straight leg `length` long (≥ 0) going on along its tangent,
+    /// with a flat end. Quilez's `c = (cos, sin)` of half the opening,
+    /// `r = radius`, `w = (length, thickness/2)`. The band may not reach
+    /// past the centre (`thickness/2 ≤ radius`) and the legs may not cross
+    /// the y axis (`length·cos(angle/2) ≤ (radius − thickness/2)·
+    /// sin(angle/2)`: Quilez's formula folds the plane there, so a leg
+    /// crossing it would be cut off). Exact.
+    pub fn horseshoe(radius: f32, angle: f32, length: f32, thickness: f32) -> Result<Shape> {
+        check_positive("horseshoe", "radius", radius)?;
+        check_angle("horseshoe", angle, false)?;
+        check_non_negative("horseshoe", "length", length)?;
+        check_positive("horseshoe", "thickness", thickness)?;
+        let inner = radius - thickness * 0.5;
+        if inner < 0.0 {
+            return Err(bad(
+                "horseshoe",
+                "thickness",
+                thickness,
+                "must be at most twice the radius (the band may not reach past the centre)",
+            ));
+        }
+        let (s, c) = (angle * 0.5).to_radians().sin_cos();
+        if length * c > inner * s {
+            return Err(bad(
+                "horseshoe",
+                "length",
+                length,
+                "must keep the legs off the y axis: length·cos(angle/2) ≤ \
+                 (radius − thickness/2)·sin(angle/2)",
+            ));
+        }
+        Ok(Self::from_node(Node::Horseshoe {
+            radius,
+            angle,
+            length,
+            thickness,
+        }))
+    }
+
+    /// Quilez's rounded cross (`sdRoundedCross`): four tips at `(±width/2,
+    /// 0)` and `(0, ±height/2)`, each tip joined to the next by the arc of
+    /// the circle through both centred on the corner of the box between
+    /// them, so the sides bow in. Quilez's unit shape with `h` is
+    /// `rounded_cross(2, 2h)`; either side may be the longer. Exact.
+    pub fn rounded_cross(width: f32, height: f32) -> Result<Shape> {
+        check_positive("rounded_cross", "width", width)?;
+        check_positive("rounded_cross", "height", height)?;
+        Ok(Self::from_node(Node::RoundedCross { width, height }))
+    }
+
+    /// A six-pointed star: two equilateral triangles, its tips `radius`
+    /// from the centre, one up (Quilez's `sdHexagram(p, r)` is
+    /// `hexagram(2r)`). A [`Shape::star`] of 6 points with the corners
+    /// between them `radius/√3` from the centre, so a [`Shape::polygon`]:
+    /// exact.
+    pub fn hexagram(radius: f32) -> Result<Shape> {
+        check_positive("hexagram", "radius", radius)?;
+        Shape::star(6, radius, radius / 3f32.sqrt())
+    }
+
+    /// Quilez's quadratic Bézier segment (`sdBezier`) from `a` to `c`,
+    /// pulled towards `b`, stroked `thickness` wide with round ends: the
+    /// distance to the curve less `thickness/2`. The distance is found
+    /// from the cubic whose roots are the curve's points nearest a point,
+    /// solved in closed form (Cardano's formula where it has one real root,
+    /// the trigonometric one where three), so it is exact outside the
+    /// stroke; inside it is a bound (exact unless the stroke overlaps
+    /// itself or is wider than the curve's turning allows, which
+    /// [`Shape::exactness`] does not tell apart). Control points on a line
+    /// with `b` midway are a straight segment; `a`, `b` and `c` may not all
+    /// coincide.
+    pub fn quadratic_bezier(a: Vec2, b: Vec2, c: Vec2, thickness: f32) -> Result<Shape> {
+        for (param, v) in [("a", a), ("b", b), ("c", c)] {
+            check_finite("quadratic_bezier", param, v.x)?;
+            check_finite("quadratic_bezier", param, v.y)?;
+        }
+        check_positive("quadratic_bezier", "thickness", thickness)?;
+        if a == b && b == c {
+            return Err(bad(
+                "quadratic_bezier",
+                "c",
+                c.x,
+                "a, b and c must not all be the same point",
+            ));
+        }
+        Ok(Self::from_node(Node::QuadraticBezier {
+            a,
+            b,
+            c,
+            thickness,
+        }))
     }
 
     /// A regular polygon of `sides` sides with inradius `radius` (centre to
@@ -320,6 +418,53 @@ pub(crate) fn bounds(node: &Node) -> Option<Aabb> {
             Vec2::new(-bottom, -bottom),
             Vec2::new(bottom, 3f32.sqrt() * (bottom - top) + top),
         ),
+        Node::Horseshoe {
+            radius,
+            angle,
+            length,
+            thickness,
+        } => {
+            // The right half: the arc from the end at half the opening
+            // round to −y, and the leg; the left mirrors it.
+            let (s, c) = (angle * 0.5).to_radians().sin_cos();
+            let w = thickness * 0.5;
+            let (end, along) = (Vec2::new(s, c), Vec2::new(-c, s));
+            let mut lo = Vec2::new(0.0, -(radius + w));
+            let mut hi = Vec2::new(if c >= 0.0 { radius + w } else { 0.0 }, lo.y);
+            for p in [
+                end * (radius + w),
+                end * (radius - w),
+                end * (radius + w) + along * length,
+                end * (radius - w) + along * length,
+            ] {
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+            let x = hi.x.max(-lo.x);
+            (Vec2::new(-x, lo.y), Vec2::new(x, hi.y))
+        }
+        Node::RoundedCross { width, height } => {
+            let h = Vec2::new(width, height) * 0.5;
+            (-h, h)
+        }
+        Node::QuadraticBezier { a, b, c, thickness } => {
+            // Each coordinate of B(t) = a + 2t(b − a) + t²(a − 2b + c) is
+            // extreme at t = 0, 1 or where its derivative vanishes.
+            let (d, e) = (b - a, a - 2.0 * b + c);
+            let (mut lo, mut hi) = (a.min(c), a.max(c));
+            for axis in 0..2 {
+                if e[axis] != 0.0 {
+                    let t = -d[axis] / e[axis];
+                    if (0.0..=1.0).contains(&t) {
+                        let v = a[axis] + 2.0 * t * d[axis] + t * t * e[axis];
+                        lo[axis] = lo[axis].min(v);
+                        hi[axis] = hi[axis].max(v);
+                    }
+                }
+            }
+            let w = Vec2::splat(thickness * 0.5);
+            (lo - w, hi + w)
+        }
         _ => return None,
     };
     Some(Aabb::new(

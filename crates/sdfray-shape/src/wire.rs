@@ -31,7 +31,7 @@ const MAGIC: &[u8; 8] = b"SDFSHAPE";
 const VERSION: u32 = 2;
 
 /// The node kinds in tag order ([`Shape::kind`] names).
-pub const TAGS: [&str; 56] = [
+pub const TAGS: [&str; 59] = [
     "sphere",
     "box",
     "round_box",
@@ -88,6 +88,9 @@ pub const TAGS: [&str; 56] = [
     "moon",
     "heart",
     "egg",
+    "horseshoe",
+    "rounded_cross",
+    "quadratic_bezier",
 ];
 
 fn refused(reason: String) -> ShapeError {
@@ -185,6 +188,16 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
             } => w.f32s(&[*radius, *cut, *distance]),
             Node::Heart { height } => w.f32(*height),
             Node::Egg { bottom, top } => w.f32s(&[*bottom, *top]),
+            Node::Horseshoe {
+                radius,
+                angle,
+                length,
+                thickness,
+            } => w.f32s(&[*radius, *angle, *length, *thickness]),
+            Node::RoundedCross { width, height } => w.f32s(&[*width, *height]),
+            Node::QuadraticBezier { a, b, c, thickness } => {
+                w.f32s(&[a.x, a.y, b.x, b.y, c.x, c.y, *thickness])
+            }
             Node::Polygon { points } => {
                 w.u32(points.len() as u32);
                 for p in points {
@@ -556,6 +569,22 @@ fn read_node(
             bottom: r.f32()?,
             top: r.f32()?,
         },
+        "horseshoe" => Node::Horseshoe {
+            radius: r.f32()?,
+            angle: r.f32()?,
+            length: r.f32()?,
+            thickness: r.f32()?,
+        },
+        "rounded_cross" => Node::RoundedCross {
+            width: r.f32()?,
+            height: r.f32()?,
+        },
+        "quadratic_bezier" => Node::QuadraticBezier {
+            a: Vec2::new(r.f32()?, r.f32()?),
+            b: Vec2::new(r.f32()?, r.f32()?),
+            c: Vec2::new(r.f32()?, r.f32()?),
+            thickness: r.f32()?,
+        },
         "polygon" => {
             let n = r.u32()? as usize;
             if n > MAX_POLYGON_POINTS {
@@ -891,6 +920,9 @@ mod tests {
             Shape::moon(1.0, 0.8, 0.5).unwrap(),
             Shape::heart(1.5).unwrap(),
             Shape::egg(1.0, 0.3).unwrap(),
+            Shape::horseshoe(1.0, 120.0, 0.5, 0.2).unwrap(),
+            Shape::rounded_cross(1.0, 0.6).unwrap(),
+            Shape::quadratic_bezier(Vec2::ZERO, Vec2::new(1.0, 1.0), Vec2::X * 2.0, 0.1).unwrap(),
             Shape::cube(v(1.0, 2.0, 3.0)).unwrap(),
             Shape::round_box(v(1.0, 1.0, 1.0), 0.1).unwrap(),
             Shape::torus(1.0, 0.25).unwrap(),

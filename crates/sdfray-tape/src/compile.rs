@@ -911,6 +911,137 @@ impl Builder {
         self.add_c(m, 1.0)
     }
 
+    /// Quilez's `sdBezier` less half the stroke: the parameters nearest the
+    /// point are the roots of `f′(t)`, `f(t) = |B(t) − p|²`, a cubic that
+    /// is depressed to `s³ + 3ps + q = 0` (`t = s − kx`; its coefficients
+    /// are affine in the point, so they are written as constants here).
+    /// One real root (`q² + 4p³ ≥ 0`): Cardano's `s = w − p/w`, `w` the
+    /// cube root of the larger-magnitude root of `z² + qz − p³` (so
+    /// nothing cancels). Three: the trigonometric form, whose middle root
+    /// is a maximum of `f` and is left out (Quilez). Both branches are
+    /// finite everywhere (their guards), so choosing between them
+    /// arithmetically is exact.
+    fn quadratic_bezier(
+        &mut self,
+        p: [Id; 3],
+        a: glam::Vec2,
+        b: glam::Vec2,
+        c: glam::Vec2,
+        thickness: f32,
+    ) -> Result<Id, ShapeError> {
+        let (a, b, c) = (a.as_dvec2(), b.as_dvec2(), c.as_dvec2());
+        let (lin, quad) = (b - a, a - 2.0 * b + c);
+        let half = f64::from(thickness) * 0.5;
+        let (x, y) = (p[0], p[1]);
+        // The point of B(t) = a + 2t·lin + t²·quad less the point, squared.
+        let dist2 = |me: &mut Self, t: Id| -> Result<Id, ShapeError> {
+            let t2 = me.un(Op::Square, t)?;
+            let mut sq = [NONE; 2];
+            for (axis, (coord, slot)) in [x, y].into_iter().zip(&mut sq).enumerate() {
+                let l = me.mul_c(t, (2.0 * lin[axis]) as f32)?;
+                let q = me.mul_c(t2, quad[axis] as f32)?;
+                let e = me.bin(Op::Add, l, q)?;
+                let e = me.add_c(e, a[axis] as f32)?;
+                let e = me.bin(Op::Sub, e, coord)?;
+                *slot = me.un(Op::Square, e)?;
+            }
+            me.bin(Op::Add, sq[0], sq[1])
+        };
+        if quad.length_squared() <= 1e-10 * lin.length_squared() {
+            // Control points on a line with b (nearly) midway: the segment
+            // from a to c (B strays from it by at most |quad|/4).
+            let ac = c - a;
+            let row = (ac / ac.length_squared()).as_vec2();
+            let t = self.affine(
+                p,
+                Vec3::new(row.x, row.y, 0.0),
+                -(a.dot(ac) / ac.length_squared()) as f32,
+            )?;
+            let t = self.clamp(t, 0.0, 1.0)?;
+            let ex = self.mul_c(t, ac.x as f32)?;
+            let ex = self.add_c(ex, a.x as f32)?;
+            let ex = self.bin(Op::Sub, ex, x)?;
+            let ey = self.mul_c(t, ac.y as f32)?;
+            let ey = self.add_c(ey, a.y as f32)?;
+            let ey = self.bin(Op::Sub, ey, y)?;
+            let d = self.length2(ex, ey)?;
+            return self.add_c(d, -half as f32);
+        }
+        let kk = 1.0 / quad.length_squared();
+        let kx = kk * lin.dot(quad);
+        // ky = ky0 + ky1·pos, kz = kz0 + kz1·pos (with d = a − pos).
+        let ky0 = kk * (2.0 * lin.length_squared() + a.dot(quad)) / 3.0;
+        let ky1 = -quad * (kk / 3.0);
+        let kz0 = kk * a.dot(lin);
+        let kz1 = -lin * kk;
+        let (p0, prow) = (ky0 - kx * kx, ky1);
+        let (q0, qrow) = (
+            kx * (2.0 * kx * kx - 3.0 * ky0) + kz0,
+            kz1 - ky1 * (3.0 * kx),
+        );
+        let row = |v: glam::DVec2| Vec3::new(v.x as f32, v.y as f32, 0.0);
+        let pp = self.affine(p, row(prow), p0 as f32)?;
+        let qq = self.affine(p, row(qrow), q0 as f32)?;
+        let zero = self.konst(0.0)?;
+        let q2 = self.un(Op::Square, qq)?;
+        let pp2 = self.un(Op::Square, pp)?;
+        let pp3 = self.bin(Op::Mul, pp2, pp)?;
+        let pp3 = self.mul_c(pp3, 4.0)?;
+        let h = self.bin(Op::Add, q2, pp3)?;
+        // One real root.
+        let sh = self.bin(Op::Max, h, zero)?;
+        let sh = self.un(Op::Sqrt, sh)?;
+        let sq = self.sign(qq)?;
+        let big = self.bin(Op::Mul, sq, sh)?;
+        let big = self.bin(Op::Add, qq, big)?;
+        let big = self.mul_c(big, -0.5)?;
+        let mag = self.un(Op::Abs, big)?;
+        let third = self.konst(1.0 / 3.0)?;
+        let w = self.bin(Op::Pow, mag, third)?;
+        let sw = self.sign(big)?;
+        let w = self.bin(Op::Mul, w, sw)?;
+        // w = 0 only where p = q = 0 (a triple root, s = 0).
+        let w0 = self.bin(Op::Eq, w, zero)?;
+        let wd = self.bin(Op::Add, w, w0)?;
+        let pw = self.bin(Op::Div, pp, wd)?;
+        let s1 = self.bin(Op::Sub, w, pw)?;
+        let t1 = self.add_c(s1, -kx as f32)?;
+        let t1 = self.clamp(t1, 0.0, 1.0)?;
+        let one = dist2(self, t1)?;
+        // Three real roots (then p < 0): s = 2√−p·cos(θ/3 + 2πj/3),
+        // cos θ = −q / (2(−p)^{3/2}), kept inside (−1, 1) so that acos
+        // and its derivative stay finite.
+        let mp = self.un(Op::Neg, pp)?;
+        let tiny = self.konst(1e-20)?;
+        let mp = self.bin(Op::Max, mp, tiny)?;
+        let z = self.un(Op::Sqrt, mp)?;
+        let den = self.bin(Op::Mul, mp, z)?;
+        let den = self.mul_c(den, -2.0)?;
+        let ratio = self.bin(Op::Div, qq, den)?;
+        let ratio = self.clamp(ratio, -0.999_999_94, 0.999_999_94)?;
+        let v = self.un(Op::Acos, ratio)?;
+        let v = self.mul_c(v, 1.0 / 3.0)?;
+        let m = self.un(Op::Cos, v)?;
+        let n = self.un(Op::Sin, v)?;
+        let n = self.mul_c(n, 3f32.sqrt())?;
+        let ta = self.bin(Op::Mul, m, z)?;
+        let ta = self.mul_c(ta, 2.0)?;
+        let ta = self.add_c(ta, -kx as f32)?;
+        let ta = self.clamp(ta, 0.0, 1.0)?;
+        let nm = self.bin(Op::Add, n, m)?;
+        let tb = self.bin(Op::Mul, nm, z)?;
+        let tb = self.un(Op::Neg, tb)?;
+        let tb = self.add_c(tb, -kx as f32)?;
+        let tb = self.clamp(tb, 0.0, 1.0)?;
+        let da = dist2(self, ta)?;
+        let db = dist2(self, tb)?;
+        let three = self.bin(Op::Min, da, db)?;
+        let neg = self.bin(Op::Lt, h, zero)?;
+        let best = self.select(neg, three, one)?;
+        let d = self.un(Op::Sqrt, best)?;
+        self.add_c(d, -half as f32)
+    }
+
     /// Quilez's 2D distance functions of `sdfray_shape::shapes2d`, after
     /// his formulas (iquilezles.org, "2D distance functions").
     #[inline(never)]
@@ -1063,6 +1194,68 @@ impl Builder {
                 let d = self.select(below, round, upper)?;
                 self.add_c(d, -top)?
             }
+            Node::Horseshoe {
+                radius,
+                angle,
+                length,
+                thickness,
+            } => {
+                // Folded to x ≥ 0 and turned so that the end of the arc at
+                // half the opening is on +v: past the end (u > 0) the leg, a
+                // box from u = −∞ to `length`; elsewhere the ring.
+                let (s, c) = (angle * 0.5).to_radians().sin_cos();
+                let y = p[1];
+                let l = self.length2(ax, y)?;
+                let ux = self.mul_c(ax, -c)?;
+                let uy = self.mul_c(y, s)?;
+                let u = self.bin(Op::Add, ux, uy)?;
+                let vx = self.mul_c(ax, s)?;
+                let vy = self.mul_c(y, c)?;
+                let v = self.bin(Op::Add, vx, vy)?;
+                let past = self.bin(Op::Gt, u, zero)?;
+                let ahead = self.bin(Op::Gt, v, zero)?;
+                let either = self.bin(Op::Max, past, ahead)?;
+                let ring_u = self.mul_c(l, if c < 0.0 { 1.0 } else { -1.0 })?;
+                let nu = self.select(either, u, ring_u)?;
+                let nv = self.select(past, v, l)?;
+                let qx = self.add_c(nu, -length)?;
+                let qy = self.add_c(nv, -radius)?;
+                let qy = self.un(Op::Abs, qy)?;
+                let qy = self.add_c(qy, -thickness * 0.5)?;
+                self.corner(qx, qy)?
+            }
+            Node::RoundedCross { width, height } => {
+                // Folded into the first quadrant with the longer side along
+                // u: tips (a, 0) and (0, b), the arc between them about the
+                // corner (a, k) of radius k = (a² + b²)/2b. Within the wedge
+                // of that arc, the distance to its circle; elsewhere to the
+                // nearer tip.
+                let ay = self.un(Op::Abs, p[1])?;
+                let (u, v, a, b) = if width >= height {
+                    (ax, ay, width * 0.5, height * 0.5)
+                } else {
+                    (ay, ax, height * 0.5, width * 0.5)
+                };
+                let k = (a * a + b * b) / (2.0 * b);
+                let a_c = self.konst(a)?;
+                let short = self.bin(Op::Lt, u, a_c)?;
+                let line = self.mul_c(u, (k - b) / a)?;
+                let line = self.add_c(line, b)?;
+                let under = self.bin(Op::Lt, v, line)?;
+                let wedge = self.bin(Op::Min, short, under)?;
+                let arc = self.dist2_to(u, v, a, k)?;
+                let arc = self.un(Op::Sqrt, arc)?;
+                let arc = self.un(Op::Neg, arc)?;
+                let arc = self.add_c(arc, k)?;
+                let tip_b = self.dist2_to(u, v, 0.0, b)?;
+                let tip_a = self.dist2_to(u, v, a, 0.0)?;
+                let tip = self.bin(Op::Min, tip_a, tip_b)?;
+                let tip = self.un(Op::Sqrt, tip)?;
+                self.select(wedge, arc, tip)?
+            }
+            Node::QuadraticBezier { a, b, c, thickness } => {
+                self.quadratic_bezier(p, a, b, c, thickness)?
+            }
             _ => unreachable!("shape_2d is called for Quilez's 2D nodes only"),
         })
     }
@@ -1166,7 +1359,10 @@ impl Builder {
             | Node::Arc { .. }
             | Node::Moon { .. }
             | Node::Heart { .. }
-            | Node::Egg { .. } => self.shape_2d(shape.node(), p)?,
+            | Node::Egg { .. }
+            | Node::Horseshoe { .. }
+            | Node::RoundedCross { .. }
+            | Node::QuadraticBezier { .. } => self.shape_2d(shape.node(), p)?,
             Node::Polygon { points } => self.polygon(p, std::slice::from_ref(points))?,
             Node::Outline { loops } => self.polygon(p, loops)?,
             Node::InfiniteCylinder { radius } => {

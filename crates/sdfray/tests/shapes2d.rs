@@ -631,3 +631,211 @@ fn polygon_shapes_have_their_vertices() {
     assert!(Shape::cross(1.0, 1.0).is_err() && Shape::trapezoid(0.0, 0.0, 1.0).is_err());
     assert!(Shape::parallelogram(1.0, 1.0, f32::NAN).is_err());
 }
+
+/// Points of the arc of `r` about `c` from `phi0` to `phi1` (radians from
+/// +y towards +x).
+fn arc_from_up(c: DVec2, r: f64, phi0: f64, phi1: f64) -> Vec<DVec2> {
+    let n = 4000;
+    (0..=n)
+        .map(|i| from_up(c, r, phi0 + (phi1 - phi0) * i as f64 / n as f64))
+        .collect()
+}
+
+#[test]
+fn horseshoes_are_exact() {
+    // (radius, angle, length, thickness)
+    let cases = [
+        (1.0f64, 120.0f64, 0.6f64, 0.3f64),
+        (1.0, 60.0, 0.2, 0.2),
+        (0.8, 200.0, 0.9, 0.4),
+        (1.0, 300.0, 1.2, 0.25),
+        (1.0, 180.0, 0.0, 0.5),
+        (1.0, 200.0, 0.9, 2.0), // the band reaches the centre
+        (1.0, 90.0, 0.69, 0.6), // the legs' inner corners all but on the y axis
+    ];
+    for (r, degrees, length, thickness) in cases {
+        let s =
+            Shape::horseshoe(r as f32, degrees as f32, length as f32, thickness as f32).unwrap();
+        assert_eq!(s.exactness(), Exactness::Exact);
+        let (t, w) = (f64::to_radians(degrees) * 0.5, thickness * 0.5);
+        let (end, along) = (DVec2::new(t.sin(), t.cos()), DVec2::new(-t.cos(), t.sin()));
+        // The right half: outer arc up from −y, the leg out and back, the
+        // inner arc down; the left half mirrors it.
+        let mut right = arc_from_up(DVec2::ZERO, r + w, PI, t);
+        right.extend([
+            end * (r + w) + along * length,
+            end * (r - w) + along * length,
+        ]);
+        right.extend(arc_from_up(DVec2::ZERO, r - w, t, PI));
+        let mut outline = right.clone();
+        outline.extend(right.iter().rev().map(|p| DVec2::new(-p.x, p.y)));
+        against_outline("horseshoe", &s, &[outline], 2.2);
+    }
+    let bad = [
+        (Shape::horseshoe(0.0, 90.0, 1.0, 0.1), "radius"),
+        (Shape::horseshoe(1.0, 360.0, 1.0, 0.1), "angle"),
+        (Shape::horseshoe(1.0, 90.0, -1.0, 0.1), "length"),
+        (Shape::horseshoe(1.0, 90.0, 1.0, 0.0), "thickness"),
+        (Shape::horseshoe(1.0, 90.0, 0.1, 2.1), "thickness"),
+        (Shape::horseshoe(1.0, 90.0, 0.75, 0.6), "length"), // would cross the axis
+    ];
+    for (e, param) in bad {
+        let e = e.unwrap_err().to_string();
+        assert!(e.contains("horseshoe") && e.contains(param), "{e}");
+    }
+}
+
+#[test]
+fn rounded_crosses_are_exact_either_way_up() {
+    for (width, height) in [(2.0f64, 1.0f64), (1.0, 1.0), (0.8, 2.2), (2.0, 0.3)] {
+        let s = Shape::rounded_cross(width as f32, height as f32).unwrap();
+        assert_eq!(s.exactness(), Exactness::Exact);
+        // From each tip to the next counter-clockwise, about the corner of
+        // the box between them (radius k = (a² + b²)/2b, b the shorter).
+        let (a, b) = (width * 0.5, height * 0.5);
+        let tips = [
+            DVec2::new(a, 0.0),
+            DVec2::new(0.0, b),
+            DVec2::new(-a, 0.0),
+            DVec2::new(0.0, -b),
+        ];
+        let mut outline = Vec::new();
+        for i in 0..4 {
+            let (p, q) = (tips[i], tips[(i + 1) % 4]);
+            let corner = DVec2::new(p.x + q.x, p.y + q.y);
+            let k = corner.length_squared() / (2.0 * a.min(b));
+            let centre = if a >= b {
+                DVec2::new(corner.x, corner.y.signum() * k)
+            } else {
+                DVec2::new(corner.x.signum() * k, corner.y)
+            };
+            let (a0, mut a1) = (
+                (p - centre).y.atan2((p - centre).x),
+                (q - centre).y.atan2((q - centre).x),
+            );
+            // The short way round (the arc bows towards the centre).
+            if a1 - a0 > PI {
+                a1 -= TAU;
+            } else if a0 - a1 > PI {
+                a1 += TAU;
+            }
+            let r = (p - centre).length();
+            outline.extend(arc(centre, r, a0, a1, STEP));
+        }
+        against_outline("rounded_cross", &s, &[outline], 1.4);
+    }
+    for (w, h, param) in [(0.0f32, 1.0f32, "width"), (1.0, -1.0, "height")] {
+        let e = Shape::rounded_cross(w, h).unwrap_err().to_string();
+        assert!(e.contains("rounded_cross") && e.contains(param), "{e}");
+    }
+}
+
+#[test]
+fn hexagrams_are_two_triangles() {
+    let r = 1.2f64;
+    let s = Shape::hexagram(r as f32).unwrap();
+    // Tips every 60° from +y, the corners between them r/√3 out.
+    let outline: Vec<DVec2> = (0..12)
+        .map(|i| {
+            from_up(
+                DVec2::ZERO,
+                if i % 2 == 0 { r } else { r / 3f64.sqrt() },
+                PI / 6.0 * i as f64,
+            )
+        })
+        .collect();
+    against_outline("hexagram", &s, &[outline], 1.6);
+    // At the centre: minus the distance to the corners between the tips.
+    assert!((eval(&s)(DVec2::ZERO, 0.0) + r / 3f64.sqrt()).abs() < 1e-5);
+    let e = Shape::hexagram(0.0).unwrap_err().to_string();
+    assert!(e.contains("hexagram") && e.contains("radius"), "{e}");
+}
+
+/// The distance from `p` to the curve `a + 2t(b − a) + t²(a − 2b + c)`,
+/// `t` in [0, 1], by dense sampling.
+fn bezier_distance(p: DVec2, curve: &[DVec2]) -> f64 {
+    brute(p, curve)
+}
+
+fn bezier_samples(a: DVec2, b: DVec2, c: DVec2) -> Vec<DVec2> {
+    let n = 40_000;
+    (0..=n)
+        .map(|i| {
+            let t = i as f64 / n as f64;
+            a * (1.0 - t) * (1.0 - t) + b * 2.0 * t * (1.0 - t) + c * t * t
+        })
+        .collect()
+}
+
+#[test]
+fn quadratic_beziers_are_the_distance_to_the_curve_less_half_the_stroke() {
+    let v = DVec2::new;
+    // (a, b, c, thickness, half-side of the square sampled)
+    let cases = [
+        (v(-1.0, -0.5), v(0.0, 1.5), v(1.0, -0.5), 0.2f64, 2.0f64),
+        (v(-1.2, 0.3), v(0.9, 0.8), v(0.2, -1.0), 0.05, 2.0),
+        (v(0.0, 0.0), v(2.0, 0.1), v(0.3, 0.0), 0.3, 2.5), // folds back sharply
+        (v(-1.0, 0.0), v(0.5, 0.0), v(1.0, 0.0), 0.1, 2.0), // on a line, b past the middle
+        (v(-1.0, -1.0), v(0.0, 0.0), v(1.0, 1.0), 0.4, 2.0), // a straight segment
+        (v(-1.0, 0.0), v(0.0, 1e-3), v(1.0, 0.0), 0.1, 2.0), // all but straight
+        (v(-30.0, 5.0), v(10.0, 40.0), v(25.0, -20.0), 2.0, 50.0),
+        (v(-0.01, 0.0), v(0.0, 0.02), v(0.01, 0.005), 0.002, 0.03),
+    ];
+    for (a, b, c, thickness, reach) in cases {
+        let s = Shape::quadratic_bezier(a.as_vec2(), b.as_vec2(), c.as_vec2(), thickness as f32)
+            .unwrap();
+        assert!(s.is_planar());
+        assert_eq!(s.exactness(), Exactness::Bound);
+        let curve = bezier_samples(a, b, c);
+        let mut f = eval(&s);
+        let mut rng = Rng(0xbe21);
+        let tolerance = 1e-4 * reach.max(1.0) / 2.0;
+        for _ in 0..400 {
+            let p = rng.point(reach);
+            let want = bezier_distance(p, &curve) - thickness * 0.5;
+            let got = f(p, rng.next() * 4.0 - 2.0);
+            assert!(
+                (got - want).abs() < tolerance,
+                "bezier {a} {b} {c} at {p}: {got} vs brute force {want}"
+            );
+        }
+        // The box holds the stroke.
+        let bx = s.bounds();
+        for q in curve.iter().step_by(50) {
+            for off in [v(1.0, 0.0), v(-1.0, 0.0), v(0.0, 1.0), v(0.0, -1.0)] {
+                let q = (*q + off * thickness * 0.5).as_vec2();
+                assert!(
+                    q.x >= bx.min.x - 1e-5 * reach as f32
+                        && q.x <= bx.max.x + 1e-5 * reach as f32
+                        && q.y >= bx.min.y - 1e-5 * reach as f32
+                        && q.y <= bx.max.y + 1e-5 * reach as f32,
+                    "{q} outside {bx:?}"
+                );
+            }
+        }
+        let mut worst = 0.0f64;
+        for _ in 0..4000 {
+            let p = rng.point(reach);
+            let step = reach * (0.02 + 0.5 * rng.next());
+            let q = p + rng.point(step);
+            worst = worst.max((f(p, 0.0) - f(q, 0.0)).abs() / (p - q).length());
+        }
+        assert!(worst <= 1.001 + 1e-4, "bezier {a} {b} {c}: ratio {worst}");
+        assert!(worst > 0.5, "{worst}");
+    }
+    let p = Vec2::new(0.5, 0.5);
+    for (shape, param) in [
+        (Shape::quadratic_bezier(p, p, p, 0.1), "c"),
+        (
+            Shape::quadratic_bezier(Vec2::ZERO, p, Vec2::X, 0.0),
+            "thickness",
+        ),
+        (
+            Shape::quadratic_bezier(Vec2::new(f32::NAN, 0.0), p, Vec2::X, 0.1),
+            "a",
+        ),
+    ] {
+        let e = shape.unwrap_err().to_string();
+        assert!(e.contains("quadratic_bezier") && e.contains(param), "{e}");
+    }
+}
