@@ -486,8 +486,9 @@ def render(
         raise InvalidParameterError(
             "render traces rays, and view asks for a 2D image: sr.render_2d(shape, width, height, bounds) draws it"
         )
-    if params.pop("bounds_2d", None) is not None:
-        raise InvalidParameterError("bounds_2d is the view of a 2D image, and render traces rays (sr.render_2d draws 2D)")
+    for key in ("bounds_2d", "colormap_2d"):
+        if params.pop(key, None) is not None:
+            raise InvalidParameterError(f"{key} is for 2D images, and render traces rays (sr.render_2d draws 2D)")
     pos, look, up, fov, ortho = _camera_args(camera, params.get("up"))
     kwargs = dict(params)
     kwargs.update(method=method, cone_tile=cone_tile, refine=refine, normals=normals, eps=eps, max_steps=max_steps)
@@ -617,6 +618,7 @@ def render_2d(
     width: int = 512,
     height: int | None = None,
     bounds: tuple[float, float, float, float] | None = None,
+    colormap: str | None = None,
 ) -> Image2D:
     """Draws 2D ``shape`` (:attr:`Shape.planar`: its field does not depend
     on z) over the xy plane as a signed-distance colour map, the way 2D SDFs
@@ -628,7 +630,10 @@ def render_2d(
     finite box: the square ``(-2, -2, 2, 2)``). Either is widened about its
     centre to the image's aspect, so pixels are square. ``height`` defaults
     to ``width``. The bands are 1, 2 or 5 times a power of ten apart, near a
-    twentieth of the view's width (``img.band``).
+    twentieth of the view's width (``img.band``). ``colormap`` (the
+    ``colormap_2d`` setting) is ``"signed"`` (the default: warm outside,
+    cool inside), ``"viridis"`` or ``"turbo"`` (the field from ``-m`` to
+    ``m``, ``m`` its largest magnitude in the image, through the map).
 
     >>> import sdfray as sr
     >>> img = sr.render_2d(sr.rectangle((2, 1)) - sr.circle(0.3), 64)
@@ -636,6 +641,8 @@ def render_2d(
     (True, True)
     >>> sr.render_2d(sr.rectangle((2, 1)), 32, bounds=(0, 0, 1, 1)).view
     (0.0, 0.0, 1.0, 1.0)
+    >>> sr.render_2d(sr.circle(1), 16, colormap="turbo").rgb.shape
+    (16, 16, 3)
     """
     native = _native_of(shape)
     w = integer(width, "width")
@@ -646,4 +653,6 @@ def render_2d(
             raise type_error("bounds", "a tuple (x0, y0, x1, y1)", bounds)
         x0, y0, x1, y1 = (number(v, "bounds") for v in bounds)
         box = (x0, y0, x1, y1)
-    return Image2D(_native.render_2d(native, w, h, box))
+    if colormap is not None and not isinstance(colormap, str):
+        raise type_error("colormap", "a name (\"signed\", \"viridis\", \"turbo\")", colormap)
+    return Image2D(_native.render_2d(native, w, h, box, colormap))

@@ -80,7 +80,8 @@ class Scene:
         arguments override settings (``width=``, ``method=``, ...). Where
         the ``view`` setting asks for a 2D image (``"2d"``, or ``"auto"``
         for a 2D shape, as ``sdfray render`` does), the result is
-        :func:`render_2d`'s :class:`Image2D` of the ``bounds_2d`` setting.
+        :func:`render_2d`'s :class:`Image2D` of the ``bounds_2d`` and
+        ``colormap_2d`` settings.
 
         >>> import sdfray as sr
         >>> sr.Scene(sr.sphere(1)).render(width=8, height=8).depth.shape
@@ -94,7 +95,9 @@ class Scene:
         height = params.pop("height", 512)
         if _draws_2d(self.shape, params.get("view")):
             bounds = params.get("bounds_2d")
-            return render_2d(self.shape, width, height, None if bounds is None else tuple(bounds))
+            return render_2d(
+                self.shape, width, height, None if bounds is None else tuple(bounds), params.get("colormap_2d")
+            )
         if self.lights is not None and "lights" not in params:
             params["lights"] = [dict(light) for light in self.lights]
         return render(self.shape, self.camera, width, height, **params)
@@ -108,8 +111,10 @@ class Scene:
         its own description (``vm`` file references included, rewritten to
         name the same files from the new folder: saved elsewhere, they may lie
         outside it, and :func:`load` then needs their folder in
-        ``allow_paths``). Camera, settings and lights are written as they are
-        now.
+        ``allow_paths``). Image masks read from PNG files are written as
+        ``image`` nodes naming the file from the new folder; masks made from
+        arrays name no file and are refused. Camera, settings and lights are
+        written as they are now.
 
         Raises :class:`SceneError`, naming the node (``node``, ``node_path``),
         for shapes a scene file cannot hold, such as voxel grids.
@@ -155,6 +160,9 @@ class Scene:
             desc = json.loads(text)
         if shape is None or not self.shape._native.same(shape._native):
             desc["shape"] = json.loads(_native.describe_shape(self.shape._native, target))
+            # Image masks read from files are described by their absolute
+            # paths: name them from the new file's folder.
+            _rebase_files(desc["shape"], "", os.path.dirname(os.path.abspath(target)))
         elif self.file is not None and "shape" in desc:
             # The loaded description's file references are relative to the
             # file it came from: make them point to the same files from here.
@@ -195,17 +203,20 @@ class Scene:
 
 
 def _rebase_files(node: Any, src_dir: str, dst_dir: str) -> None:
-    """Rewrites the relative ``path`` of every ``vm`` node under ``node``
-    (read relative to ``src_dir``) to name the same file from ``dst_dir``."""
+    """Rewrites the ``path`` of every ``vm`` and ``image`` node under
+    ``node`` (a relative one read from ``src_dir``) to name the same file
+    relative to ``dst_dir``; absolute paths are left alone for ``vm`` nodes
+    (as written) and made relative for ``image`` nodes (as described)."""
     if isinstance(node, list):
         for child in node:
             _rebase_files(child, src_dir, dst_dir)
         return
     if not isinstance(node, dict):
         return
-    if node.get("type") == "vm" and isinstance(node.get("path"), str):
+    kind = node.get("type")
+    if kind in ("vm", "image") and isinstance(node.get("path"), str):
         p = node["path"]
-        if not os.path.isabs(p):
+        if not os.path.isabs(p) or kind == "image":
             full = os.path.normpath(os.path.join(src_dir, p))
             try:
                 node["path"] = os.path.relpath(full, dst_dir)

@@ -1056,6 +1056,76 @@ def egg(bottom: float, top: float) -> Shape:
     return Shape(_native.egg(number(bottom, "bottom"), number(top, "top")))
 
 
+def horseshoe(radius: float, angle: float, length: float, thickness: float) -> Shape:
+    """Quilez's horseshoe: a band ``thickness`` wide about the arc of the
+    circle of ``radius`` that leaves an opening of ``angle`` degrees in all
+    at the top (about +y), and from each end of the arc a straight leg
+    ``length`` long on along its tangent, ending flat (a 2D shape; scene
+    files: ``horseshoe``). The band may not reach past the centre
+    (``thickness/2 ≤ radius``) and the legs may not cross the y axis
+    (``length·cos(angle/2) ≤ (radius − thickness/2)·sin(angle/2)``). Exact.
+
+    >>> import sdfray as sr
+    >>> h = sr.horseshoe(1, 120, 0.5, 0.2)
+    >>> h.kind, h.exactness, [round(float(v), 4) for v in h.eval([[0, -1, 0], [0, -2, 0]])]
+    ('horseshoe', 'exact', [-0.1, 0.9])
+    """
+    return Shape(
+        _native.horseshoe(
+            number(radius, "radius"), number(angle, "angle"), number(length, "length"), number(thickness, "thickness")
+        )
+    )
+
+
+def rounded_cross(width: float, height: float) -> Shape:
+    """Quilez's rounded cross: tips at ``(±width/2, 0)`` and ``(0,
+    ±height/2)``, each joined to the next by the arc of the circle through
+    both about the corner of the box between them, so the sides bow in (a
+    2D shape; scene files: ``rounded_cross``). Quilez's unit shape of
+    parameter ``h`` is ``rounded_cross(2, 2*h)``. Exact.
+
+    >>> import sdfray as sr
+    >>> c = sr.rounded_cross(2, 2)
+    >>> c.kind, c.exactness, [round(float(v), 4) for v in c.eval([[1, 0, 0], [0, 0, 0]])]
+    ('rounded_cross', 'exact', [0.0, -0.4142])
+    """
+    return Shape(_native.rounded_cross(number(width, "width"), number(height, "height")))
+
+
+def hexagram(radius: float) -> Shape:
+    """A six-pointed star of two equilateral triangles, its tips ``radius``
+    from the centre, one straight up (a 2D shape; scene files:
+    ``hexagram``; Quilez's ``sdHexagram(p, r)`` is ``hexagram(2*r)``). A
+    polygon: exact.
+
+    >>> import sdfray as sr
+    >>> [round(float(v), 4) for v in sr.hexagram(1).eval([[0, 1, 0], [0, 0, 0]])]
+    [0.0, -0.5774]
+    """
+    return Shape(_native.hexagram(number(radius, "radius")))
+
+
+def quadratic_bezier(
+    a: Sequence[float], b: Sequence[float], c: Sequence[float], thickness: float
+) -> Shape:
+    """Quilez's quadratic Bézier segment from ``a`` to ``c`` (``(x, y)``
+    points), pulled towards ``b``, stroked ``thickness`` wide with round
+    ends: the distance to the curve less ``thickness/2`` (a 2D shape; scene
+    files: ``quadratic_bezier``). The distance comes from the closed-form
+    roots of a cubic, so it is exact outside the stroke; inside it is
+    reported as a bound (it is exact there too unless the stroke overlaps
+    itself or is wider than the curve's turning allows).
+
+    >>> import sdfray as sr
+    >>> s = sr.quadratic_bezier((-1, 0), (0, 1), (1, 0), 0.2)
+    >>> s.kind, s.exactness, [round(float(v), 4) for v in s.eval([[0, 0.5, 0], [0, 2, 0]])]
+    ('quadratic_bezier', 'bound', [-0.1, 1.4])
+    """
+    return Shape(
+        _native.quadratic_bezier(_size2(a, "a"), _size2(b, "b"), _size2(c, "c"), number(thickness, "thickness"))
+    )
+
+
 def regular_polygon(sides: int, radius: float) -> Shape:
     """A regular polygon of ``sides`` sides and inradius ``radius`` (centre
     to the middle of a side), one side down (a 2D shape; scene files:

@@ -264,3 +264,78 @@ def test_vm_export_reads_back(tmp_path: Path) -> None:
     np.testing.assert_allclose(sr.load_vm(tmp_path / "m.vm").eval(p), s.eval(p), atol=1e-5)
     with pytest.raises(sr.ShapeError, match="soft objects"):
         sr.blobs(points=[(0, 0, 0)], radius=1, threshold=0.5).to_vm()
+
+
+def test_more_quilez_shapes_are_their_outlines() -> None:
+    """Horseshoe, rounded cross, hexagram and the Bézier stroke against
+    brute-force distances to dense samples of their outlines (the
+    curve itself for the stroke)."""
+    rng = np.random.default_rng(7)
+    q = np.column_stack([rng.uniform(-2, 2, (400, 2)), np.zeros(400)])
+    # The stroke: the distance to the curve less half the thickness.
+    a, b, c = np.array([-1.0, -0.5]), np.array([0.2, 1.5]), np.array([1.0, -0.3])
+    t = np.linspace(0, 1, 20001)[:, None]
+    curve = a * (1 - t) ** 2 + b * 2 * t * (1 - t) + c * t * t
+    stroke = sr.quadratic_bezier(a, b, c, 0.2)
+    assert (stroke.kind, stroke.exactness, stroke.planar) == ("quadratic_bezier", "bound", True)
+    np.testing.assert_allclose(stroke.eval(q), _nearest(q, curve) - 0.1, atol=1e-4)
+    # A hexagram of tips 1 out: every vertex on the zero contour.
+    tips = [[np.sin(k * np.pi / 6) * (1 if k % 2 == 0 else 3 ** -0.5),
+             np.cos(k * np.pi / 6) * (1 if k % 2 == 0 else 3 ** -0.5), 0] for k in range(12)]
+    np.testing.assert_allclose(sr.hexagram(1).eval(tips), 0, atol=1e-6)
+    # Rounded cross: tips on the contour, the arcs' circles about the corners.
+    cross = sr.rounded_cross(2, 1)
+    np.testing.assert_allclose(cross.eval([[1, 0, 0], [0, 0.5, 0], [-1, 0, 0], [0, -0.5, 0]]), 0, atol=1e-6)
+    k = (1 + 0.25) / 1.0  # (a² + b²) / 2b with a = 1, b = 0.5
+    assert cross.eval([[0, 0, 0]])[0] == pytest.approx(k - np.hypot(1, k), abs=1e-6)
+    # Horseshoe: on the centre line at the bottom, half the band inside.
+    shoe = sr.horseshoe(1, 120, 0.5, 0.2)
+    assert shoe.eval([[0, -1, 0]])[0] == pytest.approx(-0.1, abs=1e-6)
+    leg_end = np.array([np.sin(np.pi / 3), np.cos(np.pi / 3)]) + 0.5 * np.array([-np.cos(np.pi / 3), np.sin(np.pi / 3)])
+    assert shoe.eval([[leg_end[0], leg_end[1], 0]])[0] == pytest.approx(0, abs=1e-6)
+    for bad, name in ((lambda: sr.horseshoe(1, 90, 1.5, 0.2), "length"), (lambda: sr.rounded_cross(0, 1), "width"),
+                      (lambda: sr.quadratic_bezier((0, 0), (0, 0), (0, 0), 0.1), "c"),
+                      (lambda: sr.hexagram(-1), "radius")):
+        with pytest.raises(sr.Error, match=name):
+            bad()
+
+
+def test_2d_colour_maps_are_a_setting(tmp_path: Path) -> None:
+    shape = sr.circle(1)
+    signed = sr.render_2d(shape, 32)
+    turbo = sr.render_2d(shape, 32, colormap="turbo")
+    np.testing.assert_array_equal(signed.distance, turbo.distance)
+    assert not np.array_equal(signed.rgb, turbo.rgb)
+    scene = sr.Scene(shape, settings={"view": "2d", "colormap_2d": "turbo", "width": 32, "height": 32})
+    scene.save(tmp_path / "c.toml")
+    assert 'colormap_2d = "turbo"' in (tmp_path / "c.toml").read_text()
+    back = sr.load(tmp_path / "c.toml").render()
+    assert isinstance(back, sr.Image2D)
+    np.testing.assert_array_equal(back.rgb, turbo.rgb)
+    with pytest.raises(sr.InvalidParameterError, match="colormap_2d"):
+        sr.render_2d(shape, 8, colormap="jet")
+    with pytest.raises(sr.InvalidParameterError, match="colormap_2d"):
+        sr.render(sr.sphere(1), width=8, height=8, colormap_2d="turbo")
+
+
+def test_image_masks_are_saved_with_their_file(tmp_path: Path) -> None:
+    rows = np.zeros((10, 12))
+    rows[3:7, 2:6] = 255
+    (tmp_path / "art").mkdir()
+    _png(tmp_path / "art" / "m.png", rows)
+    shape = sr.image(tmp_path / "art" / "m.png", width=3).translate((0.5, 0, 0))
+    scene = sr.Scene(shape)
+    scene.save(tmp_path / "s.toml")
+    text = (tmp_path / "s.toml").read_text()
+    assert 'path = "art/m.png"' in text and "width = 3" in text
+    back = sr.load(tmp_path / "s.toml")
+    p = np.random.default_rng(3).uniform(-2, 2, (200, 3))
+    np.testing.assert_array_equal(back.shape.eval(p), shape.eval(p))
+    # Saved again elsewhere, the loaded description names the same file.
+    (tmp_path / "out").mkdir()
+    back.save(tmp_path / "out" / "t.toml")
+    again = sr.load(tmp_path / "out" / "t.toml", allow_paths=[tmp_path / "art"])
+    np.testing.assert_array_equal(again.shape.eval(p), shape.eval(p))
+    # A mask made from an array names no file.
+    with pytest.raises(sr.SceneError, match="made from values"):
+        sr.Scene(sr.image(rows >= 128, width=3)).save(tmp_path / "a.toml")

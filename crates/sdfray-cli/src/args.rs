@@ -91,7 +91,11 @@ fn parse_numbers<const N: usize>(s: &str, count: &str, form: &str) -> Result<[f3
 }
 
 /// Parses `X0,Y0,X1,Y1`: four finite numbers.
-pub fn parse_rect(s: &str) -> Result<[f32; 4], String> {
+pub fn parse_planar_colors(s: &str) -> Result<sdfray_render::PlanarColors, String> {
+    sdfray_render::PlanarColors::from_name(s)
+}
+
+fn parse_rect(s: &str) -> Result<[f32; 4], String> {
     let v = parse_numbers::<4>(s, "four", "X0,Y0,X1,Y1")?;
     if !(v[0] < v[2] && v[1] < v[3]) {
         return Err(format!("expected X0 < X1 and Y0 < Y1, got `{s}`"));
@@ -331,6 +335,12 @@ pub struct RenderArgs {
     /// larger side.
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_rect, allow_hyphen_values = true)]
     pub bounds_2d: Option<[f32; 4]>,
+    /// The colours of a 2D image: `signed` (warm outside, cool inside),
+    /// `viridis` or `turbo` (the field from −m to m, m its largest
+    /// magnitude in the image, through the map). Default: the scene's
+    /// `colormap_2d` setting, else `signed`.
+    #[arg(long, value_name = "NAME", value_parser = parse_planar_colors)]
+    pub colormap_2d: Option<sdfray_render::PlanarColors>,
     /// Render a turntable of N frames instead of one image: the camera turns
     /// about its look-at point and its up vector (see --orbit). Every output
     /// is named with the frame's number (`out.png` → `out_0000.png`, ...),

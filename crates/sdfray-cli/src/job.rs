@@ -149,6 +149,8 @@ pub struct Job {
     pub view: Option<sdfray_scene::View>,
     /// The scene's (or `--set`'s) `bounds_2d` setting, if any.
     pub bounds_2d: Option<[f32; 4]>,
+    /// The scene's (or `--set`'s) `colormap_2d` setting, if any.
+    pub colormap_2d: Option<sdfray_render::PlanarColors>,
 }
 
 /// Combines scene and flags; `method` overrides the tracer.
@@ -211,6 +213,13 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
         device: args.device,
         view,
         bounds_2d: render.bounds_2d,
+        colormap_2d: render
+            .colormap_2d
+            .as_ref()
+            .map(|_| render.planar_colors())
+            .transpose()
+            .map_err(anyhow::Error::msg)
+            .with_context(context)?,
     })
 }
 

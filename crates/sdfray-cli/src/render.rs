@@ -56,12 +56,13 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if view.is_2d(scene.shape.is_planar()) {
         return render_2d(args, &scene, &job, &output);
     }
-    if args.bounds_2d.is_some() || job.bounds_2d.is_some() {
-        let given = if args.bounds_2d.is_some() {
-            "--bounds-2d"
-        } else {
-            "the `bounds_2d` setting"
-        };
+    let flat_only = [
+        (args.bounds_2d.is_some(), "--bounds-2d"),
+        (args.colormap_2d.is_some(), "--colormap-2d"),
+        (job.bounds_2d.is_some(), "the `bounds_2d` setting"),
+        (job.colormap_2d.is_some(), "the `colormap_2d` setting"),
+    ];
+    if let Some((_, given)) = flat_only.iter().find(|(set, _)| *set) {
         anyhow::bail!(
             "{}: {given} is the view of a 2D image, and this one is 3D (--view 2d, or `view = \"2d\"`, draws a 2D shape's field)",
             scene.file
@@ -203,9 +204,15 @@ fn render_2d(
         }
         .with_aspect(job.options.width, job.options.height)
     });
-    let image =
-        sdfray_render::render_planar(&scene.shape, job.options.width, job.options.height, view)
-            .with_context(|| scene.file.clone())?;
+    let colors = args.colormap_2d.or(job.colormap_2d).unwrap_or_default();
+    let image = sdfray_render::render_planar(
+        &scene.shape,
+        job.options.width,
+        job.options.height,
+        view,
+        colors,
+    )
+    .with_context(|| scene.file.clone())?;
     sdfray_render::output::write_png(output, &image.canvas)?;
     let v = image.view;
     println!(

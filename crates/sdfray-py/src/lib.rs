@@ -54,6 +54,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(moon, m)?)?;
     m.add_function(wrap_pyfunction!(heart, m)?)?;
     m.add_function(wrap_pyfunction!(egg, m)?)?;
+    m.add_function(wrap_pyfunction!(horseshoe, m)?)?;
+    m.add_function(wrap_pyfunction!(rounded_cross, m)?)?;
+    m.add_function(wrap_pyfunction!(hexagram, m)?)?;
+    m.add_function(wrap_pyfunction!(quadratic_bezier, m)?)?;
     m.add_function(wrap_pyfunction!(regular_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(star, m)?)?;
     m.add_function(wrap_pyfunction!(cross, m)?)?;

@@ -343,6 +343,27 @@ pub fn egg(bottom: f32, top: f32) -> Made {
     made(Shape::egg(bottom, top))
 }
 #[pyfunction]
+pub fn horseshoe(radius: f32, angle: f32, length: f32, thickness: f32) -> Made {
+    made(Shape::horseshoe(radius, angle, length, thickness))
+}
+#[pyfunction]
+pub fn rounded_cross(width: f32, height: f32) -> Made {
+    made(Shape::rounded_cross(width, height))
+}
+#[pyfunction]
+pub fn hexagram(radius: f32) -> Made {
+    made(Shape::hexagram(radius))
+}
+#[pyfunction]
+pub fn quadratic_bezier(a: [f32; 2], b: [f32; 2], c: [f32; 2], thickness: f32) -> Made {
+    made(Shape::quadratic_bezier(
+        glam::Vec2::from(a),
+        glam::Vec2::from(b),
+        glam::Vec2::from(c),
+        thickness,
+    ))
+}
+#[pyfunction]
 pub fn regular_polygon(sides: u32, radius: f32) -> Made {
     made(Shape::regular_polygon(sides, radius))
 }

@@ -272,14 +272,20 @@ pub fn render<'py>(
 /// `rgb` `(H, W, 3)` uint8, `distance` `(H, W)` float32, the `view`
 /// `(x0, y0, x1, y1)` it shows and the `band` spacing.
 #[pyfunction]
-#[pyo3(signature = (shape, width, height, bounds=None))]
+#[pyo3(signature = (shape, width, height, bounds=None, colormap=None))]
 pub fn render_2d<'py>(
     py: Python<'py>,
     shape: &NativeShape,
     width: u32,
     height: u32,
     bounds: Option<[f32; 4]>,
+    colormap: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let colors = colormap
+        .map(sdfray_render::PlanarColors::from_name)
+        .transpose()
+        .map_err(invalid)?
+        .unwrap_or_default();
     let view = bounds.map(|[x0, y0, x1, y1]| sdfray_render::PlanarView {
         min: glam::Vec2::new(x0, y0),
         max: glam::Vec2::new(x1, y1),
@@ -289,7 +295,7 @@ pub fn render_2d<'py>(
     }
     let view = view.map(|v| v.with_aspect(width, height));
     let image = py
-        .detach(|| sdfray_render::render_planar(&shape.shape, width, height, view))
+        .detach(|| sdfray_render::render_planar(&shape.shape, width, height, view, colors))
         .map_err(render_error)?;
     let (h, w) = (height as usize, width as usize);
     let rgb: Vec<u8> = image.canvas.pixels.iter().flatten().copied().collect();

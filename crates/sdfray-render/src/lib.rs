@@ -49,7 +49,7 @@ mod stats;
 pub use canvas::Canvas;
 pub use colormap::ColorMap;
 pub use materials::{ColorParts, MAX_COLOR_PARTS};
-pub use planar::{render_planar, PlanarImage, PlanarView};
+pub use planar::{render_planar, PlanarColors, PlanarImage, PlanarView};
 pub use render::{render, render_with_progress, render_with_tracer, ExternalTrace, ImageTracer};
 pub use stats::{Counter, PruneReport, SettingsUsed, Stats};
 

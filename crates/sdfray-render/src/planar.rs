@@ -9,7 +9,7 @@
 //! distance, with the zero contour drawn white about one and a half pixels
 //! wide. It does not trace, shade or light anything.
 
-use crate::{check_size, Canvas, RenderError};
+use crate::{check_size, Canvas, ColorMap, RenderError};
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use sdfray_eval::BatchEvaluator;
@@ -113,6 +113,38 @@ pub const INSIDE: Vec3 = Vec3::new(0.40, 0.65, 0.90);
 /// Colour of the zero contour.
 pub const CONTOUR: Vec3 = Vec3::ONE;
 
+/// How a 2D image colours the field (the `colormap_2d` setting).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PlanarColors {
+    /// [`OUTSIDE`] and [`INSIDE`], darker towards the boundary (`"signed"`).
+    #[default]
+    Signed,
+    /// The field's range over the image, `−m … m` with `m` the largest
+    /// `|d|`, through a colour map (`"viridis"`, `"turbo"`): the zero
+    /// contour falls mid-map.
+    Map(ColorMap),
+}
+
+impl PlanarColors {
+    /// Every name [`PlanarColors::from_name`] takes.
+    pub const NAMES: [&'static str; 3] = ["signed", "viridis", "turbo"];
+
+    /// The colours of a name, or why it is none.
+    pub fn from_name(name: &str) -> Result<PlanarColors, String> {
+        match name {
+            "signed" => Ok(PlanarColors::Signed),
+            other => ColorMap::from_name(other)
+                .map(PlanarColors::Map)
+                .ok_or_else(|| {
+                    format!(
+                        "`colormap_2d` = {other:?} is not a 2D colour map: expected one of {}",
+                        PlanarColors::NAMES.map(|n| format!("{n:?}")).join(", ")
+                    )
+                }),
+        }
+    }
+}
+
 /// The colour of field value `d` where one pixel is `pixel` world units
 /// wide and the bands are `band` apart: the side's colour, darker near the
 /// boundary, a dark line every `band` (the contours `d = k·band`), and the
@@ -123,8 +155,24 @@ pub fn distance_color(d: f32, pixel: f32, band: f32) -> [u8; 3] {
         return [255, 0, 255];
     }
     let base = if d > 0.0 { OUTSIDE } else { INSIDE };
+    let c = base * (1.0 - 0.5 * (-4.0 * d.abs() / band).exp());
+    lines(c, d, pixel, band)
+}
+
+/// [`distance_color`] with `map` in place of the sides' colours: `d`'s
+/// place in `−m … m` through the map, the same band lines and contour.
+#[must_use]
+pub fn mapped_distance_color(d: f32, m: f32, map: ColorMap, pixel: f32, band: f32) -> [u8; 3] {
+    if d.is_nan() {
+        return [255, 0, 255];
+    }
+    let t = if m > 0.0 { 0.5 + 0.5 * d / m } else { 0.5 };
+    lines(Vec3::from(map.eval(t)), d, pixel, band)
+}
+
+/// `c` with a dark line every `band` of `|d|` and the zero contour in white.
+fn lines(mut c: Vec3, d: f32, pixel: f32, band: f32) -> [u8; 3] {
     let a = d.abs();
-    let mut c = base * (1.0 - 0.5 * (-4.0 * a / band).exp());
     // Distance to the nearest band line, in pixels.
     let phase = (a / band).fract();
     let off = phase.min(1.0 - phase) * band / pixel;
@@ -142,7 +190,8 @@ fn smoothstep(e0: f32, e1: f32, x: f32) -> f32 {
 
 /// Renders 2D `shape` over `view` (default [`PlanarView::fit`]) into a
 /// `width × height` distance colour map. The bands are a "round" step
-/// (1, 2 or 5 times a power of ten) near a twentieth of the view's width.
+/// (1, 2 or 5 times a power of ten) near a twentieth of the view's width;
+/// `colors` chooses the palette.
 ///
 /// Refuses shapes that depend on z ([`Shape::is_planar`] false): their z = 0
 /// section is not what a 3D render of them shows, so it says so instead.
@@ -151,6 +200,7 @@ pub fn render_planar(
     width: u32,
     height: u32,
     view: Option<PlanarView>,
+    colors: PlanarColors,
 ) -> Result<PlanarImage, RenderError> {
     check_size(width, height)?;
     if !shape.is_planar() {
@@ -191,8 +241,15 @@ pub fn render_planar(
     let pixel = (view.max.x - view.min.x) / width as f32;
     let band = round_step((view.max.x - view.min.x) / 20.0);
     let mut canvas = Canvas::new(width, height, [0, 0, 0]);
+    let m = distance
+        .iter()
+        .filter(|d| d.is_finite())
+        .fold(0.0f32, |m, d| m.max(d.abs()));
     for (px, &d) in canvas.pixels.iter_mut().zip(&distance) {
-        *px = distance_color(d, pixel, band);
+        *px = match colors {
+            PlanarColors::Signed => distance_color(d, pixel, band),
+            PlanarColors::Map(map) => mapped_distance_color(d, m, map, pixel, band),
+        };
     }
     Ok(PlanarImage {
         view,
@@ -219,7 +276,7 @@ mod tests {
     #[test]
     fn a_circle_is_coloured_by_the_sign_of_its_distance() {
         let circle = Shape::infinite_cylinder(1.0).unwrap();
-        let img = render_planar(&circle, 64, 48, None).unwrap();
+        let img = render_planar(&circle, 64, 48, None, PlanarColors::Signed).unwrap();
         // The fitted view holds the box grown by 10 % of its side (0.2 on each
         // edge) and has the image's aspect.
         assert!((img.view.max.y - 1.2).abs() < 1e-5, "{:?}", img.view);
@@ -248,14 +305,46 @@ mod tests {
     #[test]
     fn three_dimensional_shapes_and_bad_views_are_refused() {
         let sphere = Shape::sphere(1.0).unwrap();
-        assert!(render_planar(&sphere, 8, 8, None).is_err());
+        assert!(render_planar(&sphere, 8, 8, None, PlanarColors::Signed).is_err());
         let circle = Shape::infinite_cylinder(1.0).unwrap();
         let flat = PlanarView {
             min: Vec2::new(0.0, 1.0),
             max: Vec2::new(1.0, 1.0),
         };
-        assert!(render_planar(&circle, 8, 8, Some(flat)).is_err());
-        assert!(render_planar(&circle, 0, 8, None).is_err());
+        assert!(render_planar(&circle, 8, 8, Some(flat), PlanarColors::Signed).is_err());
+        assert!(render_planar(&circle, 0, 8, None, PlanarColors::Signed).is_err());
+    }
+
+    #[test]
+    fn colour_maps_place_the_field_in_its_range() {
+        let circle = Shape::infinite_cylinder(1.0).unwrap();
+        let img = render_planar(&circle, 40, 40, None, PlanarColors::Map(ColorMap::Turbo)).unwrap();
+        let m = img.distance.iter().fold(0.0f32, |m, d| m.max(d.abs()));
+        let pixel = (img.view.max.x - img.view.min.x) / 40.0;
+        for (k, &d) in img.distance.iter().enumerate() {
+            let c = img.canvas.pixels[k];
+            let phase = (d.abs() / img.band).fract();
+            let off = phase.min(1.0 - phase) * img.band / pixel;
+            if d.abs() > 2.0 * pixel && off > 1.5 {
+                // Away from the lines: the map's colour at d's place in −m … m.
+                let want = ColorMap::Turbo.eval(0.5 + 0.5 * d / m);
+                for (got, want) in c.iter().zip(want) {
+                    assert!(
+                        (f32::from(*got) / 255.0 - want).abs() < 0.003,
+                        "{c:?} vs {want:?}"
+                    );
+                }
+            } else if d.abs() < 0.5 * pixel {
+                assert_eq!(c, [255, 255, 255]);
+            }
+        }
+        assert_eq!(PlanarColors::from_name("signed"), Ok(PlanarColors::Signed));
+        assert_eq!(
+            PlanarColors::from_name("viridis"),
+            Ok(PlanarColors::Map(ColorMap::Viridis))
+        );
+        let e = PlanarColors::from_name("jet").unwrap_err();
+        assert!(e.contains("colormap_2d") && e.contains("\"turbo\""), "{e}");
     }
 
     #[test]

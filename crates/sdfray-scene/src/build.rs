@@ -274,8 +274,17 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
                 }
             };
             let (bytes, name) = read_image(ctx, path, file)?;
-            sdfray_shape::image::ImageField::from_png(&bytes, &name, size, *threshold, *invert)
-                .map(Shape::image)
+            sdfray_shape::image::ImageField::from_png(&bytes, &name, size, *threshold, *invert).map(
+                |field| {
+                    let path = std::path::absolute(&name).unwrap_or_else(|_| name.clone().into());
+                    Shape::image(field.with_origin(sdfray_shape::image::ImageOrigin {
+                        path,
+                        size,
+                        threshold: *threshold,
+                        invert: *invert,
+                    }))
+                },
+            )
         }
         ShapeDesc::Slab {
             x0,

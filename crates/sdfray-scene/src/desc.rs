@@ -622,7 +622,8 @@ macro_rules! shape_desc {
             /// an intersection of planes, `orient` a rotation,
             /// `circular_array` a union of rotated copies, `text` an outline,
             /// `line` a plane, and the polygon shapes (`regular_polygon`,
-            /// `star`, `cross`, `trapezoid`, `parallelogram`) polygons.
+            /// `star`, `hexagram`, `cross`, `trapezoid`, `parallelogram`)
+            /// polygons.
             pub const EXPANDED: &'static [&'static str] = &[
                 "dilate",
                 "slab",
@@ -632,6 +633,7 @@ macro_rules! shape_desc {
                 "line",
                 "regular_polygon",
                 "star",
+                "hexagram",
                 "cross",
                 "trapezoid",
                 "parallelogram",

@@ -71,19 +71,31 @@ impl ShapeDesc {
                  use, above the limit of {MAX_NODES}"
             )));
         }
-        let ctx = Ctx { file };
+        let ctx = Ctx {
+            file,
+            folders: Default::default(),
+        };
         let stack_depth = depth.min(MAX_DEPTH + 1);
         let desc = with_stack_for(stack_depth, || describe_node(shape, &ctx, "shape", 1))
             .map_err(invalid)??;
-        // Check that the description reads back (it holds no `vm` nodes, so
-        // the folder does not matter).
-        desc.build_named(Path::new("."), file)?;
+        // Check that the description reads back (it holds no `vm` nodes;
+        // its `image` nodes name their files by absolute paths, allowed
+        // here).
+        desc.build_allowing(
+            Path::new("."),
+            file,
+            &ctx.folders
+                .into_inner()
+                .unwrap_or_else(std::sync::PoisonError::into_inner),
+        )?;
         Ok(desc)
     }
 }
 
 struct Ctx<'a> {
     file: &'a str,
+    /// The folders of the image files written.
+    folders: std::sync::Mutex<Vec<std::path::PathBuf>>,
 }
 
 impl Ctx<'_> {
@@ -611,14 +623,36 @@ fn describe_node(
                 color,
             }
         }
-        Node::Image(_) => {
-            return Err(ctx.unwritable(
-                path,
-                "image",
-                "image nodes cannot be written back to a scene file (the shape keeps the \
-                 distance grid, not the picture's path)"
-                    .into(),
-            ))
+        Node::Image(field) => {
+            let Some(origin) = field.origin() else {
+                return Err(ctx.unwritable(
+                    path,
+                    "image",
+                    format!(
+                        "the mask was made from values ({}), not read from a PNG file, so a \
+                         scene file cannot name it: write it to a PNG (sr.write_png) and make \
+                         the shape with image(path)",
+                        field.source()
+                    ),
+                ));
+            };
+            let folder = origin.path.parent().unwrap_or(Path::new("/"));
+            ctx.folders
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .push(folder.to_path_buf());
+            let (width, height) = match origin.size {
+                sdfray_shape::image::ImageSize::Width(w) => (Some(w), None),
+                sdfray_shape::image::ImageSize::Height(h) => (None, Some(h)),
+            };
+            ShapeDesc::Image {
+                path: origin.path.display().to_string(),
+                width,
+                height,
+                threshold: origin.threshold,
+                invert: origin.invert,
+                color,
+            }
         }
         Node::Grid(_) => {
             return Err(ctx.unwritable(

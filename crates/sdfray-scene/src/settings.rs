@@ -418,6 +418,12 @@ settings! {
     /// (widened about its centre to the image's aspect); default none: the
     /// shape's 2D box grown by 10 % of its larger side.
     bounds_2d: image opt [f32; 4] = None;
+    /// The colours of a 2D image: `"signed"` (warm outside, cool inside,
+    /// darker towards the boundary), `"viridis"` or `"turbo"` (the field
+    /// from −m to m, m its largest magnitude in the image, through the
+    /// map); band lines and the white zero contour over either. Default
+    /// none: `"signed"`.
+    colormap_2d: image opt String = None;
     /// Strength of the sky light; default 0.35.
     ambient: image set f32 = Shading::default().ambient;
     /// Strength of the highlight; default 0.25.
@@ -566,6 +572,7 @@ impl RenderSettings {
     /// scene's), every setting checked.
     pub fn options(&self) -> Result<RenderOptions, String> {
         self.view_name()?;
+        self.planar_colors()?;
         sdfray_render::check_size(self.width, self.height).map_err(|e| e.to_string())?;
         sdfray_render::check_spp(self.width, self.height, self.spp).map_err(|e| e.to_string())?;
         let mut options = RenderOptions::new(self.width, self.height);
@@ -626,6 +633,15 @@ impl View {
 }
 
 impl RenderSettings {
+    /// The `colormap_2d` setting (`"signed"` when not set), or why the name
+    /// is none.
+    pub fn planar_colors(&self) -> Result<sdfray_render::PlanarColors, String> {
+        self.colormap_2d.as_deref().map_or(
+            Ok(sdfray_render::PlanarColors::Signed),
+            sdfray_render::PlanarColors::from_name,
+        )
+    }
+
     /// The `view` setting (`None` when not set), or why the name is none.
     pub fn view_name(&self) -> Result<Option<View>, String> {
         self.view.as_deref().map(View::from_name).transpose()
@@ -654,6 +670,18 @@ mod tests {
         s.view = Some("flat".into());
         let err = s.options().unwrap_err();
         assert!(err.contains("`view` = \"flat\" is not a view"), "{err}");
+        s.view = None;
+        d.set("colormap_2d", &Value::Text("turbo".into())).unwrap();
+        s.apply(&d);
+        assert_eq!(
+            s.planar_colors(),
+            Ok(sdfray_render::PlanarColors::Map(
+                sdfray_render::ColorMap::Turbo
+            ))
+        );
+        s.colormap_2d = Some("jet".into());
+        let err = s.options().unwrap_err();
+        assert!(err.contains("`colormap_2d` = \"jet\""), "{err}");
     }
 
     #[test]
@@ -673,6 +701,7 @@ mod tests {
             up: Some("z".into()),
             view: Some("2d".into()),
             bounds_2d: Some([-1.0, -1.0, 1.0, 1.0]),
+            colormap_2d: Some("viridis".into()),
             ..RenderSettings::default()
         };
         let json = serde_json::to_value(full.to_desc()).unwrap();

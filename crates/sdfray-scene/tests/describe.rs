@@ -429,6 +429,18 @@ fn every_node() -> Vec<(&'static str, Shape)> {
         ("moon", Shape::moon(1.0, 0.8, 0.5).unwrap()),
         ("heart", Shape::heart(1.2).unwrap()),
         ("egg", Shape::egg(1.0, 0.2).unwrap()),
+        ("horseshoe", Shape::horseshoe(1.0, 120.0, 0.5, 0.2).unwrap()),
+        ("rounded_cross", Shape::rounded_cross(1.0, 1.6).unwrap()),
+        (
+            "quadratic_bezier",
+            Shape::quadratic_bezier(
+                glam::Vec2::new(-1.0, 0.0),
+                glam::Vec2::new(0.0, 1.0),
+                glam::Vec2::new(1.0, 0.2),
+                0.1,
+            )
+            .unwrap(),
+        ),
         (
             "line",
             Shape::line(glam::Vec2::new(1.0, 1.0), glam::Vec2::new(0.0, 0.5)).unwrap(),

@@ -160,6 +160,12 @@ fn every_node_json(vm_path: &str) -> String {
         r#"{"type": "cross", "length": 2, "thickness": 0.5}"#.into(),
         r#"{"type": "trapezoid", "bottom": 1, "top": 0.5, "height": 1}"#.into(),
         r#"{"type": "parallelogram", "width": 1, "height": 0.5, "skew": 0.2}"#.into(),
+        r#"{"type": "horseshoe", "radius": 1, "angle": 120, "length": 0.5, "thickness": 0.2}"#
+            .into(),
+        r#"{"type": "rounded_cross", "width": 2, "height": 1}"#.into(),
+        r#"{"type": "quadratic_bezier", "a": [-1, 0], "b": [0, 1], "c": [1, 0], "thickness": 0.1}"#
+            .into(),
+        r#"{"type": "hexagram", "radius": 1}"#.into(),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -240,6 +246,10 @@ const EVERY_KIND: &[&str] = &[
     "polygon",
     "polygon",
     "polygon",
+    "polygon",
+    "horseshoe",
+    "rounded_cross",
+    "quadratic_bezier",
     "polygon",
 ];
 

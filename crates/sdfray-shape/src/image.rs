@@ -44,6 +44,20 @@ pub struct ImageField {
     values: Vec<f32>,
     /// What the mask came from, for descriptions (`"mask.png"`).
     source: String,
+    /// The file and settings it was read with, when it was read from one
+    /// (what a scene file's `image` node writes).
+    origin: Option<ImageOrigin>,
+}
+
+/// The PNG file an [`ImageField`] was read from and how: what a scene
+/// file's `image` node says, so the field can be written back as one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImageOrigin {
+    /// The file, absolute.
+    pub path: std::path::PathBuf,
+    pub size: ImageSize,
+    pub threshold: f32,
+    pub invert: bool,
 }
 
 /// How big an image is in the world: give its width or its height (the
@@ -112,6 +126,7 @@ impl ImageField {
             pixel,
             values,
             source: source.to_string(),
+            origin: None,
         })
     }
 
@@ -214,7 +229,29 @@ impl ImageField {
                 path.display()
             ))
         })?;
-        ImageField::from_png(&bytes, &path.display().to_string(), size, threshold, invert)
+        let field =
+            ImageField::from_png(&bytes, &path.display().to_string(), size, threshold, invert)?;
+        let path = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        Ok(field.with_origin(ImageOrigin {
+            path,
+            size,
+            threshold,
+            invert,
+        }))
+    }
+
+    /// The field, marked as read from `origin` (see [`ImageField::origin`]).
+    #[must_use]
+    pub fn with_origin(mut self, origin: ImageOrigin) -> ImageField {
+        self.origin = Some(origin);
+        self
+    }
+
+    /// The file and settings the mask was read with; `None` for masks made
+    /// from values (a numpy array), which no scene file can name.
+    #[must_use]
+    pub fn origin(&self) -> Option<&ImageOrigin> {
+        self.origin.as_ref()
     }
 
     /// Pixels across and down.
@@ -265,6 +302,7 @@ impl ImageField {
             pixel,
             values,
             source,
+            origin: None,
         })
     }
 

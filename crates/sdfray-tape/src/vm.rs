@@ -7,8 +7,14 @@
 //! the fused primitives (spheres, boxes, cones, ...) come out as the very
 //! arithmetic every evaluator runs, and the two cannot drift apart.
 //! Comparisons become Fidget's `compare` (−1, 0 or 1) with `max`, `neg`
-//! and `not`; `select` becomes `b + (a < b)·(then − b)` arithmetic (the same
-//! value wherever both branches are finite). `pow` and `mod` are written as
+//! and `not`; a choice `a < b ? then : otherwise` becomes `min` and `max`
+//! against ±`f32::MAX` masks made from the comparison, which give the
+//! chosen branch exactly wherever both are finite. Where a branch is
+//! infinite or NaN (only where a fused primitive's coordinates are, or
+//! overflow when squared: beyond about 1.8e19) the clauses differ from the
+//! tape: a chosen ±∞ comes out as ±`f32::MAX`, and NaN branches are not
+//! carried through; `.vm` has no infinite constants or choice opcode that
+//! would carry them. `pow` and `mod` are written as
 //! sdfray's own opcodes of those names (Fidget has neither). Soft objects,
 //! sampled grids and image masks have no clause form: writing them is an
 //! error naming them.
@@ -177,8 +183,16 @@ impl Real for Sym {
     fn not(self) -> Sym {
         op("not", &[self])
     }
+    /// Chosen by `min` and `max` against masks of ±`f32::MAX` (`m = (2c −
+    /// 1)·MAX`, `c = a < b`): `max(min(then, m), min(otherwise, −m))` is
+    /// `then` or `otherwise` exactly for every finite value, where the
+    /// arithmetic `otherwise + c·(then − otherwise)` rounds (to 0 for
+    /// `then = 1`, `otherwise = 1e8`) and is NaN for an infinite branch
+    /// not taken.
     fn select_lt(a: Sym, b: Sym, then: Sym, otherwise: Sym) -> Sym {
-        otherwise + a.lt(b) * (then - otherwise)
+        let c = a.lt(b);
+        let mask = (c + c - Sym::konst(1.0)) * Sym::konst(f32::MAX);
+        then.min(mask).max(otherwise.min(-mask))
     }
     fn blobs(_set: &BlobSet, _x: Sym, _y: Sym, _z: Sym) -> Sym {
         refuse("soft objects (blobs)")

@@ -360,3 +360,70 @@ width = 3
     .unwrap_err();
     assert!(e.to_string().contains("not both"), "{e}");
 }
+
+#[test]
+fn image_nodes_are_written_back_with_their_file() {
+    let dir = tempfile::tempdir().unwrap();
+    write_png(&dir.path().join("m.png"), 6, 5, |x, y| {
+        if (1..5).contains(&x) && (2..4).contains(&y) {
+            [0, 255]
+        } else {
+            [255, 255]
+        }
+    });
+    let text = "[shape]\ntype = \"translate\"\noffset = [0.5, 0, 0]\n[shape.shape]\ntype = \"image\"\npath = \"m.png\"\nheight = 2\nthreshold = 0.4\ninvert = true\n";
+    let scene = sdfray_scene::load_str(text, sdfray_scene::Format::Toml, dir.path()).unwrap();
+    // Read directly too: both remember the file and how it was read.
+    let direct =
+        ImageField::read(&dir.path().join("m.png"), ImageSize::Height(2.0), 0.4, true).unwrap();
+    let origin = direct.origin().unwrap();
+    assert!(origin.path.is_absolute() && origin.path.ends_with("m.png"));
+    for shape in [
+        scene.shape.clone(),
+        Shape::image(direct.clone())
+            .translate(Vec3::new(0.5, 0.0, 0.0))
+            .unwrap(),
+    ] {
+        let desc = sdfray_scene::ShapeDesc::describe(&shape).unwrap();
+        let written = sdfray_scene::SceneFile::new(desc).to_toml_string().unwrap();
+        assert!(
+            written.contains("invert = true") && written.contains("height = 2"),
+            "{written}"
+        );
+        // Read back from elsewhere (the file named by its absolute path,
+        // so its folder must be allowed).
+        let elsewhere = tempfile::tempdir().unwrap();
+        let refused =
+            sdfray_scene::load_str(&written, sdfray_scene::Format::Toml, elsewhere.path());
+        assert!(refused.is_err());
+        let back = sdfray_scene::load_str_allowing(
+            &written,
+            sdfray_scene::Format::Toml,
+            elsewhere.path(),
+            &[dir.path().to_path_buf()],
+        )
+        .unwrap();
+        let (t0, t1) = (Tape::new(&shape).unwrap(), Tape::new(&back.shape).unwrap());
+        let (mut e0, mut e1) = (ScalarEvaluator::new(&t0), ScalarEvaluator::new(&t1));
+        for p in [
+            Vec3::new(0.3, -0.2, 5.0),
+            Vec3::new(1.9, 0.7, 0.0),
+            Vec3::ZERO,
+        ] {
+            assert_eq!(
+                e0.eval(p.x, p.y, p.z).to_bits(),
+                e1.eval(p.x, p.y, p.z).to_bits()
+            );
+        }
+    }
+    // A mask made from values names no file: refused, saying so.
+    let mask =
+        ImageField::from_mask(&[true, false, true, true], 2, 2, 0.5, "a numpy array").unwrap();
+    let e = sdfray_scene::ShapeDesc::describe(&Shape::image(mask))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("made from values") && e.contains("a numpy array"),
+        "{e}"
+    );
+}

@@ -692,13 +692,28 @@ fn vm_export_reads_back_to_the_same_field() {
     let back = sdfray_shape::vm::parse(&text, "export.vm").unwrap();
     let (mut f, mut g) = (eval(&shape), eval(&back));
     let mut rng = Rng(99);
-    for _ in 0..3000 {
-        let p = rng.point(2.5);
+    for i in 0..3000 {
+        // Far points too, where the primitives choose between values of
+        // very different size (an arithmetic choice would round them away).
+        let p = rng.point(2.5) * if i % 10 == 0 { 1e6 } else { 1.0 };
         let (a, b) = (f(p), g(p));
         assert!(
             (a - b).abs() <= 1e-5 * (1.0 + a.abs()),
             "at {p}: {a} vs read back {b}"
         );
+    }
+    // The choices themselves: an octahedron far along x chooses between
+    // coordinates 1e8 and 1 apart.
+    let oct = Shape::octahedron(0.5).unwrap();
+    let text = sdfray_tape::vm::write(&Tape::new(&oct).unwrap(), "octahedron").unwrap();
+    let back = sdfray_shape::vm::parse(&text, "oct.vm").unwrap();
+    let (mut f, mut g) = (eval(&oct), eval(&back));
+    for p in [
+        DVec3::new(1e8, 1.0, 0.5),
+        DVec3::new(0.25, 3e7, -1.0),
+        DVec3::new(0.1, 0.2, 0.15),
+    ] {
+        assert_eq!(f(p), g(p), "octahedron at {p}");
     }
     // Only the opcodes of Fidget's set, and sdfray's pow and mod.
     let fidget = [
