@@ -210,6 +210,23 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
         } => Shape::moon(*radius, *cut, *distance),
         ShapeDesc::Heart { height, .. } => Shape::heart(*height),
         ShapeDesc::Egg { bottom, top, .. } => Shape::egg(*bottom, *top),
+        ShapeDesc::Horseshoe {
+            radius,
+            angle,
+            length,
+            thickness,
+            ..
+        } => Shape::horseshoe(*radius, *angle, *length, *thickness),
+        ShapeDesc::RoundedCross { width, height, .. } => Shape::rounded_cross(*width, *height),
+        ShapeDesc::QuadraticBezier {
+            a, b, c, thickness, ..
+        } => Shape::quadratic_bezier(
+            glam::Vec2::from(*a),
+            glam::Vec2::from(*b),
+            glam::Vec2::from(*c),
+            *thickness,
+        ),
+        ShapeDesc::Hexagram { radius, .. } => Shape::hexagram(*radius),
         ShapeDesc::RegularPolygon { sides, radius, .. } => {
             Shape::regular_polygon(*sides, *radius)
         }
@@ -257,8 +274,17 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
                 }
             };
             let (bytes, name) = read_image(ctx, path, file)?;
-            sdfray_shape::image::ImageField::from_png(&bytes, &name, size, *threshold, *invert)
-                .map(Shape::image)
+            sdfray_shape::image::ImageField::from_png(&bytes, &name, size, *threshold, *invert).map(
+                |field| {
+                    let path = std::path::absolute(&name).unwrap_or_else(|_| name.clone().into());
+                    Shape::image(field.with_origin(sdfray_shape::image::ImageOrigin {
+                        path,
+                        size,
+                        threshold: *threshold,
+                        invert: *invert,
+                    }))
+                },
+            )
         }
         ShapeDesc::Slab {
             x0,
