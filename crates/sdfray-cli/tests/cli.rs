@@ -551,24 +551,16 @@ fn bench_on_the_gpu_times_what_it_runs_and_names_what_it_refuses() {
             )
         })
         .collect();
-    // Blob sets are traced, except where the driver's loop cap (llvmpipe)
-    // could cut their rays short: then they are listed as refused, naming it.
-    let blobs: Vec<&str> = ["march-bisect", "segment"]
-        .into_iter()
-        .filter(|m| !names.contains(&format!("blobs-1001 {m}")))
-        .collect();
-    for method in &blobs {
-        assert!(
-            stderr(&o).contains(&format!("not on the GPU: blobs-1001 {method}: "))
-                && stderr(&o).contains("ends shader loops after 65535 iterations"),
-            "{}",
-            stderr(&o)
-        );
-    }
-    let names: Vec<&String> = names.iter().filter(|n| n.starts_with("grazing")).collect();
+    // The blob set too: on a driver with a loop cap (llvmpipe), in several
+    // dispatches.
     assert_eq!(
         names,
-        ["grazing-plane march-bisect", "grazing-plane segment"],
+        [
+            "grazing-plane march-bisect",
+            "grazing-plane segment",
+            "blobs-1001 march-bisect",
+            "blobs-1001 segment"
+        ],
         "{names:?}"
     );
     for r in records {
@@ -579,6 +571,26 @@ fn bench_on_the_gpu_times_what_it_runs_and_names_what_it_refuses() {
         assert!(r["trace_ms"].as_f64().unwrap() > 0.0, "{r}");
         assert!(r["agreement"].as_f64().unwrap() >= 0.9, "{r}");
     }
+    // What the GPU does not run is named; with nothing left, exit code 1.
+    let o = sdfray(&[
+        "bench",
+        "--device",
+        "gpu",
+        "--size",
+        "8",
+        "--scenes",
+        "colonnade",
+        "--methods",
+        "sphere",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("nothing to bench on the GPU")
+            && stderr(&o).contains("colonnade sphere: ")
+            && stderr(&o).contains("no finite global Lipschitz bound"),
+        "{}",
+        stderr(&o)
+    );
     let o = sdfray(&["bench", "--scenes", "nowhere"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("no scene `nowhere`"), "{}", stderr(&o));

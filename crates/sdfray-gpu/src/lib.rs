@@ -52,8 +52,8 @@ pub use device::{AdapterInfo, Gpu, GpuError, LLVMPIPE_LOOP_CAP};
 pub use lower::{Lang, LowerError};
 pub use render::check_render;
 pub use tracer::{
-    check_settings, loop_bound, tracer_shader, validate_wgsl, GpuTrace, PreparedTracer,
-    SegmentBound, GPU_METHODS,
+    check_settings, loop_bound, round_bound, rounds_per_dispatch, tracer_shader, validate_wgsl,
+    GpuTrace, PreparedTracer, SegmentBound, GPU_METHODS,
 };
 
 pub use sdfray_tape::Tape;

@@ -1,6 +1,6 @@
 // `march-bisect` on the GPU: fixed steps until the sign changes, then the
 // crossing bisected (a heuristic: features thinner than the step can be
-// jumped). `trace_march_ray` runs the rules of `sdfray-trace`'s
+// jumped). `march_round` runs the rules of `sdfray-trace`'s
 // `march_bisect` and `run_packet_march` (march.rs) one ray at a time, in
 // the same rounds: a ray taking fixed steps evaluates up to MARCH_AHEAD
 // samples at once, passes the positive ones before the far end, hands the
@@ -99,64 +99,62 @@ fn march_bisect(f: f32) -> bool {
     return false;
 }
 
-fn trace_march_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
-    start_ray(origin, dir, t0, t1);
+// One round of a marched ray (see `trace_any` in trace.wgsl): up to
+// MARCH_AHEAD samples. Every ray ends within max_steps + BRACKET_SAMPLES +
+// 1 samples and MARCH_AHEAD - 1 wasted ones; the guard only keeps a bad
+// driver from spinning forever.
+fn march_round() -> bool {
     var ts: array<f32, MARCH_AHEAD>;
     var vs: array<f32, MARCH_AHEAD>;
-    // Every ray ends within max_steps + BRACKET_SAMPLES + 1 samples and
-    // MARCH_AHEAD - 1 wasted ones; the guard only keeps a bad driver from
-    // spinning forever.
-    let guard = params.max_steps + 256u + MARCH_AHEAD;
+    // This round's samples: up to MARCH_AHEAD fixed steps ahead, or one.
+    let ahead = select(1u, MARCH_AHEAD, marching());
+    var t = ray.t;
+    var k = ray.iterations;
+    var c = 0u;
     loop {
-        // This round's samples: up to MARCH_AHEAD fixed steps ahead, or one.
-        let ahead = select(1u, MARCH_AHEAD, marching());
-        var t = ray.t;
-        var k = ray.iterations;
-        var c = 0u;
-        loop {
-            ts[c] = t;
-            vs[c] = sdf_field(ray.origin + ray.dir * t);
-            c += 1u;
-            if (c >= ahead || t >= ray.t_max) {
-                break;
-            }
-            k += 1u;
-            t = march_at(k, ray.step);
-        }
-        // The positive samples before the far end, within the step cap:
-        // each is accepted and followed by one fixed step.
-        var j = 0u;
-        if (marching()) {
-            let cap = max(params.max_steps, 1u) - 1u;
-            let limit = min(max(cap, ray.iterations) - ray.iterations, c);
-            while (j < limit && vs[j] * ray.sign > 0.0 && ts[j] < ray.t_max) {
-                j += 1u;
-            }
-            if (j > 0u) {
-                ray.iterations += j;
-                ray.evals += j;
-                ray.t_acc = ts[j - 1u];
-                ray.r_acc = vs[j - 1u] * ray.sign;
-                ray.t = march_at(ray.iterations, ray.step);
-            }
-        }
-        if (j < c) {
-            var done = true;
-            if (intake(vs[j])) {
-                done = march_bisect(sample_f);
-            }
-            ray.evals += c - j - 1u;
-            if (done) {
-                break;
-            }
-        }
-        if (ray.evals > guard) {
-            finish(EXHAUSTED, sdf_inf());
+        ts[c] = t;
+        vs[c] = sdf_field(ray.origin + ray.dir * t);
+        c += 1u;
+        if (c >= ahead || t >= ray.t_max) {
             break;
         }
+        k += 1u;
+        t = march_at(k, ray.step);
     }
+    // The positive samples before the far end, within the step cap:
+    // each is accepted and followed by one fixed step.
+    var j = 0u;
+    if (marching()) {
+        let cap = max(params.max_steps, 1u) - 1u;
+        let limit = min(max(cap, ray.iterations) - ray.iterations, c);
+        while (j < limit && vs[j] * ray.sign > 0.0 && ts[j] < ray.t_max) {
+            j += 1u;
+        }
+        if (j > 0u) {
+            ray.iterations += j;
+            ray.evals += j;
+            ray.t_acc = ts[j - 1u];
+            ray.r_acc = vs[j - 1u] * ray.sign;
+            ray.t = march_at(ray.iterations, ray.step);
+        }
+    }
+    if (j < c) {
+        var done = true;
+        if (intake(vs[j])) {
+            done = march_bisect(sample_f);
+        }
+        ray.evals += c - j - 1u;
+        if (done) {
+            return true;
+        }
+    }
+    if (ray.evals > params.max_steps + 256u + MARCH_AHEAD) {
+        finish(EXHAUSTED, sdf_inf());
+        return true;
+    }
+    return false;
 }
 
-fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
-    trace_march_ray(origin, dir, t0, t1);
+fn trace_round() -> bool {
+    return march_round();
 }

@@ -1,4 +1,4 @@
-// Segment tracing on the GPU (Galin et al. 2020): `trace_segment_ray` runs
+// Segment tracing on the GPU (Galin et al. 2020): `segment_round` runs
 // the per-ray rules of `sdfray-trace`'s `segment_round` and `segment_step`
 // (march.rs) one ray at a time. Each step takes a local Lipschitz bound λ
 // of the field along the segment ahead and the field's value range there
@@ -224,24 +224,22 @@ fn segment_sample(f: f32) -> bool {
     return true;
 }
 
-fn trace_segment_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
-    start_ray(origin, dir, t0, t1);
-    let guard = params.max_steps + 256u;
-    loop {
-        let q = ray.origin + ray.dir * ray.t;
-        if (!intake(sdf_field(q))) {
-            break;
-        }
-        if (segment_sample(sample_f)) {
-            break;
-        }
-        if (ray.evals > guard) {
-            finish(EXHAUSTED, sdf_inf());
-            break;
-        }
+// One round of a segment-traced ray (see `trace_any` in trace.wgsl).
+fn segment_round() -> bool {
+    let q = ray.origin + ray.dir * ray.t;
+    if (!intake(sdf_field(q))) {
+        return true;
     }
+    if (segment_sample(sample_f)) {
+        return true;
+    }
+    if (ray.evals > params.max_steps + 256u) {
+        finish(EXHAUSTED, sdf_inf());
+        return true;
+    }
+    return false;
 }
 
-fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
-    trace_segment_ray(origin, dir, t0, t1);
+fn trace_round() -> bool {
+    return segment_round();
 }

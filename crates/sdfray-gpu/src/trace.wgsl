@@ -1,4 +1,4 @@
-// The sphere-tracing family on the GPU: `trace_ray` runs the per-ray state
+// The sphere-tracing family on the GPU: `sphere_round` runs the per-ray state
 // machine of `sdfray-trace` (march.rs) step for step:
 // `sphere` and `sphere-planar` (Hart 1996, erratum E1), `relaxed` (Keinert et
 // al. 2014), `accelerated` (Bálint & Valasek 2018), `auto-relaxed` (Bán &
@@ -34,6 +34,13 @@ struct Params {
     // `march-bisect` (`march_bisect.wgsl`): the fixed step, 0 for the
     // ray's range over the step cap.
     march_step: f32,
+    // The compute pass only (`trace_main.wgsl`): rounds a ray runs in one
+    // dispatch before its state is kept for the next (0: no limit).
+    rounds: u32,
+    // 2 where the driver has a loop cap to check for (`check_cap`), else 0.
+    canary: u32,
+    pad0: u32,
+    pad1: u32,
 }
 
 const HIT: u32 = 0u;
@@ -434,23 +441,36 @@ fn start_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
     ray.verify = 0.0;
 }
 
+// One round of a sphere-traced ray: a sample at `ray.t` and the step it
+// takes; whether the ray ended. Every ray ends within max_steps +
+// BRACKET_SAMPLES + 1 samples; the guard only keeps a bad driver from
+// spinning forever.
+fn sphere_round() -> bool {
+    let q = ray.origin + ray.dir * ray.t;
+    if (!intake(sdf_field(q))) {
+        return true;
+    }
+    if (step(sample_f)) {
+        return true;
+    }
+    if (ray.evals > params.max_steps + 256u) {
+        finish(EXHAUSTED, sdf_inf());
+        return true;
+    }
+    return false;
+}
+
 // Traces the ray `origin + t·dir`, `t` in `[t0, t1]`, to its end; the
-// result is in `ray` (`t_hit`, counts, `outcome`).
-fn trace_ray(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
+// result is in `ray` (`t_hit`, counts, `outcome`). `trace_round` is the
+// tracer's round (`sphere_round`, `segment_round` in segment.wgsl,
+// `march_round` in march_bisect.wgsl): everything a ray carries from one
+// round to the next is in `ray`, so that the compute pass can also stop a
+// ray after some rounds, keep `ray` in a buffer and go on in a later
+// dispatch (`trace_main.wgsl`).
+fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {
     start_ray(origin, dir, t0, t1);
-    // Every ray ends within max_steps + BRACKET_SAMPLES + 1 samples; the
-    // guard only keeps a bad driver from spinning forever.
-    let guard = params.max_steps + 256u;
     loop {
-        let q = ray.origin + ray.dir * ray.t;
-        if (!intake(sdf_field(q))) {
-            break;
-        }
-        if (step(sample_f)) {
-            break;
-        }
-        if (ray.evals > guard) {
-            finish(EXHAUSTED, sdf_inf());
+        if (trace_round()) {
             break;
         }
     }

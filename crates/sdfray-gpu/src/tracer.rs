@@ -9,6 +9,7 @@ use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use sdfray_tape::Tape;
 use sdfray_trace::{CameraFrame, Method, Outcome, RayResult, Settings};
+use std::num::NonZeroU32;
 use std::sync::Mutex;
 use std::time::Instant;
 
@@ -89,6 +90,14 @@ pub struct GpuTrace {
     /// dispatches (timestamp queries), ms; `None` where the adapter has no
     /// timestamps.
     pub dispatch_ms: Option<f64>,
+    /// Tracing dispatches run, over all chunks of rays (one a chunk where
+    /// every ray is traced to its end at once).
+    pub dispatches: u32,
+    /// Rounds (samples; rounds of up to 8 samples for `march-bisect`) a
+    /// ray ran at most per dispatch, where the trace was split into several
+    /// dispatches to stay under the driver's loop cap ([`Gpu::loop_cap`]);
+    /// `None` where each ray ran to its end in one dispatch.
+    pub rounds_per_dispatch: Option<u32>,
 }
 
 #[repr(C)]
@@ -110,6 +119,9 @@ struct Params {
     min_step: f32,
     global_lipschitz: f32,
     march_step: f32,
+    rounds: u32,
+    canary: u32,
+    pad: [u32; 2],
 }
 
 #[repr(C)]
@@ -132,6 +144,17 @@ struct RayOut {
     pad: u32,
     gradient: [f32; 4],
 }
+
+/// Words of a ray's kept state between dispatches (`STATE_WORDS` vec4 of
+/// `u32` in `trace_main.wgsl`).
+const STATE_BYTES: usize = 8 * 16;
+/// The samples of one round of `march-bisect` at most (`MARCH_AHEAD` in
+/// `march_bisect.wgsl`).
+const MARCH_AHEAD: u64 = 8;
+/// Syncs with the host (reading back how many rays have ended) per chunk
+/// of a trace split into dispatches, at most: the dispatches between two
+/// go in one compute pass.
+const SYNCS: u64 = 16;
 
 const WORKGROUP: u32 = 64;
 /// Rays per dispatch at most: a few hundred milliseconds of work on a
@@ -206,40 +229,107 @@ pub(crate) fn tracer_code(tape: &Tape, method: Method) -> Result<String, GpuErro
         }
         src.push_str(include_str!("march_bisect.wgsl"));
     } else {
-        src.push_str(
-            "fn trace_any(origin: vec3<f32>, dir: vec3<f32>, t0: f32, t1: f32) {\n    \
-             trace_ray(origin, dir, t0, t1);\n}\n",
-        );
+        src.push_str("fn trace_round() -> bool {\n    return sphere_round();\n}\n");
     }
     Ok(src)
 }
 
-/// A bound of the loop iterations one ray of a trace runs (what a driver
-/// with a loop cap, [`Gpu::loop_cap`], must allow): the tracer's loop stops
-/// after `max_steps + 256` samples (plus a round of look-ahead samples and a
-/// bracket's bisection), each sample taking at most three iterations of the
-/// tracer's own loops (`march-bisect` gathers and scans its rounds), and
-/// each sample, the segment bound (which walks the sets twice) and the
-/// gradient at a hit may walk every node and skeleton of every blob set of
-/// the tape once.
-#[must_use]
-pub fn loop_bound(tape: &Tape, settings: &Settings) -> u64 {
-    let walk: u64 = tape
-        .instrs()
+/// Loop iterations of one walk of every blob set of the tape by a point
+/// (`sdf_blobs`: each iteration enters or passes a node or adds a
+/// skeleton's term).
+fn blob_walk(tape: &Tape) -> u64 {
+    tape.instrs()
         .iter()
         .filter(|i| i.op == sdfray_tape::Op::Blobs)
         .map(|i| {
             let set = &tape.tables().blobs[i.imm as usize];
             (set.nodes.len() + set.skeletons.len()) as u64
         })
-        .sum();
-    let walks_per_sample = if settings.method == Method::Segment {
-        3
-    } else {
-        1
-    };
-    let samples = u64::from(settings.max_steps) + 256 + 16 + 96;
-    samples * (3 + walks_per_sample * walk) + 2 * walk
+        .sum()
+}
+
+/// A bound of the loop iterations of one round of the tracer (one sample;
+/// up to [`MARCH_AHEAD`] for `march-bisect`), for the invocation group of
+/// rays that run it together: three iterations of the tracer's own loops
+/// a sample, and a walk of every blob set per field sample and two (their
+/// interval walks) per call of the segment bound, counting every place of
+/// the round that may call it (the rays of a group may take different
+/// paths): for `segment`, the step's bound and the bound of a bracket's
+/// near half at the two places a bracket is refined, and with no finite
+/// global bound, the continuity checks at both and a retry of the step's
+/// bound; for `march-bisect` without one, its continuity check.
+#[must_use]
+pub fn round_bound(tape: &Tape, method: Method) -> u64 {
+    let walk = blob_walk(tape);
+    let global = sdfray_trace::usable_bound(tape.lipschitz()).is_some();
+    match method {
+        Method::Segment => {
+            let bounds = if global { 3 } else { 6 };
+            3 + walk + bounds * 2 * walk
+        }
+        Method::MarchBisect => {
+            let checks = if global { 0 } else { 2 * walk };
+            MARCH_AHEAD * (3 + walk) + checks
+        }
+        _ => 3 + walk,
+    }
+}
+
+/// Rounds a ray runs at most: the tracers end a ray once it has taken
+/// `max_steps + 256` samples (plus a round of look-ahead samples for
+/// `march-bisect`), and a round takes at least one.
+fn max_rounds(settings: &Settings) -> u64 {
+    u64::from(settings.max_steps) + 256 + MARCH_AHEAD + 1
+}
+
+/// The loop iterations after a ray's last round: the gradient at a hit
+/// (a walk of the blob sets, counted twice) and the check of the loop cap.
+fn end_bound(tape: &Tape) -> u64 {
+    2 * blob_walk(tape) + 2
+}
+
+/// A bound of the loop iterations a ray of a trace runs when it is traced
+/// to its end in one dispatch (what a driver with a loop cap,
+/// [`Gpu::loop_cap`], must allow for that): [`round_bound`] for each of
+/// the rounds a ray may take, and the gradient at a hit.
+#[must_use]
+pub fn loop_bound(tape: &Tape, settings: &Settings) -> u64 {
+    max_rounds(settings) * round_bound(tape, settings.method) + end_bound(tape)
+}
+
+/// How a trace is split under a loop cap of `cap` iterations: `None`
+/// where a ray fits in one dispatch ([`loop_bound`]), else the rounds a
+/// ray may run per dispatch so that one dispatch stays under the cap; a
+/// [`GpuError::Limits`] where not even one round does.
+pub fn rounds_per_dispatch(
+    tape: &Tape,
+    settings: &Settings,
+    cap: u64,
+) -> Result<Option<u32>, GpuError> {
+    split(tape, settings, cap, "this driver")
+}
+
+fn split(
+    tape: &Tape,
+    settings: &Settings,
+    cap: u64,
+    driver: &str,
+) -> Result<Option<u32>, GpuError> {
+    if loop_bound(tape, settings) <= cap {
+        return Ok(None);
+    }
+    let round = round_bound(tape, settings.method);
+    let k = cap.saturating_sub(end_bound(tape)) / round;
+    if k == 0 {
+        return Err(GpuError::Limits(format!(
+            "{driver} ends shader loops after {cap} iterations, and one round of `{}` on \
+             this model may need up to {} (every sample walking its blob sets), so its trace \
+             cannot be split into dispatches under the cap: use another tracer or --device cpu",
+            settings.method.name(),
+            round + end_bound(tape),
+        )));
+    }
+    Ok(Some(u32::try_from(k).unwrap_or(u32::MAX)))
 }
 
 /// Parses and validates WGSL with naga, as the device will.
@@ -266,6 +356,8 @@ pub struct PreparedTracer<'g> {
     buffers: Mutex<Option<Buffers>>,
     /// The tape's blob sets (`blobs.wgsl`), where it has any.
     blobs: Option<(wgpu::Buffer, wgpu::Buffer)>,
+    /// Rounds per dispatch asked for ([`PreparedTracer::with_rounds_per_dispatch`]).
+    rounds: Option<NonZeroU32>,
 }
 
 impl std::fmt::Debug for PreparedTracer<'_> {
@@ -280,7 +372,14 @@ impl std::fmt::Debug for PreparedTracer<'_> {
 /// The buffers of one chunk size, bound to the pipeline.
 struct Buffers {
     chunk: usize,
+    /// Whether `states` holds a state for each ray of a chunk (else it is
+    /// a placeholder of one).
+    kept: bool,
     params: wgpu::Buffer,
+    states: wgpu::Buffer,
+    /// `finished` and `capped` (`trace_main.wgsl`), and their readback.
+    counters: wgpu::Buffer,
+    counters_read: wgpu::Buffer,
     input: wgpu::Buffer,
     output: wgpu::Buffer,
     readback: wgpu::Buffer,
@@ -291,33 +390,26 @@ struct Buffers {
 
 impl Gpu {
     /// [`check_settings`], and on a driver with a loop cap
-    /// ([`Gpu::loop_cap`]) that no ray of the trace can pass it
-    /// ([`loop_bound`]): a [`GpuError::Limits`] naming both where it could.
+    /// ([`Gpu::loop_cap`]) that the trace can be split into dispatches that
+    /// stay under it ([`rounds_per_dispatch`]): a [`GpuError::Limits`]
+    /// naming the driver and the cap where not even one round fits.
     pub fn check_trace(&self, tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
         check_settings(tape, settings)?;
-        self.check_loops(tape, settings)
+        self.check_loops(tape, settings).map(|_| ())
     }
 
-    fn check_loops(&self, tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
-        if let Some(cap) = self.loop_cap() {
-            let need = loop_bound(tape, settings);
-            if need > cap {
-                return Err(GpuError::Limits(format!(
-                    "this driver ({}) ends shader loops after {cap} iterations, and a ray of this \
-                 trace may need up to {need} (`{}` with max_steps {}{}); the results would \
-                 be cut short: lower --max-steps or use --device cpu",
-                    self.adapter().name,
-                    settings.method.name(),
-                    settings.max_steps,
-                    if lower::has_blobs(tape) {
-                        ", every sample walking the blob sets"
-                    } else {
-                        ""
-                    }
-                )));
-            }
+    /// The rounds per dispatch of a trace on this driver: `None` for one
+    /// dispatch a chunk of rays.
+    fn check_loops(&self, tape: &Tape, settings: &Settings) -> Result<Option<u32>, GpuError> {
+        match self.loop_cap() {
+            None => Ok(None),
+            Some(cap) => split(
+                tape,
+                settings,
+                cap,
+                &format!("this driver ({})", self.adapter().name),
+            ),
         }
-        Ok(())
     }
 
     /// Compiles the tracer `method` for `tape`: the shader is put together,
@@ -368,6 +460,7 @@ impl Gpu {
             compile_ms: compile_start.elapsed().as_secs_f64() * 1e3,
             buffers: Mutex::new(None),
             blobs,
+            rounds: None,
         })
     }
 
@@ -418,6 +511,21 @@ impl PreparedTracer<'_> {
         self.compile_ms
     }
 
+    /// Splits every trace into dispatches of at most `rounds` rounds a ray
+    /// (samples; rounds of up to 8 samples for `march-bisect`), the rays'
+    /// state kept on the GPU between them, as a trace is split on a driver
+    /// with a loop cap ([`Gpu::loop_cap`]); there, where a group of rays
+    /// meets the cap all the same, the trace runs again with half as many
+    /// rounds a dispatch, down to one. `None` (the default): one dispatch
+    /// where [`loop_bound`] fits the driver's cap, else as many rounds as
+    /// [`rounds_per_dispatch`] allows. The results are those of one
+    /// dispatch, bit for bit.
+    #[must_use]
+    pub fn with_rounds_per_dispatch(mut self, rounds: Option<NonZeroU32>) -> Self {
+        self.rounds = rounds;
+        self
+    }
+
     /// [`Gpu::trace_image`] with the compiled tracer; `settings.method`
     /// must be the one it was compiled for.
     pub fn trace_image(
@@ -460,16 +568,20 @@ impl PreparedTracer<'_> {
     fn buffers(
         &self,
         chunk: usize,
+        kept: bool,
     ) -> Result<std::sync::MutexGuard<'_, Option<Buffers>>, GpuError> {
         let gpu = self.gpu;
-        let mut kept = self
+        let mut held = self
             .buffers
             .lock()
             .map_err(|_| GpuError::Device("the tracer's buffers were poisoned".into()))?;
-        if kept.as_ref().is_some_and(|b| b.chunk == chunk) {
-            return Ok(kept);
+        if held
+            .as_ref()
+            .is_some_and(|b| b.chunk == chunk && b.kept == kept)
+        {
+            return Ok(held);
         }
-        *kept = None;
+        *held = None;
         let made = gpu.scoped("allocating buffers", || {
             let usage_in = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
             let size_in = (chunk * std::mem::size_of::<RayIn>()) as u64;
@@ -491,6 +603,27 @@ impl PreparedTracer<'_> {
                 size_out,
                 wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             );
+            let states = mk(
+                "ray states",
+                if kept {
+                    (chunk * STATE_BYTES) as u64
+                } else {
+                    16
+                },
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
+            let counters = mk(
+                "counters",
+                8,
+                wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+            );
+            let counters_read = mk(
+                "counters readback",
+                8,
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            );
             let mut entries = vec![
                 wgpu::BindGroupEntry {
                     binding: 0,
@@ -503,6 +636,14 @@ impl PreparedTracer<'_> {
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: output.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: states.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: counters.as_entire_binding(),
                 },
             ];
             if let Some((f, u)) = &self.blobs {
@@ -540,7 +681,11 @@ impl PreparedTracer<'_> {
             });
             Buffers {
                 chunk,
+                kept,
                 params,
+                states,
+                counters,
+                counters_read,
                 input,
                 output,
                 readback,
@@ -548,8 +693,8 @@ impl PreparedTracer<'_> {
                 timestamps,
             }
         })?;
-        *kept = Some(made);
-        Ok(kept)
+        *held = Some(made);
+        Ok(held)
     }
 
     fn run(
@@ -570,7 +715,12 @@ impl PreparedTracer<'_> {
                 ),
             )));
         }
-        gpu.check_loops(tape, settings)?;
+        let split = gpu.check_loops(tape, settings)?;
+        // Rounds per dispatch: those asked for, else what the cap allows
+        // by the bound of their loops; halved below while a group of rays
+        // still meets the cap.
+        let mut rounds = self.rounds.map(NonZeroU32::get).or(split);
+        let capped_driver = gpu.loop_cap().is_some();
         let (lipschitz, _) = settings.effective_lipschitz(tape);
         let mut flags = 0u32;
         if settings.keep_omega {
@@ -599,15 +749,26 @@ impl PreparedTracer<'_> {
             min_step: settings.min_step,
             global_lipschitz: sdfray_trace::usable_bound(tape.lipschitz()).unwrap_or(f32::INFINITY),
             march_step: settings.march_step,
+            rounds: 0,
+            canary: if capped_driver { 2 } else { 0 },
+            pad: [0; 2],
         };
 
-        // Chunks that fit the device's buffers and dispatch limits.
+        // Chunks that fit the device's buffers and dispatch limits; the
+        // states of a split trace too, where it may be split (under a cap,
+        // a trace found to meet it after all is split and run again).
+        let kept = rounds.is_some() || capped_driver;
         let out_size = std::mem::size_of::<RayOut>();
+        let per_ray = if kept {
+            out_size.max(STATE_BYTES)
+        } else {
+            out_size
+        };
         let per_buffer = gpu
             .limits
             .max_storage_buffer_binding_size
             .min(gpu.limits.max_buffer_size)
-            / out_size as u64;
+            / per_ray as u64;
         if per_buffer == 0 {
             return Err(GpuError::Limits(
                 "storage buffers are too small for one ray".into(),
@@ -625,11 +786,13 @@ impl PreparedTracer<'_> {
         let mut rays = Vec::with_capacity(n);
         let mut grads = gradients.then(|| Vec::with_capacity(n));
         let mut input = Vec::with_capacity(chunk);
-        let kept = self.buffers(chunk)?;
-        let buffers = kept
+        let held = self.buffers(chunk, kept)?;
+        let buffers = held
             .as_ref()
             .ok_or_else(|| GpuError::Device("the tracer's buffers are missing".into()))?;
         let mut dispatch_ms = gpu.timestamps.then_some(0.0);
+        let mut dispatches = 0u32;
+        let all_rounds = max_rounds(settings);
 
         let mut first = 0;
         while first < n {
@@ -648,51 +811,129 @@ impl PreparedTracer<'_> {
             let groups = (count as u32).div_ceil(WORKGROUP);
             let gx = groups.min(max_groups as u32);
             let gy = groups.div_ceil(gx);
-            let params = Params {
-                count: count as u32,
-                row_stride: gx * WORKGROUP,
-                ..base
-            };
-            let bytes_out = (count * out_size) as u64;
-            gpu.scoped("tracing", || {
-                gpu.queue
-                    .write_buffer(&buffers.params, 0, bytemuck::bytes_of(&params));
+            gpu.scoped("uploading the rays", || {
                 gpu.queue
                     .write_buffer(&buffers.input, 0, bytemuck::cast_slice(&input));
+            })?;
+            // The chunk traced, again in shorter dispatches where a group
+            // of rays met the driver's loop cap.
+            loop {
+                let params = Params {
+                    count: count as u32,
+                    row_stride: gx * WORKGROUP,
+                    rounds: rounds.unwrap_or(0),
+                    ..base
+                };
+                let most = rounds.map_or(1, |k| all_rounds.div_ceil(u64::from(k)) + 1);
+                let batch = most.div_ceil(SYNCS).max(1);
+                let mut run = 0u64;
+                let capped = loop {
+                    let this = batch.min(most - run);
+                    gpu.scoped("tracing", || {
+                        if run == 0 {
+                            gpu.queue
+                                .write_buffer(&buffers.params, 0, bytemuck::bytes_of(&params));
+                        }
+                        let mut encoder =
+                            gpu.device
+                                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                                    label: Some("sdfray trace"),
+                                });
+                        if run == 0 {
+                            encoder.clear_buffer(&buffers.counters, 0, None);
+                            if rounds.is_some() {
+                                encoder.clear_buffer(&buffers.states, 0, None);
+                            }
+                        }
+                        {
+                            let timestamp_writes =
+                                buffers.timestamps.as_ref().map(|(set, _, _)| {
+                                    wgpu::ComputePassTimestampWrites {
+                                        query_set: set,
+                                        beginning_of_pass_write_index: Some(0),
+                                        end_of_pass_write_index: Some(1),
+                                    }
+                                });
+                            let mut pass =
+                                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                                    label: Some("sdfray trace"),
+                                    timestamp_writes,
+                                });
+                            pass.set_pipeline(&self.pipeline);
+                            pass.set_bind_group(0, &buffers.bind_group, &[]);
+                            // Each dispatch sees the states the one before wrote.
+                            for _ in 0..this {
+                                pass.dispatch_workgroups(gx, gy, 1);
+                            }
+                        }
+                        encoder.copy_buffer_to_buffer(
+                            &buffers.counters,
+                            0,
+                            &buffers.counters_read,
+                            0,
+                            8,
+                        );
+                        if let Some((set, resolve, read)) = &buffers.timestamps {
+                            encoder.resolve_query_set(set, 0..2, resolve, 0);
+                            encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
+                        }
+                        gpu.queue.submit([encoder.finish()]);
+                    })?;
+                    run += this;
+                    let counters: Vec<u32> =
+                        bytemuck::pod_collect_to_vec(&gpu.read_back(&buffers.counters_read, 8)?);
+                    if let (Some((_, _, read)), Some(ms)) =
+                        (&buffers.timestamps, dispatch_ms.as_mut())
+                    {
+                        let stamps: Vec<u64> =
+                            bytemuck::pod_collect_to_vec(&gpu.read_back(read, 16)?);
+                        let ticks = stamps[1].saturating_sub(stamps[0]);
+                        *ms += ticks as f64 * f64::from(gpu.queue.get_timestamp_period()) * 1e-6;
+                    }
+                    if counters[1] != 0 {
+                        break true;
+                    }
+                    if rounds.is_none() || counters[0] as usize >= count {
+                        break false;
+                    }
+                    if run >= most {
+                        return Err(GpuError::Device(format!(
+                            "{} of {count} rays still ran after {run} dispatches of {} rounds",
+                            count - counters[0] as usize,
+                            rounds.unwrap_or(0)
+                        )));
+                    }
+                };
+                dispatches = dispatches.saturating_add(u32::try_from(run).unwrap_or(u32::MAX));
+                if !capped {
+                    break;
+                }
+                rounds = match rounds {
+                    None => Some(u32::try_from((all_rounds / 2).max(1)).unwrap_or(u32::MAX)),
+                    Some(k) if k > 1 => Some(k / 2),
+                    Some(_) => {
+                        return Err(GpuError::Limits(format!(
+                            "this driver ({}) ends shader loops after {} iterations, and rays of \
+                             `{}` met that cap with one round a dispatch: use another tracer \
+                             or --device cpu",
+                            gpu.adapter().name,
+                            gpu.loop_cap().unwrap_or(0),
+                            settings.method.name()
+                        )))
+                    }
+                };
+            }
+            let bytes_out = (count * out_size) as u64;
+            gpu.scoped("reading the rays", || {
                 let mut encoder =
                     gpu.device
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                            label: Some("sdfray trace"),
+                            label: Some("sdfray readback"),
                         });
-                {
-                    let timestamp_writes = buffers.timestamps.as_ref().map(|(set, _, _)| {
-                        wgpu::ComputePassTimestampWrites {
-                            query_set: set,
-                            beginning_of_pass_write_index: Some(0),
-                            end_of_pass_write_index: Some(1),
-                        }
-                    });
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some("sdfray trace"),
-                        timestamp_writes,
-                    });
-                    pass.set_pipeline(&self.pipeline);
-                    pass.set_bind_group(0, &buffers.bind_group, &[]);
-                    pass.dispatch_workgroups(gx, gy, 1);
-                }
                 encoder.copy_buffer_to_buffer(&buffers.output, 0, &buffers.readback, 0, bytes_out);
-                if let Some((set, resolve, read)) = &buffers.timestamps {
-                    encoder.resolve_query_set(set, 0..2, resolve, 0);
-                    encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
-                }
                 gpu.queue.submit([encoder.finish()]);
             })?;
             let bytes = gpu.read_back(&buffers.readback, bytes_out)?;
-            if let (Some((_, _, read)), Some(ms)) = (&buffers.timestamps, dispatch_ms.as_mut()) {
-                let stamps: Vec<u64> = bytemuck::pod_collect_to_vec(&gpu.read_back(read, 16)?);
-                let ticks = stamps[1].saturating_sub(stamps[0]);
-                *ms += ticks as f64 * f64::from(gpu.queue.get_timestamp_period()) * 1e-6;
-            }
             let out: Vec<RayOut> = bytemuck::pod_collect_to_vec(&bytes);
             for o in &out {
                 rays.push(ray_result(o)?);
@@ -708,6 +949,8 @@ impl PreparedTracer<'_> {
             compile_ms: self.compile_ms,
             trace_ms: trace_start.elapsed().as_secs_f64() * 1e3,
             dispatch_ms,
+            dispatches,
+            rounds_per_dispatch: rounds,
         })
     }
 }

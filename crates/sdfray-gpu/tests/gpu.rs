@@ -231,27 +231,28 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
         .trace_image(&tape, &frame, &settings, false)
         .unwrap_err();
     assert!(e.to_string().contains("`itp`"), "{e}");
-    // On a driver that caps shader loops (llvmpipe), a trace that may run
-    // past the cap is refused, naming it, rather than cut short.
+    // On a driver that caps shader loops (llvmpipe), a trace one round of
+    // which may run past the cap is refused, naming it, rather than cut
+    // short: segment tracing through a set of 6,000 skeletons (every
+    // sample walking the set, and each bound walking it twice).
     if let Some(cap) = gpu.loop_cap() {
-        let blobs = suite_scene("blobs-1001.json");
-        let tape = Tape::new(&blobs.shape).unwrap();
-        let plane = Tape::new(&sdfray_shape::expr::parse("z").unwrap()).unwrap();
-        for (tape, max_steps) in [(&tape, 512), (&plane, 1_000_000)] {
-            let settings = Settings {
-                method: Method::Sphere,
-                max_steps,
-                ..Settings::default()
-            };
-            assert!(sdfray_gpu::loop_bound(tape, &settings) > cap);
-            let e = gpu.trace_image(tape, &frame, &settings, false).unwrap_err();
-            assert!(
-                matches!(e, GpuError::Limits(_))
-                    && e.to_string()
-                        .contains(&format!("ends shader loops after {cap} iterations")),
-                "{e}"
-            );
-        }
+        let tape = Tape::new(&small_blob_set(6000)).unwrap();
+        let settings = Settings {
+            method: Method::Segment,
+            ..Settings::default()
+        };
+        assert!(sdfray_gpu::round_bound(&tape, Method::Segment) > cap);
+        let e = gpu
+            .trace_image(&tape, &frame, &settings, false)
+            .unwrap_err();
+        assert!(
+            matches!(e, GpuError::Limits(_))
+                && e.to_string()
+                    .contains(&format!("ends shader loops after {cap} iterations"))
+                && e.to_string().contains("cannot be split into dispatches"),
+            "{e}"
+        );
+        assert_eq!(gpu.check_trace(&tape, &settings).unwrap_err(), e);
     }
     // Fields without a finite global bound: only segment tracing and
     // march-bisect take them.
@@ -294,6 +295,8 @@ struct SegmentAgreement {
     certified: f64,
     /// Evaluation counts equal.
     evals: f64,
+    /// Pixels hit on both.
+    hits: usize,
     /// Invalid and uncertified rays, CPU then GPU.
     invalid: (usize, usize),
     uncertified: (usize, usize),
@@ -364,6 +367,7 @@ fn trace_agreement(
         outcome: frac(&|a, b| a.outcome == b.outcome),
         certified: frac(&|a, b| a.certified == b.certified),
         evals: frac(&|a, b| a.evals == b.evals),
+        hits: both,
         invalid: (count(&cpu, &invalid), count(&on_gpu.rays, &invalid)),
         uncertified: (count(&cpu, &uncertified), count(&on_gpu.rays, &uncertified)),
         bound_evals: (
@@ -676,7 +680,6 @@ fn blob_trace_agreement(
 #[test]
 fn blob_sets_trace_as_on_the_cpu_with_every_gpu_tracer() {
     let Some(gpu) = gpu() else { return };
-    let cap = gpu.loop_cap().unwrap_or(u64::MAX);
     let mut traced = 0;
     // Moved sets of each fall-off united with a sphere (60 skeletons), and
     // small sets of the world point (the segment bound's exact slope).
@@ -686,7 +689,6 @@ fn blob_sets_trace_as_on_the_cpu_with_every_gpu_tracer() {
         .collect();
     shapes.push(("8 skeletons".into(), small_blob_set(8)));
     for (name, shape) in &shapes {
-        let tape = Tape::new(shape).unwrap();
         for method in GPU_METHODS {
             // The sets' global bounds (the sum of every skeleton's slope)
             // make sphere tracing crawl: a smaller Lipschitz value, the
@@ -699,11 +701,6 @@ fn blob_sets_trace_as_on_the_cpu_with_every_gpu_tracer() {
                 prune: Vec::new(),
                 ..Settings::default()
             };
-            if sdfray_gpu::loop_bound(&tape, &settings) > cap {
-                // Refused on this driver (see the refusal test).
-                eprintln!("{name} {}: over the driver's loop cap", method.name());
-                continue;
-            }
             let ([mask, depth, outcome, evals], hits) =
                 blob_trace_agreement(gpu, shape, &settings, 32);
             eprintln!(
@@ -730,28 +727,175 @@ fn blob_sets_trace_as_on_the_cpu_with_every_gpu_tracer() {
             traced += 1;
         }
     }
-    assert!(traced >= 7, "{traced} blob traces compared");
-    // The suite's 1,001-skeleton set with the scene's settings, where the
-    // driver lets it run (on llvmpipe its loops would pass the cap).
-    if gpu.loop_cap().is_none() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    assert_eq!(traced, 28, "{traced} blob traces compared");
+    // The suite's 1,001-skeleton set with the scene's settings (on
+    // llvmpipe, in several dispatches: its loops would pass the cap in one).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let path = root.join("scenes/suite/blobs-1001.json");
+    for method in GPU_METHODS {
+        // The sphere-tracing family with Lipschitz value 4, as above.
+        let settings = Settings {
+            method,
+            lipschitz: (method != Method::Segment && method != Method::MarchBisect).then_some(4.0),
+            ..Settings::default()
+        };
+        let (a, counts) = trace_agreement(gpu, &path, 48, settings);
+        eprintln!(
+            "blobs-1001 {}: {a:?}, equal counts {counts:.4}",
+            method.name()
+        );
+        assert!(
+            a.mask >= 0.999 && a.depth_close >= 0.999 && a.outcome >= 0.999,
+            "{} {a:?}",
+            method.name()
+        );
+        // The tracers take the CPU's samples; segment tracing's looser
+        // bounds may move some (see `segment_tracing_matches_the_cpu`).
+        if method != Method::Segment {
+            assert!(a.evals >= 0.99, "{} {a:?}", method.name());
+        }
+    }
+}
+
+/// A split trace is the trace of one dispatch, bit for bit: every tracer
+/// on fields it fits in one dispatch on any driver, in dispatches of 3
+/// rounds a ray (the rays' state kept in a buffer between them).
+#[test]
+fn traces_split_into_dispatches_equal_one_dispatch_bit_for_bit() {
+    let Some(gpu) = gpu() else { return };
+    let scene = suite_scene("grazing-plane.toml");
+    let small = small_blob_set(8);
+    let shapes: [(&str, &Shape, Camera, u32); 2] = [
+        (
+            "grazing-plane",
+            &scene.shape,
+            scene.camera.to_trace().unwrap(),
+            128,
+        ),
+        ("8 skeletons", &small, Camera::default(), 64),
+    ];
+    let three = std::num::NonZeroU32::new(3);
+    for (name, shape, camera, max_steps) in shapes {
+        let frame = camera.frame(24, 24).unwrap();
+        let tape = Tape::new(shape).unwrap();
         for method in GPU_METHODS {
             let settings = Settings {
                 method,
+                max_steps,
+                lipschitz: (method != Method::Segment && method != Method::MarchBisect)
+                    .then_some(4.0),
+                prune: Vec::new(),
                 ..Settings::default()
             };
-            let (a, _) = trace_agreement(
-                gpu,
-                &root.join("scenes/suite/blobs-1001.json"),
-                48,
-                settings,
+            if let Some(cap) = gpu.loop_cap() {
+                assert!(
+                    sdfray_gpu::loop_bound(&tape, &settings) <= cap,
+                    "{name} {}",
+                    method.name()
+                );
+            }
+            let prepared = gpu.prepare(&tape, method).unwrap();
+            let one = prepared.trace_image(&frame, &settings, true).unwrap();
+            assert_eq!((one.dispatches, one.rounds_per_dispatch), (1, None));
+            let split = prepared.with_rounds_per_dispatch(three);
+            let many = split.trace_image(&frame, &settings, true).unwrap();
+            assert_eq!(
+                many.rounds_per_dispatch,
+                Some(3),
+                "{name} {}",
+                method.name()
             );
-            eprintln!("blobs-1001 {}: {a:?}", method.name());
+            let most = one.rays.iter().map(|r| r.evals).max().unwrap();
             assert!(
-                a.mask >= 0.999 && a.depth_close >= 0.999 && a.outcome >= 0.999,
-                "{a:?}"
+                many.dispatches > 4 && most > 12,
+                "{name} {}: {} dispatches, at most {most} evaluations",
+                method.name(),
+                many.dispatches
             );
+            let key = |r: &sdfray_trace::RayResult| {
+                (
+                    r.t.to_bits(),
+                    r.iterations,
+                    r.evals,
+                    r.refine_evals,
+                    r.bound_evals,
+                    r.outcome,
+                    r.certified,
+                )
+            };
+            for (i, (a, b)) in one.rays.iter().zip(&many.rays).enumerate() {
+                assert_eq!(key(a), key(b), "{name} {} ray {i}", method.name());
+            }
+            let bits = |g: &Vec<Vec3>| {
+                g.iter()
+                    .map(|v| v.to_array().map(f32::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(
+                bits(one.gradients.as_ref().unwrap()),
+                bits(many.gradients.as_ref().unwrap())
+            );
+            let hits = one
+                .rays
+                .iter()
+                .filter(|r| r.outcome == Outcome::Hit)
+                .count();
+            eprintln!(
+                "{name} {}: {hits} hits, up to {most} evaluations a ray, {} dispatches",
+                method.name(),
+                many.dispatches
+            );
+            assert!(hits >= 50, "{name} {}: {hits} hits", method.name());
         }
+    }
+}
+
+/// A plane seen along rays parallel to it, 0.01 above, with 10⁶ steps:
+/// the CPU runs out of steps after exactly 10⁶; so does the GPU, which on
+/// llvmpipe (a cap of 65,535 loop iterations a shader) splits the trace
+/// into dispatches. Asked for 10⁶ rounds a dispatch there, the rays meet
+/// the cap, which the compute pass finds, and the trace runs again in
+/// shorter dispatches until none does.
+#[test]
+fn a_trace_of_a_million_steps_runs_to_its_end() {
+    let Some(gpu) = gpu() else { return };
+    let tape = Tape::new(&sdfray_shape::expr::parse("z").unwrap()).unwrap();
+    let settings = Settings {
+        method: Method::Sphere,
+        max_steps: 1_000_000,
+        t_max: 1e9,
+        ..Settings::default()
+    };
+    let origins: Vec<Vec3> = (0..16).map(|i| Vec3::new(i as f32, 0.0, 0.01)).collect();
+    let dirs = vec![Vec3::X; 16];
+    let cpu = sdfray_trace::trace_rays(&tape, &origins, &dirs, &settings).unwrap();
+    assert!(cpu
+        .iter()
+        .all(|r| r.outcome == Outcome::Exhausted && r.iterations == 1_000_000));
+    let prepared = gpu.prepare(&tape, Method::Sphere).unwrap();
+    let traced = prepared
+        .trace_rays(&origins, &dirs, &settings, false)
+        .unwrap();
+    let key = |r: &sdfray_trace::RayResult| (r.outcome, r.iterations, r.evals, r.t.to_bits());
+    for (a, b) in cpu.iter().zip(&traced.rays) {
+        assert_eq!(key(a), key(b));
+    }
+    let Some(cap) = gpu.loop_cap() else { return };
+    let split = traced.rounds_per_dispatch.unwrap();
+    assert!(
+        u64::from(split) * 3 < cap && traced.dispatches >= 1_000_000 / split,
+        "{traced:?}"
+    );
+    let asked = prepared.with_rounds_per_dispatch(std::num::NonZeroU32::new(1_000_000));
+    let again = asked.trace_rays(&origins, &dirs, &settings, false).unwrap();
+    let rounds = again.rounds_per_dispatch.unwrap();
+    eprintln!(
+        "asked for 10⁶ rounds a dispatch: ran {rounds} in {} dispatches",
+        again.dispatches
+    );
+    assert!(u64::from(rounds) < cap, "{rounds}");
+    for (a, b) in cpu.iter().zip(&again.rays) {
+        assert_eq!(key(a), key(b));
     }
 }
 
