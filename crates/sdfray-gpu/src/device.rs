@@ -138,8 +138,11 @@ impl Gpu {
     /// The most loop iterations the driver lets one shader invocation run,
     /// where it has such a cap: Mesa's llvmpipe (lavapipe) ends every loop
     /// once the loops of an invocation group have run
-    /// [`LLVMPIPE_LOOP_CAP`] iterations in all, silently (a trace of 10⁶
-    /// steps on it stops after exactly 65,535, tested in `tests/gpu.rs`).
+    /// [`LLVMPIPE_LOOP_CAP`] iterations in all, silently. There traces are
+    /// split into dispatches that stay under it
+    /// ([`rounds_per_dispatch`](crate::rounds_per_dispatch)), and the compute
+    /// pass checks that no group of rays met it (`tests/gpu.rs` asks for
+    /// dispatches of 10⁶ rounds and sees them shortened).
     #[must_use]
     pub fn loop_cap(&self) -> Option<u64> {
         let llvmpipe = |s: &str| s.to_ascii_lowercase().contains("llvmpipe");

@@ -37,10 +37,11 @@
 //!
 //! What is not on the GPU yet (each refused with an error naming it, never
 //! run wrongly): the refiners, the cone pre-pass, spatial pruning (the GPU
-//! traces every ray with the full tape), tracing through soft-object sets
-//! (they are evaluated, [`Gpu::eval_points`], but not traced yet), grids, and
-//! fields without a finite global Lipschitz bound with the tracers other
-//! than `segment` and `march-bisect` (their steps need one).
+//! traces every ray with the full tape), grids, fields without a finite
+//! global Lipschitz bound with the tracers other than `segment` and
+//! `march-bisect` (their steps need one), and on a driver that caps shader
+//! loops ([`Gpu::loop_cap`]) a trace one round of which could pass the cap
+//! (longer traces are split into dispatches, [`rounds_per_dispatch`]).
 
 mod device;
 pub mod lower;

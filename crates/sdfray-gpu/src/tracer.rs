@@ -42,10 +42,6 @@ pub(crate) fn method_code(m: Method) -> Option<u32> {
 pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
     settings.validate()?;
     lower::check(tape)?;
-    // Blob sets evaluate on the GPU as on the CPU (`Gpu::eval_points`), but
-    // traces through them disagreed with the CPU's on lavapipe (rays of
-    // over a thousand steps ending differently, depending on the other rays
-    // of the dispatch; the cause is not found): no tracer takes them yet.
     if method_code(settings.method).is_none() {
         return Err(GpuError::Unsupported(format!(
             "the GPU does not run the `{}` tracer yet (it runs {}): use --device cpu",
