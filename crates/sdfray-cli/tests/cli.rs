@@ -556,10 +556,10 @@ fn bench_on_the_gpu_times_what_it_runs_and_names_what_it_refuses() {
     assert_eq!(
         names,
         [
-            "grazing-plane march-bisect",
-            "grazing-plane segment",
             "blobs-1001 march-bisect",
-            "blobs-1001 segment"
+            "blobs-1001 segment",
+            "grazing-plane march-bisect",
+            "grazing-plane segment"
         ],
         "{names:?}"
     );
