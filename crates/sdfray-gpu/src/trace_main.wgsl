@@ -71,7 +71,8 @@ fn save_ray(i: u32) {
     states[k + 1u] = vec4<u32>(bitcast<vec3<u32>>(r.dir), bits(r.t_max));
     states[k + 2u] = vec4<u32>(bits(r.t), bits(r.sign), bits(r.t_acc), bits(r.r_acc));
     states[k + 3u] = vec4<u32>(bits(r.r_prev), bits(r.d_prev), bits(r.step), bits(r.omega));
-    states[k + 4u] = vec4<u32>(bits(r.slope), bits(r.bracket_hi), bits(r.kept_t), bits(r.kept_r));
+    // Word 16 is unused.
+    states[k + 4u] = vec4<u32>(0u, bits(r.bracket_hi), bits(r.kept_t), bits(r.kept_r));
     states[k + 5u] = vec4<u32>(bits(r.best_t), bits(r.best_err), bits(r.segment), bits(r.verify));
     states[k + 6u] = vec4<u32>(bits(r.t_hit), r.iterations, r.evals, r.refine_evals);
     states[k + 7u] = vec4<u32>(r.bound_evals, r.outcome, flags, RUNNING);
@@ -100,7 +101,6 @@ fn load_ray(i: u32) {
     ray.d_prev = unbits(w3.y);
     ray.step = unbits(w3.z);
     ray.omega = unbits(w3.w);
-    ray.slope = unbits(w4.x);
     ray.bracket_hi = unbits(w4.y);
     ray.kept_t = unbits(w4.z);
     ray.kept_r = unbits(w4.w);
