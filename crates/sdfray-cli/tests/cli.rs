@@ -2404,3 +2404,61 @@ fn a_world_up_axis_turns_the_default_camera_sky_and_light() {
         stderr(&o)
     );
 }
+
+#[test]
+fn colormap_2d_colours_a_2d_image_from_the_flag_or_the_scene() {
+    // The default (`signed`), a map by flag and a map by scene setting give
+    // three different images; the flag overrides the setting; bad names and
+    // 3D renders are refused with the reason.
+    let flat = "[shape]\ntype = \"heart\"\nheight = 1\n";
+    let render = "[render]\nwidth = 32\nheight = 32\nview = \"2d\"\n";
+    let (dir, plain) = scene_file("plain.toml", &format!("{render}{flat}"));
+    let (_d2, turbo) = scene_file(
+        "turbo.toml",
+        &format!("{render}colormap_2d = \"turbo\"\n{flat}"),
+    );
+    let png = |scene: &Path, extra: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let mut a = vec!["render", s(scene), "-o", s(&out)];
+        a.extend_from_slice(extra);
+        assert_ok(&sdfray(&a));
+        image::open(&out).unwrap().to_rgb8().into_raw()
+    };
+    let signed = png(&plain, &[], "signed.png");
+    let viridis = png(&plain, &["--colormap-2d", "viridis"], "viridis.png");
+    let from_scene = png(&turbo, &[], "turbo.png");
+    let overridden = png(&turbo, &["--colormap-2d", "viridis"], "over.png");
+    let explicit_signed = png(&plain, &["--colormap-2d", "signed"], "signed2.png");
+    assert_ne!(signed, viridis);
+    assert_ne!(signed, from_scene);
+    assert_ne!(viridis, from_scene);
+    assert_eq!(overridden, viridis, "the flag overrides the scene's map");
+    assert_eq!(explicit_signed, signed, "`signed` is the default");
+    let o = sdfray(&[
+        "render",
+        s(&plain),
+        "-o",
+        s(&dir.path().join("x.png")),
+        "--colormap-2d",
+        "rainbow",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("viridis"),
+        "{}",
+        stderr(&o)
+    );
+    let o = sdfray(&[
+        "render",
+        s(&turbo),
+        "-o",
+        s(&dir.path().join("y.png")),
+        "--view",
+        "3d",
+    ]);
+    assert!(
+        !o.status.success()
+            && stderr(&o).contains("the `colormap_2d` setting is the view of a 2D image"),
+        "{}",
+        stderr(&o)
+    );
+}
