@@ -13,8 +13,7 @@
 //! cost follows the bricks the surface can cross rather than the grid.
 
 use crate::error::{MeshError, Result};
-use crate::march::{clipped, NodeGrid, BRICK, SUB};
-use glam::Vec3;
+use crate::march::{NodeGrid, BRICK, SUB};
 use rayon::prelude::*;
 use sdfray_eval::{BatchEvaluator, IntervalEvaluator};
 use sdfray_shape::watch::Watch;
@@ -104,7 +103,7 @@ impl Bricks {
                         Vec::with_capacity(NODES),
                     )
                 },
-                |(eval, interval, sub, choices, [xs, ys, zs, out], at), b| {
+                |(eval, interval, sub, choices, scratch, at), b| {
                     let empty = Brick {
                         tape: None,
                         proven: true,
@@ -156,54 +155,21 @@ impl Bricks {
                         };
                         let mut values = vec![0f32; NODES];
                         let mut bound = 0u64;
-                        // Blocks of SUB³ nodes proven by the bound of the
-                        // brick's tape get it; the nodes of the others are
-                        // evaluated in one batch.
-                        xs.clear();
-                        ys.clear();
-                        zs.clear();
-                        at.clear();
-                        for sk in (k0..k1).step_by(SUB) {
-                            let sk1 = (sk + SUB).min(k1);
-                            for sj in (j0..j1).step_by(SUB) {
-                                let sj1 = (sj + SUB).min(j1);
-                                for si in (i0..i1).step_by(SUB) {
-                                    let si1 = (si + SUB).min(i1);
-                                    let lo = grid.node([si, sj, sk]);
-                                    let hi = grid.node([si1 - 1, sj1 - 1, sk1 - 1]);
-                                    let range = sub.eval_box(&Aabb::new(lo, hi));
-                                    let proven = grid.proven(range, lo, hi);
-                                    if proven.is_some() {
-                                        let block = (si - i0) / SUB
-                                            + BLOCKS
-                                                * ((sj - j0) / SUB + BLOCKS * ((sk - k0) / SUB));
-                                        bound |= 1 << block;
-                                    }
-                                    for k in sk..sk1 {
-                                        for j in sj..sj1 {
-                                            let row = (j - j0) * BRICK + (k - k0) * BRICK * BRICK;
-                                            if let Some(v) = proven {
-                                                values[row + si - i0..row + si1 - i0].fill(v);
-                                                continue;
-                                            }
-                                            for i in si..si1 {
-                                                let p = grid.node([i, j, k]);
-                                                xs.push(p.x);
-                                                ys.push(p.y);
-                                                zs.push(p.z);
-                                                at.push(row + i - i0);
-                                            }
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                        out.resize(xs.len(), 0.0);
-                        eval.eval(xs, ys, zs, out);
-                        for (n, &a) in at.iter().enumerate() {
-                            let p = Vec3::new(xs[n], ys[n], zs[n]);
-                            values[a] = clipped(out[n], &grid.clip, p);
-                        }
+                        grid.fill_brick(
+                            [i0, j0, k0],
+                            [i1, j1, k1],
+                            sub,
+                            eval,
+                            scratch,
+                            at,
+                            &mut values,
+                            |j, k| (j - j0) * BRICK + (k - k0) * BRICK * BRICK,
+                            |si, sj, sk| {
+                                let block = (si - i0) / SUB
+                                    + BLOCKS * ((sj - j0) / SUB + BLOCKS * ((sk - k0) / SUB));
+                                bound |= 1 << block;
+                            },
+                        );
                         Brick {
                             tape: local,
                             proven: false,

@@ -473,6 +473,69 @@ impl NodeGrid {
         }
     }
 
+    /// Step 1 for a brick `lo ..= hi - 1` (node indices, `hi` exclusive)
+    /// whose own bound proved nothing: each block of SUB³ nodes that `sub`
+    /// (set to the brick's tape) proves gets the proven value and is passed,
+    /// by its first node, to `proven_block`; the other nodes are evaluated
+    /// in one batch by `eval` and clipped. Node `(i, j, k)` goes to
+    /// `values[row(j, k) + i - lo[0]]`. `scratch` and `at` are reused
+    /// buffers.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn fill_brick(
+        &self,
+        [i0, j0, k0]: [usize; 3],
+        [i1, j1, k1]: [usize; 3],
+        sub: &mut IntervalEvaluator,
+        eval: &mut BatchEvaluator,
+        [xs, ys, zs, out]: &mut [Vec<f32>; 4],
+        at: &mut Vec<usize>,
+        values: &mut [f32],
+        row: impl Fn(usize, usize) -> usize,
+        mut proven_block: impl FnMut(usize, usize, usize),
+    ) {
+        xs.clear();
+        ys.clear();
+        zs.clear();
+        at.clear();
+        for sk in (k0..k1).step_by(SUB) {
+            let sk1 = (sk + SUB).min(k1);
+            for sj in (j0..j1).step_by(SUB) {
+                let sj1 = (sj + SUB).min(j1);
+                for si in (i0..i1).step_by(SUB) {
+                    let si1 = (si + SUB).min(i1);
+                    let lo = self.node([si, sj, sk]);
+                    let hi = self.node([si1 - 1, sj1 - 1, sk1 - 1]);
+                    let proven = self.proven(sub.eval_box(&Aabb::new(lo, hi)), lo, hi);
+                    if proven.is_some() {
+                        proven_block(si, sj, sk);
+                    }
+                    for k in sk..sk1 {
+                        for j in sj..sj1 {
+                            let r = row(j, k);
+                            if let Some(v) = proven {
+                                values[r + si - i0..r + si1 - i0].fill(v);
+                                continue;
+                            }
+                            for i in si..si1 {
+                                let p = self.node([i, j, k]);
+                                xs.push(p.x);
+                                ys.push(p.y);
+                                zs.push(p.z);
+                                at.push(r + i - i0);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out.resize(xs.len(), 0.0);
+        eval.eval(xs, ys, zs, out);
+        for (n, &a) in at.iter().enumerate() {
+            let p = Vec3::new(xs[n], ys[n], zs[n]);
+            values[a] = clipped(out[n], &self.clip, p);
+        }
+    }
+
     /// The field at every node (step 1), which blocks hold a bound, the
     /// bricks' simplified tapes and which bricks their bound proved (see
     /// the fields of [`NodeGrid`]).
@@ -508,7 +571,7 @@ impl NodeGrid {
                         Vec::with_capacity(BRICK * BRICK * BRICK),
                     )
                 },
-                |(eval, interval, sub, choices, [xs, ys, zs, out], at), (kb, (chunk, flags))| {
+                |(eval, interval, sub, choices, scratch, at), (kb, (chunk, flags))| {
                     // Per brick of the layer: its tape, and whether proven.
                     let mut tapes = Vec::with_capacity(per_axis[0] * per_axis[1]);
                     // Marks the block of node (i, j, k) as holding a bound.
@@ -561,51 +624,17 @@ impl NodeGrid {
                                 } else {
                                     tapes.push((None, false));
                                 }
-                                // Blocks of SUB³ nodes proven by the bound of
-                                // the brick's tape get it; the nodes of the
-                                // others are evaluated in one batch.
-                                xs.clear();
-                                ys.clear();
-                                zs.clear();
-                                at.clear();
-                                for sk in (k0..k1).step_by(SUB) {
-                                    let sk1 = (sk + SUB).min(k1);
-                                    for sj in (j0..j1).step_by(SUB) {
-                                        let sj1 = (sj + SUB).min(j1);
-                                        for si in (i0..i1).step_by(SUB) {
-                                            let si1 = (si + SUB).min(i1);
-                                            let lo = self.node([si, sj, sk]);
-                                            let hi = self.node([si1 - 1, sj1 - 1, sk1 - 1]);
-                                            let range = sub.eval_box(&Aabb::new(lo, hi));
-                                            let proven = self.proven(range, lo, hi);
-                                            if proven.is_some() {
-                                                mark(si, sj, sk);
-                                            }
-                                            for k in sk..sk1 {
-                                                for j in sj..sj1 {
-                                                    let row = (k - k0) * slab + j * nx;
-                                                    if let Some(v) = proven {
-                                                        chunk[row + si..row + si1].fill(v);
-                                                        continue;
-                                                    }
-                                                    for i in si..si1 {
-                                                        let p = self.node([i, j, k]);
-                                                        xs.push(p.x);
-                                                        ys.push(p.y);
-                                                        zs.push(p.z);
-                                                        at.push(row + i);
-                                                    }
-                                                }
-                                            }
-                                        }
-                                    }
-                                }
-                                out.resize(xs.len(), 0.0);
-                                eval.eval(xs, ys, zs, out);
-                                for (n, &a) in at.iter().enumerate() {
-                                    let p = Vec3::new(xs[n], ys[n], zs[n]);
-                                    chunk[a] = clipped(out[n], &self.clip, p);
-                                }
+                                self.fill_brick(
+                                    [i0, j0, k0],
+                                    [i1, j1, k1],
+                                    sub,
+                                    eval,
+                                    scratch,
+                                    at,
+                                    chunk,
+                                    |j, k| (k - k0) * slab + j * nx + i0,
+                                    &mut mark,
+                                );
                             }
                             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                             progress.progress(0.6 * n as f32 / bricks as f32);
