@@ -83,7 +83,19 @@ impl Bricks {
     /// Evaluates the grid's nodes brick by brick (step 1 of
     /// [`crate::march`]), keeping the values of the bricks not proved by
     /// their bound.
-    pub(crate) fn evaluate(grid: &NodeGrid, tape: &Tape, progress: &dyn Watch) -> Result<Bricks> {
+    ///
+    /// Before any brick's values are allocated, the bricks' own bounds are
+    /// taken once (a cheap pass, about a sixtieth of the bounds of their
+    /// blocks that follow) and the grid is refused when the bricks they do
+    /// not prove would take more than `memory_limit` bytes
+    /// ([`MeshError::TooLarge`], with the estimate).
+    pub(crate) fn evaluate(
+        grid: &NodeGrid,
+        tape: &Tape,
+        memory_limit: u64,
+        progress: &dyn Watch,
+    ) -> Result<Bricks> {
+        check_memory(grid, tape, memory_limit)?;
         let [nx, ny, nz] = grid.dims;
         let per_axis = grid.dims.map(|d| d.div_ceil(BRICK));
         let count = per_axis[0] * per_axis[1] * per_axis[2];
@@ -192,6 +204,18 @@ impl Bricks {
         Ok(grid_bricks)
     }
 
+    /// The lowest and the highest node of brick `b`, and the node one cell
+    /// beyond the highest (clamped to the grid) up to which its bound and
+    /// tape must hold.
+    fn corners(grid: &NodeGrid, per_axis: [usize; 3], b: usize) -> ([usize; 3], [usize; 3]) {
+        let lo = [
+            b % per_axis[0] * BRICK,
+            b / per_axis[0] % per_axis[1] * BRICK,
+            b / (per_axis[0] * per_axis[1]) * BRICK,
+        ];
+        (lo, [0, 1, 2].map(|a| (lo[a] + BRICK).min(grid.dims[a])))
+    }
+
     /// Refuses a node value that is not finite, naming the first such node
     /// in index order (x fastest), as the dense grid does.
     fn check_finite(&self, grid: &NodeGrid) -> Result<()> {
@@ -252,6 +276,57 @@ impl Bricks {
         let b = i / BRICK + px * (j / BRICK + py * (k / BRICK));
         (b, local_index([i % BRICK, j % BRICK, k % BRICK]))
     }
+}
+
+/// Refuses a sparse grid whose kept bricks' values (those the bricks' own
+/// bounds do not prove) and brick records would exceed `limit` bytes.
+fn check_memory(grid: &NodeGrid, tape: &Tape, limit: u64) -> Result<()> {
+    let per_axis = grid.dims.map(|d| d.div_ceil(BRICK));
+    let count = per_axis
+        .iter()
+        .try_fold(1u64, |n, &d| n.checked_mul(d as u64));
+    let record = std::mem::size_of::<Brick>() as u64;
+    let refuse = |kept: u64, count: u64| {
+        let needed = kept
+            .checked_mul((NODES * std::mem::size_of::<f32>()) as u64)
+            .and_then(|v| v.checked_add(count.checked_mul(record)?))
+            .unwrap_or(u64::MAX);
+        if needed <= limit && usize::try_from(needed).is_ok() {
+            return Ok(());
+        }
+        Err(MeshError::TooLarge {
+            nx: grid.dims[0] as u64,
+            ny: grid.dims[1] as u64,
+            nz: grid.dims[2] as u64,
+            kept: format!(
+                " ({kept} of its {count} bricks of {BRICK}³ nodes, those its bound does not prove)"
+            ),
+            needed_bytes: needed,
+            needed: crate::error::human_bytes(needed),
+            limit: crate::error::human_bytes(limit),
+        })
+    };
+    let Some(count) = count else {
+        return refuse(u64::MAX, u64::MAX);
+    };
+    // The records alone, before the pass that needs one flag per brick.
+    refuse(0, count)?;
+    let count = count as usize;
+    let [nx, ny, nz] = grid.dims;
+    let kept = (0..count)
+        .into_par_iter()
+        .map_init(
+            || (IntervalEvaluator::new(tape), Vec::new()),
+            |(interval, choices), b| {
+                let (lo, hi) = Bricks::corners(grid, per_axis, b);
+                let far = grid.node([hi[0].min(nx - 1), hi[1].min(ny - 1), hi[2].min(nz - 1)]);
+                let (lo, top) = (grid.node(lo), grid.node(hi.map(|h| h - 1)));
+                let range = interval.eval_box_choices(tape, &Aabb::new(lo, far), choices);
+                u64::from(grid.proven(range, lo, top).is_none())
+            },
+        )
+        .sum::<u64>();
+    refuse(kept, count as u64)
 }
 
 /// The local index of a node within its brick.

@@ -57,11 +57,11 @@ use crate::edges::inside;
 #[cfg(test)]
 use crate::edges::Crossings;
 use crate::error::{MeshError, Result};
-use crate::march::{EdgeBatch, NodeGrid, BRICK};
+use crate::march::{EdgeBatch, MeshOptions, NodeGrid, BRICK};
 use crate::trimesh::TriMesh;
 use glam::Vec3;
 use rayon::prelude::*;
-use sdfray_eval::BatchEvaluator;
+use sdfray_eval::{BatchEvaluator, GradientBatchEvaluator};
 use sdfray_shape::watch::Watch;
 use sdfray_tape::Tape;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -74,13 +74,28 @@ const MAX_TRIANGLES: usize = 12;
 /// The triangulation of one case: corners are cube edges (0..12, numbered
 /// as in [`edge_corners`]) or polygon centres (12 + the centre's number).
 #[derive(Clone, Copy)]
-struct Case {
+pub(crate) struct Case {
     triangles: [[u8; 3]; MAX_TRIANGLES],
     count: u8,
     /// Per centre, the cube edges of its polygon (bit per edge).
     centres: [u16; 4],
     centre_count: u8,
+    /// Per cube edge, the polygon (loop of step 3) that holds it, or
+    /// [`NO_POLYGON`] when it is not crossed: the connected components of
+    /// the cell's surface, one vertex each in dual contouring.
+    pub(crate) polygon: [u8; 12],
+    /// Polygons of the cell.
+    pub(crate) polygons: u8,
+    /// Faces (bit per face, numbered as in [`face_corners`]) whose two
+    /// segments belong to one polygon: the polygon crosses that face twice.
+    pub(crate) doubled: u8,
+    /// Per face, the cube edges of its first segment (bit per edge): the
+    /// one holding the face's lowest crossed cube edge.
+    pub(crate) first_segment: [u16; 6],
 }
+
+/// [`Case::polygon`] of a cube edge the surface does not cross.
+pub(crate) const NO_POLYGON: u8 = u8::MAX;
 
 impl Case {
     const EMPTY: Case = Case {
@@ -88,12 +103,16 @@ impl Case {
         count: 0,
         centres: [0; 4],
         centre_count: 0,
+        polygon: [NO_POLYGON; 12],
+        polygons: 0,
+        doubled: 0,
+        first_segment: [0; 6],
     };
 }
 
 /// The corners of cube face `f` (axis `f / 2`, at coordinate `f % 2` along
 /// it), in cyclic order.
-fn face_corners(f: usize) -> [u8; 4] {
+pub(crate) fn face_corners(f: usize) -> [u8; 4] {
     let a = f / 2;
     let (b, c) = ((a + 1) % 3, (a + 2) % 3);
     let base = ((f & 1) as u8) << a;
@@ -125,7 +144,7 @@ fn edge_midpoint(e: usize) -> Vec3 {
 }
 
 /// The faces of each inside mask whose corners alternate in sign (bit per face).
-static AMBIGUOUS: LazyLock<[u8; 256]> = LazyLock::new(|| {
+pub(crate) static AMBIGUOUS: LazyLock<[u8; 256]> = LazyLock::new(|| {
     let mut out = [0u8; 256];
     for (mask, bits) in out.iter_mut().enumerate() {
         for f in 0..6 {
@@ -140,7 +159,7 @@ static AMBIGUOUS: LazyLock<[u8; 256]> = LazyLock::new(|| {
 
 /// Cases by `mask × 64 + joined`, `joined` holding per ambiguous face
 /// whether its inside corners are joined across it (other bits 0).
-static CASES: LazyLock<Vec<Case>> = LazyLock::new(|| {
+pub(crate) static CASES: LazyLock<Vec<Case>> = LazyLock::new(|| {
     let mut cases = vec![Case::EMPTY; 256 * 64];
     for mask in 0..256usize {
         let ambiguous = AMBIGUOUS[mask];
@@ -217,8 +236,12 @@ fn face_segments(mask: u8, joined: bool, f: usize, out: &mut Vec<(usize, usize)>
 /// `joined` (steps 3 and 4).
 fn derive_case(mask: u8, joined: u8) -> Case {
     let mut segments = Vec::new();
-    for f in 0..6 {
+    // The segments of each face, as ranges of `segments`.
+    let mut on_face = [(0, 0); 6];
+    for (f, range) in on_face.iter_mut().enumerate() {
+        let from = segments.len();
         face_segments(mask, joined & (1 << f) != 0, f, &mut segments);
+        *range = (from, segments.len());
     }
     let mut next = [usize::MAX; 12];
     for &(p, q) in &segments {
@@ -238,6 +261,10 @@ fn derive_case(mask: u8, joined: u8) -> Case {
             polygon.push(e);
             e = next[e];
         }
+        for &e in &polygon {
+            case.polygon[e] = case.polygons;
+        }
+        case.polygons += 1;
         let n = polygon.len();
         let shares_face = |x: usize, y: usize| {
             let (fx, fy) = (edge_faces(x), edge_faces(y));
@@ -271,12 +298,31 @@ fn derive_case(mask: u8, joined: u8) -> Case {
             }
         }
     }
+    for (f, &(from, to)) in on_face.iter().enumerate() {
+        let bits = |(p, q): (usize, usize)| (1u16 << p) | (1u16 << q);
+        match &segments[from..to] {
+            [] => {}
+            [s] => case.first_segment[f] = bits(*s),
+            [s, t] => {
+                let (s, t) = if s.0.min(s.1) < t.0.min(t.1) {
+                    (s, t)
+                } else {
+                    (t, s)
+                };
+                case.first_segment[f] = bits(*s);
+                if case.polygon[s.0] == case.polygon[t.0] {
+                    case.doubled |= 1 << f;
+                }
+            }
+            _ => unreachable!("a face holds at most two segments"),
+        }
+    }
     case
 }
 
 /// The case of a cell (step 1): its inside mask and the decisions on its
 /// ambiguous faces from the corner values.
-fn cell_case(mask: u8, corner: &[f32; 8]) -> u16 {
+pub(crate) fn cell_case(mask: u8, corner: &[f32; 8]) -> u16 {
     let ambiguous = AMBIGUOUS[mask as usize];
     let mut joined = 0u8;
     if ambiguous != 0 {
@@ -385,25 +431,45 @@ pub(crate) fn contour(
 
 /// The surface of one brick of the sparse grid: its crossed edges (those
 /// whose lower node is its own), their vertices and its active cells.
-struct Surface {
+pub(crate) struct Surface {
     /// The crossed edges, `local node · 3 + axis`, ascending.
-    codes: Vec<u16>,
-    /// Their vertices, in that order.
-    vertices: Vec<Vec3>,
-    /// The active cells (lowest node local), and their cases.
-    cells: Vec<(u16, u16)>,
+    pub(crate) codes: Vec<u16>,
+    /// Their vertices (the points where the field crosses 0), in that order.
+    pub(crate) vertices: Vec<Vec3>,
+    /// The unit normals of the clipped field there, when the scratch space
+    /// had a gradient evaluator (dual contouring); empty otherwise.
+    pub(crate) normals: Vec<Vec3>,
+    /// The active cells (lowest node local), and their cases, ascending.
+    pub(crate) cells: Vec<(u16, u16)>,
     /// The polygon centres of its cells.
     centres: u32,
 }
 
 /// Scratch space of one thread meshing bricks.
-struct Scratch {
-    eval: BatchEvaluator,
-    batch: EdgeBatch,
-    window: Window,
+pub(crate) struct Scratch {
+    pub(crate) eval: BatchEvaluator,
+    /// For the normals of dual contouring.
+    pub(crate) gradient: Option<GradientBatchEvaluator>,
+    pub(crate) batch: EdgeBatch,
+    pub(crate) window: Window,
     /// By crossed edge code of a brick, its vertex (valid only for the
     /// brick's own crossed edges, which are all that is read).
-    table: Vec<u32>,
+    pub(crate) table: Vec<u32>,
+    /// Values of the gradient evaluator.
+    f: Vec<f32>,
+}
+
+impl Scratch {
+    pub(crate) fn new(tape: &Tape, normals: bool) -> Scratch {
+        Scratch {
+            eval: BatchEvaluator::new(tape),
+            gradient: normals.then(|| GradientBatchEvaluator::new(tape)),
+            batch: EdgeBatch::default(),
+            window: Window::default(),
+            table: vec![0; BRICK * BRICK * BRICK * 3],
+            f: Vec::new(),
+        }
+    }
 }
 
 /// Bits `0..n` of a row.
@@ -418,7 +484,7 @@ fn low_bits(n: usize) -> u32 {
 impl Surface {
     /// The crossed edges, their vertices and the active cells of brick `b`
     /// (steps 1 and 2).
-    fn of_brick(
+    pub(crate) fn of_brick(
         grid: &NodeGrid,
         tape: &Tape,
         bricks: &Bricks,
@@ -493,9 +559,20 @@ impl Surface {
         scratch.eval.set_tape(brick_tape);
         let mut vertices = vec![Vec3::ZERO; codes.len()];
         batch.finish(&grid.clip, &mut scratch.eval, refine_steps, &mut vertices);
+        let mut normals = Vec::new();
+        if let Some(gradient) = &mut scratch.gradient {
+            gradient.set_tape(brick_tape);
+            scratch.f.resize(vertices.len(), 0.0);
+            normals.resize(vertices.len(), Vec3::ZERO);
+            gradient.eval(&vertices, &mut scratch.f, &mut normals);
+            for ((n, &p), &v) in normals.iter_mut().zip(&vertices).zip(&scratch.f) {
+                *n = grid.clipped_gradient(v, *n, p).normalize_or_zero();
+            }
+        }
         Surface {
             codes,
             vertices,
+            normals,
             cells,
             centres,
         }
@@ -509,20 +586,16 @@ impl Surface {
 pub(crate) fn contour_sparse(
     grid: &NodeGrid,
     tape: &Tape,
-    refine_steps: u32,
+    options: &MeshOptions,
     progress: &dyn Watch,
 ) -> Result<(TriMesh, usize, usize)> {
-    let bricks = Bricks::evaluate(grid, tape, progress)?;
+    let refine_steps = options.refine_steps;
+    let bricks = Bricks::evaluate(grid, tape, options.memory_limit, progress)?;
     let count = bricks.bricks.len();
     let skipped = bricks.bricks.iter().filter(|b| b.proven).count();
     progress.progress(0.6);
     let stopped = AtomicBool::new(false);
-    let new_scratch = || Scratch {
-        eval: BatchEvaluator::new(tape),
-        batch: EdgeBatch::default(),
-        window: Window::default(),
-        table: vec![0; BRICK * BRICK * BRICK * 3],
-    };
+    let new_scratch = || Scratch::new(tape, false);
     // Steps 1 and 2, brick by brick.
     let surfaces: Vec<Option<Surface>> = (0..count)
         .into_par_iter()
@@ -658,6 +731,13 @@ pub(crate) fn contour_sparse(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn options(refine_steps: u32) -> MeshOptions {
+        MeshOptions {
+            refine_steps,
+            ..MeshOptions::default()
+        }
+    }
     use sdfray_shape::{Aabb, Shape};
 
     /// The triangles of a mesh as corner positions (bits), each turned so
@@ -726,7 +806,7 @@ mod tests {
                 proven: Vec::new(),
             };
             let (sparse, bricks, skipped) =
-                contour_sparse(&grid, &tape, refine_steps, &|_: f32| {}).unwrap();
+                contour_sparse(&grid, &tape, &options(refine_steps), &|_: f32| {}).unwrap();
             let (values, bound, tapes, proven) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
             assert_eq!(bricks, proven.len());
             assert_eq!(skipped, proven.iter().filter(|&&p| p).count());

@@ -42,16 +42,24 @@
 //! not the manifold dual contouring of Schaefer, Ju and Warren, which splits
 //! such vertices on an octree; that is not done here.
 
+use crate::bricks::Bricks;
+#[cfg(test)]
+use crate::cubes::cell_case;
+use crate::cubes::{Scratch, Surface, CASES, NO_POLYGON};
+#[cfg(test)]
 use crate::edges::Crossings;
 use crate::error::{MeshError, Result};
-use crate::march::{EdgeBatch, NodeGrid};
+#[cfg(test)]
+use crate::march::EdgeBatch;
+use crate::march::{MeshOptions, NodeGrid, BRICK};
 use crate::trimesh::TriMesh;
 use glam::{DMat3, DVec3, Vec3};
 use rayon::prelude::*;
+#[cfg(test)]
 use sdfray_eval::{BatchEvaluator, GradientBatchEvaluator};
 use sdfray_shape::watch::Watch;
 use sdfray_tape::Tape;
-use std::sync::LazyLock;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Eigenvalues of the QEF's matrix below this fraction of the largest are
 /// dropped (their directions keep the mean point).
@@ -61,20 +69,8 @@ const QEF_TOLERANCE: f64 = 0.1;
 /// two cells never coincide.
 const INSET: f32 = 1e-4;
 
-/// The pieces of surface of a cell, by the inside mask of its corners
-/// (bit c for corner c = x + 2y + 4z): for each of the 12 cell edges
-/// (axis a, then the offsets along the two other axes in cyclic order,
-/// `a·4 + o₁ + 2·o₂`), the piece that holds it, or `NONE` when the edge is
-/// not crossed; and how many pieces there are.
-#[derive(Clone, Copy)]
-struct CellCase {
-    piece: [u8; 12],
-    pieces: u8,
-}
-
-const NONE: u8 = u8::MAX;
-
-/// The two corners of cell edge `e`, lower first.
+/// The two corners of cell edge `e` (axis a, then the offsets along the
+/// two other axes in cyclic order, `a·4 + o₁ + 2·o₂`), lower first.
 pub(crate) fn edge_corners(e: usize) -> (u8, u8) {
     let a = e / 4;
     let (b, c) = ((a + 1) % 3, (a + 2) % 3);
@@ -84,51 +80,20 @@ pub(crate) fn edge_corners(e: usize) -> (u8, u8) {
     (low, low | (1 << a))
 }
 
-static CASES: LazyLock<[CellCase; 256]> = LazyLock::new(|| {
-    let mut cases = [CellCase {
-        piece: [NONE; 12],
-        pieces: 0,
-    }; 256];
-    for (mask, case) in cases.iter_mut().enumerate() {
-        let inside = |c: u8| mask & (1 << c) != 0;
-        // Groups of inside corners joined by cell edges (union-find).
-        let mut group: [u8; 8] = [0, 1, 2, 3, 4, 5, 6, 7];
-        fn root(g: &mut [u8; 8], mut c: u8) -> u8 {
-            while g[c as usize] != c {
-                c = g[c as usize];
-            }
-            c
-        }
-        for e in 0..12 {
-            let (a, b) = edge_corners(e);
-            if inside(a) && inside(b) {
-                let (ra, rb) = (root(&mut group, a), root(&mut group, b));
-                group[ra.max(rb) as usize] = ra.min(rb);
-            }
-        }
-        let mut label = [NONE; 8];
-        for c in 0..8u8 {
-            if inside(c) {
-                let r = root(&mut group, c) as usize;
-                if label[r] == NONE {
-                    label[r] = case.pieces;
-                    case.pieces += 1;
-                }
-            }
-        }
-        for e in 0..12 {
-            let (a, b) = edge_corners(e);
-            if inside(a) != inside(b) {
-                let c = if inside(a) { a } else { b };
-                case.piece[e] = label[root(&mut group, c) as usize];
-            }
-        }
-    }
-    cases
-});
+/// The cube edges on face `f` (axis `f / 2`, side `f % 2`), bit per edge.
+fn face_edges(f: usize) -> u16 {
+    (0..12)
+        .filter(|&e| {
+            let a = e / 4;
+            let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+            (b * 2 + (e & 1)) == f || (c * 2 + ((e >> 1) & 1)) == f
+        })
+        .fold(0, |m, e| m | 1 << e)
+}
 
-/// The dual contouring mesh of the nodes `values` (see the module
-/// documentation).
+/// The dual contouring mesh of the nodes `values` of the dense grid (see
+/// the module documentation): what [`contour_sparse`] is checked against.
+#[cfg(test)]
 pub(crate) fn contour(
     grid: &NodeGrid,
     tape: &Tape,
@@ -136,13 +101,16 @@ pub(crate) fn contour(
     refine_steps: u32,
     progress: &dyn Watch,
 ) -> Result<TriMesh> {
+    let cases = &*CASES;
     let [nx, ny, _] = grid.dims;
     let slab = nx * ny;
     let inside = |n: usize| crate::edges::inside(values[n]);
     let axis_step = [1, nx, slab];
-    // Steps 1 and 2: the active cells (lowest node, inside mask) and
-    // crossed edges, both in index order.
-    let crossings = Crossings::scan(grid, values, |n, mask, _| Some((n, mask)))?;
+    // Steps 1 and 2: the active cells (lowest node, case) and crossed
+    // edges, both in index order.
+    let crossings = Crossings::scan(grid, values, |n, mask, corner| {
+        Some((n, cell_case(mask, corner)))
+    })?;
     if progress.stop() {
         return Err(MeshError::Cancelled);
     }
@@ -150,20 +118,22 @@ pub(crate) fn contour(
         .cells
         .iter()
         .flatten()
-        .map(|&(_, mask)| u64::from(CASES[mask as usize].pieces))
+        .map(|&(_, c)| u64::from(cases[c as usize].polygons))
         .sum();
-    if vertex_count > u64::from(u32::MAX) {
-        return Err(MeshError::TooManyVertices(vertex_count));
+    // Doubled faces add two vertices each; at most three per cell.
+    let most = vertex_count + 6 * crossings.cells.iter().map(|l| l.len() as u64).sum::<u64>();
+    if most > u64::from(u32::MAX) {
+        return Err(MeshError::TooManyVertices(most));
     }
     // The active cells in index order, the first vertex of each, and by row
     // of nodes (j + ny·k) the first of its cells: a cell is found by a
     // binary search within its row, without an array as large as the grid.
-    let cells: Vec<(usize, u8)> = crossings.cells.concat();
+    let cells: Vec<(usize, u16)> = crossings.cells.concat();
     let mut first_vertex = Vec::with_capacity(cells.len());
     let mut v = 0u32;
-    for &(_, mask) in &cells {
+    for &(_, c) in &cells {
         first_vertex.push(v);
-        v += u32::from(CASES[mask as usize].pieces);
+        v += u32::from(cases[c as usize].polygons);
     }
     let mut row_start = vec![0u32; slab / nx * grid.dims[2] + 1];
     for &(n, _) in &cells {
@@ -215,32 +185,59 @@ pub(crate) fn contour(
         return Err(MeshError::Cancelled);
     }
     progress.progress(0.85);
-    // Step 3: one vertex per piece.
+    // The crossing point of cube edge `e` of the cell with lowest node `node`.
+    let crossing = |node: usize, e: usize| -> usize {
+        let (c, _) = edge_corners(e);
+        let at = node + (c & 1) as usize + ((c >> 1) & 1) as usize * nx + (c >> 2) as usize * slab;
+        crossings.edge(at, e / 4)
+    };
+    // Step 3: one vertex per polygon.
     let cell = grid.cell;
-    let vertices: Vec<Vec3> = cells
+    let mut vertices: Vec<Vec3> = cells
         .par_iter()
-        .flat_map_iter(|&(node, mask)| {
-            let case = &CASES[mask as usize];
+        .flat_map_iter(|&(node, c)| {
+            let case = &cases[c as usize];
             let lo = grid.node(grid.unindex(node));
             let mut qefs = [Qef::default(); 4];
             for e in 0..12 {
-                let p = case.piece[e];
-                if p == NONE {
+                let p = case.polygon[e];
+                if p == NO_POLYGON {
                     continue;
                 }
-                let (c, _) = edge_corners(e);
-                let at = node
-                    + (c & 1) as usize
-                    + ((c >> 1) & 1) as usize * nx
-                    + (c >> 2) as usize * slab;
-                let x = crossings.edge(at, e / 4);
+                let x = crossing(node, e);
                 qefs[p as usize].add((points[x] - lo) / cell, normals[x]);
             }
             qefs.into_iter()
-                .take(case.pieces as usize)
+                .take(case.polygons as usize)
                 .map(move |q| lo + q.solve() * cell)
         })
         .collect();
+    // Step 3b: faces crossed twice by one polygon on both sides.
+    let mut split: Vec<(usize, u32)> = Vec::new();
+    for &(node, c) in &cells {
+        let case = &cases[c as usize];
+        for a in 0..3 {
+            if case.doubled & (1 << (2 * a + 1)) == 0 {
+                continue;
+            }
+            let other = cells[find(node + axis_step[a])].1;
+            if cases[other as usize].doubled & (1 << (2 * a)) == 0 {
+                continue;
+            }
+            split.push((node * 3 + a, vertices.len() as u32));
+            let f = 2 * a + 1;
+            let first = case.first_segment[f];
+            let second = face_edges(f) & !first;
+            for segment in [first, second] {
+                let mid = (0..12)
+                    .filter(|e| segment & (1 << e) != 0)
+                    .map(|e| points[crossing(node, e)])
+                    .sum::<Vec3>()
+                    * 0.5;
+                vertices.push(mid);
+            }
+        }
+    }
     if progress.stop() {
         return Err(MeshError::Cancelled);
     }
@@ -253,29 +250,359 @@ pub(crate) fn contour(
             let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
             // Cells around the edge counter-clockwise about +axis, by the
             // edge's offsets within each cell along b and c.
-            let quad = [(1, 1), (0, 1), (0, 0), (1, 0)].map(|(ob, oc): (usize, usize)| {
-                let at = find(node - ob * axis_step[b] - oc * axis_step[c]);
-                let piece = CASES[cells[at].1 as usize].piece[axis * 4 + ob + 2 * oc];
-                first_vertex[at] + u32::from(piece)
-            });
-            let [v0, v1, v2, v3] = if inside(node) {
-                quad
-            } else {
-                [quad[3], quad[2], quad[1], quad[0]]
-            };
-            let d = |x: u32, y: u32| vertices[x as usize].distance_squared(vertices[y as usize]);
-            let tris = if d(v0, v2) <= d(v1, v3) {
-                [[v0, v1, v2], [v0, v2, v3]]
-            } else {
-                [[v1, v2, v3], [v1, v3, v0]]
-            };
-            tris.into_iter()
+            let at = RING.map(|(ob, oc)| find(node - ob * axis_step[b] - oc * axis_step[c]));
+            let mut ring = [(0u32, Vec3::ZERO); 4];
+            let mut inserted = [None; 4];
+            for i in 0..4 {
+                let (ob, oc) = RING[i];
+                let case = &cases[cells[at[i]].1 as usize];
+                let id = first_vertex[at[i]] + u32::from(case.polygon[axis * 4 + ob + 2 * oc]);
+                ring[i] = (id, vertices[id as usize]);
+                let (lower, d, edge) = shared_face(axis, i);
+                let low = &cases[cells[at[lower]].1 as usize];
+                if low.doubled & (1 << (2 * d + 1)) == 0 {
+                    continue;
+                }
+                let key = cells[at[lower]].0 * 3 + d;
+                if let Ok(s) = split.binary_search_by_key(&key, |x| x.0) {
+                    let second = u32::from(low.first_segment[2 * d + 1] & (1 << edge) == 0);
+                    inserted[i] = Some(split[s].1 + second);
+                }
+            }
+            let (tris, count) = edge_triangles(ring, inserted, inside(node));
+            tris.into_iter().take(count)
         })
         .collect();
     Ok(TriMesh {
         vertices,
         triangles,
     })
+}
+
+/// Where each brick's vertices go (step 3 on the sparse grid): per active
+/// cell its first vertex, the vertices (the cells' pieces, then the
+/// vertices of split faces), and the split faces, `cell · 3 + axis` of the
+/// cell below the face, each with its first vertex (two in all, for the
+/// face's first segment and its second), ascending.
+#[derive(Default)]
+struct Placed {
+    first: Vec<u32>,
+    vertices: Vec<Vec3>,
+    split: Vec<(u32, u32)>,
+}
+
+/// The dual contouring mesh of `shape`'s tape over `grid` on the sparse
+/// grid of [`crate::bricks`], as marching cubes' [`crate::cubes`] runs:
+/// brick by brick, each brick's crossed edges refined and their normals
+/// taken with its own tape, the cells and edges of neighbouring bricks
+/// found by a binary search in their sorted lists. The same mesh as the
+/// dense grid's [`contour`], numbered brick by brick. Also says how many
+/// bricks there were and how many their bound proved.
+pub(crate) fn contour_sparse(
+    grid: &NodeGrid,
+    tape: &Tape,
+    options: &MeshOptions,
+    progress: &dyn Watch,
+) -> Result<(TriMesh, usize, usize)> {
+    let refine_steps = options.refine_steps;
+    let cases = &*CASES;
+    let bricks = Bricks::evaluate(grid, tape, options.memory_limit, progress)?;
+    let count = bricks.bricks.len();
+    let skipped = bricks.bricks.iter().filter(|b| b.proven).count();
+    progress.progress(0.6);
+    let stopped = AtomicBool::new(false);
+    let check = || {
+        if progress.stop() {
+            stopped.store(true, Ordering::Relaxed);
+        }
+        stopped.load(Ordering::Relaxed)
+    };
+    // Steps 1 and 2, brick by brick: cells, crossed edges, points, normals.
+    let surfaces: Vec<Option<Surface>> = (0..count)
+        .into_par_iter()
+        .map_init(
+            || Scratch::new(tape, true),
+            |scratch, b| {
+                if bricks.bricks[b].proven || check() {
+                    return None;
+                }
+                Some(Surface::of_brick(
+                    grid,
+                    tape,
+                    &bricks,
+                    b,
+                    refine_steps,
+                    scratch,
+                ))
+            },
+        )
+        .collect();
+    if stopped.load(Ordering::Relaxed) {
+        return Err(MeshError::Cancelled);
+    }
+    progress.progress(0.8);
+    // The brick and the index in its cells of the active cell with lowest
+    // node `g` (grid indices).
+    let cell_at = |g: [usize; 3]| -> (usize, usize) {
+        let (nb, l) = bricks.locate(g);
+        let s = surfaces[nb]
+            .as_ref()
+            .expect("the brick of an active cell holds a surface");
+        let x = s
+            .cells
+            .binary_search_by_key(&(l as u16), |c| c.0)
+            .expect("the cells around a crossed edge are active");
+        (nb, x)
+    };
+    // The point and normal of the crossed edge from grid node `g` along
+    // `axis`.
+    let edge_at = |g: [usize; 3], axis: usize| -> (Vec3, Vec3) {
+        let (nb, l) = bricks.locate(g);
+        let s = surfaces[nb]
+            .as_ref()
+            .expect("the brick of a crossed edge holds a surface");
+        let x = s
+            .codes
+            .binary_search(&((l * 3 + axis) as u16))
+            .expect("the edge is crossed");
+        (s.vertices[x], s.normals[x])
+    };
+    let cell = grid.cell;
+    // Step 3, brick by brick: one vertex per polygon, two per split face.
+    let placed: Vec<Placed> = (0..count)
+        .into_par_iter()
+        .map(|b| {
+            let Some(s) = &surfaces[b] else {
+                return Placed::default();
+            };
+            if check() {
+                return Placed::default();
+            }
+            let origin = bricks.origin(b);
+            let mut out = Placed {
+                first: Vec::with_capacity(s.cells.len()),
+                vertices: Vec::with_capacity(s.cells.len()),
+                split: Vec::new(),
+            };
+            for &(l, c) in &s.cells {
+                let l = l as usize;
+                let g = [
+                    origin[0] + l % BRICK,
+                    origin[1] + l / BRICK % BRICK,
+                    origin[2] + l / (BRICK * BRICK),
+                ];
+                let case = &cases[c as usize];
+                let lo = grid.node(g);
+                // The crossing of cube edge `e`.
+                let crossing = |e: usize| {
+                    let (low, _) = edge_corners(e);
+                    let n = [
+                        g[0] + (low & 1) as usize,
+                        g[1] + ((low >> 1) & 1) as usize,
+                        g[2] + (low >> 2) as usize,
+                    ];
+                    edge_at(n, e / 4)
+                };
+                out.first.push(out.vertices.len() as u32);
+                let mut qefs = [Qef::default(); 4];
+                for e in 0..12 {
+                    let p = case.polygon[e];
+                    if p != NO_POLYGON {
+                        let (point, normal) = crossing(e);
+                        qefs[p as usize].add((point - lo) / cell, normal);
+                    }
+                }
+                for q in &qefs[..case.polygons as usize] {
+                    out.vertices.push(lo + q.solve() * cell);
+                }
+                for a in 0..3 {
+                    if case.doubled & (1 << (2 * a + 1)) == 0 {
+                        continue;
+                    }
+                    let mut up = g;
+                    up[a] += 1;
+                    let (nb, x) = cell_at(up);
+                    let other = surfaces[nb].as_ref().expect("active").cells[x].1;
+                    if cases[other as usize].doubled & (1 << (2 * a)) == 0 {
+                        continue;
+                    }
+                    out.split
+                        .push(((l * 3 + a) as u32, out.vertices.len() as u32));
+                    let f = 2 * a + 1;
+                    let first = case.first_segment[f];
+                    for segment in [first, face_edges(f) & !first] {
+                        let mid = (0..12)
+                            .filter(|e| segment & (1 << e) != 0)
+                            .map(|e| crossing(e).0)
+                            .sum::<Vec3>()
+                            * 0.5;
+                        out.vertices.push(mid);
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    if stopped.load(Ordering::Relaxed) {
+        return Err(MeshError::Cancelled);
+    }
+    progress.progress(0.9);
+    let mut brick_first = Vec::with_capacity(count);
+    let mut total = 0u64;
+    for p in &placed {
+        brick_first.push(total as u32);
+        total += p.vertices.len() as u64;
+    }
+    if total > u64::from(u32::MAX) {
+        return Err(MeshError::TooManyVertices(total));
+    }
+    // Step 4, brick by brick: the triangles of its crossed edges.
+    let triangles: Vec<Vec<[u32; 3]>> = (0..count)
+        .into_par_iter()
+        .map(|b| {
+            let Some(s) = &surfaces[b] else {
+                return Vec::new();
+            };
+            let origin = bricks.origin(b);
+            let mut out = Vec::with_capacity(s.codes.len() * 2);
+            for &code in &s.codes {
+                let (l, axis) = (code as usize / 3, code as usize % 3);
+                let g = [
+                    origin[0] + l % BRICK,
+                    origin[1] + l / BRICK % BRICK,
+                    origin[2] + l / (BRICK * BRICK),
+                ];
+                let (bb, cc) = ((axis + 1) % 3, (axis + 2) % 3);
+                let at = RING.map(|(ob, oc)| {
+                    let mut n = g;
+                    n[bb] -= ob;
+                    n[cc] -= oc;
+                    ((), cell_at(n))
+                });
+                let case_of = |(nb, x): (usize, usize)| {
+                    let c = surfaces[nb].as_ref().expect("active").cells[x];
+                    (c.0, c.1, &cases[c.1 as usize])
+                };
+                let mut ring = [(0u32, Vec3::ZERO); 4];
+                let mut inserted = [None; 4];
+                for i in 0..4 {
+                    let (ob, oc) = RING[i];
+                    let (nb, x) = at[i].1;
+                    let (_, _, case) = case_of(at[i].1);
+                    let local =
+                        placed[nb].first[x] + u32::from(case.polygon[axis * 4 + ob + 2 * oc]);
+                    ring[i] = (brick_first[nb] + local, placed[nb].vertices[local as usize]);
+                    let (lower, d, edge) = shared_face(axis, i);
+                    let (ll, _, low) = case_of(at[lower].1);
+                    if low.doubled & (1 << (2 * d + 1)) == 0 {
+                        continue;
+                    }
+                    let nb = at[lower].1 .0;
+                    let key = u32::from(ll) * 3 + d as u32;
+                    if let Ok(x) = placed[nb].split.binary_search_by_key(&key, |x| x.0) {
+                        let second = u32::from(low.first_segment[2 * d + 1] & (1 << edge) == 0);
+                        inserted[i] = Some(brick_first[nb] + placed[nb].split[x].1 + second);
+                    }
+                }
+                // The lower node's sign, from the case of the cell at
+                // offsets (1, 1): the node is its corner 2^b + 2^c.
+                let (_, code, _) = case_of(at[0].1);
+                let mask = code / 64;
+                let inside = mask & (1 << ((1 << bb) | (1 << cc))) != 0;
+                let (tris, n) = edge_triangles(ring, inserted, inside);
+                out.extend_from_slice(&tris[..n]);
+            }
+            out
+        })
+        .collect();
+    drop(surfaces);
+    drop(bricks);
+    let mut vertices = Vec::with_capacity(total as usize);
+    for p in placed {
+        vertices.extend(p.vertices);
+    }
+    Ok((
+        TriMesh {
+            vertices,
+            triangles: triangles.concat(),
+        },
+        count,
+        skipped,
+    ))
+}
+
+/// The cells around a grid edge along axis a, counter-clockwise about +a,
+/// by the edge's offsets within each cell along the two other axes b and c
+/// (in cyclic order): the cell at offsets (ob, oc) has its lowest node at
+/// the edge's lower node minus ob along b and oc along c.
+const RING: [(usize, usize); 4] = [(1, 1), (0, 1), (0, 0), (1, 0)];
+
+/// The face between ring cells `i` and `i + 1` around an edge along `axis`
+/// (see [`RING`]), seen from its lower side: which of the two cells is
+/// below it, the face's axis `d` (the face is that cell's face `2d + 1`),
+/// and the edge as a cube edge of that cell.
+fn shared_face(axis: usize, i: usize) -> (usize, usize, usize) {
+    let (b, c) = ((axis + 1) % 3, (axis + 2) % 3);
+    let ((ob, oc), (nb, _)) = (RING[i], RING[(i + 1) % 4]);
+    let next = (i + 1) % 4;
+    if ob != nb {
+        (if ob == 1 { i } else { next }, b, axis * 4 + 1 + 2 * oc)
+    } else {
+        (if oc == 1 { i } else { next }, c, axis * 4 + ob + 2)
+    }
+}
+
+/// The triangles of one crossed edge (step 4): the vertices (and their
+/// positions) of the pieces that hold it in its four cells in [`RING`]
+/// order, the vertex inserted on the face after each cell where the face is
+/// split, and whether the edge's lower node is inside (the ring then faces
+/// the right way; else it is turned). A plain quad is split along its
+/// shorter diagonal; a ring with inserted vertices is a fan from the first
+/// of them.
+fn edge_triangles(
+    cells: [(u32, Vec3); 4],
+    inserted: [Option<u32>; 4],
+    inside: bool,
+) -> ([[u32; 3]; 6], usize) {
+    let mut tris = [[0u32; 3]; 6];
+    if inserted.iter().all(Option::is_none) {
+        let [v0, v1, v2, v3] = if inside {
+            cells
+        } else {
+            [cells[3], cells[2], cells[1], cells[0]]
+        };
+        if v0.1.distance_squared(v2.1) <= v1.1.distance_squared(v3.1) {
+            tris[0] = [v0.0, v1.0, v2.0];
+            tris[1] = [v0.0, v2.0, v3.0];
+        } else {
+            tris[0] = [v1.0, v2.0, v3.0];
+            tris[1] = [v1.0, v3.0, v0.0];
+        }
+        return (tris, 2);
+    }
+    let mut ring = [0u32; 8];
+    let mut len = 0;
+    let mut apex = None;
+    for (cell, extra) in cells.iter().zip(inserted) {
+        ring[len] = cell.0;
+        len += 1;
+        if let Some(v) = extra {
+            apex.get_or_insert(len);
+            ring[len] = v;
+            len += 1;
+        }
+    }
+    let ring = &mut ring[..len];
+    let mut apex = apex.expect("a vertex was inserted");
+    if !inside {
+        ring.reverse();
+        apex = len - 1 - apex;
+    }
+    ring.rotate_left(apex);
+    for k in 1..len - 1 {
+        tris[k - 1] = [ring[0], ring[k], ring[k + 1]];
+    }
+    (tris, len - 2)
 }
 
 /// The planes of one piece of surface, in cell units: `Σ n nᵀ`, `Σ n (n·p)`,
@@ -464,23 +791,123 @@ fn eigen_symmetric(mut a: [[f64; 3]; 3]) -> ([f64; 3], [DVec3; 3]) {
 mod tests {
     use super::*;
 
-    #[test]
-    fn every_crossed_edge_has_one_piece_and_pieces_are_numbered_densely() {
-        for (mask, case) in CASES.iter().enumerate() {
-            for e in 0..12 {
-                let (a, b) = edge_corners(e);
-                let crossed = (mask >> a & 1) != (mask >> b & 1);
-                assert_eq!(case.piece[e] != NONE, crossed, "{mask:#010b} edge {e}");
-                if crossed {
-                    assert!(case.piece[e] < case.pieces);
-                }
-            }
-            assert!(case.pieces <= 4);
-            assert_eq!(case.pieces == 0, mask == 0, "{mask:#010b}");
+    fn options(refine_steps: u32) -> MeshOptions {
+        MeshOptions {
+            refine_steps,
+            ..MeshOptions::default()
         }
-        // Two opposite corners inside: two pieces.
-        assert_eq!(CASES[0b1000_0001].pieces, 2);
-        assert_eq!(CASES[0b0000_0011].pieces, 1);
+    }
+    use sdfray_shape::{Aabb, Shape};
+
+    /// The triangles of a mesh as corner positions (bits), each turned so
+    /// that its least corner comes first (keeping its orientation), sorted.
+    fn triangle_set(mesh: &TriMesh) -> Vec<[[u32; 3]; 3]> {
+        let mut out: Vec<[[u32; 3]; 3]> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let p = t.map(|v| mesh.vertices[v as usize].to_array().map(f32::to_bits));
+                let first = (0..3).min_by_key(|&i| p[i]).expect("three corners");
+                [p[first], p[(first + 1) % 3], p[(first + 2) % 3]]
+            })
+            .collect();
+        out.sort_unstable();
+        out
+    }
+
+    /// The sparse grid gives the dense grid's mesh, corner for corner and
+    /// bit for bit, on shapes with simplified tapes per brick, a region
+    /// that cuts the shape, ambiguous faces and faces split because one
+    /// polygon crosses them twice on both sides (a coarse gyroid), which
+    /// this also checks are there.
+    #[test]
+    fn the_sparse_grid_gives_the_mesh_of_the_dense_grid() {
+        let gyroid = sdfray_shape::expr::parse(
+            "abs(sin(8*x)*cos(8*y) + sin(8*y)*cos(8*z) + sin(8*z)*cos(8*x)) / 8 - 0.03",
+        )
+        .unwrap()
+        .intersection(&Shape::sphere(1.0).unwrap(), 0.0)
+        .unwrap();
+        let solid =
+            sdfray_shape::expr::parse("sin(9*x)*cos(9*y) + sin(9*y)*cos(9*z) + sin(9*z)*cos(9*x)")
+                .unwrap();
+        let parts = Shape::sphere(0.6)
+            .unwrap()
+            .union(&Shape::cube(Vec3::splat(0.9)).unwrap())
+            .difference(&Shape::infinite_cylinder(0.25).unwrap(), 0.0)
+            .unwrap();
+        let whole = Aabb::new(Vec3::splat(-1.2), Vec3::splat(1.2));
+        let cut = Aabb::new(Vec3::new(-1.2, -1.2, -0.3), Vec3::new(0.4, 1.2, 1.2));
+        let rings = rings(0.06);
+        let mut split_faces = 0;
+        for (shape, region, resolution) in [
+            (&gyroid, whole, 67),
+            (&gyroid, cut, 13),
+            (&solid, whole, 21),
+            (&solid, cut, 37),
+            (&parts, whole, 40),
+            (&rings, whole, 40),
+        ] {
+            let (origin, cell, dims) = crate::march::layout(&region, resolution).unwrap();
+            let tape = Tape::new(shape).unwrap();
+            let dims = dims.map(|d| d as usize);
+            let far = origin + Vec3::from_array(dims.map(|d| (d - 1) as f32)) * cell;
+            let mut grid = NodeGrid {
+                origin,
+                cell,
+                dims,
+                clip: Aabb::new(origin, far).grown(-0.5 * cell),
+                bound: Vec::new(),
+                tapes: Vec::new(),
+                proven: Vec::new(),
+            };
+            let (sparse, _, _) = contour_sparse(&grid, &tape, &options(4), &|_: f32| {}).unwrap();
+            let (values, bound, tapes, proven) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
+            grid.bound = bound;
+            grid.tapes = tapes;
+            grid.proven = proven;
+            let dense = contour(&grid, &tape, &values, 4, &|_: f32| {}).unwrap();
+            assert!(dense.triangles.len() > 300, "{}", dense.triangles.len());
+            assert_eq!(sparse.vertices.len(), dense.vertices.len());
+            assert!(sparse.is_watertight(), "{:?}", sparse.topology());
+            assert_eq!(sparse.vertex_fans().non_manifold_vertices, 0);
+            assert!(
+                triangle_set(&sparse) == triangle_set(&dense),
+                "{resolution} cells over {region:?}: the triangles differ"
+            );
+            // Triangles beyond two per crossed edge come from split faces.
+            let crossings = Crossings::scan(&grid, &values, |_, _, _| Some(())).unwrap();
+            let split = dense.triangles.len() - 2 * crossings.names.len();
+            eprintln!("{resolution} cells: {split} triangles more than two per edge");
+            split_faces += split;
+        }
+        assert!(split_faces > 0, "no face was split");
+    }
+
+    /// Tori whose tubes are about a cell `cell` across and wind around
+    /// cells at random places and angles: inside rings about a face whose
+    /// corners alternate in sign, crossed twice by one piece on both sides.
+    pub(crate) fn rings(cell: f32) -> Shape {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut random = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f32 / (1u64 << 53) as f32
+        };
+        let tori = (0..300)
+            .map(|_| {
+                let centre = Vec3::new(random(), random(), random()) * 1.8 - 0.9;
+                let axis = Vec3::new(random(), random(), random()) - 0.5 + 1e-3;
+                Shape::torus(cell * (0.6 + 0.6 * random()), cell * (0.3 + 0.2 * random()))
+                    .unwrap()
+                    .rotate(axis, 360.0 * random())
+                    .unwrap()
+                    .translate(centre)
+                    .unwrap()
+            })
+            .collect();
+        Shape::union_all(tori, 0.0).unwrap()
     }
 
     /// The closed-form solve against Jacobi rotations on sums of plane

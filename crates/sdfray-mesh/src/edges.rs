@@ -1,12 +1,16 @@
-//! The crossed grid edges and active cells of a grid of node values, shared
-//! by dual contouring ([`crate::dual`]) and marching cubes
-//! ([`crate::cubes`]): one pass over the nodes, layer by layer in parallel,
+//! Which node values count as inside, and (for the tests that check the
+//! sparse grid against the dense one) the crossed grid edges and active
+//! cells of the dense grid of node values, shared by dual contouring
+//! ([`crate::dual`]) and marching cubes ([`crate::cubes`]): one pass over the nodes, layer by layer in parallel,
 //! that names each grid edge along an axis whose nodes disagree in sign
 //! (lowest node × 7 + direction − 1, as marching tetrahedra names its
 //! edges) and hands each cell whose corners disagree to the algorithm.
 
+#[cfg(test)]
 use crate::error::{MeshError, Result};
+#[cfg(test)]
 use crate::march::{NodeGrid, BRICK};
+#[cfg(test)]
 use rayon::prelude::*;
 
 /// Whether a node value counts as inside: negative. 0 counts as outside,
@@ -18,6 +22,7 @@ pub(crate) fn inside(value: f32) -> bool {
 
 /// The crossed edges of a grid and the algorithm's records of its active
 /// cells, layer by layer.
+#[cfg(test)]
 pub(crate) struct Crossings<T> {
     /// Per layer of nodes (k), the records of its active cells in index order.
     pub(crate) cells: Vec<Vec<T>>,
@@ -32,6 +37,7 @@ pub(crate) struct Crossings<T> {
     nx: usize,
 }
 
+#[cfg(test)]
 impl<T: Send + Sync> Crossings<T> {
     /// Scans the grid; `cell(node, mask, corner values)` makes the record of
     /// the active cell with lowest node `node` and inside mask `mask` (bit c
@@ -128,6 +134,7 @@ impl<T: Send + Sync> Crossings<T> {
     }
 }
 
+#[cfg(test)]
 impl<T> Crossings<T> {
     /// The index in [`Self::names`] of the crossed edge from `node` along
     /// `axis` (which must be crossed).
@@ -147,10 +154,12 @@ impl<T> Crossings<T> {
 }
 
 /// Cells per run that [`Crossings::scan`] first checks for a common sign.
+#[cfg(test)]
 const RUN: usize = 16;
 
 /// Whether the `len` nodes from `n` along x, and those of the rows above it
 /// along y, z and both, all count as inside or all as outside.
+#[cfg(test)]
 #[inline]
 fn uniform(values: &[f32], n: usize, len: usize, nx: usize, slab: usize) -> bool {
     let count = |from: usize| {
@@ -164,6 +173,7 @@ fn uniform(values: &[f32], n: usize, len: usize, nx: usize, slab: usize) -> bool
 }
 
 /// The axes along which the edges from node `n` are crossed (bit per axis).
+#[cfg(test)]
 #[inline]
 fn crossed_bits(grid: &NodeGrid, values: &[f32], n: usize) -> u8 {
     let [nx, ny, nz] = grid.dims;

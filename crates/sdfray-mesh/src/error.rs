@@ -23,13 +23,16 @@ pub enum MeshError {
     InvalidParameter(String),
     /// The node grid would need more memory than allowed.
     #[error(
-        "mesh: a grid of {nx}×{ny}×{nz} nodes needs {needed} for its values, more than the \
-         limit of {limit}; lower the resolution or the region"
+        "mesh: a grid of {nx}×{ny}×{nz} nodes needs {needed} for its values{kept}, more than \
+         the limit of {limit}; lower the resolution or the region"
     )]
     TooLarge {
         nx: u64,
         ny: u64,
         nz: u64,
+        /// Empty for the dense grid; for the sparse grid of dual contouring
+        /// and marching cubes, which bricks its estimate counts, for people.
+        kept: String,
         /// Bytes needed (`u64::MAX` when the count overflows).
         needed_bytes: u64,
         /// `needed_bytes` for people.

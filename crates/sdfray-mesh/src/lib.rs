@@ -84,5 +84,5 @@ pub use march::{
     default_region, mesh_shape, mesh_shape_watched, Algorithm, MeshOptions, MeshReport,
     DEFAULT_MEMORY_LIMIT,
 };
-pub use trimesh::{Topology, TriMesh};
+pub use trimesh::{Fans, Topology, TriMesh};
 pub use write::MeshFormat;

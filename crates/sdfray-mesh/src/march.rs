@@ -261,10 +261,12 @@ pub fn mesh_shape_watched(
 ) -> Result<(TriMesh, MeshReport)> {
     let start = Instant::now();
     let (origin, cell, dims) = layout(region, resolution)?;
-    // The dense grid's size, also for marching cubes, whose sparse grid
-    // (crate::bricks) takes at most that much: a grid that fits only
-    // sparsely is still refused (not yet estimated from the bricks).
-    check_memory(dims, options.memory_limit)?;
+    // Marching tetrahedra's dense grid is counted here; the sparse grid of
+    // dual contouring and marching cubes (crate::bricks) counts the bricks
+    // its interval bound cannot prove before it allocates their values.
+    if options.algorithm == Algorithm::MarchingTetrahedra {
+        check_memory(dims, options.memory_limit)?;
+    }
     let tape = Tape::new(shape)?;
     let dims = dims.map(|d| d as usize);
     let last = dims.map(|d| (d - 1) as f32);
@@ -287,7 +289,9 @@ pub fn mesh_shape_watched(
     };
     progress.progress(0.0);
     let (mesh, bricks, bricks_skipped) = if options.algorithm == Algorithm::MarchingCubes {
-        crate::cubes::contour_sparse(&grid, &tape, options.refine_steps, progress)?
+        crate::cubes::contour_sparse(&grid, &tape, options, progress)?
+    } else if options.algorithm == Algorithm::DualContouring {
+        crate::dual::contour_sparse(&grid, &tape, options, progress)?
     } else {
         let (values, bound, tapes, proven) = grid.evaluate(&tape, progress)?;
         let bricks = proven.len();
@@ -297,15 +301,11 @@ pub fn mesh_shape_watched(
         grid.proven = proven;
         check()?;
         progress.progress(0.6);
-        // Marching cubes took the sparse path above.
-        let mesh = if options.algorithm == Algorithm::MarchingTetrahedra {
-            let corners = grid.triangles(&values);
-            check()?;
-            progress.progress(0.8);
-            grid.weld(&tape, &values, corners, options.refine_steps)?
-        } else {
-            crate::dual::contour(&grid, &tape, &values, options.refine_steps, progress)?
-        };
+        // Marching cubes and dual contouring took the sparse path above.
+        let corners = grid.triangles(&values);
+        check()?;
+        progress.progress(0.8);
+        let mesh = grid.weld(&tape, &values, corners, options.refine_steps)?;
         (mesh, bricks, bricks_skipped)
     };
     check()?;
@@ -335,6 +335,7 @@ fn check_memory(dims: [u64; 3], limit: u64) -> Result<()> {
         nx: dims[0],
         ny: dims[1],
         nz: dims[2],
+        kept: String::new(),
         needed_bytes: needed,
         needed: human_bytes(needed),
         limit: human_bytes(limit),
@@ -434,6 +435,7 @@ impl NodeGrid {
 
     /// Whether the brick of node `[i, j, k]` was proved by its bound (see
     /// [`NodeGrid::proven`]).
+    #[cfg(test)]
     #[inline]
     pub(crate) fn is_proven(&self, [i, j, k]: [usize; 3]) -> bool {
         let [bx, by, _] = self.dims.map(|d| d.div_ceil(BRICK));

@@ -26,6 +26,18 @@ pub struct Topology {
     pub misoriented_edges: usize,
 }
 
+/// How the triangles around each vertex meet: [`TriMesh::vertex_fans`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Fans {
+    /// Vertices of at least one triangle.
+    pub vertices: usize,
+    /// Vertices whose triangles are not one closed fan: two cones meeting
+    /// at a point, an open fan (a border), or a fan that folds.
+    pub non_manifold_vertices: usize,
+    /// Vertices of no triangle.
+    pub unused_vertices: usize,
+}
+
 impl Topology {
     /// Whether every edge is shared by exactly two triangles that traverse
     /// it in opposite directions: the mesh is closed, edge-manifold and
@@ -68,6 +80,73 @@ impl TriMesh {
             }
         }
         topology
+    }
+
+    /// Whether the triangles around every vertex form one closed fan: each
+    /// triangle `(v, a, b)` at `v` is a step `a → b` of the link of `v`,
+    /// and the steps must chain into one cycle through distinct vertices.
+    /// With [`TriMesh::is_watertight`], the mesh is a closed, oriented
+    /// 2-manifold.
+    #[must_use]
+    pub fn vertex_fans(&self) -> Fans {
+        let n = self.vertices.len();
+        // The link steps of each vertex, grouped by vertex (a counting sort).
+        let mut start = vec![0u32; n + 1];
+        for t in &self.triangles {
+            for &v in t {
+                if let Some(s) = start.get_mut(v as usize + 1) {
+                    *s += 1;
+                }
+            }
+        }
+        for v in 1..start.len() {
+            start[v] += start[v - 1];
+        }
+        let mut next = start.clone();
+        let mut steps = vec![(0u32, 0u32); start[n] as usize];
+        for t in &self.triangles {
+            for r in 0..3 {
+                let v = t[r] as usize;
+                if v < n {
+                    steps[next[v] as usize] = (t[(r + 1) % 3], t[(r + 2) % 3]);
+                    next[v] += 1;
+                }
+            }
+        }
+        let mut fans = Fans::default();
+        for v in 0..n {
+            let link = &mut steps[start[v] as usize..start[v + 1] as usize];
+            if link.is_empty() {
+                fans.unused_vertices += 1;
+                continue;
+            }
+            fans.vertices += 1;
+            link.sort_unstable();
+            // One step from each link vertex, then a walk that must come
+            // back to the start after visiting every step.
+            let distinct = link.windows(2).all(|w| w[0].0 != w[1].0);
+            let closed = distinct && {
+                let mut at = link[0].0;
+                let mut walked = 0;
+                loop {
+                    match link.binary_search_by_key(&at, |s| s.0) {
+                        Ok(i) => at = link[i].1,
+                        Err(_) => break false,
+                    }
+                    walked += 1;
+                    if at == link[0].0 {
+                        break walked == link.len();
+                    }
+                    if walked > link.len() {
+                        break false;
+                    }
+                }
+            };
+            if !closed {
+                fans.non_manifold_vertices += 1;
+            }
+        }
+        fans
     }
 
     /// Whether the mesh is closed, edge-manifold and consistently oriented
@@ -161,5 +240,35 @@ mod tests {
         fin.triangles.push([0, 1, 4]);
         assert_eq!(fin.topology().non_manifold_edges, 1);
         assert!(!fin.is_watertight());
+    }
+
+    #[test]
+    fn two_tetrahedra_touching_at_a_vertex_are_not_one_fan_there() {
+        let one = tetrahedron();
+        assert_eq!(
+            one.vertex_fans(),
+            Fans {
+                vertices: 4,
+                non_manifold_vertices: 0,
+                unused_vertices: 0
+            }
+        );
+        // A copy moved so that its vertex 0 lands on the first's vertex 3:
+        // every edge still in two triangles, but vertex 3 has two cones.
+        let mut two = one.clone();
+        let shift = Vec3::Z;
+        two.vertices
+            .extend(one.vertices[1..].iter().map(|&p| p + shift));
+        let map = |i: u32| if i == 0 { 3 } else { i + 3 };
+        two.triangles
+            .extend(one.triangles.iter().map(|t| t.map(map)));
+        assert!(two.is_watertight(), "{:?}", two.topology());
+        let fans = two.vertex_fans();
+        assert_eq!(fans.non_manifold_vertices, 1, "{fans:?}");
+        let mut open = tetrahedron();
+        open.triangles.pop();
+        open.vertices.push(Vec3::ONE);
+        let fans = open.vertex_fans();
+        assert_eq!((fans.non_manifold_vertices, fans.unused_vertices), (3, 1));
     }
 }

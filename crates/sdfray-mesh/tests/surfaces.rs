@@ -289,8 +289,46 @@ fn bad_regions_and_oversized_grids_are_refused() {
     assert!(matches!(e, MeshError::TooLarge { .. }), "{e}");
     assert!(e.to_string().contains("1.0 MiB"), "{e}");
     // Far beyond any memory: refused before allocating anything.
-    let e = mesh_shape(&s, &Aabb::centered(Vec3::ONE), u32::MAX, &o).unwrap_err();
+    for algorithm in Algorithm::ALL {
+        let o = with(algorithm);
+        let e = mesh_shape(&s, &Aabb::centered(Vec3::ONE), u32::MAX, &o).unwrap_err();
+        assert!(matches!(e, MeshError::TooLarge { .. }), "{e}");
+    }
+}
+
+#[test]
+fn the_sparse_grid_is_counted_by_the_bricks_it_keeps() {
+    // A small sphere in a large region at 1000 cells: the dense grid needs
+    // 4.0 GB, the bricks the surface can cross a few MB.
+    let s = Shape::sphere(0.05)
+        .unwrap()
+        .translate(SPHERE_CENTRE)
+        .unwrap();
+    let region = Aabb::centered(Vec3::splat(2.0));
+    let limit = MeshOptions {
+        memory_limit: 256 << 20,
+        ..MeshOptions::default()
+    };
+    for algorithm in [Algorithm::DualContouring, Algorithm::MarchingCubes] {
+        let o = MeshOptions { algorithm, ..limit };
+        let m = mesh_shape(&s, &region, 1000, &o).unwrap();
+        assert_watertight(algorithm.name(), &m);
+    }
+    let mt = MeshOptions {
+        algorithm: Algorithm::MarchingTetrahedra,
+        ..limit
+    };
+    let e = mesh_shape(&s, &region, 1000, &mt).unwrap_err();
+    assert!(e.to_string().contains("3.7 GiB"), "{e}");
+    // With a limit below the kept bricks, the estimate names them.
+    let tiny = MeshOptions {
+        memory_limit: 8 << 20,
+        ..MeshOptions::default()
+    };
+    let big = Shape::sphere(0.9).unwrap();
+    let e = mesh_shape(&big, &region, 500, &tiny).unwrap_err();
     assert!(matches!(e, MeshError::TooLarge { .. }), "{e}");
+    assert!(e.to_string().contains("bricks of 16³ nodes"), "{e}");
 }
 
 #[test]

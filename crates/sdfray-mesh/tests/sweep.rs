@@ -1,7 +1,8 @@
 //! Every conformance shape (those of sdfray-eval's conformance tests, every
 //! node kind and opcode) and every scene of `scenes/suite`, meshed by
 //! marching cubes and dual contouring at a modest resolution: closed,
-//! edge-manifold and consistently oriented, facing outwards. Shapes whose
+//! edge-manifold and consistently oriented, facing outwards, every vertex
+//! one closed fan of triangles. Shapes whose
 //! field is not finite somewhere are refused by the mesher, and left out.
 
 #[path = "../../sdfray-eval/tests/common/mod.rs"]
@@ -70,6 +71,9 @@ fn sweep(algorithm: Algorithm) -> Vec<(String, Topology, f64)> {
             Err(e) => panic!("{name}: {e}"),
         };
         assert!(!m.is_empty(), "{name}: no triangles");
+        let fans = m.vertex_fans();
+        assert_eq!(fans.non_manifold_vertices, 0, "{name}: {fans:?}");
+        assert_eq!(fans.unused_vertices, 0, "{name}: {fans:?}");
         out.push((name, m.topology(), m.signed_volume()));
     }
     eprintln!("{} shapes meshed by {}", out.len(), algorithm.name());
