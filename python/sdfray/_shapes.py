@@ -747,9 +747,9 @@ def mesh(
     ``resolution`` cells along the longest side of ``region`` (the shape's
     bounds grown by three cells when absent). ``algorithm="dc"`` (dual
     contouring, the default) places one vertex per piece of surface in a
-    cell from the exact gradients, keeping edges and corners sharp: closed
-    and oriented, edge-manifold except where features thinner than a cell
-    meet across a cell face. ``"mc"`` (marching cubes) and ``"mt"``
+    cell from the exact gradients, keeping edges and corners sharp: closed,
+    oriented and manifold (every edge in two triangles, every vertex one
+    closed fan). ``"mc"`` (marching cubes) and ``"mt"``
     (marching tetrahedra) put vertices on grid edges (within 10⁻⁴ cell of a
     distance field's surface), always watertight and manifold, smooth;
     marching cubes with about the triangles of dual contouring, marching

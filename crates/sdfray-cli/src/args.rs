@@ -503,8 +503,8 @@ pub struct MeshArgs {
     /// Write ASCII STL instead of binary (`.stl` files only).
     #[arg(long)]
     pub ascii: bool,
-    /// Surface extraction: `dc` (dual contouring: sharp edges and corners,
-    /// fewer triangles), `mc` (marching cubes: smooth, always manifold, about
+    /// Surface extraction: `dc` (manifold dual contouring: sharp edges and
+    /// corners, always manifold, fewer triangles), `mc` (marching cubes: smooth, always manifold, about
     /// as many triangles) or `mt` (marching tetrahedra: smooth, always
     /// manifold, about three times the triangles).
     #[arg(long, value_name = "NAME", default_value = "dc", value_parser = PossibleValuesParser::new(sdfray_mesh::Algorithm::ALL.map(sdfray_mesh::Algorithm::name)))]

@@ -1,4 +1,5 @@
-//! The sparse node grid of marching cubes ([`crate::cubes`]): node values
+//! The sparse node grid of dual contouring ([`crate::dual`]) and marching
+//! cubes ([`crate::cubes`]): node values
 //! kept per brick of [`BRICK`]³ nodes, only for the bricks that the
 //! interval bound did not prove, and the window of one brick's nodes (its
 //! own and those of its upper faces, from the neighbours) that the brick's
@@ -8,8 +9,8 @@
 //! node for node: a brick proved by its bound gets one value standing for
 //! all its nodes, the others their nodes' field values, with the blocks of
 //! [`SUB`]³ nodes that the brick's simplified tape proves holding that
-//! bound, flagged. So marching cubes on the sparse grid draws the triangles
-//! of the dense grid; only the memory and the order of the work change: the
+//! bound, flagged. So dual contouring and marching cubes on the sparse grid
+//! draw the triangles of the dense grid; only the memory and the order of the work change: the
 //! cost follows the bricks the surface can cross rather than the grid.
 
 use crate::error::{MeshError, Result};

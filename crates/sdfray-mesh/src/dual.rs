@@ -1,22 +1,27 @@
-//! Dual contouring over the node grid of [`crate::march`]: one vertex per
-//! piece of surface in a cell, placed by a QEF of the tangent planes at the
-//! cell's crossed edges, and one quad per crossed edge joining the vertices
-//! of the four cells around it.
+//! Manifold dual contouring over the node grid of [`crate::march`]: one
+//! vertex per connected piece of surface in a cell (a polygon of the
+//! cell's marching cubes case, [`crate::cubes`]), placed by a QEF of the
+//! tangent planes at the piece's crossed edges, and one quad per crossed
+//! edge joining the vertices of the pieces that hold it in the four cells
+//! around it: the dual of the marching cubes surface, as in Nielson's dual
+//! marching cubes and the manifold dual contouring of Schaefer, Ju and
+//! Warren (2007), on a uniform grid.
 //!
-//! Steps, after the nodes are evaluated (step 1 of [`crate::march`], bricks
-//! proved by the interval bound skipped, simplified tapes per brick):
+//! Steps, on the sparse grid of [`crate::bricks`] (node values only for the
+//! bricks the interval bound did not prove, simplified tapes per brick),
+//! brick by brick as marching cubes runs:
 //!
 //! 1. **Cells.** A cell whose eight corners do not all agree in sign is
-//!    active. Its inside corners are grouped by the cell's edges
-//!    (6-connectivity of the inside, the rule that also splits a face whose
-//!    corners alternate in sign the same way in the two cells that share
-//!    it); each group is one piece of surface and gets one vertex, whose
-//!    crossed edges are those leaving the group.
+//!    active. Its case is marching cubes': the inside mask and, for each
+//!    face whose corners alternate in sign, the asymptotic decider's
+//!    answer, which the two cells sharing the face give alike. Each of the
+//!    case's polygons is one piece of surface, with the crossed cube edges
+//!    it passes through.
 //! 2. **Edges.** Each grid edge along an axis whose nodes disagree in sign
 //!    gets the point where the field crosses 0 (linear interpolation then
 //!    regula falsi, as in marching tetrahedra) and the exact gradient there
-//!    (dual numbers, [`GradientBatchEvaluator`]), both with the simplified
-//!    tape of the brick of the edge's lower node.
+//!    (dual numbers, [`sdfray_eval::GradientBatchEvaluator`]), both with the
+//!    simplified tape of the brick of the edge's lower node.
 //! 3. **Vertices.** A piece's vertex minimizes the squared distances to the
 //!    tangent planes of its edges (the QEF), solved in cell units about the
 //!    mean of the crossing points with the eigenvalues below a tenth of the
@@ -28,19 +33,24 @@
 //!    from its inside node to its outside one, split along the shorter
 //!    diagonal.
 //!
-//! What this gives, whatever the field: the quads of the edges of one face
-//! meet along the dual edge of that face, and every crossed edge has its
-//! four cells (the region clip keeps the outermost nodes outside), so the
-//! surface is **closed and consistently oriented**. It is **edge-manifold**
-//! (each edge in exactly two triangles) except where a face's corners
-//! alternate in sign and the two inside corners are joined through both
-//! cells that share the face: then four triangles meet along that dual
-//! edge. That needs surface features thinner than a cell on both sides of
-//! a face; [`crate::TriMesh::topology`] counts such edges. Vertices may be
-//! non-manifold (two cones of triangles meeting at one point) where a
-//! cell's piece is not a disk, e.g. a tube around a cell's diagonal. This is
-//! not the manifold dual contouring of Schaefer, Ju and Warren, which splits
-//! such vertices on an octree; that is not done here.
+//! What this gives, whatever the field: the marching cubes surface of the
+//! same cases is a closed, oriented 2-manifold of polygons (each side a
+//! segment on a cell face, shared by the two cells there; each corner on a
+//! crossed edge, in the four polygons around it), and this mesh is its
+//! dual: a vertex per polygon, a quad per corner, an edge per segment. So
+//! each mesh edge is in exactly two triangles, traversed in opposite
+//! directions, and the triangles around a vertex are one closed fan (its
+//! polygon's corners in order). One case breaks the duality: a face with
+//! two segments both held by one polygon on each side (an inside ring
+//! about the face's middle, a tube about a cell across) would give the same
+//! two vertices two dual edges. There each segment gets a vertex of its
+//! own, at the middle of its two crossing points, inserted between the two
+//! cells in the rings of the segment's two edges, which are then fans from
+//! their first inserted vertex. The mesh is **closed, manifold and
+//! consistently oriented** ([`crate::TriMesh::is_watertight`],
+//! [`crate::TriMesh::vertex_fans`]; tested on shapes made to break it,
+//! `tests/manifold.rs`). The geometry is not so guarded: vertices clamped
+//! in their cells may fold the surface where parts thinner than a cell meet.
 
 use crate::bricks::Bricks;
 #[cfg(test)]

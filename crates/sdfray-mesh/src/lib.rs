@@ -4,9 +4,8 @@
 //! region and extracts its zero set by **dual contouring** (the default,
 //! [`Algorithm::DualContouring`], see [`dual`]: one vertex per piece of
 //! surface in a cell, placed by a QEF of the exact gradients at the cell's
-//! crossed edges, so that a box's edges and corners stay sharp; closed and
-//! oriented, edge-manifold except where features thinner than a cell meet
-//! across a cell face) or by **marching tetrahedra**
+//! crossed edges, so that a box's edges and corners stay sharp; closed,
+//! oriented and manifold, edges and vertices) or by **marching tetrahedra**
 //! ([`Algorithm::MarchingTetrahedra`], described here and in [`march`],
 //! always watertight and manifold, smooth) or by **marching cubes**
 //! ([`Algorithm::MarchingCubes`], see [`cubes`]: vertices on grid edges,
@@ -64,9 +63,9 @@
 //! | module | owns |
 //! |---|---|
 //! | [`march`] | the grid, brick evaluation, marching tetrahedra, welding, vertex refinement |
-//! | [`dual`] | dual contouring: pieces of surface per cell, QEFs, quads |
+//! | [`dual`] | manifold dual contouring: a vertex per polygon of a cell, QEFs, quads |
 //! | [`cubes`] | marching cubes: the derived case table, the face decider, polygons |
-//! | `bricks` | marching cubes' sparse node grid: values per brick the bound did not prove |
+//! | `bricks` | the sparse node grid of dual contouring and marching cubes: values per brick the bound did not prove |
 //! | [`trimesh`] | [`TriMesh`]: topology, Euler characteristic, volume, bounds |
 //! | [`write`] | STL, OBJ, PLY, glTF binary and 3MF files, atomic writes |
 

@@ -82,10 +82,10 @@ pub(crate) const VERTEX_BATCH: usize = 4096;
 /// How the surface is extracted from the node values.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
 pub enum Algorithm {
-    /// Dual contouring ([`crate::dual`]): one vertex per piece of surface
-    /// in a cell, placed by a QEF from exact gradients, so that a shape's
-    /// edges and corners stay sharp; about a third of the triangles of marching
-    /// tetrahedra.
+    /// Manifold dual contouring ([`crate::dual`]): one vertex per piece of
+    /// surface in a cell, placed by a QEF from exact gradients, so that a
+    /// shape's edges and corners stay sharp; closed, oriented and manifold;
+    /// about a third of the triangles of marching tetrahedra.
     #[default]
     DualContouring,
     /// Marching tetrahedra (this module): vertices on grid edges, always
