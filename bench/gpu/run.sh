@@ -6,8 +6,10 @@
 # REPEATS traces. Prints the adapter and a markdown table.
 #
 # Usage: bench/gpu/run.sh [SIZE] [REPEATS] (default 128 and 5).
-# SCENES and METHODS (comma-separated) narrow the run; SDFRAY names the
-# binary (default target/release/sdfray). The default scenes leave out
+# SCENES and METHODS (comma-separated) narrow the run; EXTRA adds flags
+# of `sdfray bench` to all three (`--refine itp`, `--cone-tile 8`: with
+# the cone pre-pass there is no spatial pruning, so the first two agree);
+# SDFRAY names the binary (default target/release/sdfray). The default scenes leave out
 # colonnade (its tracers need the interval code, which lavapipe compiles
 # for too long) and blobs-1001 (on lavapipe its traces could pass the
 # driver's loop cap, and are refused; docs/gpu.md).
@@ -20,17 +22,20 @@ scenes=${SCENES:-grazing-plane,gyroid-sphere,primitives,twisted-bent}
 methods=${METHODS:-sphere,sphere-planar,relaxed,accelerated,auto-relaxed,segment,march-bisect}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-common=(bench --json --size "$size" --repeats "$repeats" --scenes "$scenes" --methods "$methods")
+# shellcheck disable=SC2206 # EXTRA is split into flags on purpose.
+common=(bench --json --size "$size" --repeats "$repeats" --scenes "$scenes" --methods "$methods" ${EXTRA:-})
 "$bin" "${common[@]}" >"$out/cpu.json"
 "$bin" "${common[@]}" --no-prune >"$out/cpu-full.json"
 "$bin" "${common[@]}" --device gpu >"$out/gpu.json" 2>"$out/gpu.err"
-python3 - "$out" "$size" "$repeats" <<'PY'
+python3 - "$out" "$size" "$repeats" "${EXTRA:-}" <<'PY'
 import json, sys
 out, size, repeats = sys.argv[1:4]
 load = lambda n: {(r["scene"], r["method"]): r for r in json.load(open(f"{out}/{n}.json"))}
 cpu, full, gpu = load("cpu"), load("cpu-full"), load("gpu")
 device = next(iter(gpu.values()))["device"] if gpu else "gpu: none"
-print(f"{device}; {size}x{size}, median of {repeats} traces; CPU: `sdfray bench`, all cores")
+extra = sys.argv[4]
+print(f"{device}; {size}x{size}, median of {repeats} traces; CPU: `sdfray bench`, all cores"
+      + (f"; {extra}" if extra else ""))
 print()
 print("| scene | tracer | CPU pruned (ms) | CPU no pruning (ms) | GPU (ms) | GPU dispatch (ms) "
       "| GPU compile (ms) | CPU no pruning / GPU | evals/ray CPU no pruning | evals/ray GPU "

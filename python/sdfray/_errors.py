@@ -104,8 +104,8 @@ class DistributedError(Error):
 
 class DeviceError(Error):
     """A render with ``device="gpu"`` that the GPU cannot do: something it
-    does not implement yet (a tracer, a refiner, the cone pre-pass, a field
-    without a finite Lipschitz bound, soft-object sets, grids), a model over
+    does not implement yet (a field without a finite Lipschitz bound with a
+    tracer that needs one, grids), a model over
     the device's limits, or a device that failed. ``reason`` is one of
     ``"unsupported"``, ``"limits"``, ``"device"`` or ``"no-adapter"``.
     Refusals are raised before any adapter is looked for."""

@@ -458,14 +458,15 @@ def render(
     ``device="gpu"`` traces the rays on a GPU (any wgpu adapter: Vulkan,
     Metal, DX12, or Mesa's lavapipe) and shades them on the CPU, as
     ``sdfray render --device gpu`` does; the statistics' ``device`` names the
-    adapter. What the GPU does not do yet raises :class:`DeviceError` before
-    any adapter is looked for (the cone pre-pass, the refiners, soft-object
-    sets, grids, the tracers it does not run); no adapter raises
-    :class:`NoAdapterError`. Spatial pruning is not done on the GPU.
+    adapter. The refiners and the cone pre-pass run on the GPU too. What the
+    GPU does not do yet raises :class:`DeviceError` before any adapter is
+    looked for (grids, fields without a finite Lipschitz bound with the
+    tracers that need one); no adapter raises :class:`NoAdapterError`.
+    Spatial pruning is not done on the GPU.
 
     >>> import sdfray as sr
     >>> try:
-    ...     sr.render(sr.sphere(1), sr.Camera(), 8, 8, device="gpu", cone_tile=8)
+    ...     sr.render(sr.expr("x*x*x + y - z*z*z"), sr.Camera(), 8, 8, device="gpu", method="sphere")
     ... except sr.DeviceError as e:
     ...     e.reason
     'unsupported'

@@ -86,9 +86,8 @@ def test_segment_tracing_on_the_gpu_renders_a_vm_model(repo: Path) -> None:
 @pytest.mark.parametrize(
     ("params", "names"),
     [
-        (dict(cone_tile=8), "cone pre-pass"),
-        (dict(refine="itp"), "`itp`"),
         (dict(method="sphere", lipschitz=None), None),
+        (dict(method="relaxed", refine="itp"), None),
     ],
 )
 def test_what_the_gpu_does_not_do_is_refused_before_looking_for_an_adapter(
@@ -150,3 +149,21 @@ def test_a_gpu_render_releases_the_gil() -> None:
         pytest.skip("too fast on this machine to tell")
     # Holding the GIL would stop this thread for the whole call.
     assert float(gaps.max()) < 0.5 * (end - start), (float(gaps.max()), end - start)
+
+
+def test_the_refiners_and_the_cone_pre_pass_run_on_the_gpu_as_on_the_cpu() -> None:
+    shape = sr.sphere(1) | sr.torus(1.2, 0.2).rotate_x(30)
+    camera = sr.Camera(position=(0, 1, 4))
+    params: dict[str, Any] = dict(method="relaxed", refine="newton", cone_tile=8)
+    cpu = sr.render(shape, camera, 48, 48, **params)
+    gpu = on_gpu(sr.render, shape, camera, 48, 48, **params)
+    assert float((hits(cpu) == hits(gpu)).mean()) >= 0.999
+    both = hits(cpu) & hits(gpu)
+    assert both.sum() > 100
+    used = cpu.stats["settings"]
+    eps = used["eps"] + used["eps_rel"] * cpu.depth[both]
+    assert (np.abs(cpu.depth[both] - gpu.depth[both]) <= 4 * eps).all()
+    # The cone's evaluations are shared out over its pixels on both sides.
+    g, c = gpu.stats["evals"]["sum"], cpu.stats["evals"]["sum"]
+    assert abs(g - c) <= 0.01 * c, (g, c)
+    assert gpu.stats["refine_evals"] > 0

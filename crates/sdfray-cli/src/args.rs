@@ -552,6 +552,13 @@ pub struct BenchArgs {
     /// comma-separated (default: all).
     #[arg(long, value_name = "NAMES", value_delimiter = ',')]
     pub scenes: Vec<String>,
+    /// Refine every hit with this refiner, whatever the scenes say.
+    #[arg(long, value_name = "NAME", value_parser = refiner_names())]
+    pub refine: Option<String>,
+    /// The cone pre-pass with tiles of N pixels (1 to 256) in every scene,
+    /// whatever the scenes say.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub cone_tile: Option<u32>,
 }
 
 #[cfg(test)]

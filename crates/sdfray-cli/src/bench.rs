@@ -12,7 +12,8 @@ use anyhow::{bail, Context, Result};
 use sdfray_gpu::Gpu;
 use sdfray_tape::Tape;
 use sdfray_trace::{
-    hit_agreement, reference_image, trace_image, CameraFrame, Method, RayResult, Settings, Summary,
+    hit_agreement, reference_image, trace_image, CameraFrame, Method, RayResult, Refiner, Settings,
+    Summary,
 };
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -175,9 +176,12 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                         // The GPU traces every ray with the full tape.
                         settings.prune.clear();
                     }
+                    if let Some(name) = &args.refine {
+                        settings.refine = Some(Refiner::from_name(name)?);
+                    }
                     Ok(settings)
                 };
-                let cone_tile = scene.render.cone_tile;
+                let cone_tile = args.cone_tile.or(scene.render.cone_tile);
                 if gpu.is_none() {
                     // An untimed small trace first, so that the first method
                     // timed does not pay for cold caches and thread start-up.
@@ -191,13 +195,14 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                     let timed = match &gpu {
                         None => time_cpu(tape, frame, &settings, cone_tile, args.repeats)?,
                         Some(gpu) => {
-                            let why = if cone_tile.is_some() {
-                                Some("the cone pre-pass is not on the GPU yet".to_string())
-                            } else {
-                                gpu.check_trace(tape, &settings)
-                                    .err()
-                                    .map(|e| e.to_string())
-                            };
+                            let why = gpu
+                                .check_trace(tape, &settings)
+                                .and_then(|()| match cone_tile {
+                                    Some(tile) => gpu.check_cone(tape, &settings, tile),
+                                    None => Ok(()),
+                                })
+                                .err()
+                                .map(|e| e.to_string());
                             if let Some(reason) = why {
                                 refused.push(Refused {
                                     scene: name.clone(),
@@ -207,8 +212,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
                                 bar.inc(1);
                                 continue;
                             }
-                            time_gpu(gpu, tape, frame, warm_up, &settings, args.repeats)
-                                .with_context(|| format!("{name} {} on the GPU", m.name()))?
+                            time_gpu(
+                                gpu,
+                                tape,
+                                frame,
+                                warm_up,
+                                &settings,
+                                cone_tile,
+                                args.repeats,
+                            )
+                            .with_context(|| format!("{name} {} on the GPU", m.name()))?
                         }
                     };
                     let s = Summary::of(&timed.rays);
@@ -377,14 +390,15 @@ fn time_gpu(
     frame: &CameraFrame,
     warm_up: &CameraFrame,
     settings: &Settings,
+    cone_tile: Option<u32>,
     repeats: u32,
 ) -> Result<Timed> {
     let tracer = gpu.prepare(tape, settings.method)?;
-    tracer.trace_image(warm_up, settings, false)?;
+    tracer.trace_image_with_cone(warm_up, settings, cone_tile, false)?;
     let (mut times, mut dispatch) = (Vec::new(), Vec::new());
     let mut rays = Vec::new();
     for _ in 0..repeats {
-        let traced = tracer.trace_image(frame, settings, false)?;
+        let traced = tracer.trace_image_with_cone(frame, settings, cone_tile, false)?;
         times.push(traced.trace_ms);
         dispatch.extend(traced.dispatch_ms);
         rays = traced.rays;

@@ -167,12 +167,6 @@ pub fn resolve(scene: &LoadedScene, args: &TraceArgs, method: Option<&str>) -> R
         render.cone_tile = None;
     }
     let context = || format!("{}: render settings", scene.file);
-    if args.device == Device::Gpu && render.cone_tile.is_some() {
-        bail!(
-            "{}: the cone pre-pass (cone tile) is not on the GPU yet: use --no-cone or --device cpu",
-            scene.file
-        );
-    }
     let mut options = render
         .options()
         .map_err(anyhow::Error::msg)

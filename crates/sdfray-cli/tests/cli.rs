@@ -448,13 +448,20 @@ fn no_adapter(o: &Output) -> bool {
 
 #[test]
 fn gpu_renders_what_the_cpu_renders() {
+    // Plain, and with a refiner and the cone pre-pass (on the GPU too).
+    for extra in [&[][..], &["--refine", "itp", "--cone-tile", "8"][..]] {
+        gpu_renders_what_the_cpu_renders_with(extra);
+    }
+}
+
+fn gpu_renders_what_the_cpu_renders_with(extra: &[&str]) {
     let (dir, scene) = scene_file("sphere.toml", SPHERE);
     let run = |device: &str| {
         let (out, stats) = (
             dir.path().join(format!("{device}.png")),
             dir.path().join(format!("{device}.json")),
         );
-        let o = sdfray(&[
+        let mut args = vec![
             "render",
             s(&scene),
             "--device",
@@ -468,7 +475,9 @@ fn gpu_renders_what_the_cpu_renders() {
             s(&out),
             "--stats",
             s(&stats),
-        ]);
+        ];
+        args.extend_from_slice(extra);
+        let o = sdfray(&args);
         (o, out, stats)
     };
     let (o, out, stats) = run("gpu");
@@ -496,17 +505,29 @@ fn gpu_renders_what_the_cpu_renders() {
         cpu["evals"]["sum"].as_f64().unwrap(),
     );
     assert!((g - c).abs() <= 0.01 * c, "evaluations: gpu {g}, cpu {c}");
+    if !extra.is_empty() {
+        assert_eq!(gpu["settings"]["cone_tile"], 8, "{gpu}");
+        assert!(gpu["refine_evals"].as_u64().unwrap() > 0, "{gpu}");
+    }
 }
 
 #[test]
 fn gpu_refusals_exit_1_and_write_nothing() {
-    let (dir, scene) = scene_file("sphere.toml", SPHERE);
+    // No finite global bound: the sphere family's steps need one.
+    let unbounded = SPHERE.replace(
+        "type = \"sphere\"\nradius = 1",
+        "type = \"expr\"\nexpr = \"(x*x + y*y + z*z - 1) / (3 + x)\"",
+    );
+    let (dir, scene) = scene_file("unbounded.toml", &unbounded);
     let out = dir.path().join("i.png");
     for (flags, says) in [
-        (&["--method", "sphere", "--refine", "itp"][..], "`itp`"),
         (
-            &["--method", "sphere", "--cone-tile", "8"][..],
-            "cone pre-pass",
+            &["--method", "sphere"][..],
+            "no finite global Lipschitz bound",
+        ),
+        (
+            &["--method", "relaxed", "--refine", "itp", "--cone-tile", "8"][..],
+            "--method segment",
         ),
     ] {
         let mut args = vec!["render", s(&scene), "--device", "gpu", "-o", s(&out)];
@@ -678,6 +699,31 @@ fn shaders_of_every_flavour_validate() {
                 );
                 validate_glsl(&wrapped, naga::ShaderStage::Fragment);
             }
+        }
+    }
+    // With a refiner (its code and setting baked in).
+    for (lang, file) in [("wgsl", "r.wgsl"), ("glsl", "r.glsl")] {
+        let out = dir.path().join(file);
+        let o = sdfray(&[
+            "shader",
+            s(&scene),
+            "--method",
+            "relaxed",
+            "--refine",
+            "newton",
+            "--lang",
+            lang,
+            "-o",
+            s(&out),
+        ]);
+        assert_ok(&o);
+        let text = std::fs::read_to_string(&out).unwrap();
+        assert!(text.contains("refiner `newton`"), "{lang}");
+        if lang == "wgsl" {
+            assert!(text.contains("params.refine = 4u;"));
+            sdfray_gpu::validate_wgsl(&text).unwrap();
+        } else {
+            validate_glsl(&text, naga::ShaderStage::Fragment);
         }
     }
     // What exported shaders do not hold is refused, naming it: blob sets.

@@ -32,11 +32,15 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! The refiners run after every tracer (`refine.wgsl`), and
+//! [`Gpu::trace_image_with_cone`] runs the per-tile cone pre-pass first
+//! (`cone.wgsl`: one workgroup per tile).
+//!
 //! [`Gpu::prepare`] compiles a tracer once for many images
 //! ([`PreparedTracer`]: animation frames, repeated measurements).
 //!
 //! What is not on the GPU yet (each refused with an error naming it, never
-//! run wrongly): the refiners, the cone pre-pass, spatial pruning (the GPU
+//! run wrongly): spatial pruning (the GPU
 //! traces every ray with the full tape), grids, fields without a finite
 //! global Lipschitz bound with the tracers other than `segment` and
 //! `march-bisect` (their steps need one), and on a driver that caps shader

@@ -31,11 +31,7 @@ fn march_bracket_done() -> bool {
     ray.step += 1.0;
     let mid = 0.5 * (a + b);
     if (b - a <= tolerance(b) || mid <= a || mid >= b) {
-        if (a < b && !march_continuous(a, b)) {
-            finish(INVALID, sdf_inf());
-        } else {
-            hit(mid);
-        }
+        land_refined(mid, a, b);
         return true;
     }
     if (ray.step > BRACKET_SAMPLES) {
@@ -43,6 +39,17 @@ fn march_bracket_done() -> bool {
         return true;
     }
     return false;
+}
+
+// Reports the crossing `t` of `[a, b]` (the CPU's `land`): a hit where
+// the field is continuous over the bracket, else invalid. The bracket
+// refiners (`settle`) report through it too.
+fn land_refined(t: f32, a: f32, b: f32) {
+    if (a < b && !march_continuous(a, b)) {
+        finish(INVALID, sdf_inf());
+    } else {
+        hit(t);
+    }
 }
 
 fn march_bracket_next() -> bool {
@@ -69,6 +76,10 @@ fn march_bisect(f: f32) -> bool {
     if (f <= 0.0) {
         if (ray.first) {
             hit(t);
+            return true;
+        }
+        if (bracket_refiner()) {
+            pend_bracket(ray.t_acc, ray.r_acc, t, f);
             return true;
         }
         ray.bracket_hi = t;
@@ -156,5 +167,9 @@ fn march_round() -> bool {
 }
 
 fn trace_round() -> bool {
-    return march_round();
+    if (march_round()) {
+        settle();
+        return true;
+    }
+    return false;
 }

@@ -13,13 +13,6 @@ use sdfray_trace::{CameraFrame, Settings};
 /// it does not do, before any adapter is opened (so a refusal costs
 /// nothing and says the same with or without a GPU).
 pub fn check_render(shape: &Shape, opts: &RenderOptions) -> Result<(), GpuError> {
-    if opts.cone_tile.is_some() {
-        return Err(GpuError::Unsupported(
-            "the cone pre-pass (cone tile) is not on the GPU yet: render without it \
-             or on the CPU"
-                .into(),
-        ));
-    }
     let tape = Tape::new(shape).map_err(|e| GpuError::Unsupported(e.to_string()))?;
     let mut settings = opts.settings.clone();
     // The GPU traces every ray with the full tape: pruning is dropped, not
@@ -38,10 +31,11 @@ impl ImageTracer for Gpu {
         tape: &Tape,
         frame: &CameraFrame,
         settings: &Settings,
+        cone_tile: Option<u32>,
         gradients: bool,
     ) -> Result<ExternalTrace, RenderError> {
         let traced = self
-            .trace_image(tape, frame, settings, gradients)
+            .trace_image_with_cone(tape, frame, settings, cone_tile, gradients)
             .map_err(|e| RenderError::Device(e.to_string()))?;
         Ok(ExternalTrace {
             rays: traced.rays,

@@ -114,7 +114,7 @@ fn segment_step(f: f32, lambda: f32, empty: bool) -> bool {
     let t = ray.t;
     let eps = eps_at(t);
     if (f * params.inv_lipschitz < eps && f < lambda * eps) {
-        hit(t);
+        refined_hit(t);
         return true;
     }
     ray.first = false;
@@ -181,10 +181,15 @@ fn segment_sample(f: f32) -> bool {
     }
     if (f <= 0.0) {
         if (ray.first) {
-            hit(ray.t);
+            refined_hit(ray.t);
             return true;
         }
         // A sign change after (t_acc, F(t_acc)): refine it.
+        if (bracket_refiner()) {
+            ray.verify = 0.0;
+            pend_bracket(ray.t_acc, ray.r_acc, ray.t, f);
+            return true;
+        }
         ray.bracket_hi = ray.t;
         ray.bracketing = true;
         ray.step = 0.0;
@@ -241,5 +246,14 @@ fn segment_round() -> bool {
 }
 
 fn trace_round() -> bool {
-    return segment_round();
+    if (segment_round()) {
+        settle();
+        return true;
+    }
+    return false;
+}
+
+// A crossing refined by the bracket refiner (`settle`).
+fn land_refined(t: f32, a: f32, b: f32) {
+    seg_land(t, a, b);
 }

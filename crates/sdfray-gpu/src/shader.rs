@@ -138,6 +138,7 @@ fn sdfray_setup() {{
     params.min_step = {min_step};
     params.global_lipschitz = {global_lipschitz};
     params.march_step = {march_step};
+    params.refine = {refine}u;
 }}
 
 const T_MIN: f32 = {t_min};
@@ -213,6 +214,7 @@ fn sdfray_pixel(pixel: vec2<f32>, resolution: vec2<f32>, position: vec3<f32>,
         min_step = l(settings.min_step),
         global_lipschitz = l(global_lipschitz),
         march_step = l(settings.march_step),
+        refine = crate::tracer::refine_code(settings.refine),
         t_min = l(settings.t_min),
         t_max = l(settings.t_max),
         lo = v3(Lang::Wgsl, lo),
@@ -365,8 +367,11 @@ pub fn export(
 /// The header line naming the tracer and its settings, in every flavour.
 fn tracer_line(tape: &Tape, settings: &Settings) -> String {
     format!(
-        "// tracer `{}`, eps {}, max_steps {}, t_max {}; {} tape instructions.",
+        "// tracer `{}`{}, eps {}, max_steps {}, t_max {}; {} tape instructions.",
         settings.method.name(),
+        settings
+            .refine
+            .map_or(String::new(), |r| format!(", refiner `{}`", r.name())),
         settings.eps,
         settings.max_steps,
         settings.t_max,

@@ -17,7 +17,8 @@ struct Params {
     // 5 segment (`segment.wgsl`), 6 march-bisect (`march_bisect.wgsl`).
     method: u32,
     max_steps: u32,
-    // 1: keep ω after a failed test (relaxed); 2: force_hit; 4: gradients at hits.
+    // 1: keep ω after a failed test (relaxed); 2: force_hit; 4: gradients at hits;
+    // 8: rays start where the cone pre-pass says (`trace_main.wgsl`).
     flags: u32,
     eps: f32,
     eps_rel: f32,
@@ -39,7 +40,9 @@ struct Params {
     rounds: u32,
     // 2 where the driver has a loop cap to check for (`check_cap`), else 0.
     canary: u32,
-    pad0: u32,
+    // The refiner (`refine.wgsl`): 0 none, 1 bisection, 2 illinois, 3 itp,
+    // 4 newton, 5 fixed-point.
+    refine: u32,
     pad1: u32,
 }
 
@@ -108,6 +111,8 @@ fn finish(outcome: u32, t: f32) {
     ray.t_hit = select(sdf_inf(), t, outcome == HIT);
 }
 
+// A hit at `t` as it is (the CPU's `finish` and `land`); `refined_hit`
+// (`refine.wgsl`) is the CPU's `hit`, which runs the refiner first.
 fn hit(t: f32) {
     finish(HIT, t);
 }
@@ -157,8 +162,13 @@ fn bracket_next() -> bool {
     return false;
 }
 
-// A sign change between (a, F(a) > 0) and (b, F(b) ≤ 0): bisect it.
-fn crossing(a: f32, fa: f32, b: f32) -> bool {
+// A sign change between (a, F(a) > 0) and (b, F(b) ≤ 0): bisect it, or
+// hand it to the bracket refiner (`refine.wgsl`).
+fn crossing(a: f32, fa: f32, b: f32, fb: f32) -> bool {
+    if (bracket_refiner()) {
+        pend_bracket(a, fa, b, fb);
+        return true;
+    }
     ray.t_acc = a;
     ray.r_acc = fa;
     ray.bracket_hi = b;
@@ -180,7 +190,7 @@ fn bisect(f: f32) -> bool {
 
 fn exhausted() {
     if ((params.flags & 2u) != 0u && ray.best_err < sdf_inf()) {
-        hit(ray.best_t);
+        refined_hit(ray.best_t);
     } else {
         finish(EXHAUSTED, sdf_inf());
     }
@@ -219,7 +229,7 @@ fn sphere(f: f32) -> bool {
     let r = f * params.inv_lipschitz;
     let t = ray.t;
     if (r < 0.0 && !ray.first) {
-        return crossing(ray.t_acc, ray.r_acc * params.lipschitz, t);
+        return crossing(ray.t_acc, ray.r_acc * params.lipschitz, t, f);
     }
     if (r < eps_at(t)) {
         var t_hit = t;
@@ -227,7 +237,7 @@ fn sphere(f: f32) -> bool {
             let s = clamp(r * ray.d_prev / (ray.r_acc - r), 0.0, 100.0 * ray.d_prev);
             t_hit += s;
         }
-        hit(t_hit);
+        refined_hit(t_hit);
         return true;
     }
     ray.first = false;
@@ -242,7 +252,7 @@ fn sphere(f: f32) -> bool {
 fn accept(r: f32) -> i32 {
     let t = ray.t;
     if (r < 0.0 && !ray.first) {
-        return select(0, 1, crossing(ray.t_acc, ray.r_acc * params.lipschitz, t));
+        return select(0, 1, crossing(ray.t_acc, ray.r_acc * params.lipschitz, t, r * params.lipschitz));
     }
     if (!ray.first) {
         ray.d_prev = t - ray.t_acc;
@@ -259,7 +269,7 @@ fn accept(r: f32) -> i32 {
         }
     }
     if (r < eps) {
-        hit(t);
+        refined_hit(t);
         return 1;
     }
     let kept_ahead = ray.has_kept && ray.kept_t > t;
@@ -273,7 +283,7 @@ fn accept(r: f32) -> i32 {
         ray.r_acc = rk;
         ray.t = tk;
         if (rk < eps_at(tk)) {
-            hit(tk);
+            refined_hit(tk);
             return 1;
         }
     } else if (!kept_ahead) {

@@ -39,6 +39,9 @@ struct RayOut {
 // `params.rounds` is not 0), and the counters.
 @group(0) @binding(5) var<storage, read_write> states: array<vec4<u32>>;
 @group(0) @binding(6) var<storage, read_write> counters: Counters;
+// With flag 8, the cone pre-pass's start of each ray and its share of the
+// cone's evaluations (`cone.wgsl`); else unused.
+@group(0) @binding(8) var<storage, read_write> starts: array<vec2<u32>>;
 
 struct Counters {
     // Rays ended (where `params.rounds` is not 0).
@@ -168,8 +171,13 @@ fn trace_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         load_ray(i);
     } else {
         let input = rays_in[i];
-        let t0 = input.origin_t0.w;
+        var t0 = input.origin_t0.w;
         let t1 = input.dir_t1.w;
+        if ((params.flags & 8u) != 0u) {
+            // The cone's start: the CPU clips the ray from it, which moves
+            // only the near end (the largest of the slabs' and the start).
+            t0 = max(t0, bitcast<f32>(starts[i].x));
+        }
         traced = t0 <= t1;
         if (traced) {
             start_ray(input.origin_t0.xyz, input.dir_t1.xyz, t0, t1);
@@ -200,6 +208,9 @@ fn trace_main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (ray.outcome == HIT && (params.flags & 4u) != 0u) {
             out.gradient = sdf_gradient(ray.origin + ray.dir * ray.t_hit);
         }
+    }
+    if ((params.flags & 8u) != 0u) {
+        out.evals += starts[i].y;
     }
     rays_out[i] = out;
     if (kept) {

@@ -8,7 +8,7 @@ use crate::lower::{self, Lang};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use sdfray_tape::Tape;
-use sdfray_trace::{CameraFrame, Method, Outcome, RayResult, Settings};
+use sdfray_trace::{CameraFrame, Method, Outcome, RayResult, Refiner, Settings};
 use std::num::NonZeroU32;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -37,6 +37,18 @@ pub(crate) fn method_code(m: Method) -> Option<u32> {
     }
 }
 
+/// The refiner's number in `refine.wgsl` (0: none).
+pub(crate) fn refine_code(r: Option<Refiner>) -> u32 {
+    match r {
+        None => 0,
+        Some(Refiner::Bisection) => 1,
+        Some(Refiner::Illinois) => 2,
+        Some(Refiner::Itp) => 3,
+        Some(Refiner::Newton) => 4,
+        Some(Refiner::FixedPoint) => 5,
+    }
+}
+
 /// Checks that the GPU tracers implement `settings` for `tape`, naming the
 /// first thing they do not.
 pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> {
@@ -47,12 +59,6 @@ pub fn check_settings(tape: &Tape, settings: &Settings) -> Result<(), GpuError> 
             "the GPU does not run the `{}` tracer yet (it runs {}): use --device cpu",
             settings.method.name(),
             GPU_METHODS.map(Method::name).join(", ")
-        )));
-    }
-    if let Some(r) = settings.refine {
-        return Err(GpuError::Unsupported(format!(
-            "the GPU does not run the `{}` refiner yet (crossings are bisected): use --device cpu",
-            r.name()
         )));
     }
     if !matches!(settings.method, Method::Segment | Method::MarchBisect)
@@ -117,7 +123,58 @@ struct Params {
     march_step: f32,
     rounds: u32,
     canary: u32,
-    pad: [u32; 2],
+    refine: u32,
+    pad: u32,
+}
+
+/// `ConeParams` of `cone.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct ConeParams {
+    origin: [f32; 4],
+    width: u32,
+    height: u32,
+    tile: u32,
+    tiles_x: u32,
+    first: u32,
+    count: u32,
+    first_tile: u32,
+    groups_x: u32,
+    max_steps: u32,
+    t_min: f32,
+    t_max: f32,
+    inv_lipschitz: f32,
+}
+
+/// `TileCone` of `cone.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct GpuCone {
+    axis_sin: [f32; 4],
+    cos_marched: [f32; 4],
+}
+
+/// The cone pre-pass's pipeline and bindings for one trace.
+struct ConePass {
+    pipeline: wgpu::ComputePipeline,
+    params: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    _cones: wgpu::Buffer,
+}
+
+/// A trace's cone pre-pass: the image and its tiles' cones.
+struct Cone {
+    params: ConeParams,
+    cones: Vec<GpuCone>,
+}
+
+/// A bound of the loop iterations of a workgroup of the cone pre-pass:
+/// the march of its tile's cone (`max_steps` samples, each walking the
+/// blob sets) and its share of the tile's pixels.
+fn cone_loop_bound(tape: &Tape, settings: &Settings, tile: u32) -> u64 {
+    u64::from(settings.max_steps) * (3 + blob_walk(tape))
+        + u64::from(tile * tile).div_ceil(u64::from(WORKGROUP))
+        + 2
 }
 
 #[repr(C)]
@@ -186,6 +243,7 @@ pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
     src.push_str(&lower::field_functions(tape, Lang::Wgsl)?);
     src.push_str(&tracer_code(tape, method)?);
     src.push_str(include_str!("trace_main.wgsl"));
+    src.push_str(include_str!("cone.wgsl"));
     Ok(src)
 }
 
@@ -197,6 +255,7 @@ pub fn tracer_shader(tape: &Tape, method: Method) -> Result<String, GpuError> {
 pub(crate) fn tracer_code(tape: &Tape, method: Method) -> Result<String, GpuError> {
     let mut src = String::new();
     src.push_str(include_str!("trace.wgsl"));
+    src.push_str(include_str!("refine.wgsl"));
     let intervals = |src: &mut String| {
         src.push_str(lower::interval_prelude());
         if lower::has_blobs(tape) {
@@ -223,7 +282,12 @@ pub(crate) fn tracer_code(tape: &Tape, method: Method) -> Result<String, GpuErro
         }
         src.push_str(include_str!("march_bisect.wgsl"));
     } else {
-        src.push_str("fn trace_round() -> bool {\n    return sphere_round();\n}\n");
+        src.push_str(
+            "fn trace_round() -> bool {\n    if (sphere_round()) {\n        settle();\n        \
+             return true;\n    }\n    return false;\n}\n\n\
+             // The sphere family's shapes have a global bound: a crossing is a root.\n\
+             fn land_refined(t: f32, a: f32, b: f32) {\n    hit(t);\n}\n",
+        );
     }
     Ok(src)
 }
@@ -251,7 +315,9 @@ fn blob_walk(tape: &Tape) -> u64 {
 /// paths): for `segment`, the step's bound and the bound of a bracket's
 /// near half at the two places a bracket is refined, and with no finite
 /// global bound, the continuity checks at both and a retry of the step's
-/// bound; for `march-bisect` without one, its continuity check.
+/// bound; for `march-bisect` without one, its continuity check. Without a
+/// refiner: [`loop_bound`] and [`rounds_per_dispatch`] add the chosen
+/// refiner's loops to each round.
 #[must_use]
 pub fn round_bound(tape: &Tape, method: Method) -> u64 {
     let walk = blob_walk(tape);
@@ -267,6 +333,38 @@ pub fn round_bound(tape: &Tape, method: Method) -> u64 {
         }
         _ => 3 + walk,
     }
+}
+
+/// Loop iterations the refiner (`refine.wgsl`) may add to one round, for
+/// the group of rays that run it together: the refinement ends a ray, but
+/// the rays of a group may end in different rounds, so every round counts
+/// it. A hit's refinement takes up to 2 + 8 probing samples and a
+/// bracket's 64 (Newton's each a gradient: the blob sets walked twice),
+/// fixed-point refinement 3; a crossing refined without a global bound is
+/// proven continuous by a segment bound (two walks).
+fn refine_bound(tape: &Tape, settings: &Settings) -> u64 {
+    let walk = blob_walk(tape);
+    let sample = 3 + walk;
+    let Some(refiner) = settings.refine else {
+        return 0;
+    };
+    let bracket = match refiner {
+        Refiner::FixedPoint => return 3 * sample,
+        Refiner::Newton => 64 * (3 + 2 * walk),
+        _ => 64 * sample,
+    };
+    let global = sdfray_trace::usable_bound(tape.lipschitz()).is_some();
+    let land = if !global && matches!(settings.method, Method::Segment | Method::MarchBisect) {
+        2 * walk
+    } else {
+        0
+    };
+    10 * sample + bracket + land
+}
+
+/// [`round_bound`] with the refiner of `settings`.
+fn settings_round_bound(tape: &Tape, settings: &Settings) -> u64 {
+    round_bound(tape, settings.method) + refine_bound(tape, settings)
 }
 
 /// Rounds a ray runs at most: the tracers end a ray once it has taken
@@ -285,10 +383,11 @@ fn end_bound(tape: &Tape) -> u64 {
 /// A bound of the loop iterations a ray of a trace runs when it is traced
 /// to its end in one dispatch (what a driver with a loop cap,
 /// [`Gpu::loop_cap`], must allow for that): [`round_bound`] for each of
-/// the rounds a ray may take, and the gradient at a hit.
+/// the rounds a ray may take (with the refiner's loops), and the gradient
+/// at a hit.
 #[must_use]
 pub fn loop_bound(tape: &Tape, settings: &Settings) -> u64 {
-    max_rounds(settings) * round_bound(tape, settings.method) + end_bound(tape)
+    max_rounds(settings) * settings_round_bound(tape, settings) + end_bound(tape)
 }
 
 /// How a trace is split under a loop cap of `cap` iterations: `None`
@@ -312,7 +411,7 @@ fn split(
     if loop_bound(tape, settings) <= cap {
         return Ok(None);
     }
-    let round = round_bound(tape, settings.method);
+    let round = settings_round_bound(tape, settings);
     let k = cap.saturating_sub(end_bound(tape)) / round;
     if k == 0 {
         return Err(GpuError::Limits(format!(
@@ -346,6 +445,10 @@ pub struct PreparedTracer<'g> {
     tape: Tape,
     method: Method,
     pipeline: wgpu::ComputePipeline,
+    /// The shader, and the cone pre-pass's pipeline once a trace asked
+    /// for it (`cone.wgsl`; compiled then, from the same shader).
+    module: wgpu::ShaderModule,
+    cone_pipeline: Mutex<Option<wgpu::ComputePipeline>>,
     compile_ms: f64,
     buffers: Mutex<Option<Buffers>>,
     /// The tape's blob sets (`blobs.wgsl`), where it has any.
@@ -369,8 +472,12 @@ struct Buffers {
     /// Whether `states` holds a state for each ray of a chunk (else it is
     /// a placeholder of one).
     kept: bool,
+    /// Whether `starts` holds a start for each ray (the cone pre-pass),
+    /// else it is a placeholder.
+    cone: bool,
     params: wgpu::Buffer,
     states: wgpu::Buffer,
+    starts: wgpu::Buffer,
     /// `finished` and `capped` (`trace_main.wgsl`), and their readback.
     counters: wgpu::Buffer,
     counters_read: wgpu::Buffer,
@@ -423,14 +530,15 @@ impl Gpu {
         validate_wgsl(&src).map_err(|e| {
             GpuError::Device(format!("the generated shader does not validate:\n{e}"))
         })?;
-        let pipeline = self.scoped("compiling the tracer", || {
+        let (module, pipeline) = self.scoped("compiling the tracer", || {
             let module = self
                 .device
                 .create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some("sdfray tracer"),
                     source: wgpu::ShaderSource::Wgsl(src.into()),
                 });
-            self.device
+            let pipeline = self
+                .device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some("sdfray tracer"),
                     layout: None,
@@ -438,7 +546,8 @@ impl Gpu {
                     entry_point: Some("trace_main"),
                     compilation_options: Default::default(),
                     cache: None,
-                })
+                });
+            (module, pipeline)
         })?;
         let blobs = if lower::has_blobs(tape) {
             let data = lower::blob_buffers(tape);
@@ -451,6 +560,8 @@ impl Gpu {
             tape: tape.clone(),
             method,
             pipeline,
+            module,
+            cone_pipeline: Mutex::new(None),
             compile_ms: compile_start.elapsed().as_secs_f64() * 1e3,
             buffers: Mutex::new(None),
             blobs,
@@ -470,9 +581,51 @@ impl Gpu {
         settings: &Settings,
         gradients: bool,
     ) -> Result<GpuTrace, GpuError> {
+        self.trace_image_with_cone(tape, frame, settings, None, gradients)
+    }
+
+    /// [`Gpu::trace_image`] with the per-tile cone pre-pass where
+    /// `cone_tile` is given (tiles of that many pixels a side, one
+    /// workgroup each: `cone.wgsl`), as `sdfray_trace::trace_image` with
+    /// a cone tile: the same start for each ray, and each tile's
+    /// evaluations shared out over its pixels.
+    pub fn trace_image_with_cone(
+        &self,
+        tape: &Tape,
+        frame: &CameraFrame,
+        settings: &Settings,
+        cone_tile: Option<u32>,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
         check_settings(tape, settings)?;
+        if let Some(tile) = cone_tile {
+            let s = sdfray_trace::image_settings(settings, frame)?;
+            sdfray_trace::tile_cones(frame, &s, tile)?;
+            self.check_cone(tape, &s, tile)?;
+        }
         self.prepare(tape, settings.method)?
-            .trace_image(frame, settings, gradients)
+            .trace_image_with_cone(frame, settings, cone_tile, gradients)
+    }
+
+    /// On a driver with a loop cap ([`Gpu::loop_cap`]), that a workgroup
+    /// of the cone pre-pass with tiles of `tile` pixels stays under it: a
+    /// [`GpuError::Limits`] naming the driver and the cap where it may not.
+    pub fn check_cone(&self, tape: &Tape, settings: &Settings, tile: u32) -> Result<(), GpuError> {
+        let Some(cap) = self.loop_cap() else {
+            return Ok(());
+        };
+        let bound = cone_loop_bound(tape, settings, tile);
+        if bound > cap {
+            return Err(GpuError::Limits(format!(
+                "this driver ({}) ends shader loops after {cap} iterations, and the cone \
+                 pre-pass of one tile on this model may need up to {bound} (a march of up to \
+                 {} steps): lower max_steps, render without the cone pre-pass or use \
+                 --device cpu",
+                self.adapter().name,
+                settings.max_steps
+            )));
+        }
+        Ok(())
     }
 
     /// Traces arbitrary rays (unit directions), as `sdfray_trace::trace_rays`.
@@ -528,14 +681,59 @@ impl PreparedTracer<'_> {
         settings: &Settings,
         gradients: bool,
     ) -> Result<GpuTrace, GpuError> {
+        self.trace_image_with_cone(frame, settings, None, gradients)
+    }
+
+    /// [`Gpu::trace_image_with_cone`] with the compiled tracer.
+    pub fn trace_image_with_cone(
+        &self,
+        frame: &CameraFrame,
+        settings: &Settings,
+        cone_tile: Option<u32>,
+        gradients: bool,
+    ) -> Result<GpuTrace, GpuError> {
         let s = sdfray_trace::image_settings(settings, frame)?;
         let width = frame.width as usize;
         let n = width * frame.height as usize;
+        let cone = match cone_tile {
+            None => None,
+            Some(tile) => {
+                let cones = sdfray_trace::tile_cones(frame, &s, tile)?;
+                self.gpu.check_cone(&self.tape, &s, tile)?;
+                let (lipschitz, _) = s.effective_lipschitz(&self.tape);
+                let p = frame.position;
+                Some(Cone {
+                    params: ConeParams {
+                        origin: [p.x, p.y, p.z, 0.0],
+                        width: frame.width,
+                        height: frame.height,
+                        tile,
+                        tiles_x: frame.width.div_ceil(tile),
+                        first: 0,
+                        count: 0,
+                        first_tile: 0,
+                        groups_x: 0,
+                        max_steps: s.max_steps,
+                        t_min: s.t_min,
+                        t_max: s.t_max,
+                        inv_lipschitz: 1.0 / lipschitz,
+                    },
+                    cones: cones
+                        .iter()
+                        .map(|c| GpuCone {
+                            axis_sin: [c.axis.x, c.axis.y, c.axis.z, c.sin_theta],
+                            cos_marched: [c.cos_theta, f32::from(u8::from(c.marched)), 0.0, 0.0],
+                        })
+                        .collect(),
+                })
+            }
+        };
         self.run(
             &s,
             n,
             |i| frame.pixel_ray((i % width) as u32, (i / width) as u32),
             gradients,
+            cone.as_ref(),
         )
     }
 
@@ -554,6 +752,7 @@ impl PreparedTracer<'_> {
             origins.len(),
             |i| (origins[i], dirs[i]),
             gradients,
+            None,
         )
     }
 
@@ -563,6 +762,7 @@ impl PreparedTracer<'_> {
         &self,
         chunk: usize,
         kept: bool,
+        cone: bool,
     ) -> Result<std::sync::MutexGuard<'_, Option<Buffers>>, GpuError> {
         let gpu = self.gpu;
         let mut held = self
@@ -571,7 +771,7 @@ impl PreparedTracer<'_> {
             .map_err(|_| GpuError::Device("the tracer's buffers were poisoned".into()))?;
         if held
             .as_ref()
-            .is_some_and(|b| b.chunk == chunk && b.kept == kept)
+            .is_some_and(|b| b.chunk == chunk && b.kept == kept && b.cone == cone)
         {
             return Ok(held);
         }
@@ -606,6 +806,11 @@ impl PreparedTracer<'_> {
                 },
                 wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
             );
+            let starts = mk(
+                "ray starts",
+                if cone { (chunk * 8) as u64 } else { 16 },
+                wgpu::BufferUsages::STORAGE,
+            );
             let counters = mk(
                 "counters",
                 8,
@@ -638,6 +843,10 @@ impl PreparedTracer<'_> {
                 wgpu::BindGroupEntry {
                     binding: 6,
                     resource: counters.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 8,
+                    resource: starts.as_entire_binding(),
                 },
             ];
             if let Some((f, u)) = &self.blobs {
@@ -676,8 +885,10 @@ impl PreparedTracer<'_> {
             Buffers {
                 chunk,
                 kept,
+                cone,
                 params,
                 states,
+                starts,
                 counters,
                 counters_read,
                 input,
@@ -691,12 +902,141 @@ impl PreparedTracer<'_> {
         Ok(held)
     }
 
+    /// The cone pre-pass's pipeline (compiled from the tracer's shader on
+    /// first use), its uniform, its tiles' cones and its bind group.
+    fn cone_resources(&self, c: &Cone, buffers: &Buffers) -> Result<ConePass, GpuError> {
+        let gpu = self.gpu;
+        let pipeline = {
+            let mut held = self
+                .cone_pipeline
+                .lock()
+                .map_err(|_| GpuError::Device("the cone pipeline was poisoned".into()))?;
+            match held.as_ref() {
+                Some(p) => p.clone(),
+                None => {
+                    let p = gpu.scoped("compiling the cone pre-pass", || {
+                        gpu.device
+                            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                                label: Some("sdfray cone pre-pass"),
+                                layout: None,
+                                module: &self.module,
+                                entry_point: Some("cone_main"),
+                                compilation_options: Default::default(),
+                                cache: None,
+                            })
+                    })?;
+                    *held = Some(p.clone());
+                    p
+                }
+            }
+        };
+        gpu.scoped("uploading the cones", || {
+            let params = gpu.buffer(
+                "cone params",
+                std::mem::size_of::<ConeParams>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            );
+            let bytes: &[u8] = bytemuck::cast_slice(&c.cones);
+            let cones = gpu.buffer(
+                "cones",
+                (bytes.len() as u64).max(std::mem::size_of::<GpuCone>() as u64),
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            );
+            gpu.queue.write_buffer(&cones, 0, bytes);
+            let mut entries = vec![
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: buffers.input.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: cones.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 8,
+                    resource: buffers.starts.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 9,
+                    resource: params.as_entire_binding(),
+                },
+            ];
+            if let Some((f, u)) = &self.blobs {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: f.as_entire_binding(),
+                });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: u.as_entire_binding(),
+                });
+            }
+            let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sdfray cone pre-pass"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &entries,
+            });
+            ConePass {
+                pipeline,
+                params,
+                bind_group,
+                _cones: cones,
+            }
+        })
+    }
+
+    /// The cone pre-pass for the rays `first .. first + count` of the image
+    /// (already uploaded): one workgroup per tile that holds any of them.
+    fn cone_pass(
+        &self,
+        c: &Cone,
+        pass: &ConePass,
+        first: usize,
+        count: usize,
+    ) -> Result<(), GpuError> {
+        let gpu = self.gpu;
+        let (w, tile) = (c.params.width as usize, c.params.tile as usize);
+        let tiles_x = c.params.tiles_x as usize;
+        let (ty0, ty1) = (first / w / tile, (first + count - 1) / w / tile);
+        let tiles = (ty1 - ty0 + 1) * tiles_x;
+        let max_groups = gpu.limits.max_compute_workgroups_per_dimension as usize;
+        let gx = tiles.min(max_groups).max(1);
+        let gy = tiles.div_ceil(gx);
+        let params = ConeParams {
+            first: first as u32,
+            count: count as u32,
+            first_tile: (ty0 * tiles_x) as u32,
+            groups_x: gx as u32,
+            ..c.params
+        };
+        gpu.scoped("the cone pre-pass", || {
+            gpu.queue
+                .write_buffer(&pass.params, 0, bytemuck::bytes_of(&params));
+            let mut encoder = gpu
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("sdfray cone pre-pass"),
+                });
+            {
+                let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("sdfray cone pre-pass"),
+                    timestamp_writes: None,
+                });
+                cpass.set_pipeline(&pass.pipeline);
+                cpass.set_bind_group(0, &pass.bind_group, &[]);
+                cpass.dispatch_workgroups(gx as u32, gy as u32, 1);
+            }
+            gpu.queue.submit([encoder.finish()]);
+        })
+    }
+
     fn run(
         &self,
         settings: &Settings,
         n: usize,
         ray: impl Fn(usize) -> (Vec3, Vec3),
         gradients: bool,
+        cone: Option<&Cone>,
     ) -> Result<GpuTrace, GpuError> {
         let (gpu, tape) = (self.gpu, &self.tape);
         check_settings(tape, settings)?;
@@ -726,6 +1066,9 @@ impl PreparedTracer<'_> {
         if gradients {
             flags |= 4;
         }
+        if cone.is_some() {
+            flags |= 8;
+        }
         let base = Params {
             count: 0,
             row_stride: 0,
@@ -745,7 +1088,8 @@ impl PreparedTracer<'_> {
             march_step: settings.march_step,
             rounds: 0,
             canary: if capped_driver { 2 } else { 0 },
-            pad: [0; 2],
+            refine: refine_code(settings.refine),
+            pad: 0,
         };
 
         // Chunks that fit the device's buffers and dispatch limits; the
@@ -758,6 +1102,21 @@ impl PreparedTracer<'_> {
         } else {
             out_size
         };
+        let cones_size = cone.map_or(0, |c| {
+            (c.cones.len() * std::mem::size_of::<GpuCone>()) as u64
+        });
+        if cones_size
+            > gpu
+                .limits
+                .max_storage_buffer_binding_size
+                .min(gpu.limits.max_buffer_size)
+        {
+            return Err(GpuError::Limits(format!(
+                "the cone pre-pass's {} tiles do not fit the device's storage buffers: use \
+                 larger tiles",
+                cone.map_or(0, |c| c.cones.len())
+            )));
+        }
         let per_buffer = gpu
             .limits
             .max_storage_buffer_binding_size
@@ -780,10 +1139,14 @@ impl PreparedTracer<'_> {
         let mut rays = Vec::with_capacity(n);
         let mut grads = gradients.then(|| Vec::with_capacity(n));
         let mut input = Vec::with_capacity(chunk);
-        let held = self.buffers(chunk, kept)?;
+        let held = self.buffers(chunk, kept, cone.is_some())?;
         let buffers = held
             .as_ref()
             .ok_or_else(|| GpuError::Device("the tracer's buffers are missing".into()))?;
+        let cone_pass = match cone {
+            Some(c) => Some(self.cone_resources(c, buffers)?),
+            None => None,
+        };
         let mut dispatch_ms = gpu.timestamps.then_some(0.0);
         let mut dispatches = 0u32;
         let all_rounds = max_rounds(settings);
@@ -809,6 +1172,9 @@ impl PreparedTracer<'_> {
                 gpu.queue
                     .write_buffer(&buffers.input, 0, bytemuck::cast_slice(&input));
             })?;
+            if let (Some(c), Some(pass)) = (cone, &cone_pass) {
+                self.cone_pass(c, pass, first, count)?;
+            }
             // The chunk traced, again in shorter dispatches where a group
             // of rays met the driver's loop cap.
             loop {

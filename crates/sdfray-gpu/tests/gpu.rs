@@ -220,17 +220,7 @@ fn a_sphere_has_its_analytic_depths_and_normals() {
 #[test]
 fn unsupported_work_is_refused_by_name_before_any_tracing() {
     let Some(gpu) = gpu() else { return };
-    let tape = Tape::new(&Shape::sphere(1.0).unwrap()).unwrap();
     let frame = Camera::default().frame(8, 8).unwrap();
-    let settings = Settings {
-        method: Method::Sphere,
-        refine: Some(sdfray_trace::Refiner::Itp),
-        ..Settings::default()
-    };
-    let e = gpu
-        .trace_image(&tape, &frame, &settings, false)
-        .unwrap_err();
-    assert!(e.to_string().contains("`itp`"), "{e}");
     // On a driver that caps shader loops (llvmpipe), a trace one round of
     // which may run past the cap is refused, naming it, rather than cut
     // short: segment tracing through a set of 6,000 skeletons (every
@@ -253,6 +243,20 @@ fn unsupported_work_is_refused_by_name_before_any_tracing() {
             "{e}"
         );
         assert_eq!(gpu.check_trace(&tape, &settings).unwrap_err(), e);
+        // The cone pre-pass marches a tile's cone in one invocation: over
+        // the cap, it is refused too, naming it.
+        let settings = Settings {
+            method: Method::Sphere,
+            lipschitz: Some(4.0),
+            ..Settings::default()
+        };
+        let e = gpu
+            .trace_image_with_cone(&tape, &frame, &settings, Some(8), false)
+            .unwrap_err();
+        assert!(
+            matches!(e, GpuError::Limits(_)) && e.to_string().contains("cone pre-pass"),
+            "{e}"
+        );
     }
     // Fields without a finite global bound: only segment tracing and
     // march-bisect take them.
@@ -321,6 +325,20 @@ fn trace_agreement(
     size: u32,
     settings: Settings,
 ) -> (SegmentAgreement, f64) {
+    trace_agreement_with_cone(gpu, path, size, settings, None, None)
+}
+
+/// [`trace_agreement`] with the cone pre-pass on both sides where
+/// `cone_tile` is given, with `tracer` (prepared for the scene's tape and
+/// the method) where given.
+fn trace_agreement_with_cone(
+    gpu: &Gpu,
+    path: &Path,
+    size: u32,
+    settings: Settings,
+    cone_tile: Option<u32>,
+    tracer: Option<&sdfray_gpu::PreparedTracer>,
+) -> (SegmentAgreement, f64) {
     let scene = sdfray_scene::load(path).unwrap();
     let tape = Tape::new(&scene.shape).unwrap();
     let camera = scene.camera.to_trace().unwrap();
@@ -331,8 +349,12 @@ fn trace_agreement(
         prune: Vec::new(),
         ..settings
     };
-    let cpu = sdfray_trace::trace_image(&tape, &frame, &settings, None).unwrap();
-    let on_gpu = gpu.trace_image(&tape, &frame, &settings, false).unwrap();
+    let cpu = sdfray_trace::trace_image(&tape, &frame, &settings, cone_tile).unwrap();
+    let on_gpu = match tracer {
+        Some(t) => t.trace_image_with_cone(&frame, &settings, cone_tile, false),
+        None => gpu.trace_image_with_cone(&tape, &frame, &settings, cone_tile, false),
+    }
+    .unwrap();
     let n = cpu.len() as f64;
     let frac = |f: &dyn Fn(&sdfray_trace::RayResult, &sdfray_trace::RayResult) -> bool| {
         cpu.iter()
@@ -420,6 +442,176 @@ fn march_bisect_matches_the_cpu_step_for_step() {
     assert!(
         tested_unbounded,
         "no scene without a global bound was traced"
+    );
+}
+
+#[test]
+fn refiners_match_the_cpu_with_every_gpu_tracer() {
+    let Some(gpu) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let sphere_family = [
+        Method::Sphere,
+        Method::SpherePlanar,
+        Method::Relaxed,
+        Method::Accelerated,
+        Method::AutoRelaxed,
+        Method::MarchBisect,
+    ];
+    // Small tapes for segment tracing (lavapipe compiles its interval code
+    // slowly); `tanglecube.vm` has no global bound, so crossings the
+    // bracket refiners refine are proven continuous by a local bound.
+    let scenes: [(&str, &[Method]); 3] = [
+        ("scenes/suite/primitives.toml", &sphere_family),
+        ("scenes/suite/grazing-plane.toml", &[Method::Segment]),
+        (
+            "bench/fidget/tanglecube.toml",
+            &[Method::Segment, Method::MarchBisect],
+        ),
+    ];
+    for (file, methods) in scenes {
+        let tape = Tape::new(&sdfray_scene::load(root.join(file)).unwrap().shape).unwrap();
+        for &method in methods {
+            // One compilation for the five refiners (a setting of the pass).
+            let tracer = gpu.prepare(&tape, method).unwrap();
+            for refiner in sdfray_trace::Refiner::ALL {
+                let settings = Settings {
+                    method,
+                    refine: Some(refiner),
+                    march_step: if method == Method::MarchBisect {
+                        0.02
+                    } else {
+                        0.0
+                    },
+                    ..Settings::default()
+                };
+                let (a, counts) = trace_agreement_with_cone(
+                    gpu,
+                    &root.join(file),
+                    32,
+                    settings,
+                    None,
+                    Some(&tracer),
+                );
+                let what = format!("{file} {} {}", method.name(), refiner.name());
+                eprintln!("{what}: {a:?}, same counts on {counts:.4}");
+                assert!(a.hits > 50, "{what}: {a:?}");
+                assert!(a.mask >= 0.999, "{what}: {a:?}");
+                assert!(a.depth_close >= 0.999, "{what}: {a:?}");
+                assert!(a.outcome >= 0.999, "{what}: {a:?}");
+                // Regula falsi and ITP interpolate with `a·F(b) − b·F(a)`,
+                // which the GPU may fuse: a sample then lands an ulp apart
+                // and the refinement may take one sample more or less.
+                assert!(a.evals >= 0.98, "{what}: {a:?}");
+                assert!(counts >= 0.98, "{what}: {counts}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_cone_pre_pass_matches_the_cpu_with_every_gpu_tracer() {
+    let Some(gpu) = gpu() else { return };
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let primitives = root.join("scenes/suite/primitives.toml");
+    // Whole and partial tiles; a tile of 16 has 4 pixels per invocation.
+    for (method, size, tile) in [
+        (Method::Sphere, 48, 8),
+        (Method::SpherePlanar, 45, 4),
+        (Method::Relaxed, 45, 16),
+        (Method::Accelerated, 48, 8),
+        (Method::AutoRelaxed, 48, 8),
+        (Method::MarchBisect, 48, 8),
+    ] {
+        let settings = Settings {
+            method,
+            ..Settings::default()
+        };
+        let (a, counts) =
+            trace_agreement_with_cone(gpu, &primitives, size, settings.clone(), Some(tile), None);
+        let what = format!("primitives {} {size}² tile {tile}", method.name());
+        eprintln!("{what}: {a:?}, same counts on {counts:.4}");
+        assert!(a.hits > 100, "{what}: {a:?}");
+        assert!(a.mask >= 0.999, "{what}: {a:?}");
+        assert!(a.depth_close >= 0.999, "{what}: {a:?}");
+        assert!(a.outcome >= 0.999, "{what}: {a:?}");
+        // The same starts and each tile's evaluations shared out the same
+        // way: the counts are the CPU's (those of the cone included).
+        assert!(a.evals >= 0.99, "{what}: {a:?}");
+        assert!(counts >= 0.99, "{what}: {counts}");
+    }
+    // Segment tracing (a small tape: lavapipe compiles its interval code
+    // slowly), with a refiner too.
+    for refine in [None, Some(sdfray_trace::Refiner::Itp)] {
+        let settings = Settings {
+            method: Method::Segment,
+            refine,
+            ..Settings::default()
+        };
+        let file = root.join("scenes/suite/grazing-plane.toml");
+        let (a, counts) = trace_agreement_with_cone(gpu, &file, 40, settings, Some(8), None);
+        eprintln!("grazing-plane segment {refine:?} tile 8: {a:?}, same counts on {counts:.4}");
+        assert!(a.mask >= 0.999 && a.depth_close >= 0.999, "{a:?}");
+        assert!(a.evals >= 0.98 && counts >= 0.98, "{a:?} {counts}");
+    }
+    // The pre-pass moves the starts: fewer iterations than without it, the
+    // same hits; split into dispatches (with a refiner too), the same
+    // results bit for bit.
+    let scene = sdfray_scene::load(&primitives).unwrap();
+    let tape = Tape::new(&scene.shape).unwrap();
+    let frame = scene.camera.to_trace().unwrap().frame(32, 32).unwrap();
+    let settings = Settings {
+        method: Method::Sphere,
+        refine: Some(sdfray_trace::Refiner::Newton),
+        max_steps: scene.render.max_steps,
+        t_max: scene.render.t_max,
+        prune: Vec::new(),
+        ..Settings::default()
+    };
+    let tracer = gpu.prepare(&tape, Method::Sphere).unwrap();
+    let plain = tracer.trace_image(&frame, &settings, true).unwrap();
+    let coned = tracer
+        .trace_image_with_cone(&frame, &settings, Some(8), true)
+        .unwrap();
+    let iterations = |t: &sdfray_gpu::GpuTrace| t.rays.iter().map(|r| r.iterations).sum::<u32>();
+    assert!(
+        iterations(&coned) < iterations(&plain),
+        "{} vs {}",
+        iterations(&coned),
+        iterations(&plain)
+    );
+    assert!(sdfray_trace::hit_agreement(&coned.rays, &plain.rays) >= 0.999);
+    let split = gpu
+        .prepare(&tape, Method::Sphere)
+        .unwrap()
+        .with_rounds_per_dispatch(std::num::NonZeroU32::new(3))
+        .trace_image_with_cone(&frame, &settings, Some(8), true)
+        .unwrap();
+    assert!(split.dispatches > 1);
+    for (a, b) in coned.rays.iter().zip(&split.rays) {
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+    assert_eq!(coned.gradients, split.gradients);
+    // What the CPU's pre-pass refuses, the GPU's refuses with its words.
+    let ortho = sdfray_trace::Camera {
+        projection: sdfray_trace::Projection::Orthographic { height: 4.0 },
+        ..Camera::default()
+    };
+    let e = gpu
+        .trace_image_with_cone(
+            &tape,
+            &ortho.frame(8, 8).unwrap(),
+            &settings,
+            Some(8),
+            false,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("perspective camera"), "{e}");
+    let e = gpu
+        .trace_image_with_cone(&tape, &frame, &settings, Some(0), false)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("cone tile must be in 1..=256"),
+        "{e}"
     );
 }
 

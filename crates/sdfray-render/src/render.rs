@@ -61,7 +61,8 @@ pub struct ExternalTrace {
 }
 
 /// A tracer outside this crate: given the tape, the camera frame, the
-/// tracer settings and whether gradients are wanted, the traced image.
+/// tracer settings, the cone pre-pass's tile size (if any) and whether
+/// gradients are wanted, the traced image.
 pub trait ImageTracer {
     /// Where it runs, for the statistics (`"cpu"`, `"gpu: <adapter>"`).
     fn device(&self) -> String;
@@ -70,14 +71,15 @@ pub trait ImageTracer {
         tape: &Tape,
         frame: &sdfray_trace::CameraFrame,
         settings: &sdfray_trace::Settings,
+        cone_tile: Option<u32>,
         gradients: bool,
     ) -> Result<ExternalTrace, RenderError>;
 }
 
 /// [`render_with_progress`] with the rays traced by `tracer` (the GPU's)
 /// instead of this crate's tracers; shading, statistics and files are the
-/// same. There is no spatial pruning nor cone pre-pass on this path: the
-/// statistics record the settings without them.
+/// same. There is no spatial pruning on this path: the statistics record
+/// the settings without it. The cone pre-pass is the tracer's to run.
 pub fn render_with_tracer(
     shape: &Shape,
     camera: &Camera,
@@ -156,13 +158,8 @@ fn render_impl(
             )
         }
         Some(tracer) => {
-            if opts.cone_tile.is_some() {
-                return Err(RenderError::InvalidOption(
-                    "the cone pre-pass is not available on this device".into(),
-                ));
-            }
             used.prune.clear();
-            let traced = tracer.trace(&tape, &frame, &used, want_gradients)?;
+            let traced = tracer.trace(&tape, &frame, &used, opts.cone_tile, want_gradients)?;
             progress.advance(u64::from(frame.width) * u64::from(frame.height));
             (traced.rays, None, traced.gradients, None)
         }

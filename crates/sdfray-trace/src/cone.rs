@@ -58,13 +58,28 @@ fn tile_axis(frame: &CameraFrame, tile: u32, tx: u32, ty: u32) -> (Vec3, f32) {
     (axis, phi)
 }
 
-/// Marches one cone per tile of `tile × tile` pixels.
-pub fn cone_pass(
-    tape: &Tape,
+/// The cone of one tile before its march ([`tile_cones`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TileCone {
+    /// The tile's centre ray.
+    pub axis: Vec3,
+    /// The cone's half-angle θ (0 for a tile too wide to march).
+    pub sin_theta: f32,
+    pub cos_theta: f32,
+    /// Whether the tile is marched: false where its cone would be too wide
+    /// to be useful (φ ≥ π/4, and tan φ would exceed sin θ's range); then
+    /// it proves nothing (`t` 0, no evaluations).
+    pub marched: bool,
+}
+
+/// The cones of the tiles of `tile × tile` pixels, row-major: checked
+/// (tile size, perspective camera, settings) as the pre-pass checks them.
+/// Every cone pre-pass (this crate's, the GPU's) starts from them.
+pub fn tile_cones(
     frame: &CameraFrame,
     settings: &Settings,
     tile: u32,
-) -> Result<Vec<ConeTile>, TraceError> {
+) -> Result<Vec<TileCone>, TraceError> {
     if tile == 0 || tile > 256 {
         return Err(TraceError::InvalidParameter(
             "cone tile must be in 1..=256 pixels".into(),
@@ -77,36 +92,56 @@ pub fn cone_pass(
         ));
     }
     settings.validate()?;
-    let (lipschitz, _) = settings.effective_lipschitz(tape);
-    let inv_l = 1.0 / lipschitz;
     let tiles_x = frame.width.div_ceil(tile);
     let tiles_y = frame.height.div_ceil(tile);
-    let tiles: Vec<(u32, u32)> = (0..tiles_y)
+    Ok((0..tiles_y)
         .flat_map(|y| (0..tiles_x).map(move |x| (x, y)))
-        .collect();
-    Ok(tiles
+        .map(|(tx, ty)| {
+            let (axis, phi) = tile_axis(frame, tile, tx, ty);
+            if phi >= std::f32::consts::FRAC_PI_4 {
+                return TileCone {
+                    axis,
+                    sin_theta: 0.0,
+                    cos_theta: 1.0,
+                    marched: false,
+                };
+            }
+            let sin_t = phi.tan();
+            TileCone {
+                axis,
+                sin_theta: sin_t,
+                cos_theta: (1.0 - sin_t * sin_t).sqrt(),
+                marched: true,
+            }
+        })
+        .collect())
+}
+
+/// Marches one cone per tile of `tile × tile` pixels.
+pub fn cone_pass(
+    tape: &Tape,
+    frame: &CameraFrame,
+    settings: &Settings,
+    tile: u32,
+) -> Result<Vec<ConeTile>, TraceError> {
+    let cones = tile_cones(frame, settings, tile)?;
+    let (lipschitz, _) = settings.effective_lipschitz(tape);
+    let inv_l = 1.0 / lipschitz;
+    Ok(cones
         .par_iter()
         .map_init(
             || ScalarEvaluator::new(tape),
-            |eval, &(tx, ty)| {
-                let (axis, phi) = tile_axis(frame, tile, tx, ty);
-                if phi >= std::f32::consts::FRAC_PI_4 {
-                    // Too wide to be useful (and tan φ would exceed sin θ's range).
-                    return ConeTile {
-                        t: 0.0,
-                        axis,
-                        sin_theta: 0.0,
-                        evals: 0,
-                    };
-                }
-                let sin_t = phi.tan();
-                let cos_t = (1.0 - sin_t * sin_t).sqrt();
+            |eval, c| {
                 let tile_of = |t: f32, evals: u32| ConeTile {
                     t,
-                    axis,
-                    sin_theta: sin_t,
+                    axis: c.axis,
+                    sin_theta: c.sin_theta,
                     evals,
                 };
+                if !c.marched {
+                    return tile_of(0.0, 0);
+                }
+                let (axis, sin_t, cos_t) = (c.axis, c.sin_theta, c.cos_theta);
                 let o = frame.position;
                 let mut t = settings.t_min;
                 let mut evals = 0;

@@ -32,7 +32,7 @@ mod prune;
 mod refine;
 
 pub use camera::{Camera, CameraError, CameraFrame, Projection};
-pub use cone::{cone_pass, pixel_starts as cone_pixel_starts, ConeTile};
+pub use cone::{cone_pass, pixel_starts as cone_pixel_starts, tile_cones, ConeTile, TileCone};
 pub use march::{trace_rays, trace_rays_watched, trace_rays_with_starts, validate_rays};
 pub use march::{ACCELERATED_MAX_FACTOR, BETA_DOWN, BETA_TOP, BETA_UP};
 pub use normals::{normals, NormalMethod};
