@@ -89,8 +89,8 @@ pub struct GpuTrace {
     /// traced and read back, ms.
     pub trace_ms: f64,
     /// The GPU's own time between the start and the end of the tracing
-    /// dispatches (timestamp queries), ms; `None` where the adapter has no
-    /// timestamps.
+    /// dispatches (timestamp queries), the cone pre-pass's included, ms;
+    /// `None` where the adapter has no timestamps.
     pub dispatch_ms: Option<f64>,
     /// Tracing dispatches run, over all chunks of rays (one a chunk where
     /// every ray is traced to its end at once).
@@ -986,13 +986,15 @@ impl PreparedTracer<'_> {
     }
 
     /// The cone pre-pass for the rays `first .. first + count` of the image
-    /// (already uploaded): one workgroup per tile that holds any of them.
+    /// (already uploaded): one workgroup per tile that holds any of them;
+    /// its GPU time is added to `dispatch_ms` where there are timestamps.
     fn cone_pass(
         &self,
         c: &Cone,
         pass: &ConePass,
-        first: usize,
-        count: usize,
+        (first, count): (usize, usize),
+        buffers: &Buffers,
+        dispatch_ms: Option<&mut f64>,
     ) -> Result<(), GpuError> {
         let gpu = self.gpu;
         let (w, tile) = (c.params.width as usize, c.params.tile as usize);
@@ -1018,16 +1020,33 @@ impl PreparedTracer<'_> {
                     label: Some("sdfray cone pre-pass"),
                 });
             {
+                let timestamp_writes = buffers.timestamps.as_ref().map(|(set, _, _)| {
+                    wgpu::ComputePassTimestampWrites {
+                        query_set: set,
+                        beginning_of_pass_write_index: Some(0),
+                        end_of_pass_write_index: Some(1),
+                    }
+                });
                 let mut cpass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("sdfray cone pre-pass"),
-                    timestamp_writes: None,
+                    timestamp_writes,
                 });
                 cpass.set_pipeline(&pass.pipeline);
                 cpass.set_bind_group(0, &pass.bind_group, &[]);
                 cpass.dispatch_workgroups(gx as u32, gy as u32, 1);
             }
+            if let Some((set, resolve, read)) = &buffers.timestamps {
+                encoder.resolve_query_set(set, 0..2, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
+            }
             gpu.queue.submit([encoder.finish()]);
-        })
+        })?;
+        if let (Some((_, _, read)), Some(ms)) = (&buffers.timestamps, dispatch_ms) {
+            let stamps: Vec<u64> = bytemuck::pod_collect_to_vec(&gpu.read_back(read, 16)?);
+            let ticks = stamps[1].saturating_sub(stamps[0]);
+            *ms += ticks as f64 * f64::from(gpu.queue.get_timestamp_period()) * 1e-6;
+        }
+        Ok(())
     }
 
     fn run(
@@ -1173,7 +1192,7 @@ impl PreparedTracer<'_> {
                     .write_buffer(&buffers.input, 0, bytemuck::cast_slice(&input));
             })?;
             if let (Some(c), Some(pass)) = (cone, &cone_pass) {
-                self.cone_pass(c, pass, first, count)?;
+                self.cone_pass(c, pass, (first, count), buffers, dispatch_ms.as_mut())?;
             }
             // The chunk traced, again in shorter dispatches where a group
             // of rays met the driver's loop cap.
