@@ -23,7 +23,12 @@
 //!    width, at points taken along the image's rays (written once, before
 //!    the clock starts, into a per-thread buffer that is cycled through),
 //!    repeated for 200 ms and divided by the repetitions.
-//! 3. **shade**: `render` with dual-number normals, no shadows, no ambient
+//! 3. **floor**: what any tracer writing today's output does per ray
+//!    without sampling: the image-sized result array, each pixel's ray
+//!    (`pixel_ray`), its clipping to the shape's bounds (`ray_clipper`) and
+//!    its result written, in parallel over rows; no tile hierarchy, no
+//!    evaluation.
+//! 4. **shade**: `render` with dual-number normals, no shadows, no ambient
 //!    occlusion (the scene file's settings) and pruning off, so that the
 //!    shading stage computes the normals itself (`shade_ms` of the
 //!    statistics): shading + normals. With pruning on (the default
@@ -153,7 +158,25 @@ fn main() {
         std::hint::black_box(sink);
     };
 
-    // 3. Shading: the scene file's shading (no shadows, no occlusion).
+    // 3. The floor: rays, clipping and results alone.
+    let clipper = sdfray_trace::ray_clipper(&tape, &settings);
+    let floor_run = || {
+        let mut out = vec![sdfray_trace::RayResult::MISS; size as usize * size as usize];
+        out.par_chunks_mut(size as usize)
+            .enumerate()
+            .for_each(|(y, row)| {
+                for (x, r) in row.iter_mut().enumerate() {
+                    let (o, d) = frame.pixel_ray(x as u32, y as u32);
+                    if let Some((t0, _)) = clipper(o, d, settings.t_min) {
+                        r.t = t0;
+                        r.iterations = 1;
+                    }
+                }
+            });
+        out
+    };
+
+    // 4. Shading: the scene file's shading (no shadows, no occlusion).
     let shading = Shading {
         shadows: false,
         ambient_occlusion: false,
@@ -178,8 +201,9 @@ fn main() {
     // the render (`shade_ms`, wall); its CPU time is the render's less the
     // trace's CPU time measured alone just before.
     batch_run();
+    std::hint::black_box(floor_run());
     render(&shape, &camera, &unpruned).expect("renders");
-    let mut t = [(); 4].map(|_| (Vec::new(), Vec::new()));
+    let mut t = [(); 5].map(|_| (Vec::new(), Vec::new()));
     for _ in 0..runs {
         let (r, wall, cpu) = timed(threads, || {
             trace_image(&tape, &frame, &settings, None).expect("traces")
@@ -199,6 +223,10 @@ fn main() {
         });
         t[1].0.push(wall / f64::from(reps));
         t[1].1.push(cpu / f64::from(reps));
+        let (r, wall, cpu) = timed(threads, floor_run);
+        std::hint::black_box(r);
+        t[4].0.push(wall);
+        t[4].1.push(cpu);
         for (k, opts) in [(2, &unpruned), (3, &pruned)] {
             let traced_alone = timed(threads, || {
                 sdfray_trace::trace_image_detailed(
@@ -235,6 +263,7 @@ fn main() {
         "batch evaluator, same count",
         "shading + dual normals",
         "shading, tracer's gradients",
+        "floor: rays, clip, results",
     ];
     for (name, (wall, cpu)) in names.iter().zip(&t) {
         println!(
@@ -252,6 +281,11 @@ fn main() {
         min(&t[0].1) / min(&t[1].1),
         med(&t[0].0) / med(&t[1].0),
         med(&t[1].1) * 1e6 / samples.max(1) as f64
+    );
+    println!(
+        "floor (rays, clip, results) / batch: {:.2} by CPU time; trace / floor: {:.2}",
+        med(&t[4].1) / med(&t[1].1),
+        med(&t[0].1) / med(&t[4].1)
     );
     println!(
         "shading + dual normals: {:.1} ns per hit pixel per core by CPU time [{:.1}], \

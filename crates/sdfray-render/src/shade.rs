@@ -465,7 +465,6 @@ impl<'a> Scene<'a> {
                 h.dirs.push(d);
                 h.ts.push(ray.t);
                 h.points.push(origin + d * ray.t);
-                h.steps.push(self.frame.pixel_footprint(ray.t).max(1e-5));
             } else {
                 out.miss(k, self.background(d));
             }
@@ -510,11 +509,22 @@ impl<'a> Scene<'a> {
                 }
             }
         }
+        // Finite-difference steps: the pixel's footprint at the hit.
+        let footprint = |t: f32| self.frame.pixel_footprint(t).max(1e-5);
         if self.normals == NormalMethod::Dual {
+            // Unit normals, and the hits whose gradient gives none, in one pass.
             h.normals.clear();
-            h.normals
-                .extend(h.gradients.iter().map(|g| g.normalize_or_zero()));
+            h.retry.clear();
+            for (j, g) in h.gradients.iter().enumerate() {
+                let nr = g.normalize_or_zero();
+                if nr == Vec3::ZERO {
+                    h.retry.push(j);
+                }
+                h.normals.push(nr);
+            }
         } else {
+            h.steps.clear();
+            h.steps.extend(h.ts.iter().map(|&t| footprint(t)));
             difference_normals(
                 scratch,
                 self.normals,
@@ -523,6 +533,11 @@ impl<'a> Scene<'a> {
                 &mut h.plus,
                 &mut h.normals,
             );
+            h.retry.clear();
+            if self.normals != NormalMethod::Central {
+                h.retry
+                    .extend((0..n).filter(|&j| h.normals[j] == Vec3::ZERO));
+            }
         }
         counts
             .normal
@@ -530,51 +545,77 @@ impl<'a> Scene<'a> {
         // Where the gradient is degenerate (a kink, or a kernel without a
         // derivative there), central differences over the pixel's footprint
         // usually still see the surface's orientation.
-        if self.normals != NormalMethod::Central {
-            h.retry.clear();
-            h.retry
-                .extend((0..n).filter(|&j| h.normals[j] == Vec3::ZERO));
-            if !h.retry.is_empty() {
-                h.retry_points.clear();
-                h.retry_points.extend(h.retry.iter().map(|&j| h.points[j]));
-                h.retry_steps.clear();
-                h.retry_steps.extend(h.retry.iter().map(|&j| h.steps[j]));
-                difference_normals(
-                    scratch,
-                    NormalMethod::Central,
-                    &h.retry_points,
-                    &h.retry_steps,
-                    &mut h.plus,
-                    &mut h.retry_normals,
-                );
-                for (&j, &nr) in h.retry.iter().zip(&h.retry_normals) {
-                    h.normals[j] = nr;
-                }
-                counts.normal.fetch_add(
-                    h.retry.len() as u64 * NormalMethod::Central.evals() as u64,
-                    Ordering::Relaxed,
-                );
+        if !h.retry.is_empty() {
+            h.retry_points.clear();
+            h.retry_points.extend(h.retry.iter().map(|&j| h.points[j]));
+            h.retry_steps.clear();
+            h.retry_steps
+                .extend(h.retry.iter().map(|&j| footprint(h.ts[j])));
+            difference_normals(
+                scratch,
+                NormalMethod::Central,
+                &h.retry_points,
+                &h.retry_steps,
+                &mut h.plus,
+                &mut h.retry_normals,
+            );
+            for (&j, &nr) in h.retry.iter().zip(&h.retry_normals) {
+                h.normals[j] = nr;
             }
+            counts.normal.fetch_add(
+                h.retry.len() as u64 * NormalMethod::Central.evals() as u64,
+                Ordering::Relaxed,
+            );
         }
-        h.facing.clear();
-        h.facing
-            .extend(h.normals.iter().zip(&h.dirs).map(|(&nr, &d)| {
-                let nr = if nr == Vec3::ZERO { -d } else { nr };
-                if nr.dot(d) > 0.0 {
-                    -nr
-                } else {
-                    nr
-                }
-            }));
+        if self.local_scale && self.normals != NormalMethod::Dual {
+            counts.gradient.fetch_add(n as u64, Ordering::Relaxed);
+        }
 
+        // 2. Colours (the default colour everywhere when there are no
+        // coloured parts: then no pass is needed).
+        let colored = !self.parts.is_empty();
+        if colored {
+            refill(&mut h.colors, n, Vec3::ZERO);
+            let evals = self.parts.lookup(
+                &mut scratch.lookup,
+                &h.points,
+                self.color_reach,
+                self.shading.default_color,
+                &mut h.colors,
+            );
+            counts.color.fetch_add(evals, Ordering::Relaxed);
+        }
+
+        if !self.shading.shadows && !self.shading.ambient_occlusion {
+            // Neither shadows nor occlusion: the facing normal, the colour and
+            // the light of each hit in one pass.
+            for j in 0..n {
+                let d = h.dirs[j];
+                let nr = self.facing(h.normals[j], d);
+                let base = if colored {
+                    h.colors[j]
+                } else {
+                    self.shading.default_color
+                };
+                let c = self.light(h.points[j], d, nr, base, h.ts[j], 1.0, |_| 1.0);
+                out.hit(h.slot[j], h.ts[j], h.normals[j], c);
+            }
+            return;
+        }
+
+        // With shadows or occlusion: the facing normals first, which both march from.
+        h.facing.clear();
+        h.facing.extend(
+            h.normals
+                .iter()
+                .zip(&h.dirs)
+                .map(|(&nr, &d)| self.facing(nr, d)),
+        );
         // Field to distance at each hit: the global bound, or for general
         // fields the local gradient's length when that is smaller (a
         // first-order distance estimate: right for shading, which need not
         // be conservative, and far better than a loose global bound).
         if self.local_scale {
-            if self.normals != NormalMethod::Dual {
-                counts.gradient.fetch_add(n as u64, Ordering::Relaxed);
-            }
             h.inv_lipschitz.clear();
             h.inv_lipschitz.extend(h.gradients.iter().map(|g| {
                 let g = g.length();
@@ -587,17 +628,6 @@ impl<'a> Scene<'a> {
         } else {
             refill(&mut h.inv_lipschitz, n, self.inv_lipschitz);
         }
-
-        // 2. Colours.
-        refill(&mut h.colors, n, Vec3::ZERO);
-        let evals = self.parts.lookup(
-            &mut scratch.lookup,
-            &h.points,
-            self.color_reach,
-            self.shading.default_color,
-            &mut h.colors,
-        );
-        counts.color.fetch_add(evals, Ordering::Relaxed);
 
         // 3. Shadows, per light; 1 where lit.
         h.offsets.clear();
@@ -656,34 +686,73 @@ impl<'a> Scene<'a> {
 
         // 5. Light.
         for j in 0..n {
-            let (p, d, nr, base) = (h.points[j], h.dirs[j], h.facing[j], h.colors[j]);
-            let hemisphere = 0.5 + 0.5 * nr.dot(self.up);
-            let ambient =
-                lerp(GROUND_AMBIENT, SKY_AMBIENT, hemisphere) * (self.shading.ambient * h.ao[j]);
-            let mut c = base * ambient;
-            for (li, light) in self.lights.iter().enumerate() {
-                let (l, _) = light.towards(p);
-                let ndl = nr.dot(l);
-                if ndl <= 0.0 {
-                    continue;
-                }
-                let lit = light.radiance * h.shadow[li * n + j];
-                c += base * lit * ndl;
-                let half = (l - d).normalize_or_zero();
-                let spec = highlight(nr.dot(half).max(0.0)) * self.shading.specular;
-                c += lit * (spec * ndl.min(1.0));
-            }
-            if self.shading.horizon_fade && self.fade_start < self.t_max {
-                let fade = smoothstep(self.fade_start, self.t_max, h.ts[j]);
-                c = lerp(c, self.background(d), fade);
-            }
-            out.hit(
-                h.slot[j],
+            let base = if colored {
+                h.colors[j]
+            } else {
+                self.shading.default_color
+            };
+            let shadow = &h.shadow;
+            let c = self.light(
+                h.points[j],
+                h.dirs[j],
+                h.facing[j],
+                base,
                 h.ts[j],
-                h.normals[j],
-                c.clamp(Vec3::ZERO, Vec3::ONE),
+                h.ao[j],
+                |li| shadow[li * n + j],
             );
+            out.hit(h.slot[j], h.ts[j], h.normals[j], c);
         }
+    }
+
+    /// The normal `nr` turned towards the viewer looking along `d` (`−d`
+    /// where there is none).
+    #[inline]
+    fn facing(&self, nr: Vec3, d: Vec3) -> Vec3 {
+        let nr = if nr == Vec3::ZERO { -d } else { nr };
+        if nr.dot(d) > 0.0 {
+            -nr
+        } else {
+            nr
+        }
+    }
+
+    /// The colour of a hit at `p` at distance `t` along `d` with facing
+    /// normal `nr`, base colour `base`, occlusion `ao` (1 open) and the
+    /// light fraction `lit(li)` of light `li` (1 lit): ambient, diffuse and
+    /// highlight per light, the horizon fade, clamped to [0, 1].
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn light(
+        &self,
+        p: Vec3,
+        d: Vec3,
+        nr: Vec3,
+        base: Vec3,
+        t: f32,
+        ao: f32,
+        lit: impl Fn(usize) -> f32,
+    ) -> Vec3 {
+        let hemisphere = 0.5 + 0.5 * nr.dot(self.up);
+        let ambient = lerp(GROUND_AMBIENT, SKY_AMBIENT, hemisphere) * (self.shading.ambient * ao);
+        let mut c = base * ambient;
+        for (li, light) in self.lights.iter().enumerate() {
+            let (l, _) = light.towards(p);
+            let ndl = nr.dot(l);
+            if ndl <= 0.0 {
+                continue;
+            }
+            let lit = light.radiance * lit(li);
+            c += base * lit * ndl;
+            let half = (l - d).normalize_or_zero();
+            let spec = highlight(nr.dot(half).max(0.0)) * self.shading.specular;
+            c += lit * (spec * ndl.min(1.0));
+        }
+        if self.shading.horizon_fade && self.fade_start < self.t_max {
+            let fade = smoothstep(self.fade_start, self.t_max, t);
+            c = lerp(c, self.background(d), fade);
+        }
+        c.clamp(Vec3::ZERO, Vec3::ONE)
     }
 
     /// Marches the chunk's shadow rays (`h.shadow_rays`) together; writes the

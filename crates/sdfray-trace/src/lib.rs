@@ -26,6 +26,7 @@
 
 mod camera;
 mod cone;
+mod lanes;
 mod march;
 mod normals;
 mod prune;

@@ -29,6 +29,8 @@ pub(crate) struct Ctx {
     /// finite: segment tracing then bounds each step with them
     /// ([`region_bound`]) instead of bounding each segment.
     pub region_gradient: Option<[Interval; 3]>,
+    /// The lanes of the structure-of-arrays packet (`lanes.rs`).
+    pub lanes: crate::lanes::Lanes,
 }
 
 impl Ctx {
@@ -40,6 +42,7 @@ impl Ctx {
             segment: SegmentBatchEvaluator::new(tape),
             gradient: GradientEvaluator::new(tape),
             region_gradient: None,
+            lanes: crate::lanes::Lanes::default(),
         }
     }
 
@@ -371,17 +374,57 @@ pub(crate) fn trace_with(
     Ok(out)
 }
 
-/// Advances every ray to its end, `width` rays at a time.
+/// Advances every ray to its end, `width` rays at a time: `sphere` and
+/// `sphere-planar` in the structure-of-arrays packet (`lanes.rs`), every
+/// other method through the per-ray state machines.
 pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
+    if crate::lanes::applies(p) {
+        return crate::lanes::run(p, ctx, rays, width);
+    }
+    run_packet_states(p, ctx, rays, width);
+}
+
+/// [`run_packet`] through the per-ray state machines for every method (the
+/// structure-of-arrays packet's reference in tests).
+pub(crate) fn run_packet_states(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
     if p.method == Method::MarchBisect {
         return run_packet_march(p, ctx, rays, width);
     }
+    run_states(p, ctx, rays, None, width);
+}
+
+/// The rays `listed` (indices into `rays`) advanced to their ends by the
+/// state machines, `width` at a time (not `march-bisect`).
+pub(crate) fn run_listed(
+    p: &Params,
+    ctx: &mut Ctx,
+    rays: &mut [Ray],
+    listed: &[u32],
+    width: usize,
+) {
+    run_states(p, ctx, rays, Some(listed), width);
+}
+
+/// Consumes the field value `v` sampled at `ray.t` by the state machine;
+/// returns whether the ray is done.
+#[inline]
+pub(crate) fn take_sample(p: &Params, ctx: &mut Ctx, ray: &mut Ray, v: f32) -> bool {
+    match intake(ray, v) {
+        Some(f) => step(p, ctx, ray, f),
+        None => true,
+    }
+}
+
+/// The state machines' packet loop over `listed` rays (all when `None`).
+fn run_states(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], listed: Option<&[u32]>, width: usize) {
     let mut active: Vec<u32> = Vec::with_capacity(width);
     let mut next = 0usize;
+    let total = listed.map_or(rays.len(), <[u32]>::len);
+    let pick = |j: usize| listed.map_or(j as u32, |l| l[j]);
     let (mut xs, mut ys, mut zs, mut values) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut seg = SegmentScratch::default();
     loop {
-        refill(&mut active, &mut next, rays.len(), width);
+        refill(&mut active, &mut next, total, width, pick);
         if active.is_empty() {
             break;
         }
@@ -410,10 +453,7 @@ pub(crate) fn run_packet(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usi
             let done = if spheres && sphere_step(p, ray, values[k]) {
                 false
             } else {
-                match intake(ray, values[k]) {
-                    Some(f) => step(p, ctx, ray, f),
-                    None => true,
-                }
+                take_sample(p, ctx, ray, values[k])
             };
             if !done {
                 active[keep] = active[k];
@@ -451,12 +491,19 @@ fn sphere_step(p: &Params, ray: &mut Ray, v: f32) -> bool {
     true
 }
 
-/// Refills the packet with the next rays once half of it has finished.
+/// Refills the packet with the next rays (`pick(j)` the `j`-th of `rays`)
+/// once half of it has finished.
 #[inline]
-fn refill(active: &mut Vec<u32>, next: &mut usize, rays: usize, width: usize) {
+fn refill(
+    active: &mut Vec<u32>,
+    next: &mut usize,
+    rays: usize,
+    width: usize,
+    pick: impl Fn(usize) -> u32,
+) {
     if active.len() <= width / 2 {
         while active.len() < width && *next < rays {
-            active.push(*next as u32);
+            active.push(pick(*next));
             *next += 1;
         }
     }
@@ -506,7 +553,7 @@ fn run_packet_march(p: &Params, ctx: &mut Ctx, rays: &mut [Ray], width: usize) {
     // around every store.
     let [mut xs, mut ys, mut zs, mut values, mut ts] = std::array::from_fn(|_| vec![0.0f32; cap]);
     loop {
-        refill(&mut active, &mut next, rays.len(), width);
+        refill(&mut active, &mut next, rays.len(), width, |j| j as u32);
         if active.is_empty() {
             break;
         }
