@@ -9,9 +9,9 @@
 //! work for the evaluator, which costs less than moving them) until half of
 //! the packet has ended; then the packet is compacted and refilled.
 //!
-//! Every other case (the first sample of a ray whose sign makes it step
-//! backwards, a NaN, a sign change that starts a crossing's refinement, the
-//! step cap, a refiner after a hit, `sphere-planar`'s secant correction) is
+//! Every other case (a NaN, a sign change that starts a crossing's
+//! refinement, the step cap, a refiner after a hit, `sphere-planar`'s secant
+//! correction at a hit) is
 //! handed to the per-ray state machine of `march.rs` with the lane's state
 //! written back, and the ray finishes there: the same arithmetic in the
 //! same order, so depths, counts and outcomes are the state machine's bit

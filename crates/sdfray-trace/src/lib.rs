@@ -4,7 +4,9 @@
 //!
 //! Rays travel in packets: every step gathers the sample points of the rays
 //! still active, evaluates them in one batch call, updates each ray's state
-//! machine and compacts the active list. Each ray reports iterations, field
+//! machine and compacts the active list (`sphere` and `sphere-planar` hold
+//! their packets as structure-of-arrays lanes updated in one branch-free
+//! pass, and hand only their rare cases to the state machine). Each ray reports iterations, field
 //! evaluations (wasted ones included), bound evaluations and an [`Outcome`].
 //!
 //! | method | conservative | reference |

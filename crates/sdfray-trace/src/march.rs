@@ -4,6 +4,8 @@
 //! evaluate the packet in one batch call, let each ray's state machine consume
 //! its value and say where to sample next or that it is done, then compact.
 //! The first sample fixes the ray's sign (rays that start inside trace `−f`).
+//! `sphere` and `sphere-planar` take their common cases in the lanes of
+//! `lanes.rs` instead, and come here for the rest.
 
 use crate::refine::{self, Refiner};
 use crate::{Method, Outcome, RayResult, Settings, TraceError, Watch};
