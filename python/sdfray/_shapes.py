@@ -1126,6 +1126,74 @@ def quadratic_bezier(
     )
 
 
+def cubic_bezier(
+    a: Sequence[float], b: Sequence[float], c: Sequence[float], d: Sequence[float], thickness: float
+) -> Shape:
+    """The cubic Bézier segment from ``a`` to ``d`` (``(x, y)`` points) with
+    control points ``b`` and ``c``, stroked ``thickness`` wide with round
+    ends: the distance to the curve less ``thickness/2`` (a 2D shape; scene
+    files: ``cubic_bezier``). The nearest points are roots of a quintic,
+    each found by bisection in an interval where the quintic is monotone
+    (bounded by the roots of its derivatives), so the value is exact
+    outside the stroke; inside it is reported as a bound (exact there too
+    unless the stroke overlaps itself or is wider than the curve's turning
+    allows). About 4,000 tape instructions a point.
+
+    >>> import sdfray as sr
+    >>> s = sr.cubic_bezier((-1, 0), (-1, 1), (1, 1), (1, 0), 0.2)
+    >>> s.kind, s.exactness, [round(float(v), 4) for v in s.eval([[0, 0.75, 0], [0, 2, 0]])]
+    ('cubic_bezier', 'bound', [-0.1, 1.15])
+    """
+    return Shape(
+        _native.cubic_bezier(
+            _size2(a, "a"), _size2(b, "b"), _size2(c, "c"), _size2(d, "d"), number(thickness, "thickness")
+        )
+    )
+
+
+def ellipse(radii: float | Sequence[float]) -> Shape:
+    """An ellipse about the origin with semi-axes ``radii = (a, b)`` along x
+    and y (one number: a circle), Quilez's ``sdEllipse`` (a 2D shape; scene
+    files: ``ellipse``). Exact: the nearest point of the outline in the
+    point's quadrant is the single root of a quartic there, found by
+    bisection to the last bit.
+
+    >>> import sdfray as sr
+    >>> s = sr.ellipse((2, 1))
+    >>> s.exactness, [round(float(v), 4) for v in s.eval([[3, 0, 0], [0, 0, 0], [0, 3, 0]])]
+    ('exact', [1.0, -1.0, 2.0])
+    """
+    return Shape(_native.ellipse(_size2(radii, "radii")))
+
+
+def parabola(k: float) -> Shape:
+    """The inside of the parabola ``y = k·x²`` (above it for ``k > 0``,
+    below for ``k < 0``; ``k ≠ 0``), Quilez's ``sdParabola(p, k)`` (a 2D
+    shape without a finite box; scene files: ``parabola``). Exact: the
+    nearest point comes from the closed-form root of a cubic.
+
+    >>> import sdfray as sr
+    >>> [round(float(v), 4) for v in sr.parabola(1).eval([[0, -1, 0], [0, 1, 0]])]
+    [1.0, -0.866]
+    """
+    return Shape(_native.parabola(number(k, "k")))
+
+
+def parabola_segment(width: float, height: float) -> Shape:
+    """The region between the chord from ``(-width/2, 0)`` to ``(width/2,
+    0)`` and the parabolic arc over it through ``(0, height)`` (a 2D shape;
+    scene files: ``parabola_segment``). Quilez's ``sdParabola(p, wi, he)``
+    with ``wi = width/2``, ``he = height``, closed by its chord (his sign is
+    that of the whole parabola). Exact.
+
+    >>> import sdfray as sr
+    >>> s = sr.parabola_segment(2, 1)
+    >>> [round(float(v), 4) for v in s.eval([[0, 0.5, 0], [0, -1, 0], [0, 2, 0]])]
+    [-0.5, 1.0, 1.0]
+    """
+    return Shape(_native.parabola_segment(number(width, "width"), number(height, "height")))
+
+
 def regular_polygon(sides: int, radius: float) -> Shape:
     """A regular polygon of ``sides`` sides and inradius ``radius`` (centre
     to the middle of a side), one side down (a 2D shape; scene files:

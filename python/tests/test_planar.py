@@ -3,6 +3,7 @@ nodes, and the world's up axis."""
 
 from __future__ import annotations
 
+import pickle
 import struct
 import zlib
 from pathlib import Path
@@ -300,6 +301,49 @@ def test_more_quilez_shapes_are_their_outlines() -> None:
             bad()
 
 
+def test_ellipses_parabolas_and_cubic_strokes_are_their_distances(tmp_path: Path) -> None:
+    """The ellipse, parabola, parabola segment and cubic Bézier stroke
+    against brute-force distances to dense samples of their outlines, in
+    scene files by the same names, and refusing bad parameters by name."""
+    rng = np.random.default_rng(11)
+    q = np.column_stack([rng.uniform(-2, 2, (400, 2)), np.zeros(400)])
+    t = np.linspace(0, 2 * np.pi, 40001)[:, None]
+    ellipse = sr.ellipse((1.2, 0.5))
+    outline = np.hstack([1.2 * np.cos(t), 0.5 * np.sin(t)])
+    inside = (q[:, 0] / 1.2) ** 2 + (q[:, 1] / 0.5) ** 2 < 1
+    assert (ellipse.kind, ellipse.exactness, ellipse.planar) == ("ellipse", "exact", True)
+    np.testing.assert_allclose(ellipse.eval(q), np.where(inside, -1, 1) * _nearest(q, outline), atol=1e-4)
+    x = np.linspace(-6, 6, 200001)[:, None]
+    parabola = sr.parabola(0.8)
+    inside = q[:, 1] > 0.8 * q[:, 0] ** 2
+    np.testing.assert_allclose(
+        parabola.eval(q), np.where(inside, -1, 1) * _nearest(q, np.hstack([x, 0.8 * x * x])), atol=1e-4
+    )
+    segment = sr.parabola_segment(2, 1.5)
+    x = np.linspace(-1, 1, 20001)[:, None]
+    edges = np.vstack([np.hstack([x, 1.5 * (1 - x * x)]), np.hstack([x, 0 * x])])
+    inside = (q[:, 1] > 0) & (q[:, 1] < 1.5 * (1 - q[:, 0] ** 2))
+    np.testing.assert_allclose(segment.eval(q), np.where(inside, -1, 1) * _nearest(q, edges), atol=1e-4)
+    pts = np.array([[-1.0, -0.5], [-0.5, 1.5], [0.5, -1.5], [1.0, 0.5]])
+    u = np.linspace(0, 1, 40001)[:, None]
+    curve = (pts[0] * (1 - u) ** 3 + pts[1] * 3 * u * (1 - u) ** 2 + pts[2] * 3 * u * u * (1 - u)
+             + pts[3] * u ** 3)
+    stroke = sr.cubic_bezier(*pts, 0.2)
+    assert (stroke.kind, stroke.exactness, stroke.planar) == ("cubic_bezier", "bound", True)
+    np.testing.assert_allclose(stroke.eval(q), _nearest(q, curve) - 0.1, atol=1e-4)
+    # Scene files: the same names and keys, read back to the same values.
+    for shape in (ellipse, parabola, segment, stroke):
+        sr.Scene(shape).save(tmp_path / "s.toml")
+        np.testing.assert_array_equal(sr.load(tmp_path / "s.toml").shape.eval(q), shape.eval(q))
+        np.testing.assert_array_equal(pickle.loads(pickle.dumps(shape)).eval(q), shape.eval(q))
+    for bad, name in ((lambda: sr.ellipse((1, 0)), "radii"), (lambda: sr.parabola(0), "k"),
+                      (lambda: sr.parabola_segment(1, 0), "height"),
+                      (lambda: sr.cubic_bezier((0, 0), (0, 0), (0, 0), (0, 0), 0.1), "d"),
+                      (lambda: sr.cubic_bezier((0, 0), (1, 0), (0, 1), (1, 1), -1), "thickness")):
+        with pytest.raises(sr.Error, match=name):
+            bad()
+
+
 def test_2d_colour_maps_are_a_setting(tmp_path: Path) -> None:
     shape = sr.circle(1)
     signed = sr.render_2d(shape, 32)
@@ -336,6 +380,13 @@ def test_image_masks_are_saved_with_their_file(tmp_path: Path) -> None:
     back.save(tmp_path / "out" / "t.toml")
     again = sr.load(tmp_path / "out" / "t.toml", allow_paths=[tmp_path / "art"])
     np.testing.assert_array_equal(again.shape.eval(p), shape.eval(p))
-    # A mask made from an array names no file.
-    with pytest.raises(sr.SceneError, match="made from values"):
-        sr.Scene(sr.image(rows >= 128, width=3)).save(tmp_path / "a.toml")
+    # Pickled and back, the shape still names its file and is saved the same.
+    unpickled = pickle.loads(pickle.dumps(shape))
+    sr.Scene(unpickled).save(tmp_path / "u.toml")
+    assert (tmp_path / "u.toml").read_text() == text
+    np.testing.assert_array_equal(sr.load(tmp_path / "u.toml").shape.eval(p), shape.eval(p))
+    # A mask made from an array names no file, before and after pickling.
+    made = sr.image(rows >= 128, width=3)
+    for s in (made, pickle.loads(pickle.dumps(made))):
+        with pytest.raises(sr.SceneError, match="made from values"):
+            sr.Scene(s).save(tmp_path / "a.toml")

@@ -58,6 +58,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rounded_cross, m)?)?;
     m.add_function(wrap_pyfunction!(hexagram, m)?)?;
     m.add_function(wrap_pyfunction!(quadratic_bezier, m)?)?;
+    m.add_function(wrap_pyfunction!(cubic_bezier, m)?)?;
+    m.add_function(wrap_pyfunction!(ellipse, m)?)?;
+    m.add_function(wrap_pyfunction!(parabola, m)?)?;
+    m.add_function(wrap_pyfunction!(parabola_segment, m)?)?;
     m.add_function(wrap_pyfunction!(regular_polygon, m)?)?;
     m.add_function(wrap_pyfunction!(star, m)?)?;
     m.add_function(wrap_pyfunction!(cross, m)?)?;

@@ -364,6 +364,28 @@ pub fn quadratic_bezier(a: [f32; 2], b: [f32; 2], c: [f32; 2], thickness: f32) -
     ))
 }
 #[pyfunction]
+pub fn cubic_bezier(a: [f32; 2], b: [f32; 2], c: [f32; 2], d: [f32; 2], thickness: f32) -> Made {
+    made(Shape::cubic_bezier(
+        glam::Vec2::from(a),
+        glam::Vec2::from(b),
+        glam::Vec2::from(c),
+        glam::Vec2::from(d),
+        thickness,
+    ))
+}
+#[pyfunction]
+pub fn ellipse(radii: [f32; 2]) -> Made {
+    made(Shape::ellipse(glam::Vec2::from(radii)))
+}
+#[pyfunction]
+pub fn parabola(k: f32) -> Made {
+    made(Shape::parabola(k))
+}
+#[pyfunction]
+pub fn parabola_segment(width: f32, height: f32) -> Made {
+    made(Shape::parabola_segment(width, height))
+}
+#[pyfunction]
 pub fn regular_polygon(sides: u32, radius: f32) -> Made {
     made(Shape::regular_polygon(sides, radius))
 }

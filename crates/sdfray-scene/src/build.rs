@@ -226,6 +226,25 @@ fn build_node(desc: &ShapeDesc, ctx: &Ctx, path: &str) -> Result<Shape, SceneErr
             glam::Vec2::from(*c),
             *thickness,
         ),
+        ShapeDesc::Ellipse { radii, .. } => Shape::ellipse(glam::Vec2::from(*radii)),
+        ShapeDesc::Parabola { k, .. } => Shape::parabola(*k),
+        ShapeDesc::ParabolaSegment { width, height, .. } => {
+            Shape::parabola_segment(*width, *height)
+        }
+        ShapeDesc::CubicBezier {
+            a,
+            b,
+            c,
+            d,
+            thickness,
+            ..
+        } => Shape::cubic_bezier(
+            glam::Vec2::from(*a),
+            glam::Vec2::from(*b),
+            glam::Vec2::from(*c),
+            glam::Vec2::from(*d),
+            *thickness,
+        ),
         ShapeDesc::Hexagram { radius, .. } => Shape::hexagram(*radius),
         ShapeDesc::RegularPolygon { sides, radius, .. } => {
             Shape::regular_polygon(*sides, *radius)

@@ -872,6 +872,37 @@ shape_desc! {
         /// Full width of the stroke (> 0).
         thickness: f32,
     }
+    /// An ellipse about the origin (2D; Quilez's ellipse, exact).
+    Ellipse = "ellipse" {
+        /// Semi-axes along x and y, `[a, b]` (> 0 each).
+        radii: [f32; 2],
+    }
+    /// The inside of the parabola y = k·x² (2D; Quilez's parabola).
+    Parabola = "parabola" {
+        /// Its curvature factor (≠ 0; above the curve for k > 0).
+        k: f32,
+    }
+    /// The region between a chord on y = 0 and the parabolic arc over it
+    /// (2D; Quilez's parabola segment, closed by its chord).
+    ParabolaSegment = "parabola_segment" {
+        /// Length of the chord (> 0).
+        width: f32,
+        /// Height of the arc's top over the chord (> 0).
+        height: f32,
+    }
+    /// A cubic Bézier segment, stroked (2D).
+    CubicBezier = "cubic_bezier" {
+        /// Where the curve starts, `[x, y]`.
+        a: [f32; 2],
+        /// The first control point, `[x, y]`.
+        b: [f32; 2],
+        /// The second control point, `[x, y]`.
+        c: [f32; 2],
+        /// Where it ends, `[x, y]`.
+        d: [f32; 2],
+        /// Full width of the stroke (> 0).
+        thickness: f32,
+    }
     /// A six-pointed star, one point up (2D; a polygon).
     Hexagram = "hexagram" {
         /// Distance of the tips from the centre (> 0).
@@ -1385,6 +1416,10 @@ impl ShapeDesc {
             | ShapeDesc::Horseshoe { .. }
             | ShapeDesc::RoundedCross { .. }
             | ShapeDesc::QuadraticBezier { .. }
+            | ShapeDesc::Ellipse { .. }
+            | ShapeDesc::Parabola { .. }
+            | ShapeDesc::ParabolaSegment { .. }
+            | ShapeDesc::CubicBezier { .. }
             | ShapeDesc::Hexagram { .. }
             | ShapeDesc::RegularPolygon { .. }
             | ShapeDesc::Star { .. }

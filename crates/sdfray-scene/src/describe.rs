@@ -375,6 +375,30 @@ fn describe_node(
             thickness: *thickness,
             color,
         },
+        Node::Ellipse { radii } => ShapeDesc::Ellipse {
+            radii: radii.to_array(),
+            color,
+        },
+        Node::Parabola { k } => ShapeDesc::Parabola { k: *k, color },
+        Node::ParabolaSegment { width, height } => ShapeDesc::ParabolaSegment {
+            width: *width,
+            height: *height,
+            color,
+        },
+        Node::CubicBezier {
+            a,
+            b,
+            c,
+            d,
+            thickness,
+        } => ShapeDesc::CubicBezier {
+            a: a.to_array(),
+            b: b.to_array(),
+            c: c.to_array(),
+            d: d.to_array(),
+            thickness: *thickness,
+            color,
+        },
         Node::Rectangle { size } => ShapeDesc::Rectangle {
             size: size.to_array(),
             color,

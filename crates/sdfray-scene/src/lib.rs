@@ -85,6 +85,10 @@
 //! | `horseshoe` | `radius`, `angle` (full opening at the top in degrees), `length` (of each leg), `thickness` (full) (2D: Quilez's horseshoe) |
 //! | `rounded_cross` | `width`, `height` (between opposite tips) (2D: Quilez's rounded cross) |
 //! | `quadratic_bezier` | `a`, `b`, `c` ([x, y] each: start, control point, end), `thickness` (full) (2D: Quilez's Bézier segment, stroked) |
+//! | `cubic_bezier` | `a`, `b`, `c`, `d` ([x, y] each: start, two control points, end), `thickness` (full) (2D: a cubic Bézier segment, stroked) |
+//! | `ellipse` | `radii` ([a, b], the semi-axes) (2D: Quilez's ellipse, exact) |
+//! | `parabola` | `k` (2D: the inside of y = k·x², Quilez's parabola) |
+//! | `parabola_segment` | `width` (of the chord on y = 0), `height` (of the arc) (2D: Quilez's parabola segment, closed by its chord) |
 //! | `hexagram` | `radius` (of the tips) (2D, one point up; a `polygon`) |
 //! | `regular_polygon` | `sides`, `radius` (inradius) (2D, one side down; a `polygon`) |
 //! | `star` | `points`, `outer`, `inner` (2D, one point up; a `polygon`) |

@@ -445,6 +445,26 @@ fn every_node() -> Vec<(&'static str, Shape)> {
             "line",
             Shape::line(glam::Vec2::new(1.0, 1.0), glam::Vec2::new(0.0, 0.5)).unwrap(),
         ),
+        (
+            "ellipse",
+            Shape::ellipse(glam::Vec2::new(1.0, 0.4)).unwrap(),
+        ),
+        ("parabola", Shape::parabola(0.7).unwrap()),
+        (
+            "parabola_segment",
+            Shape::parabola_segment(1.0, 2.0).unwrap(),
+        ),
+        (
+            "cubic_bezier",
+            Shape::cubic_bezier(
+                glam::Vec2::new(-1.0, 0.0),
+                glam::Vec2::new(0.0, 1.0),
+                glam::Vec2::new(1.0, -1.0),
+                glam::Vec2::new(1.5, 0.2),
+                0.1,
+            )
+            .unwrap(),
+        ),
     ]
 }
 

@@ -166,6 +166,11 @@ fn every_node_json(vm_path: &str) -> String {
         r#"{"type": "quadratic_bezier", "a": [-1, 0], "b": [0, 1], "c": [1, 0], "thickness": 0.1}"#
             .into(),
         r#"{"type": "hexagram", "radius": 1}"#.into(),
+        r#"{"type": "ellipse", "radii": [1, 0.5]}"#.into(),
+        r#"{"type": "parabola", "k": -0.5}"#.into(),
+        r#"{"type": "parabola_segment", "width": 2, "height": 1}"#.into(),
+        r#"{"type": "cubic_bezier", "a": [-1, 0], "b": [0, 1], "c": [1, -1], "d": [2, 0], "thickness": 0.1}"#
+            .into(),
     ];
     format!(
         r#"{{"shape": {{"type": "union", "children": [{}]}}}}"#,
@@ -251,6 +256,10 @@ const EVERY_KIND: &[&str] = &[
     "rounded_cross",
     "quadratic_bezier",
     "polygon",
+    "ellipse",
+    "parabola",
+    "parabola_segment",
+    "cubic_bezier",
 ];
 
 /// A 4 × 3 mask, dark in its middle row (inside, with `invert`).

@@ -301,6 +301,32 @@ pub enum Node {
         c: Vec2,
         thickness: f32,
     },
+    /// An ellipse of semi-axes `radii` about the origin in the xy plane
+    /// (a 2D shape).
+    Ellipse {
+        radii: Vec2,
+    },
+    /// The region on the inside of the parabola `y = k·x²` (above it for
+    /// `k > 0`) in the xy plane (a 2D shape).
+    Parabola {
+        k: f32,
+    },
+    /// The region between the chord `y = 0`, `|x| ≤ width/2`, and the
+    /// parabolic arc over it through `(0, height)`, in the xy plane (a 2D
+    /// shape).
+    ParabolaSegment {
+        width: f32,
+        height: f32,
+    },
+    /// The cubic Bézier segment from `a` to `d` with control points `b`
+    /// and `c`, stroked `thickness` wide, in the xy plane (a 2D shape).
+    CubicBezier {
+        a: Vec2,
+        b: Vec2,
+        c: Vec2,
+        d: Vec2,
+        thickness: f32,
+    },
 
     // ---- operators ----
     /// n-ary union; `k > 0` is a smooth (polynomial) union of radius k.
@@ -796,6 +822,10 @@ impl Shape {
                 | Node::Horseshoe { .. }
                 | Node::RoundedCross { .. }
                 | Node::QuadraticBezier { .. }
+                | Node::Ellipse { .. }
+                | Node::Parabola { .. }
+                | Node::ParabolaSegment { .. }
+                | Node::CubicBezier { .. }
                 | Node::Image(_)
                 | Node::InfiniteCylinder { .. } => true,
                 Node::Union { .. }
@@ -1368,6 +1398,10 @@ impl Shape {
             Node::Horseshoe { .. } => "horseshoe",
             Node::RoundedCross { .. } => "rounded_cross",
             Node::QuadraticBezier { .. } => "quadratic_bezier",
+            Node::Ellipse { .. } => "ellipse",
+            Node::Parabola { .. } => "parabola",
+            Node::ParabolaSegment { .. } => "parabola_segment",
+            Node::CubicBezier { .. } => "cubic_bezier",
             Node::Extrude { .. } => "extrude",
             Node::Revolve { .. } => "revolve",
             Node::Cone { .. } => "cone",

@@ -260,7 +260,11 @@ fn primitive_bounds(node: &Node) -> Option<Aabb> {
         | Node::Egg { .. }
         | Node::Horseshoe { .. }
         | Node::RoundedCross { .. }
-        | Node::QuadraticBezier { .. } => return crate::shapes2d::bounds(node),
+        | Node::QuadraticBezier { .. }
+        | Node::Ellipse { .. }
+        | Node::Parabola { .. }
+        | Node::ParabolaSegment { .. }
+        | Node::CubicBezier { .. } => return crate::shapes2d::bounds(node),
         Node::Octahedron { size } => Aabb::centered(Vec3::splat(*size)),
         Node::HexPrism { radius, height } => {
             let c = radius * 2.0 / 3f32.sqrt();
@@ -287,7 +291,7 @@ fn compute(shape: &Shape, child: &[Props]) -> Props {
             } if !Shape::arc_is_exact(*radius, *thickness, *angle) => (Bound, 1.0),
             // Exact outside; inside where the stroke overlaps itself or is
             // wider than the curve's turning allows, a bound.
-            Node::QuadraticBezier { .. } => (Bound, 1.0),
+            Node::QuadraticBezier { .. } | Node::CubicBezier { .. } => (Bound, 1.0),
             _ => (Exact, 1.0),
         };
         return Props {

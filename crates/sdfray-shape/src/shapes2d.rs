@@ -1,9 +1,9 @@
 //! More of Quilez's 2D distance functions (iquilezles.org, "2D distance
 //! functions"): fogleman/sdf's `rounded_rectangle` with a radius per corner,
 //! and shapes it lacks (pie, arc, moon, heart, egg, horseshoe, rounded
-//! cross and the stroked quadratic Bézier segment as single nodes; regular
-//! polygons, stars, hexagrams, crosses, trapezoids and parallelograms as
-//! polygons).
+//! cross, ellipse, parabola, parabola segment and the stroked quadratic and
+//! cubic Bézier segments as single nodes; regular polygons, stars,
+//! hexagrams, crosses, trapezoids and parallelograms as polygons).
 //! Each is a 2D shape in the xy plane, endless along z; what each one's
 //! value is (exact or a bound) is said with its constructor, and
 //! `crates/sdfray/tests/shapes2d.rs` checks it against brute-force
@@ -256,6 +256,83 @@ impl Shape {
         }))
     }
 
+    /// An ellipse of semi-axes `radii` (along x and y) about the origin
+    /// (Quilez's `sdEllipse(p, ab)` with `ab = radii`). Exact: in the
+    /// point's quadrant the nearest point of the outline is the one foot of
+    /// a normal there, the single root of a quartic on `[0, 1]` (in the
+    /// half-angle parameter), found by bisection to the last bit of an
+    /// `f32` (see docs/modelling.md); a circle when both radii agree.
+    pub fn ellipse(radii: Vec2) -> Result<Shape> {
+        check_positive("ellipse", "radii", radii.x)?;
+        check_positive("ellipse", "radii", radii.y)?;
+        Ok(Self::from_node(Node::Ellipse { radii }))
+    }
+
+    /// The inside of the parabola `y = k·x²` (Quilez's `sdParabola(p, k)`):
+    /// above it for `k > 0`, below for `k < 0`; `k ≠ 0`. Endless, so its
+    /// box is a half plane. Exact: the nearest point's `x` is the real root
+    /// of a cubic with the point's `|x|` sign, in closed form.
+    pub fn parabola(k: f32) -> Result<Shape> {
+        check_finite("parabola", "k", k)?;
+        if k == 0.0 {
+            return Err(bad(
+                "parabola",
+                "k",
+                k,
+                "must not be 0 (the parabola would be the line y = 0)",
+            ));
+        }
+        Ok(Self::from_node(Node::Parabola { k }))
+    }
+
+    /// A parabola segment: the region between the chord from `(−width/2,
+    /// 0)` to `(width/2, 0)` and the parabolic arc over it through `(0,
+    /// height)` (Quilez's `sdParabola(p, wi, he)` with `wi = width/2`,
+    /// `he = height`, closed by its chord: his sign is that of the whole
+    /// parabola, so past the segment's ends his field jumps where the
+    /// parabola goes on). Exact: the nearer of the arc (the parabola's
+    /// nearest point clamped to the arc) and the chord.
+    pub fn parabola_segment(width: f32, height: f32) -> Result<Shape> {
+        check_positive("parabola_segment", "width", width)?;
+        check_positive("parabola_segment", "height", height)?;
+        Ok(Self::from_node(Node::ParabolaSegment { width, height }))
+    }
+
+    /// The cubic Bézier segment from `a` to `d` with control points `b` and
+    /// `c`, stroked `thickness` wide with round ends: the distance to the
+    /// curve less `thickness/2`. The nearest parameters are roots of a
+    /// quintic, which no formula gives; each lies alone in an interval where
+    /// the quintic is monotone, bounded by the roots of its derivative, and
+    /// so on down to a quadratic whose roots are fixed (they do not depend
+    /// on the point), so every root is found by bisection to the last bit of
+    /// an `f32`. Exact outside the stroke; inside it is a bound (exact
+    /// unless the stroke overlaps itself or is wider than the curve's
+    /// turning allows, which [`Shape::exactness`] does not tell apart).
+    /// About 4,000 tape instructions a point. The four points may not all
+    /// coincide.
+    pub fn cubic_bezier(a: Vec2, b: Vec2, c: Vec2, d: Vec2, thickness: f32) -> Result<Shape> {
+        for (param, v) in [("a", a), ("b", b), ("c", c), ("d", d)] {
+            check_finite("cubic_bezier", param, v.x)?;
+            check_finite("cubic_bezier", param, v.y)?;
+        }
+        check_positive("cubic_bezier", "thickness", thickness)?;
+        if a == b && b == c && c == d {
+            return Err(bad(
+                "cubic_bezier",
+                "d",
+                d.x,
+                "a, b, c and d must not all be the same point",
+            ));
+        }
+        Ok(Self::from_node(Node::CubicBezier {
+            a,
+            b,
+            c,
+            d,
+            thickness,
+        }))
+    }
+
     /// A regular polygon of `sides` sides with inradius `radius` (centre to
     /// the middle of a side), one side down (`sides = 6` is fogleman/sdf's
     /// `hexagon`). A [`Shape::polygon`]: exact.
@@ -380,6 +457,37 @@ impl Shape {
     }
 }
 
+/// A cubic Bézier segment's power-basis coefficients: `B(t) = p0 + p1·t +
+/// p2·t² + p3·t³` (in `f64`, as the compiler needs them).
+#[must_use]
+pub fn cubic_power_basis(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> [glam::DVec2; 4] {
+    let (a, b, c, d) = (a.as_dvec2(), b.as_dvec2(), c.as_dvec2(), d.as_dvec2());
+    [
+        a,
+        3.0 * (b - a),
+        3.0 * (a - 2.0 * b + c),
+        d - a + 3.0 * (b - c),
+    ]
+}
+
+/// The real roots of `c0 + c1·t + c2·t²` (none, one or two; a linear or
+/// constant polynomial when `c2 = 0`), without cancellation.
+#[must_use]
+pub fn quadratic_roots(c0: f64, c1: f64, c2: f64) -> [Option<f64>; 2] {
+    if c2 == 0.0 {
+        return [(c1 != 0.0).then(|| -c0 / c1), None];
+    }
+    let disc = c1 * c1 - 4.0 * c2 * c0;
+    if disc < 0.0 {
+        return [None, None];
+    }
+    let big = -0.5 * (c1 + c1.signum() * disc.sqrt());
+    if big == 0.0 {
+        return [Some(0.0), None];
+    }
+    [Some(big / c2), Some(c0 / big)]
+}
+
 /// The box of one of these nodes in the xy plane, endless along z.
 pub(crate) fn bounds(node: &Node) -> Option<Aabb> {
     let (lo, hi) = match *node {
@@ -463,6 +571,43 @@ pub(crate) fn bounds(node: &Node) -> Option<Aabb> {
                 }
             }
             let w = Vec2::splat(thickness * 0.5);
+            (lo - w, hi + w)
+        }
+        Node::Ellipse { radii } => (-radii, radii),
+        Node::Parabola { k } => {
+            let inf = f32::INFINITY;
+            if k > 0.0 {
+                (Vec2::new(-inf, 0.0), Vec2::splat(inf))
+            } else {
+                (Vec2::splat(-inf), Vec2::new(inf, 0.0))
+            }
+        }
+        Node::ParabolaSegment { width, height } => {
+            (Vec2::new(-width * 0.5, 0.0), Vec2::new(width * 0.5, height))
+        }
+        Node::CubicBezier {
+            a,
+            b,
+            c,
+            d,
+            thickness,
+        } => {
+            // Each coordinate is extreme at t = 0, 1 or a root of its
+            // derivative, 3(b − a)(1 − t)² + 6(c − b)t(1 − t) + 3(d − c)t².
+            let [p0, p1, p2, p3] = cubic_power_basis(a, b, c, d);
+            let (mut lo, mut hi) = (a.min(d), a.max(d));
+            for axis in 0..2 {
+                let roots = quadratic_roots(p1[axis], 2.0 * p2[axis], 3.0 * p3[axis]);
+                for t in roots.into_iter().flatten() {
+                    if (0.0..=1.0).contains(&t) {
+                        let v = ((p3[axis] * t + p2[axis]) * t + p1[axis]) * t + p0[axis];
+                        lo[axis] = lo[axis].min(v as f32);
+                        hi[axis] = hi[axis].max(v as f32);
+                    }
+                }
+            }
+            // The power basis rounds: widen by a few ulps of the span.
+            let w = Vec2::splat(thickness * 0.5) + (hi - lo).abs() * 1e-6;
             (lo - w, hi + w)
         }
         _ => return None,

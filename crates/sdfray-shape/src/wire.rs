@@ -21,17 +21,19 @@
 //! refuses a grid that cannot be written.
 
 use crate::ease::Ease;
+use crate::image::{ImageOrigin, ImageSize};
 use crate::{Axis, BinaryOp, BlobSet, Falloff, Node, Shape, ShapeError, Skeleton, UnaryOp};
 use crate::{MAX_NODES, MAX_POLYGON_POINTS};
 use glam::{Quat, Vec2, Vec3};
 use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 const MAGIC: &[u8; 8] = b"SDFSHAPE";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 
 /// The node kinds in tag order ([`Shape::kind`] names).
-pub const TAGS: [&str; 59] = [
+pub const TAGS: [&str; 63] = [
     "sphere",
     "box",
     "round_box",
@@ -91,7 +93,38 @@ pub const TAGS: [&str; 59] = [
     "horseshoe",
     "rounded_cross",
     "quadratic_bezier",
+    "ellipse",
+    "parabola",
+    "parabola_segment",
+    "cubic_bezier",
 ];
+
+/// A path's bytes as the system holds them (on Unix any bytes, so that
+/// every path survives the trip).
+fn path_bytes(path: &Path) -> Vec<u8> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        path.as_os_str().as_bytes().to_vec()
+    }
+    #[cfg(not(unix))]
+    {
+        path.to_string_lossy().into_owned().into_bytes()
+    }
+}
+
+/// The path [`path_bytes`] wrote.
+fn path_from_bytes(bytes: &[u8]) -> PathBuf {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        PathBuf::from(std::ffi::OsStr::from_bytes(bytes))
+    }
+    #[cfg(not(unix))]
+    {
+        PathBuf::from(String::from_utf8_lossy(bytes).into_owned())
+    }
+}
 
 fn refused(reason: String) -> ShapeError {
     ShapeError::InvalidStructure {
@@ -198,6 +231,16 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
             Node::QuadraticBezier { a, b, c, thickness } => {
                 w.f32s(&[a.x, a.y, b.x, b.y, c.x, c.y, *thickness])
             }
+            Node::Ellipse { radii } => w.f32s(&[radii.x, radii.y]),
+            Node::Parabola { k } => w.f32(*k),
+            Node::ParabolaSegment { width, height } => w.f32s(&[*width, *height]),
+            Node::CubicBezier {
+                a,
+                b,
+                c,
+                d,
+                thickness,
+            } => w.f32s(&[a.x, a.y, b.x, b.y, c.x, c.y, d.x, d.y, *thickness]),
             Node::Polygon { points } => {
                 w.u32(points.len() as u32);
                 for p in points {
@@ -377,6 +420,29 @@ pub fn encode_all(roots: &[Shape]) -> Result<Vec<u8>, ShapeError> {
                 let source = field.source().as_bytes();
                 w.u32(source.len() as u32);
                 w.0.extend_from_slice(source);
+                // The file it was read from, so that the shape read back can
+                // still be written to a scene file as an `image` node.
+                match field.origin() {
+                    None => w.0.push(0),
+                    Some(origin) => {
+                        w.0.push(1);
+                        let path = path_bytes(&origin.path);
+                        w.u32(path.len() as u32);
+                        w.0.extend_from_slice(&path);
+                        match origin.size {
+                            ImageSize::Width(v) => {
+                                w.0.push(0);
+                                w.f32(v);
+                            }
+                            ImageSize::Height(v) => {
+                                w.0.push(1);
+                                w.f32(v);
+                            }
+                        }
+                        w.f32(origin.threshold);
+                        w.0.push(u8::from(origin.invert));
+                    }
+                }
             }
             Node::Var(axis) => w.0.push(match axis {
                 Axis::X => 0,
@@ -583,6 +649,21 @@ fn read_node(
             a: Vec2::new(r.f32()?, r.f32()?),
             b: Vec2::new(r.f32()?, r.f32()?),
             c: Vec2::new(r.f32()?, r.f32()?),
+            thickness: r.f32()?,
+        },
+        "ellipse" => Node::Ellipse {
+            radii: Vec2::new(r.f32()?, r.f32()?),
+        },
+        "parabola" => Node::Parabola { k: r.f32()? },
+        "parabola_segment" => Node::ParabolaSegment {
+            width: r.f32()?,
+            height: r.f32()?,
+        },
+        "cubic_bezier" => Node::CubicBezier {
+            a: Vec2::new(r.f32()?, r.f32()?),
+            b: Vec2::new(r.f32()?, r.f32()?),
+            c: Vec2::new(r.f32()?, r.f32()?),
+            d: Vec2::new(r.f32()?, r.f32()?),
             thickness: r.f32()?,
         },
         "polygon" => {
@@ -803,8 +884,34 @@ fn read_node(
             let values = (0..count).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
             let len = r.u32()? as usize;
             let source = String::from_utf8_lossy(r.take(len)?).into_owned();
-            let field = crate::image::ImageField::from_parts(width, height, pixel, values, source)
-                .map_err(|e| refused(format!("image: {e}")))?;
+            let mut field =
+                crate::image::ImageField::from_parts(width, height, pixel, values, source)
+                    .map_err(|e| refused(format!("image: {e}")))?;
+            match r.u8()? {
+                0 => {}
+                1 => {
+                    let len = r.u32()? as usize;
+                    let path = path_from_bytes(r.take(len)?);
+                    let size = match r.u8()? {
+                        0 => ImageSize::Width(r.f32()?),
+                        1 => ImageSize::Height(r.f32()?),
+                        s => return Err(refused(format!("unknown image size kind {s}"))),
+                    };
+                    let threshold = r.f32()?;
+                    let invert = match r.u8()? {
+                        0 => false,
+                        1 => true,
+                        b => return Err(refused(format!("image invert flag {b}"))),
+                    };
+                    field = field.with_origin(ImageOrigin {
+                        path,
+                        size,
+                        threshold,
+                        invert,
+                    });
+                }
+                f => return Err(refused(format!("unknown image origin flag {f}"))),
+            }
             Node::Image(Arc::new(field))
         }
         "var" => Node::Var(match r.u8()? {
@@ -909,9 +1016,27 @@ mod tests {
             .union(&Shape::text("Ab", None, 1.0, Some(0.01)).unwrap());
         let mask = [true, false, true, true, true, false];
         let image = crate::image::ImageField::from_mask(&mask, 3, 2, 0.25, "a mask").unwrap();
+        let read = image.clone().with_origin(ImageOrigin {
+            path: PathBuf::from("/pictures/a mask.png"),
+            size: ImageSize::Width(0.75),
+            threshold: 0.25,
+            invert: true,
+        });
         let parts = vec![
             shared.clone(),
             Shape::image(image),
+            Shape::image(read),
+            Shape::ellipse(Vec2::new(1.0, 0.4)).unwrap(),
+            Shape::parabola(-0.7).unwrap(),
+            Shape::parabola_segment(1.0, 0.6).unwrap(),
+            Shape::cubic_bezier(
+                Vec2::ZERO,
+                Vec2::new(1.0, 1.0),
+                Vec2::new(2.0, -1.0),
+                Vec2::X * 3.0,
+                0.1,
+            )
+            .unwrap(),
             Shape::rounded_x(1.0, 0.1).unwrap(),
             Shape::vesica(1.0, 0.5).unwrap(),
             Shape::rounded_rectangle(Vec2::new(2.0, 1.0), [0.1, 0.2, 0.3, 0.4]).unwrap(),

@@ -36,6 +36,10 @@ struct Builder {
 
 const NONE: Id = u32::MAX;
 
+/// Halvings of a bracket in [`Builder::bisect`]: 24 bring one of width 1
+/// down to an `f32`'s spacing just below 1.
+const BISECTIONS: u32 = 24;
+
 impl Builder {
     fn const_value(&self, id: Id) -> Option<f32> {
         let i = &self.instrs[id as usize];
@@ -1042,6 +1046,294 @@ impl Builder {
         self.add_c(d, -half as f32)
     }
 
+    /// `c[0] + c[1]·t + c[2]·t² + …` by Horner's rule.
+    fn poly(&mut self, c: &[Id], t: Id) -> Result<Id, ShapeError> {
+        let (&top, rest) = c.split_last().expect("a coefficient or more");
+        let mut acc = top;
+        for &ci in rest.iter().rev() {
+            let m = self.bin(Op::Mul, acc, t)?;
+            acc = self.bin(Op::Add, m, ci)?;
+        }
+        Ok(acc)
+    }
+
+    /// A root of the polynomial `c` in `[l, r]` (`l ≤ r`) where it changes
+    /// sign there at most once, by [`BISECTIONS`] halvings (to the last bit
+    /// of an `f32` on `[0, 1]`); a point near `r` where its sign at `r` is
+    /// that at `l`. The bracket's low end moves up by the known half-width
+    /// or stays, so under interval arithmetic too it stays within `[l, r]`.
+    fn bisect(&mut self, c: &[Id], l: Id, r: Id) -> Result<Id, ShapeError> {
+        let zero = self.konst(0.0)?;
+        let at_l = self.poly(c, l)?;
+        let positive_at_l = self.bin(Op::Gt, at_l, zero)?;
+        let width = self.bin(Op::Sub, r, l)?;
+        let mut lo = l;
+        for k in 1..=BISECTIONS {
+            let half = self.mul_c(width, 0.5f32.powi(k as i32))?;
+            let mid = self.bin(Op::Add, lo, half)?;
+            let v = self.poly(c, mid)?;
+            let positive = self.bin(Op::Gt, v, zero)?;
+            // The sign at l again: the root lies above mid.
+            let same = self.bin(Op::Eq, positive, positive_at_l)?;
+            let step = self.bin(Op::Mul, same, half)?;
+            lo = self.bin(Op::Add, lo, step)?;
+        }
+        let half = self.mul_c(width, 0.5f32.powi(BISECTIONS as i32 + 1))?;
+        self.bin(Op::Add, lo, half)
+    }
+
+    /// The ellipse of semi-axes `radii = (a, b)`. Folded into the first
+    /// quadrant (`x, y ≥ 0`), the outline there is `P(u) = (a(1 − u²),
+    /// 2bu)/(1 + u²)`, `u = tan(θ/2)` in `[0, 1]`, and `(P(u) − p)·P′(u)`
+    /// times `(1 + u²)³/2` is the quartic `G(u) = 2(b² − a²)u(1 − u²) +
+    /// 2ax·u(1 + u²) − by(1 − u⁴)`, with `G(0) = −by ≤ 0 ≤ 4ax = G(1)`. A
+    /// point of the open quadrant has exactly one foot of a normal in it
+    /// (Eberly, "Distance from a point to an ellipse": the nearest point is
+    /// the one root of a function that decreases over the parameters of
+    /// the quadrant), so `G` changes sign once and bisection finds the
+    /// nearest point. On an axis it finds it too: where `G < 0` just past
+    /// `u = 0` (inside the evolute's cusp) the inner root, else the end.
+    /// The sign is that of `(x/a)² + (y/b)² − 1`.
+    fn ellipse(&mut self, p: [Id; 3], radii: glam::Vec2) -> Result<Id, ShapeError> {
+        let (a, b) = (radii.x, radii.y);
+        let x = self.un(Op::Abs, p[0])?;
+        let y = self.un(Op::Abs, p[1])?;
+        let e = 2.0 * (b * b - a * a);
+        let c4 = self.mul_c(y, b)?;
+        let c0 = self.un(Op::Neg, c4)?;
+        let ax2 = self.mul_c(x, 2.0 * a)?;
+        let c1 = self.add_c(ax2, e)?;
+        let c2 = self.konst(0.0)?;
+        let c3 = self.add_c(ax2, -e)?;
+        let (zero, one) = (self.konst(0.0)?, self.konst(1.0)?);
+        let u = self.bisect(&[c0, c1, c2, c3, c4], zero, one)?;
+        let u2 = self.un(Op::Square, u)?;
+        let den = self.add_c(u2, 1.0)?;
+        let inv = self.bin(Op::Div, one, den)?;
+        let cx = self.one_minus(u2)?;
+        let cx = self.bin(Op::Mul, cx, inv)?;
+        let cx = self.mul_c(cx, a)?;
+        let cy = self.bin(Op::Mul, u, inv)?;
+        let cy = self.mul_c(cy, 2.0 * b)?;
+        let dx = self.bin(Op::Sub, cx, x)?;
+        let dy = self.bin(Op::Sub, cy, y)?;
+        let d = self.length2(dx, dy)?;
+        let sx = self.mul_c(x, 1.0 / a)?;
+        let sy = self.mul_c(y, 1.0 / b)?;
+        let level = self.length2(sx, sy)?;
+        let level = self.add_c(level, -1.0)?;
+        let sg = self.sign(level)?;
+        self.bin(Op::Mul, d, sg)
+    }
+
+    /// The `x ≥ 0` of the point of `y = k·x²` nearest `(x, y)`, `x ≥ 0`
+    /// (Quilez's `sdParabola`): the largest real root of `2k²s³ + (1 −
+    /// 2ky)s − x`, that is of `s³ − 3ps − 2q` with `p = (y − 1/2k)/3k` and
+    /// `q = x/4k² ≥ 0`. One real root (`q² ≥ p³`): Cardano's `w + p/w`, `w`
+    /// the cube root of `q + √(q² − p³)` (a sum of two non-negative terms,
+    /// so nothing cancels). Three: the largest of the trigonometric form,
+    /// `2√p·cos(acos(q/p^{3/2})/3)`. Both branches are finite everywhere
+    /// (their guards), so choosing arithmetically is exact.
+    fn parabola_foot(&mut self, x: Id, y: Id, k: f32) -> Result<Id, ShapeError> {
+        let ik = 1.0 / k;
+        let pp = self.mul_c(y, ik / 3.0)?;
+        let pp = self.add_c(pp, -ik * ik / 6.0)?;
+        let qq = self.mul_c(x, ik * ik * 0.25)?;
+        let zero = self.konst(0.0)?;
+        let q2 = self.un(Op::Square, qq)?;
+        let p2 = self.un(Op::Square, pp)?;
+        let p3 = self.bin(Op::Mul, p2, pp)?;
+        let h = self.bin(Op::Sub, q2, p3)?;
+        let sh = self.bin(Op::Max, h, zero)?;
+        let sh = self.un(Op::Sqrt, sh)?;
+        let base = self.bin(Op::Add, qq, sh)?;
+        let third = self.konst(1.0 / 3.0)?;
+        let w = self.bin(Op::Pow, base, third)?;
+        // w = 0 only where p = q = 0 (then the root is 0).
+        let w0 = self.bin(Op::Eq, w, zero)?;
+        let wd = self.bin(Op::Add, w, w0)?;
+        let pw = self.bin(Op::Div, pp, wd)?;
+        let single = self.bin(Op::Add, w, pw)?;
+        let tiny = self.konst(1e-20)?;
+        let mp = self.bin(Op::Max, pp, tiny)?;
+        let z = self.un(Op::Sqrt, mp)?;
+        let den = self.bin(Op::Mul, mp, z)?;
+        let ratio = self.bin(Op::Div, qq, den)?;
+        let ratio = self.clamp(ratio, -0.999_999_94, 0.999_999_94)?;
+        let v = self.un(Op::Acos, ratio)?;
+        let v = self.mul_c(v, 1.0 / 3.0)?;
+        let m = self.un(Op::Cos, v)?;
+        let three = self.bin(Op::Mul, m, z)?;
+        let three = self.mul_c(three, 2.0)?;
+        let neg = self.bin(Op::Lt, h, zero)?;
+        self.select(neg, three, single)
+    }
+
+    /// The inside of `y = k·x²`: the distance to the parabola's nearest
+    /// point, negative where `k·(y − k·x²) > 0`.
+    fn parabola(&mut self, p: [Id; 3], k: f32) -> Result<Id, ShapeError> {
+        let x = self.un(Op::Abs, p[0])?;
+        let y = p[1];
+        let s = self.parabola_foot(x, y, k)?;
+        let s2 = self.un(Op::Square, s)?;
+        let fy = self.mul_c(s2, k)?;
+        let dx = self.bin(Op::Sub, x, s)?;
+        let dy = self.bin(Op::Sub, y, fy)?;
+        let d = self.length2(dx, dy)?;
+        let x2 = self.un(Op::Square, x)?;
+        let kx2 = self.mul_c(x2, k)?;
+        let side = self.bin(Op::Sub, kx2, y)?;
+        let side = self.mul_c(side, k.signum())?;
+        let sg = self.sign(side)?;
+        self.bin(Op::Mul, d, sg)
+    }
+
+    /// The parabola segment under the arc `y = h − c·x²` (`c = h/w²`, `w`
+    /// half the width) and over the chord `y = 0`: the nearer of the arc
+    /// (the point of the whole parabola nearest, its `x` clamped to `w`:
+    /// the squared distance falls as `x` rises to that point, see
+    /// [`Builder::parabola_foot`]) and the chord; inside where `0 < y < h −
+    /// c·x²`.
+    fn parabola_segment(&mut self, p: [Id; 3], width: f32, height: f32) -> Result<Id, ShapeError> {
+        let (w, h) = (width * 0.5, height);
+        let c = h / (w * w);
+        let x = self.un(Op::Abs, p[0])?;
+        let y = p[1];
+        let down = self.un(Op::Neg, y)?;
+        let down = self.add_c(down, h)?;
+        let s = self.parabola_foot(x, down, c)?;
+        let wk = self.konst(w)?;
+        let s = self.bin(Op::Min, s, wk)?;
+        let s2 = self.un(Op::Square, s)?;
+        let fy = self.mul_c(s2, c)?;
+        let dx = self.bin(Op::Sub, x, s)?;
+        let dy = self.bin(Op::Sub, down, fy)?;
+        let dx2 = self.un(Op::Square, dx)?;
+        let dy2 = self.un(Op::Square, dy)?;
+        let arc = self.bin(Op::Add, dx2, dy2)?;
+        let zero = self.konst(0.0)?;
+        let ox = self.add_c(x, -w)?;
+        let ox = self.bin(Op::Max, ox, zero)?;
+        let ox2 = self.un(Op::Square, ox)?;
+        let y2 = self.un(Op::Square, y)?;
+        let chord = self.bin(Op::Add, ox2, y2)?;
+        let near = self.bin(Op::Min, arc, chord)?;
+        let d = self.un(Op::Sqrt, near)?;
+        let x2 = self.un(Op::Square, x)?;
+        let cx2 = self.mul_c(x2, c)?;
+        let over = self.bin(Op::Sub, cx2, down)?;
+        let below = self.un(Op::Neg, y)?;
+        let side = self.bin(Op::Max, below, over)?;
+        let sg = self.sign(side)?;
+        self.bin(Op::Mul, d, sg)
+    }
+
+    /// The cubic Bézier segment `B(t) = p0 + p1·t + p2·t² + p3·t³` stroked
+    /// `thickness` wide. The nearest parameters are among 0, 1 and the
+    /// roots in `[0, 1]` of the quintic `q(t) = (B(t) − p)·B′(t)`. Between
+    /// consecutive sign changes of `q′` in `[0, 1]`, `q` is monotone, so it
+    /// changes sign there at most once, and bisection finds it; the same
+    /// holds for `q′` between those of `q″` and for `q″` between those of
+    /// `q‴`. The point enters only `q`'s three lowest coefficients (`−(j +
+    /// 1)·p·p_{j+1}` for `tʲ`), so `q‴` (a quadratic) does not depend on it:
+    /// its roots are found here once, in `f64`. The curve is taken about the
+    /// middle of its box, which keeps the coefficients small.
+    fn cubic_bezier(
+        &mut self,
+        p: [Id; 3],
+        points: [glam::Vec2; 4],
+        thickness: f32,
+    ) -> Result<Id, ShapeError> {
+        use glam::DVec2;
+        let [a, b, c, d] = points;
+        let centre = ((a.min(b).min(c).min(d) + a.max(b).max(c).max(d)) * 0.5).as_dvec2();
+        let mut basis = sdfray_shape::shapes2d::cubic_power_basis(a, b, c, d);
+        basis[0] -= centre;
+        let x = self.add_c(p[0], -centre.x as f32)?;
+        let y = self.add_c(p[1], -centre.y as f32)?;
+        // q's coefficients: Σ over i + j − 1 = m of j·p_i·p_j, less the
+        // point's part for m ≤ 2.
+        let mut fixed = [0.0f64; 6];
+        for i in 0..4 {
+            for j in 1..4 {
+                fixed[i + j - 1] += j as f64 * basis[i].dot(basis[j]);
+            }
+        }
+        let mut q = [NONE; 6];
+        for (m, slot) in q.iter_mut().enumerate() {
+            *slot = if m <= 2 {
+                let row: DVec2 = basis[m + 1] * -((m + 1) as f64);
+                let rx = self.mul_c(x, row.x as f32)?;
+                let ry = self.mul_c(y, row.y as f32)?;
+                let v = self.bin(Op::Add, rx, ry)?;
+                self.add_c(v, fixed[m] as f32)?
+            } else {
+                self.konst(fixed[m] as f32)?
+            };
+        }
+        // The k-th derivative's coefficients: c_{m+k}·(m + k)!/m!.
+        let derivative = |me: &mut Self, k: usize| -> Result<Vec<Id>, ShapeError> {
+            (0..6 - k)
+                .map(|m| {
+                    let f: f64 = ((m + 1)..=(m + k)).map(|v| v as f64).product();
+                    me.mul_c(q[m + k], f as f32)
+                })
+                .collect()
+        };
+        let third: [f64; 3] = [0, 1, 2].map(|m| {
+            let f: f64 = ((m + 1)..=(m + 3)).map(|v| v as f64).product();
+            fixed[m + 3] * f
+        });
+        let mut splits = vec![0.0f64];
+        let mut roots: Vec<f64> =
+            sdfray_shape::shapes2d::quadratic_roots(third[0], third[1], third[2])
+                .into_iter()
+                .flatten()
+                .filter(|t| *t > 0.0 && *t < 1.0)
+                .collect();
+        roots.sort_by(f64::total_cmp);
+        splits.extend(roots);
+        splits.push(1.0);
+        let mut splits: Vec<Id> = splits
+            .into_iter()
+            .map(|t| self.konst(t as f32))
+            .collect::<Result<_, _>>()?;
+        for k in [2, 1, 0] {
+            let c = if k == 0 {
+                q.to_vec()
+            } else {
+                derivative(self, k)?
+            };
+            let mut next = vec![splits[0]];
+            for pair in splits.windows(2) {
+                next.push(self.bisect(&c, pair[0], pair[1])?);
+            }
+            next.push(*splits.last().expect("0 and 1"));
+            splits = next;
+        }
+        // The candidates: 0, 1 and the roots of q.
+        let mut best: Option<Id> = None;
+        for &t in &splits {
+            let mut sq = [NONE; 2];
+            for (axis, (coord, slot)) in [x, y].into_iter().zip(&mut sq).enumerate() {
+                let coefs: Vec<Id> = basis
+                    .iter()
+                    .map(|v| self.konst(v[axis] as f32))
+                    .collect::<Result<_, _>>()?;
+                let e = self.poly(&coefs, t)?;
+                let e = self.bin(Op::Sub, e, coord)?;
+                *slot = self.un(Op::Square, e)?;
+            }
+            let d2 = self.bin(Op::Add, sq[0], sq[1])?;
+            best = Some(match best {
+                None => d2,
+                Some(b) => self.bin(Op::Min, b, d2)?,
+            });
+        }
+        let dist = self.un(Op::Sqrt, best.expect("the ends"))?;
+        self.add_c(dist, -thickness * 0.5)
+    }
+
     /// Quilez's 2D distance functions of `sdfray_shape::shapes2d`, after
     /// his formulas (iquilezles.org, "2D distance functions").
     #[inline(never)]
@@ -1256,6 +1548,16 @@ impl Builder {
             Node::QuadraticBezier { a, b, c, thickness } => {
                 self.quadratic_bezier(p, a, b, c, thickness)?
             }
+            Node::Ellipse { radii } => self.ellipse(p, radii)?,
+            Node::Parabola { k } => self.parabola(p, k)?,
+            Node::ParabolaSegment { width, height } => self.parabola_segment(p, width, height)?,
+            Node::CubicBezier {
+                a,
+                b,
+                c,
+                d,
+                thickness,
+            } => self.cubic_bezier(p, [a, b, c, d], thickness)?,
             _ => unreachable!("shape_2d is called for Quilez's 2D nodes only"),
         })
     }
@@ -1362,7 +1664,11 @@ impl Builder {
             | Node::Egg { .. }
             | Node::Horseshoe { .. }
             | Node::RoundedCross { .. }
-            | Node::QuadraticBezier { .. } => self.shape_2d(shape.node(), p)?,
+            | Node::QuadraticBezier { .. }
+            | Node::Ellipse { .. }
+            | Node::Parabola { .. }
+            | Node::ParabolaSegment { .. }
+            | Node::CubicBezier { .. } => self.shape_2d(shape.node(), p)?,
             Node::Polygon { points } => self.polygon(p, std::slice::from_ref(points))?,
             Node::Outline { loops } => self.polygon(p, loops)?,
             Node::InfiniteCylinder { radius } => {

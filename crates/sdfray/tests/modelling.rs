@@ -664,6 +664,28 @@ fn every_clause_kind() -> Shape {
         Shape::heart(1.0).unwrap().extrude(0.3).unwrap(),
         Shape::moon(1.0, 0.8, 0.5).unwrap().revolve(1.5).unwrap(),
         Shape::star(5, 1.0, 0.4).unwrap().extrude(0.2).unwrap(),
+        Shape::ellipse(glam::Vec2::new(0.7, 0.3))
+            .unwrap()
+            .extrude(0.4)
+            .unwrap(),
+        Shape::parabola_segment(1.0, 0.5)
+            .unwrap()
+            .revolve(0.5)
+            .unwrap(),
+        Shape::parabola(-0.4)
+            .unwrap()
+            .translate(v(0.0, -2.0, 0.0))
+            .unwrap(),
+        Shape::cubic_bezier(
+            glam::Vec2::new(-1.0, 0.0),
+            glam::Vec2::new(0.0, 1.0),
+            glam::Vec2::new(0.5, -1.0),
+            glam::Vec2::new(1.0, 0.3),
+            0.1,
+        )
+        .unwrap()
+        .extrude(0.3)
+        .unwrap(),
         s.repeat(v(2.0, 0.0, 0.0), None).unwrap(),
         s.repeat(v(1.5, 1.5, 0.0), Some([2, 1, 0])).unwrap(),
         s.twist(30.0).unwrap().bend(10.0).unwrap(),

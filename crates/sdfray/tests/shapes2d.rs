@@ -839,3 +839,294 @@ fn quadratic_beziers_are_the_distance_to_the_curve_less_half_the_stroke() {
         assert!(e.contains("quadratic_bezier") && e.contains(param), "{e}");
     }
 }
+
+/// Points of the ellipse of semi-axes `r`, closer together than a chord's
+/// sag could matter (under 1e-6 for radii up to 2).
+fn ellipse_loop(r: DVec2) -> Vec<DVec2> {
+    let n = 40_000;
+    (0..n)
+        .map(|i| {
+            let t = TAU * i as f64 / n as f64;
+            DVec2::new(r.x * t.cos(), r.y * t.sin())
+        })
+        .collect()
+}
+
+#[test]
+fn ellipses_are_exact() {
+    for r in [
+        DVec2::new(1.0, 0.5),
+        DVec2::new(0.3, 1.2),
+        DVec2::new(0.8, 0.8),
+        DVec2::new(1.5, 0.05),
+    ] {
+        let s = Shape::ellipse(r.as_vec2()).unwrap();
+        assert_eq!(s.exactness(), Exactness::Exact);
+        let outline = ellipse_loop(r);
+        against_outline("ellipse", &s, std::slice::from_ref(&outline), 2.0);
+        // On the axes and near the centre, where the nearest point jumps
+        // (inside the evolute) and where one of the formula's terms vanishes.
+        let mut f = eval(&s);
+        let dense = densify(&outline);
+        let mut rng = Rng(0xe111);
+        for i in 0..400 {
+            let t = rng.next() * 2.0 - 1.0;
+            let p = match i % 4 {
+                0 => DVec2::new(t * 2.0, 0.0),
+                1 => DVec2::new(0.0, t * 2.0),
+                2 => rng.point(0.05),
+                _ => DVec2::new(t * r.x, 1e-4 * rng.next()),
+            };
+            let d = brute(p, &dense);
+            let inside = (p.x / r.x).powi(2) + (p.y / r.y).powi(2) < 1.0;
+            let want = if inside { -d } else { d };
+            let got = f(p, 0.0);
+            assert!(
+                (got - want).abs() < 1e-4,
+                "ellipse {r} at {p}: {got} vs brute force {want}"
+            );
+        }
+    }
+    for (shape, param) in [
+        (Shape::ellipse(Vec2::new(0.0, 1.0)), "radii"),
+        (Shape::ellipse(Vec2::new(1.0, f32::NAN)), "radii"),
+    ] {
+        let e = shape.unwrap_err().to_string();
+        assert!(e.contains("ellipse") && e.contains(param), "{e}");
+    }
+}
+
+#[test]
+fn parabolas_are_exact() {
+    for k in [1.0f64, 0.3, -2.0, 8.0] {
+        let s = Shape::parabola(k as f32).unwrap();
+        assert!(s.is_planar());
+        assert_eq!(s.exactness(), Exactness::Exact);
+        // The parabola's points with |x| ≤ 6: the nearest to any point of
+        // the square of half-side 2 has |x| ≤ 2 + 2/|k|·…, well inside.
+        let n = 240_000;
+        let curve: Vec<DVec2> = (0..=n)
+            .map(|i| {
+                let x = -6.0 + 12.0 * i as f64 / n as f64;
+                DVec2::new(x, k * x * x)
+            })
+            .collect();
+        let mut f = eval(&s);
+        let mut rng = Rng(0xfa2a);
+        for _ in 0..600 {
+            let p = rng.point(2.0);
+            let d = brute(p, &curve);
+            let inside = k * (p.y - k * p.x * p.x) > 0.0;
+            let want = if inside { -d } else { d };
+            let got = f(p, rng.next() * 4.0 - 2.0);
+            assert!(
+                (got - want).abs() < 1e-4,
+                "parabola {k} at {p}: {got} vs brute force {want}"
+            );
+        }
+        let b = s.bounds();
+        assert!(b.min.x == f32::NEG_INFINITY && b.max.x == f32::INFINITY);
+        assert!(if k > 0.0 {
+            b.min.y == 0.0
+        } else {
+            b.max.y == 0.0
+        });
+        for q in curve.iter().step_by(1000) {
+            let q = q.as_vec2();
+            assert!(q.y >= b.min.y && q.y <= b.max.y, "{q} outside {b:?}");
+        }
+        let mut worst = 0.0f64;
+        for _ in 0..4000 {
+            let a = rng.point(2.0);
+            let step = 0.05 + rng.next();
+            let c = a + rng.point(step);
+            worst = worst.max((f(a, 0.0) - f(c, 0.0)).abs() / (a - c).length());
+        }
+        assert!(
+            worst <= 1.001 + 1e-4 && worst > 0.5,
+            "parabola {k}: {worst}"
+        );
+    }
+    for (shape, param) in [
+        (Shape::parabola(0.0), "k"),
+        (Shape::parabola(f32::INFINITY), "k"),
+    ] {
+        let e = shape.unwrap_err().to_string();
+        assert!(e.contains("parabola") && e.contains(param), "{e}");
+    }
+}
+
+#[test]
+fn parabola_segments_are_exact() {
+    for (w, h) in [(2.0f64, 1.0f64), (0.5, 1.5), (3.0, 0.2)] {
+        let s = Shape::parabola_segment(w as f32, h as f32).unwrap();
+        assert_eq!(s.exactness(), Exactness::Exact);
+        let n = 20_000;
+        // The arc from (w/2, 0) over the top to (−w/2, 0); the chord closes it.
+        let outline: Vec<DVec2> = (0..=n)
+            .map(|i| {
+                let x = w * 0.5 - w * i as f64 / n as f64;
+                DVec2::new(x, h * (1.0 - (2.0 * x / w).powi(2)))
+            })
+            .collect();
+        against_outline("parabola_segment", &s, &[outline], 2.0);
+    }
+    for (shape, param) in [
+        (Shape::parabola_segment(0.0, 1.0), "width"),
+        (Shape::parabola_segment(1.0, -1.0), "height"),
+    ] {
+        let e = shape.unwrap_err().to_string();
+        assert!(e.contains("parabola_segment") && e.contains(param), "{e}");
+    }
+}
+
+fn cubic_samples(pts: [DVec2; 4], n: usize) -> Vec<DVec2> {
+    let [a, b, c, d] = pts;
+    (0..=n)
+        .map(|i| {
+            let t = i as f64 / n as f64;
+            let u = 1.0 - t;
+            a * u * u * u + b * 3.0 * u * u * t + c * 3.0 * u * t * t + d * t * t * t
+        })
+        .collect()
+}
+
+#[test]
+fn cubic_beziers_are_the_distance_to_the_curve_less_half_the_stroke() {
+    let v = DVec2::new;
+    // (a, b, c, d, thickness, half-side of the square sampled)
+    let cases = [
+        (
+            [v(-1.0, -0.5), v(-0.5, 1.5), v(0.5, -1.5), v(1.0, 0.5)],
+            0.2f64,
+            2.0f64,
+        ), // an S
+        (
+            [v(-1.0, 0.0), v(1.5, 1.5), v(-1.5, 1.5), v(1.0, 0.0)],
+            0.05,
+            2.0,
+        ), // a loop
+        (
+            [v(-1.0, 0.0), v(1.0, 1.0), v(-1.0, 1.0), v(1.0, 0.0)],
+            0.1,
+            2.0,
+        ), // a cusp
+        (
+            [v(-1.0, -1.0), v(-0.2, -0.2), v(0.4, 0.4), v(1.0, 1.0)],
+            0.3,
+            2.0,
+        ), // straight
+        (
+            [v(-1.0, 0.0), v(2.0, 0.0), v(-2.0, 0.0), v(1.0, 0.0)],
+            0.1,
+            2.0,
+        ), // on a line, doubling back
+        (
+            [
+                v(-1.0, 0.0),
+                v(-1.0 / 3.0, 1.0),
+                v(1.0 / 3.0, 1.0),
+                v(1.0, 0.0),
+            ],
+            0.1,
+            2.0,
+        ), // a quadratic
+        (
+            [v(0.0, 0.0), v(1.0, 1.0), v(-1.0, 1.0), v(0.0, 0.0)],
+            0.1,
+            1.5,
+        ), // closed
+        (
+            [v(-1.0, 0.0), v(-1.0, 0.0), v(1.0, 0.0), v(1.0, 1.0)],
+            0.1,
+            2.0,
+        ), // b = a
+        (
+            [
+                v(99.0, 50.0),
+                v(100.0, 52.0),
+                v(101.0, 48.0),
+                v(102.0, 50.0),
+            ],
+            0.2,
+            3.0,
+        ), // far off
+        (
+            [v(-30.0, 5.0), v(10.0, 40.0), v(25.0, -20.0), v(-5.0, -35.0)],
+            2.0,
+            50.0,
+        ),
+        (
+            [v(-0.01, 0.0), v(0.0, 0.02), v(0.01, -0.02), v(0.02, 0.005)],
+            0.002,
+            0.03,
+        ),
+    ];
+    for (pts, thickness, reach) in cases {
+        let [a, b, c, d] = pts.map(|p| p.as_vec2());
+        let s = Shape::cubic_bezier(a, b, c, d, thickness as f32).unwrap();
+        assert!(s.is_planar());
+        assert_eq!(s.exactness(), Exactness::Bound);
+        let curve = cubic_samples(pts, 100_000);
+        let centre = (curve.iter().fold(DVec2::MAX, |m, p| m.min(*p))
+            + curve.iter().fold(DVec2::MIN, |m, p| m.max(*p)))
+            * 0.5;
+        let mut f = eval(&s);
+        let mut rng = Rng(0xcb1c);
+        let tolerance = 1e-4 * reach.max(1.0) / 2.0;
+        for i in 0..600 {
+            // Most points about the curve, some on it (the nearest
+            // parameters crowd there).
+            let p = if i % 5 == 0 {
+                let on = curve[(rng.next() * 100_000.0) as usize];
+                on + rng.point(thickness)
+            } else {
+                centre + rng.point(reach)
+            };
+            let want = brute(p, &curve) - thickness * 0.5;
+            let got = f(p, rng.next() * 4.0 - 2.0);
+            assert!(
+                (got - want).abs() < tolerance,
+                "cubic {pts:?} at {p}: {got} vs brute force {want}"
+            );
+        }
+        let bx = s.bounds();
+        let slack = 1e-5 * reach.max(1.0) as f32;
+        for q in curve.iter().step_by(50) {
+            for off in [v(1.0, 0.0), v(-1.0, 0.0), v(0.0, 1.0), v(0.0, -1.0)] {
+                let q = (*q + off * thickness * 0.5).as_vec2();
+                assert!(
+                    q.x >= bx.min.x - slack
+                        && q.x <= bx.max.x + slack
+                        && q.y >= bx.min.y - slack
+                        && q.y <= bx.max.y + slack,
+                    "{q} outside {bx:?}"
+                );
+            }
+        }
+        let mut worst = 0.0f64;
+        for _ in 0..4000 {
+            let p = centre + rng.point(reach);
+            let step = reach * (0.02 + 0.5 * rng.next());
+            let q = p + rng.point(step);
+            worst = worst.max((f(p, 0.0) - f(q, 0.0)).abs() / (p - q).length());
+        }
+        assert!(worst <= 1.001 + 1e-4, "cubic {pts:?}: ratio {worst}");
+        assert!(worst > 0.5, "{worst}");
+    }
+    let p = Vec2::new(0.5, 0.5);
+    for (shape, param) in [
+        (Shape::cubic_bezier(p, p, p, p, 0.1), "d"),
+        (
+            Shape::cubic_bezier(Vec2::ZERO, p, p, Vec2::X, 0.0),
+            "thickness",
+        ),
+        (
+            Shape::cubic_bezier(Vec2::ZERO, p, Vec2::new(0.0, f32::INFINITY), Vec2::X, 0.1),
+            "c",
+        ),
+    ] {
+        let e = shape.unwrap_err().to_string();
+        assert!(e.contains("cubic_bezier") && e.contains(param), "{e}");
+    }
+}
