@@ -338,6 +338,18 @@ class Shape:
         axis3 = (0.0, 0.0, 1.0) if axis is None else vec3(axis, "axis", scalar=False)
         return Shape(self._native.rotate(axis3, number(angle, "angle")))
 
+    def rotate_to(self, a: Vector, b: Vector) -> Shape:
+        """The shape turned so that the direction ``a`` points along ``b``
+        (fogleman/sdf's ``rotate_to``; the least turn, about ``a × b``).
+
+        >>> import sdfray as sr
+        >>> rod = sr.capsule((0, 0, 0), (0, 0, 1), 0.1).rotate_to(sr.Z, sr.X)
+        >>> [round(float(v), 4) for v in rod.eval([[1, 0, 0], [0, 0, 1]])]
+        [-0.1, 0.9]
+        """
+        axis, degrees = _turn(vec3(a, "a", scalar=False), vec3(b, "b", scalar=False))
+        return self if degrees == 0.0 else self.rotate(degrees, axis)
+
     def rotate_x(self, degrees: float) -> Shape:
         """Rotates about the x axis.
 
@@ -1398,17 +1410,18 @@ def image(
 
 
 def hexagon(radius: float) -> Shape:
-    """A regular hexagon of inradius ``radius`` (centre to the middle of a
-    side, as fogleman/sdf's ``hexagon``) in the xy plane, flat sides up and
-    down (a 2D shape). Exact.
+    """A regular hexagon with corners ``radius`` from the centre, two of
+    them on the x axis, flat sides up and down (fogleman/sdf's ``hexagon``,
+    which is Quilez's ``sdHexagon`` of inradius ``radius·√3/2``;
+    :func:`regular_polygon` takes the inradius) in the xy plane (a 2D
+    shape). Exact.
 
     >>> import sdfray as sr
-    >>> round(float(sr.hexagon(1).eval([[0, 2, 0]])[0]), 4)
-    1.0
+    >>> [round(float(v), 4) for v in sr.hexagon(1).eval([[1, 0, 0], [0, 2, 0]])]
+    [0.0, 1.134]
     """
     r = number(radius, "radius")
-    big = r / np.cos(np.pi / 6)
-    return polygon([(big * np.cos(a), big * np.sin(a)) for a in np.arange(6) * np.pi / 3])
+    return polygon([(r * np.cos(a), r * np.sin(a)) for a in np.arange(6) * np.pi / 3])
 
 
 def equilateral_triangle(radius: float = 1.0) -> Shape:
@@ -1494,6 +1507,176 @@ def line(normal: float | Sequence[float] = (0.0, 1.0), point: float | Sequence[f
     ([-1.0, 1.0], True)
     """
     return Shape(_native.line(_size2(normal, "normal"), _size2(point, "point")))
+
+
+def _turn(a: tuple[float, float, float], b: tuple[float, float, float]) -> tuple[tuple[float, float, float], float]:
+    """The least turn taking direction ``a`` to ``b``: ``(axis, degrees)``
+    (about an axis across ``a`` when they are opposite)."""
+    u, v = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+    if nu == 0.0 or nv == 0.0:
+        raise InvalidParameterError("rotate_to: a and b must not be zero vectors")
+    u, v = u / nu, v / nv
+    cross = np.cross(u, v)
+    sin, cos = float(np.linalg.norm(cross)), float(np.dot(u, v))
+    if sin < 1e-12 * max(1.0, abs(cos)):
+        if cos > 0:
+            return (0.0, 0.0, 1.0), 0.0
+        side = np.cross(u, (1.0, 0.0, 0.0) if abs(u[0]) < 0.9 else (0.0, 1.0, 0.0))
+        return (float(side[0]), float(side[1]), float(side[2])), 180.0
+    axis = cross / sin
+    return (float(axis[0]), float(axis[1]), float(axis[2])), float(np.degrees(np.arctan2(sin, cos)))
+
+
+def capped_cylinder(a: Vector, b: Vector, radius: float) -> Shape:
+    """fogleman/sdf's ``capped_cylinder``: the cylinder of ``radius`` whose
+    axis runs from ``a`` to ``b`` (flat ends there). sdfray's
+    :func:`cylinder` (along y) turned and moved: exact.
+
+    >>> import sdfray as sr
+    >>> c = sr.capped_cylinder((0, 0, 0), (0, 0, 2), 0.5)
+    >>> [round(float(v), 4) for v in c.eval([[0, 0, 3], [1, 0, 1], [0, 0, 1]])]
+    [1.0, 0.5, -0.5]
+    """
+    pa, pb = np.asarray(vec3(a, "a", scalar=False)), np.asarray(vec3(b, "b", scalar=False))
+    length = float(np.linalg.norm(pb - pa))
+    if length == 0.0:
+        raise InvalidParameterError("capped_cylinder: a and b must differ")
+    mid = tuple(float(v) for v in (pa + pb) / 2)
+    return cylinder(radius, length).rotate_to(Y, tuple(pb - pa)).translate(mid)
+
+
+def capped_cone(a: Vector, b: Vector, ra: float, rb: float) -> Shape:
+    """fogleman/sdf's ``capped_cone``: the cone whose axis runs from ``a``
+    (radius ``ra``) to ``b`` (radius ``rb``). sdfray's :func:`cone` (along
+    y) turned and moved: exact.
+
+    >>> import sdfray as sr
+    >>> c = sr.capped_cone((0, 0, 0), (0, 0, 2), 1, 0)
+    >>> [round(float(v), 4) for v in c.eval([[0, 0, -1], [1.5, 0, 0]])]
+    [1.0, 0.5]
+    """
+    pa, pb = np.asarray(vec3(a, "a", scalar=False)), np.asarray(vec3(b, "b", scalar=False))
+    length = float(np.linalg.norm(pb - pa))
+    if length == 0.0:
+        raise InvalidParameterError("capped_cone: a and b must differ")
+    mid = tuple(float(v) for v in (pa + pb) / 2)
+    return cone(length, ra, rb).rotate_to(Y, tuple(pb - pa)).translate(mid)
+
+
+def rounded_cylinder(ra: float, rb: float, h: float) -> Shape:
+    """fogleman/sdf's ``rounded_cylinder``: a cylinder along z of radius
+    ``ra`` and full height ``h`` whose rims are rounded by ``rb`` (Quilez's
+    ``sdRoundedCylinder``): sdfray's :func:`cylinder` of radius ``ra − rb``
+    and height ``h − 2rb``, rounded by ``rb``, so exact.
+
+    >>> import sdfray as sr
+    >>> c = sr.rounded_cylinder(1, 0.2, 2)
+    >>> [round(float(v), 4) for v in c.eval([[0, 0, 2], [2, 0, 0], [0, 0, 0]])]
+    [1.0, 1.0, -1.0]
+    """
+    ra, rb, h = number(ra, "ra"), number(rb, "rb"), number(h, "h")
+    if not (0 <= rb and 2 * rb < min(2 * ra, h)):
+        raise InvalidParameterError("rounded_cylinder: rb must be at least 0 and less than ra and h/2")
+    core = cylinder(ra - rb, h - 2 * rb).rotate_x(90)
+    return core.round(rb) if rb > 0 else core
+
+
+def wireframe_box(size: Vector, thickness: float) -> Shape:
+    """fogleman/sdf's ``wireframe_box``: bars ``thickness`` across along the
+    twelve edges of the box of full ``size`` (Quilez's ``sdBoxFrame`` with
+    ``b = size/2 + thickness/2``, ``e = thickness/2``), as the union of the
+    twelve bars: the same values as fogleman/sdf's (exact outside, a bound
+    inside where bars meet).
+
+    >>> import sdfray as sr
+    >>> f = sr.wireframe_box((2, 2, 2), 0.2)
+    >>> [round(float(v), 4) for v in f.eval([[1, 1, 0], [0, 0, 0], [1, 1, 2]])]
+    [-0.1, 1.2728, 0.9]
+    """
+    sx, sy, sz = vec3(size, "size")
+    t = number(thickness, "thickness")
+    if not (t > 0 and min(sx, sy, sz) > 0):
+        raise InvalidParameterError("wireframe_box: size and thickness must be positive")
+    half = (sx / 2, sy / 2, sz / 2)
+    bars = []
+    for axis in range(3):
+        extent = [t, t, t]
+        extent[axis] = 2 * half[axis] + t
+        for s1 in (-1, 1):
+            for s2 in (-1, 1):
+                at = [0.0, 0.0, 0.0]
+                others = [i for i in range(3) if i != axis]
+                at[others[0]], at[others[1]] = s1 * half[others[0]], s2 * half[others[1]]
+                bars.append(box(tuple(extent)).translate(tuple(at)))
+    return union(*bars)
+
+
+def _planes(normals: Iterable[tuple[float, float, float]], offset: float) -> Shape:
+    return intersection(*[plane(n, offset) for n in normals])
+
+
+def _cyclic(x: float, y: float) -> list[tuple[float, float, float]]:
+    """The twelve vectors (±x, ±y, 0) and their cyclic shifts."""
+    out = []
+    for sx in (x, -x):
+        for sy in (y, -y):
+            out += [(sx, sy, 0.0), (0.0, sx, sy), (sy, 0.0, sx)]
+    return out
+
+
+def tetrahedron(r: float) -> Shape:
+    """fogleman/sdf's ``tetrahedron``: the intersection of the four planes
+    of its faces, normals ``(1, 1, −1)``, ``(−1, −1, −1)``, ``(1, −1, 1)``,
+    ``(−1, 1, 1)`` over √3, each ``r/√3`` from the centre (the same values
+    as fogleman/sdf's: a bound).
+
+    >>> import sdfray as sr
+    >>> round(float(sr.tetrahedron(1).eval([[0, 0, 0]])[0]), 4)
+    -0.5774
+    """
+    r = number(r, "r")
+    if not r > 0:
+        raise InvalidParameterError("tetrahedron: r must be positive")
+    return _planes([(1, 1, -1), (-1, -1, -1), (1, -1, 1), (-1, 1, 1)], r / np.sqrt(3))
+
+
+def dodecahedron(r: float) -> Shape:
+    """fogleman/sdf's ``dodecahedron``: the intersection of the twelve face
+    planes, the faces ``r·x`` from the centre, ``(x, y, 0)`` the unit
+    vector along ``(φ, 1, 0)`` (the same values as fogleman/sdf's: a bound).
+
+    >>> import sdfray as sr
+    >>> round(float(sr.dodecahedron(1).eval([[0, 0, 0]])[0]), 4)
+    -0.8507
+    """
+    r = number(r, "r")
+    if not r > 0:
+        raise InvalidParameterError("dodecahedron: r must be positive")
+    n = np.array([(1 + np.sqrt(5)) / 2, 1.0])
+    x, y = n / np.linalg.norm(n)
+    return _planes(_cyclic(float(x), float(y)), float(x) * r)
+
+
+def icosahedron(r: float) -> Shape:
+    """fogleman/sdf's ``icosahedron``: the intersection of its twenty face
+    planes (twelve along the cyclic shifts of ``(±x, ±y, 0)``, ``(x, y)``
+    the unit vector along ``((√5 + 3)/2, 1)``, and eight along ``(±1, ±1,
+    ±1)/√3``), all ``0.85065·r·x`` from the centre (the same values as
+    fogleman/sdf's: a bound).
+
+    >>> import sdfray as sr
+    >>> round(float(sr.icosahedron(1).eval([[0, 0, 0]])[0]), 4)
+    -0.7947
+    """
+    r = number(r, "r")
+    if not r > 0:
+        raise InvalidParameterError("icosahedron: r must be positive")
+    r *= 0.8506507174597755
+    n = np.array([(np.sqrt(5) + 3) / 2, 1.0])
+    x, y = n / np.linalg.norm(n)
+    corners = [(a, b, c) for a in (1, -1) for b in (1, -1) for c in (1, -1)]
+    return _planes(_cyclic(float(x), float(y)) + corners, float(x) * r)
 
 
 def _size2(size: float | Sequence[float], name: str) -> tuple[float, float]:

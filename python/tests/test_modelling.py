@@ -131,11 +131,13 @@ def test_2d_shapes_extrude_and_revolve() -> None:
         sr.rectangle((1.6, 0.6)).eval(P) - 0.2,
         atol=1e-5,
     )
-    # A hexagon of inradius 1: 1 from the centre to the middle of each side.
+    # fogleman/sdf's hexagon(1): corners 1 from the centre, the middle of
+    # each side √3/2 from it.
     hexa = sr.hexagon(1)
+    corners = np.array([[np.cos(a), np.sin(a), 0] for a in np.arange(6) * np.pi / 3])
     sides = np.array([[np.cos(a), np.sin(a), 0] for a in np.pi / 6 + np.arange(6) * np.pi / 3])
-    np.testing.assert_allclose(hexa.eval(sides), 0, atol=1e-5)
-    np.testing.assert_allclose(hexa.eval(2 * sides), 1, atol=1e-5)
+    np.testing.assert_allclose(hexa.eval(corners), 0, atol=1e-5)
+    np.testing.assert_allclose(hexa.eval(2 * sides), 2 - np.sqrt(3) / 2, atol=1e-5)
     assert hexa.planar and hexa.exactness == "exact"
     # Extruded and turned.
     block = sr.rectangle((2, 1)).extrude(0.6)
@@ -336,3 +338,92 @@ def test_text_from_the_bundled_font_and_a_font_file(tmp_path: Path) -> None:
         sr.text("\u2603")
     with pytest.raises(sr.InvalidParameterError):
         sr.text("a", size=0)
+
+
+def test_fogleman_solids_and_capped_shapes_have_its_values() -> None:
+    """fogleman/sdf's platonic solids, wireframe box, rounded cylinder and
+    capped cylinder / cone against its formulas, written out here from
+    their definitions (Quilez's for the capped ones), and rotate_to."""
+    p = np.random.default_rng(5).uniform(-2, 2, (500, 3))
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    tet = (np.maximum(np.abs(x + y) - z, np.abs(x - y) + z) - 1.2) / np.sqrt(3)
+    np.testing.assert_allclose(sr.tetrahedron(1.2).eval(p), tet, atol=1e-5)
+
+    def folded(q: np.ndarray, v: tuple[float, float, float]) -> np.ndarray:
+        a, b, c = v
+        return np.maximum(np.maximum(q @ (a, b, c), q @ (c, a, b)), q @ (b, c, a))
+
+    r = 1.3
+    u = np.array([(1 + np.sqrt(5)) / 2, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    dodeca = (folded(np.abs(p / r), tuple(u)) - u[0]) * r
+    np.testing.assert_allclose(sr.dodecahedron(r).eval(p), dodeca, atol=1e-5)
+    ri = r * 0.8506507174597755
+    u = np.array([(np.sqrt(5) + 3) / 2, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    q = np.abs(p / ri)
+    icosa = np.maximum(folded(q, tuple(u)) - u[0], q.sum(axis=1) / np.sqrt(3) - u[0]) * ri
+    np.testing.assert_allclose(sr.icosahedron(r).eval(p), icosa, atol=1e-5)
+
+    size, t = np.array([1.6, 1.0, 1.2]), 0.15
+    w = np.abs(p) - size / 2 - t / 2
+    v = np.abs(w + t / 2) - t / 2
+
+    def g(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        m = np.stack([a, b, c], axis=1)
+        return np.linalg.norm(np.maximum(m, 0), axis=1) + np.minimum(m.max(axis=1), 0)
+
+    frame = np.minimum(np.minimum(g(w[:, 0], v[:, 1], v[:, 2]), g(v[:, 0], w[:, 1], v[:, 2])),
+                       g(v[:, 0], v[:, 1], w[:, 2]))
+    np.testing.assert_allclose(sr.wireframe_box(size, t).eval(p), frame, atol=1e-5)
+
+    ra, rb, h = 0.9, 0.25, 1.4
+    d = np.stack([np.hypot(x, y) - ra + rb, np.abs(z) - h / 2 + rb], axis=1)
+    rounded = np.minimum(d.max(axis=1), 0) + np.linalg.norm(np.maximum(d, 0), axis=1) - rb
+    shape = sr.rounded_cylinder(ra, rb, h)
+    np.testing.assert_allclose(shape.eval(p), rounded, atol=1e-5)
+    assert shape.exactness == "exact"
+
+    a, b = np.array([0.2, -0.5, 0.1]), np.array([-0.4, 0.9, 0.6])
+    ba, pa = b - a, p - a
+    axial = pa @ ba / (ba @ ba)
+    radial = np.linalg.norm(pa - axial[:, None] * ba, axis=1)
+    length = np.linalg.norm(ba)
+    # The cylinder: the distance to a rectangle in (radial, axial) coordinates.
+    e = np.stack([radial - 0.4, np.abs(axial - 0.5) * length - length / 2], axis=1)
+    cyl = np.minimum(e.max(axis=1), 0) + np.linalg.norm(np.maximum(e, 0), axis=1)
+    np.testing.assert_allclose(sr.capped_cylinder(a, b, 0.4).eval(p), cyl, atol=1e-5)
+    # The cone: the distance to the trapezoid (0, 0)-(ra, 0)-(rb, L)-(0, L)
+    # in (radial, axial·L) coordinates, sampled densely.
+    ra, rb = 0.7, 0.2
+    s = np.linspace(0, 1, 4001)[:, None]
+    outline = np.vstack([np.hstack([s * ra, 0 * s]), np.hstack([ra + (rb - ra) * s, s * length]),
+                         np.hstack([s * rb, 0 * s + length])])
+    pts = np.stack([radial, axial * length], axis=1)
+    near = np.sqrt(((pts[:, None, :] - outline[None]) ** 2).sum(axis=2)).min(axis=1)
+    inside = (pts[:, 1] > 0) & (pts[:, 1] < length) & (pts[:, 0] < ra + (rb - ra) * pts[:, 1] / length)
+    np.testing.assert_allclose(sr.capped_cone(a, b, ra, rb).eval(p), np.where(inside, -near, near), atol=2e-4)
+
+    # rotate_to: a direction taken onto another, opposite ones included.
+    rod = sr.capsule((0, 0, 0), (1, 0, 0), 0.05)
+    for to in ((0, 1, 0), (0.3, -0.4, 0.5), (-1, 0, 0), (1, 0, 0)):
+        end = np.asarray(to) / np.linalg.norm(to)
+        assert rod.rotate_to((1, 0, 0), to).eval([end])[0] == pytest.approx(-0.05, abs=1e-5)
+    with pytest.raises(sr.Error, match="rotate_to"):
+        rod.rotate_to((0, 0, 0), (1, 0, 0))
+
+
+def test_foglemans_readme_example_as_typed_in_sdfray() -> None:
+    """fogleman/sdf's README model, ``sphere(1) & box(1.5)`` less three
+    endless cylinders along the axes, in sdfray's words, against its
+    formula written out."""
+    f = sr.sphere(1) & sr.box(1.5)
+    c = sr.infinite_cylinder(0.5)
+    f -= c.orient(sr.X) | c.orient(sr.Y) | c.orient(sr.Z)
+    x, y, z = P[:, 0] / 2, P[:, 1] / 2, P[:, 2] / 2
+    p = P / 2
+    q = np.abs(p) - 0.75
+    cube = np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0)
+    body = np.maximum(np.linalg.norm(p, axis=1) - 1, cube)
+    holes = np.minimum(np.minimum(np.hypot(y, z), np.hypot(x, z)), np.hypot(x, y)) - 0.5
+    np.testing.assert_allclose(f.eval(p), np.maximum(body, -holes), atol=1e-5)
