@@ -1133,7 +1133,8 @@ impl Builder {
     /// the cube root of `q + √(q² − p³)` (a sum of two non-negative terms,
     /// so nothing cancels). Three: the largest of the trigonometric form,
     /// `2√p·cos(acos(q/p^{3/2})/3)`. Both branches are finite everywhere
-    /// (their guards), so choosing arithmetically is exact.
+    /// (their guards), so choosing arithmetically is exact, and finite over
+    /// boxes too.
     fn parabola_foot(&mut self, x: Id, y: Id, k: f32) -> Result<Id, ShapeError> {
         let ik = 1.0 / k;
         let pp = self.mul_c(y, ik / 3.0)?;
@@ -1147,14 +1148,18 @@ impl Builder {
         let sh = self.bin(Op::Max, h, zero)?;
         let sh = self.un(Op::Sqrt, sh)?;
         let base = self.bin(Op::Add, qq, sh)?;
+        // Kept above 0 so that the power has a range over boxes too (and a
+        // finite derivative); at points it changes w only below 1e-10.
+        let tiny_base = self.konst(1e-30)?;
+        let base = self.bin(Op::Max, base, tiny_base)?;
         let third = self.konst(1.0 / 3.0)?;
         let w = self.bin(Op::Pow, base, third)?;
-        // w = 0 only where p = q = 0 (then the root is 0).
-        let w0 = self.bin(Op::Eq, w, zero)?;
-        let wd = self.bin(Op::Add, w, w0)?;
+        // w ≥ √|p| on this branch (w³ ≥ q + |p|^{3/2} or ≥ q ≥ p^{3/2}), so
+        // |p/w| ≤ w: where w is at its floor, p/w is as small.
+        let tiny = self.konst(1e-20)?;
+        let wd = self.bin(Op::Max, w, tiny)?;
         let pw = self.bin(Op::Div, pp, wd)?;
         let single = self.bin(Op::Add, w, pw)?;
-        let tiny = self.konst(1e-20)?;
         let mp = self.bin(Op::Max, pp, tiny)?;
         let z = self.un(Op::Sqrt, mp)?;
         let den = self.bin(Op::Mul, mp, z)?;
@@ -1166,7 +1171,13 @@ impl Builder {
         let three = self.bin(Op::Mul, m, z)?;
         let three = self.mul_c(three, 2.0)?;
         let neg = self.bin(Op::Lt, h, zero)?;
-        self.select(neg, three, single)
+        let s = self.select(neg, three, single)?;
+        // The foot is no farther from the point than the apex is, so it lies
+        // in [0, x + |(x, y)|]: a no-op at points, a tight range over boxes.
+        let reach = self.length2(x, y)?;
+        let hi = self.bin(Op::Add, x, reach)?;
+        let s = self.bin(Op::Max, s, zero)?;
+        self.bin(Op::Min, s, hi)
     }
 
     /// The inside of `y = k·x²`: the distance to the parabola's nearest

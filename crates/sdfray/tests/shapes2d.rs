@@ -1114,6 +1114,22 @@ fn cubic_beziers_are_the_distance_to_the_curve_less_half_the_stroke() {
         assert!(worst <= 1.001 + 1e-4, "cubic {pts:?}: ratio {worst}");
         assert!(worst > 0.5, "{worst}");
     }
+    // The cost docs/modelling.md states: about 4,000 instructions (12
+    // bisections of 24 steps at most); the ellipse about 300.
+    let stroke = Shape::cubic_bezier(
+        Vec2::new(-1.0, -0.5),
+        Vec2::new(-0.5, 1.5),
+        Vec2::new(0.5, -1.5),
+        Vec2::new(1.0, 0.5),
+        0.2,
+    )
+    .unwrap();
+    let n = Tape::new(&stroke).unwrap().len();
+    assert!((3000..5000).contains(&n), "{n} instructions");
+    let n = Tape::new(&Shape::ellipse(Vec2::new(1.0, 0.5)).unwrap())
+        .unwrap()
+        .len();
+    assert!((200..400).contains(&n), "{n} instructions");
     let p = Vec2::new(0.5, 0.5);
     for (shape, param) in [
         (Shape::cubic_bezier(p, p, p, p, 0.1), "d"),
@@ -1128,5 +1144,72 @@ fn cubic_beziers_are_the_distance_to_the_curve_less_half_the_stroke() {
     ] {
         let e = shape.unwrap_err().to_string();
         assert!(e.contains("cubic_bezier") && e.contains(param), "{e}");
+    }
+}
+
+/// The interval evaluator's range over random boxes holds the values
+/// sampled in them (the bisections' brackets stay finite and inside their
+/// intervals), and the gradient evaluator agrees with finite differences.
+#[test]
+fn new_curves_have_sound_intervals_and_gradients() {
+    use sdfray_eval::{GradientEvaluator, IntervalEvaluator};
+    use sdfray_shape::Aabb;
+    let shapes = [
+        Shape::ellipse(Vec2::new(1.0, 0.4)).unwrap(),
+        Shape::parabola(0.6).unwrap(),
+        Shape::parabola_segment(1.5, 1.0).unwrap(),
+        Shape::cubic_bezier(
+            Vec2::new(-1.0, 0.0),
+            Vec2::new(1.5, 1.5),
+            Vec2::new(-1.5, 1.5),
+            Vec2::new(1.0, 0.0),
+            0.1,
+        )
+        .unwrap(),
+    ];
+    let mut rng = Rng(0x1a7e);
+    for s in &shapes {
+        let tape = Tape::new(s).unwrap();
+        let mut f = eval(s);
+        let mut iv = IntervalEvaluator::new(&tape);
+        let mut grad = GradientEvaluator::new(&tape);
+        for _ in 0..200 {
+            let c = rng.point(2.0);
+            let h = DVec2::new(rng.next(), rng.next()) * 0.5;
+            let b = Aabb::new(
+                Vec3::new((c.x - h.x) as f32, (c.y - h.y) as f32, -1.0),
+                Vec3::new((c.x + h.x) as f32, (c.y + h.y) as f32, 1.0),
+            );
+            let range = iv.eval_box(&b);
+            assert!(
+                !range.nan && range.lo.is_finite() && range.hi.is_finite(),
+                "{} {range:?}",
+                s.kind()
+            );
+            for _ in 0..20 {
+                let p = c + DVec2::new(rng.next() * 2.0 - 1.0, rng.next() * 2.0 - 1.0) * h;
+                let v = f(p, 0.0) as f32;
+                assert!(
+                    range.lo <= v + 1e-5 && v <= range.hi + 1e-5,
+                    "{} at {p}: {v} outside {range:?}",
+                    s.kind()
+                );
+            }
+        }
+        for _ in 0..200 {
+            let p = rng.point(2.0);
+            let (v, g) = grad.eval(Vec3::new(p.x as f32, p.y as f32, 0.0));
+            let e = 1e-3;
+            let dx = (f(p + DVec2::X * e, 0.0) - f(p - DVec2::X * e, 0.0)) / (2.0 * e);
+            let dy = (f(p + DVec2::Y * e, 0.0) - f(p - DVec2::Y * e, 0.0)) / (2.0 * e);
+            // Away from the creases (where the nearest point jumps).
+            if ((dx * dx + dy * dy).sqrt() - 1.0).abs() < 1e-2 {
+                assert!(
+                    (f64::from(g.x) - dx).abs() < 1e-2 && (f64::from(g.y) - dy).abs() < 1e-2,
+                    "{} at {p}: gradient {g} vs ({dx}, {dy}), value {v}",
+                    s.kind()
+                );
+            }
+        }
     }
 }
