@@ -1417,8 +1417,8 @@ def hexagon(radius: float) -> Shape:
     shape). Exact.
 
     >>> import sdfray as sr
-    >>> [round(float(v), 4) for v in sr.hexagon(1).eval([[1, 0, 0], [0, 2, 0]])]
-    [0.0, 1.134]
+    >>> [round(float(v), 4) for v in sr.hexagon(1).eval([[2, 0, 0], [0, 2, 0]])]
+    [1.0, 1.134]
     """
     r = number(radius, "radius")
     return polygon([(r * np.cos(a), r * np.sin(a)) for a in np.arange(6) * np.pi / 3])
@@ -1568,7 +1568,8 @@ def rounded_cylinder(ra: float, rb: float, h: float) -> Shape:
     """fogleman/sdf's ``rounded_cylinder``: a cylinder along z of radius
     ``ra`` and full height ``h`` whose rims are rounded by ``rb`` (Quilez's
     ``sdRoundedCylinder``): sdfray's :func:`cylinder` of radius ``ra − rb``
-    and height ``h − 2rb``, rounded by ``rb``, so exact.
+    and height ``h − 2rb``, rounded by ``rb``: the same (exact) values,
+    reported as a bound as every ``round`` is.
 
     >>> import sdfray as sr
     >>> c = sr.rounded_cylinder(1, 0.2, 2)
