@@ -405,8 +405,36 @@ pub struct Summary {
 }
 
 impl Summary {
+    /// The summary of `results`, in parallel over large images (sums and
+    /// maxima of integers: the same whatever the split).
     #[must_use]
     pub fn of(results: &[RayResult]) -> Summary {
+        use rayon::prelude::*;
+        const PART: usize = 1 << 16;
+        if results.len() <= PART {
+            return Summary::of_part(results);
+        }
+        results
+            .par_chunks(PART)
+            .map(Summary::of_part)
+            .reduce(Summary::default, |a, b| Summary {
+                rays: a.rays + b.rays,
+                hits: a.hits + b.hits,
+                misses: a.misses + b.misses,
+                exhausted: a.exhausted + b.exhausted,
+                invalid: a.invalid + b.invalid,
+                uncertified: a.uncertified + b.uncertified,
+                iterations: a.iterations + b.iterations,
+                evals: a.evals + b.evals,
+                refine_evals: a.refine_evals + b.refine_evals,
+                bound_evals: a.bound_evals + b.bound_evals,
+                max_iterations: a.max_iterations.max(b.max_iterations),
+                max_evals: a.max_evals.max(b.max_evals),
+                max_bound_evals: a.max_bound_evals.max(b.max_bound_evals),
+            })
+    }
+
+    fn of_part(results: &[RayResult]) -> Summary {
         let mut s = Summary::default();
         for r in results {
             s.rays += 1;

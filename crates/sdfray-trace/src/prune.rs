@@ -11,14 +11,16 @@
 //!    recording which side each choice site takes. A range above 0 proves
 //!    every ray of the tile a miss; otherwise the tape is simplified with
 //!    those choices ([`Tape::simplify`]): its values in the box are the full
-//!    tape's, bit for bit.
+//!    tape's, bit for bit. (The finest tiles below a parent skip this step
+//!    and take the parent's tape.)
 //! 2. It marches its frustum front to back in depth slabs about as deep as
 //!    the tile is wide there, with the simplified tape: slabs whose range is
 //!    above 0 are empty, and the first slab that is not is where its
-//!    children (or its pixels) start.
-//! 3. It hands both to its children; the finest tiles re-simplify over the
-//!    rest of their frustum and trace their pixel rays with that tape and
-//!    start depth, by any tracer.
+//!    children (or its pixels) start. Through empty space the march
+//!    gallops ([`Gallop`]: runs of 2, 4, … slabs bounded at once).
+//! 3. It hands both to its children; the finest tiles trace their pixel
+//!    rays from that start in depth chunks, each bounded (and skipped when
+//!    proved empty, galloping likewise) and simplified over its own box.
 //!
 //! Boxes are grown by a margin that covers the rounding of ray points, so a
 //! ray's samples always lie in the box its tape was simplified over. Depth
@@ -50,6 +52,10 @@ const MAX_SLABS: f32 = 256.0;
 
 /// Slabs per depth chunk of the finest tiles' tracing.
 const CHUNK_SLABS: usize = 4;
+
+/// Deepest slab (or chunk) a march through empty space grows to, in slabs
+/// (chunks) of the tile's own depth.
+const MAX_GALLOP: u32 = 64;
 
 /// Simplified tapes a worker keeps for reuse at most (then it starts afresh).
 const CACHE_TAPES: usize = 512;
@@ -262,6 +268,51 @@ fn proves_empty(i: Interval) -> bool {
     !i.nan && i.lo > 0.0
 }
 
+/// How many slabs (or chunks) a march through a column bounds at once: one
+/// at first, twice as many after each two runs in a row proved empty (up to
+/// [`MAX_GALLOP`]), and half as many after a run of several that is not
+/// proved empty, which is then bounded again; after such a failure the runs
+/// no longer grow (the surface is near). Empty space so costs a few bounds
+/// however deep it is, at the price of a bound or two more than a slab at a
+/// time where the surface is within a few slabs.
+#[derive(Debug, Clone, Copy)]
+struct Gallop {
+    span: u32,
+    empties: u32,
+    grow: bool,
+}
+
+impl Gallop {
+    fn new() -> Gallop {
+        Gallop {
+            span: 1,
+            empties: 0,
+            grow: true,
+        }
+    }
+
+    /// The run just bounded was proved empty.
+    fn empty(&mut self) {
+        self.empties += 1;
+        if self.grow && self.empties >= 2 {
+            self.span = (2 * self.span).min(MAX_GALLOP);
+            self.empties = 0;
+        }
+    }
+
+    /// The run just bounded was not proved empty: whether it is halved and
+    /// to be bounded again (else it was a single slab or chunk).
+    fn shrink(&mut self) -> bool {
+        if self.span == 1 {
+            return false;
+        }
+        self.span /= 2;
+        self.empties = 0;
+        self.grow = false;
+        true
+    }
+}
+
 impl Worker {
     /// The gradients at the hits of the rays just traced with `tape` (their
     /// points lie in the box it holds in, so they are the full tape's).
@@ -337,7 +388,8 @@ impl Worker {
     }
 
     /// The depth of the first slab of `r`'s frustum from `z` on that is not
-    /// proved empty, or `None` when all are.
+    /// proved empty, or `None` when all are. The march gallops ([`Gallop`]);
+    /// the start found is that of a slab of the tile's own depth.
     fn first_slab(
         &mut self,
         job: &Job,
@@ -346,15 +398,18 @@ impl Worker {
         size: u32,
         mut z: f32,
     ) -> Option<f32> {
+        let mut run = Gallop::new();
         while z < job.z1 {
-            let zb = (z + job.slab_depth(size, z)).min(job.z1);
+            let zb = (z + run.span as f32 * job.slab_depth(size, z)).min(job.z1);
             let b = job.frustum(r, z, zb);
             self.stats.slabs += 1;
-            if !proves_empty(self.range(tape, &b)) {
+            if proves_empty(self.range(tape, &b)) {
+                self.stats.slabs_empty += 1;
+                z = zb;
+                run.empty();
+            } else if !run.shrink() {
                 return Some(z);
             }
-            self.stats.slabs_empty += 1;
-            z = zb;
         }
         None
     }
@@ -371,17 +426,15 @@ impl Worker {
         out: &mut [RayResult],
     ) {
         self.stats.tiles[level] += 1;
-        // The finest tiles below a parent bound their whole column's range
-        // only: it is barely narrower than the parent's, so simplifying over
-        // it gains little, and their chunks simplify over the boxes that matter.
-        let b = job.frustum(r, z, job.z1);
+        // The finest tiles below a parent take its tape as it is: their
+        // column is barely narrower than the parent's, so simplifying over it
+        // gains little (their chunks simplify over the boxes that matter),
+        // and bounding it whole seldom proves it empty where the parent's
+        // did not; their slab march ([`Worker::first_slab`]) proves that too.
         let column = if level > 0 && level + 1 == job.tiles.len() {
-            if proves_empty(self.range(tape, &b)) {
-                self.stats.tiles_empty[level] += 1;
-                return;
-            }
             tape.clone()
         } else {
+            let b = job.frustum(r, z, job.z1);
             if proves_empty(self.bound(tape, &b)) {
                 self.stats.tiles_empty[level] += 1;
                 return;
@@ -433,10 +486,16 @@ impl Worker {
                 if let Some((a, b)) = clip(&job.bounds, o, d, t0, s.t_max) {
                     let w = (top.x1 - top.x0) as usize;
                     let k = (y - top.y0) as usize * w + (x - top.x0) as usize;
+                    if !self.touched {
+                        self.touched = true;
+                        out.fill(RayResult::MISS);
+                        self.starts.fill(f32::INFINITY);
+                        self.grads.fill(Vec3::ZERO);
+                        self.lens.fill(0);
+                    }
                     if let Some(start) = self.starts.get_mut(k) {
                         *start = a;
                     }
-                    self.touched = true;
                     self.rays.push(Ray::new(o, d, a, b));
                     self.slots.push(k);
                     self.ends.push(b);
@@ -454,23 +513,35 @@ impl Worker {
                 && column.blobs().is_empty()
                 && s.method != crate::Method::Segment);
         let mut z = start;
+        // Chunks gallop through empty space as slabs do ([`Gallop`]): a run
+        // of several chunks is bounded by its range only; a single chunk
+        // records its choices, and is traced when not proved empty.
+        let mut run = Gallop::new();
         while !self.rays.is_empty() {
             let zb = if whole {
                 job.z1
             } else {
                 let mut zb = z;
-                for _ in 0..CHUNK_SLABS {
+                for _ in 0..CHUNK_SLABS * run.span as usize {
                     zb = (zb + job.slab_depth(size, zb)).min(job.z1);
                 }
                 zb
             };
             let last = zb >= job.z1;
             let b = job.frustum(r, z, zb);
-            let iv = self.bound(column, &b);
+            let iv = if run.span > 1 {
+                self.range(column, &b)
+            } else {
+                self.bound(column, &b)
+            };
+            self.stats.chunks += 1;
+            if !proves_empty(iv) && run.shrink() {
+                continue;
+            }
             let st = &mut self.stats;
-            st.chunks += 1;
             if proves_empty(iv) {
                 st.chunks_empty += 1;
+                run.empty();
                 if last {
                     for (ray, &k) in self.rays.iter().zip(&self.slots) {
                         out[k] = ray.result;
@@ -645,7 +716,11 @@ fn run(
     let n = w as usize * h as usize;
     let gradients = trace && gradients;
     let mut o = Output {
-        rays: vec![RayResult::MISS; if trace { n } else { 0 }],
+        // Filled by all threads: its pages are mapped in as they are written.
+        rays: (0..if trace { n } else { 0 })
+            .into_par_iter()
+            .map(|_| RayResult::MISS)
+            .collect(),
         starts: vec![f32::INFINITY; if trace { 0 } else { n }],
         gradients: vec![Vec3::ZERO; if gradients { n } else { 0 }],
         tape_lens: vec![0; if trace { n } else { 0 }],
@@ -693,15 +768,14 @@ fn run(
                 return;
             }
             let pixels = (r.x1 - r.x0) as usize * (r.y1 - r.y0) as usize;
-            fn fill<T: Clone>(v: &mut Vec<T>, n: usize, x: T) {
-                v.clear();
-                v.resize(n, x);
-            }
+            // Sized for the tile here, filled with their defaults only when
+            // a ray first touches the tile (most top tiles of a sparse image
+            // are proved empty and never are).
             let n = |on: bool| if on { pixels } else { 0 };
-            fill(&mut worker.part, n(trace), RayResult::MISS);
-            fill(&mut worker.starts, n(!trace), f32::INFINITY);
-            fill(&mut worker.grads, n(gradients), Vec3::ZERO);
-            fill(&mut worker.lens, n(trace), 0);
+            worker.part.resize(n(trace), RayResult::MISS);
+            worker.starts.resize(n(!trace), f32::INFINITY);
+            worker.grads.resize(n(gradients), Vec3::ZERO);
+            worker.lens.resize(n(trace), 0);
             worker.stats = PruneStats::new(tiles.len(), tape.len());
             worker.top = r;
             worker.touched = false;
