@@ -846,3 +846,49 @@ impl Worker {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Marches slabs `0, 1, 2, …` as [`Worker::first_slab`] does, where the
+    /// slabs before `surface` are empty and a run is proved empty exactly
+    /// when it lies before it: the start found and the bounds it took.
+    fn march(surface: u32, slabs: u32) -> (Option<u32>, u32) {
+        let (mut z, mut run, mut bounds) = (0, Gallop::new(), 0);
+        while z < slabs {
+            let zb = (z + run.span).min(slabs);
+            bounds += 1;
+            if zb <= surface {
+                z = zb;
+                run.empty();
+            } else if !run.shrink() {
+                return (Some(z), bounds);
+            }
+        }
+        (None, bounds)
+    }
+
+    #[test]
+    fn galloping_finds_the_first_slab_not_proved_empty_in_few_bounds() {
+        for slabs in [1, 7, 64, 1000] {
+            for surface in 0..=slabs {
+                let (start, bounds) = march(surface, slabs);
+                // Never past the surface, never short of it: the same start
+                // as a march one slab at a time.
+                let want = (surface < slabs).then_some(surface);
+                assert_eq!(start, want, "surface {surface} of {slabs}");
+                // A slab at a time takes surface + 1 bounds; galloping at
+                // most two more near the front, logarithmically many after
+                // (two per doubling, up to two per halving, and one per
+                // MAX_GALLOP slabs once the runs are that deep).
+                let log = 32 - surface.max(1).leading_zeros();
+                let gallop = 4 * log + 3 + surface / MAX_GALLOP;
+                assert!(
+                    bounds <= (surface + 3).min(gallop),
+                    "surface {surface} of {slabs}: {bounds} bounds"
+                );
+            }
+        }
+    }
+}
