@@ -1170,12 +1170,19 @@ impl Builder {
         let m = self.un(Op::Cos, v)?;
         let three = self.bin(Op::Mul, m, z)?;
         let three = self.mul_c(three, 2.0)?;
-        let neg = self.bin(Op::Lt, h, zero)?;
-        let s = self.select(neg, three, single)?;
         // The foot is no farther from the point than the apex is, so it lies
         // in [0, x + |(x, y)|]: a no-op at points, a tight range over boxes.
+        // Each branch is clamped to it before the arithmetic choice: the
+        // branch not taken can be huge where its guard floors `w` (on the
+        // axis, x = 0), and `b + c·(a − b)` would then cancel `a` away.
         let reach = self.length2(x, y)?;
         let hi = self.bin(Op::Add, x, reach)?;
+        let single = self.bin(Op::Max, single, zero)?;
+        let single = self.bin(Op::Min, single, hi)?;
+        let three = self.bin(Op::Max, three, zero)?;
+        let three = self.bin(Op::Min, three, hi)?;
+        let neg = self.bin(Op::Lt, h, zero)?;
+        let s = self.select(neg, three, single)?;
         let s = self.bin(Op::Max, s, zero)?;
         self.bin(Op::Min, s, hi)
     }
@@ -1377,7 +1384,7 @@ impl Builder {
                 // max(|p| − r, m·sign(c.y·x − c.x·y)), m the distance to the
                 // edge from the origin to r·c, c = (sin, cos) of half the
                 // opening.
-                let (sx, cy) = (angle * 0.5).to_radians().sin_cos();
+                let (sx, cy) = half_opening(angle);
                 let y = p[1];
                 let l = self.length2(ax, y)?;
                 let l = self.add_c(l, -radius)?;
@@ -1404,7 +1411,7 @@ impl Builder {
             } => {
                 // Past the ends' rays: the distance to the nearer end;
                 // between them: to the circle.
-                let (sx, cy) = (angle * 0.5).to_radians().sin_cos();
+                let (sx, cy) = half_opening(angle);
                 let y = p[1];
                 let lhs = self.mul_c(ax, cy)?;
                 let rhs = self.mul_c(y, sx)?;
@@ -1506,7 +1513,7 @@ impl Builder {
                 // Folded to x ≥ 0 and turned so that the end of the arc at
                 // half the opening is on +v: past the end (u > 0) the leg, a
                 // box from u = −∞ to `length`; elsewhere the ring.
-                let (s, c) = (angle * 0.5).to_radians().sin_cos();
+                let (s, c) = half_opening(angle);
                 let y = p[1];
                 let l = self.length2(ax, y)?;
                 let ux = self.mul_c(ax, -c)?;
@@ -1860,4 +1867,13 @@ pub(crate) fn lower(ssa: &[Instr], out: Id) -> (Vec<Instr>, usize, u32) {
         // An instruction nobody reads (only possible for the output) keeps its register.
     }
     (instrs, reg_count.max(1) as usize, reg_of[out as usize])
+}
+
+/// `(sin, cos)` of half an opening of `angle` degrees (at most 360). The
+/// sine is kept ≥ 0: in f32, half of 360° rounds past π and its sine comes
+/// out as −8.7e-8, which put points on the axis (x = 0) past a full ring's
+/// ends.
+fn half_opening(angle: f32) -> (f32, f32) {
+    let (s, c) = (angle * 0.5).to_radians().sin_cos();
+    (s.max(0.0), c)
 }

@@ -333,6 +333,32 @@ fn against_outline(name: &str, shape: &Shape, loops: &[Vec<DVec2>], reach: f64) 
             assert!(q.x >= b.min.x && q.x <= b.max.x && q.y >= b.min.y && q.y <= b.max.y);
         }
     }
+    // Points on the axes, where symmetric formulas meet their branches
+    // (x = 0 or y = 0 exactly, which random points never are).
+    for i in -8..=8 {
+        for p in [
+            DVec2::new(0.0, reach * i as f64 / 8.0),
+            DVec2::new(reach * i as f64 / 8.0, 0.0),
+        ] {
+            let d = brute(p, &all);
+            if d < 1e-3 {
+                continue;
+            }
+            let want = if inside(p, &loops) { -d } else { d };
+            let got = f(p, 0.0);
+            if exact {
+                assert!(
+                    (got - want).abs() < 1e-4,
+                    "{name} at {p} (on an axis): {got} vs brute force {want}"
+                );
+            } else {
+                assert!(
+                    got.signum() == want.signum() && got.abs() <= d + 1e-4,
+                    "{name} at {p} (on an axis): {got} is no bound of {want}"
+                );
+            }
+        }
+    }
     let l = f64::from(shape.lipschitz());
     let mut worst = 0.0f64;
     for _ in 0..4000 {
@@ -913,8 +939,12 @@ fn parabolas_are_exact() {
             .collect();
         let mut f = eval(&s);
         let mut rng = Rng(0xfa2a);
-        for _ in 0..600 {
-            let p = rng.point(2.0);
+        // Random points, then points on the axis of symmetry, where the
+        // cubic's two branches meet (x = 0 exactly, above and below the
+        // focus 1/(4k)).
+        let axis = (-8..=8).map(|i| DVec2::new(0.0, i as f64 / 4.0));
+        let random: Vec<DVec2> = (0..600).map(|_| rng.point(2.0)).collect();
+        for p in random.into_iter().chain(axis) {
             let d = brute(p, &curve);
             let inside = k * (p.y - k * p.x * p.x) > 0.0;
             let want = if inside { -d } else { d };
