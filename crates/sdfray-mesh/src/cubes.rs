@@ -740,21 +740,7 @@ mod tests {
     }
     use sdfray_shape::{Aabb, Shape};
 
-    /// The triangles of a mesh as corner positions (bits), each turned so
-    /// that its least corner comes first (keeping its orientation), sorted.
-    fn triangle_set(mesh: &TriMesh) -> Vec<[[u32; 3]; 3]> {
-        let mut out: Vec<[[u32; 3]; 3]> = mesh
-            .triangles
-            .iter()
-            .map(|t| {
-                let p = t.map(|v| mesh.vertices[v as usize].to_array().map(f32::to_bits));
-                let first = (0..3).min_by_key(|&i| p[i]).expect("three corners");
-                [p[first], p[(first + 1) % 3], p[(first + 2) % 3]]
-            })
-            .collect();
-        out.sort_unstable();
-        out
-    }
+    use crate::trimesh::triangle_set;
 
     /// The sparse grid gives the dense grid's triangles, corner for corner
     /// and bit for bit: shapes with choices (simplified tapes per brick),
@@ -794,17 +780,7 @@ mod tests {
         for (shape, region, resolution, refine_steps) in cases {
             let (origin, cell, dims) = crate::march::layout(&region, resolution).unwrap();
             let tape = Tape::new(shape).unwrap();
-            let dims = dims.map(|d| d as usize);
-            let far = origin + Vec3::from_array(dims.map(|d| (d - 1) as f32)) * cell;
-            let mut grid = NodeGrid {
-                origin,
-                cell,
-                dims,
-                clip: Aabb::new(origin, far).grown(-0.5 * cell),
-                bound: Vec::new(),
-                tapes: Vec::new(),
-                proven: Vec::new(),
-            };
+            let mut grid = NodeGrid::new(origin, cell, dims.map(|d| d as usize));
             let (sparse, bricks, skipped) =
                 contour_sparse(&grid, &tape, &options(refine_steps), &|_: f32| {}).unwrap();
             let (values, bound, tapes, proven) = grid.evaluate(&tape, &|_: f32| {}).unwrap();

@@ -268,18 +268,7 @@ pub fn mesh_shape_watched(
         check_memory(dims, options.memory_limit)?;
     }
     let tape = Tape::new(shape)?;
-    let dims = dims.map(|d| d as usize);
-    let last = dims.map(|d| (d - 1) as f32);
-    let far = origin + Vec3::from_array(last) * cell;
-    let mut grid = NodeGrid {
-        origin,
-        cell,
-        dims,
-        clip: Aabb::new(origin, far).grown(-0.5 * cell),
-        bound: Vec::new(),
-        tapes: Vec::new(),
-        proven: Vec::new(),
-    };
+    let mut grid = NodeGrid::new(origin, cell, dims.map(|d| d as usize));
     let check = || {
         if progress.stop() {
             Err(MeshError::Cancelled)
@@ -420,6 +409,21 @@ const TETRAHEDRA: [([u8; 4], bool); 6] = {
 };
 
 impl NodeGrid {
+    /// The grid of `dims` nodes from `origin`, `cell` apart, clipped half a
+    /// cell inside its outer nodes, with nothing evaluated yet.
+    pub(crate) fn new(origin: Vec3, cell: f32, dims: [usize; 3]) -> Self {
+        let far = origin + Vec3::from_array(dims.map(|d| (d - 1) as f32)) * cell;
+        Self {
+            origin,
+            cell,
+            dims,
+            clip: Aabb::new(origin, far).grown(-0.5 * cell),
+            bound: Vec::new(),
+            tapes: Vec::new(),
+            proven: Vec::new(),
+        }
+    }
+
     pub(crate) fn node(&self, [i, j, k]: [usize; 3]) -> Vec3 {
         self.origin + Vec3::new(i as f32, j as f32, k as f32) * self.cell
     }
@@ -1257,17 +1261,7 @@ mod tests {
         let region = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
         let (origin, cell, dims) = layout(&region, 40).unwrap();
         let tape = Tape::new(&shape).unwrap();
-        let dims = dims.map(|d| d as usize);
-        let far = origin + Vec3::from_array(dims.map(|d| (d - 1) as f32)) * cell;
-        let mut grid = NodeGrid {
-            origin,
-            cell,
-            dims,
-            clip: Aabb::new(origin, far).grown(-0.5 * cell),
-            bound: Vec::new(),
-            tapes: Vec::new(),
-            proven: Vec::new(),
-        };
+        let mut grid = NodeGrid::new(origin, cell, dims.map(|d| d as usize));
         let (values, bound, tapes, proven) = grid.evaluate(&tape, &|_: f32| {}).unwrap();
         grid.bound = bound;
         grid.proven = proven;

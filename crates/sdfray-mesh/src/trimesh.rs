@@ -206,6 +206,24 @@ impl TriMesh {
     }
 }
 
+/// The triangles of a mesh as corner positions (bits), each turned so that
+/// its least corner comes first (keeping its orientation), sorted: equal
+/// for two meshes with the same triangles in any order.
+#[cfg(test)]
+pub(crate) fn triangle_set(mesh: &TriMesh) -> Vec<[[u32; 3]; 3]> {
+    let mut out: Vec<[[u32; 3]; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let p = t.map(|v| mesh.vertices[v as usize].to_array().map(f32::to_bits));
+            let first = (0..3).min_by_key(|&i| p[i]).expect("three corners");
+            [p[first], p[(first + 1) % 3], p[(first + 2) % 3]]
+        })
+        .collect();
+    out.sort_unstable();
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
