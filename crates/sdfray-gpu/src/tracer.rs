@@ -646,6 +646,23 @@ impl Gpu {
 }
 
 impl PreparedTracer<'_> {
+    /// The bind-group entries of the blob set's buffers (bindings 3 and 4),
+    /// none where the tape has no blob set.
+    fn blob_entries(&self) -> impl Iterator<Item = wgpu::BindGroupEntry<'_>> + '_ {
+        self.blobs.iter().flat_map(|(f, u)| {
+            [
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: f.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: u.as_entire_binding(),
+                },
+            ]
+        })
+    }
+
     /// The tracer compiled.
     #[must_use]
     pub fn method(&self) -> Method {
@@ -849,16 +866,7 @@ impl PreparedTracer<'_> {
                     resource: starts.as_entire_binding(),
                 },
             ];
-            if let Some((f, u)) = &self.blobs {
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: f.as_entire_binding(),
-                });
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: u.as_entire_binding(),
-                });
-            }
+            entries.extend(self.blob_entries());
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sdfray tracer"),
                 layout: &self.pipeline.get_bind_group_layout(0),
@@ -961,16 +969,7 @@ impl PreparedTracer<'_> {
                     resource: params.as_entire_binding(),
                 },
             ];
-            if let Some((f, u)) = &self.blobs {
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: f.as_entire_binding(),
-                });
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: u.as_entire_binding(),
-                });
-            }
+            entries.extend(self.blob_entries());
             let bind_group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("sdfray cone pre-pass"),
                 layout: &pipeline.get_bind_group_layout(0),
